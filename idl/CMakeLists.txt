@@ -1,0 +1,18 @@
+# idl/: the contracts at the bottom of the import graph.
+#  - brids_config: the protobuf configuration schema and its loader (no DDS)
+#  - brids_core:   geometry conventions and seeded random streams shared by every library
+
+set(BRIDS_CONFIG_PROTOS
+  config/options.proto config/world.proto config/learning.proto config/coordination.proto
+  config/experiment.proto config/runtime.proto config/perception.proto config/bridge.proto
+  config/brids_config.proto)
+
+brids_proto_library(brids_config_proto PROTOS ${BRIDS_CONFIG_PROTOS})
+
+brids_library(brids_config SOURCES config/config_loader.cpp DEPS brids_config_proto)
+
+brids_library(brids_core SOURCES core/random_stream.cpp DEPS Eigen3::Eigen)
+
+brids_test(brids_idl_unit_tests
+  SOURCES config/config_loader_test.cpp core/random_stream_test.cpp core/geometry_test.cpp
+  DEPS brids_config brids_core LABEL unit)

@@ -1,0 +1,263 @@
+#include "idl/config/config_loader.hpp"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include "idl/config/options.pb.h"
+
+namespace brids::config {
+namespace {
+
+namespace pb = google::protobuf;
+
+class CollectingErrors : public pb::io::ErrorCollector {
+ public:
+  explicit CollectingErrors(std::string file) : file_(std::move(file)) {}
+  void AddError(int line, pb::io::ColumnNumber column, const std::string& message) override {
+    if (first_.empty()) {
+      first_ = file_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
+               message;
+    }
+  }
+  void AddWarning(int, pb::io::ColumnNumber, const std::string&) override {}
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string file_;
+  std::string first_;
+};
+
+// Where a field sits in the file; falls back to the file name alone.
+struct Locator {
+  std::string file;
+  const pb::TextFormat::ParseInfoTree* tree = nullptr;
+
+  std::string At(const pb::FieldDescriptor* field, int index) const {
+    if (tree != nullptr) {
+      const auto loc = tree->GetLocation(field, field->is_repeated() ? index : -1);
+      if (loc.line >= 0) {
+        return file + ":" + std::to_string(loc.line + 1) + ":" + std::to_string(loc.column + 1);
+      }
+    }
+    return file;
+  }
+  Locator Child(const pb::FieldDescriptor* field, int index) const {
+    Locator child{file, nullptr};
+    if (tree != nullptr) child.tree = tree->GetTreeForNested(field, field->is_repeated() ? index : -1);
+    return child;
+  }
+};
+
+[[noreturn]] void Fail(const std::string& where, const std::string& path, const std::string& what) {
+  throw ConfigError(where + ": " + path + ": " + what);
+}
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+std::optional<double> NumericValue(const pb::Message& m, const pb::FieldDescriptor* f, int i) {
+  const pb::Reflection* r = m.GetReflection();
+  const bool rep = f->is_repeated();
+  switch (f->cpp_type()) {
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+      return rep ? r->GetRepeatedDouble(m, f, i) : r->GetDouble(m, f);
+    case pb::FieldDescriptor::CPPTYPE_FLOAT:
+      return rep ? r->GetRepeatedFloat(m, f, i) : r->GetFloat(m, f);
+    case pb::FieldDescriptor::CPPTYPE_INT32:
+      return rep ? r->GetRepeatedInt32(m, f, i) : r->GetInt32(m, f);
+    case pb::FieldDescriptor::CPPTYPE_INT64:
+      return static_cast<double>(rep ? r->GetRepeatedInt64(m, f, i) : r->GetInt64(m, f));
+    case pb::FieldDescriptor::CPPTYPE_UINT32:
+      return rep ? r->GetRepeatedUInt32(m, f, i) : r->GetUInt32(m, f);
+    case pb::FieldDescriptor::CPPTYPE_UINT64:
+      return static_cast<double>(rep ? r->GetRepeatedUInt64(m, f, i) : r->GetUInt64(m, f));
+    default:
+      return std::nullopt;
+  }
+}
+
+// Walks every field that is set (or has a declared default that will be used) and checks
+// the FieldSpec annotations. Unset fields take schema defaults, which are checked too, so a
+// bad default in the schema cannot slip through.
+void CheckMessage(const pb::Message& m, const std::string& prefix, const Locator& loc) {
+  const pb::Descriptor* d = m.GetDescriptor();
+  const pb::Reflection* r = m.GetReflection();
+  for (int fi = 0; fi < d->field_count(); ++fi) {
+    const pb::FieldDescriptor* f = d->field(fi);
+    const std::string path = prefix.empty() ? f->name() : prefix + "." + f->name();
+    const FieldSpec& spec = f->options().GetExtension(brids::config::spec);
+    const int count = f->is_repeated() ? r->FieldSize(m, f) : 1;
+    const bool present = f->is_repeated() ? count > 0 : r->HasField(m, f);
+    if (spec.required() && !present) {
+      Fail(loc.file, path, "is required but not set");
+    }
+    if (spec.nonempty()) {
+      const bool empty = f->is_repeated() ? count == 0
+                         : f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING
+                             ? r->GetString(m, f).empty()
+                             : false;
+      if (empty) Fail(present ? loc.At(f, 0) : loc.file, path, "must not be empty");
+    }
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      for (int i = 0; i < (present ? count : 0); ++i) {
+        const pb::Message& child =
+            f->is_repeated() ? r->GetRepeatedMessage(m, f, i) : r->GetMessage(m, f);
+        const std::string cpath = f->is_repeated() ? path + "[" + std::to_string(i) + "]" : path;
+        CheckMessage(child, cpath, loc.Child(f, i));
+      }
+      continue;
+    }
+    for (int i = 0; i < count; ++i) {
+      const auto value = NumericValue(m, f, i);
+      if (!value) continue;
+      const std::string where = present ? loc.At(f, i) : loc.file + " (schema default)";
+      const std::string ipath = f->is_repeated() ? path + "[" + std::to_string(i) + "]" : path;
+      if (!std::isfinite(*value)) Fail(where, ipath, "must be a finite number, got " + Num(*value));
+      if (spec.has_min() && *value < spec.min()) {
+        Fail(where, ipath, Num(*value) + " is below the minimum " + Num(spec.min()) +
+                               (spec.unit().empty() ? "" : " " + spec.unit()));
+      }
+      if (spec.has_max() && *value > spec.max()) {
+        Fail(where, ipath, Num(*value) + " is above the maximum " + Num(spec.max()) +
+                               (spec.unit().empty() ? "" : " " + spec.unit()));
+      }
+    }
+  }
+}
+
+// Rules that involve more than one field.
+void CheckCrossFields(const Config& c, const std::string& where) {
+  const World& w = c.world();
+  if (w.goal().x_mm() > w.arena().width_mm() || w.goal().y_mm() > w.arena().height_mm()) {
+    Fail(where, "world.goal", "(" + Num(w.goal().x_mm()) + ", " + Num(w.goal().y_mm()) +
+                                  ") lies outside the arena " + Num(w.arena().width_mm()) + " x " +
+                                  Num(w.arena().height_mm()) + " mm");
+  }
+  if (w.start().has_insect()) {
+    const Point& p = w.start().insect();
+    if (p.x_mm() < 0 || p.y_mm() < 0 || p.x_mm() > w.arena().width_mm() ||
+        p.y_mm() > w.arena().height_mm()) {
+      Fail(where, "world.start.insect", "(" + Num(p.x_mm()) + ", " + Num(p.y_mm()) +
+                                            ") lies outside the arena");
+    }
+  }
+  if (w.start().robot_ring_min_mm() > w.start().robot_ring_max_mm()) {
+    Fail(where, "world.start.robot_ring_min_mm",
+         "must not exceed robot_ring_max_mm (" + Num(w.start().robot_ring_max_mm()) + ")");
+  }
+  const auto& edges = c.learning().state().distance_edges_mm();
+  for (int i = 1; i < edges.size(); ++i) {
+    if (!(edges[i] > edges[i - 1])) {
+      Fail(where, "learning.state.distance_edges_mm",
+           "edges must be strictly ascending (" + Num(edges[i - 1]) + " then " + Num(edges[i]) + ")");
+    }
+  }
+  const QLearning& q = c.learning().q();
+  if (q.epsilon_min() > q.epsilon()) {
+    Fail(where, "learning.q.epsilon_min", "must not exceed epsilon (" + Num(q.epsilon()) + ")");
+  }
+}
+
+LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::path& name,
+                                const std::vector<std::string>& overrides) {
+  LoadedConfig out;
+  out.file = name;
+  pb::TextFormat::Parser parser;
+  CollectingErrors errors(name.string());
+  pb::TextFormat::ParseInfoTree tree;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(text, &out.config)) {
+    throw ConfigError(errors.first().empty() ? name.string() + ": cannot parse" : errors.first());
+  }
+  CheckMessage(out.config, "", Locator{name.string(), &tree});
+  CheckCrossFields(out.config, name.string());
+  for (const std::string& o : overrides) ApplyOverride(out.config, o);
+  if (!overrides.empty()) CheckConfig(out.config, name.string() + " (with overrides)");
+  return out;
+}
+
+}  // namespace
+
+std::filesystem::path LoadedConfig::Resolve(const std::string& relative) const {
+  std::filesystem::path p(relative);
+  if (p.is_absolute() || file.empty()) return p;
+  return (file.parent_path() / p).lexically_normal();
+}
+
+LoadedConfig LoadConfig(const std::filesystem::path& path,
+                        const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw ConfigError(path.string() + ": cannot open configuration file (" +
+                      (std::filesystem::exists(path) ? "not readable" : "no such file") + ")");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseWithOverrides(text.str(), path, overrides);
+}
+
+LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& display_name,
+                         const std::vector<std::string>& overrides) {
+  return ParseWithOverrides(text, display_name, overrides);
+}
+
+void ApplyOverride(Config& config, const std::string& assignment) {
+  const std::string where = "override '" + assignment + "'";
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError(where + ": expected dotted.field.path=value");
+  }
+  const std::string path = assignment.substr(0, eq);
+  const std::string value = assignment.substr(eq + 1);
+  pb::Message* msg = &config;
+  std::size_t start = 0;
+  while (true) {
+    const auto dot = path.find('.', start);
+    const std::string name = path.substr(start, dot == std::string::npos ? dot : dot - start);
+    const pb::FieldDescriptor* f = msg->GetDescriptor()->FindFieldByName(name);
+    if (f == nullptr) {
+      throw ConfigError(where + ": " + msg->GetDescriptor()->full_name() + " has no field '" +
+                        name + "'");
+    }
+    if (dot == std::string::npos) {
+      if (f->is_repeated()) {
+        // "a.b=1,2,3" replaces the whole list.
+        msg->GetReflection()->ClearField(msg, f);
+        std::stringstream items(value);
+        std::string item;
+        std::string text;
+        while (std::getline(items, item, ',')) text += name + ": " + item + "\n";
+        pb::TextFormat::Parser parser;
+        if (!parser.MergeFromString(text, msg)) {
+          throw ConfigError(where + ": cannot parse '" + value + "' as a list for " + path);
+        }
+      } else if (!pb::TextFormat::ParseFieldValueFromString(value, f, msg)) {
+        throw ConfigError(where + ": cannot parse '" + value + "' as " + f->type_name() +
+                          " for " + path);
+      }
+      return;
+    }
+    if (f->cpp_type() != pb::FieldDescriptor::CPPTYPE_MESSAGE || f->is_repeated()) {
+      throw ConfigError(where + ": '" + name + "' is not a section");
+    }
+    msg = msg->GetReflection()->MutableMessage(msg, f);
+    start = dot + 1;
+  }
+}
+
+void CheckConfig(const Config& config, const std::string& where) {
+  CheckMessage(config, "", Locator{where, nullptr});
+  CheckCrossFields(config, where);
+}
+
+}  // namespace brids::config

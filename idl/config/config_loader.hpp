@@ -1,0 +1,48 @@
+// Loading and checking BRIDS configuration files (protobuf text format).
+//
+// Every error names its place: "deploy/config/sim.pbtxt:12:5: learning.q.alpha: 1.5 is
+// above the maximum 1". Ranges, units and required fields are declared once in the schema
+// (idl/config/options.proto annotations) and checked here generically, together with the
+// few cross-field rules (goal inside the arena, ascending bin edges, ...).
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "idl/config/brids_config.pb.h"
+
+namespace brids::config {
+
+// Thrown for any unusable configuration; what() is one line naming file:line:col and field.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LoadedConfig {
+  Config config;
+  std::filesystem::path file;  // the file it came from ("" for defaults)
+  // Resolves 'relative' against the directory of 'file' (absolute paths pass through).
+  [[nodiscard]] std::filesystem::path Resolve(const std::string& relative) const;
+};
+
+// Reads 'path', applies 'overrides' ("learning.q.alpha=0.5", later ones win), and checks
+// the result. Throws ConfigError.
+LoadedConfig LoadConfig(const std::filesystem::path& path,
+                        const std::vector<std::string>& overrides = {});
+
+// Parses text-format 'text' as if it were the contents of 'display_name'. Throws ConfigError.
+LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& display_name,
+                         const std::vector<std::string>& overrides = {});
+
+// Sets one field from "dotted.path=value" (text-format value syntax; enums by name).
+// Throws ConfigError naming the override.
+void ApplyOverride(Config& config, const std::string& assignment);
+
+// Checks ranges and cross-field rules of an already-built config; 'where' prefixes errors.
+// Throws ConfigError.
+void CheckConfig(const Config& config, const std::string& where);
+
+}  // namespace brids::config

@@ -1,0 +1,106 @@
+#include "idl/config/config_loader.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+namespace brids::config {
+namespace {
+
+std::string ErrorOf(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    ParseConfig(text, "test.pbtxt", overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigLoader, EmptyFileGivesSchemaDefaults) {
+  const LoadedConfig c = ParseConfig("", "empty.pbtxt");
+  EXPECT_EQ(c.config.world().arena().width_mm(), 2200);
+  EXPECT_EQ(c.config.world().goal().x_mm(), 1500);
+  EXPECT_EQ(c.config.episode().iterations(), 500u);
+  EXPECT_EQ(c.config.sharing().strategy(), "score_weighted");
+}
+
+TEST(ConfigLoader, SyntaxErrorNamesFileLineColumn) {
+  const std::string e = ErrorOf("world {\n  arena { width_mm: 10x }\n}\n");
+  EXPECT_NE(e.find("test.pbtxt:2:"), std::string::npos) << e;
+}
+
+TEST(ConfigLoader, UnknownFieldNamesFileLineColumnAndField) {
+  const std::string e = ErrorOf("learning {\n  q { alpah: 0.1 }\n}\n");
+  EXPECT_NE(e.find("test.pbtxt:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("alpah"), std::string::npos) << e;
+}
+
+TEST(ConfigLoader, WrongTypeIsRejected) {
+  const std::string e = ErrorOf("episode { iterations: \"many\" }");
+  EXPECT_NE(e.find("test.pbtxt:1:"), std::string::npos) << e;
+}
+
+TEST(ConfigLoader, OutOfRangeNamesPlaceFieldAndBound) {
+  const std::string e = ErrorOf("learning {\n  q {\n    alpha: 1.5\n  }\n}\n");
+  EXPECT_NE(e.find("test.pbtxt:3:5"), std::string::npos) << e;
+  EXPECT_NE(e.find("learning.q.alpha"), std::string::npos) << e;
+  EXPECT_NE(e.find("maximum 1"), std::string::npos) << e;
+}
+
+TEST(ConfigLoader, NanAndInfAreRejected) {
+  EXPECT_NE(ErrorOf("learning { q { gamma: nan } }").find("finite"), std::string::npos);
+  EXPECT_NE(ErrorOf("world { goal { x_mm: inf } }").find("finite"), std::string::npos);
+}
+
+TEST(ConfigLoader, RepeatedElementsAreCheckedWithTheirIndex) {
+  const std::string e = ErrorOf("learning { state { distance_edges_mm: [10, -3] } }");
+  EXPECT_NE(e.find("distance_edges_mm[1]"), std::string::npos) << e;
+}
+
+TEST(ConfigLoader, CrossFieldRules) {
+  EXPECT_NE(ErrorOf("world { goal { x_mm: 5000 } }").find("outside the arena"), std::string::npos);
+  EXPECT_NE(ErrorOf("learning { state { distance_edges_mm: [30, 10] } }").find("ascending"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("world { start { robot_ring_min_mm: 500 robot_ring_max_mm: 100 } }")
+                .find("robot_ring_min_mm"),
+            std::string::npos);
+}
+
+TEST(ConfigLoader, RequiredFieldsOfPresentMessages) {
+  const std::string e = ErrorOf("world { start { insect { x_mm: 10 } } }");
+  EXPECT_NE(e.find("world.start.insect.y_mm"), std::string::npos) << e;
+}
+
+TEST(ConfigLoader, OverridesApplyAndAreChecked) {
+  const LoadedConfig c = ParseConfig("", "t.pbtxt",
+                                     {"learning.q.alpha=0.5", "learning.state.frame=WORLD",
+                                      "learning.state.distance_edges_mm=5,20,50"});
+  EXPECT_DOUBLE_EQ(c.config.learning().q().alpha(), 0.5);
+  EXPECT_EQ(c.config.learning().state().frame(), StateSpace::WORLD);
+  ASSERT_EQ(c.config.learning().state().distance_edges_mm_size(), 3);
+  EXPECT_EQ(c.config.learning().state().distance_edges_mm(2), 50);
+  EXPECT_NE(ErrorOf("", {"learning.q.alpha=2"}).find("maximum"), std::string::npos);
+  EXPECT_NE(ErrorOf("", {"learning.q.alhpa=2"}).find("no field 'alhpa'"), std::string::npos);
+  EXPECT_NE(ErrorOf("", {"learning.q.alpha=abc"}).find("cannot parse"), std::string::npos);
+  EXPECT_NE(ErrorOf("", {"noequals"}).find("override 'noequals'"), std::string::npos);
+}
+
+TEST(ConfigLoader, MissingFileIsAClearError) {
+  try {
+    LoadConfig("definitely/not/here.pbtxt");
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos);
+  }
+}
+
+TEST(ConfigLoader, ResolveIsRelativeToTheConfigFile) {
+  LoadedConfig c;
+  c.file = "deploy/config/sim.pbtxt";
+  EXPECT_EQ(c.Resolve("../fuzzy/reward.fis"), std::filesystem::path("deploy/fuzzy/reward.fis"));
+  EXPECT_EQ(c.Resolve("/abs/x"), std::filesystem::path("/abs/x"));
+}
+
+}  // namespace
+}  // namespace brids::config
