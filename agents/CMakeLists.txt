@@ -1,1 +1,3 @@
-# agents/
+# agents/: learners (fuzzy systems, Q-learning), the agent node, teleop, formation.
+add_subdirectory(fuzzy)
+add_subdirectory(learning)

@@ -16,3 +16,6 @@ brids_library(brids_core SOURCES core/random_stream.cpp DEPS Eigen3::Eigen)
 brids_test(brids_idl_unit_tests
   SOURCES config/config_loader_test.cpp core/random_stream_test.cpp core/geometry_test.cpp
   DEPS brids_config brids_core LABEL unit)
+
+add_subdirectory(wire)
+add_subdirectory(dds)

@@ -1,0 +1,1 @@
+# agents/fuzzy/: fuzzy inference systems loaded from .fis data files.

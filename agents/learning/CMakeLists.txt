@@ -1,0 +1,1 @@
+# agents/learning/: state discretisation, actions, Q-table, policy, reward.

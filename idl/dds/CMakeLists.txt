@@ -1,0 +1,1 @@
+# idl/dds/: the typed C++ layer over the Cyclone DDS C API and the node runtime.

@@ -1,0 +1,1 @@
+# idl/wire/: the DDS wire contract (IDL), generated at build time.
