@@ -1,0 +1,160 @@
+#include "idl/dds/entities.hpp"
+
+#include <thread>
+
+namespace brids::dds {
+
+DdsError::DdsError(const std::string& where, dds_return_t code)
+    : std::runtime_error(where + ": " + dds_strretcode(code)), code_(code) {}
+
+dds_return_t Check(dds_return_t rc, const std::string& where) {
+  if (rc < 0) throw DdsError(where, rc);
+  return rc;
+}
+
+dds_duration_t TimeoutUntil(Deadline deadline) {
+  if (deadline == Deadline::max()) return DDS_INFINITY;
+  const auto left = deadline - Clock::now();
+  if (left <= Clock::duration::zero()) return 0;
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+}
+
+Entity& Entity::operator=(Entity&& other) noexcept {
+  if (this != &other) {
+    if (handle_ > 0) dds_delete(handle_);
+    handle_ = std::exchange(other.handle_, 0);
+  }
+  return *this;
+}
+
+Entity::~Entity() {
+  // Already deleted with its parent is fine (DDS_RETCODE_BAD_PARAMETER / ALREADY_DELETED).
+  if (handle_ > 0) dds_delete(handle_);
+}
+
+Domain::Domain(std::uint32_t domain_id, const std::string& cyclone_xml)
+    : Entity(Check(dds_create_domain(domain_id, cyclone_xml.c_str()),
+                   "dds_create_domain(domain " + std::to_string(domain_id) + ")")),
+      id_(domain_id) {}
+
+namespace {
+dds_entity_t CreateParticipant(const Domain& domain, std::string_view node_name) {
+  Qos qos;
+  const std::string user_data =
+      "brids:" + std::to_string(wire::kWireSchemaVersion) + ":" + std::string(node_name);
+  dds_qset_userdata(qos.get(), user_data.data(), user_data.size());
+  return Check(dds_create_participant(domain.id(), qos.get(), nullptr),
+               "dds_create_participant(domain " + std::to_string(domain.id()) + ", node " +
+                   std::string(node_name) + ")");
+}
+}  // namespace
+
+Participant::Participant(const Domain& domain, std::string_view node_name)
+    : Entity(CreateParticipant(domain, node_name)),
+      domain_id_(domain.id()),
+      node_name_(node_name) {}
+
+GuardCondition::GuardCondition(const Participant& participant)
+    : Entity(Check(dds_create_guardcondition(participant.handle()), "dds_create_guardcondition")) {}
+
+void GuardCondition::Trigger() { Check(dds_set_guardcondition(handle(), true), "guard trigger"); }
+void GuardCondition::Reset() { Check(dds_set_guardcondition(handle(), false), "guard reset"); }
+bool GuardCondition::triggered() const {
+  bool value = false;
+  Check(dds_read_guardcondition(handle(), &value), "dds_read_guardcondition");
+  return value;
+}
+
+WaitSet::WaitSet(const Participant& participant)
+    : Entity(Check(dds_create_waitset(participant.handle()), "dds_create_waitset")) {}
+
+void WaitSet::Attach(dds_entity_t condition) {
+  Check(dds_waitset_attach(handle(), condition, condition), "dds_waitset_attach");
+}
+
+void WaitSet::AttachStatusOf(dds_entity_t reader) {
+  Check(
+      dds_set_status_mask(reader, DDS_LIVELINESS_CHANGED_STATUS | DDS_SUBSCRIPTION_MATCHED_STATUS |
+                                      DDS_DATA_AVAILABLE_STATUS),
+      "dds_set_status_mask");
+  Attach(reader);
+}
+
+bool WaitSet::Wait(Deadline deadline) {
+  return Check(dds_waitset_wait(handle(), nullptr, 0, TimeoutUntil(deadline)), "dds_waitset_wait") >
+         0;
+}
+
+namespace internal {
+
+dds_entity_t CreateTopic(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
+                         std::string_view name, QosProfile profile, const QosOptions& options) {
+  const std::string topic(name);
+  return Check(dds_create_topic(participant, descriptor, topic.c_str(),
+                                MakeQos(profile, options).get(), nullptr),
+               "dds_create_topic(" + topic + ")");
+}
+
+SampleInfo ConvertInfo(const dds_sample_info_t& info) {
+  SampleInfo out;
+  out.valid = info.valid_data;
+  switch (info.instance_state) {
+    case DDS_IST_ALIVE:
+      out.instance_state = InstanceState::kAlive;
+      break;
+    case DDS_IST_NOT_ALIVE_DISPOSED:
+      out.instance_state = InstanceState::kDisposed;
+      break;
+    case DDS_IST_NOT_ALIVE_NO_WRITERS:
+      out.instance_state = InstanceState::kNoWriters;
+      break;
+  }
+  out.new_instance = info.view_state == DDS_VST_NEW;
+  out.instance = info.instance_handle;
+  out.publication = info.publication_handle;
+  out.source_timestamp_ns = info.source_timestamp;
+  return out;
+}
+
+MatchedStatus PublicationMatched(dds_entity_t writer, std::string_view topic) {
+  dds_publication_matched_status_t s{};
+  Check(dds_get_publication_matched_status(writer, &s),
+        "dds_get_publication_matched_status(" + std::string(topic) + ")");
+  return {s.current_count, s.total_count, s.last_subscription_handle};
+}
+
+MatchedStatus SubscriptionMatched(dds_entity_t reader, std::string_view topic) {
+  dds_subscription_matched_status_t s{};
+  Check(dds_get_subscription_matched_status(reader, &s),
+        "dds_get_subscription_matched_status(" + std::string(topic) + ")");
+  return {s.current_count, s.total_count, s.last_publication_handle};
+}
+
+LivelinessStatus LivelinessChanged(dds_entity_t reader, std::string_view topic) {
+  dds_liveliness_changed_status_t s{};
+  Check(dds_get_liveliness_changed_status(reader, &s),
+        "dds_get_liveliness_changed_status(" + std::string(topic) + ")");
+  return {s.alive_count, s.not_alive_count, s.alive_count_change, s.not_alive_count_change,
+          s.last_publication_handle};
+}
+
+bool WaitOn(dds_entity_t participant, dds_entity_t condition, Deadline deadline) {
+  OwnedHandle waitset(Check(dds_create_waitset(participant), "dds_create_waitset"));
+  Check(dds_waitset_attach(waitset.handle(), condition, 0), "dds_waitset_attach");
+  const dds_return_t rc = Check(
+      dds_waitset_wait(waitset.handle(), nullptr, 0, TimeoutUntil(deadline)), "dds_waitset_wait");
+  dds_waitset_detach(waitset.handle(), condition);
+  return rc > 0;
+}
+
+bool PollUntil(const std::function<bool()>& predicate, Deadline deadline,
+               std::chrono::milliseconds period) {
+  while (!predicate()) {
+    if (Clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(period);
+  }
+  return true;
+}
+
+}  // namespace internal
+}  // namespace brids::dds

@@ -1,0 +1,321 @@
+// The typed C++ layer over the Cyclone DDS C API: RAII Domain / Participant / Reader<T> /
+// Writer<T> / GuardCondition / WaitSet for the message types of messages.hpp.
+//
+// Ownership: every class owns one dds_entity_t and deletes it (dds_delete) on destruction.
+// Deleting a DDS entity deletes its children, so destroy children first: declare a Domain
+// before the Participants in it, a Participant before its Readers/Writers/WaitSets.
+// Samples: Take/Read copy loaned samples into owning values and return the loans (the
+// only place sequences are touched; nothing is truncated, nothing leaks).
+// Errors: every failing dds_* call throws DdsError naming the call, the topic and
+// dds_strretcode().
+#pragma once
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "idl/dds/qos_profiles.hpp"
+#include "idl/dds/topics.hpp"
+#include "idl/dds/wire_traits.hpp"
+
+namespace brids::dds {
+
+using Clock = std::chrono::steady_clock;
+using Deadline = Clock::time_point;
+
+// A deadline 'timeout' from now.
+inline Deadline In(std::chrono::nanoseconds timeout) { return Clock::now() + timeout; }
+
+class DdsError : public std::runtime_error {
+ public:
+  DdsError(const std::string& where, dds_return_t code);
+  [[nodiscard]] dds_return_t code() const { return code_; }
+
+ private:
+  dds_return_t code_;
+};
+
+// Returns 'rc' if it is >= 0, else throws DdsError("<where>: <dds_strretcode(rc)>").
+dds_return_t Check(dds_return_t rc, const std::string& where);
+
+// Relative DDS timeout until 'deadline' (0 if it passed; DDS_INFINITY for Deadline::max()).
+dds_duration_t TimeoutUntil(Deadline deadline);
+
+// Owns one DDS entity handle. Move-only.
+class Entity {
+ public:
+  Entity(const Entity&) = delete;
+  Entity& operator=(const Entity&) = delete;
+  Entity(Entity&& other) noexcept : handle_(std::exchange(other.handle_, 0)) {}
+  Entity& operator=(Entity&& other) noexcept;
+  [[nodiscard]] dds_entity_t handle() const { return handle_; }
+
+ protected:
+  explicit Entity(dds_entity_t handle) : handle_(handle) {}
+  ~Entity();
+
+ private:
+  dds_entity_t handle_ = 0;
+};
+
+// A DDS domain created in this process from an explicit Cyclone XML configuration
+// (cyclone_xml.hpp). The XML given here wins over CYCLONEDDS_URI. At most one Domain per
+// domain id per process (Cyclone rule): a second one throws DdsError.
+class Domain : public Entity {
+ public:
+  Domain(std::uint32_t domain_id, const std::string& cyclone_xml);
+  [[nodiscard]] std::uint32_t id() const { return id_; }
+
+ private:
+  std::uint32_t id_;
+};
+
+// A participant in 'domain'. 'node_name' is published in the participant's USER_DATA
+// ("brids:<wire schema version>:<node_name>") for tools and logs.
+class Participant : public Entity {
+ public:
+  Participant(const Domain& domain, std::string_view node_name);
+  [[nodiscard]] std::uint32_t domain_id() const { return domain_id_; }
+  [[nodiscard]] const std::string& node_name() const { return node_name_; }
+
+ private:
+  std::uint32_t domain_id_;
+  std::string node_name_;
+};
+
+enum class InstanceState { kAlive, kDisposed, kNoWriters };
+
+struct SampleInfo {
+  bool valid = false;  // false: no data, only the key fields and the state are meaningful
+  InstanceState instance_state = InstanceState::kAlive;
+  bool new_instance = false;  // the first sample of this instance the reader has seen
+  dds_instance_handle_t instance = 0;
+  dds_instance_handle_t publication = 0;  // the writer (compare with LivelinessStatus)
+  std::int64_t source_timestamp_ns = 0;
+};
+
+template <typename T>
+struct Sample {
+  T data;
+  SampleInfo info;
+};
+
+struct MatchedStatus {
+  std::uint32_t current = 0;  // matched right now
+  std::uint32_t total = 0;    // ever matched
+  dds_instance_handle_t last_handle = 0;
+};
+
+struct LivelinessStatus {
+  std::uint32_t alive = 0;      // writers currently alive
+  std::uint32_t not_alive = 0;  // writers that lost liveliness and are still matched
+  std::int32_t alive_change = 0;
+  std::int32_t not_alive_change = 0;
+  dds_instance_handle_t last_publication = 0;
+};
+
+namespace internal {
+dds_entity_t CreateTopic(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
+                         std::string_view name, QosProfile profile, const QosOptions& options);
+SampleInfo ConvertInfo(const dds_sample_info_t& info);
+MatchedStatus PublicationMatched(dds_entity_t writer, std::string_view topic);
+MatchedStatus SubscriptionMatched(dds_entity_t reader, std::string_view topic);
+LivelinessStatus LivelinessChanged(dds_entity_t reader, std::string_view topic);
+// Waits until 'condition' triggers or 'deadline'; true if it triggered.
+bool WaitOn(dds_entity_t participant, dds_entity_t condition, Deadline deadline);
+// Polls 'predicate' every 'period' until it holds or 'deadline'.
+bool PollUntil(const std::function<bool()>& predicate, Deadline deadline,
+               std::chrono::milliseconds period);
+class OwnedHandle : public Entity {
+ public:
+  explicit OwnedHandle(dds_entity_t handle) : Entity(handle) {}
+};
+}  // namespace internal
+
+// Writes 'T' samples on one topic with the topic's QoS profile.
+// Destruction (or shutdown of the participant) unregisters and disposes every instance it
+// wrote (auto-dispose), so readers see InstanceState::kDisposed.
+template <WireType T>
+class Writer {
+ public:
+  Writer(const Participant& participant, const TopicDef<T>& topic, const QosOptions& options = {})
+      : name_(topic.name),
+        topic_(internal::CreateTopic(participant.handle(), WireTraits<T>::Descriptor(), topic.name,
+                                     topic.profile, options)),
+        writer_(Check(dds_create_writer(participant.handle(), topic_.handle(),
+                                        MakeQos(topic.profile, options).get(), nullptr),
+                      "dds_create_writer(" + name_ + ")")) {}
+
+  // Publishes 'value'. Throws DdsError (e.g. DDS_RETCODE_TIMEOUT when reliable readers
+  // do not keep up).
+  void Write(const T& value) {
+    typename WireTraits<T>::CType c{};
+    WireTraits<T>::ToC(value, c);
+    Check(dds_write(writer_.handle(), &c), "dds_write(" + name_ + ")");
+  }
+  // Disposes the instance whose key fields are those of 'key'.
+  void Dispose(const T& key) {
+    typename WireTraits<T>::CType c{};
+    WireTraits<T>::ToC(key, c);
+    Check(dds_dispose(writer_.handle(), &c), "dds_dispose(" + name_ + ")");
+  }
+  [[nodiscard]] MatchedStatus Matched() const {
+    return internal::PublicationMatched(writer_.handle(), name_);
+  }
+  // Waits until at least 'count' readers are matched; false at 'deadline'.
+  bool WaitForReaders(std::uint32_t count, Deadline deadline) const {
+    return internal::PollUntil([&] { return Matched().current >= count; }, deadline,
+                               std::chrono::milliseconds(5));
+  }
+  [[nodiscard]] dds_entity_t handle() const { return writer_.handle(); }
+  [[nodiscard]] dds_instance_handle_t instance_handle() const {
+    dds_instance_handle_t h = 0;
+    Check(dds_get_instance_handle(writer_.handle(), &h), "dds_get_instance_handle(" + name_ + ")");
+    return h;
+  }
+  [[nodiscard]] const std::string& topic_name() const { return name_; }
+
+ private:
+  std::string name_;
+  internal::OwnedHandle topic_;
+  internal::OwnedHandle writer_;
+};
+
+// Reads 'T' samples of one topic with the topic's QoS profile.
+template <WireType T>
+class Reader {
+ public:
+  Reader(const Participant& participant, const TopicDef<T>& topic, const QosOptions& options = {})
+      : name_(topic.name),
+        participant_(participant.handle()),
+        topic_(internal::CreateTopic(participant.handle(), WireTraits<T>::Descriptor(), topic.name,
+                                     topic.profile, options)),
+        reader_(Check(dds_create_reader(participant.handle(), topic_.handle(),
+                                        MakeQos(topic.profile, options).get(), nullptr),
+                      "dds_create_reader(" + name_ + ")")),
+        unread_(Check(dds_create_readcondition(reader_.handle(), DDS_NOT_READ_SAMPLE_STATE |
+                                                                     DDS_ANY_VIEW_STATE |
+                                                                     DDS_ANY_INSTANCE_STATE),
+                      "dds_create_readcondition(" + name_ + ")")) {}
+
+  // Removes and returns every available sample (valid data and instance-state changes).
+  std::vector<Sample<T>> Take() {
+    std::vector<Sample<T>> out;
+    while (Fetch(true, kBatch, out) == kBatch) {
+    }
+    return out;
+  }
+  // Returns up to 'max' samples (read or not) without removing them; marks them read.
+  std::vector<Sample<T>> Read(std::size_t max = 1024) {
+    std::vector<Sample<T>> out;
+    Fetch(false, max, out);
+    return out;
+  }
+  // Waits until an unread sample is available; false at 'deadline'.
+  bool WaitForData(Deadline deadline) const {
+    return internal::WaitOn(participant_, unread_.handle(), deadline);
+  }
+  // Takes samples until one with valid data satisfies 'predicate' and returns it; samples
+  // taken on the way that do not satisfy it are dropped. nullopt at 'deadline'.
+  std::optional<T> WaitFor(const std::function<bool(const T&)>& predicate, Deadline deadline) {
+    do {
+      for (auto& s : Take()) {
+        if (s.info.valid && predicate(s.data)) return std::move(s.data);
+      }
+    } while (WaitForData(deadline));
+    for (auto& s : Take()) {
+      if (s.info.valid && predicate(s.data)) return std::move(s.data);
+    }
+    return std::nullopt;
+  }
+  [[nodiscard]] MatchedStatus Matched() const {
+    return internal::SubscriptionMatched(reader_.handle(), name_);
+  }
+  // Reading resets the *_change counters.
+  [[nodiscard]] LivelinessStatus Liveliness() const {
+    return internal::LivelinessChanged(reader_.handle(), name_);
+  }
+  bool WaitForWriters(std::uint32_t count, Deadline deadline) const {
+    return internal::PollUntil([&] { return Matched().current >= count; }, deadline,
+                               std::chrono::milliseconds(5));
+  }
+  [[nodiscard]] dds_entity_t handle() const { return reader_.handle(); }
+  // Triggers while unread samples are available (attach it to a WaitSet).
+  [[nodiscard]] dds_entity_t data_condition() const { return unread_.handle(); }
+  [[nodiscard]] const std::string& topic_name() const { return name_; }
+
+ private:
+  static constexpr std::size_t kBatch = 64;
+
+  std::size_t Fetch(bool take, std::size_t max, std::vector<Sample<T>>& out) {
+    std::vector<void*> samples(max, nullptr);  // nullptr: Cyclone lends the buffers
+    std::vector<dds_sample_info_t> infos(max);
+    const auto n = static_cast<std::size_t>(
+        Check(take ? dds_take(reader_.handle(), samples.data(), infos.data(), max,
+                              static_cast<uint32_t>(max))
+                   : dds_read(reader_.handle(), samples.data(), infos.data(), max,
+                              static_cast<uint32_t>(max)),
+              (take ? "dds_take(" : "dds_read(") + name_ + ")"));
+    struct LoanReturn {
+      dds_entity_t reader;
+      std::vector<void*>& buffers;
+      std::size_t count;
+      ~LoanReturn() {
+        if (count > 0) dds_return_loan(reader, buffers.data(), static_cast<int32_t>(count));
+      }
+    } loan{reader_.handle(), samples, n};
+    out.reserve(out.size() + n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto* c = static_cast<const typename WireTraits<T>::CType*>(samples[i]);
+      out.push_back({WireTraits<T>::FromC(*c), internal::ConvertInfo(infos[i])});
+    }
+    return n;
+  }
+
+  std::string name_;
+  dds_entity_t participant_;
+  internal::OwnedHandle topic_;
+  internal::OwnedHandle reader_;
+  internal::OwnedHandle unread_;
+};
+
+// A condition a thread can trigger to wake a WaitSet (e.g. on shutdown).
+class GuardCondition : public Entity {
+ public:
+  explicit GuardCondition(const Participant& participant);
+  void Trigger();
+  void Reset();
+  [[nodiscard]] bool triggered() const;
+};
+
+// Waits on several readers (unread data), reader statuses and guard conditions at once.
+class WaitSet : public Entity {
+ public:
+  explicit WaitSet(const Participant& participant);
+  template <typename R>
+  void AttachData(const R& reader) {
+    Attach(reader.data_condition());
+  }
+  // Wakes on liveliness and subscription-matched changes of 'reader'.
+  template <typename R>
+  void AttachStatus(const R& reader) {
+    AttachStatusOf(reader.handle());
+  }
+  void Attach(const GuardCondition& guard) { Attach(guard.handle()); }
+  // Blocks until something attached triggers (true) or 'deadline' (false).
+  bool Wait(Deadline deadline);
+
+ private:
+  void Attach(dds_entity_t condition);
+  void AttachStatusOf(dds_entity_t reader);
+};
+
+}  // namespace brids::dds

@@ -1,0 +1,173 @@
+#include "idl/dds/node_runtime.hpp"
+
+#include <pthread.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+#include "idl/dds/cyclone_xml.hpp"
+
+namespace brids::dds {
+
+namespace {
+std::chrono::nanoseconds Seconds(double s) {
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(s * 1e9));
+}
+}  // namespace
+
+NodeContext::NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id,
+                         std::string node_name, std::shared_ptr<spdlog::logger> log)
+    : loaded_(std::move(loaded)),
+      node_name_(std::move(node_name)),
+      log_(std::move(log)),
+      domain_(domain_id, CycloneXml(loaded_.config.runtime().network())),
+      participant_(domain_, node_name_),
+      stop_guard_(participant_) {}
+
+QosOptions NodeContext::qos_options() const {
+  QosOptions options;
+  options.liveliness_lease = Seconds(config().runtime().liveliness_lease_s());
+  options.deadline = Seconds(config().runtime().pose_deadline_s());
+  return options;
+}
+
+WaitSet NodeContext::MakeWaitSet() const {
+  WaitSet waitset(participant_);
+  waitset.Attach(stop_guard_);
+  return waitset;
+}
+
+void NodeContext::RequestStop() {
+  stop_.store(true);
+  try {
+    stop_guard_.Trigger();
+  } catch (const DdsError&) {
+    // Participant already gone: nothing left to wake.
+  }
+}
+
+namespace internal {
+namespace {
+
+// SIGINT/SIGTERM are blocked in every thread (before Cyclone starts its threads) and
+// received by one thread with sigwait, which may then safely call into DDS.
+class SignalWatcher {
+ public:
+  SignalWatcher() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+    thread_ = std::thread([this] { Loop(); });
+  }
+  ~SignalWatcher() {
+    exiting_.store(true);
+    pthread_kill(thread_.native_handle(), SIGTERM);
+    thread_.join();
+  }
+  void Bind(NodeContext* context) {
+    std::lock_guard lock(mutex_);
+    context_ = context;
+    if (context_ != nullptr && received_ != 0) context_->RequestStop();
+  }
+  [[nodiscard]] int received() const { return received_.load(); }
+
+ private:
+  void Loop() {
+    while (true) {
+      int signal = 0;
+      if (sigwait(&set_, &signal) != 0) continue;
+      if (exiting_.load()) return;
+      received_.store(signal);
+      std::lock_guard lock(mutex_);
+      if (context_ != nullptr) {
+        context_->log().info("signal {} received, stopping", signal);
+        context_->RequestStop();
+      }
+    }
+  }
+
+  sigset_t set_{};
+  std::thread thread_;
+  std::atomic<bool> exiting_{false};
+  std::atomic<int> received_{0};
+  std::mutex mutex_;
+  NodeContext* context_ = nullptr;
+};
+
+std::string DefaultNodeName(std::string_view kind, CLI::App& app) {
+  std::string name(kind);
+  const CLI::Option* id = app.get_option_no_throw("--agent-id");
+  if (id != nullptr && id->count() > 0) name += "-" + id->as<std::string>();
+  return name;
+}
+
+}  // namespace
+
+int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
+  SignalWatcher signals;
+  CLI::App app("BRIDS " + std::string(hooks.kind) + " node");
+  CommonFlags flags;
+  app.add_option("--config", flags.config_file, "deployment config (protobuf text format)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--set", flags.overrides, "config override dotted.path=value (repeatable)");
+  app.add_option("--domain", flags.domain, "DDS domain id (overrides runtime.domain_id)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--log-level", flags.log_level, "trace|debug|info|warn|error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  app.add_option("--node-name", flags.node_name, "participant and log name");
+  hooks.add_flags(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  const std::string name =
+      flags.node_name.empty() ? DefaultNodeName(hooks.kind, app) : flags.node_name;
+  auto log =
+      std::make_shared<spdlog::logger>(name, std::make_shared<spdlog::sinks::stderr_sink_mt>());
+  log->set_pattern("%H:%M:%S.%e %^%l%$ [%n] %v");
+  log->set_level(spdlog::level::from_str(flags.log_level));
+  log->flush_on(spdlog::level::trace);
+
+  config::LoadedConfig loaded;
+  try {
+    loaded = flags.config_file.empty() ? config::ParseConfig("", "<defaults>", flags.overrides)
+                                       : config::LoadConfig(flags.config_file, flags.overrides);
+  } catch (const config::ConfigError& e) {
+    log->error("{}", e.what());
+    return 2;
+  }
+  const std::uint32_t domain = flags.domain >= 0 ? static_cast<std::uint32_t>(flags.domain)
+                                                 : loaded.config.runtime().domain_id();
+  try {
+    NodeContext context(std::move(loaded), domain, name, log);
+    signals.Bind(&context);
+    log->info("up: domain {}, config {}", domain,
+              flags.config_file.empty() ? "<defaults>" : flags.config_file);
+    int status = 0;
+    try {
+      status = hooks.run(context);
+    } catch (...) {
+      signals.Bind(nullptr);
+      throw;
+    }
+    signals.Bind(nullptr);
+    log->info("down: status {}", status);
+    return status;
+  } catch (const config::ConfigError& e) {
+    log->error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    log->error("fatal: {}", e.what());
+    return 1;
+  }
+}
+
+}  // namespace internal
+}  // namespace brids::dds

@@ -1,0 +1,135 @@
+// The shared node runtime: every BRIDS executable's main is one line,
+//
+//   int main(int argc, char** argv) { return brids::dds::RunNode<SimulatorNode>(argc, argv); }
+//
+// RunNode owns the command line (CLI11), config loading, the Cyclone XML generated from the
+// config (cyclone_xml.hpp), the Domain and Participant, SIGINT/SIGTERM, and logging.
+//
+// Common flags:
+//   --config FILE         deployment config (text format); without it, schema defaults
+//   --set dotted=value    config override, repeatable, applied in order (ApplyOverride)
+//   --domain N            overrides runtime.domain_id
+//   --log-level L         trace|debug|info|warn|error (default info)
+//   --node-name NAME      participant / log name (default: the node's kKind, plus
+//                         "-<agent id>" when the node adds such a flag and sets it)
+//
+// A node type N provides:
+//   static constexpr std::string_view kKind = "simulator";
+//   struct Flags { ... };                                    (optional)
+//   static void AddFlags(CLI::App& app, Flags& flags);       (optional, with Flags)
+//   N(NodeContext& context, const Flags& flags);   or   N(NodeContext& context);
+//   int Run();  // the node's loop; returns its exit status. It must return promptly once
+//               // context.StopRequested() (wait on a WaitSet from context.MakeWaitSet(),
+//               // which wakes on the stop guard).
+//
+// Exit status of RunNode: what Run() returned; 2 for a usage or configuration error
+// (message on stderr naming file:line:col / flag); 1 for an exception escaping the node
+// (logged). Destroying the node then the participant disposes every instance it wrote.
+#pragma once
+
+#include <spdlog/logger.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/entities.hpp"
+
+namespace brids::dds {
+
+struct CommonFlags {
+  std::string config_file;
+  std::vector<std::string> overrides;
+  int domain = -1;  // -1: from the config
+  std::string log_level = "info";
+  std::string node_name;
+};
+
+class NodeContext {
+ public:
+  // Builds the domain (XML from loaded.config().runtime().network()) and the participant.
+  // 'domain_id' overrides the config's. Throws DdsError / std::invalid_argument.
+  NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id, std::string node_name,
+              std::shared_ptr<spdlog::logger> log);
+  NodeContext(const NodeContext&) = delete;
+  NodeContext& operator=(const NodeContext&) = delete;
+
+  [[nodiscard]] const config::Config& config() const { return loaded_.config; }
+  [[nodiscard]] const config::LoadedConfig& loaded_config() const { return loaded_; }
+  [[nodiscard]] const std::string& node_name() const { return node_name_; }
+  [[nodiscard]] spdlog::logger& log() const { return *log_; }
+  [[nodiscard]] const Participant& participant() const { return participant_; }
+  [[nodiscard]] std::uint32_t domain_id() const { return domain_.id(); }
+
+  // QoS options from runtime: liveliness lease, pose deadline.
+  [[nodiscard]] QosOptions qos_options() const;
+
+  template <WireType T>
+  Reader<T> MakeReader(const TopicDef<T>& topic) const {
+    return Reader<T>(participant_, topic, qos_options());
+  }
+  // 'ownership_strength' matters for brids/action only.
+  template <WireType T>
+  Writer<T> MakeWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0) const {
+    QosOptions options = qos_options();
+    options.ownership_strength = ownership_strength;
+    return Writer<T>(participant_, topic, options);
+  }
+  // A WaitSet with the stop guard already attached.
+  [[nodiscard]] WaitSet MakeWaitSet() const;
+
+  // True once SIGINT/SIGTERM arrived or RequestStop() was called.
+  [[nodiscard]] bool StopRequested() const { return stop_.load(); }
+  // Thread-safe; wakes every WaitSet made by MakeWaitSet().
+  void RequestStop();
+
+ private:
+  config::LoadedConfig loaded_;
+  std::string node_name_;
+  std::shared_ptr<spdlog::logger> log_;
+  Domain domain_;
+  Participant participant_;
+  GuardCondition stop_guard_;
+  std::atomic<bool> stop_{false};
+};
+
+namespace internal {
+struct NodeHooks {
+  std::string_view kind;
+  std::function<void(CLI::App&)> add_flags;
+  std::function<int(NodeContext&)> run;  // constructs the node and runs it
+};
+int NodeMain(int argc, char** argv, const NodeHooks& hooks);
+
+template <typename N>
+concept HasFlags = requires {
+  typename N::Flags;
+};
+}  // namespace internal
+
+template <typename N>
+int RunNode(int argc, char** argv) {
+  if constexpr (internal::HasFlags<N>) {
+    auto flags = std::make_shared<typename N::Flags>();
+    return internal::NodeMain(argc, argv,
+                              {N::kKind, [flags](CLI::App& app) { N::AddFlags(app, *flags); },
+                               [flags](NodeContext& context) {
+                                 N node(context, static_cast<const typename N::Flags&>(*flags));
+                                 return node.Run();
+                               }});
+  } else {
+    return internal::NodeMain(argc, argv,
+                              {N::kKind, [](CLI::App&) {},
+                               [](NodeContext& context) {
+                                 N node(context);
+                                 return node.Run();
+                               }});
+  }
+}
+
+}  // namespace brids::dds

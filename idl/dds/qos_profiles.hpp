@@ -1,0 +1,60 @@
+// The named QoS profiles of BRIDS: the ONLY place where DDS QoS is built. Readers and
+// writers of a topic use the same profile (topics.hpp binds each topic to one), so they
+// always match. Every profile has automatic liveliness with a lease of
+// QosOptions::liveliness_lease (default 1 s): a process killed with -9 is seen as
+// not-alive by the readers of its writers within about that lease.
+//
+//  profile     reliability  history           durability       other
+//  kPose       reliable     keep-last 1       volatile         deadline if options.deadline > 0
+//  kFrame      reliable     keep-last 1       volatile
+//  kTruth      reliable     keep-last 1       volatile
+//  kAction     reliable     keep-last 1       volatile         EXCLUSIVE ownership, strength
+//  kControl    reliable     keep-last 1       transient-local  (estop, episode control)
+//  kCommand    reliable     keep-last 16      volatile         (operator commands: events)
+//  kLatched    reliable     keep-last 1       transient-local  (stats, q-tables, merged tables,
+//                                                               episode records: per instance)
+//  kTelemetry  best-effort  keep-last 1       volatile
+#pragma once
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <string_view>
+
+namespace brids::dds {
+
+enum class QosProfile { kPose, kFrame, kTruth, kAction, kControl, kCommand, kLatched, kTelemetry };
+
+std::string_view ProfileName(QosProfile profile);
+
+struct QosOptions {
+  std::chrono::nanoseconds liveliness_lease = std::chrono::seconds(1);
+  // kPose only: the maximum period between samples of an instance; 0 = no deadline.
+  std::chrono::nanoseconds deadline{0};
+  // kAction writers only: the writer's ownership strength (teleop > agents).
+  std::int32_t ownership_strength = 0;
+  // kCommand only (and keep-last depth of a reader wanting more history): keep-last depth.
+  std::int32_t history_depth = 0;  // 0 = the profile's default
+};
+
+// RAII owner of a dds_qos_t.
+class Qos {
+ public:
+  Qos();
+  ~Qos();
+  Qos(Qos&& other) noexcept;
+  Qos& operator=(Qos&& other) noexcept;
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  [[nodiscard]] const dds_qos_t* get() const { return qos_; }
+  [[nodiscard]] dds_qos_t* get() { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+// Builds the QoS of 'profile' (the table above) with 'options'.
+Qos MakeQos(QosProfile profile, const QosOptions& options = {});
+
+}  // namespace brids::dds

@@ -1,0 +1,46 @@
+// The topic table of BRIDS: every topic name, its message type and its QoS profile, once.
+// Topic<T> / Reader<T> / Writer<T> take a TopicDef<T>, so a topic cannot be created with
+// the wrong type or profile.
+#pragma once
+
+#include <array>
+#include <string_view>
+
+#include "idl/dds/messages.hpp"
+#include "idl/dds/qos_profiles.hpp"
+
+namespace brids::dds {
+
+template <typename T>
+struct TopicDef {
+  using Type = T;
+  std::string_view name;
+  QosProfile profile;
+};
+
+inline constexpr TopicDef<wire::Pose> kPoseTopic{"brids/pose", QosProfile::kPose};
+inline constexpr TopicDef<wire::Frame> kFrameTopic{"brids/frame", QosProfile::kFrame};
+inline constexpr TopicDef<wire::Pose> kTruthTopic{"brids/truth", QosProfile::kTruth};
+inline constexpr TopicDef<wire::Action> kActionTopic{"brids/action", QosProfile::kAction};
+inline constexpr TopicDef<wire::EStop> kEStopTopic{"brids/estop", QosProfile::kControl};
+inline constexpr TopicDef<wire::EpisodeControl> kEpisodeTopic{"brids/episode",
+                                                              QosProfile::kControl};
+inline constexpr TopicDef<wire::OperatorCommand> kOperatorTopic{"brids/operator",
+                                                                QosProfile::kCommand};
+inline constexpr TopicDef<wire::EpisodeStats> kEpisodeStatsTopic{"brids/episode_stats",
+                                                                 QosProfile::kLatched};
+inline constexpr TopicDef<wire::QTable> kQTableTopic{"brids/qtable", QosProfile::kLatched};
+inline constexpr TopicDef<wire::MergedQTable> kMergedQTableTopic{"brids/qtable_merged",
+                                                                 QosProfile::kLatched};
+inline constexpr TopicDef<wire::EpisodeRecord> kEpisodeRecordTopic{"brids/episode_record",
+                                                                   QosProfile::kLatched};
+inline constexpr TopicDef<wire::Telemetry> kTelemetryTopic{"brids/telemetry",
+                                                           QosProfile::kTelemetry};
+
+// Every topic name, for tools (recorder, independent readers, tests).
+inline constexpr std::array<std::string_view, 12> kAllTopicNames{
+    kPoseTopic.name,   kFrameTopic.name,        kTruthTopic.name,         kActionTopic.name,
+    kEStopTopic.name,  kEpisodeTopic.name,      kOperatorTopic.name,      kEpisodeStatsTopic.name,
+    kQTableTopic.name, kMergedQTableTopic.name, kEpisodeRecordTopic.name, kTelemetryTopic.name};
+
+}  // namespace brids::dds
