@@ -1,0 +1,192 @@
+#include "agents/fuzzy/compiled_fis.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <thread>
+#include <vector>
+
+#include "agents/fuzzy/fuzzy_system.hpp"
+#include "agents/fuzzy/fuzzy_test_support.hpp"
+#include "idl/core/random_stream.hpp"
+
+namespace brids::fuzzy {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::ReadText;
+using testing::ShippedFis;
+using testing::TempFis;
+using testing::Vertices;
+
+constexpr double kTolerance = 1e-3;
+
+// Random inputs, each uniform over its range widened by 5 % on both sides (so clamping is
+// exercised), plus every corner of the grid of term vertices.
+std::vector<std::array<double, 3>> Inputs(const FuzzySystem& system, int random_count,
+                                          std::uint64_t seed) {
+  std::vector<std::array<double, 3>> inputs;
+  RandomStream rng(seed, "compiled_fis_test");
+  for (int k = 0; k < random_count; ++k) {
+    std::array<double, 3> in{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double lo = system.input_min(i);
+      const double hi = system.input_max(i);
+      in[i] = rng.Uniform(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo));
+    }
+    inputs.push_back(in);
+  }
+  const auto& engine = system.engine();
+  for (double x : Vertices(*engine.getInputVariable(0))) {
+    for (double y : Vertices(*engine.getInputVariable(1))) {
+      for (double z : Vertices(*engine.getInputVariable(2))) inputs.push_back({x, y, z});
+    }
+  }
+  return inputs;
+}
+
+void ExpectMatchesFuzzylite(const std::filesystem::path& file, int random_count) {
+  FuzzySystem reference = FuzzySystem::Load(file);
+  ASSERT_EQ(reference.input_count(), 3u);
+  reference.SetResolution(10000);
+  const CompiledFis compiled = CompiledFis::Compile(reference);
+  EXPECT_EQ(compiled.input_count(), 3u);
+  EXPECT_EQ(compiled.output_default(), reference.output_default());
+  double worst = 0.0;
+  for (const auto& in : Inputs(reference, random_count, 20240601)) {
+    const double expected = reference.Evaluate(in);
+    const double got = compiled.Evaluate(in);
+    ASSERT_TRUE(std::isfinite(got));
+    ASSERT_NEAR(got, expected, kTolerance) << in[0] << " " << in[1] << " " << in[2];
+    worst = std::max(worst, std::abs(got - expected));
+  }
+  ::testing::Test::RecordProperty("max_abs_difference", std::to_string(worst));
+}
+
+TEST(CompiledFis, RewardMatchesFuzzyliteAtResolution10000) {
+  ExpectMatchesFuzzylite(ShippedFis("reward.fis"), 1000);
+}
+
+TEST(CompiledFis, ExpertiseMatchesFuzzyliteAtResolution10000) {
+  ExpectMatchesFuzzylite(ShippedFis("expertise.fis"), 1000);
+}
+
+// Rule weights, "or" rules, the "not" hedge, a trapezoid output term and a height below 1,
+// none of which the shipped files use.
+TEST(CompiledFis, WeightsOrRulesNotHedgeAndHeightsMatchFuzzylite) {
+  const std::string text = R"(# test system
+[System]
+Name='t'
+AndMethod='min'
+OrMethod='max'
+ImpMethod='min'
+AggMethod='max'
+DefuzzMethod='centroid'
+
+[Input1]
+Name='a'
+Range=[0 1]
+MF1='lo':'trapmf',[0 0 0.3 0.6]
+MF2='hi':'trimf',[0.4 0.8 1]
+
+[Input2]
+Name='b'
+Range=[-5 5]
+MF1='neg':'trimf',[-5 -5 0]
+MF2='pos':'trapmf',[-1 2 5 5]
+
+[Input3]
+Name='c'
+Range=[0 10]
+MF1='mid':'trimf',[0 5 10]
+
+[Output1]
+Name='y'
+Range=[-2 3]
+Default=0.25
+MF1='small':'trapmf',[-2 -1.5 -0.5 0.5]
+MF2='mid':'trimf',[-0.5 0.5 1.5 0.7]
+MF3='big':'trimf',[1 2.5 3]
+
+[Rules]
+1 1 0, 1 (0.8) : 1
+2 -1 0, 3 (1) : 2
+-1 2 1, 2 (0.6) : 1
+0 1 -1, 3 (0.3) : 1
+)";
+  TempFis fis("compiled_general", text);
+  ExpectMatchesFuzzylite(fis.path(), 1000);
+}
+
+TEST(CompiledFis, NonFiniteInputIsRejectedNamingTheInput) {
+  const CompiledFis compiled = CompiledFis::Compile(FuzzySystem::Load(ShippedFis("reward.fis")));
+  try {
+    compiled.Evaluate(std::array<double, 3>{std::numeric_limits<double>::quiet_NaN(), 0, 0});
+    ADD_FAILURE() << "NaN accepted";
+  } catch (const FuzzyError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'delta_distance'"));
+    EXPECT_THAT(e.what(), HasSubstr("NaN"));
+  }
+  EXPECT_THROW(compiled.Evaluate(std::array<double, 4>{0, 0, 0, 0}), FuzzyError);
+}
+
+TEST(CompiledFis, ClampsLikeFuzzySystemAndGivesTheDefaultWhereNoRuleFires) {
+  const FuzzySystem reward = FuzzySystem::Load(ShippedFis("reward.fis"));
+  const CompiledFis compiled = CompiledFis::Compile(reward);
+  EXPECT_EQ(compiled.Evaluate(std::array<double, 3>{-50, 0, 99999}), reward.output_default());
+  EXPECT_EQ(compiled.Evaluate(std::array<double, 3>{50, 400, 7000}),
+            compiled.Evaluate(std::array<double, 3>{10, 360, 3000}));
+}
+
+TEST(CompiledFis, WhatCannotBeCompiledExactlyIsRejected) {
+  const std::string text = ReadText(ShippedFis("expertise.fis"));
+  auto error_of = [](const std::string& tag, const std::string& fis) -> std::string {
+    TempFis file(tag, fis);
+    const FuzzySystem system = FuzzySystem::Load(file.path());
+    try {
+      CompiledFis::Compile(system);
+    } catch (const FuzzyError& e) {
+      return e.what();
+    }
+    return "<no error>";
+  };
+  std::string gauss = text;
+  gauss.replace(gauss.find("'trimf',[0.8 1 1]"), 17, "'gaussmf',[0.1 1]");
+  EXPECT_THAT(error_of("gauss", gauss), HasSubstr("cannot compile"));
+  EXPECT_THAT(error_of("gauss", gauss), HasSubstr("'A'"));
+  std::string prod = text;
+  prod.replace(prod.find("AndMethod='min'"), 15, "AndMethod='prod'");
+  EXPECT_THAT(error_of("prod", prod), HasSubstr("conjunction"));
+  std::string bisector = text;
+  bisector.replace(bisector.find("'centroid'"), 10, "'bisector'");
+  EXPECT_THAT(error_of("bisector", bisector), HasSubstr("Centroid"));
+  std::string very = text;  // hedge "very" is code x.2 in the FIS format
+  very.replace(very.find("3 3 0, 1 (1) : 1"), 16, "3.2 3 0, 1 (1) : 1");
+  EXPECT_THAT(error_of("very", very), HasSubstr("hedge"));
+}
+
+// Evaluate is const and shares nothing mutable: two threads on one evaluator agree with a
+// single-threaded run.
+TEST(CompiledFis, ConcurrentEvaluationGivesTheSameAnswers) {
+  const FuzzySystem reward = FuzzySystem::Load(ShippedFis("reward.fis"));
+  const CompiledFis compiled = CompiledFis::Compile(reward);
+  const auto inputs = Inputs(reward, 2000, 99);
+  std::vector<double> expected;
+  for (const auto& in : inputs) expected.push_back(compiled.Evaluate(in));
+  std::array<std::vector<double>, 2> got;
+  std::vector<std::thread> threads;
+  for (auto& out : got) {
+    threads.emplace_back([&compiled, &inputs, &out] {
+      for (const auto& in : inputs) out.push_back(compiled.Evaluate(in));
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(got[0], expected);
+  EXPECT_EQ(got[1], expected);
+}
+
+}  // namespace
+}  // namespace brids::fuzzy
