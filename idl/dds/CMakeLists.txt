@@ -3,3 +3,8 @@ brids_library(brids_dds
   SOURCES wire_traits.cpp qos_profiles.cpp entities.cpp cyclone_xml.cpp node_runtime.cpp
   DEPS brids_wire CycloneDDS::ddsc brids_config spdlog::spdlog CLI11::CLI11 Threads::Threads)
 
+
+# Unit tests use domain ids 200..229 (reserved for idl/dds).
+brids_test(brids_dds_unit_tests
+  SOURCES entities_test.cpp cyclone_xml_test.cpp
+  DEPS brids_dds LABEL unit)

@@ -4,7 +4,7 @@
 // Ownership: every class owns one dds_entity_t and deletes it (dds_delete) on destruction.
 // Deleting a DDS entity deletes its children, so destroy children first: declare a Domain
 // before the Participants in it, a Participant before its Readers/Writers/WaitSets.
-// Samples: Take/Read copy loaned samples into owning values and return the loans (the
+// Samples: Take/Read copy received samples into owning values and free the C contents (the
 // only place sequences are touched; nothing is truncated, nothing leaks).
 // Errors: every failing dds_* call throws DdsError naming the call, the topic and
 // dds_strretcode().
@@ -255,27 +255,33 @@ class Reader {
  private:
   static constexpr std::size_t kBatch = 64;
 
+  // Takes/reads into zeroed C samples of our own (Cyclone allocates their strings and
+  // sequences to the received size, so nothing is truncated), copies them into values, and
+  // frees the contents with dds_sample_free(..., DDS_FREE_CONTENTS) whatever happens.
   std::size_t Fetch(bool take, std::size_t max, std::vector<Sample<T>>& out) {
-    std::vector<void*> samples(max, nullptr);  // nullptr: Cyclone lends the buffers
+    using CType = typename WireTraits<T>::CType;
+    struct Buffers {
+      std::vector<CType> samples;
+      std::vector<void*> pointers;
+      explicit Buffers(std::size_t n) : samples(n), pointers(n) {
+        for (std::size_t i = 0; i < n; ++i) pointers[i] = &samples[i];
+      }
+      ~Buffers() {
+        for (auto& c : samples) dds_sample_free(&c, WireTraits<T>::Descriptor(), DDS_FREE_CONTENTS);
+      }
+      Buffers(const Buffers&) = delete;
+      Buffers& operator=(const Buffers&) = delete;
+    } buffers(max);
     std::vector<dds_sample_info_t> infos(max);
     const auto n = static_cast<std::size_t>(
-        Check(take ? dds_take(reader_.handle(), samples.data(), infos.data(), max,
+        Check(take ? dds_take(reader_.handle(), buffers.pointers.data(), infos.data(), max,
                               static_cast<uint32_t>(max))
-                   : dds_read(reader_.handle(), samples.data(), infos.data(), max,
+                   : dds_read(reader_.handle(), buffers.pointers.data(), infos.data(), max,
                               static_cast<uint32_t>(max)),
               (take ? "dds_take(" : "dds_read(") + name_ + ")"));
-    struct LoanReturn {
-      dds_entity_t reader;
-      std::vector<void*>& buffers;
-      std::size_t count;
-      ~LoanReturn() {
-        if (count > 0) dds_return_loan(reader, buffers.data(), static_cast<int32_t>(count));
-      }
-    } loan{reader_.handle(), samples, n};
     out.reserve(out.size() + n);
     for (std::size_t i = 0; i < n; ++i) {
-      const auto* c = static_cast<const typename WireTraits<T>::CType*>(samples[i]);
-      out.push_back({WireTraits<T>::FromC(*c), internal::ConvertInfo(infos[i])});
+      out.push_back({WireTraits<T>::FromC(buffers.samples[i]), internal::ConvertInfo(infos[i])});
     }
     return n;
   }

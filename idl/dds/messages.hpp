@@ -73,7 +73,7 @@ struct Action {
   std::int32_t action_index = 0;  // -1 = explicit target only
   double target_x_mm = 0;
   double target_y_mm = 0;
-  Actuators actuators;
+  Actuators actuators{};
   std::int64_t stamp_ns = 0;
   friend bool operator==(const Action&, const Action&) = default;
 };

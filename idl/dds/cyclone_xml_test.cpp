@@ -1,0 +1,85 @@
+#include "idl/dds/cyclone_xml.hpp"
+
+#include <gtest/gtest.h>
+
+#include "idl/dds/entities.hpp"
+
+namespace brids::dds {
+namespace {
+
+bool Has(const std::string& xml, const std::string& part) {
+  return xml.find(part) != std::string::npos;
+}
+
+TEST(CycloneXml, LoopbackIsLoopbackOnlyUnicastWithManyParticipants) {
+  config::Network network;  // defaults: LOOPBACK
+  const std::string xml = CycloneXml(network);
+  EXPECT_TRUE(Has(xml, "<NetworkInterface address=\"127.0.0.1\"/>")) << xml;
+  EXPECT_TRUE(Has(xml, "<AllowMulticast>false</AllowMulticast>")) << xml;
+  EXPECT_TRUE(Has(xml, "<Peer address=\"127.0.0.1\"/>")) << xml;
+  EXPECT_TRUE(Has(xml, "<ParticipantIndex>auto</ParticipantIndex>")) << xml;
+  EXPECT_TRUE(
+      Has(xml, "<MaxAutoParticipantIndex>" + std::to_string(network.max_participants() - 1) + "<"))
+      << xml;
+  EXPECT_GE(network.max_participants(), 30u);
+  EXPECT_TRUE(Has(xml, "<LeaseDuration>2000ms</LeaseDuration>")) << xml;
+}
+
+TEST(CycloneXml, LoopbackIgnoresMultiMachineFields) {
+  config::Network network;
+  network.set_interface("eth0");
+  network.add_peers("10.0.0.2");
+  network.set_multicast(true);
+  const std::string xml = CycloneXml(network);
+  EXPECT_FALSE(Has(xml, "eth0"));
+  EXPECT_FALSE(Has(xml, "10.0.0.2"));
+  EXPECT_TRUE(Has(xml, "<AllowMulticast>false</AllowMulticast>"));
+}
+
+TEST(CycloneXml, MultiMachineUsesInterfaceAndPeers) {
+  config::Network network;
+  network.set_profile(config::Network::MULTI_MACHINE);
+  network.set_interface("eth1");
+  network.add_peers("192.168.1.10");
+  network.add_peers("robot-host");
+  network.set_lease_duration_s(0.5);
+  network.set_max_participants(40);
+  const std::string xml = CycloneXml(network);
+  EXPECT_TRUE(Has(xml, "<NetworkInterface name=\"eth1\"/>")) << xml;
+  EXPECT_TRUE(Has(xml, "<Peer address=\"192.168.1.10\"/>")) << xml;
+  EXPECT_TRUE(Has(xml, "<Peer address=\"robot-host\"/>")) << xml;
+  EXPECT_TRUE(Has(xml, "<MaxAutoParticipantIndex>39<")) << xml;
+  EXPECT_TRUE(Has(xml, "<LeaseDuration>500ms</LeaseDuration>")) << xml;
+  EXPECT_FALSE(Has(xml, "127.0.0.1")) << xml;
+
+  network.set_interface("10.1.2.3");
+  EXPECT_TRUE(Has(CycloneXml(network), "<NetworkInterface address=\"10.1.2.3\"/>"));
+}
+
+TEST(CycloneXml, MarkupInAddressesIsRejectedNamingTheField) {
+  config::Network network;
+  network.set_profile(config::Network::MULTI_MACHINE);
+  network.add_peers("1.2.3.4");
+  network.add_peers("x\"/><Evil");
+  try {
+    CycloneXml(network);
+    FAIL() << "accepted markup";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_TRUE(Has(e.what(), "runtime.network.peers[1]")) << e.what();
+  }
+}
+
+// Cyclone itself accepts what we generate (an invalid option makes dds_create_domain fail).
+TEST(CycloneXml, CycloneAcceptsBothProfiles) {
+  config::Network loopback;
+  EXPECT_NO_THROW({ Domain d(225, CycloneXml(loopback)); });
+  config::Network multi;
+  multi.set_profile(config::Network::MULTI_MACHINE);
+  multi.set_interface("127.0.0.1");
+  multi.add_peers("127.0.0.1");
+  multi.set_lease_duration_s(1.5);
+  EXPECT_NO_THROW({ Domain d(226, CycloneXml(multi)); });
+}
+
+}  // namespace
+}  // namespace brids::dds
