@@ -269,12 +269,15 @@ void Simulator::MoveInsect(std::span<const RobotCommand> commands) {
       }
     }
     if (std::isfinite(nearest)) {
+      // Within the gap the beetle rests at the source (no step, no noise); beyond it, it
+      // closes in by at most speed_mm per iteration, noisily.
       walk = false;
-      const double advance =
-          std::clamp(nearest - model.odor_follow_gap_mm(), 0.0, model.speed_mm());
-      if (nearest > 0.0) step = (advance / nearest) * toward;
-      const double sigma = model.odor_noise_mm();
-      step += Vec2(insect_rng_.Normal(0.0, sigma), insect_rng_.Normal(0.0, sigma));
+      if (nearest > model.odor_follow_gap_mm()) {
+        const double advance = std::min(nearest - model.odor_follow_gap_mm(), model.speed_mm());
+        step = (advance / nearest) * toward;
+        const double sigma = model.odor_noise_mm();
+        step += Vec2(insect_rng_.Normal(0.0, sigma), insect_rng_.Normal(0.0, sigma));
+      }
     }
   }
   if (walk) {

@@ -386,7 +386,9 @@ config::World OdorWorld() {
 }
 
 TEST(InsectOdor, FollowsSprayingRobotAndStopsShort) {
-  const config::World w = OdorWorld();
+  config::World w = OdorWorld();
+  // A gap well beyond the contact distance (57 mm), so stopping short is the model's doing.
+  w.mutable_insect()->set_odor_follow_gap_mm(120);
   Simulator sim(w, 1);
   for (std::uint64_t seed = 0; seed < 10; ++seed) {
     sim.Reset(seed);
