@@ -1,1 +1,23 @@
-# perception/
+# perception/: camera model, renderer of synthetic frames, tracker (libraries, no DDS), and
+# their command-line tools. See perception/README.md.
+
+brids_library(brids_perception_aruco SOURCES aruco_compat.cpp DEPS ${OpenCV_LIBS})
+
+brids_library(brids_perception_camera
+  SOURCES camera/camera_model.cpp camera/calibration.cpp
+  DEPS brids_core brids_perception_aruco ${OpenCV_LIBS})
+
+brids_library(brids_perception_render
+  SOURCES render/renderer.cpp render/scripted_motion.cpp
+  DEPS brids_perception_camera brids_perception_aruco brids_config_proto brids_core)
+
+brids_library(brids_perception_tracker
+  SOURCES tracker/tracker.cpp tracker/tracked_pose.cpp tracker/frame_source.cpp
+  DEPS brids_perception_camera brids_perception_aruco brids_config_proto brids_core)
+
+brids_executable(brids_calibrate SOURCES camera/calibrate_main.cpp
+  DEPS brids_perception_camera brids_config CLI11::CLI11)
+brids_executable(brids_render SOURCES render/render_main.cpp
+  DEPS brids_perception_render brids_perception_tracker brids_config CLI11::CLI11)
+brids_executable(brids_track_offline SOURCES tracker/track_offline_main.cpp
+  DEPS brids_perception_tracker brids_config CLI11::CLI11)

@@ -1,0 +1,152 @@
+// brids_render: synthetic camera footage for tests, benchmarks and calibration.
+//   brids_render clip --out clip.mkv --truth truth.csv [--frames 150] [--seed 1] [--no-touch]
+//   brids_render chessboards --out-dir DIR [--count 12]
+//   brids_render arena-markers --out arena.png
+// Settings come from the perception.renderer / perception.aruco sections of --config
+// (defaults without one) and --set overrides ("perception.renderer.noise_sigma=2").
+// A clip --out containing '%' (e.g. frames/f_%05d.png) is written as an image sequence,
+// otherwise as a lossless FFV1 video.
+// g++ 12 reports a false -Wnull-dereference inside CLI11's inlined string splitting.
+#pragma GCC diagnostic ignored "-Wnull-dereference"
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "idl/config/config_loader.hpp"
+#include "perception/camera/calibration.hpp"
+#include "perception/render/renderer.hpp"
+#include "perception/render/scripted_motion.hpp"
+#include "perception/tracker/tracked_pose.hpp"
+
+namespace bp = brids::perception;
+
+namespace {
+// 'pattern' with its first %d / %0Nd field replaced by 'index'.
+std::string FrameName(const std::string& pattern, int index) {
+  const auto pos = pattern.find('%');
+  const auto end = pattern.find('d', pos);
+  if (end == std::string::npos) throw std::runtime_error(pattern + ": pattern needs a %d field");
+  const std::string width = pattern.substr(pos + 1, end - pos - 1);
+  std::string digits = std::to_string(index);
+  const std::size_t w = width.empty() ? 0 : std::stoul(width);
+  if (digits.size() < w) digits.insert(0, w - digits.size(), '0');
+  return pattern.substr(0, pos) + digits + pattern.substr(end + 1);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"BRIDS renderer of synthetic overhead-camera frames"};
+  std::string config_file;
+  std::vector<std::string> overrides;
+  app.add_option("--config", config_file, "deployment config (protobuf text format)");
+  app.add_option("--set", overrides, "config override path=value (repeatable)");
+  app.require_subcommand(1);
+  auto* clip = app.add_subcommand("clip", "scripted clip + ground-truth CSV");
+  std::string out;
+  std::string truth;
+  int frames = 150;
+  std::uint64_t seed = 1;
+  bool no_touch = false;
+  int robots = 10;
+  clip->add_option("--out", out, "video file or image pattern")->required();
+  clip->add_option("--truth", truth, "ground-truth CSV")->required();
+  clip->add_option("--frames", frames)->check(CLI::Range(1, 1000000));
+  clip->add_option("--seed", seed, "motion seed");
+  clip->add_option("--robots", robots)->check(CLI::Range(0, 99));
+  clip->add_flag("--no-touch", no_touch, "robot 1 never touches the beetle");
+  auto* boards = app.add_subcommand("chessboards", "chessboard views for brids_calibrate");
+  std::string out_dir;
+  int count = 12;
+  boards->add_option("--out-dir", out_dir)->required();
+  boards->add_option("--count", count)->check(CLI::Range(3, 200));
+  auto* arena = app.add_subcommand("arena-markers", "the default arena calibration markers");
+  std::string arena_out;
+  arena->add_option("--out", arena_out)->required();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const auto loaded = config_file.empty()
+                            ? brids::config::ParseConfig("", "<defaults>", overrides)
+                            : brids::config::LoadConfig(config_file, overrides);
+    const auto& p = loaded.config.perception();
+    const auto& a = loaded.config.world().arena();
+    const bp::Renderer renderer(p.renderer(), p.aruco(), a.width_mm(), a.height_mm());
+    if (clip->parsed()) {
+      bp::ScriptOptions opt;
+      opt.frames = frames;
+      opt.seed = seed;
+      opt.robot_count = robots;
+      opt.touching = !no_touch;
+      opt.fps = p.source().fps();
+      opt.arena_w_mm = a.width_mm();
+      opt.arena_h_mm = a.height_mm();
+      opt.robot_body_radius_mm = p.renderer().body_radius_mm();
+      opt.beetle_length_mm = p.renderer().beetle_length_mm();
+      const auto states = bp::ScriptedClip(opt);
+      std::ofstream csv(truth);
+      if (!csv) throw std::runtime_error(truth + ": cannot write");
+      bp::WritePoseCsvHeader(csv);
+      const bool sequence = out.find('%') != std::string::npos;
+      cv::VideoWriter writer;
+      const cv::Size size(static_cast<int>(p.renderer().width_px()),
+                          static_cast<int>(p.renderer().height_px()));
+      if (!sequence &&
+          !writer.open(out, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
+                       p.source().fps(), size, false)) {
+        throw std::runtime_error(out + ": cannot open an FFV1 video for writing");
+      }
+      for (std::size_t k = 0; k < states.size(); ++k) {
+        const cv::Mat img = renderer.Render(states[k], k);
+        if (sequence) {
+          const std::string name = FrameName(out, static_cast<int>(k));
+          if (!cv::imwrite(name, img)) throw std::runtime_error(name + ": cannot write frame");
+        } else {
+          writer.write(img);
+        }
+        std::vector<bp::TrackedPose> gt;
+        for (const auto& r : states[k].robots) {
+          gt.push_back({r.marker_id, bp::EntityKind::kRobot, r.pose, 1.0, bp::TrackState::kTruth});
+        }
+        if (states[k].beetle) {
+          gt.push_back({p.beetle().entity_id(), bp::EntityKind::kInsect, *states[k].beetle, 1.0,
+                        bp::TrackState::kTruth});
+        }
+        bp::WritePoseRows(csv, static_cast<std::int64_t>(k), gt);
+      }
+      std::cout << states.size() << " frames -> " << out << ", truth -> " << truth << "\n";
+    } else if (boards->parsed()) {
+      std::filesystem::create_directories(out_dir);
+      const int cols = 9;
+      const int rows = 6;
+      const double sq = 60;
+      const auto poses = bp::CalibrationBoardPoses(count, (cols - 1) * sq, (rows - 1) * sq,
+                                                   p.renderer().camera_height_mm() * 0.6, 7);
+      for (std::size_t i = 0; i < poses.size(); ++i) {
+        const auto img =
+            renderer.RenderChessboard(cols, rows, sq, poses[i].rotation, poses[i].translation, i);
+        const auto name =
+            (std::filesystem::path(out_dir) / ("board_" + std::to_string(i) + ".png"));
+        if (!cv::imwrite(name.string(), img))
+          throw std::runtime_error(name.string() + ": cannot write");
+      }
+      std::cout << poses.size() << " boards (9x6 inner corners, 60 mm) -> " << out_dir << "\n";
+    } else {
+      bp::WorldState s;
+      for (const auto& m : bp::DefaultArenaMarkers(a.width_mm(), a.height_mm())) {
+        s.robots.push_back({static_cast<std::uint32_t>(m.id), brids::Pose2{m.world, 0.0}});
+      }
+      if (!cv::imwrite(arena_out, renderer.Render(s, 0))) {
+        throw std::runtime_error(arena_out + ": cannot write");
+      }
+      std::cout << "arena markers -> " << arena_out << "\n";
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "brids_render: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,73 @@
+#include "perception/render/scripted_motion.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "idl/core/random_stream.hpp"
+
+namespace brids::perception {
+
+std::vector<WorldState> ScriptedClip(const ScriptOptions& o) {
+  RandomStream rng(o.seed, "scripted_motion");
+  const int n = std::max(o.robot_count, 0);
+  // Homes on a 5 x 2 grid (more robots: more rows), each robot circling its home.
+  struct Loop {
+    Vec2 home;
+    double radius;
+    double phase;
+    double direction;
+  };
+  std::vector<Loop> loops;
+  const int cols = 5;
+  const int rows = std::max(1, (n + cols - 1) / cols);
+  for (int i = 0; i < n; ++i) {
+    const int c = i % cols;
+    const int r = i / cols;
+    const Vec2 home(o.arena_w_mm * (c + 0.5) / cols,
+                    o.arena_h_mm * (0.15 + 0.7 * (r + 0.5) / rows) + (r == 0 ? -120.0 : 120.0));
+    loops.push_back({home, rng.Uniform(60.0, 110.0), rng.Uniform(0.0, kTwoPi),
+                     rng.Uniform() < 0.5 ? -1.0 : 1.0});
+  }
+  // The beetle walks a gentle S-curve across the arena's middle band (y ~ centre), between
+  // the two rows of robot loops.
+  const Vec2 start(o.arena_w_mm * 0.25, o.arena_h_mm * 0.5);
+  const double wiggle_amp = rng.Uniform(0.4, 0.8);
+  const double wiggle_freq = rng.Uniform(0.4, 0.7);
+
+  std::vector<WorldState> clip;
+  clip.reserve(static_cast<std::size_t>(std::max(o.frames, 0)));
+  Vec2 beetle = start;
+  double beetle_heading = 0.0;
+  for (int k = 0; k < o.frames; ++k) {
+    const double t = k / o.fps;
+    WorldState s;
+    for (int i = 0; i < n; ++i) {
+      const Loop& l = loops[static_cast<std::size_t>(i)];
+      const double w = l.direction * o.robot_speed_mm_s / l.radius;
+      const double a = l.phase + w * t;
+      RobotState r;
+      r.marker_id = static_cast<std::uint32_t>(i + 1);
+      r.pose.position = l.home + l.radius * UnitVector(a);
+      r.pose.theta = WrapTwoPi(a + (l.direction > 0 ? 1.0 : -1.0) * kTwoPi / 4);
+      s.robots.push_back(r);
+    }
+    if (k > 0) {
+      beetle_heading = wiggle_amp * std::sin(kTwoPi * wiggle_freq * t);
+      beetle += (o.beetle_speed_mm_s / o.fps) * UnitVector(beetle_heading);
+    }
+    s.beetle = Pose2{beetle, WrapTwoPi(beetle_heading)};
+    // Robot 1 herds: it touches the beetle's tail during the middle third of the clip, and
+    // stays a little behind it otherwise.
+    if (n > 0) {
+      const bool touch = o.touching && k >= o.frames / 3 && k < 2 * o.frames / 3;
+      const double gap = touch ? 0.0 : 40.0;
+      const double behind = o.robot_body_radius_mm + 0.5 * o.beetle_length_mm + gap;
+      s.robots[0].pose.position = beetle - behind * UnitVector(beetle_heading);
+      s.robots[0].pose.theta = WrapTwoPi(beetle_heading);
+    }
+    clip.push_back(std::move(s));
+  }
+  return clip;
+}
+
+}  // namespace brids::perception

@@ -1,0 +1,31 @@
+// A small scripted motion generator for test clips: robots circling smoothly around home
+// points on a grid, a beetle walking a smooth curve through the middle of the arena, and one
+// robot that, for part of the clip, follows the beetle so closely that its body touches the
+// beetle's tail. Deterministic for a given seed (RandomStream), no physics.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "perception/render/world_state.hpp"
+
+namespace brids::perception {
+
+struct ScriptOptions {
+  int robot_count = 10;  // marker ids 1..robot_count
+  int frames = 150;
+  double fps = 50.0;
+  double arena_w_mm = 2200.0;
+  double arena_h_mm = 1800.0;
+  double robot_speed_mm_s = 80.0;
+  double beetle_speed_mm_s = 40.0;
+  double robot_body_radius_mm = 35.0;
+  double beetle_length_mm = 45.0;
+  bool touching = true;  // robot 1 follows and touches the beetle for the middle of the clip
+  std::uint64_t seed = 1;
+};
+
+// One world state per frame.
+std::vector<WorldState> ScriptedClip(const ScriptOptions& options);
+
+}  // namespace brids::perception

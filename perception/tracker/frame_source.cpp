@@ -1,0 +1,122 @@
+#include "perception/tracker/frame_source.hpp"
+
+#include <array>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+namespace brids::perception {
+namespace {
+
+class CaptureSource : public FrameSource {
+ public:
+  CaptureSource(cv::VideoCapture capture, std::string name)
+      : capture_(std::move(capture)), name_(std::move(name)) {}
+  ReadStatus Read(cv::Mat& frame) override {
+    try {
+      if (!capture_.read(frame) || frame.empty()) return ReadStatus::kEnd;
+    } catch (const cv::Exception&) {
+      frame.release();
+      return ReadStatus::kCorrupt;
+    }
+    return ReadStatus::kFrame;
+  }
+  [[nodiscard]] std::string Describe() const override { return name_; }
+
+ private:
+  cv::VideoCapture capture_;
+  std::string name_;
+};
+
+class SequenceSource : public FrameSource {
+ public:
+  explicit SequenceSource(std::string pattern) : pattern_(std::move(pattern)) {}
+  ReadStatus Read(cv::Mat& frame) override {
+    const std::string file = Name(index_++);
+    if (!std::filesystem::exists(file)) return ReadStatus::kEnd;
+    try {
+      frame = cv::imread(file, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception&) {
+      frame.release();
+    }
+    return frame.empty() ? ReadStatus::kCorrupt : ReadStatus::kFrame;
+  }
+  [[nodiscard]] std::string Describe() const override { return "image sequence " + pattern_; }
+  [[nodiscard]] std::string Name(int i) const {
+    std::array<char, 4096> buf{};
+    // The pattern comes from the configuration; it was checked to hold one integer field.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-nonliteral"
+    std::snprintf(buf.data(), buf.size(), pattern_.c_str(), i);
+#pragma GCC diagnostic pop
+    return buf.data();
+  }
+
+ private:
+  std::string pattern_;
+  int index_ = 0;
+};
+
+bool OneIntegerField(const std::string& pattern) {
+  int fields = 0;
+  for (std::size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern[i] != '%') continue;
+    if (i + 1 < pattern.size() && pattern[i + 1] == '%') {
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    while (j < pattern.size() && (std::isdigit(static_cast<unsigned char>(pattern[j])) != 0)) ++j;
+    if (j >= pattern.size() || pattern[j] != 'd') return false;
+    ++fields;
+    i = j;
+  }
+  return fields == 1;
+}
+
+}  // namespace
+
+std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
+                                             const std::string& path) {
+  switch (config.kind()) {
+    case config::CameraSource::V4L2: {
+      const std::string name = "/dev/video" + std::to_string(config.device_index());
+      cv::VideoCapture cap;
+      if (!cap.open(static_cast<int>(config.device_index()), cv::CAP_V4L2)) {
+        throw SourceError(name + ": cannot open V4L2 camera");
+      }
+      cap.set(cv::CAP_PROP_FRAME_WIDTH, config.width_px());
+      cap.set(cv::CAP_PROP_FRAME_HEIGHT, config.height_px());
+      cap.set(cv::CAP_PROP_FPS, config.fps());
+      return std::make_unique<CaptureSource>(std::move(cap), name);
+    }
+    case config::CameraSource::VIDEO_FILE: {
+      if (path.empty()) throw SourceError("perception.source.path: no video file configured");
+      if (!std::filesystem::is_regular_file(path)) {
+        throw SourceError(path + ": video file does not exist");
+      }
+      cv::VideoCapture cap;
+      if (!cap.open(path, cv::CAP_FFMPEG)) throw SourceError(path + ": cannot open as a video");
+      return std::make_unique<CaptureSource>(std::move(cap), path);
+    }
+    case config::CameraSource::IMAGE_SEQUENCE: {
+      if (!OneIntegerField(path)) {
+        throw SourceError("perception.source.path: image-sequence pattern '" + path +
+                          "' must hold exactly one %d field (e.g. frame_%05d.png)");
+      }
+      auto src = std::make_unique<SequenceSource>(path);
+      if (!std::filesystem::exists(src->Name(0))) {
+        throw SourceError(path + ": first image " + src->Name(0) + " does not exist");
+      }
+      return src;
+    }
+    case config::CameraSource::SIMULATED:
+      break;
+  }
+  throw SourceError(
+      "perception.source.kind: SIMULATED frames come from the renderer, not a device");
+}
+
+}  // namespace brids::perception

@@ -1,0 +1,38 @@
+// Frame inputs through OpenCV, chosen by config: a V4L2 camera, a video file, or an image
+// sequence (printf-style pattern; read file by file so one corrupt image is a counted bad
+// frame, not the end of the stream).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "idl/config/perception.pb.h"
+
+namespace brids::perception {
+
+class SourceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class ReadStatus { kFrame, kCorrupt, kEnd };
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // Reads the next frame into 'frame'. kCorrupt: this frame could not be decoded ('frame'
+  // is empty) but the stream goes on; kEnd: no more frames.
+  virtual ReadStatus Read(cv::Mat& frame) = 0;
+  [[nodiscard]] virtual std::string Describe() const = 0;
+};
+
+// Opens the source of 'config' ('path' already resolved by the caller). Throws SourceError
+// naming the device or file when it cannot be opened; SIMULATED is fed by the renderer and
+// cannot be opened here.
+std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
+                                             const std::string& path);
+
+}  // namespace brids::perception

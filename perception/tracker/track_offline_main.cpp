@@ -1,0 +1,76 @@
+// brids_track_offline: tracks a video (or image sequence) without DDS and writes every
+// frame's poses to CSV (frame,entity_id,kind,x_mm,y_mm,theta_rad,quality,state).
+//   brids_track_offline --config cfg.pbtxt --intrinsics i.yaml --homography h.yaml
+//                       --input clip.mkv --out poses.csv
+// --input / --intrinsics / --homography override perception.source.path and
+// perception.calibration.*; a path with '%' is read as an image sequence.
+// g++ 12 reports a false -Wnull-dereference inside CLI11's inlined string splitting.
+#pragma GCC diagnostic ignored "-Wnull-dereference"
+#include <CLI/CLI.hpp>
+#include <fstream>
+#include <iostream>
+
+#include "idl/config/config_loader.hpp"
+#include "perception/tracker/frame_source.hpp"
+#include "perception/tracker/tracker.hpp"
+
+namespace bp = brids::perception;
+
+int main(int argc, char** argv) {
+  CLI::App app{"BRIDS offline tracker: video -> pose CSV"};
+  std::string config_file;
+  std::vector<std::string> overrides;
+  std::string input;
+  std::string intrinsics;
+  std::string homography;
+  std::string out;
+  app.add_option("--config", config_file, "deployment config (protobuf text format)");
+  app.add_option("--set", overrides, "config override path=value (repeatable)");
+  app.add_option("--input", input, "video file or image pattern");
+  app.add_option("--intrinsics", intrinsics, "intrinsics YAML");
+  app.add_option("--homography", homography, "homography YAML");
+  app.add_option("--out", out, "pose CSV to write")->required();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const auto loaded = config_file.empty()
+                            ? brids::config::ParseConfig("", "<defaults>", overrides)
+                            : brids::config::LoadConfig(config_file, overrides);
+    auto perception = loaded.config.perception();
+    auto pick = [&](const std::string& flag, const std::string& configured) {
+      return !flag.empty() ? flag : configured.empty() ? "" : loaded.Resolve(configured).string();
+    };
+    const std::string in_path = pick(input, perception.source().path());
+    if (in_path.find('%') != std::string::npos) {
+      perception.mutable_source()->set_kind(brids::config::CameraSource::IMAGE_SEQUENCE);
+    }
+    const std::string ipath = pick(intrinsics, perception.calibration().intrinsics_file());
+    const std::string hpath = pick(homography, perception.calibration().homography_file());
+    if (ipath.empty() || hpath.empty()) {
+      throw std::runtime_error("need --intrinsics and --homography (or perception.calibration)");
+    }
+    bp::Tracker tracker(perception, bp::LoadArenaGeometry(ipath, hpath));
+    auto source = bp::OpenFrameSource(perception.source(), in_path);
+    std::ofstream csv(out);
+    if (!csv) throw std::runtime_error(out + ": cannot write");
+    bp::WritePoseCsvHeader(csv);
+    cv::Mat frame;
+    std::int64_t index = 0;
+    for (;; ++index) {
+      const bp::ReadStatus st = source->Read(frame);
+      if (st == bp::ReadStatus::kEnd) break;
+      if (st == bp::ReadStatus::kCorrupt) frame.release();
+      const bp::FrameResult r = tracker.Track(frame, index);
+      if (r.rejected) std::cerr << source->Describe() << ": " << r.rejection << "\n";
+      bp::WritePoseRows(csv, index, r.poses);
+    }
+    const auto& s = tracker.stats();
+    std::cout << index << " frames from " << source->Describe() << ": " << s.rejected_frames
+              << " rejected, " << s.unknown_marker_detections << " unknown-marker detections, "
+              << s.full_scans << " full scans, " << s.window_hits << "/" << s.window_searches
+              << " window hits, " << s.beetle_misses << " beetle misses -> " << out << "\n";
+    return s.frames > 0 ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::cerr << "brids_track_offline: " << e.what() << "\n";
+    return 1;
+  }
+}

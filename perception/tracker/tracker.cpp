@@ -1,0 +1,506 @@
+#include "perception/tracker/tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <stdexcept>
+
+namespace brids::perception {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+int OddAtLeast3(double v) {
+  int n = std::max(3, static_cast<int>(std::lround(v)));
+  return n % 2 == 0 ? n + 1 : n;
+}
+
+// Heading of a marker from its world corners (clockwise from the marker's top-left as seen
+// from above): top edge direction, averaged over all four edges.
+double MarkerHeading(const std::array<Vec2, 4>& c) {
+  const Vec2 fwd = (c[0] - c[3]) + (c[1] - c[2]);
+  const Vec2 right = (c[1] - c[0]) + (c[2] - c[3]);
+  const Vec2 h = fwd + Vec2(-right.y(), right.x());
+  return WrapTwoPi(std::atan2(h.y(), h.x()));
+}
+
+}  // namespace
+
+Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry)
+    : config_(config), geometry_(std::move(geometry)) {
+  if (config_.markers_size() == 0) {
+    for (std::uint32_t i = 1; i <= config_.default_robot_count(); ++i) {
+      marker_to_robot_[static_cast<int>(i)] = i;
+    }
+  }
+  std::set<std::uint32_t> robot_ids;
+  for (int i = 0; i < config_.markers_size(); ++i) {
+    const auto& m = config_.markers(i);
+    const std::string where = "perception.markers[" + std::to_string(i) + "]";
+    if (!marker_to_robot_.emplace(static_cast<int>(m.marker_id()), m.robot_id()).second) {
+      throw std::invalid_argument(where + ".marker_id: marker " + std::to_string(m.marker_id()) +
+                                  " is mapped twice");
+    }
+    if (!robot_ids.insert(m.robot_id()).second) {
+      throw std::invalid_argument(where + ".robot_id: robot " + std::to_string(m.robot_id()) +
+                                  " has two markers");
+    }
+  }
+  if (config_.beetle().enabled() && robot_ids.count(config_.beetle().entity_id()) != 0) {
+    throw std::invalid_argument("perception.beetle.entity_id: collides with a robot id");
+  }
+
+  // Expected marker size in pixels at the image centre, and the floor scale there.
+  const cv::Size size = geometry_.camera.intrinsics().image_size;
+  const cv::Point2d centre((size.width - 1) / 2.0, (size.height - 1) / 2.0);
+  const Vec2 wc = geometry_.PixelToMarkerPlane(centre);
+  const double side = config_.aruco().marker_size_mm();
+  expected_marker_px_ =
+      cv::norm(geometry_.MarkerPlaneToPixel(wc + Vec2(side, 0)) - geometry_.MarkerPlaneToPixel(wc));
+  floor_mm_per_px_ =
+      (geometry_.PixelToFloor(centre + cv::Point2d(10, 0)) - geometry_.PixelToFloor(centre))
+          .norm() /
+      10.0;
+
+  const auto& a = config_.aruco();
+  const int thresh = a.threshold_window_px() > 0 ? OddAtLeast3(a.threshold_window_px())
+                                                 : OddAtLeast3(expected_marker_px_ / 2.0);
+  aruco::DetectorTuning full;
+  full.threshold_window_min = thresh;
+  full.threshold_window_max = thresh;
+  full.threshold_window_step = 10;
+  const double perimeter_px = 4.0 * expected_marker_px_;
+  const double longest = std::max(size.width, size.height);
+  full.min_perimeter_rate = 0.6 * perimeter_px / longest;
+  full.max_perimeter_rate = 1.6 * perimeter_px / longest;
+  full.subpixel = a.subpixel_refinement();
+  full.refine_window = static_cast<int>(a.refine_window_px());
+  full_detector_ = std::make_unique<aruco::Detector>(full);
+  aruco::DetectorTuning window = full;
+  const double window_px = a.window_scale() * expected_marker_px_ * 1.3;
+  window.min_perimeter_rate = 0.6 * perimeter_px / window_px;
+  window.max_perimeter_rate = 4.0;
+  window_detector_ = std::make_unique<aruco::Detector>(window);
+}
+
+void Tracker::Update(Filter& f, const Vec2& z, double theta, double quality, double t) const {
+  const double alpha = config_.filter().position_gain();
+  const double beta = config_.filter().velocity_gain();
+  if (!f.initialised || t - f.last_seen > config_.filter().lost_timeout_s()) {
+    f.initialised = true;
+    f.position = z;
+    f.velocity = Vec2::Zero();
+  } else {
+    const double dt = t - f.last_time;
+    const Vec2 predicted = f.PredictAt(t);
+    const Vec2 residual = z - predicted;
+    f.position = predicted + alpha * residual;
+    if (dt > 0) f.velocity += beta * residual / dt;
+  }
+  f.theta = theta;
+  f.last_time = t;
+  f.last_seen = t;
+  f.quality = quality;
+}
+
+TrackedPose Tracker::Report(const Filter& f, std::uint32_t id, EntityKind kind, double t) const {
+  TrackedPose p;
+  p.entity_id = id;
+  p.kind = kind;
+  const double age = t - f.last_seen;
+  const double timeout = config_.filter().lost_timeout_s();
+  if (age > timeout) {
+    p.state = TrackState::kLost;
+    p.pose.position = {kNaN, kNaN};
+    p.pose.theta = kNaN;
+    p.quality = 0.0;
+  } else if (age <= 0.0) {
+    p.state = TrackState::kMeasured;
+    p.pose.position = f.position;
+    p.pose.theta = f.theta;
+    p.quality = f.quality;
+  } else {
+    p.state = TrackState::kPredicted;
+    p.pose.position = f.PredictAt(t);
+    p.pose.theta = f.theta;
+    p.quality = f.quality * (1.0 - age / timeout);
+  }
+  return p;
+}
+
+FrameResult Tracker::Track(const cv::Mat& frame, std::int64_t frame_index) {
+  FrameResult result;
+  result.frame_index = frame_index;
+  ++stats_.frames;
+  const double t = static_cast<double>(frame_index) / config_.source().fps();
+  const cv::Size expected = geometry_.camera.intrinsics().image_size;
+  std::string why;
+  if (last_frame_ && frame_index <= *last_frame_) {
+    why = "frame index does not increase (previous " + std::to_string(*last_frame_) + ")";
+  } else if (frame.empty()) {
+    why = "empty or corrupt frame";
+  } else if (frame.size() != expected) {
+    why = "frame is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+          ", calibration expects " + std::to_string(expected.width) + "x" +
+          std::to_string(expected.height);
+  } else if (frame.depth() != CV_8U || (frame.channels() != 1 && frame.channels() != 3)) {
+    why = "frame must be 8-bit grey or BGR";
+  }
+  if (!why.empty()) {
+    ++stats_.rejected_frames;
+    result.rejected = true;
+    result.rejection = "frame " + std::to_string(frame_index) + ": " + why;
+  } else {
+    last_frame_ = frame_index;
+    cv::Mat gray;
+    if (frame.channels() == 3) {
+      cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
+    } else {
+      gray = frame;
+    }
+    DetectRobots(gray, t, frame_index);
+    if (config_.beetle().enabled()) DetectBeetle(gray, t);
+  }
+  for (const auto& [marker, track] : robots_) {
+    result.poses.push_back(Report(track.filter, track.robot_id, EntityKind::kRobot, t));
+  }
+  std::sort(result.poses.begin(), result.poses.end(),
+            [](const TrackedPose& a, const TrackedPose& b) { return a.entity_id < b.entity_id; });
+  if (config_.beetle().enabled() && beetle_.filter.initialised) {
+    result.poses.push_back(
+        Report(beetle_.filter, config_.beetle().entity_id(), EntityKind::kInsect, t));
+  }
+  return result;
+}
+
+void Tracker::AddObservations(const std::vector<std::vector<cv::Point2f>>& corners,
+                              const std::vector<int>& ids, const cv::Point2f& offset,
+                              std::map<int, MarkerObservation>& found) {
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (found.count(ids[i]) != 0) continue;
+    if (marker_to_robot_.count(ids[i]) == 0) {
+      ++stats_.unknown_marker_detections;  // counted, never reported as a robot
+      continue;
+    }
+    MarkerObservation obs{ids[i], corners[i]};
+    for (auto& c : obs.corners) c += offset;
+    found.emplace(ids[i], std::move(obs));
+  }
+}
+
+void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_index) {
+  const auto& a = config_.aruco();
+  const cv::Rect image(0, 0, gray.cols, gray.rows);
+  std::map<int, MarkerObservation> found;
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  bool window_missed = false;
+  for (auto& [marker, track] : robots_) {
+    track.measured_now = false;
+    if (t - track.filter.last_seen > config_.filter().lost_timeout_s()) continue;
+    if (found.count(marker) != 0) continue;  // already seen in a neighbour's window
+    const cv::Point2d centre = geometry_.MarkerPlaneToPixel(track.filter.PredictAt(t));
+    const double side = a.window_scale() * std::max(track.marker_px, expected_marker_px_ * 0.8);
+    const cv::Rect roi =
+        cv::Rect(static_cast<int>(std::lround(centre.x - side / 2)),
+                 static_cast<int>(std::lround(centre.y - side / 2)),
+                 static_cast<int>(std::lround(side)), static_cast<int>(std::lround(side))) &
+        image;
+    ++stats_.window_searches;
+    if (roi.width < 8 || roi.height < 8) {
+      window_missed = true;
+      continue;
+    }
+    window_detector_->Detect(gray(roi), corners, ids);
+    AddObservations(corners, ids, cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y)),
+                    found);
+    if (found.count(marker) != 0) {
+      ++stats_.window_hits;
+    } else {
+      window_missed = true;
+    }
+  }
+  bool all_tracked = true;
+  for (const auto& [marker, robot] : marker_to_robot_) {
+    const auto it = robots_.find(marker);
+    if (it == robots_.end() ||
+        t - it->second.filter.last_seen > config_.filter().lost_timeout_s()) {
+      all_tracked = false;
+      break;
+    }
+  }
+  const bool scan_due = !all_tracked && frame_index - last_full_scan_ >=
+                                            static_cast<std::int64_t>(a.full_scan_interval());
+  if (window_missed || scan_due) {
+    ++stats_.full_scans;
+    last_full_scan_ = frame_index;
+    full_detector_->Detect(gray, corners, ids);
+    AddObservations(corners, ids, cv::Point2f(0, 0), found);
+  }
+  for (const auto& [marker, obs] : found) {
+    auto it = robots_.find(marker);
+    if (it == robots_.end()) {
+      RobotTrack track;
+      track.robot_id = marker_to_robot_.at(marker);
+      it = robots_.emplace(marker, std::move(track)).first;
+    }
+    UpdateRobot(it->second, obs, t);
+  }
+}
+
+void Tracker::UpdateRobot(RobotTrack& track, const MarkerObservation& obs, double t) {
+  std::vector<cv::Point2d> px(obs.corners.begin(), obs.corners.end());
+  const std::vector<cv::Point2d> ideal = geometry_.camera.Undistort(px);
+  std::array<Vec2, 4> w;
+  Vec2 centre(0, 0);
+  for (int i = 0; i < 4; ++i) {
+    w[static_cast<std::size_t>(i)] =
+        geometry_.marker_plane.ToWorld(ideal[static_cast<std::size_t>(i)]);
+    centre += w[static_cast<std::size_t>(i)] / 4.0;
+  }
+  // Quality: how square the marker looks at its known size in the world.
+  const double side = config_.aruco().marker_size_mm();
+  double err2 = 0.0;
+  double px_side = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double e = (w[i] - w[(i + 1) % 4]).norm() - side;
+    err2 += e * e / 4.0;
+    px_side += cv::norm(px[i] - px[(i + 1) % 4]) / 4.0;
+  }
+  const double quality = std::clamp(1.0 - std::sqrt(err2) / (0.1 * side), 0.0, 1.0);
+  Update(track.filter, centre, MarkerHeading(w), quality, t);
+  track.marker_px = px_side;
+  track.corners = obs.corners;
+  track.measured_now = true;
+}
+
+cv::Mat Tracker::RobotMask(const cv::Rect& roi, double t) const {
+  cv::Mat mask(roi.size(), CV_8U, cv::Scalar(0));
+  const auto& a = config_.aruco();
+  const double grow =
+      (a.plate_size_mm() + 2.0 * config_.beetle().robot_mask_margin_mm()) / a.marker_size_mm();
+  for (const auto& [marker, track] : robots_) {
+    if (t - track.filter.last_seen > config_.filter().lost_timeout_s()) continue;
+    // The plate: the marker square scaled about its centre, on the marker plane.
+    const Pose2 pose{track.filter.PredictAt(t), track.filter.theta};
+    const double half = a.marker_size_mm() * grow / 2.0;
+    const Vec2 f = UnitVector(pose.theta) * half;
+    const Vec2 l = UnitVector(pose.theta + kTwoPi / 4) * half;
+    std::vector<cv::Point> poly;
+    const std::array<Vec2, 4> cs{pose.position + f + l, pose.position + f - l,
+                                 pose.position - f - l, pose.position - f + l};
+    for (std::size_t i = 0; i < 4; ++i) {
+      for (int k = 0; k < 4; ++k) {  // densified edges: lens distortion bends them
+        const Vec2 p = cs[i] + (cs[(i + 1) % 4] - cs[i]) * (k / 4.0);
+        const cv::Point2d q = geometry_.MarkerPlaneToPixel(p);
+        poly.emplace_back(static_cast<int>(std::lround(q.x)) - roi.x,
+                          static_cast<int>(std::lround(q.y)) - roi.y);
+      }
+    }
+    cv::fillConvexPoly(mask, poly, cv::Scalar(255));
+  }
+  return mask;
+}
+
+void Tracker::DetectBeetle(const cv::Mat& gray, double t) {
+  const auto& b = config_.beetle();
+  const cv::Rect image(0, 0, gray.cols, gray.rows);
+  const double timeout = config_.filter().lost_timeout_s();
+  const bool tracked = beetle_.filter.initialised && t - beetle_.filter.last_seen <= timeout;
+  const double area_px = floor_mm_per_px_ * floor_mm_per_px_;
+  const double min_area = b.min_area_mm2() / area_px;
+  const double max_area = b.max_area_mm2() / area_px;
+
+  struct Candidate {
+    bool ok = false;
+    Vec2 centroid;
+    double axis = 0.0;
+    double proj_min = 0.0, proj_max = 0.0;
+    bool touches_mask = false;
+    Vec2 mask_side{0, 0};  // world direction from the centroid towards the masked pixels
+    double area = 0.0;
+  };
+  auto search = [&](const cv::Rect& roi, const std::optional<Vec2>& near) {
+    Candidate best;
+    if (roi.width < 4 || roi.height < 4) return best;
+    cv::Mat dark;
+    cv::threshold(gray(roi), dark, b.dark_threshold(), 255, cv::THRESH_BINARY_INV);
+    const cv::Mat mask = RobotMask(roi, t);
+    dark.setTo(0, mask);
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(dark, labels, stats, centroids, 8, CV_32S);
+    int chosen = -1;
+    double best_score = std::numeric_limits<double>::infinity();
+    for (int i = 1; i < n; ++i) {
+      const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+      // A partly hidden beetle may be smaller than min_area: allow half of it.
+      if (area > max_area || area < 0.4 * min_area) continue;
+      const cv::Point2d c(centroids.at<double>(i, 0) + roi.x, centroids.at<double>(i, 1) + roi.y);
+      double score = -area;
+      if (near) score = (geometry_.PixelToFloor(c) - *near).norm();
+      if (score < best_score) {
+        best_score = score;
+        chosen = i;
+      }
+    }
+    if (chosen < 0) return best;
+    const cv::Rect box(
+        stats.at<int>(chosen, cv::CC_STAT_LEFT), stats.at<int>(chosen, cv::CC_STAT_TOP),
+        stats.at<int>(chosen, cv::CC_STAT_WIDTH), stats.at<int>(chosen, cv::CC_STAT_HEIGHT));
+    // Grey-weighted world moments over the blob, grown by one pixel to take in its edge.
+    cv::Mat blob = (labels(box) == chosen);
+    cv::Mat grown;
+    const cv::Rect gbox = cv::Rect(box.x - 2, box.y - 2, box.width + 4, box.height + 4) &
+                          cv::Rect(0, 0, roi.width, roi.height);
+    cv::Mat blob_g(gbox.size(), CV_8U, cv::Scalar(0));
+    blob.copyTo(blob_g(cv::Rect(box.x - gbox.x, box.y - gbox.y, box.width, box.height)));
+    cv::dilate(blob_g, grown, cv::Mat(), cv::Point(-1, -1), 1);
+    std::vector<cv::Point2d> px;
+    std::vector<double> weights;
+    const double floor_level = b.dark_threshold() * 1.25;
+    for (int v = 0; v < gbox.height; ++v) {
+      for (int u = 0; u < gbox.width; ++u) {
+        if (grown.at<std::uint8_t>(v, u) == 0) continue;
+        const int iu = gbox.x + u;
+        const int iv = gbox.y + v;
+        if (mask.at<std::uint8_t>(iv, iu) != 0) {
+          best.touches_mask = true;
+          continue;
+        }
+        const double g = gray(roi).at<std::uint8_t>(iv, iu);
+        const double w = std::clamp((floor_level - g) / floor_level, 0.0, 1.0);
+        if (w <= 0) continue;
+        px.emplace_back(iu + roi.x, iv + roi.y);
+        weights.push_back(w);
+      }
+    }
+    if (px.size() < 3) return best;
+    // Mask pixels next to the blob tell which end is hidden.
+    Vec2 mask_sum(0, 0);
+    int mask_count = 0;
+    if (best.touches_mask) {
+      cv::Mat ring;
+      cv::dilate(grown, ring, cv::Mat(), cv::Point(-1, -1), 2);
+      std::vector<cv::Point2d> mpx;
+      for (int v = 0; v < gbox.height; ++v) {
+        for (int u = 0; u < gbox.width; ++u) {
+          if (ring.at<std::uint8_t>(v, u) != 0 &&
+              mask.at<std::uint8_t>(gbox.y + v, gbox.x + u) != 0) {
+            mpx.emplace_back(gbox.x + u + roi.x, gbox.y + v + roi.y);
+          }
+        }
+      }
+      for (const auto& p : geometry_.camera.Undistort(mpx)) {
+        mask_sum += geometry_.floor.ToWorld(p);
+        ++mask_count;
+      }
+    }
+    const std::vector<cv::Point2d> ideal = geometry_.camera.Undistort(px);
+    std::vector<Vec2> world;
+    double sw = 0.0;
+    Vec2 m(0, 0);
+    for (std::size_t i = 0; i < ideal.size(); ++i) {
+      world.push_back(geometry_.floor.ToWorld(ideal[i]));
+      m += weights[i] * world.back();
+      sw += weights[i];
+    }
+    m /= sw;
+    double sxx = 0, syy = 0, sxy = 0;
+    for (std::size_t i = 0; i < world.size(); ++i) {
+      const Vec2 d = world[i] - m;
+      sxx += weights[i] * d.x() * d.x();
+      syy += weights[i] * d.y() * d.y();
+      sxy += weights[i] * d.x() * d.y();
+    }
+    best.ok = true;
+    best.centroid = m;
+    best.axis = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
+    best.area = sw;
+    const Vec2 axis = UnitVector(best.axis);
+    best.proj_min = std::numeric_limits<double>::infinity();
+    best.proj_max = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < world.size(); ++i) {
+      if (weights[i] < 0.5) continue;
+      const double p = (world[i] - m).dot(axis);
+      best.proj_min = std::min(best.proj_min, p);
+      best.proj_max = std::max(best.proj_max, p);
+    }
+    if (mask_count > 0) best.mask_side = mask_sum / mask_count - m;
+    return best;
+  };
+
+  Candidate c;
+  if (tracked) {
+    const Vec2 predicted = beetle_.filter.PredictAt(t);
+    const cv::Point2d centre = geometry_.FloorToPixel(predicted);
+    const double r = b.search_radius_mm() / floor_mm_per_px_;
+    const cv::Rect roi = cv::Rect(static_cast<int>(centre.x - r), static_cast<int>(centre.y - r),
+                                  static_cast<int>(2 * r), static_cast<int>(2 * r)) &
+                         image;
+    c = search(roi, predicted);
+  }
+  if (!c.ok) c = search(image, std::nullopt);
+  if (!c.ok) {
+    ++stats_.beetle_misses;
+    return;
+  }
+
+  // Head or tail: keep continuity with the current heading; motion decides when fast.
+  double heading = c.axis;
+  if (beetle_.heading_known) {
+    if (std::cos(heading - beetle_.filter.theta) < 0) heading += std::numbers::pi;
+  }
+  beetle_.history.emplace_back(t, c.centroid);
+  while (beetle_.history.size() > 2 && beetle_.history.front().first < t - 0.2) {
+    beetle_.history.pop_front();
+  }
+  const auto& [t0, p0] = beetle_.history.front();
+  const Vec2 motion = c.centroid - p0;
+  const bool moving = t - t0 > 0.05 && motion.norm() / (t - t0) > b.min_speed_mm_s();
+  if (moving) {
+    const bool backward = motion.dot(UnitVector(heading)) < 0;
+    if (!beetle_.heading_known) {
+      if (backward) heading += std::numbers::pi;
+      beetle_.heading_known = true;
+      beetle_.backward_frames = 0;
+    } else if (backward) {
+      if (++beetle_.backward_frames >= static_cast<int>(b.flip_frames())) {
+        heading += std::numbers::pi;
+        beetle_.backward_frames = 0;
+      }
+    } else {
+      beetle_.backward_frames = 0;
+    }
+  }
+  heading = WrapTwoPi(heading);
+  const Vec2 axis = UnitVector(heading);
+  // Extents along the heading (front = towards the head).
+  const bool flipped = std::cos(heading - c.axis) < 0;
+  const double front = flipped ? -c.proj_min : c.proj_max;
+  const double back = flipped ? -c.proj_max : -c.proj_min;
+  Vec2 centre = c.centroid;
+  double quality = beetle_.heading_known ? 1.0 : 0.5;
+  if (!c.touches_mask) {
+    if (beetle_.heading_known) {
+      const double k = 1.0 / (1.0 + std::min(beetle_.extent_samples, 50));
+      beetle_.extent_front += k * (front - beetle_.extent_front);
+      beetle_.extent_back += k * (back - beetle_.extent_back);
+      ++beetle_.extent_samples;
+    }
+  } else {
+    quality *= 0.6;
+    if (beetle_.extent_samples >= 5) {
+      // Place the centre from the tip away from the hiding plate.
+      if (c.mask_side.dot(axis) < 0) {
+        centre = c.centroid + axis * (front - beetle_.extent_front);
+      } else {
+        centre = c.centroid - axis * (back - beetle_.extent_back);
+      }
+    }
+  }
+  Update(beetle_.filter, centre, heading, quality, t);
+}
+
+}  // namespace brids::perception

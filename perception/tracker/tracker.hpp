@@ -1,0 +1,120 @@
+// The overhead-camera tracker: per frame, robots from their ArUco markers and the beetle as
+// a dark blob, in world millimetres. A plain library (no DDS, no clock): the caller hands in
+// each frame with its index; time is frame_index / source.fps.
+//
+// Robots: each tracked marker is predicted by a constant-velocity (alpha-beta) filter and
+// searched in a small window first; the full frame is searched when a window misses, and
+// every 'full_scan_interval' frames while a configured robot is not tracked. Position is
+// the marker centre on the marker plane, heading the direction of the marker's top edge.
+// Beetle: pixels darker than 'dark_threshold', with every robot's plate masked out; the
+// blob's world moments give centroid and body axis; head/tail follows motion direction and
+// heading continuity; when a plate hides part of it, the centre is placed from the visible
+// tip and the body extent learnt while it was fully visible.
+// An entity unseen for 'lost_timeout_s' is reported LOST (no stale poses); in between, the
+// filter's prediction is reported as PREDICTED with decaying quality.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "idl/config/perception.pb.h"
+#include "perception/aruco_compat.hpp"
+#include "perception/camera/camera_model.hpp"
+#include "perception/tracker/tracked_pose.hpp"
+
+namespace brids::perception {
+
+struct TrackerStats {
+  std::int64_t frames = 0;
+  std::int64_t rejected_frames = 0;            // empty, wrong size or wrong type
+  std::int64_t unknown_marker_detections = 0;  // markers whose id is not in the config
+  std::int64_t window_searches = 0;
+  std::int64_t window_hits = 0;
+  std::int64_t full_scans = 0;
+  std::int64_t beetle_misses = 0;
+};
+
+struct FrameResult {
+  std::int64_t frame_index = 0;
+  std::vector<TrackedPose> poses;  // robots by id, then the insect
+  bool rejected = false;           // the frame was unusable; poses are predictions
+  std::string rejection;           // why, naming the frame
+};
+
+class Tracker {
+ public:
+  // Throws std::invalid_argument naming the field for an unusable marker map (duplicate
+  // marker or robot ids).
+  Tracker(const config::Perception& config, ArenaGeometry geometry);
+
+  // Tracks one frame (8-bit grey or BGR, of the configured size). Frame indices must
+  // increase. Never throws for bad frame content: the frame is rejected and counted.
+  FrameResult Track(const cv::Mat& frame, std::int64_t frame_index);
+
+  [[nodiscard]] const TrackerStats& stats() const { return stats_; }
+  [[nodiscard]] const ArenaGeometry& geometry() const { return geometry_; }
+
+ private:
+  struct Filter {
+    bool initialised = false;
+    Vec2 position{0, 0};
+    Vec2 velocity{0, 0};
+    double theta = 0.0;
+    double last_time = 0.0;  // time of the filter state
+    double last_seen = -1e300;
+    double quality = 0.0;
+    [[nodiscard]] Vec2 PredictAt(double t) const { return position + velocity * (t - last_time); }
+  };
+  struct RobotTrack {
+    std::uint32_t robot_id = 0;
+    Filter filter;
+    double marker_px = 0.0;            // observed marker side, pixels
+    std::vector<cv::Point2f> corners;  // last corners (this frame if measured)
+    bool measured_now = false;
+  };
+  struct BeetleTrack {
+    Filter filter;
+    bool heading_known = false;
+    int backward_frames = 0;
+    std::deque<std::pair<double, Vec2>> history;  // (time, centroid) for the motion direction
+    double extent_front = 0.0;  // centroid -> head tip along the heading, mm (learnt)
+    double extent_back = 0.0;
+    int extent_samples = 0;
+  };
+  struct MarkerObservation {
+    int marker_id;
+    std::vector<cv::Point2f> corners;
+  };
+
+  void DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_index);
+  void AddObservations(const std::vector<std::vector<cv::Point2f>>& corners,
+                       const std::vector<int>& ids, const cv::Point2f& offset,
+                       std::map<int, MarkerObservation>& found);
+  void UpdateRobot(RobotTrack& track, const MarkerObservation& obs, double t);
+  void DetectBeetle(const cv::Mat& gray, double t);
+  [[nodiscard]] cv::Mat RobotMask(const cv::Rect& roi, double t) const;
+  void Update(Filter& f, const Vec2& z, double theta, double quality, double t) const;
+  [[nodiscard]] TrackedPose Report(const Filter& f, std::uint32_t id, EntityKind kind,
+                                   double t) const;
+
+  config::Perception config_;
+  ArenaGeometry geometry_;
+  std::map<int, std::uint32_t> marker_to_robot_;
+  std::map<int, RobotTrack> robots_;  // by marker id, once seen
+  BeetleTrack beetle_;
+  std::unique_ptr<aruco::Detector> full_detector_;
+  std::unique_ptr<aruco::Detector> window_detector_;
+  double expected_marker_px_ = 0.0;
+  double floor_mm_per_px_ = 0.0;
+  std::int64_t last_full_scan_ = -1000000;
+  std::optional<std::int64_t> last_frame_;
+  TrackerStats stats_;
+};
+
+}  // namespace brids::perception
