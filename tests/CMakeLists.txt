@@ -1,1 +1,2 @@
 # tests/
+add_subdirectory(integration)

@@ -8,3 +8,6 @@ brids_library(brids_dds
 brids_test(brids_dds_unit_tests
   SOURCES entities_test.cpp cyclone_xml_test.cpp
   DEPS brids_dds LABEL unit)
+
+# A tiny real node on the runtime (publishes every topic); used by integration tests.
+brids_executable(brids_dds_probe SOURCES probe_main.cpp DEPS brids_dds)
