@@ -400,6 +400,10 @@ TEST(InsectOdor, FollowsSprayingRobotAndStopsShort) {
     const double d = (sim.state().insect.position - robot).norm();
     EXPECT_NEAR(d, w.insect().odor_follow_gap_mm(), 4 * w.insect().odor_noise_mm())
         << "seed " << seed;
+    // Once at the source it rests.
+    const Vec2 rest = sim.state().insect.position;
+    sim.Step(cmd);
+    EXPECT_EQ(sim.state().insect.position, rest) << "seed " << seed;
   }
 }
 
