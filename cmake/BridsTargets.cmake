@@ -1,9 +1,10 @@
 # The one place where BRIDS targets are declared. Every target goes through
 # brids_library / brids_executable / brids_test, which set warnings, sanitizers
 # and include paths. Targets list their sources explicitly (no GLOB).
+# (-Wnull-dereference is left out: g++ 12 reports false positives inside libstdc++ strings.)
 
 set(BRIDS_WARNINGS
-  -Wall -Wextra -Wpedantic -Wshadow -Wnull-dereference -Wnon-virtual-dtor
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
   -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wformat=2 -Wimplicit-fallthrough)
 
 function(_brids_setup target)

@@ -1,1 +1,8 @@
-# coordinator/
+# coordinator/: expertise measures, merge strategies, episode orchestration (and its node).
+brids_library(brids_coordination
+  SOURCES expertise.cpp merge.cpp coordinator.cpp
+  DEPS brids_learning brids_fuzzy brids_config brids_core)
+
+brids_test(brids_coordination_unit_tests
+  SOURCES merge_test.cpp expertise_test.cpp
+  DEPS brids_coordination LABEL unit)

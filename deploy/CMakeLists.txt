@@ -1,1 +1,3 @@
-# deploy/
+# deploy/: the composition root — runners, launcher, recorder/replay, shipped configs, FIS files.
+add_subdirectory(experiment)
+add_subdirectory(runner)

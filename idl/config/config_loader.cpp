@@ -241,6 +241,10 @@ void ApplyOverride(Config& config, const std::string& assignment) {
         if (!parser.MergeFromString(text, msg)) {
           throw ConfigError(where + ": cannot parse '" + value + "' as a list for " + path);
         }
+      } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING) {
+        // Strings may be given bare (sharing.strategy=equal) or quoted.
+        const bool quoted = value.size() >= 2 && value.front() == '"' && value.back() == '"';
+        msg->GetReflection()->SetString(msg, f, quoted ? value.substr(1, value.size() - 2) : value);
       } else if (!pb::TextFormat::ParseFieldValueFromString(value, f, msg)) {
         throw ConfigError(where + ": cannot parse '" + value + "' as " + f->type_name() +
                           " for " + path);

@@ -75,7 +75,10 @@ TEST(ConfigLoader, RequiredFieldsOfPresentMessages) {
 TEST(ConfigLoader, OverridesApplyAndAreChecked) {
   const LoadedConfig c = ParseConfig("", "t.pbtxt",
                                      {"learning.q.alpha=0.5", "learning.state.frame=WORLD",
-                                      "learning.state.distance_edges_mm=5,20,50"});
+                                      "learning.state.distance_edges_mm=5,20,50",
+                                      "sharing.strategy=equal", "sharing.expertise_fis_file=\"x.fis\""});
+  EXPECT_EQ(c.config.sharing().strategy(), "equal");
+  EXPECT_EQ(c.config.sharing().expertise_fis_file(), "x.fis");
   EXPECT_DOUBLE_EQ(c.config.learning().q().alpha(), 0.5);
   EXPECT_EQ(c.config.learning().state().frame(), StateSpace::WORLD);
   ASSERT_EQ(c.config.learning().state().distance_edges_mm_size(), 3);

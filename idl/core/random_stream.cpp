@@ -82,6 +82,12 @@ double RandomStream::Normal(double mean, double stddev) {
   return mean + stddev * u * f;
 }
 
+std::uint64_t EpisodeSeed(std::uint64_t run_seed, std::uint32_t episode) {
+  std::uint64_t x = run_seed ^ (static_cast<std::uint64_t>(episode) << 32 | episode);
+  SplitMix64(x);
+  return SplitMix64(x);
+}
+
 void RandomStream::Restore(const State& state) {
   s_ = state.s;
   has_spare_ = state.has_spare;

@@ -44,4 +44,8 @@ class RandomStream {
   double spare_ = 0.0;
 };
 
+// The seed of episode 'episode' (1-based) of a run. The coordinator sends it in
+// EpisodeControl; the simulator and every agent derive their streams for that episode from it.
+std::uint64_t EpisodeSeed(std::uint64_t run_seed, std::uint32_t episode);
+
 }  // namespace brids

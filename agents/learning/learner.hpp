@@ -1,0 +1,94 @@
+// One robot's learner across frames and episodes (thesis table 3.3, steps 2.2(1)-(5)).
+//
+// Per frame k of an episode the learner is given its observation; for k > 0 it first scores
+// its previous action (reward of the insect's move from frame k-1 to k, with the configured
+// credit), updates Q(s_{k-1}, a_{k-1}) toward s_k, then picks an epsilon-greedy action for
+// frame k. The in-process runner and the distributed agent node drive this same class, which
+// is what makes a lockstep distributed run reproduce the in-process numbers exactly.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "agents/learning/q_table.hpp"
+#include "agents/learning/reward.hpp"
+#include "agents/learning/state_space.hpp"
+#include "idl/config/config_loader.hpp"
+#include "idl/core/random_stream.hpp"
+
+namespace brids::agents {
+
+// Expertise inputs of one episode (eq. 3.1-3.3) plus the sums WSS's expertness measures need
+// (table 2.1).
+struct EpisodeStats {
+  std::uint32_t iterations = 0;
+  double sum_reward = 0.0;
+  double sum_abs_reward = 0.0;
+  double sum_positive = 0.0;   // sum of r > 0
+  double sum_negative = 0.0;   // sum of -r for r < 0
+  std::uint32_t nonnegative = 0;  // count of r >= 0 (eq. 3.2 counts 0 as positive)
+
+  void Add(double r);
+  [[nodiscard]] double average_reward() const;     // eq. 3.1
+  [[nodiscard]] double positive_fraction() const;  // eq. 3.2
+  [[nodiscard]] double abs_average_reward() const; // eq. 3.3
+};
+
+struct Decision {
+  std::uint32_t action;
+  Vec2 target;  // where the action sends the robot
+  bool hold;    // the "stay" action
+};
+
+class Learner {
+ public:
+  Learner(const config::LoadedConfig& cfg, std::uint32_t agent_id);
+  Learner(const Learner&) = delete;
+  Learner& operator=(const Learner&) = delete;
+
+  // Starts episode 'episode' (1-based) with its seed: resets per-episode statistics, sets the
+  // exploration rate and the exploration stream RandomStream(episode_seed, "explore", id).
+  void BeginEpisode(std::uint32_t episode, std::uint64_t episode_seed);
+  // Frame k's observation -> the action for frame k (and, for k > 0, the learning update).
+  Decision Act(const Observation& obs);
+  // The final frame of the episode: scores and learns the last action, takes no new one.
+  // 'terminal' (arrival with end_on_arrival) updates without bootstrapping.
+  void EndEpisode(const Observation& obs, bool terminal);
+
+  // Greedy evaluation (no exploration, no learning), e.g. for a saved table.
+  void SetEvaluationMode(bool on) { evaluate_ = on; }
+
+  [[nodiscard]] std::uint32_t id() const { return id_; }
+  [[nodiscard]] const EpisodeStats& stats() const { return stats_; }
+  [[nodiscard]] const QTable& table() const { return q_; }
+  QTable& mutable_table() { return q_; }
+  [[nodiscard]] const StateSpace& states() const { return states_; }
+  [[nodiscard]] const ActionSet& actions() const { return actions_; }
+  [[nodiscard]] double epsilon() const { return epsilon_; }
+  [[nodiscard]] double last_reward() const { return last_reward_; }
+
+ private:
+  void Learn(const Observation& obs, std::optional<std::uint32_t> next_state);
+
+  config::Config cfg_;
+  std::uint32_t id_;
+  StateSpace states_;
+  ActionSet actions_;
+  QTable q_;
+  std::unique_ptr<RewardFunction> reward_;
+  RandomStream explore_{0, "explore", 0};
+  double epsilon_ = 0.0;
+  bool evaluate_ = false;
+  EpisodeStats stats_;
+  double last_reward_ = 0.0;
+  // The previous frame, while an action is outstanding.
+  struct Pending {
+    std::uint32_t state;
+    std::uint32_t action;
+    Vec2 insect;
+  };
+  std::optional<Pending> pending_;
+};
+
+}  // namespace brids::agents

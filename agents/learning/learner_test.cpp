@@ -1,0 +1,110 @@
+#include "agents/learning/learner.hpp"
+
+#include <gtest/gtest.h>
+
+namespace brids::agents {
+namespace {
+
+config::LoadedConfig NormalRewardConfig() {
+  config::LoadedConfig c;
+  c.config.mutable_learning()->mutable_reward()->set_kind(config::Reward::NORMAL);
+  c.config.mutable_learning()->mutable_reward()->set_credit(config::Reward::TEAM);
+  c.config.mutable_learning()->mutable_q()->set_alpha(0.5);
+  c.config.mutable_learning()->mutable_q()->set_gamma(0.8);
+  c.config.mutable_learning()->mutable_q()->set_epsilon(0.2);
+  return c;
+}
+
+TEST(EpisodeStats, Equations31To33) {
+  EpisodeStats s;
+  for (double r : {0.5, -0.25, 0.0, 1.0}) s.Add(r);
+  EXPECT_DOUBLE_EQ(s.average_reward(), 1.25 / 4);
+  EXPECT_DOUBLE_EQ(s.positive_fraction(), 3.0 / 4);  // r >= 0 counts as positive
+  EXPECT_DOUBLE_EQ(s.abs_average_reward(), 1.75 / 4);
+  EXPECT_DOUBLE_EQ(s.sum_positive, 1.5);
+  EXPECT_DOUBLE_EQ(s.sum_negative, 0.25);
+  EXPECT_EQ(EpisodeStats{}.average_reward(), 0.0);
+}
+
+TEST(Learner, UpdatesThePreviousStateActionWithTheRewardOfTheInsectsMove) {
+  const config::LoadedConfig cfg = NormalRewardConfig();
+  Learner l(cfg, 1);
+  l.BeginEpisode(1, 99);
+  const Vec2 goal{1500, 1000};
+  const Observation o0{{400, 500}, {500, 550}, goal};
+  const Decision d0 = l.Act(o0);
+  const std::uint32_t s0 = l.states().Encode(o0);
+  // The insect moved 6 mm straight toward the goal: normal reward 6/6 = 1.
+  const Vec2 dir = (goal - o0.insect).normalized();
+  const Observation o1{d0.target, o0.insect + 6 * dir, goal};
+  const std::uint32_t s1 = l.states().Encode(o1);
+  const double max_next_before = l.table().MaxValue(s1);
+  l.Act(o1);
+  EXPECT_NEAR(l.last_reward(), 1.0, 1e-9);
+  EXPECT_DOUBLE_EQ(l.table().at(s0, d0.action), 0.5 * (1.0 + 0.8 * max_next_before));
+  EXPECT_EQ(l.table().visits(s0, d0.action), 1u);
+  EXPECT_EQ(l.stats().iterations, 1u);
+}
+
+TEST(Learner, ProximityGatedCreditGivesZeroToFarRobots) {
+  config::LoadedConfig cfg = NormalRewardConfig();
+  cfg.config.mutable_learning()->mutable_reward()->set_credit(config::Reward::PROXIMITY_GATED);
+  Learner l(cfg, 2);
+  l.BeginEpisode(1, 5);
+  const Vec2 goal{1500, 1000};
+  l.Act({{100, 100}, {800, 800}, goal});
+  l.Act({{100, 100}, {806, 806}, goal});
+  EXPECT_EQ(l.last_reward(), 0.0);
+  EXPECT_EQ(l.stats().positive_fraction(), 1.0);
+}
+
+TEST(Learner, SameSeedSameDecisionsDifferentSeedDifferentDecisions) {
+  const config::LoadedConfig cfg = NormalRewardConfig();
+  auto run = [&](std::uint64_t seed) {
+    Learner l(cfg, 3);
+    l.BeginEpisode(1, seed);
+    std::vector<std::uint32_t> actions;
+    Observation o{{400, 500}, {500, 550}, {1500, 1000}};
+    for (int k = 0; k < 200; ++k) {
+      const Decision d = l.Act(o);
+      actions.push_back(d.action);
+      o.robot = d.target;
+      o.insect += Vec2(std::cos(k * 0.1), std::sin(k * 0.1));
+    }
+    return actions;
+  };
+  EXPECT_EQ(run(7), run(7));
+  EXPECT_NE(run(7), run(8));
+}
+
+TEST(Learner, EpsilonDecaysPerEpisodeWithAFloor) {
+  config::LoadedConfig cfg = NormalRewardConfig();
+  cfg.config.mutable_learning()->mutable_q()->set_epsilon_decay(0.5);
+  cfg.config.mutable_learning()->mutable_q()->set_epsilon_min(0.06);
+  Learner l(cfg, 1);
+  l.BeginEpisode(1, 1);
+  EXPECT_DOUBLE_EQ(l.epsilon(), 0.2);
+  l.BeginEpisode(2, 1);
+  EXPECT_DOUBLE_EQ(l.epsilon(), 0.1);
+  l.BeginEpisode(3, 1);
+  EXPECT_DOUBLE_EQ(l.epsilon(), 0.06);
+}
+
+TEST(Learner, EvaluationModeNeitherExploresNorLearns) {
+  const config::LoadedConfig cfg = NormalRewardConfig();
+  Learner l(cfg, 1);
+  l.SetEvaluationMode(true);
+  l.BeginEpisode(1, 1);
+  Observation o{{400, 500}, {500, 550}, {1500, 1000}};
+  for (int k = 0; k < 50; ++k) {
+    o.robot = l.Act(o).target;
+    o.insect += Vec2(3, 1);
+  }
+  l.EndEpisode(o, false);
+  EXPECT_EQ(l.table().visit_counts().sum(), 0u);
+  EXPECT_EQ(l.table().values().cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(l.stats().iterations, 50u);
+}
+
+}  // namespace
+}  // namespace brids::agents

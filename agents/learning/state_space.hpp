@@ -1,0 +1,79 @@
+// The learner's view of the world (thesis sec. 3.3, fig. 3.2): 5 robot-insect distance bins
+// x 16 bins of the goal's bearing from the insect (theta) x 8 bins of the robot's bearing from
+// the insect (phi) = 640 states, and the 8 compass moves (optionally a 9th "stay").
+//
+// Bearing frame (config, R): WORLD bins world-frame bearings; GOAL_RELATIVE rotates
+// everything by theta, so the goal direction is always theta-bin 0, phi is measured from the
+// goal direction and action k moves the robot in direction theta + k * 45 deg.
+// Angle bins are centred: bin 0 of n covers [-pi/n, pi/n).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "idl/config/learning.pb.h"
+#include "idl/core/geometry.hpp"
+
+namespace brids::agents {
+
+// What one learner observes at a frame.
+struct Observation {
+  Vec2 robot;   // this robot's position, mm
+  Vec2 insect;  // insect position, mm
+  Vec2 goal;    // goal position, mm
+};
+
+// Index of the centred angle bin of 'angle' among 'bins' equal sectors.
+std::uint32_t AngleBin(double angle, std::uint32_t bins);
+
+class StateSpace {
+ public:
+  // 'robot_radius_mm' and 'insect_radius_mm' are used when distances are measured between
+  // body surfaces (config distance_to_surface).
+  explicit StateSpace(const config::StateSpace& cfg, double robot_radius_mm = 0.0,
+                      double insect_radius_mm = 0.0);
+
+  [[nodiscard]] std::uint32_t size() const { return distance_bins() * theta_bins_ * phi_bins_; }
+  [[nodiscard]] std::uint32_t distance_bins() const {
+    return static_cast<std::uint32_t>(edges_.size()) + 1;
+  }
+  [[nodiscard]] std::uint32_t theta_bins() const { return theta_bins_; }
+  [[nodiscard]] std::uint32_t phi_bins() const { return phi_bins_; }
+
+  // The angle everything is rotated by: theta in GOAL_RELATIVE, 0 in WORLD.
+  [[nodiscard]] double ReferenceAngle(const Observation& o) const;
+  [[nodiscard]] std::uint32_t DistanceBin(double distance_mm) const;
+  // State index in [0, size()): (distance_bin * theta_bins + theta_bin) * phi_bins + phi_bin.
+  [[nodiscard]] std::uint32_t Encode(const Observation& o) const;
+
+  struct Parts {
+    std::uint32_t distance, theta, phi;
+  };
+  [[nodiscard]] Parts Decode(std::uint32_t state) const;
+
+ private:
+  std::vector<double> edges_;
+  std::uint32_t theta_bins_;
+  std::uint32_t phi_bins_;
+  config::StateSpace::BearingFrame frame_;
+  double surface_offset_mm_;
+};
+
+// The compass moves of fixed length; action k points at reference + k * 2*pi/8.
+class ActionSet {
+ public:
+  explicit ActionSet(const config::ActionSet& cfg);
+
+  [[nodiscard]] std::uint32_t size() const { return include_stay_ ? 9u : 8u; }
+  [[nodiscard]] bool IsStay(std::uint32_t action) const { return include_stay_ && action == 8; }
+  // Where 'action' sends a robot at 'robot', with the frame's 'reference' angle.
+  // Throws std::out_of_range for an action index >= size().
+  [[nodiscard]] Vec2 Target(const Vec2& robot, std::uint32_t action, double reference) const;
+  [[nodiscard]] double step_mm() const { return step_mm_; }
+
+ private:
+  double step_mm_;
+  bool include_stay_;
+};
+
+}  // namespace brids::agents

@@ -1,0 +1,53 @@
+#include "coordinator/coordinator.hpp"
+
+#include <algorithm>
+
+#include "idl/core/random_stream.hpp"
+
+namespace brids::coordinator {
+namespace {
+
+std::unique_ptr<MergeStrategy> StrategyFrom(const config::LoadedConfig& cfg) {
+  try {
+    return MakeMergeStrategy(cfg.config.sharing().strategy(), cfg.config.sharing());
+  } catch (const std::invalid_argument& e) {
+    throw config::ConfigError(cfg.file.string() + ": sharing.strategy: " + e.what());
+  }
+}
+
+}  // namespace
+
+EpisodeCoordinator::EpisodeCoordinator(const config::LoadedConfig& cfg)
+    : run_seed_(cfg.config.run().seed()),
+      period_(cfg.config.sharing().period_episodes()),
+      scorer_(cfg.Resolve(cfg.config.sharing().expertise_fis_file())),
+      strategy_(StrategyFrom(cfg)) {}
+
+std::uint64_t EpisodeCoordinator::EpisodeSeed(std::uint32_t episode) const {
+  return brids::EpisodeSeed(run_seed_, episode);
+}
+
+bool EpisodeCoordinator::SharesAfter(std::uint32_t episode) const {
+  return episode % period_ == 0;
+}
+
+EpisodeCoordinator::Outcome EpisodeCoordinator::FinishEpisode(
+    std::uint32_t episode, std::vector<Contribution> contributions) const {
+  Outcome out;
+  for (Contribution& c : contributions) {
+    c.score = scorer_.Score(c.stats);
+    out.agents.push_back({c.agent_id, c.stats, c.score, 1.0});
+  }
+  if (!SharesAfter(episode)) return out;
+  out.merged = strategy_->Merge(contributions);
+  // Agent i's weight in the merge it receives: for shared strategies the weight of its table
+  // in the common merge; for wss its weight on its own table; for none 1.
+  for (std::size_t i = 0; i < out.agents.size(); ++i) {
+    const MergedTable& m = out.merged[i];
+    const auto it = std::find(m.source_ids.begin(), m.source_ids.end(), out.agents[i].agent_id);
+    out.agents[i].weight = m.weights[static_cast<std::size_t>(it - m.source_ids.begin())];
+  }
+  return out;
+}
+
+}  // namespace brids::coordinator

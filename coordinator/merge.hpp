@@ -1,0 +1,59 @@
+// Knowledge sharing after an episode: every learner contributes its Q-table, and each learner
+// receives a merged table (a merge per learner, because weighted strategy sharing gives each
+// its own). Strategies are chosen by name (config sharing.strategy):
+//   none            each keeps its own table
+//   equal           eq. 3.5: the plain mean
+//   score_weighted  eq. 3.4: weights w_i / sum w (fuzzy expertise scores)
+//   wss             eq. 2.12 with an expertness measure of table 2.1 (Normal, Absolute,
+//                   Positive, Negative, Certainty), whole table as one "part"
+//   visit_weighted  per (s, a): sum n_i Q_i / sum n_i (the mean where nobody visited)
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/learning/learner.hpp"
+#include "agents/learning/q_table.hpp"
+#include "idl/config/coordination.pb.h"
+
+namespace brids::coordinator {
+
+// One learner's contribution.
+struct Contribution {
+  std::uint32_t agent_id;
+  const agents::QTable* table;  // not owned
+  agents::EpisodeStats stats;
+  double score;  // fuzzy expertise score in [0, 1]
+};
+
+// What one learner receives.
+struct MergedTable {
+  std::uint32_t target_agent_id;
+  agents::QTable::Values values;
+  std::vector<std::uint32_t> source_ids;  // the contributors, in the order of 'weights'
+  std::vector<double> weights;            // per source (visit_weighted: visit share overall)
+};
+
+class MergeStrategy {
+ public:
+  virtual ~MergeStrategy() = default;
+  [[nodiscard]] virtual std::string name() const = 0;
+  // One merged table per contribution, in the same order. All tables must have one shape
+  // (throws std::invalid_argument naming the agent otherwise).
+  [[nodiscard]] virtual std::vector<MergedTable> Merge(
+      const std::vector<Contribution>& in) const = 0;
+};
+
+// The strategy called 'name'. Throws std::invalid_argument listing the known names.
+std::unique_ptr<MergeStrategy> MakeMergeStrategy(const std::string& name,
+                                                 const config::Sharing& sharing);
+const std::vector<std::string>& KnownStrategies();
+
+// Expertness e_i of table 2.1 for WSS.
+double Expertness(config::Sharing::Expertness measure, const Contribution& c, double temperature);
+
+// Eq. 2.12 weights of learner 'i' given every learner's expertness 'e'.
+std::vector<double> WssWeights(const std::vector<double>& e, std::size_t i, double alpha);
+
+}  // namespace brids::coordinator

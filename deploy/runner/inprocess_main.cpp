@@ -1,0 +1,71 @@
+// brids_inprocess: the thesis protocol for one seed in one process (see README).
+//
+// Exit codes: 0 success; 2 bad command line, configuration or fuzzy system; 1 other failure.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <iostream>
+
+#include "agents/fuzzy/fuzzy_system.hpp"
+#include "deploy/runner/episode_runner.hpp"
+#include "deploy/runner/report.hpp"
+
+int main(int argc, char** argv) {
+  using namespace brids;
+  CLI::App app{
+      "Run BRIDS episodes (learners, simulator, coordinator) in one process.\n"
+      "Example: brids_inprocess --config deploy/config/sim_local.pbtxt --seed 7 "
+      "--set sharing.strategy=equal"};
+  std::string config_file;
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  std::uint64_t seed = 0;
+  bool quiet = false;
+  bool json = false;
+  app.add_option("--config", config_file, "deployment config (protobuf text)")->required();
+  app.add_option("--out", out_dir, "directory for episodes.csv (none: no files)");
+  app.add_option("--set", overrides, "override a field: dotted.path=value (repeatable)");
+  app.add_option("--seed", seed, "run seed (overrides run.seed)");
+  app.add_flag("--quiet", quiet, "no progress or table on stdout");
+  app.add_flag("--json", json, "print a JSON summary instead of the table");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (seed != 0) overrides.push_back("run.seed=" + std::to_string(seed));
+    const config::LoadedConfig cfg = config::LoadConfig(config_file, overrides);
+    deploy::InProcessRun run(cfg);
+    const auto& ep = cfg.config.episode();
+    const auto start = std::chrono::steady_clock::now();
+    const deploy::RunResult result = run.Run({}, [&](const coordinator::EpisodeRecord& r) {
+      if (quiet || json) return;
+      const double s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::cerr << "[brids] episode " << r.episode << " of " << ep.episodes() << " done ("
+                << s << " s, " << (s / r.episode) * (ep.episodes() - r.episode) << " s left)\n";
+    });
+    const auto prov = deploy::Provenance::Of(config_file, cfg.config.run().seed(), overrides);
+    if (!out_dir.empty()) deploy::WriteEpisodeCsv(out_dir + "/episodes.csv", prov, result.episodes);
+    if (json) {
+      std::cout << deploy::EpisodesJson(prov, result.episodes) << "\n";
+    } else if (!quiet) {
+      std::cout << "BRIDS in-process run: " << config_file << ", seed " << cfg.config.run().seed()
+                << ", strategy " << cfg.config.sharing().strategy() << ", " << ep.agents()
+                << " agents, " << ep.episodes() << " episodes x " << ep.iterations()
+                << " iterations\n";
+      deploy::PrintEpisodeTable(std::cout, result.episodes, ep.iterations());
+      if (!out_dir.empty()) std::cout << "wrote " << out_dir << "/episodes.csv\n";
+    }
+    return 0;
+  } catch (const config::ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const fuzzy::FuzzyError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}

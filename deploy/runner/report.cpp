@@ -1,0 +1,86 @@
+#include "deploy/runner/report.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace brids::deploy {
+
+Provenance Provenance::Of(const std::string& config_file, std::uint64_t seed,
+                          const std::vector<std::string>& overrides) {
+  const char* commit = std::getenv("BRIDS_COMMIT");
+  return {config_file, commit != nullptr && *commit != '\0' ? commit : "unknown", seed, overrides};
+}
+
+void PrintEpisodeTable(std::ostream& out, const std::vector<coordinator::EpisodeRecord>& episodes,
+                       std::uint32_t iterations_cap) {
+  if (episodes.empty()) return;
+  out << "episode  arrival  mean dist (mm)";
+  for (const auto& a : episodes.front().agents) out << "  agent " << a.agent_id << " score/weight";
+  out << "\n";
+  for (const auto& e : episodes) {
+    std::ostringstream arrival;
+    if (e.arrival_iteration) {
+      arrival << *e.arrival_iteration;
+    } else {
+      arrival << ">" << iterations_cap;
+    }
+    out << std::setw(7) << e.episode << "  " << std::setw(7) << arrival.str() << "  "
+        << std::setw(14) << std::fixed << std::setprecision(1) << e.mean_goal_distance_mm;
+    for (const auto& a : e.agents) {
+      std::ostringstream cell;
+      cell << std::fixed << std::setprecision(3) << a.score << " / " << a.weight;
+      out << "  " << std::setw(20) << cell.str();
+    }
+    out << "\n";
+  }
+  out.unsetf(std::ios::fixed);
+}
+
+void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
+                     const std::vector<coordinator::EpisodeRecord>& episodes) {
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error(file.string() + ": cannot write");
+  out << "# brids episodes\n# config=" << p.config_file << "\n# commit=" << p.commit
+      << "\n# seed=" << p.seed << "\n";
+  for (const auto& o : p.overrides) out << "# override=" << o << "\n";
+  out << "episode,episode_seed,strategy,arrived,arrival_iteration,iterations,mean_goal_distance_mm,"
+         "shared,agent_id,avg_reward,positive_fraction,abs_avg_reward,score,weight\n";
+  out << std::setprecision(10);
+  for (const auto& e : episodes) {
+    for (const auto& a : e.agents) {
+      out << e.episode << "," << e.seed << "," << e.strategy << ","
+          << (e.arrival_iteration ? 1 : 0) << ","
+          << (e.arrival_iteration ? std::to_string(*e.arrival_iteration) : "") << ","
+          << e.iterations << "," << e.mean_goal_distance_mm << "," << (e.shared ? 1 : 0) << ","
+          << a.agent_id << "," << a.stats.average_reward() << "," << a.stats.positive_fraction()
+          << "," << a.stats.abs_average_reward() << "," << a.score << "," << a.weight << "\n";
+    }
+  }
+  if (!out) throw std::runtime_error(file.string() + ": write failed");
+}
+
+std::string EpisodesJson(const Provenance& p,
+                         const std::vector<coordinator::EpisodeRecord>& episodes) {
+  std::ostringstream j;
+  j << std::setprecision(10) << "{\"config\":\"" << p.config_file << "\",\"commit\":\"" << p.commit
+    << "\",\"seed\":" << p.seed << ",\"episodes\":[";
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    const auto& e = episodes[i];
+    j << (i ? "," : "") << "{\"episode\":" << e.episode << ",\"arrival_iteration\":"
+      << (e.arrival_iteration ? std::to_string(*e.arrival_iteration) : "null")
+      << ",\"mean_goal_distance_mm\":" << e.mean_goal_distance_mm << ",\"agents\":[";
+    for (std::size_t k = 0; k < e.agents.size(); ++k) {
+      j << (k ? "," : "") << "{\"id\":" << e.agents[k].agent_id << ",\"score\":" << e.agents[k].score
+        << ",\"weight\":" << e.agents[k].weight << "}";
+    }
+    j << "]}";
+  }
+  j << "]}";
+  return j.str();
+}
+
+}  // namespace brids::deploy

@@ -1,0 +1,32 @@
+// Printing and writing the results of a run: the per-episode table and CSV, with provenance.
+#pragma once
+
+#include <filesystem>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "coordinator/coordinator.hpp"
+
+namespace brids::deploy {
+
+struct Provenance {
+  std::string config_file;
+  std::string commit;  // from BRIDS_COMMIT (set by ./brids), "unknown" otherwise
+  std::uint64_t seed = 0;
+  std::vector<std::string> overrides;
+  static Provenance Of(const std::string& config_file, std::uint64_t seed,
+                       const std::vector<std::string>& overrides);
+};
+
+void PrintEpisodeTable(std::ostream& out, const std::vector<coordinator::EpisodeRecord>& episodes,
+                       std::uint32_t iterations_cap);
+// One row per episode and agent; '#' comment lines carry the provenance. Throws
+// std::runtime_error naming the file if it cannot be written.
+void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
+                     const std::vector<coordinator::EpisodeRecord>& episodes);
+// The run summary as one JSON object (for --json).
+std::string EpisodesJson(const Provenance& p,
+                         const std::vector<coordinator::EpisodeRecord>& episodes);
+
+}  // namespace brids::deploy
