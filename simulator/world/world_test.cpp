@@ -280,6 +280,26 @@ TEST(Simulator, RobotCannotPassThroughInsect) {
               insect.x() - w.robot().body_radius_mm() - w.insect().body_radius_mm(), 1e-3);
 }
 
+TEST(Simulator, PointBodiesPassThroughEachOther) {
+  config::World w;
+  w.mutable_robot()->set_body_radius_mm(0);
+  w.mutable_insect()->set_body_radius_mm(0);
+  w.mutable_insect()->set_speed_mm(0);
+  w.mutable_insect()->set_noise_near_mm(0);
+  w.mutable_insect()->set_noise_far_mm(0);
+  Simulator sim(w, 2);
+  sim.Reset(3);
+  const Vec2 insect = sim.state().insect.position;
+  sim.SetRobotPose(0, {insect - Vec2(20, 0), 0});
+  sim.SetRobotPose(1, {insect + Vec2(20, 0), 0});
+  Commands cmd(2);
+  cmd[0].target = insect + Vec2(10, 0);  // through the insect and the other robot's path
+  cmd[1].target = insect - Vec2(10, 0);
+  sim.Step(cmd);
+  EXPECT_NEAR((sim.state().robots[0].position - cmd[0].target).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((sim.state().robots[1].position - cmd[1].target).norm(), 0.0, 1e-9);
+}
+
 TEST(Simulator, WallsStopRobotsAndInsect) {
   config::World w;
   w.mutable_start()->mutable_insect()->set_x_mm(40);
