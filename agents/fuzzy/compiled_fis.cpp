@@ -77,9 +77,12 @@ CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
   for (std::size_t i = 0; i < engine.numberOfInputVariables(); ++i) {
     const fl::InputVariable& v = *engine.getInputVariable(i);
     if (!v.isEnabled()) Unsupported(system, "input '" + v.getName() + "' is disabled");
-    Input input{v.getName(), v.getMinimum(), v.getMaximum(),
-                static_cast<std::uint32_t>(out.input_terms_.size()),
-                static_cast<std::uint32_t>(v.numberOfTerms())};
+    Input input;
+    input.name = v.getName();
+    input.min = v.getMinimum();
+    input.max = v.getMaximum();
+    input.first_term = static_cast<std::uint32_t>(out.input_terms_.size());
+    input.term_count = static_cast<std::uint32_t>(v.numberOfTerms());
     for (const fl::Term* term : v.terms()) {
       input_term_index[term] = static_cast<std::uint32_t>(out.input_terms_.size());
       out.input_terms_.push_back(shape_of(term, v.getName()));
@@ -188,6 +191,8 @@ CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
       out.rules_.push_back(compiled);
     }
   }
+  out.BuildSegments();
+  out.BuildCells();
   return out;
 }
 
@@ -196,18 +201,73 @@ double CompiledFis::Evaluate(std::span<const double> inputs) const {
   for (std::size_t i = 0; !bad && i < inputs.size(); ++i) bad = !std::isfinite(inputs[i]);
   if (bad) detail::ThrowBadInputs(file_, input_names_, inputs);
 
+  // Sparse fuzzification: per input, the non-zero terms (as cell offsets) and "any".
+  struct Choice {
+    std::uint32_t offset;
+    double mu;
+  };
   std::array<double, kMaxInputTerms> mu;
+  if (!general_rules_.empty()) std::fill_n(mu.begin(), input_terms_.size(), 0.0);
+  std::array<Choice, kMaxInputTerms + kMaxInputs> choices;
+  std::array<std::uint32_t, kMaxInputs + 1> first;
+  std::uint32_t nc = 0;
+  bool all_inputs_have_choices = true;
   for (std::size_t i = 0; i < inputs_.size(); ++i) {
     const Input& in = inputs_[i];
     const double x = std::clamp(inputs[i], in.min, in.max);
-    for (std::uint32_t t = in.first_term; t < in.first_term + in.term_count; ++t) {
-      mu[t] = input_terms_[t].Membership(x);
+    first[i] = nc;
+    const auto it = std::upper_bound(in.breaks.begin(), in.breaks.end() - 1, x);
+    const std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(
+        0, std::distance(in.breaks.begin(), it) - 1));
+    for (std::uint32_t e = in.segment_first[k]; e < in.segment_first[k + 1]; ++e) {
+      const std::uint32_t t = in.segment_terms[e];
+      const double m = input_terms_[t].Membership(x);
+      mu[t] = m;
+      if (m > 0.0) choices[nc++] = {(t - in.first_term) * in.stride, m};
     }
+    if (in.has_any) choices[nc++] = {in.term_count * in.stride, 1.0};
+    all_inputs_have_choices = all_inputs_have_choices && nc > first[i];
   }
+  first[inputs_.size()] = nc;
 
   std::array<double, kMaxOutputTerms> degree{};
   bool fired = false;
-  for (const Rule& rule : rules_) {
+  auto fire = [&](const Rule& rule, double d) {
+    d *= rule.weight;
+    // fuzzylite triggers a rule only if its degree is greater than 0 by more than macheps.
+    if (!(d >= fire_threshold_)) return;
+    fired = true;
+    for (std::uint32_t c = 0; c < rule.consequent_count; ++c) {
+      double& slot = degree[consequents_[rule.first_consequent + c]];
+      slot = std::max(slot, d);
+    }
+  };
+
+  if (all_inputs_have_choices && !cell_rules_.empty()) {
+    // Every combination of one choice per input (an odometer over the inputs).
+    std::array<std::uint32_t, kMaxInputs> pos{};
+    const std::size_t n = inputs_.size();
+    while (true) {
+      std::uint32_t cell = 0;
+      double d = 1.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Choice& c = choices[first[i] + pos[i]];
+        cell += c.offset;
+        d = std::min(d, c.mu);
+      }
+      for (std::uint32_t r = cell_first_[cell]; r < cell_first_[cell + 1]; ++r) {
+        fire(rules_[cell_rules_[r]], d);
+      }
+      std::size_t i = 0;
+      for (; i < n; ++i) {
+        if (++pos[i] < first[i + 1] - first[i]) break;
+        pos[i] = 0;
+      }
+      if (i == n) break;
+    }
+  }
+  for (const std::uint32_t index : general_rules_) {
+    const Rule& rule = rules_[index];
     const Proposition* p = propositions_.data() + rule.first_proposition;
     const Proposition* end = p + rule.proposition_count;
     double d = rule.disjunction ? 0.0 : 1.0;
@@ -215,56 +275,132 @@ double CompiledFis::Evaluate(std::span<const double> inputs) const {
       const double m = p->negate ? 1.0 - mu[p->term] : mu[p->term];
       d = rule.disjunction ? std::max(d, m) : std::min(d, m);
     }
-    d *= rule.weight;
-    // fuzzylite triggers a rule only if its degree is greater than 0 by more than macheps.
-    if (!(d >= fire_threshold_)) continue;
-    fired = true;
-    for (std::uint32_t c = 0; c < rule.consequent_count; ++c) {
-      double& slot = degree[consequents_[rule.first_consequent + c]];
-      slot = std::max(slot, d);
-    }
+    fire(rule, d);
   }
   if (!fired) return default_;
   return Centroid(std::span<const double>(degree.data(), output_terms_.size()));
 }
 
-// Exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
-double CompiledFis::Centroid(std::span<const double> degrees) const {
-  // The fired terms, clipped.
-  std::array<Shape, kMaxOutputTerms> terms;
-  std::array<double, kMaxOutputTerms> clip;
-  std::size_t n = 0;
-  // Every kink of every clipped term, plus the range ends.
-  std::array<double, 2 + 6 * kMaxOutputTerms> xs;
-  std::size_t nx = 0;
-  xs[nx++] = out_min_;
-  xs[nx++] = out_max_;
-  auto add_point = [&](double x) {
-    if (x > out_min_ && x < out_max_) xs[nx++] = x;
-  };
-  for (std::size_t j = 0; j < degrees.size(); ++j) {
-    if (degrees[j] <= 0.0) continue;
-    const Shape& s = output_terms_[j];
-    terms[n] = s;
-    clip[n] = degrees[j];
-    ++n;
-    add_point(s.a);
-    add_point(s.b);
-    add_point(s.c);
-    add_point(s.d);
-    if (degrees[j] < s.height) {
-      const double level = degrees[j] / s.height;
-      if (s.b > s.a) add_point(s.a + level * (s.b - s.a));
-      if (s.d > s.c) add_point(s.d - level * (s.d - s.c));
+void CompiledFis::BuildCells() {
+  const std::size_t n = inputs_.size();
+  // The input of each global input term.
+  std::vector<std::size_t> input_of(input_terms_.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t t = 0; t < inputs_[i].term_count; ++t) {
+      input_of[inputs_[i].first_term + t] = i;
     }
   }
-  std::sort(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(nx));
+  // Per rule: the local term per input (-1: not used), or empty if it is a general rule.
+  std::vector<std::vector<int>> keys(rules_.size());
+  for (std::size_t r = 0; r < rules_.size(); ++r) {
+    const Rule& rule = rules_[r];
+    bool cell = !rule.disjunction || rule.proposition_count <= 1;
+    std::vector<int> key(n, -1);
+    for (std::uint32_t k = 0; cell && k < rule.proposition_count; ++k) {
+      const Proposition& p = propositions_[rule.first_proposition + k];
+      const std::size_t i = input_of[p.term];
+      if (p.negate || key[i] != -1) cell = false;
+      key[i] = static_cast<int>(p.term - inputs_[i].first_term);
+    }
+    if (cell) keys[r] = key;
+  }
+  for (const auto& key : keys) {
+    for (std::size_t i = 0; i < key.size(); ++i) inputs_[i].has_any |= key[i] == -1;
+  }
+  std::size_t cells = 1;
+  for (Input& in : inputs_) {
+    in.stride = static_cast<std::uint32_t>(cells);
+    cells *= in.term_count + (in.has_any ? 1 : 0);
+    if (cells > (1u << 16)) break;
+  }
+  general_rules_.clear();
+  cell_rules_.clear();
+  if (cells > (1u << 16)) {
+    for (Input& in : inputs_) in.has_any = false;
+    for (std::size_t r = 0; r < rules_.size(); ++r) {
+      general_rules_.push_back(static_cast<std::uint32_t>(r));
+    }
+    cell_first_.assign(2, 0);
+    return;
+  }
+  std::vector<std::vector<std::uint32_t>> buckets(cells);
+  for (std::size_t r = 0; r < rules_.size(); ++r) {
+    if (keys[r].empty()) {
+      general_rules_.push_back(static_cast<std::uint32_t>(r));
+      continue;
+    }
+    std::size_t cell = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const int t = keys[r][i];
+      cell += (t < 0 ? inputs_[i].term_count : static_cast<std::uint32_t>(t)) * inputs_[i].stride;
+    }
+    buckets[cell].push_back(static_cast<std::uint32_t>(r));
+  }
+  cell_first_ = {0};
+  for (const auto& bucket : buckets) {
+    cell_rules_.insert(cell_rules_.end(), bucket.begin(), bucket.end());
+    cell_first_.push_back(static_cast<std::uint32_t>(cell_rules_.size()));
+  }
+}
 
-  auto value = [&](std::size_t j, double x) { return std::min(clip[j], terms[j].Membership(x)); };
+void CompiledFis::BuildSegments() {
+  for (Input& in : inputs_) {
+    in.breaks = {in.min, in.max};
+    for (std::uint32_t t = in.first_term; t < in.first_term + in.term_count; ++t) {
+      const Shape& s = input_terms_[t];
+      for (double x : {s.a, s.b, s.c, s.d}) {
+        if (x > in.min && x < in.max) in.breaks.push_back(x);
+      }
+    }
+    std::sort(in.breaks.begin(), in.breaks.end());
+    in.breaks.erase(std::unique(in.breaks.begin(), in.breaks.end()), in.breaks.end());
+    in.segment_first = {0};
+    for (std::size_t k = 0; k + 1 < in.breaks.size(); ++k) {
+      for (std::uint32_t t = in.first_term; t < in.first_term + in.term_count; ++t) {
+        const Shape& s = input_terms_[t];
+        if (s.a <= in.breaks[k + 1] && s.d >= in.breaks[k]) in.segment_terms.push_back(t);
+      }
+      in.segment_first.push_back(static_cast<std::uint32_t>(in.segment_terms.size()));
+    }
+  }
+  segment_x_ = {out_min_, out_max_};
+  for (const Shape& t : output_terms_) {
+    for (double x : {t.a, t.b, t.c, t.d}) {
+      if (x > out_min_ && x < out_max_) segment_x_.push_back(x);
+    }
+  }
+  std::sort(segment_x_.begin(), segment_x_.end());
+  segment_x_.erase(std::unique(segment_x_.begin(), segment_x_.end()), segment_x_.end());
+  segment_first_ = {0};
+  for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
+    const double x0 = segment_x_[k];
+    const double dx = segment_x_[k + 1] - x0;
+    // No vertex lies strictly inside the segment, so each membership is linear there; two
+    // interior samples give its line exactly.
+    const double xa = x0 + 0.25 * dx;
+    const double xb = x0 + 0.75 * dx;
+    for (std::uint32_t j = 0; j < output_terms_.size(); ++j) {
+      const double ya = output_terms_[j].Membership(xa);
+      const double yb = output_terms_[j].Membership(xb);
+      if (ya <= 0.0 && yb <= 0.0) continue;
+      const double slope = (yb - ya) / (xb - xa);
+      segment_terms_.push_back({j, slope, ya - slope * xa});
+    }
+    segment_first_.push_back(static_cast<std::uint32_t>(segment_terms_.size()));
+  }
+}
+
+// Exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
+double CompiledFis::Centroid(std::span<const double> degrees) const {
+  struct Line {
+    double slope, intercept, clip;
+    double At(double x) const { return std::max(0.0, std::min(clip, slope * x + intercept)); }
+  };
+  std::array<Line, kMaxOutputTerms> lines;
+  std::array<double, kMaxOutputTerms + 2> px;
   std::array<double, kMaxOutputTerms> v0;
   std::array<double, kMaxOutputTerms> v1;
-  for (std::size_t j = 0; j < n; ++j) v0[j] = value(j, xs[0]);
-
+  std::array<double, kMaxOutputTerms*(kMaxOutputTerms - 1) / 2 + 2> ts;
   double area = 0.0;
   double moment = 0.0;
   // Adds the linear piece from (xa, ya) to (xb, yb).
@@ -273,46 +409,65 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
     area += 0.5 * dx * (ya + yb);
     moment += dx * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb)) / 6.0;
   };
-  // Upper envelope at fraction t of the current interval.
-  auto envelope = [&](double t) {
-    double y = 0.0;
-    for (std::size_t j = 0; j < n; ++j) y = std::max(y, v0[j] + t * (v1[j] - v0[j]));
-    return y;
-  };
-  std::array<double, kMaxOutputTerms*(kMaxOutputTerms - 1) / 2 + 2> ts;
-  for (std::size_t k = 1; k < nx; ++k) {
-    const double x0 = xs[k - 1];
-    const double x1 = xs[k];
-    bool any = false;
-    for (std::size_t j = 0; j < n; ++j) {
-      v1[j] = value(j, x1);
-      any = any || v0[j] > 0.0 || v1[j] > 0.0;
+
+  for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
+    std::size_t n = 0;
+    for (std::uint32_t e = segment_first_[k]; e < segment_first_[k + 1]; ++e) {
+      const SegmentTerm& st = segment_terms_[e];
+      if (degrees[st.term] > 0.0) lines[n++] = {st.slope, st.intercept, degrees[st.term]};
     }
-    if (x1 > x0 && any) {
-      // Each clipped term is linear on [x0, x1]; the envelope changes line only where two
-      // of them cross.
-      std::size_t nt = 0;
-      ts[nt++] = 0.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        for (std::size_t j = i + 1; j < n; ++j) {
-          const double d0 = v0[i] - v0[j];
-          const double d1 = v1[i] - v1[j];
-          if ((d0 > 0.0 && d1 < 0.0) || (d0 < 0.0 && d1 > 0.0)) ts[nt++] = d0 / (d0 - d1);
+    if (n == 0) continue;
+    const double x0 = segment_x_[k];
+    const double x1 = segment_x_[k + 1];
+    // Sub-breakpoints: where a line meets its clip level.
+    std::size_t np = 0;
+    px[np++] = x0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (lines[i].slope != 0.0) {
+        const double xc = (lines[i].clip - lines[i].intercept) / lines[i].slope;
+        if (xc > x0 && xc < x1) px[np++] = xc;
+      }
+    }
+    px[np++] = x1;
+    std::sort(px.begin() + 1, px.begin() + static_cast<std::ptrdiff_t>(np) - 1);
+
+    for (std::size_t i = 0; i < n; ++i) v0[i] = lines[i].At(x0);
+    for (std::size_t p = 1; p < np; ++p) {
+      const double xa = px[p - 1];
+      const double xb = px[p];
+      for (std::size_t i = 0; i < n; ++i) v1[i] = lines[i].At(xb);
+      if (xb > xa) {
+        if (n == 1) {
+          piece(xa, v0[0], xb, v1[0]);
+        } else {
+          // Each clipped term is linear on [xa, xb]; the envelope changes line only where two
+          // of them cross.
+          std::size_t nt = 0;
+          ts[nt++] = 0.0;
+          for (std::size_t i = 0; i < n; ++i) {
+            for (std::size_t j = i + 1; j < n; ++j) {
+              const double d0 = v0[i] - v0[j];
+              const double d1 = v1[i] - v1[j];
+              if ((d0 > 0.0 && d1 < 0.0) || (d0 < 0.0 && d1 > 0.0)) ts[nt++] = d0 / (d0 - d1);
+            }
+          }
+          ts[nt++] = 1.0;
+          std::sort(ts.begin() + 1, ts.begin() + static_cast<std::ptrdiff_t>(nt) - 1);
+          auto envelope = [&](double t) {
+            double y = 0.0;
+            for (std::size_t i = 0; i < n; ++i) y = std::max(y, v0[i] + t * (v1[i] - v0[i]));
+            return y;
+          };
+          double ya = envelope(0.0);
+          for (std::size_t m = 1; m < nt; ++m) {
+            const double yb = envelope(ts[m]);
+            piece(xa + ts[m - 1] * (xb - xa), ya, xa + ts[m] * (xb - xa), yb);
+            ya = yb;
+          }
         }
       }
-      ts[nt++] = 1.0;
-      std::sort(ts.begin() + 1, ts.begin() + static_cast<std::ptrdiff_t>(nt) - 1);
-      double ta = 0.0;
-      double ya = envelope(0.0);
-      for (std::size_t m = 1; m < nt; ++m) {
-        const double tb = ts[m];
-        const double yb = envelope(tb);
-        piece(x0 + ta * (x1 - x0), ya, x0 + tb * (x1 - x0), yb);
-        ta = tb;
-        ya = yb;
-      }
+      std::copy_n(v1.begin(), n, v0.begin());
     }
-    v0 = v1;
   }
   if (!(area > 0.0)) return default_;
   const double result = moment / area;

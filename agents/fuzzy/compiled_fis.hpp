@@ -60,6 +60,13 @@ class CompiledFis {
     std::string name;
     double min, max;
     std::uint32_t first_term, term_count;
+    // Sparse fuzzification: breakpoints (term vertices and range ends, sorted) and, for each
+    // segment between them, the terms whose closed support meets it.
+    std::vector<double> breaks;
+    std::vector<std::uint32_t> segment_first;  // size breaks.size()
+    std::vector<std::uint32_t> segment_terms;  // global input term indices
+    bool has_any = false;                      // some cell rule does not use this input
+    std::uint32_t stride = 0;                  // cell index stride
   };
   struct Proposition {
     std::uint32_t term;  // index into input_terms_
@@ -72,7 +79,16 @@ class CompiledFis {
     double weight;
   };
 
+  // One output term on one segment between consecutive output-term vertices, where its
+  // membership is the line slope * x + intercept (> 0 inside the segment).
+  struct SegmentTerm {
+    std::uint32_t term;
+    double slope, intercept;
+  };
+
   CompiledFis() = default;
+  void BuildSegments();
+  void BuildCells();
   double Centroid(std::span<const double> degrees) const;
 
   std::string file_;
@@ -82,7 +98,17 @@ class CompiledFis {
   std::vector<Proposition> propositions_;
   std::vector<std::uint32_t> consequents_;  // output term indices
   std::vector<Rule> rules_;
+  // Rules that are a plain "and" of at most one non-negated term per input sit in a dense
+  // table of cells (one coordinate per input: its term, or "any" when the rule does not use
+  // it), so only the cells of the few non-zero terms are visited. The other rules are in
+  // general_rules_ and are evaluated one by one.
+  std::vector<std::uint32_t> cell_first_;  // cell c: cell_rules_[first[c], first[c+1])
+  std::vector<std::uint32_t> cell_rules_;
+  std::vector<std::uint32_t> general_rules_;
   std::vector<Shape> output_terms_;
+  std::vector<double> segment_x_;            // sorted breakpoints, out_min_ .. out_max_
+  std::vector<std::uint32_t> segment_first_;  // segment k: segment_terms_[first[k], first[k+1])
+  std::vector<SegmentTerm> segment_terms_;
   double out_min_ = 0, out_max_ = 0, default_ = 0;
   double fire_threshold_ = 0;
 };
