@@ -1,3 +1,4 @@
 # deploy/: the composition root — runners, launcher, recorder/replay, shipped configs, FIS files.
 add_subdirectory(experiment)
 add_subdirectory(runner)
+add_subdirectory(launcher)

@@ -1,0 +1,100 @@
+#include "deploy/launcher/launch_plan.hpp"
+
+#include <set>
+#include <sstream>
+
+namespace brids::launcher {
+namespace {
+
+std::vector<std::string> SplitSelectors(const std::vector<std::string>& only) {
+  std::vector<std::string> out;
+  for (const auto& item : only) {
+    std::stringstream stream(item);
+    std::string token;
+    while (std::getline(stream, token, ',')) {
+      if (!token.empty()) out.push_back(token);
+    }
+  }
+  return out;
+}
+
+bool Selected(const std::vector<std::string>& selectors, const std::string& kind,
+              const std::string& label, std::set<std::string>& used) {
+  if (selectors.empty()) return true;
+  bool hit = false;
+  for (const auto& s : selectors) {
+    if (s == kind || s == label) {
+      used.insert(s);
+      hit = true;
+    }
+  }
+  return hit;
+}
+
+}  // namespace
+
+std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs& inputs) {
+  const auto selectors = SplitSelectors(inputs.only);
+  std::set<std::string> used;
+  std::vector<ChildSpec> plan;
+  std::set<std::string> labels;
+  const auto& launch = config.runtime().launch();
+  for (int n = 0; n < launch.node_size(); ++n) {
+    const auto& node = launch.node(n);
+    const bool agent = node.kind() == "agent";
+    std::uint32_t count = node.count();
+    if (count == 0) count = agent ? config.episode().agents() : 1;
+    for (std::uint32_t i = 0; i < count; ++i) {
+      const std::uint32_t id = node.first_id() + i;
+      std::string label = node.kind();
+      if (agent) {
+        label += ":" + std::to_string(id);
+      } else if (count > 1) {
+        label += ":" + std::to_string(i + 1);
+      }
+      if (!labels.insert(label).second) {
+        throw PlanError("runtime.launch.node[" + std::to_string(n) + "]: duplicate node " + label);
+      }
+      if (!Selected(selectors, node.kind(), label, used)) continue;
+      ChildSpec child;
+      child.label = label;
+      if (node.has_program()) {
+        child.argv.push_back(node.program());
+      } else {
+        child.argv.push_back((inputs.bin_dir / ("brids_" + node.kind())).string());
+        child.argv.push_back("--config");
+        child.argv.push_back(std::filesystem::absolute(inputs.config_file).string());
+        for (const auto& o : inputs.overrides) {
+          child.argv.push_back("--set");
+          child.argv.push_back(o);
+        }
+        std::string name = label;
+        for (auto& c : name) {
+          if (c == ':') c = '-';
+        }
+        child.argv.push_back("--node-name");
+        child.argv.push_back(name);
+        if (agent) {
+          child.argv.push_back("--agent-id");
+          child.argv.push_back(std::to_string(id));
+        }
+      }
+      for (const auto& a : node.args()) child.argv.push_back(a);
+      child.restart = node.restart();
+      child.essential = node.essential();
+      child.exit_ends_run = node.exit_ends_run();
+      plan.push_back(std::move(child));
+    }
+  }
+  for (const auto& s : selectors) {
+    if (used.count(s) == 0) {
+      throw PlanError("--only " + s +
+                      ": no such node in runtime.launch (labels look like "
+                      "\"agent:2\", \"simulator\")");
+    }
+  }
+  if (plan.empty()) throw PlanError("runtime.launch: nothing to start");
+  return plan;
+}
+
+}  // namespace brids::launcher

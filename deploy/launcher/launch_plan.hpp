@@ -1,0 +1,42 @@
+// What brids_launch starts: the launch list of the deployment config (runtime.launch),
+// filtered by --only, turned into child specifications. Pure: no processes here.
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "idl/config/brids_config.pb.h"
+
+namespace brids::launcher {
+
+struct ChildSpec {
+  std::string label;              // "agent:2", "simulator", "coordinator"
+  std::vector<std::string> argv;  // argv[0] is the program (absolute, or looked up in PATH)
+  config::RestartPolicy restart;
+  bool essential = false;
+  bool exit_ends_run = false;
+};
+
+struct PlanInputs {
+  std::filesystem::path config_file;   // passed to every node as --config (absolute)
+  std::vector<std::string> overrides;  // passed through as --set, in order
+  std::filesystem::path bin_dir;       // where brids_<kind> executables live
+  std::vector<std::string> only;       // "agent:2", "agent", "simulator,coordinator"; empty = all
+};
+
+// Thrown for an --only selector that names nothing in the launch list, or an empty plan.
+class PlanError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Builds the children of 'config' (its runtime.launch list). A node of kind K runs
+// <bin_dir>/brids_K --config FILE [--set X]... --node-name <label> [--agent-id N] <args...>;
+// agents get ids first_id .. first_id+count-1 (count 0 = episode.agents) and labels
+// "agent:N"; other kinds with count > 1 are labelled "K:1", "K:2", ...; a node with
+// 'program' runs program <args...> only. Throws PlanError.
+std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs& inputs);
+
+}  // namespace brids::launcher

@@ -1,0 +1,303 @@
+#include "deploy/launcher/supervisor.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <optional>
+
+namespace brids::launcher {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::atomic<Supervisor*> g_signal_target{nullptr};  // only for the signal handler
+
+void OnSignal(int signal) {
+  Supervisor* target = g_signal_target.load();
+  if (target != nullptr) target->RequestStop(signal);
+}
+
+std::string Describe(int status) {
+  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
+  return "stopped";
+}
+
+struct Stream {
+  int fd = -1;
+  std::string partial;
+};
+
+struct Child {
+  ChildSpec spec;
+  pid_t pid = -1;
+  Stream out, err;
+  std::uint32_t restarts = 0;
+  std::optional<Clock::time_point> restart_at;
+  bool done = false;  // exited and will not be restarted
+};
+
+}  // namespace
+
+struct Supervisor::Impl {
+  std::vector<Child> children;
+  SupervisorOptions options;
+  int wake[2] = {-1, -1};  // self-pipe: signals, stop requests
+  std::atomic<int> stop_signal{0};
+  bool stopping = false;
+  std::optional<Clock::time_point> kill_at;
+  int result = kExitOk;
+  bool result_set = false;
+  bool gave_up = false;
+
+  void Emit(const std::string& line, bool is_stderr) {
+    if (options.sink) {
+      options.sink(line, is_stderr);
+    } else {
+      (is_stderr ? std::cerr : std::cout) << line << '\n' << std::flush;
+    }
+  }
+  void Log(const std::string& message) { Emit("[launch] " + message, true); }
+
+  void Spawn(Child& c) {
+    int out[2], err[2];
+    if (pipe2(out, O_CLOEXEC) != 0 || pipe2(err, O_CLOEXEC) != 0) {
+      Log(c.spec.label + ": pipe: " + std::strerror(errno));
+      c.done = true;
+      return;
+    }
+    std::vector<char*> argv;
+    for (auto& a : c.spec.argv) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      dup2(out[1], STDOUT_FILENO);
+      dup2(err[1], STDERR_FILENO);
+      prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the launcher
+      signal(SIGINT, SIG_DFL);
+      signal(SIGTERM, SIG_DFL);
+      signal(SIGPIPE, SIG_DFL);
+      sigset_t none;
+      sigemptyset(&none);
+      sigprocmask(SIG_SETMASK, &none, nullptr);
+      setenv("BRIDS_NODE_LABEL", c.spec.label.c_str(), 1);
+      execvp(argv[0], argv.data());
+      const std::string msg =
+          std::string("cannot execute ") + argv[0] + ": " + strerror(errno) + "\n";
+      (void)!write(STDERR_FILENO, msg.data(), msg.size());
+      _exit(127);
+    }
+    close(out[1]);
+    close(err[1]);
+    if (pid < 0) {
+      Log(c.spec.label + ": fork: " + std::strerror(errno));
+      close(out[0]);
+      close(err[0]);
+      c.done = true;
+      return;
+    }
+    fcntl(out[0], F_SETFL, O_NONBLOCK);
+    fcntl(err[0], F_SETFL, O_NONBLOCK);
+    c.pid = pid;
+    c.out = {out[0], ""};
+    c.err = {err[0], ""};
+    c.restart_at.reset();
+    Log(c.spec.label + ": started (pid " + std::to_string(pid) + ")");
+  }
+
+  // Reads what is available (the read ends are non-blocking); false when nothing was read.
+  bool Drain(Child& c, Stream& s, bool is_stderr) {
+    char buffer[4096];
+    const ssize_t n = read(s.fd, buffer, sizeof buffer);
+    if (n <= 0) {
+      if (n < 0 && (errno == EINTR || errno == EAGAIN)) return false;
+      if (!s.partial.empty()) Emit("[" + c.spec.label + "] " + s.partial, is_stderr);
+      s.partial.clear();
+      close(s.fd);
+      s.fd = -1;
+      return false;
+    }
+    s.partial.append(buffer, static_cast<std::size_t>(n));
+    std::size_t start = 0, nl;
+    while ((nl = s.partial.find('\n', start)) != std::string::npos) {
+      Emit("[" + c.spec.label + "] " + s.partial.substr(start, nl - start), is_stderr);
+      start = nl + 1;
+    }
+    s.partial.erase(0, start);
+    return true;
+  }
+
+  void BeginStop(int code, const std::string& why) {
+    if (!result_set) {
+      result = code;
+      result_set = true;
+    }
+    if (stopping) return;
+    stopping = true;
+    Log("stopping: " + why);
+    for (auto& c : children) {
+      c.restart_at.reset();
+      if (c.pid > 0) kill(c.pid, SIGTERM);
+    }
+    kill_at = Clock::now() + options.grace;
+  }
+
+  void OnExit(Child& c, int status) {
+    // Forward whatever is still in the pipes.
+    while (c.out.fd >= 0 && Drain(c, c.out, false)) {
+    }
+    while (c.err.fd >= 0 && Drain(c, c.err, true)) {
+    }
+    c.pid = -1;
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    Log(c.spec.label + ": " + Describe(status));
+    if (stopping) {
+      c.done = true;
+      return;
+    }
+    if (ok) {
+      c.done = true;
+      if (c.spec.exit_ends_run) BeginStop(kExitOk, c.spec.label + " finished the run");
+      return;
+    }
+    const auto& policy = c.spec.restart;
+    if (policy.mode() == config::RestartPolicy::ON_FAILURE && c.restarts < policy.max_restarts()) {
+      const double delay =
+          std::min(policy.backoff_s() * std::pow(2.0, c.restarts), policy.backoff_max_s());
+      ++c.restarts;
+      c.restart_at = Clock::now() + std::chrono::milliseconds(std::llround(delay * 1000));
+      Log(c.spec.label + ": restart " + std::to_string(c.restarts) + "/" +
+          std::to_string(policy.max_restarts()) + " in " + std::to_string(delay) + " s");
+      return;
+    }
+    c.done = true;
+    Log(c.spec.label + ": given up" +
+        (c.restarts > 0 ? " after " + std::to_string(c.restarts) + " restarts" : std::string()));
+    if (c.spec.essential) {
+      BeginStop(kExitEssentialFailed, "essential node " + c.spec.label + " failed");
+    } else {
+      gave_up = true;
+    }
+  }
+
+  void Reap() {
+    while (true) {
+      int status = 0;
+      const pid_t pid = waitpid(-1, &status, WNOHANG);
+      if (pid <= 0) return;
+      for (auto& c : children) {
+        if (c.pid == pid) OnExit(c, status);
+      }
+    }
+  }
+
+  int Run() {
+    for (auto& c : children) Spawn(c);
+    while (true) {
+      const int sig = stop_signal.exchange(0);
+      if (sig != 0) BeginStop(128 + sig, std::string("signal ") + strsignal(sig));
+      Reap();
+      const auto now = Clock::now();
+      for (auto& c : children) {
+        if (!stopping && c.restart_at && *c.restart_at <= now) Spawn(c);
+      }
+      if (stopping && kill_at && now >= *kill_at) {
+        for (auto& c : children) {
+          if (c.pid > 0) {
+            Log(c.spec.label + ": still running after the grace period, SIGKILL");
+            kill(c.pid, SIGKILL);
+          }
+        }
+        kill_at.reset();
+      }
+      const bool all_done = std::all_of(children.begin(), children.end(),
+                                        [](const Child& c) { return c.pid <= 0 && !c.restart_at; });
+      if (all_done) break;
+
+      std::vector<pollfd> fds{{wake[0], POLLIN, 0}};
+      std::vector<std::pair<Child*, bool>> owners{{nullptr, false}};
+      for (auto& c : children) {
+        if (c.out.fd >= 0) {
+          fds.push_back({c.out.fd, POLLIN, 0});
+          owners.emplace_back(&c, false);
+        }
+        if (c.err.fd >= 0) {
+          fds.push_back({c.err.fd, POLLIN, 0});
+          owners.emplace_back(&c, true);
+        }
+      }
+      // Children are reaped on every wake-up; SIGCHLD is not caught, so wake at least
+      // every 20 ms to reap and to run restart / kill timers.
+      poll(fds.data(), fds.size(), 20);
+      if (fds[0].revents & POLLIN) {
+        char drain[64];
+        (void)!read(wake[0], drain, sizeof drain);
+      }
+      for (std::size_t i = 1; i < fds.size(); ++i) {
+        if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) {
+          Child& c = *owners[i].first;
+          Drain(c, owners[i].second ? c.err : c.out, owners[i].second);
+        }
+      }
+    }
+    if (!result_set && gave_up) return kExitNodeGaveUp;
+    if (result == kExitOk && gave_up) return kExitNodeGaveUp;
+    return result;
+  }
+};
+
+Supervisor::Supervisor(std::vector<ChildSpec> plan, SupervisorOptions options)
+    : impl_(std::make_unique<Impl>()) {
+  for (auto& spec : plan)
+    impl_->children.push_back(Child{std::move(spec), -1, {}, {}, 0, {}, false});
+  impl_->options = std::move(options);
+  if (pipe2(impl_->wake, O_CLOEXEC | O_NONBLOCK) != 0) {
+    throw std::runtime_error(std::string("brids_launch: pipe: ") + std::strerror(errno));
+  }
+}
+
+Supervisor::~Supervisor() {
+  Supervisor* self = this;
+  g_signal_target.compare_exchange_strong(self, nullptr);
+  for (auto& c : impl_->children) {
+    if (c.pid > 0) {
+      kill(c.pid, SIGKILL);
+      waitpid(c.pid, nullptr, 0);
+    }
+    if (c.out.fd >= 0) close(c.out.fd);
+    if (c.err.fd >= 0) close(c.err.fd);
+  }
+  close(impl_->wake[0]);
+  close(impl_->wake[1]);
+}
+
+int Supervisor::Run() { return impl_->Run(); }
+
+void Supervisor::RequestStop(int signal) {
+  impl_->stop_signal.store(signal);
+  const char byte = 1;
+  (void)!write(impl_->wake[1], &byte, 1);
+}
+
+void Supervisor::HandleSignals() {
+  g_signal_target.store(this);
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+}  // namespace brids::launcher

@@ -1,0 +1,49 @@
+// Process supervision for brids_launch: spawns the children of a plan, forwards their
+// output line by line with a "[label] " prefix, restarts them by policy, and stops them all.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "deploy/launcher/launch_plan.hpp"
+
+namespace brids::launcher {
+
+// Exit codes of Supervisor::Run (and of brids_launch):
+inline constexpr int kExitOk = 0;               // an exit_ends_run node exited 0, or all exited 0
+inline constexpr int kExitEssentialFailed = 1;  // an essential node failed for good
+inline constexpr int kExitUsage = 2;            // bad flags or config (brids_launch only)
+inline constexpr int kExitNodeGaveUp = 3;       // the run ended but some node failed for good
+// Stopped by signal N: 128 + N (130 for SIGINT, 143 for SIGTERM).
+
+struct SupervisorOptions {
+  std::chrono::milliseconds grace{5000};  // SIGTERM, then SIGKILL after this
+  // Receives every output line: 'line' already carries the "[label] " prefix; 'is_stderr'
+  // tells which stream of the child it came from. Defaults write to stdout / stderr.
+  std::function<void(std::string_view line, bool is_stderr)> sink;
+};
+
+class Supervisor {
+ public:
+  Supervisor(std::vector<ChildSpec> plan, SupervisorOptions options);
+  ~Supervisor();
+  Supervisor(const Supervisor&) = delete;
+  Supervisor& operator=(const Supervisor&) = delete;
+
+  // Runs until the run ends (see the exit codes above). Single-threaded; call once.
+  int Run();
+  // Async-signal-safe and thread-safe: begins a clean stop as if 'signal' arrived.
+  void RequestStop(int signal);
+  // Installs SIGINT/SIGTERM handlers that call RequestStop on this supervisor.
+  void HandleSignals();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace brids::launcher

@@ -1,0 +1,111 @@
+// Process supervision with real child processes (sh): restart, give-up, run end, stop.
+#include "deploy/launcher/supervisor.hpp"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <mutex>
+#include <thread>
+
+namespace brids::launcher {
+namespace {
+
+using namespace std::chrono_literals;
+
+ChildSpec Sh(const std::string& label, const std::string& script) {
+  ChildSpec c;
+  c.label = label;
+  c.argv = {"sh", "-c", script};
+  return c;
+}
+
+struct Captured {
+  std::mutex mutex;
+  std::vector<std::string> out, err;
+  SupervisorOptions Options(std::chrono::milliseconds grace = 2000ms) {
+    SupervisorOptions o;
+    o.grace = grace;
+    o.sink = [this](std::string_view line, bool is_stderr) {
+      std::lock_guard lock(mutex);
+      (is_stderr ? err : out).emplace_back(line);
+    };
+    return o;
+  }
+  long Count(const std::vector<std::string>& lines, const std::string& line) {
+    return std::count(lines.begin(), lines.end(), line);
+  }
+};
+
+TEST(Supervisor, ForwardsLinesWithPrefixesPerStream) {
+  Captured cap;
+  Supervisor s({Sh("agent:2", "echo hello; echo oops >&2; printf 'no newline'")}, cap.Options());
+  EXPECT_EQ(s.Run(), kExitOk);
+  EXPECT_EQ(cap.Count(cap.out, "[agent:2] hello"), 1);
+  EXPECT_EQ(cap.Count(cap.out, "[agent:2] no newline"), 1);
+  EXPECT_EQ(cap.Count(cap.err, "[agent:2] oops"), 1);
+}
+
+TEST(Supervisor, RestartsOnFailureThenGivesUp) {
+  Captured cap;
+  auto child = Sh("agent:1", "echo run; exit 3");
+  child.restart.set_mode(config::RestartPolicy::ON_FAILURE);
+  child.restart.set_max_restarts(2);
+  child.restart.set_backoff_s(0.01);
+  Supervisor s({child}, cap.Options());
+  EXPECT_EQ(s.Run(), kExitNodeGaveUp);
+  EXPECT_EQ(cap.Count(cap.out, "[agent:1] run"), 3) << "first run + 2 restarts";
+  EXPECT_EQ(cap.Count(cap.err, "[launch] agent:1: given up after 2 restarts"), 1);
+}
+
+TEST(Supervisor, EssentialNodeFailingForGoodStopsTheRun) {
+  Captured cap;
+  auto sim = Sh("simulator", "exit 1");
+  sim.essential = true;
+  const auto start = std::chrono::steady_clock::now();
+  Supervisor s({sim, Sh("agent:1", "exec sleep 30")}, cap.Options());
+  EXPECT_EQ(s.Run(), kExitEssentialFailed);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 10s) << "the sleeper was stopped";
+}
+
+TEST(Supervisor, ExitEndsRunNodeFinishingStopsEveryoneWithZero) {
+  Captured cap;
+  auto coordinator = Sh("coordinator", "sleep 0.2; exit 0");
+  coordinator.exit_ends_run = true;
+  const auto start = std::chrono::steady_clock::now();
+  Supervisor s({coordinator, Sh("agent:1", "exec sleep 30"), Sh("agent:2", "exec sleep 30")},
+               cap.Options());
+  EXPECT_EQ(s.Run(), kExitOk);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 10s);
+}
+
+TEST(Supervisor, StopRequestTerminatesChildrenAndKillsStragglersAfterGrace) {
+  Captured cap;
+  Supervisor s({Sh("agent:1", "echo $$; exec sleep 30"),
+                Sh("stubborn", "trap '' TERM; echo $$; while :; do sleep 0.05; done")},
+               cap.Options(300ms));
+  std::thread stopper([&] {
+    // Wait (with a deadline) until both children printed their pid.
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      {
+        std::lock_guard lock(cap.mutex);
+        if (cap.out.size() >= 2) break;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    s.RequestStop(SIGTERM);
+  });
+  EXPECT_EQ(s.Run(), 128 + SIGTERM);
+  stopper.join();
+  ASSERT_EQ(cap.out.size(), 2u);
+  for (const auto& line : cap.out) {
+    const pid_t pid = std::stoi(line.substr(line.find("] ") + 2));
+    EXPECT_NE(kill(pid, 0), 0) << line << " still running";
+  }
+  EXPECT_EQ(cap.Count(cap.err, "[launch] stubborn: still running after the grace period, SIGKILL"),
+            1);
+}
+
+}  // namespace
+}  // namespace brids::launcher
