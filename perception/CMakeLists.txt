@@ -21,3 +21,16 @@ brids_executable(brids_render SOURCES render/render_main.cpp
   DEPS brids_perception_render brids_perception_tracker brids_config CLI11::CLI11)
 brids_executable(brids_track_offline SOURCES tracker/track_offline_main.cpp
   DEPS brids_perception_tracker brids_config CLI11::CLI11)
+brids_executable(brids_perception_bench SOURCES tracker/tracker_bench.cpp
+  DEPS brids_perception_tracker brids_perception_render brids_config CLI11::CLI11)
+
+brids_test(brids_perception_unit_tests
+  SOURCES camera/camera_model_test.cpp camera/calibration_test.cpp render/renderer_test.cpp
+          tracker/tracked_pose_test.cpp tracker/tracker_test.cpp
+  DEPS brids_perception_tracker brids_perception_render brids_config LABEL unit)
+
+# End to end through the tools (several processes): render, calibrate, track, compare.
+brids_test(brids_perception_offline_tests
+  SOURCES tracker/offline_clip_test.cpp
+  DEPS brids_perception_tracker LABEL integration TIMEOUT 120)
+add_dependencies(brids_perception_offline_tests brids_render brids_calibrate brids_track_offline)

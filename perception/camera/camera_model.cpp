@@ -111,6 +111,22 @@ PlaneFit FitPlaneMap(const std::vector<cv::Point2d>& ideal, const std::vector<Ve
   }
   std::vector<cv::Point2d> w;
   for (const Vec2& v : world) w.emplace_back(v.x(), v.y());
+  // Degenerate layouts (all points on a line) fix no homography.
+  for (const std::vector<cv::Point2d>* pts :
+       {&ideal, static_cast<const std::vector<cv::Point2d>*>(&w)}) {
+    cv::Mat m(static_cast<int>(pts->size()), 2, CV_64F);
+    for (std::size_t i = 0; i < pts->size(); ++i) {
+      m.at<double>(static_cast<int>(i), 0) = (*pts)[i].x;
+      m.at<double>(static_cast<int>(i), 1) = (*pts)[i].y;
+    }
+    cv::Mat cov, mean;
+    cv::calcCovarMatrix(m, cov, mean, cv::COVAR_NORMAL | cv::COVAR_ROWS);
+    cv::Mat eig;
+    cv::eigen(cov, eig);
+    if (!(eig.at<double>(1) > 1e-6 * eig.at<double>(0))) {
+      throw CalibrationError("plane fit: points are collinear");
+    }
+  }
   const cv::Mat h = cv::findHomography(ideal, w, 0);
   if (h.empty()) throw CalibrationError("plane fit: points are degenerate (collinear?)");
   PlaneFit fit{PlaneMap(cv::Matx33d(h), height_mm), 0.0, 0.0};

@@ -211,16 +211,20 @@ cv::Point2d Renderer::Project(const cv::Vec3d& world) const {
   return out.front();
 }
 
-ArenaGeometry Renderer::TrueGeometry() const {
-  const CameraModel model(camera_.intrinsics);
+ArenaGeometry TrueGeometry(const PlacedCamera& camera, double marker_height_mm) {
+  const CameraModel model(camera.intrinsics);
   auto plane = [&](double z) {
     // Ideal pixel ~ K [r1 r2 (t + z r3)] [x y 1]^T.
-    const cv::Matx33d& r = camera_.rotation;
-    const cv::Vec3d t = camera_.translation + z * cv::Vec3d(r(0, 2), r(1, 2), r(2, 2));
+    const cv::Matx33d& r = camera.rotation;
+    const cv::Vec3d t = camera.translation + z * cv::Vec3d(r(0, 2), r(1, 2), r(2, 2));
     const cv::Matx33d g(r(0, 0), r(0, 1), t[0], r(1, 0), r(1, 1), t[1], r(2, 0), r(2, 1), t[2]);
-    return PlaneMap((camera_.intrinsics.camera_matrix * g).inv(), z);
+    return PlaneMap((camera.intrinsics.camera_matrix * g).inv(), z);
   };
-  return ArenaGeometry{model, plane(robot_.marker_height_mm()), plane(0.0)};
+  return ArenaGeometry{model, plane(marker_height_mm), plane(0.0)};
+}
+
+ArenaGeometry Renderer::TrueGeometry() const {
+  return perception::TrueGeometry(camera_, robot_.marker_height_mm());
 }
 
 double Renderer::BeetleValue(const Pose2& beetle, const Vec2& p) const {

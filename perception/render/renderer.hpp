@@ -42,6 +42,10 @@ struct BoardPose {
 std::vector<BoardPose> CalibrationBoardPoses(int count, double board_w_mm, double board_h_mm,
                                              double distance_mm, std::uint64_t seed);
 
+// The exact plane maps of 'camera' (what a perfect calibration would produce) with markers
+// at 'marker_height_mm'.
+ArenaGeometry TrueGeometry(const PlacedCamera& camera, double marker_height_mm);
+
 class Renderer {
  public:
   // 'robot' gives the marker/plate size and height. Throws CalibrationError for an unusable

@@ -31,8 +31,8 @@ std::vector<WorldState> ScriptedClip(const ScriptOptions& o) {
   // The beetle walks a gentle S-curve across the arena's middle band (y ~ centre), between
   // the two rows of robot loops.
   const Vec2 start(o.arena_w_mm * 0.25, o.arena_h_mm * 0.5);
-  const double wiggle_amp = rng.Uniform(0.4, 0.8);
-  const double wiggle_freq = rng.Uniform(0.4, 0.7);
+  const double wiggle_amp = rng.Uniform(0.15, 0.3);
+  const double wiggle_freq = rng.Uniform(0.2, 0.3);
 
   std::vector<WorldState> clip;
   clip.reserve(static_cast<std::size_t>(std::max(o.frames, 0)));
@@ -57,10 +57,16 @@ std::vector<WorldState> ScriptedClip(const ScriptOptions& o) {
     }
     s.beetle = Pose2{beetle, WrapTwoPi(beetle_heading)};
     // Robot 1 herds: it touches the beetle's tail during the middle third of the clip, and
-    // stays a little behind it otherwise.
+    // stays 30 mm behind it otherwise.
     if (n > 0) {
-      const bool touch = o.touching && k >= o.frames / 3 && k < 2 * o.frames / 3;
-      const double gap = touch ? 0.0 : 40.0;
+      // The gap closes and opens smoothly (1 s ramps) around the touching phase.
+      const double ramp = 1.0 * o.fps;
+      const double from = o.frames / 3.0;
+      const double to = 2.0 * o.frames / 3.0;
+      const double in = std::clamp((k - (from - ramp)) / ramp, 0.0, 1.0);
+      const double out = std::clamp(((to + ramp) - k) / ramp, 0.0, 1.0);
+      const double closeness = o.touching ? std::min(in, out) : 0.0;
+      const double gap = 30.0 * (1.0 - closeness * closeness * (3.0 - 2.0 * closeness));
       const double behind = o.robot_body_radius_mm + 0.5 * o.beetle_length_mm + gap;
       s.robots[0].pose.position = beetle - behind * UnitVector(beetle_heading);
       s.robots[0].pose.theta = WrapTwoPi(beetle_heading);

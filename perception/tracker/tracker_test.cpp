@@ -1,0 +1,199 @@
+#include "perception/tracker/tracker.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "perception/render/scripted_motion.hpp"
+#include "perception/testing/default_scene.hpp"
+#include "perception/tracker/frame_source.hpp"
+
+namespace brids::perception {
+namespace {
+
+class TrackerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    config_ = new config::Config(testing::DefaultConfig());
+    renderer_ = new Renderer(testing::DefaultRenderer(*config_));
+  }
+  static void TearDownTestSuite() {
+    delete renderer_;
+    delete config_;
+  }
+  static const TrackedPose* Find(const FrameResult& r, std::uint32_t id) {
+    for (const auto& p : r.poses) {
+      if (p.entity_id == id) return &p;
+    }
+    return nullptr;
+  }
+  static config::Config* config_;
+  static Renderer* renderer_;
+};
+config::Config* TrackerTest::config_ = nullptr;
+Renderer* TrackerTest::renderer_ = nullptr;
+
+TEST_F(TrackerTest, TracksAShortClipAccurately) {
+  ScriptOptions o;
+  o.frames = 40;
+  const auto clip = ScriptedClip(o);
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  double se = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < clip.size(); ++k) {
+    const FrameResult r =
+        tracker.Track(renderer_->Render(clip[k], k), static_cast<std::int64_t>(k));
+    for (const auto& truth : clip[k].robots) {
+      const TrackedPose* p = Find(r, truth.marker_id);
+      ASSERT_NE(p, nullptr) << "frame " << k << " robot " << truth.marker_id;
+      EXPECT_EQ(p->state, TrackState::kMeasured);
+      se += (p->pose.position - truth.pose.position).squaredNorm();
+      ++n;
+      EXPECT_LT(std::abs(WrapPi(p->pose.theta - truth.pose.theta)), 0.05);
+    }
+    const TrackedPose* b = Find(r, 100);
+    ASSERT_NE(b, nullptr);
+    EXPECT_EQ(b->kind, EntityKind::kInsect);
+    EXPECT_LT((b->pose.position - clip[k].beetle->position).norm(), 4.0) << "frame " << k;
+  }
+  EXPECT_LT(std::sqrt(se / n), 1.0);
+  // After the first frame the windows do the work.
+  EXPECT_LE(tracker.stats().full_scans, 2);
+  EXPECT_GT(tracker.stats().window_hits, 30 * 10);
+}
+
+TEST_F(TrackerTest, UnknownMarkerIsCountedAndNeverReported) {
+  WorldState s;
+  s.robots.push_back({2, {{600, 600}, 0.0}});
+  s.robots.push_back({42, {{1200, 600}, 0.0}});  // not in the default map 1..10
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  const FrameResult r = tracker.Track(renderer_->Render(s, 0), 0);
+  EXPECT_NE(Find(r, 2), nullptr);
+  EXPECT_EQ(Find(r, 42), nullptr);
+  EXPECT_GE(tracker.stats().unknown_marker_detections, 1);
+}
+
+TEST_F(TrackerTest, MarkerMapFromConfigRenamesRobots) {
+  auto c = testing::DefaultConfig({});
+  auto* m = c.mutable_perception()->add_markers();
+  m->set_marker_id(42);
+  m->set_robot_id(3);
+  WorldState s;
+  s.robots.push_back({42, {{1200, 600}, 0.0}});
+  s.robots.push_back({2, {{600, 600}, 0.0}});  // not in the explicit map any more
+  Tracker tracker(c.perception(), renderer_->TrueGeometry());
+  const FrameResult r = tracker.Track(renderer_->Render(s, 0), 0);
+  ASSERT_NE(Find(r, 3), nullptr);
+  EXPECT_LT((Find(r, 3)->pose.position - Vec2(1200, 600)).norm(), 2.0);
+  EXPECT_EQ(Find(r, 2), nullptr);
+  EXPECT_EQ(Find(r, 42), nullptr);
+}
+
+TEST_F(TrackerTest, DuplicateMarkerMapIsRejectedNamingTheField) {
+  auto c = testing::DefaultConfig({});
+  for (int i = 0; i < 2; ++i) {
+    auto* m = c.mutable_perception()->add_markers();
+    m->set_marker_id(5);
+    m->set_robot_id(static_cast<std::uint32_t>(i + 1));
+  }
+  try {
+    Tracker t(c.perception(), renderer_->TrueGeometry());
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("perception.markers[1].marker_id"), std::string::npos);
+  }
+}
+
+TEST_F(TrackerTest, BadFramesAreRejectedBridgedThenLost) {
+  WorldState s;
+  s.robots.push_back({4, {{800, 700}, 0.5}});
+  s.beetle = Pose2{{1400, 900}, 0.0};
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  ASSERT_EQ(Find(tracker.Track(renderer_->Render(s, 0), 0), 4)->state, TrackState::kMeasured);
+  const FrameResult empty = tracker.Track(cv::Mat(), 1);
+  EXPECT_TRUE(empty.rejected);
+  EXPECT_NE(empty.rejection.find("frame 1"), std::string::npos);
+  ASSERT_NE(Find(empty, 4), nullptr);
+  EXPECT_EQ(Find(empty, 4)->state, TrackState::kPredicted);
+  const FrameResult small = tracker.Track(cv::Mat(480, 640, CV_8U, cv::Scalar(0)), 2);
+  EXPECT_TRUE(small.rejected);
+  EXPECT_NE(small.rejection.find("640x480"), std::string::npos) << small.rejection;
+  const FrameResult wrong = tracker.Track(cv::Mat(768, 1024, CV_32F, cv::Scalar(0)), 3);
+  EXPECT_TRUE(wrong.rejected);
+  EXPECT_EQ(tracker.stats().rejected_frames, 3);
+  // Frames without the robot or the beetle: predicted until the timeout, then LOST.
+  const cv::Mat nothing = renderer_->Render(WorldState{}, 4);
+  const auto timeout = config_->perception().filter().lost_timeout_s();
+  const auto fps = config_->perception().source().fps();
+  bool lost = false;
+  for (std::int64_t k = 4; k < 4 + static_cast<std::int64_t>(fps * timeout) + 3; ++k) {
+    const FrameResult r = tracker.Track(nothing, k);
+    const TrackedPose* p = Find(r, 4);
+    ASSERT_NE(p, nullptr);
+    const double age = static_cast<double>(k) / fps;
+    if (age > timeout) {
+      EXPECT_EQ(p->state, TrackState::kLost) << k;
+      EXPECT_TRUE(std::isnan(p->pose.position.x()));
+      EXPECT_EQ(p->quality, 0.0);
+      EXPECT_EQ(Find(r, 100)->state, TrackState::kLost);
+      lost = true;
+    } else {
+      EXPECT_EQ(p->state, TrackState::kPredicted) << k;
+      EXPECT_LT(p->quality, 1.0);
+    }
+  }
+  EXPECT_TRUE(lost);
+  // Reacquired by the periodic full scan once it is back.
+  bool back = false;
+  for (std::int64_t k = 100; k < 112 && !back; ++k) {
+    const FrameResult r = tracker.Track(renderer_->Render(s, static_cast<std::uint64_t>(k)), k);
+    back = Find(r, 4)->state == TrackState::kMeasured;
+  }
+  EXPECT_TRUE(back);
+}
+
+TEST(FrameSource, MissingUnreadableAndBadPatternAreClearErrors) {
+  const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test_tmp" / "perception_sources";
+  std::filesystem::create_directories(dir);
+  config::CameraSource src;
+  src.set_kind(config::CameraSource::VIDEO_FILE);
+  try {
+    (void)OpenFrameSource(src, (dir / "missing.mkv").string());
+    FAIL();
+  } catch (const SourceError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.mkv: video file does not exist"),
+              std::string::npos);
+  }
+  { std::ofstream(dir / "garbage.mkv") << "this is not a video"; }
+  EXPECT_THROW((void)OpenFrameSource(src, (dir / "garbage.mkv").string()), SourceError);
+  src.set_kind(config::CameraSource::IMAGE_SEQUENCE);
+  EXPECT_THROW((void)OpenFrameSource(src, (dir / "f_%s.png").string()), SourceError);
+  EXPECT_THROW((void)OpenFrameSource(src, (dir / "none_%03d.png").string()), SourceError);
+  src.set_kind(config::CameraSource::SIMULATED);
+  EXPECT_THROW((void)OpenFrameSource(src, ""), SourceError);
+}
+
+TEST(FrameSource, CorruptImageInASequenceIsOneBadFrame) {
+  const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test_tmp" / "perception_seq";
+  std::filesystem::create_directories(dir);
+  cv::imwrite((dir / "f_000.png").string(), cv::Mat(8, 8, CV_8U, cv::Scalar(1)));
+  { std::ofstream(dir / "f_001.png") << "corrupt"; }
+  cv::imwrite((dir / "f_002.png").string(), cv::Mat(8, 8, CV_8U, cv::Scalar(2)));
+  std::filesystem::remove(dir / "f_003.png");
+  config::CameraSource src;
+  src.set_kind(config::CameraSource::IMAGE_SEQUENCE);
+  auto s = OpenFrameSource(src, (dir / "f_%03d.png").string());
+  cv::Mat f;
+  EXPECT_EQ(s->Read(f), ReadStatus::kFrame);
+  EXPECT_EQ(s->Read(f), ReadStatus::kCorrupt);
+  EXPECT_TRUE(f.empty());
+  EXPECT_EQ(s->Read(f), ReadStatus::kFrame);
+  EXPECT_EQ(f.at<std::uint8_t>(0, 0), 2);
+  EXPECT_EQ(s->Read(f), ReadStatus::kEnd);
+}
+
+}  // namespace
+}  // namespace brids::perception
