@@ -1,3 +1,4 @@
 # agents/: learners (fuzzy systems, Q-learning), the agent node, teleop, formation.
 add_subdirectory(fuzzy)
 add_subdirectory(learning)
+add_subdirectory(node)

@@ -1,7 +1,7 @@
 # deploy/runner/: the in-process episode runner and its command (the main job until the
 # distributed runtime runs it).
 brids_library(brids_episode_runner
-  SOURCES episode_runner.cpp report.cpp
+  SOURCES episode_runner.cpp
   DEPS brids_learning brids_coordination brids_world brids_config)
 
 brids_executable(brids_inprocess SOURCES inprocess_main.cpp

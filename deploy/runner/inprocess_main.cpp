@@ -7,7 +7,7 @@
 
 #include "agents/fuzzy/fuzzy_system.hpp"
 #include "deploy/runner/episode_runner.hpp"
-#include "deploy/runner/report.hpp"
+#include "coordinator/episode_report.hpp"
 
 int main(int argc, char** argv) {
   using namespace brids;
@@ -45,16 +45,16 @@ int main(int argc, char** argv) {
       std::cerr << "[brids] episode " << r.episode << " of " << ep.episodes() << " done ("
                 << s << " s, " << (s / r.episode) * (ep.episodes() - r.episode) << " s left)\n";
     });
-    const auto prov = deploy::Provenance::Of(config_file, cfg.config.run().seed(), overrides);
-    if (!out_dir.empty()) deploy::WriteEpisodeCsv(out_dir + "/episodes.csv", prov, result.episodes);
+    const auto prov = coordinator::Provenance::Of(config_file, cfg.config.run().seed(), overrides);
+    if (!out_dir.empty()) coordinator::WriteEpisodeCsv(out_dir + "/episodes.csv", prov, result.episodes);
     if (json) {
-      std::cout << deploy::EpisodesJson(prov, result.episodes) << "\n";
+      std::cout << coordinator::EpisodesJson(prov, result.episodes) << "\n";
     } else if (!quiet) {
       std::cout << "BRIDS in-process run: " << config_file << ", seed " << cfg.config.run().seed()
                 << ", strategy " << cfg.config.sharing().strategy() << ", " << ep.agents()
                 << " agents, " << ep.episodes() << " episodes x " << ep.iterations()
                 << " iterations\n";
-      deploy::PrintEpisodeTable(std::cout, result.episodes, ep.iterations());
+      coordinator::PrintEpisodeTable(std::cout, result.episodes, ep.iterations());
       if (!out_dir.empty()) std::cout << "wrote " << out_dir << "/episodes.csv\n";
     }
     return 0;

@@ -16,7 +16,7 @@
 
 namespace brids::wire {
 
-inline constexpr std::uint32_t kWireSchemaVersion = 1;  // = WIRE_SCHEMA_VERSION in the IDL
+inline constexpr std::uint32_t kWireSchemaVersion = 2;  // = WIRE_SCHEMA_VERSION in the IDL
 inline constexpr std::int32_t kInsectEntityId = 100;    // robots are 1..N
 inline constexpr std::size_t kProximitySensors = 8;
 
@@ -53,6 +53,8 @@ struct Frame {
   std::uint32_t entity_count = 0;
   bool terminated = false;  // arrival
   bool truncated = false;   // iteration cap or real-time timeout
+  std::uint32_t arrival_frame = 0;          // first frame with the insect in the goal; 0 = none
+  double mean_insect_goal_distance_mm = 0;  // mean over frames 1..number
   friend bool operator==(const Frame&, const Frame&) = default;
 };
 

@@ -65,9 +65,13 @@ void WireTraits<wire::Frame>::ToC(const wire::Frame& v, CType& c) {
   c.entity_count = v.entity_count;
   c.terminated = v.terminated;
   c.truncated = v.truncated;
+  c.arrival_frame = v.arrival_frame;
+  c.mean_insect_goal_distance_mm = v.mean_insect_goal_distance_mm;
 }
 wire::Frame WireTraits<wire::Frame>::FromC(const CType& c) {
-  return {c.episode, c.number, c.stamp_ns, c.entity_count, c.terminated, c.truncated};
+  return {c.episode,    c.number,        c.stamp_ns,
+          c.entity_count, c.terminated, c.truncated,
+          c.arrival_frame, c.mean_insect_goal_distance_mm};
 }
 
 void WireTraits<wire::Action>::ToC(const wire::Action& v, CType& c) {

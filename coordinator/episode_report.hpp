@@ -8,7 +8,7 @@
 
 #include "coordinator/coordinator.hpp"
 
-namespace brids::deploy {
+namespace brids::coordinator {
 
 struct Provenance {
   std::string config_file;
@@ -19,14 +19,14 @@ struct Provenance {
                        const std::vector<std::string>& overrides);
 };
 
-void PrintEpisodeTable(std::ostream& out, const std::vector<coordinator::EpisodeRecord>& episodes,
+void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& episodes,
                        std::uint32_t iterations_cap);
 // One row per episode and agent; '#' comment lines carry the provenance. Throws
 // std::runtime_error naming the file if it cannot be written.
 void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
-                     const std::vector<coordinator::EpisodeRecord>& episodes);
+                     const std::vector<EpisodeRecord>& episodes);
 // The run summary as one JSON object (for --json).
 std::string EpisodesJson(const Provenance& p,
-                         const std::vector<coordinator::EpisodeRecord>& episodes);
+                         const std::vector<EpisodeRecord>& episodes);
 
-}  // namespace brids::deploy
+}  // namespace brids::coordinator

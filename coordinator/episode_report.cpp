@@ -1,4 +1,4 @@
-#include "deploy/runner/report.hpp"
+#include "coordinator/episode_report.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -6,7 +6,7 @@
 #include <iomanip>
 #include <sstream>
 
-namespace brids::deploy {
+namespace brids::coordinator {
 
 Provenance Provenance::Of(const std::string& config_file, std::uint64_t seed,
                           const std::vector<std::string>& overrides) {
@@ -14,7 +14,7 @@ Provenance Provenance::Of(const std::string& config_file, std::uint64_t seed,
   return {config_file, commit != nullptr && *commit != '\0' ? commit : "unknown", seed, overrides};
 }
 
-void PrintEpisodeTable(std::ostream& out, const std::vector<coordinator::EpisodeRecord>& episodes,
+void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& episodes,
                        std::uint32_t iterations_cap) {
   if (episodes.empty()) return;
   out << "episode  arrival  mean dist (mm)";
@@ -40,7 +40,7 @@ void PrintEpisodeTable(std::ostream& out, const std::vector<coordinator::Episode
 }
 
 void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
-                     const std::vector<coordinator::EpisodeRecord>& episodes) {
+                     const std::vector<EpisodeRecord>& episodes) {
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
   std::ofstream out(file);
   if (!out) throw std::runtime_error(file.string() + ": cannot write");
@@ -64,7 +64,7 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
 }
 
 std::string EpisodesJson(const Provenance& p,
-                         const std::vector<coordinator::EpisodeRecord>& episodes) {
+                         const std::vector<EpisodeRecord>& episodes) {
   std::ostringstream j;
   j << std::setprecision(10) << "{\"config\":\"" << p.config_file << "\",\"commit\":\"" << p.commit
     << "\",\"seed\":" << p.seed << ",\"episodes\":[";
@@ -83,4 +83,4 @@ std::string EpisodesJson(const Provenance& p,
   return j.str();
 }
 
-}  // namespace brids::deploy
+}  // namespace brids::coordinator

@@ -1,0 +1,147 @@
+#include "agents/node/agent_node.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "agents/node/learning_wire.hpp"
+
+namespace brids::agents {
+
+using namespace std::chrono_literals;
+
+void AgentNode::AddFlags(CLI::App& app, Flags& f) {
+  app.add_option("--agent-id", f.agent_id, "this learner's id (1..episode.agents)")->required();
+}
+
+namespace {
+std::int32_t CheckedId(const dds::NodeContext& ctx, int id) {
+  const auto agents = static_cast<int>(ctx.config().episode().agents());
+  if (id < 1 || id > agents) {
+    throw std::invalid_argument("--agent-id " + std::to_string(id) +
+                                " is not in this deployment (agents 1.." +
+                                std::to_string(agents) + ")");
+  }
+  return id;
+}
+}  // namespace
+
+AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
+    : ctx_(ctx),
+      id_(CheckedId(ctx, flags.agent_id)),
+      learner_(ctx.loaded_config(), static_cast<std::uint32_t>(id_)),
+      goal_(ctx.config().world().goal().x_mm(), ctx.config().world().goal().y_mm()),
+      control_(ctx.MakeReader(dds::kEpisodeTopic)),
+      frames_(ctx.MakeReader(dds::kFrameTopic)),
+      poses_(ctx.MakeReader(dds::kPoseTopic)),
+      merged_(ctx.MakeReader(dds::kMergedQTableTopic)),
+      actions_(ctx.MakeWriter(dds::kActionTopic, /*ownership_strength=*/10)),
+      stats_(ctx.MakeWriter(dds::kEpisodeStatsTopic)),
+      tables_(ctx.MakeWriter(dds::kQTableTopic)),
+      waitset_(ctx.MakeWaitSet()) {
+  waitset_.AttachData(control_);
+  waitset_.AttachData(frames_);
+  waitset_.AttachData(poses_);
+  waitset_.AttachData(merged_);
+}
+
+void AgentNode::HandleControl() {
+  for (auto& s : control_.Take()) {
+    if (!s.info.valid) continue;
+    const wire::EpisodeControl& c = s.data;
+    if (c.phase == wire::EpisodePhase::kStart && c.episode > episode_) start_ = c;
+  }
+}
+
+void AgentNode::HandleMerged() {
+  for (auto& s : merged_.Take()) {
+    if (!s.info.valid || s.data.target_agent_id != id_) continue;
+    if (!merged_table_ || s.data.episode > merged_table_->episode) merged_table_ = s.data;
+  }
+}
+
+std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode, std::uint32_t frame) {
+  std::optional<Vec2> robot;
+  std::optional<Vec2> insect;
+  for (const auto& s : poses_.Read()) {
+    const wire::Pose& p = s.data;
+    if (!s.info.valid || p.episode != episode || p.frame != frame) continue;
+    if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm)) {
+      ++rejected_;
+      ctx_.log().warn("rejected pose of entity {} (frame {}): non-finite position", p.entity_id,
+                      p.frame);
+      continue;
+    }
+    if (p.entity_id == id_) robot = Vec2(p.x_mm, p.y_mm);
+    if (p.entity_id == wire::kInsectEntityId) insect = Vec2(p.x_mm, p.y_mm);
+  }
+  if (!robot || !insect) return std::nullopt;
+  return Observation{*robot, *insect, goal_};
+}
+
+bool AgentNode::HandleFrame(const wire::Frame& f) {
+  const auto obs = ObservationAt(f.episode, f.number);
+  if (!obs) return false;
+  last_frame_ = f.number;
+  if (f.truncated || f.terminated) {
+    learner_.EndEpisode(*obs, f.terminated && ctx_.config().episode().end_on_arrival());
+    // Table first: the coordinator waits for both; stats complete the set.
+    tables_.Write(ToWire(id_, episode_, learner_.table()));
+    stats_.Write(ToWire(id_, episode_, learner_.stats()));
+    episode_done_ = true;
+    ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}", episode_,
+                    learner_.stats().iterations, learner_.stats().average_reward());
+    return true;
+  }
+  const Decision d = learner_.Act(*obs);
+  wire::Action a;
+  a.agent_id = id_;
+  a.episode = episode_;
+  a.frame = f.number;
+  a.action_index = static_cast<std::int32_t>(d.action);
+  a.target_x_mm = d.hold ? obs->robot.x() : d.target.x();
+  a.target_y_mm = d.hold ? obs->robot.y() : d.target.y();
+  actions_.Write(a);
+  return true;
+}
+
+int AgentNode::Run() {
+  ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
+                  learner_.actions().size());
+  while (!ctx_.StopRequested()) {
+    waitset_.Wait(dds::In(1s));
+    HandleControl();
+    HandleMerged();
+    // Begin the next episode once the merged table of the previous one (if it shared) is in.
+    if (start_ && episode_done_) {
+      const std::uint32_t prev = start_->episode - 1;
+      const std::uint32_t period = ctx_.config().sharing().period_episodes();
+      const bool needs_merge = prev >= 1 && prev % period == 0 && prev == episode_;
+      if (needs_merge && (!merged_table_ || merged_table_->episode < prev)) continue;
+      if (needs_merge) {
+        try {
+          learner_.mutable_table().SetValues(MergedValues(*merged_table_, learner_.states().size(),
+                                                          learner_.actions().size()));
+        } catch (const std::invalid_argument& e) {
+          ++rejected_;
+          ctx_.log().error("rejected {} (keeping own table)", e.what());
+        }
+      }
+      episode_ = start_->episode;
+      learner_.BeginEpisode(episode_, start_->seed);
+      episode_done_ = false;
+      last_frame_ = 0;
+      start_.reset();
+      ctx_.log().debug("episode {} begins", episode_);
+    }
+    for (auto& s : frames_.Take()) {
+      if (s.info.valid) pending_frame_ = s.data;
+    }
+    if (pending_frame_ && !episode_done_ && pending_frame_->episode == episode_ &&
+        (pending_frame_->number > last_frame_ || pending_frame_->number == 0)) {
+      if (HandleFrame(*pending_frame_)) pending_frame_.reset();
+    }
+  }
+  return 0;
+}
+
+}  // namespace brids::agents

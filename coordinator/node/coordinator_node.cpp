@@ -1,0 +1,188 @@
+#include "coordinator/node/coordinator_node.hpp"
+
+#include <chrono>
+#include <iostream>
+
+#include "agents/learning/state_space.hpp"
+#include "agents/node/learning_wire.hpp"
+#include "coordinator/episode_report.hpp"
+
+namespace brids::coordinator {
+
+using namespace std::chrono_literals;
+
+void CoordinatorNode::AddFlags(CLI::App& app, Flags& f) {
+  app.add_option("--out", f.out_dir, "directory for episodes.csv");
+  app.add_flag("--quiet", f.quiet, "no table on stdout");
+}
+
+CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
+    : ctx_(ctx),
+      flags_(flags),
+      coordinator_(ctx.loaded_config()),
+      agents_(ctx.config().episode().agents()),
+      states_(agents::StateSpace(ctx.config().learning().state()).size()),
+      actions_(agents::ActionSet(ctx.config().learning().actions()).size()),
+      control_(ctx.MakeWriter(dds::kEpisodeTopic)),
+      merged_(ctx.MakeWriter(dds::kMergedQTableTopic)),
+      records_(ctx.MakeWriter(dds::kEpisodeRecordTopic)),
+      frames_(ctx.MakeReader(dds::kFrameTopic)),
+      stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
+      tables_(ctx.MakeReader(dds::kQTableTopic)),
+      waitset_(ctx.MakeWaitSet()) {
+  waitset_.AttachData(frames_);
+  waitset_.AttachData(stats_);
+  waitset_.AttachData(tables_);
+}
+
+bool CoordinatorNode::WaitForAgents() {
+  // Every agent writes its statistics; the simulator writes frames.
+  while (!ctx_.StopRequested()) {
+    const auto agents_up = stats_.Matched().current;
+    const auto sim_up = frames_.Matched().current;
+    if (agents_up >= agents_ && sim_up >= 1) return true;
+    ctx_.log().info("waiting for the deployment: {} of {} agents, {} simulator", agents_up,
+                    agents_, sim_up);
+    stats_.WaitForWriters(agents_, dds::In(2s));
+  }
+  return false;
+}
+
+bool CoordinatorNode::CollectEpisode(std::uint32_t episode) {
+  final_frame_.reset();
+  episode_stats_.clear();
+  episode_tables_.clear();
+  auto last_log = std::chrono::steady_clock::now();
+  while (!ctx_.StopRequested()) {
+    for (auto& s : frames_.Take()) {
+      if (s.info.valid && s.data.episode == episode && (s.data.truncated || s.data.terminated)) {
+        final_frame_ = s.data;
+      }
+    }
+    for (auto& s : tables_.Take()) {
+      if (!s.info.valid || s.data.episode != episode) continue;
+      try {
+        if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
+          throw std::invalid_argument("Q-table from agent " + std::to_string(s.data.agent_id) +
+                                      ": agent id not in this deployment");
+        }
+        episode_tables_.insert_or_assign(s.data.agent_id,
+                                         agents::FromWire(s.data, states_, actions_));
+      } catch (const std::invalid_argument& e) {
+        ++rejected_;
+        ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
+      }
+    }
+    for (auto& s : stats_.Take()) {
+      if (!s.info.valid || s.data.episode != episode) continue;
+      try {
+        if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
+          throw std::invalid_argument("episode statistics from agent " +
+                                      std::to_string(s.data.agent_id) +
+                                      ": agent id not in this deployment");
+        }
+        episode_stats_.insert_or_assign(s.data.agent_id, agents::FromWire(s.data));
+      } catch (const std::invalid_argument& e) {
+        ++rejected_;
+        ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
+      }
+    }
+    if (final_frame_ && episode_stats_.size() == agents_ && episode_tables_.size() == agents_) {
+      return true;
+    }
+    if (std::chrono::steady_clock::now() - last_log > 10s) {
+      ctx_.log().info("episode {}: waiting (final frame {}, {} of {} tables, {} of {} stats)",
+                      episode, final_frame_ ? "in" : "not yet", episode_tables_.size(), agents_,
+                      episode_stats_.size(), agents_);
+      last_log = std::chrono::steady_clock::now();
+    }
+    waitset_.Wait(dds::In(1s));
+  }
+  return false;
+}
+
+void CoordinatorNode::Publish(std::uint32_t episode, const EpisodeCoordinator::Outcome& out) {
+  for (const MergedTable& m : out.merged) {
+    wire::MergedQTable w;
+    w.target_agent_id = static_cast<std::int32_t>(m.target_agent_id);
+    w.episode = episode;
+    w.strategy = coordinator_.strategy().name();
+    for (auto id : m.source_ids) w.source_ids.push_back(static_cast<std::int32_t>(id));
+    w.weights = m.weights;
+    w.n_states = static_cast<std::uint32_t>(m.values.rows());
+    w.n_actions = static_cast<std::uint32_t>(m.values.cols());
+    w.values.assign(m.values.data(), m.values.data() + m.values.size());
+    merged_.Write(w);
+  }
+  const EpisodeRecord& r = records_done_.back();
+  wire::EpisodeRecord rec;
+  rec.episode = episode;
+  rec.arrived = r.arrival_iteration.has_value();
+  rec.arrival_frame = r.arrival_iteration.value_or(0);
+  rec.iterations = r.iterations;
+  rec.mean_insect_goal_distance_mm = r.mean_goal_distance_mm;
+  for (const auto& a : r.agents) {
+    rec.live_agent_ids.push_back(static_cast<std::int32_t>(a.agent_id));
+    rec.scores.push_back({static_cast<std::int32_t>(a.agent_id), a.score, a.weight});
+  }
+  rec.strategy = r.strategy;
+  rec.seed = r.seed;
+  records_.Write(rec);
+}
+
+int CoordinatorNode::Run() {
+  if (!WaitForAgents()) return 0;
+  const std::uint32_t episodes = ctx_.config().episode().episodes();
+  const auto start = std::chrono::steady_clock::now();
+  for (std::uint32_t n = 1; n <= episodes && !ctx_.StopRequested(); ++n) {
+    wire::EpisodeControl c;
+    c.episode = n;
+    c.phase = wire::EpisodePhase::kStart;
+    c.seed = coordinator_.EpisodeSeed(n);
+    c.strategy = coordinator_.strategy().name();
+    control_.Write(c);
+    if (!CollectEpisode(n)) break;
+    std::vector<Contribution> contributions;
+    for (auto& [id, table] : episode_tables_) {
+      contributions.push_back({static_cast<std::uint32_t>(id), &table, episode_stats_.at(id), 0.0});
+    }
+    EpisodeCoordinator::Outcome out = coordinator_.FinishEpisode(n, std::move(contributions));
+    EpisodeRecord r;
+    r.episode = n;
+    r.seed = c.seed;
+    r.strategy = c.strategy;
+    if (final_frame_->arrival_frame != 0) r.arrival_iteration = final_frame_->arrival_frame;
+    r.iterations = final_frame_->number;
+    r.mean_goal_distance_mm = final_frame_->mean_insect_goal_distance_mm;
+    r.shared = !out.merged.empty();
+    r.agents = out.agents;
+    records_done_.push_back(r);
+    Publish(n, out);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ctx_.log().info("episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left)",
+                    n, episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
+                    r.mean_goal_distance_mm, s, s / n * (episodes - n));
+  }
+  if (records_done_.size() != episodes) return ctx_.StopRequested() ? 0 : 1;
+  wire::EpisodeControl end;
+  end.episode = episodes;
+  end.phase = wire::EpisodePhase::kEnd;
+  end.seed = coordinator_.EpisodeSeed(episodes);
+  end.strategy = coordinator_.strategy().name();
+  control_.Write(end);
+  const auto prov = coordinator::Provenance::Of(ctx_.loaded_config().file.string(),
+                                           ctx_.config().run().seed(), {});
+  if (!flags_.out_dir.empty()) coordinator::WriteEpisodeCsv(flags_.out_dir + "/episodes.csv", prov, records_done_);
+  if (!flags_.quiet) {
+    std::cout << "BRIDS distributed run: " << prov.config_file << ", seed " << prov.seed
+              << ", strategy " << coordinator_.strategy().name() << ", " << agents_
+              << " agents, " << episodes << " episodes x " << ctx_.config().episode().iterations()
+              << " iterations\n";
+    coordinator::PrintEpisodeTable(std::cout, records_done_, ctx_.config().episode().iterations());
+    if (!flags_.out_dir.empty()) std::cout << "wrote " << flags_.out_dir << "/episodes.csv\n";
+    std::cout.flush();
+  }
+  return 0;
+}
+
+}  // namespace brids::coordinator
