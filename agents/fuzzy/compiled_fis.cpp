@@ -32,6 +32,16 @@ void Flatten(const FuzzySystem& system, const fl::Expression* node, std::string&
   Flatten(system, oper->right, op, out, rule_text);
 }
 
+// Sorts the 'n' values at 'v' ascending (n is tiny here).
+void InsertionSort(double* v, std::size_t n) {
+  for (std::size_t i = 1; i < n; ++i) {
+    const double x = v[i];
+    std::size_t j = i;
+    for (; j > 0 && v[j - 1] > x; --j) v[j] = v[j - 1];
+    v[j] = x;
+  }
+}
+
 }  // namespace
 
 double CompiledFis::Shape::Membership(double x) const {
@@ -41,6 +51,15 @@ double CompiledFis::Shape::Membership(double x) const {
   if (x < d) return height * (d - x) / (d - c);
   return 0.0;
 }
+
+CompiledFis::FastShape::FastShape(const Shape& s)
+    : a(s.a),
+      rise_scale(s.b > s.a ? 1.0 / (s.b - s.a) : 1e300),
+      rise_offset(s.b > s.a ? 0.0 : 1.0),
+      d(s.d),
+      fall_scale(s.d > s.c ? 1.0 / (s.d - s.c) : 1e300),
+      fall_offset(s.d > s.c ? 0.0 : 1.0),
+      height(s.height) {}
 
 CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
   const fl::Engine& engine = system.engine();
@@ -191,6 +210,7 @@ CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
       out.rules_.push_back(compiled);
     }
   }
+  for (const Shape& shape : out.input_terms_) out.fast_input_terms_.emplace_back(shape);
   out.BuildSegments();
   out.BuildCells();
   return out;
@@ -216,14 +236,15 @@ double CompiledFis::Evaluate(std::span<const double> inputs) const {
     const Input& in = inputs_[i];
     const double x = std::clamp(inputs[i], in.min, in.max);
     first[i] = nc;
-    const auto it = std::upper_bound(in.breaks.begin(), in.breaks.end() - 1, x);
-    const std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(
-        0, std::distance(in.breaks.begin(), it) - 1));
+    // The segment: how many interior breakpoints lie at or below x (branch-free).
+    std::size_t k = 0;
+    for (std::size_t b = 1; b + 1 < in.breaks.size(); ++b) k += in.breaks[b] <= x ? 1 : 0;
     for (std::uint32_t e = in.segment_first[k]; e < in.segment_first[k + 1]; ++e) {
       const std::uint32_t t = in.segment_terms[e];
-      const double m = input_terms_[t].Membership(x);
+      const double m = fast_input_terms_[t].Membership(x);
       mu[t] = m;
-      if (m > 0.0) choices[nc++] = {(t - in.first_term) * in.stride, m};
+      choices[nc] = {(t - in.first_term) * in.stride, m};
+      nc += m > 0.0 ? 1 : 0;
     }
     if (in.has_any) choices[nc++] = {in.term_count * in.stride, 1.0};
     all_inputs_have_choices = all_inputs_have_choices && nc > first[i];
@@ -384,7 +405,7 @@ void CompiledFis::BuildSegments() {
       const double yb = output_terms_[j].Membership(xb);
       if (ya <= 0.0 && yb <= 0.0) continue;
       const double slope = (yb - ya) / (xb - xa);
-      segment_terms_.push_back({j, slope, ya - slope * xa});
+      segment_terms_.push_back({j, slope, slope != 0.0 ? 1.0 / slope : 0.0, ya - slope * xa});
     }
     segment_first_.push_back(static_cast<std::uint32_t>(segment_terms_.size()));
   }
@@ -393,7 +414,7 @@ void CompiledFis::BuildSegments() {
 // Exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
 double CompiledFis::Centroid(std::span<const double> degrees) const {
   struct Line {
-    double slope, intercept, clip;
+    double slope, inv_slope, intercept, clip;
     double At(double x) const { return std::max(0.0, std::min(clip, slope * x + intercept)); }
   };
   std::array<Line, kMaxOutputTerms> lines;
@@ -401,20 +422,21 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
   std::array<double, kMaxOutputTerms> v0;
   std::array<double, kMaxOutputTerms> v1;
   std::array<double, kMaxOutputTerms*(kMaxOutputTerms - 1) / 2 + 2> ts;
-  double area = 0.0;
-  double moment = 0.0;
+  double area2 = 0.0;    // twice the area
+  double moment6 = 0.0;  // six times the first moment
   // Adds the linear piece from (xa, ya) to (xb, yb).
   auto piece = [&](double xa, double ya, double xb, double yb) {
     const double dx = xb - xa;
-    area += 0.5 * dx * (ya + yb);
-    moment += dx * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb)) / 6.0;
+    area2 += dx * (ya + yb);
+    moment6 += dx * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb));
   };
 
   for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
     std::size_t n = 0;
     for (std::uint32_t e = segment_first_[k]; e < segment_first_[k + 1]; ++e) {
       const SegmentTerm& st = segment_terms_[e];
-      if (degrees[st.term] > 0.0) lines[n++] = {st.slope, st.intercept, degrees[st.term]};
+      if (degrees[st.term] > 0.0)
+        lines[n++] = {st.slope, st.inv_slope, st.intercept, degrees[st.term]};
     }
     if (n == 0) continue;
     const double x0 = segment_x_[k];
@@ -424,12 +446,12 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
     px[np++] = x0;
     for (std::size_t i = 0; i < n; ++i) {
       if (lines[i].slope != 0.0) {
-        const double xc = (lines[i].clip - lines[i].intercept) / lines[i].slope;
+        const double xc = (lines[i].clip - lines[i].intercept) * lines[i].inv_slope;
         if (xc > x0 && xc < x1) px[np++] = xc;
       }
     }
     px[np++] = x1;
-    std::sort(px.begin() + 1, px.begin() + static_cast<std::ptrdiff_t>(np) - 1);
+    InsertionSort(px.data() + 1, np - 2);
 
     for (std::size_t i = 0; i < n; ++i) v0[i] = lines[i].At(x0);
     for (std::size_t p = 1; p < np; ++p) {
@@ -439,6 +461,20 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
       if (xb > xa) {
         if (n == 1) {
           piece(xa, v0[0], xb, v1[0]);
+        } else if (n == 2) {
+          const double d0 = v0[0] - v0[1];
+          const double d1 = v1[0] - v1[1];
+          const double ya = std::max(v0[0], v0[1]);
+          const double yb = std::max(v1[0], v1[1]);
+          if ((d0 > 0.0 && d1 < 0.0) || (d0 < 0.0 && d1 > 0.0)) {
+            const double t = d0 / (d0 - d1);
+            const double xm = xa + t * (xb - xa);
+            const double ym = v0[0] + t * (v1[0] - v0[0]);
+            piece(xa, ya, xm, ym);
+            piece(xm, ym, xb, yb);
+          } else {
+            piece(xa, ya, xb, yb);
+          }
         } else {
           // Each clipped term is linear on [xa, xb]; the envelope changes line only where two
           // of them cross.
@@ -452,7 +488,7 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
             }
           }
           ts[nt++] = 1.0;
-          std::sort(ts.begin() + 1, ts.begin() + static_cast<std::ptrdiff_t>(nt) - 1);
+          InsertionSort(ts.data() + 1, nt - 2);
           auto envelope = [&](double t) {
             double y = 0.0;
             for (std::size_t i = 0; i < n; ++i) y = std::max(y, v0[i] + t * (v1[i] - v0[i]));
@@ -469,8 +505,8 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
       std::copy_n(v1.begin(), n, v0.begin());
     }
   }
-  if (!(area > 0.0)) return default_;
-  const double result = moment / area;
+  if (!(area2 > 0.0)) return default_;
+  const double result = moment6 / (3.0 * area2);
   if (!std::isfinite(result)) return default_;
   return std::clamp(result, out_min_, out_max_);
 }

@@ -11,6 +11,7 @@
 // checked by the tests and the benchmark).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -56,6 +57,19 @@ class CompiledFis {
     double a, b, c, d, height;
     double Membership(double x) const;
   };
+  // The same membership without branches: height * clamp(min(rise, fall), 0, 1) with
+  // rise = (x - a) * rise_scale + rise_offset and fall = (d - x) * fall_scale + fall_offset.
+  // A vertical edge (a == b or c == d) uses a huge scale and offset 1, so the edge point itself
+  // belongs to the plateau, as in fuzzylite.
+  struct FastShape {
+    double a, rise_scale, rise_offset, d, fall_scale, fall_offset, height;
+    explicit FastShape(const Shape& s);
+    double Membership(double x) const {
+      const double rise = (x - a) * rise_scale + rise_offset;
+      const double fall = (d - x) * fall_scale + fall_offset;
+      return height * std::max(0.0, std::min(1.0, std::min(rise, fall)));
+    }
+  };
   struct Input {
     std::string name;
     double min, max;
@@ -83,7 +97,7 @@ class CompiledFis {
   // membership is the line slope * x + intercept (> 0 inside the segment).
   struct SegmentTerm {
     std::uint32_t term;
-    double slope, intercept;
+    double slope, inv_slope, intercept;
   };
 
   CompiledFis() = default;
@@ -95,6 +109,7 @@ class CompiledFis {
   std::vector<Input> inputs_;
   std::vector<std::string> input_names_;
   std::vector<Shape> input_terms_;
+  std::vector<FastShape> fast_input_terms_;
   std::vector<Proposition> propositions_;
   std::vector<std::uint32_t> consequents_;  // output term indices
   std::vector<Rule> rules_;
@@ -106,7 +121,7 @@ class CompiledFis {
   std::vector<std::uint32_t> cell_rules_;
   std::vector<std::uint32_t> general_rules_;
   std::vector<Shape> output_terms_;
-  std::vector<double> segment_x_;            // sorted breakpoints, out_min_ .. out_max_
+  std::vector<double> segment_x_;             // sorted breakpoints, out_min_ .. out_max_
   std::vector<std::uint32_t> segment_first_;  // segment k: segment_terms_[first[k], first[k+1])
   std::vector<SegmentTerm> segment_terms_;
   double out_min_ = 0, out_max_ = 0, default_ = 0;

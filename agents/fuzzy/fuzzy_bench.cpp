@@ -47,7 +47,8 @@ std::vector<std::array<double, 3>> MakeInputs(const FuzzySystem& system, const s
   brids::RandomStream rng(1, "fuzzy_bench/" + name);
   std::vector<std::array<double, 3>> inputs(kInputs);
   for (auto& in : inputs) {
-    for (std::size_t i = 0; i < 3; ++i) in[i] = rng.Uniform(system.input_min(i), system.input_max(i));
+    for (std::size_t i = 0; i < 3; ++i)
+      in[i] = rng.Uniform(system.input_min(i), system.input_max(i));
   }
   return inputs;
 }
@@ -68,7 +69,8 @@ class Recorder : public benchmark::ConsoleReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& run : runs) {
       if (run.iterations > 0) {
-        ns[run.benchmark_name()] = run.cpu_accumulated_time * 1e9 / static_cast<double>(run.iterations);
+        ns[run.benchmark_name()] =
+            run.cpu_accumulated_time * 1e9 / static_cast<double>(run.iterations);
       }
     }
     ConsoleReporter::ReportRuns(runs);
@@ -99,8 +101,8 @@ int main(int argc, char** argv) {
       fl10000.SetResolution(10000);
       CompiledFis compiled = CompiledFis::Compile(fl100);
       std::vector<std::array<double, 3>> inputs = MakeInputs(fl100, file);
-      Subjects().push_back({file, std::move(fl100), std::move(fl10000), std::move(compiled),
-                            std::move(inputs)});
+      Subjects().push_back(
+          {file, std::move(fl100), std::move(fl10000), std::move(compiled), std::move(inputs)});
     }
   } catch (const brids::fuzzy::FuzzyError& e) {
     std::fprintf(stderr, "brids_fuzzy_bench: %s (use --fis_dir=<dir>)\n", e.what());
@@ -109,9 +111,9 @@ int main(int argc, char** argv) {
   for (const Subject& s : Subjects()) {
     benchmark::RegisterBenchmark(("fuzzylite@100/" + s.name).c_str(),
                                  [&s](benchmark::State& st) { Run(st, s.fl100, s); });
-    benchmark::RegisterBenchmark(("fuzzylite@10000/" + s.name).c_str(),
-                                 [&s](benchmark::State& st) { Run(st, s.fl10000, s); })
-        ->MinTime(0.5);
+    benchmark::RegisterBenchmark(("fuzzylite@10000/" + s.name).c_str(), [&s](benchmark::State& st) {
+      Run(st, s.fl10000, s);
+    })->MinTime(0.5);
     benchmark::RegisterBenchmark(("compiled/" + s.name).c_str(),
                                  [&s](benchmark::State& st) { Run(st, s.compiled, s); });
   }
@@ -139,9 +141,10 @@ int main(int argc, char** argv) {
                 worst100);
     ok = ok && worst <= 1e-3;
   }
-  std::printf("goal: speed-up >= 100x over fuzzylite@100; max|d| <= 1e-3 against fuzzylite@10000 "
-              "over %zu inputs%s\n",
-              kInputs, ok ? "" : "  ** ACCURACY GOAL MISSED **");
+  std::printf(
+      "goal: speed-up >= 100x over fuzzylite@100; max|d| <= 1e-3 against fuzzylite@10000 "
+      "over %zu inputs%s\n",
+      kInputs, ok ? "" : "  ** ACCURACY GOAL MISSED **");
   benchmark::Shutdown();
   return 0;
 }
