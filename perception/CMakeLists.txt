@@ -10,6 +10,9 @@ brids_library(brids_perception_camera
 brids_library(brids_perception_render
   SOURCES render/renderer.cpp render/scripted_motion.cpp
   DEPS brids_perception_camera brids_perception_aruco brids_config_proto brids_core)
+# The renderer's per-sample loops are test-data generation; unoptimised (Debug/asan) they
+# make the unit tests several times slower, so they are always optimised.
+target_compile_options(brids_perception_render PRIVATE -O2)
 
 brids_library(brids_perception_tracker
   SOURCES tracker/tracker.cpp tracker/tracked_pose.cpp tracker/frame_source.cpp

@@ -2,6 +2,7 @@
 // views and a clip with the conditions, calibrate, track offline, compare the pose
 // CSV with the ground-truth CSV.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -20,8 +21,10 @@ namespace fs = std::filesystem;
 
 const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
 
+// One directory per process: CTest runs each case as its own process, possibly in parallel.
 fs::path Dir() {
-  const auto d = fs::path(BRIDS_BINARY_DIR) / "test_tmp" / "perception_offline";
+  const auto d = fs::path(BRIDS_BINARY_DIR) / "test_tmp" /
+                 ("perception_offline_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
 }
@@ -157,9 +160,10 @@ TEST_F(OfflineClip, BadInputsGiveClearErrorsNotCrashes) {
       1);
   EXPECT_NE(Slurp(d / "missing.log").find("nope.mkv: video file does not exist"), std::string::npos)
       << Slurp(d / "missing.log");
-  // Calibration files swapped: the homography file has no intrinsics.
+  // Calibration files swapped: the homography file has no intrinsics (checked before the
+  // input is opened).
   EXPECT_EQ(RunTool("brids_track_offline",
-                    "--input " + (d / "clip.mkv").string() + " --intrinsics " +
+                    "--input " + (d / "arena.png").string() + " --intrinsics " +
                         (d / "homography.yaml").string() + " --homography " +
                         (d / "homography.yaml").string() + " --out " + (d / "x.csv").string(),
                     d / "swapped.log"),
