@@ -13,6 +13,11 @@
 #include "agents/fuzzy/fuzzy_test_support.hpp"
 #include "idl/core/random_stream.hpp"
 
+// fuzzylite 6.0's Engine::configure leaks the norms it has built when a later part of the
+// configuration throws (e.g. an unknown DefuzzMethod in a corrupted file): a leak inside the
+// library on its error path, not in BRIDS. The sanitizer build ignores leaks from it.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libfuzzylite.so\n"; }
+
 namespace brids::fuzzy {
 namespace {
 
