@@ -69,8 +69,9 @@ class Recorder : public benchmark::ConsoleReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& run : runs) {
       if (run.iterations > 0) {
-        ns[run.benchmark_name()] =
-            run.cpu_accumulated_time * 1e9 / static_cast<double>(run.iterations);
+        std::string name = run.benchmark_name();
+        if (const auto at = name.find("/min_time"); at != std::string::npos) name.erase(at);
+        ns[name] = run.cpu_accumulated_time * 1e9 / static_cast<double>(run.iterations);
       }
     }
     ConsoleReporter::ReportRuns(runs);
