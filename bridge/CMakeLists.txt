@@ -4,10 +4,21 @@ brids_library(brids_bridge_protocol
   SOURCES protocol/codec.cpp protocol/epuck1.cpp protocol/epuck2.cpp protocol/actuator_board.cpp
   DEPS brids_config)
 
-brids_library(brids_epuck_emulation
-  SOURCES emulator/emulated_epuck.cpp
+brids_library(brids_bridge_link
+  SOURCES link/byte_link.cpp link/robot_worker.cpp
+  DEPS brids_bridge_protocol Threads::Threads)
+
+brids_library(brids_bridge_control
+  SOURCES control/motion.cpp control/safety.cpp
   DEPS brids_bridge_protocol brids_kinematics)
 
+brids_library(brids_epuck_emulation
+  SOURCES emulator/emulated_epuck.cpp emulator/emulator_server.cpp
+  DEPS brids_bridge_protocol brids_kinematics Threads::Threads)
+
+brids_executable(brids_epuck_emulator SOURCES emulator/emulator_main.cpp
+  DEPS brids_epuck_emulation CLI11::CLI11)
+
 brids_test(brids_bridge_unit_tests
-  SOURCES protocol/protocol_test.cpp
-  DEPS brids_epuck_emulation LABEL unit)
+  SOURCES protocol/protocol_test.cpp control/control_test.cpp
+  DEPS brids_epuck_emulation brids_bridge_control LABEL unit)

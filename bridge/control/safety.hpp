@@ -1,0 +1,54 @@
+// Safety logic of the bridge, driven with time passed in (nanoseconds of a monotonic clock),
+// so tests are exact.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace brids::bridge {
+
+enum class StopReason {
+  kNone,
+  kNoCommand,  // never got a command, or the last one is older than the timeout
+  kNoPose,     // never got a pose, or the last one is older than the timeout
+  kEStop,      // the e-stop latch is engaged
+  kLinkDown,   // the robot's link is down
+};
+const char* ToString(StopReason r);
+
+// Stops a robot when the latest command or the latest pose is older than 'timeout_ns'.
+// A value is fresh while now - received <= timeout.
+class Watchdog {
+ public:
+  explicit Watchdog(std::int64_t timeout_ns) : timeout_ns_(timeout_ns) {}
+  void CommandReceived(std::int64_t now_ns) { last_command_ns_ = now_ns; }
+  void PoseReceived(std::int64_t now_ns) { last_pose_ns_ = now_ns; }
+  [[nodiscard]] StopReason Check(std::int64_t now_ns) const;
+  [[nodiscard]] std::int64_t timeout_ns() const { return timeout_ns_; }
+
+ private:
+  std::int64_t timeout_ns_;
+  std::int64_t last_command_ns_ = -1;
+  std::int64_t last_pose_ns_ = -1;
+};
+
+// The e-stop latch: any engage request latches it; only an operator CLEAR_ESTOP releases it.
+// A brids/estop sample with engaged=false does not release it (it is counted as ignored).
+class EStopLatch {
+ public:
+  void Engage(std::int32_t source_id, const std::string& reason);
+  // Returns true if the latch was engaged.
+  bool Clear();
+  // An EStop sample with engaged=false: ignored, counted.
+  void IgnoredRelease() { ++ignored_releases_; }
+  [[nodiscard]] bool engaged() const { return engaged_; }
+  [[nodiscard]] const std::string& reason() const { return reason_; }
+  [[nodiscard]] std::uint64_t ignored_releases() const { return ignored_releases_; }
+
+ private:
+  bool engaged_ = false;
+  std::string reason_;
+  std::uint64_t ignored_releases_ = 0;
+};
+
+}  // namespace brids::bridge

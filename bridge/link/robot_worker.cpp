@@ -1,0 +1,271 @@
+#include "bridge/link/robot_worker.hpp"
+
+#include <algorithm>
+
+namespace brids::bridge {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::duration;
+using std::chrono::duration_cast;
+using std::chrono::milliseconds;
+
+const char* ToString(LinkState s) {
+  switch (s) {
+    case LinkState::kDown:
+      return "down";
+    case LinkState::kConnecting:
+      return "connecting";
+    case LinkState::kUp:
+      return "up";
+    case LinkState::kDegraded:
+      return "degraded";
+  }
+  return "?";
+}
+
+namespace {
+milliseconds Ms(double seconds) { return milliseconds(static_cast<long>(seconds * 1000.0 + 0.5)); }
+}  // namespace
+
+RobotWorker::RobotWorker(const config::RobotLink& link, const config::Bridge& bridge)
+    : link_config_(link),
+      bridge_config_(bridge),
+      where_("robot " + std::to_string(link.robot_id()) + " (" +
+             (link.kind() == config::RobotLink::TCP
+                  ? link.host() + ":" + std::to_string(link.port())
+                  : link.device()) +
+             ")"),
+      codec_(MakeCodec(link.protocol())),
+      backoff_(bridge.timeouts().reconnect_backoff_s()) {}
+
+RobotWorker::~RobotWorker() { Stop(); }
+
+void RobotWorker::Start() {
+  if (thread_.joinable()) return;
+  thread_ = std::thread([this] { Run(); });
+}
+
+void RobotWorker::Command(WheelCommand command) {
+  std::lock_guard lock(mu_);
+  wanted_ = command;
+  wanted_time_ = Clock::now();
+}
+
+void RobotWorker::SetActuators(const board::State& wanted) {
+  std::lock_guard lock(mu_);
+  board_wanted_ = wanted;
+}
+
+void RobotWorker::Stop() {
+  {
+    std::lock_guard lock(mu_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+RobotStatus RobotWorker::status() const {
+  std::lock_guard lock(mu_);
+  return status_;
+}
+
+void RobotWorker::SleepUntil(Clock::time_point t) {
+  std::unique_lock lock(mu_);
+  wake_.wait_until(lock, t, [this] { return stop_; });
+}
+
+void RobotWorker::Connect() {
+  {
+    std::lock_guard lock(mu_);
+    status_.state = LinkState::kConnecting;
+  }
+  const auto& t = bridge_config_.timeouts();
+  try {
+    if (link_config_.kind() == config::RobotLink::TCP) {
+      link_ = OpenTcp(link_config_.host(), link_config_.port(), Ms(t.connect_timeout_s()));
+    } else {
+      link_ = OpenSerial(link_config_.device(), link_config_.baud());
+    }
+    // Known state first: motors stopped.
+    link_->Write(codec_->EncodeStop(), Ms(t.reply_timeout_s()));
+    if (!link_config_.actuator_device().empty() && !board_link_) {
+      try {
+        board_link_ = OpenSerial(link_config_.actuator_device(), link_config_.actuator_baud());
+        board_sent_valid_ = false;
+      } catch (const LinkError& e) {
+        std::lock_guard lock(mu_);
+        status_.last_error = std::string("actuator board: ") + e.what();
+      }
+    }
+    backoff_ = duration<double>(t.reconnect_backoff_s());
+    consecutive_timeouts_ = 0;
+    std::lock_guard lock(mu_);
+    status_.state = LinkState::kUp;
+    ++status_.connects;
+  } catch (const LinkError& e) {
+    link_.reset();
+    next_attempt_ = Clock::now() + duration_cast<Clock::duration>(backoff_);
+    backoff_ = std::min(backoff_ * 2, duration<double>(t.reconnect_backoff_max_s()));
+    std::lock_guard lock(mu_);
+    status_.state = LinkState::kDown;
+    status_.last_error = e.what();
+  }
+}
+
+void RobotWorker::Disconnect(const std::string& why) {
+  link_.reset();
+  codec_->Abandon();
+  next_attempt_ = Clock::now() + duration_cast<Clock::duration>(backoff_);
+  backoff_ =
+      std::min(backoff_ * 2, duration<double>(bridge_config_.timeouts().reconnect_backoff_max_s()));
+  std::lock_guard lock(mu_);
+  status_.state = LinkState::kDown;
+  status_.last_error = why;
+}
+
+void RobotWorker::Cycle() {
+  const auto& t = bridge_config_.timeouts();
+  WheelCommand command;
+  {
+    std::lock_guard lock(mu_);
+    const bool fresh =
+        wanted_time_ != Clock::time_point{} && Clock::now() - wanted_time_ <= Ms(t.watchdog_s());
+    command = fresh ? wanted_ : WheelCommand{};
+  }
+  const std::size_t stale = link_->Drain();
+  const Bytes out = codec_->EncodeCycle(command);
+  const auto t0 = Clock::now();
+  link_->Write(out, Ms(t.reply_timeout_s()));
+  const auto deadline = t0 + Ms(t.reply_timeout_s());
+  SensorSnapshot snap;
+  FeedResult result = FeedResult::kPending;
+  Bytes in;
+  while (result == FeedResult::kPending) {
+    const auto left = duration_cast<milliseconds>(deadline - Clock::now());
+    if (left.count() <= 0) break;
+    in.clear();
+    if (link_->Read(in, left) > 0) result = codec_->Feed(in, snap);
+  }
+  const auto t1 = Clock::now();
+  std::lock_guard lock(mu_);
+  status_.sent = command;
+  status_.unsolicited_bytes += stale;
+  status_.rejections = codec_->rejections().count();
+  if (result == FeedResult::kComplete) {
+    consecutive_timeouts_ = 0;
+    ++status_.cycles_ok;
+    status_.reply_latency_ms = duration<double, std::milli>(t1 - t0).count();
+    status_.sensors = snap;
+    status_.sensors_time = t1;
+    status_.state = LinkState::kUp;
+  } else if (result == FeedResult::kFailed) {
+    ++status_.failed_replies;
+    status_.state = LinkState::kDegraded;
+    status_.last_error = codec_->rejections().last();
+  } else {
+    codec_->Abandon();
+    ++status_.timeouts;
+    ++consecutive_timeouts_;
+    status_.state = LinkState::kDegraded;
+    status_.last_error = "reply timeout";
+  }
+}
+
+void RobotWorker::ServiceBoard(Clock::time_point now) {
+  if (!board_link_) return;
+  board::State wanted;
+  {
+    std::lock_guard lock(mu_);
+    wanted = board_wanted_;
+  }
+  try {
+    const bool refresh =
+        now - board_last_sent_ >= Ms(bridge_config_.timeouts().actuator_refresh_s());
+    if (!board_sent_valid_ || !(wanted == board_sent_) || refresh) {
+      std::string text;
+      for (const auto& c : board::CommandsFor(wanted)) text += board::EncodeCommand(c);
+      board_link_->Write(std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()),
+                         milliseconds(50));
+      board_sent_ = wanted;
+      board_sent_valid_ = true;
+      board_last_sent_ = now;
+    }
+    Bytes in;
+    if (board_link_->Read(in, milliseconds(0)) > 0) {
+      std::vector<std::string> bodies;
+      board_parser_.Feed(in, bodies);
+      std::lock_guard lock(mu_);
+      status_.board_rejections = board_parser_.rejections().count();
+      for (const auto& body : bodies) {
+        auto r = board::ParseReply(body);
+        if (auto* s = std::get_if<board::State>(&r)) {
+          status_.board_state = *s;
+        } else {
+          status_.last_error = std::get<std::string>(r);
+        }
+      }
+    }
+  } catch (const LinkError& e) {
+    board_link_.reset();
+    std::lock_guard lock(mu_);
+    status_.board_state.reset();
+    status_.last_error = std::string("actuator board: ") + e.what();
+  }
+}
+
+void RobotWorker::Run() {
+  const auto period = Ms(bridge_config_.timeouts().cycle_period_s());
+  auto next = Clock::now();
+  while (true) {
+    {
+      std::lock_guard lock(mu_);
+      if (stop_) break;
+    }
+    const auto now = Clock::now();
+    if (!link_) {
+      if (now < next_attempt_) {
+        SleepUntil(next_attempt_);
+        continue;
+      }
+      Connect();
+      next = Clock::now();
+      continue;
+    }
+    try {
+      Cycle();
+      if (consecutive_timeouts_ >= bridge_config_.timeouts().timeouts_until_down()) {
+        Disconnect(std::to_string(consecutive_timeouts_) + " consecutive reply timeouts");
+        continue;
+      }
+    } catch (const LinkError& e) {
+      Disconnect(e.what());
+      continue;
+    }
+    ServiceBoard(Clock::now());
+    next += period;
+    if (next < Clock::now()) next = Clock::now();
+    SleepUntil(next);
+  }
+  // Shutdown: stop the motors and switch the board off, best effort.
+  if (link_) {
+    try {
+      link_->Write(codec_->EncodeStop(), milliseconds(100));
+    } catch (const LinkError&) {
+    }
+  }
+  if (board_link_) {
+    try {
+      const std::string s = board::EncodeCommand({board::Command::Kind::kStop});
+      board_link_->Write(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()),
+                         milliseconds(100));
+    } catch (const LinkError&) {
+    }
+  }
+  link_.reset();
+  board_link_.reset();
+  std::lock_guard lock(mu_);
+  status_.state = LinkState::kDown;
+}
+
+}  // namespace brids::bridge

@@ -1,0 +1,100 @@
+// One robot's link worker: its own thread runs command cycles (set wheel speeds + read
+// sensors) over the robot's link, so a slow or dead robot never stalls another. It reconnects
+// with exponential backoff after a failure or after 'timeouts_until_down' consecutive reply
+// timeouts, and drives the optional actuator board on its own serial link.
+//
+// Safety inside the worker (independent of the control loop): the wheel command sent is zero
+// when the latest Command() is older than the watchdog time (a hung or crashed control loop
+// stops the robot); the first bytes after every (re)connection stop the motors; Stop() and
+// the destructor send the protocol's stop bytes and switch the board off before closing.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "bridge/link/byte_link.hpp"
+#include "bridge/protocol/actuator_board.hpp"
+#include "bridge/protocol/codec.hpp"
+#include "idl/config/bridge.pb.h"
+
+namespace brids::bridge {
+
+enum class LinkState { kDown = 0, kConnecting = 1, kUp = 2, kDegraded = 3 };
+const char* ToString(LinkState s);
+
+struct RobotStatus {
+  LinkState state = LinkState::kDown;
+  double reply_latency_ms = 0;  // last complete cycle: write -> reply complete
+  std::optional<SensorSnapshot> sensors;
+  std::chrono::steady_clock::time_point sensors_time{};
+  WheelCommand sent;  // last wheel command written
+  std::uint64_t cycles_ok = 0;
+  std::uint64_t timeouts = 0;
+  std::uint64_t failed_replies = 0;
+  std::uint64_t connects = 0;
+  std::uint64_t rejections = 0;  // codec rejections (garbage, truncation, ...)
+  std::uint64_t unsolicited_bytes = 0;
+  std::string last_error;
+  std::optional<board::State> board_state;  // as last confirmed by the board
+  std::uint64_t board_rejections = 0;
+};
+
+class RobotWorker {
+ public:
+  // 'link' must have a robot_id; device paths are used as given (resolve them first).
+  RobotWorker(const config::RobotLink& link, const config::Bridge& bridge);
+  RobotWorker(const RobotWorker&) = delete;
+  RobotWorker& operator=(const RobotWorker&) = delete;
+  ~RobotWorker();
+
+  void Start();
+  // The wheel speeds to send from now on (latest wins). Thread-safe.
+  void Command(WheelCommand command);
+  // The actuator board outputs wanted from now on. Thread-safe.
+  void SetActuators(const board::State& wanted);
+  // Stops the motors and the board, closes the links, joins the thread. Idempotent.
+  void Stop();
+  [[nodiscard]] RobotStatus status() const;
+  [[nodiscard]] int robot_id() const { return static_cast<int>(link_config_.robot_id()); }
+  [[nodiscard]] const std::string& where() const { return where_; }
+
+ private:
+  void Run();
+  void Connect();
+  void Cycle();
+  void ServiceBoard(std::chrono::steady_clock::time_point now);
+  void Disconnect(const std::string& why);
+  void SleepUntil(std::chrono::steady_clock::time_point t);
+
+  config::RobotLink link_config_;
+  config::Bridge bridge_config_;
+  std::string where_;
+  std::unique_ptr<RobotCodec> codec_;
+  std::unique_ptr<ByteLink> link_;
+  std::unique_ptr<ByteLink> board_link_;
+  board::LineParser board_parser_;
+  std::chrono::steady_clock::time_point board_last_sent_{};
+  board::State board_sent_;
+  bool board_sent_valid_ = false;
+
+  mutable std::mutex mu_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  WheelCommand wanted_;
+  std::chrono::steady_clock::time_point wanted_time_{};
+  board::State board_wanted_;
+  RobotStatus status_;
+
+  std::chrono::duration<double> backoff_{0};
+  std::chrono::steady_clock::time_point next_attempt_{};
+  std::uint32_t consecutive_timeouts_ = 0;
+  std::thread thread_;
+};
+
+}  // namespace brids::bridge
