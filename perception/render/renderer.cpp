@@ -131,9 +131,10 @@ Renderer::Renderer(const config::Renderer& settings, const config::ArucoDetector
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
   normalized_ = cv::Mat(norm, true).reshape(2, size.height);
 
-  // Floor radiance, supersampled once (the camera does not move).
+  // Floor radiance, once (the camera does not move). The texture is smooth at pixel scale
+  // apart from faint grid lines, so two samples per pixel side are enough.
   const FloorTexture texture(settings_.seed());
-  const int ss = static_cast<int>(settings_.supersampling());
+  const int ss = std::min(2, static_cast<int>(settings_.supersampling()));
   floor_.create(size, CV_32F);
   for (int v = 0; v < size.height; ++v) {
     for (int u = 0; u < size.width; ++u) {
