@@ -1,4 +1,5 @@
 # deploy/: the composition root — runners, launcher, recorder/replay, shipped configs, FIS files.
+add_subdirectory(plots)
 add_subdirectory(experiment)
 add_subdirectory(runner)
 add_subdirectory(launcher)

@@ -1,3 +1,9 @@
-# deploy/experiment/: statistics for multi-seed studies (and, later, the experiment command).
+# deploy/experiment/: statistics for multi-seed studies and the study command (issue 4).
 brids_library(brids_statistics SOURCES statistics.cpp)
 brids_test(brids_statistics_unit_tests SOURCES statistics_test.cpp DEPS brids_statistics LABEL unit)
+
+brids_library(brids_experiment SOURCES study.cpp study_report.cpp sweep.cpp
+  DEPS brids_statistics brids_episode_runner brids_world brids_learning brids_config)
+
+brids_executable(brids_study SOURCES study_main.cpp
+  DEPS brids_experiment brids_plots CLI11::CLI11)

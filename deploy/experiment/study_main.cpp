@@ -1,0 +1,141 @@
+// brids_study: the thesis protocol over many seeds for every merge strategy and reward, with
+// reference policies, tables 3.4/3.5 with intervals, paired comparisons, CSVs and figures; and
+// (--sweep) the sensitivity sweep over the reconstruction choices on separate seeds.
+//
+// Exit codes: 0 success; 2 bad command line or configuration; 1 other failure.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "agents/fuzzy/fuzzy_system.hpp"
+#include "deploy/experiment/study.hpp"
+#include "deploy/experiment/study_report.hpp"
+#include "deploy/experiment/sweep.hpp"
+#include "deploy/plots/plots.hpp"
+
+namespace {
+
+using namespace brids;
+
+std::vector<deploy::Arm> SelectArms(const std::string& filter) {
+  std::vector<deploy::Arm> all = deploy::DefaultArms();
+  if (filter.empty()) return all;
+  std::vector<deploy::Arm> out;
+  std::stringstream s(filter);
+  std::string name;
+  while (std::getline(s, name, ',')) {
+    bool found = false;
+    for (const auto& a : all) {
+      if (a.name == name) {
+        out.push_back(a);
+        found = true;
+      }
+    }
+    if (!found) throw config::ConfigError("--arms: unknown arm '" + name + "'");
+  }
+  return out;
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app{
+      "Run the thesis protocol over many seeds for every merge strategy and reward kind.\n"
+      "Example: brids_study --config deploy/config/study_thesis.pbtxt --seeds 100 --jobs 2 "
+      "--figures docs/figures"};
+  std::string config_file;
+  std::string out_dir = "out/study";
+  std::string figures_dir;
+  std::string arms_filter;
+  std::vector<std::string> overrides;
+  std::uint64_t seeds = 100;
+  std::uint64_t first_seed = 1;
+  unsigned jobs = 1;
+  bool sweep = false;
+  bool quiet = false;
+  app.add_option("--config", config_file, "base config (protobuf text)")->required();
+  app.add_option("--seeds", seeds, "number of run seeds (default 100; sweep: 50)");
+  app.add_option("--first-seed", first_seed,
+                 "first run seed (default 1; sweep: 1001, disjoint from the evaluation seeds)");
+  app.add_option("--jobs", jobs, "worker threads (results do not depend on it)");
+  app.add_option("--set", overrides, "override a base config field: dotted.path=value");
+  app.add_option("--arms", arms_filter, "comma-separated arm names (default: all)");
+  app.add_option("--out", out_dir, "directory for the CSVs (default out/study)");
+  app.add_option("--figures", figures_dir, "also draw the figures (PNG) into this directory");
+  app.add_flag("--sweep", sweep, "run the sensitivity sweep instead of the study");
+  app.add_flag("--quiet", quiet, "no tables on stdout");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (sweep) {
+    if (app.count("--seeds") == 0) seeds = 50;
+    if (app.count("--first-seed") == 0) first_seed = 1001;
+  }
+  const config::LoadedConfig base = config::LoadConfig(config_file, overrides);
+  const auto seed_list = deploy::SeedRange(first_seed, seeds);
+  const auto prov = deploy::StudyProvenance::Of(config_file, seed_list, overrides);
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+
+  if (sweep) {
+    const auto rows = deploy::RunSweep(base, deploy::DefaultSweep(), seed_list, jobs);
+    deploy::WriteSweepCsv(std::filesystem::path(out_dir) / "sweep.csv", rows, prov);
+    if (!quiet) deploy::PrintSweep(std::cout, rows, prov);
+    std::cout << "sweep: " << rows.size() << " variants x " << seeds << " seeds in " << std::fixed
+              << std::setprecision(1) << elapsed() << " s (--jobs " << jobs << "); wrote "
+              << out_dir << "/sweep.csv\n";
+    return 0;
+  }
+
+  deploy::StudyOptions options;
+  options.seeds = seed_list;
+  options.jobs = jobs;
+  const deploy::StudyResult result = deploy::RunStudy(base, SelectArms(arms_filter), options);
+  const double study_s = elapsed();
+  deploy::WriteStudyCsvs(out_dir, result, prov);
+
+  // Single traced runs for the trajectory figures and the policy picture: the first seed,
+  // score-weighted sharing with the fuzzy and with the normal reward.
+  std::vector<deploy::TracedRun> traced;
+  for (const auto& a : deploy::DefaultArms()) {
+    if (a.name == "score_weighted/fuzzy" || a.name == "score_weighted/normal") {
+      traced.push_back(deploy::TraceRun(base, a, seed_list.front()));
+    }
+  }
+  deploy::WriteTrajectoryCsv(std::filesystem::path(out_dir) / "trajectory.csv", traced, prov);
+  if (!traced.empty()) {
+    deploy::WritePolicyCsv(std::filesystem::path(out_dir) / "policy.csv", traced.front(), base,
+                           prov);
+  }
+  if (!quiet) deploy::PrintStudy(std::cout, result, prov);
+  std::cout << "\nstudy: " << result.arms.size() << " arms x " << seeds << " seeds in "
+            << std::fixed << std::setprecision(2) << study_s << " s wall time (--jobs " << jobs
+            << "); wrote " << out_dir << "/{runs,arrival,distance,paired,per_iteration,"
+            << "trajectory,policy}.csv\n";
+  if (!figures_dir.empty()) {
+    const auto written = plots::PlotStudy(out_dir, figures_dir);
+    for (const auto& f : written) std::cout << "figure " << f.string() << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const brids::config::ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const brids::fuzzy::FuzzyError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}

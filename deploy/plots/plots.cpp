@@ -1,0 +1,310 @@
+#include "deploy/plots/plots.hpp"
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace brids::plots {
+namespace {
+
+// A gnuplot single-quoted string literal.
+std::string Quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("''") : std::string(1, c);
+  return q + "'";
+}
+std::string QuotePath(const std::filesystem::path& p) { return Quote(p.string()); }
+
+void RequireFile(const std::filesystem::path& f, const std::filesystem::path& png) {
+  if (!std::filesystem::is_regular_file(f)) {
+    throw std::runtime_error(png.string() + ": input " + f.string() + " not found");
+  }
+}
+
+std::string Header(const std::filesystem::path& png, int width, int height,
+                   const std::filesystem::path& provenance_csv) {
+  std::ostringstream s;
+  s << "set terminal pngcairo size " << width << "," << height << " font 'Sans,10'\n"
+    << "set output " << QuotePath(png) << "\n"
+    << "set datafile separator ','\n"
+    << "set grid lc rgb '#dddddd'\n"
+    << "set label 99 " << Quote(ProvenanceLabel(provenance_csv))
+    << " at screen 0.005,0.012 font 'Sans,7' tc rgb '#666666' noenhanced\n";
+  return s.str();
+}
+
+void RunGnuplot(const std::string& script, const std::filesystem::path& png) {
+  if (png.has_parent_path()) std::filesystem::create_directories(png.parent_path());
+  FILE* p = popen("gnuplot 2>&1", "w");
+  if (p == nullptr) throw std::runtime_error(png.string() + ": cannot start gnuplot");
+  std::fwrite(script.data(), 1, script.size(), p);
+  const int status = pclose(p);
+  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw std::runtime_error(png.string() +
+                             ": gnuplot failed (is gnuplot with pngcairo installed?)");
+  }
+  if (!std::filesystem::is_regular_file(png)) {
+    throw std::runtime_error(png.string() + ": gnuplot wrote no file");
+  }
+}
+
+const char* kColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e",
+                          "#e6ab02", "#a6761d", "#666666", "#1f78b4", "#b2182b"};
+std::string Colour(std::size_t i) { return kColours[i % std::size(kColours)]; }
+
+// "arm eq 'x'" test on the first column.
+std::string ArmIs(const std::string& arm) { return "strcol(1) eq " + Quote(arm); }
+
+// Number of comma-separated columns of the first non-comment line (the header).
+int ColumnCount(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    int n = 1;
+    for (char c : line) n += c == ',';
+    return n;
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::string ProvenanceLabel(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line, label;
+  while (std::getline(in, line) && !line.empty() && line[0] == '#') {
+    for (const char* key : {"# config=", "# commit=", "# seeds="}) {
+      if (line.rfind(key, 0) == 0) label += (label.empty() ? "" : "  ") + line.substr(2);
+    }
+  }
+  return label;
+}
+
+std::vector<std::string> ArmsOf(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  if (!in) throw std::runtime_error(csv.string() + ": cannot read");
+  std::vector<std::string> arms;
+  std::string line;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header) {
+      header = false;
+      continue;
+    }
+    const std::string arm = line.substr(0, line.find(','));
+    if (arms.empty() || arms.back() != arm) {
+      bool seen = false;
+      for (const auto& a : arms) seen = seen || a == arm;
+      if (!seen) arms.push_back(arm);
+    }
+  }
+  return arms;
+}
+
+void PlotTrajectory(const std::filesystem::path& trajectory_csv, std::uint32_t episode,
+                    const std::filesystem::path& png) {
+  RequireFile(trajectory_csv, png);
+  const auto arms = ArmsOf(trajectory_csv);
+  std::ostringstream s;
+  s << Header(png, 640 * static_cast<int>(std::max<std::size_t>(1, arms.size())), 560,
+              trajectory_csv);
+  s << "set multiplot layout 1," << std::max<std::size_t>(1, arms.size()) << "\n"
+    << "set size ratio -1\nset xrange [0:2200]\nset yrange [0:1800]\n"
+    << "set xlabel 'x (mm)'\nset ylabel 'y (mm)'\nset key top left font ',8'\n";
+  for (const auto& arm : arms) {
+    s << "set title " << Quote(arm + ", episode " + std::to_string(episode)) << " noenhanced\n";
+    s << "set object 1 circle at 1500,1000 size 20 fc rgb 'red' fs solid\n";
+    s << "plot ";
+    const std::string sel = "(" + ArmIs(arm) + " && $3==" + std::to_string(episode) + ")";
+    const int robots = std::max(0, (ColumnCount(trajectory_csv) - 7) / 2);
+    for (int r = 0; r < robots; ++r) {
+      const int cx = 7 + 2 * r;
+      s << QuotePath(trajectory_csv) << " using (" << sel << " ? $" << cx << " : NaN):" << cx + 1
+        << " with lines lw 1 lc rgb '" << Colour(r + 1) << "' title 'robot " << r + 1 << "', ";
+    }
+    s << QuotePath(trajectory_csv) << " using (" << sel
+      << " ? $5 : NaN):6 with lines lw 2.5 lc rgb 'black' title 'insect', "
+      << QuotePath(trajectory_csv) << " using (" << sel
+      << " && $4==1 ? $5 : NaN):6 with points pt 7 ps 1.2 lc rgb 'black' title 'insect start'\n";
+  }
+  s << "unset multiplot\n";
+  RunGnuplot(s.str(), png);
+}
+
+void PlotDistanceTrace(const std::filesystem::path& trajectory_csv, std::uint32_t episode,
+                       const std::filesystem::path& png) {
+  RequireFile(trajectory_csv, png);
+  const auto arms = ArmsOf(trajectory_csv);
+  std::ostringstream s;
+  s << Header(png, 800, 480, trajectory_csv);
+  s << "set title "
+    << Quote("insect-goal distance per iteration, episode " + std::to_string(episode))
+    << "\nset xlabel 'iteration'\nset ylabel 'insect-goal distance (mm)'\nset yrange [0:*]\n";
+  s << "plot ";
+  for (std::size_t i = 0; i < arms.size(); ++i) {
+    s << (i ? ", " : "") << QuotePath(trajectory_csv) << " using 4:((" << ArmIs(arms[i])
+      << " && $3==" << episode << ") ? $" << 13 << " : NaN) with lines lw 2 lc rgb '" << Colour(i)
+      << "' title " << Quote(arms[i]) << " noenhanced";
+  }
+  s << "\n";
+  RunGnuplot(s.str(), png);
+}
+
+void PlotEpisodesPerArm(const std::filesystem::path& per_iteration_csv,
+                        const std::vector<std::string>& arms, const std::string& reference,
+                        std::uint32_t episodes, const std::filesystem::path& png) {
+  RequireFile(per_iteration_csv, png);
+  const std::size_t cols = arms.size() <= 2 ? arms.size() : 3;
+  const std::size_t rows = (arms.size() + cols - 1) / std::max<std::size_t>(1, cols);
+  std::ostringstream s;
+  s << Header(png, 420 * static_cast<int>(cols), 340 * static_cast<int>(rows) + 30,
+              per_iteration_csv);
+  s << "set multiplot layout " << rows << "," << cols
+    << " title 'mean insect-goal distance per iteration over seeds, per episode'\n"
+    << "set xlabel 'iteration'\nset ylabel 'distance (mm)'\nset yrange [0:*]\n"
+    << "set key top right font ',8'\n";
+  for (const auto& arm : arms) {
+    s << "set title " << Quote(arm) << " noenhanced\nplot ";
+    for (std::uint32_t e = 1; e <= episodes; ++e) {
+      s << (e > 1 ? ", " : "") << QuotePath(per_iteration_csv) << " using 4:((" << ArmIs(arm)
+        << " && $3==" << e << ") ? $5 : NaN) with lines lw 1.5 lc rgb '" << Colour(e - 1)
+        << "' title 'episode " << e << "'";
+    }
+    if (!reference.empty()) {
+      s << ", " << QuotePath(per_iteration_csv) << " using 4:((" << ArmIs(reference)
+        << " && $3==1) ? $5 : NaN) with lines dt 2 lw 1.5 lc rgb 'black' title "
+        << Quote(reference);
+    }
+    s << "\n";
+  }
+  s << "unset multiplot\n";
+  RunGnuplot(s.str(), png);
+}
+
+void PlotEpisodeIntervals(const std::filesystem::path& arrival_csv,
+                          const std::filesystem::path& distance_csv,
+                          const std::vector<std::string>& arms, const std::filesystem::path& png) {
+  RequireFile(arrival_csv, png);
+  RequireFile(distance_csv, png);
+  std::ostringstream s;
+  s << Header(png, 1200, 500, arrival_csv);
+  s << "set multiplot layout 1,2\nset xlabel 'episode'\nset xtics 1\nset key outside right "
+       "font ',8'\n";
+  const double spread = 0.5;
+  for (int panel = 0; panel < 2; ++panel) {
+    const auto& csv = panel == 0 ? arrival_csv : distance_csv;
+    s << "set title "
+      << Quote(panel == 0 ? "arrival iteration (non-arrivals = cap), mean and 95 % CI"
+                          : "mean insect-goal distance (mm), mean and 95 % CI")
+      << "\nset ylabel " << Quote(panel == 0 ? "iteration" : "distance (mm)")
+      << "\nset xrange [0.5:*]\nplot ";
+    for (std::size_t i = 0; i < arms.size(); ++i) {
+      const double off = arms.size() > 1 ? -spread / 2 + spread * i / (arms.size() - 1) : 0.0;
+      s << (i ? ", " : "") << QuotePath(csv) << " using ((" << ArmIs(arms[i]) << ") ? $3+(" << off
+        << ") : NaN):4:5:6 with yerrorlines lw 1.5 pt 7 ps 0.6 lc rgb '" << Colour(i) << "' title "
+        << Quote(arms[i]) << " noenhanced";
+    }
+    s << "\n";
+  }
+  s << "unset multiplot\n";
+  RunGnuplot(s.str(), png);
+}
+
+void PlotPolicy(const std::filesystem::path& policy_csv, const std::filesystem::path& png) {
+  RequireFile(policy_csv, png);
+  std::ostringstream s;
+  s << Header(png, 640, 640, policy_csv);
+  s << "set title 'greedy action per state (agent 1, final table); insect at the centre, goal to "
+       "the right;\\nring k = robot-insect distance bin k, angle = robot bearing bin; grey = "
+       "never visited' font ',9'\n"
+    << "set size ratio -1\nset xrange [-6.5:6.5]\nset yrange [-6.5:6.5]\nunset key\n"
+    << "set cblabel 'visits (log10)'\nset palette defined (0 '#c6dbef', 1 '#2171b5', 2 "
+       "'#08306b')\n"
+    << "set object 1 circle at 0,0 size 0.25 fc rgb 'black' fs solid\n"
+    << "set arrow 100 from 0,0 to 6.2,0 lw 1 dt 2 lc rgb 'red' nohead\n"
+    << "set label 101 'goal' at 5.6,0.3 tc rgb 'red'\n"
+    << "plot " << QuotePath(policy_csv)
+    << " using 5:6:($4 > 0 ? $7 : NaN):8:(log10($4+1)) with vectors head filled size "
+       "0.12,20 lw 2 lc palette, "
+    << QuotePath(policy_csv)
+    << " using ($4 == 0 ? $5 : NaN):6 with points pt 7 ps 0.6 lc rgb "
+       "'#bbbbbb'\n";
+  RunGnuplot(s.str(), png);
+}
+
+std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_dir,
+                                             const std::filesystem::path& out_dir) {
+  std::vector<std::filesystem::path> written;
+  const auto trajectory = csv_dir / "trajectory.csv";
+  const auto per_iteration = csv_dir / "per_iteration.csv";
+  const auto arrival = csv_dir / "arrival.csv";
+  const auto distance = csv_dir / "distance.csv";
+  const auto policy = csv_dir / "policy.csv";
+
+  // The last episode of the arrival table.
+  std::uint32_t episodes = 1;
+  {
+    std::ifstream in(arrival);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::stringstream ls(line);
+      std::string arm, index, episode;
+      std::getline(ls, arm, ',');
+      std::getline(ls, index, ',');
+      std::getline(ls, episode, ',');
+      try {
+        episodes =
+            std::max<std::uint32_t>(episodes, static_cast<std::uint32_t>(std::stoul(episode)));
+      } catch (const std::exception&) {
+        // the header line
+      }
+    }
+  }
+  std::vector<std::string> fuzzy, normal, refs;
+  bool herder = false;
+  for (const auto& a : ArmsOf(arrival)) {
+    if (a.ends_with("/fuzzy"))
+      fuzzy.push_back(a);
+    else if (a.ends_with("/normal"))
+      normal.push_back(a);
+    else
+      refs.push_back(a);
+    herder = herder || a == "herder";
+  }
+  auto add = [&](const std::string& name) {
+    written.push_back(out_dir / name);
+    return written.back();
+  };
+  PlotTrajectory(trajectory, episodes, add("trajectory.png"));
+  PlotDistanceTrace(trajectory, episodes, add("distance_trace.png"));
+  if (!fuzzy.empty()) {
+    PlotEpisodesPerArm(per_iteration, fuzzy, herder ? "herder" : "", episodes,
+                       add("episodes_per_strategy_fuzzy.png"));
+  }
+  if (!normal.empty()) {
+    PlotEpisodesPerArm(per_iteration, normal, herder ? "herder" : "", episodes,
+                       add("episodes_per_strategy_normal.png"));
+  }
+  std::vector<std::string> with_refs = fuzzy;
+  for (const auto& r : refs) {
+    if (r != "random") with_refs.push_back(r);
+  }
+  PlotEpisodeIntervals(arrival, distance, with_refs, add("episode_intervals_fuzzy.png"));
+  if (!normal.empty()) {
+    std::vector<std::string> n = normal;
+    for (const auto& r : refs) {
+      if (r != "random") n.push_back(r);
+    }
+    PlotEpisodeIntervals(arrival, distance, n, add("episode_intervals_normal.png"));
+  }
+  PlotPolicy(policy, add("policy.png"));
+  return written;
+}
+
+}  // namespace brids::plots
