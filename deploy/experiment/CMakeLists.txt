@@ -7,3 +7,5 @@ brids_library(brids_experiment SOURCES study.cpp study_report.cpp sweep.cpp
 
 brids_executable(brids_study SOURCES study_main.cpp
   DEPS brids_experiment brids_plots CLI11::CLI11)
+brids_test(brids_study_unit_tests SOURCES study_test.cpp
+  DEPS brids_experiment brids_plots LABEL unit TIMEOUT 120)

@@ -80,7 +80,8 @@ EpisodeOutcome RunReferenceEpisode(const config::LoadedConfig& cfg, ReferencePol
                                    std::vector<double>* trace = nullptr);
 
 // The straight-line bound of an episode start: (insect-goal distance - arrival radius) /
-// insect speed, rounded up; no policy can arrive earlier.
+// insect speed, rounded up. Nominal: the insect's step noise adds displacement, so a single
+// episode can beat it by a few iterations, a mean over seeds cannot by more than that.
 std::uint32_t StraightLineBound(double start_goal_distance_mm, const config::World& world);
 
 // Aggregation --------------------------------------------------------------------------------

@@ -31,6 +31,7 @@ std::string Header(const std::filesystem::path& png, int width, int height,
     << "set output " << QuotePath(png) << "\n"
     << "set datafile separator ','\n"
     << "set grid lc rgb '#dddddd'\n"
+    << "set bmargin 5\n"
     << "set label 99 " << Quote(ProvenanceLabel(provenance_csv))
     << " at screen 0.005,0.012 font 'Sans,7' tc rgb '#666666' noenhanced\n";
   return s.str();
@@ -69,6 +70,27 @@ int ColumnCount(const std::filesystem::path& csv) {
     return n;
   }
   return 0;
+}
+
+// The largest value of the third column (episode) of a table CSV; 1 when there is none.
+std::uint32_t EpisodesOf(const std::filesystem::path& csv) {
+  std::uint32_t episodes = 1;
+  std::ifstream in(csv);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ls(line);
+    std::string arm, index, episode;
+    std::getline(ls, arm, ',');
+    std::getline(ls, index, ',');
+    std::getline(ls, episode, ',');
+    try {
+      episodes = std::max<std::uint32_t>(episodes, static_cast<std::uint32_t>(std::stoul(episode)));
+    } catch (const std::exception&) {
+      // the header line
+    }
+  }
+  return episodes;
 }
 
 }  // namespace
@@ -202,7 +224,7 @@ void PlotEpisodeIntervals(const std::filesystem::path& arrival_csv,
       << Quote(panel == 0 ? "arrival iteration (non-arrivals = cap), mean and 95 % CI"
                           : "mean insect-goal distance (mm), mean and 95 % CI")
       << "\nset ylabel " << Quote(panel == 0 ? "iteration" : "distance (mm)")
-      << "\nset xrange [0.5:*]\nplot ";
+      << "\nset xrange [0.5:" << EpisodesOf(csv) << ".5]\nplot ";
     for (std::size_t i = 0; i < arms.size(); ++i) {
       const double off = arms.size() > 1 ? -spread / 2 + spread * i / (arms.size() - 1) : 0.0;
       s << (i ? ", " : "") << QuotePath(csv) << " using ((" << ArmIs(arms[i]) << ") ? $3+(" << off
@@ -219,9 +241,9 @@ void PlotPolicy(const std::filesystem::path& policy_csv, const std::filesystem::
   RequireFile(policy_csv, png);
   std::ostringstream s;
   s << Header(png, 640, 640, policy_csv);
-  s << "set title 'greedy action per state (agent 1, final table); insect at the centre, goal to "
-       "the right;\\nring k = robot-insect distance bin k, angle = robot bearing bin; grey = "
-       "never visited' font ',9'\n"
+  s << "set title \"greedy action per state (agent 1, final table), insect at the centre, goal to "
+       "the right\\nring k = robot-insect distance bin k, angle = robot bearing bin, grey = "
+       "never visited\" font ',9'\n"
     << "set size ratio -1\nset xrange [-6.5:6.5]\nset yrange [-6.5:6.5]\nunset key\n"
     << "set cblabel 'visits (log10)'\nset palette defined (0 '#c6dbef', 1 '#2171b5', 2 "
        "'#08306b')\n"
@@ -246,26 +268,7 @@ std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_di
   const auto distance = csv_dir / "distance.csv";
   const auto policy = csv_dir / "policy.csv";
 
-  // The last episode of the arrival table.
-  std::uint32_t episodes = 1;
-  {
-    std::ifstream in(arrival);
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::stringstream ls(line);
-      std::string arm, index, episode;
-      std::getline(ls, arm, ',');
-      std::getline(ls, index, ',');
-      std::getline(ls, episode, ',');
-      try {
-        episodes =
-            std::max<std::uint32_t>(episodes, static_cast<std::uint32_t>(std::stoul(episode)));
-      } catch (const std::exception&) {
-        // the header line
-      }
-    }
-  }
+  const std::uint32_t episodes = EpisodesOf(arrival);
   std::vector<std::string> fuzzy, normal, refs;
   bool herder = false;
   for (const auto& a : ArmsOf(arrival)) {

@@ -1,0 +1,215 @@
+#include "deploy/experiment/study.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include "deploy/experiment/study_report.hpp"
+#include "deploy/plots/plots.hpp"
+#include "idl/core/random_stream.hpp"
+
+namespace brids::deploy {
+namespace {
+
+const std::string kConfig = std::string(BRIDS_SOURCE_DIR) + "/deploy/config/study_thesis.pbtxt";
+
+Arm ArmNamed(const std::string& name) {
+  for (const auto& a : DefaultArms()) {
+    if (a.name == name) return a;
+  }
+  ADD_FAILURE() << "no arm " << name;
+  return {};
+}
+
+ArmRuns KnownArm(const std::string& name, const std::vector<std::optional<std::uint32_t>>& arrival,
+                 const std::vector<double>& distance) {
+  ArmRuns a;
+  a.arm.name = name;
+  for (std::size_t i = 0; i < arrival.size(); ++i) {
+    EpisodeOutcome o;
+    o.arrival = arrival[i];
+    o.mean_goal_distance_mm = distance[i];
+    a.runs.push_back({o});
+  }
+  return a;
+}
+
+TEST(Summarize, KnownSampleCountsNonArrivalsAsCap) {
+  const ArmRuns a = KnownArm("a", {100, std::nullopt, 200}, {10.0, 20.0, 60.0});
+  const auto s = Summarize(a, 500);
+  ASSERT_EQ(s.size(), 1u);
+  // arrivals {100, 500, 200}: mean 266.67, sd sqrt(43333.3), t(0.975, 2) = 4.302653.
+  EXPECT_NEAR(s[0].arrival.mean, 800.0 / 3.0, 1e-9);
+  EXPECT_NEAR(s[0].arrival.sd, std::sqrt(130000.0 / 3.0), 1e-9);
+  EXPECT_NEAR(s[0].arrival.half_width, 4.302653 * std::sqrt(130000.0 / 3.0) / std::sqrt(3.0), 1e-4);
+  EXPECT_NEAR(s[0].success_rate, 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(s[0].distance.mean, 30.0, 1e-12);
+  EXPECT_EQ(s[0].arrival.n, 3u);
+}
+
+TEST(Compare, ConstantShiftHasZeroWidthAndOneSidedRanks) {
+  const ArmRuns a = KnownArm("a", {110, 220, 330, 440, 150, 260}, {1, 2, 3, 4, 5, 6});
+  const ArmRuns b = KnownArm("b", {100, 210, 320, 430, 140, 250}, {2, 3, 4, 5, 6, 7});
+  const auto c = Compare(a, b, 1, 500);
+  EXPECT_NEAR(c.arrival_diff.mean, 10.0, 1e-12);
+  EXPECT_NEAR(c.arrival_diff.half_width, 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(c.arrival_test.w_minus, 0.0);
+  EXPECT_DOUBLE_EQ(c.arrival_test.w_plus, 21.0);  // ranks 1..6
+  EXPECT_NEAR(c.distance_diff.mean, -1.0, 1e-12);
+  EXPECT_LT(c.arrival_test.p_two_sided, 0.05);
+  EXPECT_THROW(Compare(a, b, 2, 500), std::invalid_argument);
+  EXPECT_THROW(Compare(a, KnownArm("c", {1}, {1}), 1, 500), std::invalid_argument);
+}
+
+TEST(SeedListText, Ranges) {
+  EXPECT_EQ(SeedListText({1, 2, 3, 7, 9, 10}), "1-3,7,9-10");
+  EXPECT_EQ(SeedListText({5}), "5");
+  EXPECT_EQ(SeedListText(SeedRange(1, 100)), "1-100");
+}
+
+TEST(StraightLineBound, RoundsUpAndHandlesInside) {
+  config::World w;
+  w.mutable_insect()->set_speed_mm(6.0);
+  w.mutable_goal()->set_arrival_radius_mm(20.0);
+  EXPECT_EQ(StraightLineBound(1100.0, w), 180u);  // 1080 / 6
+  EXPECT_EQ(StraightLineBound(1101.0, w), 181u);
+  EXPECT_EQ(StraightLineBound(10.0, w), 0u);
+}
+
+bool SameOutcomes(const StudyResult& x, const StudyResult& y) {
+  if (x.arms.size() != y.arms.size()) return false;
+  for (std::size_t a = 0; a < x.arms.size(); ++a) {
+    const auto& p = x.arms[a];
+    const auto& q = y.arms[a];
+    if (p.arm.name != q.arm.name || p.runs.size() != q.runs.size()) return false;
+    for (std::size_t s = 0; s < p.runs.size(); ++s) {
+      for (std::size_t e = 0; e < p.runs[s].size(); ++e) {
+        if (p.runs[s][e].arrival != q.runs[s][e].arrival ||
+            p.runs[s][e].mean_goal_distance_mm != q.runs[s][e].mean_goal_distance_mm) {
+          return false;
+        }
+      }
+    }
+    if (p.mean_distance != q.mean_distance) return false;
+  }
+  return true;
+}
+
+TEST(RunStudy, DeterministicForASeedListAndIndependentOfJobs) {
+  const auto cfg = config::LoadConfig(kConfig, {"episode.iterations=100"});
+  const std::vector<Arm> arms = {ArmNamed("none/fuzzy"), ArmNamed("score_weighted/fuzzy")};
+  StudyOptions o;
+  o.seeds = {3, 4, 5};
+  o.jobs = 1;
+  const StudyResult one = RunStudy(cfg, arms, o);
+  const StudyResult again = RunStudy(cfg, arms, o);
+  o.jobs = 2;
+  const StudyResult two = RunStudy(cfg, arms, o);
+  ASSERT_EQ(one.arms.size(), 5u);  // 2 learned + random, herder, bound
+  EXPECT_EQ(one.arms[0].runs.size(), 3u);
+  EXPECT_EQ(one.arms[0].runs[0].size(), cfg.config.episode().episodes());
+  EXPECT_EQ(one.arms[0].mean_distance[0].size(), 100u);
+  EXPECT_TRUE(SameOutcomes(one, again));
+  EXPECT_TRUE(SameOutcomes(one, two));
+  // Not trivially constant: different seeds give different trajectories.
+  EXPECT_NE(one.arms[0].runs[0][0].mean_goal_distance_mm,
+            one.arms[0].runs[1][0].mean_goal_distance_mm);
+  // Sharing changes the later episodes but never episode 1 (same seeds, nothing shared yet).
+  EXPECT_EQ(one.arms[0].runs[0][0].mean_goal_distance_mm,
+            one.arms[1].runs[0][0].mean_goal_distance_mm);
+}
+
+TEST(RunStudy, BadArmOverrideNamesTheArm) {
+  const auto cfg = config::LoadConfig(kConfig, {"episode.iterations=10"});
+  StudyOptions o;
+  o.seeds = {1};
+  try {
+    RunStudy(cfg, {Arm{"broken", {"learning.q.alpha=7"}, false}}, o);
+    FAIL() << "expected ConfigError";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RunStudy, CompiledRewardGivesTheSameEpisodesAsFuzzylite) {
+  const std::vector<Arm> arms = {ArmNamed("score_weighted/fuzzy")};
+  StudyOptions o;
+  o.seeds = {1, 2};
+  o.with_references = false;
+  const auto compiled = RunStudy(
+      config::LoadConfig(kConfig, {"learning.reward.engine=COMPILED", "episode.episodes=3"}), arms,
+      o);
+  const auto fuzzylite = RunStudy(
+      config::LoadConfig(kConfig, {"learning.reward.engine=FUZZYLITE", "episode.episodes=3"}), arms,
+      o);
+  ASSERT_EQ(compiled.arms.size(), 1u);
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (std::size_t e = 0; e < 3; ++e) {
+      const auto& c = compiled.arms[0].runs[s][e];
+      const auto& f = fuzzylite.arms[0].runs[s][e];
+      EXPECT_EQ(c.arrival, f.arrival) << "seed index " << s << " episode " << e + 1;
+      EXPECT_NEAR(c.mean_goal_distance_mm, f.mean_goal_distance_mm, 1e-6)
+          << "seed index " << s << " episode " << e + 1;
+    }
+  }
+}
+
+TEST(ReferencePolicies, HerderBeatsRandomAndTheBoundIsBelowTheHerder) {
+  const auto cfg = config::LoadConfig(kConfig);
+  const std::uint32_t cap = cfg.config.episode().iterations();
+  double herder_sum = 0.0, bound_sum = 0.0;
+  for (std::uint64_t seed = 11; seed <= 15; ++seed) {
+    const std::uint64_t es = EpisodeSeed(seed, 1);
+    std::vector<double> trace;
+    const auto herder = RunReferenceEpisode(cfg, ReferencePolicy::kHerder, es, &trace);
+    const auto random = RunReferenceEpisode(cfg, ReferencePolicy::kRandom, es);
+    EXPECT_EQ(trace.size(), cap);
+    ASSERT_TRUE(herder.arrival.has_value()) << "seed " << seed;
+    EXPECT_LT(ArrivalOrCap(herder, cap), ArrivalOrCap(random, cap)) << "seed " << seed;
+    EXPECT_LT(herder.mean_goal_distance_mm, random.mean_goal_distance_mm) << "seed " << seed;
+    EXPECT_DOUBLE_EQ(herder.start_goal_distance_mm, random.start_goal_distance_mm);
+    herder_sum += *herder.arrival;
+    bound_sum += StraightLineBound(herder.start_goal_distance_mm, cfg.config.world());
+  }
+  // The bound is nominal (distance / the insect's speed): the step noise adds displacement, so
+  // a single lucky episode can beat it, but not the herder on average.
+  EXPECT_LT(bound_sum, herder_sum);
+}
+
+TEST(Outputs, CsvsCarryProvenanceAndPlotsDrawThem) {
+  const auto cfg = config::LoadConfig(kConfig, {"episode.iterations=60", "episode.episodes=2"});
+  StudyOptions o;
+  o.seeds = {1, 2};
+  const std::vector<Arm> arms = {ArmNamed("equal/fuzzy"), ArmNamed("score_weighted/normal")};
+  const auto r = RunStudy(cfg, arms, o);
+  const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test-out" / "study_outputs";
+  std::filesystem::remove_all(dir);
+  const auto prov = StudyProvenance::Of("study_thesis.pbtxt", o.seeds, {"x=1"});
+  WriteStudyCsvs(dir, r, prov);
+  std::vector<TracedRun> traced = {TraceRun(cfg, arms[0], 1), TraceRun(cfg, arms[1], 1)};
+  EXPECT_EQ(traced[0].frames.size(), 120u);
+  WriteTrajectoryCsv(dir / "trajectory.csv", traced, prov);
+  WritePolicyCsv(dir / "policy.csv", traced[0], cfg, prov);
+  for (const char* f : {"runs.csv", "arrival.csv", "distance.csv", "paired.csv",
+                        "per_iteration.csv", "trajectory.csv", "policy.csv"}) {
+    const std::string label = plots::ProvenanceLabel(dir / f);
+    EXPECT_NE(label.find("config=study_thesis.pbtxt"), std::string::npos) << f;
+    EXPECT_NE(label.find("seeds=1-2"), std::string::npos) << f;
+    EXPECT_NE(label.find("commit="), std::string::npos) << f;
+  }
+  const auto names = plots::ArmsOf(dir / "arrival.csv");
+  ASSERT_EQ(names.size(), 5u);
+  EXPECT_EQ(names[0], "equal/fuzzy");
+  EXPECT_EQ(names[4], "bound");
+  if (std::system("gnuplot -e 'set terminal pngcairo' > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "gnuplot with pngcairo not installed";
+  }
+  const auto pngs = plots::PlotStudy(dir, dir / "figures");
+  EXPECT_GE(pngs.size(), 5u);
+  for (const auto& p : pngs) EXPECT_GT(std::filesystem::file_size(p), 1000u) << p;
+}
+
+}  // namespace
+}  // namespace brids::deploy
