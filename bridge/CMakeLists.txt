@@ -22,3 +22,7 @@ brids_executable(brids_epuck_emulator SOURCES emulator/emulator_main.cpp
 brids_test(brids_bridge_unit_tests
   SOURCES protocol/protocol_test.cpp control/control_test.cpp
   DEPS brids_epuck_emulation brids_bridge_control LABEL unit)
+
+brids_library(brids_bridge_node SOURCES node/bridge_node.cpp
+  DEPS brids_bridge_link brids_bridge_control brids_dds)
+brids_executable(brids_bridge SOURCES node/bridge_main.cpp DEPS brids_bridge_node)

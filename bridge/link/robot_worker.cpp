@@ -89,6 +89,11 @@ void RobotWorker::Connect() {
     }
     // Known state first: motors stopped.
     link_->Write(codec_->EncodeStop(), Ms(t.reply_timeout_s()));
+    // Its reply (if the protocol has one) is not a cycle's: read it away until 20 ms of quiet.
+    Bytes junk;
+    const auto quiet_deadline = Clock::now() + Ms(t.reply_timeout_s());
+    while (Clock::now() < quiet_deadline && link_->Read(junk, milliseconds(20)) > 0) {
+    }
     if (!link_config_.actuator_device().empty() && !board_link_) {
       try {
         board_link_ = OpenSerial(link_config_.actuator_device(), link_config_.actuator_baud());

@@ -63,6 +63,7 @@ class RobotWorker {
   [[nodiscard]] RobotStatus status() const;
   [[nodiscard]] int robot_id() const { return static_cast<int>(link_config_.robot_id()); }
   [[nodiscard]] const std::string& where() const { return where_; }
+  [[nodiscard]] std::string_view protocol_name() const { return codec_->name(); }
 
  private:
   void Run();

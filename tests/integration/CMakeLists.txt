@@ -1,1 +1,3 @@
 add_subdirectory(dds)
+add_subdirectory(lockstep)
+add_subdirectory(bridge)

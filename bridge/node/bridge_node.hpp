@@ -1,0 +1,61 @@
+// brids_bridge: the real-robot backend as a DDS node (a thin adapter). It reads brids/action
+// (targets), brids/pose (tracked robots and beetle), brids/estop and brids/operator; turns
+// each robot's action into wheel commands (bridge/control) and hands them to the robot's link
+// worker (bridge/link, one thread per robot); publishes brids/telemetry.
+//
+// Safety: a robot's motors stop when its watchdog fires (no fresh action or no fresh pose
+// within bridge.timeouts.watchdog_s), while the e-stop latch is engaged (cleared only by an
+// operator CLEAR_ESTOP), and on shutdown (SIGINT/SIGTERM: every worker sends its stop bytes).
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "bridge/control/motion.hpp"
+#include "bridge/control/safety.hpp"
+#include "bridge/link/robot_worker.hpp"
+#include "idl/dds/node_runtime.hpp"
+
+namespace brids::bridge {
+
+class BridgeNode {
+ public:
+  static constexpr std::string_view kKind = "bridge";
+  explicit BridgeNode(dds::NodeContext& ctx);
+  int Run();
+
+ private:
+  struct Robot {
+    std::unique_ptr<RobotWorker> worker;
+    Watchdog watchdog;
+    PoseTracker tracker;
+    std::optional<Vec2> target;
+    board::State actuators;
+    StopReason stopped = StopReason::kNoCommand;
+    std::uint64_t last_cycles = 0;
+  };
+  std::int64_t NowNs() const;
+  void TakeInputs(std::int64_t now);
+  void Control(std::int64_t now);
+  void PublishTelemetry();
+
+  dds::NodeContext& ctx_;
+  MotionParams motion_;
+  std::map<std::int32_t, Robot> robots_;
+  std::optional<Vec2> beetle_;
+  std::int64_t beetle_ns_ = -1;
+  EStopLatch estop_;
+  std::uint64_t rejected_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  dds::Reader<wire::Action> actions_;
+  dds::Reader<wire::Pose> poses_;
+  dds::Reader<wire::EStop> estops_;
+  dds::Reader<wire::OperatorCommand> operator_;
+  dds::Writer<wire::Telemetry> telemetry_;
+  dds::WaitSet waitset_;
+};
+
+}  // namespace brids::bridge

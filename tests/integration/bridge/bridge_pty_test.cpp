@@ -1,0 +1,341 @@
+// The bridge against the e-puck emulator over REAL pseudo-terminals (and loopback TCP for the
+// e-puck2 WiFi): every protocol's cycle, garbage/truncation, link drop and recovery, and the
+// brids_bridge process driven over DDS (domain ids 150..159): reaching a target, the watchdog
+// after commands stop and after poses stop, the e-stop latch, SIGTERM.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <thread>
+
+#include "bridge/emulator/emulator_server.hpp"
+#include "bridge/link/robot_worker.hpp"
+#include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/entities.hpp"
+
+extern char** environ;
+
+namespace brids::bridge {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+// Waits for 'pred' until 'timeout'; returns whether it became true.
+bool WaitUntil(const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(2ms);
+  }
+  return pred();
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/brids_bridge_XXXXXX";
+    path_ = ::mkdtemp(tmpl);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  [[nodiscard]] std::string File(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+config::Bridge FastBridge() {
+  config::Bridge b;
+  b.mutable_timeouts()->set_reconnect_backoff_s(0.05);
+  b.mutable_timeouts()->set_reconnect_backoff_max_s(0.2);
+  return b;
+}
+
+struct ProtocolCase {
+  config::RobotLink::Protocol protocol;
+  bool tcp;
+};
+
+class EveryProtocol : public ::testing::TestWithParam<ProtocolCase> {};
+
+TEST_P(EveryProtocol, CommandsReachTheMotorsAndSensorsComeBack) {
+  TempDir dir;
+  emulator::EmulatorOptions o;
+  o.robot_id = 4;
+  o.protocol = GetParam().protocol;
+  config::RobotLink link;
+  link.set_robot_id(4);
+  link.set_protocol(GetParam().protocol);
+  if (GetParam().tcp) {
+    o.tcp_port = 0;
+  } else {
+    o.pty_link = dir.File("epuck");
+  }
+  emulator::EmulatorServer emu(o);
+  if (GetParam().tcp) {
+    link.set_kind(config::RobotLink::TCP);
+    link.set_port(static_cast<unsigned>(emu.tcp_port()));
+  } else {
+    link.set_device(o.pty_link);
+  }
+  RobotWorker worker(link, FastBridge());
+  worker.Start();
+  auto drive = [&](WheelCommand c) {
+    return WaitUntil(
+        [&] {
+          worker.Command(c);
+          return emu.wheel_speeds() == std::pair<int, int>(c.left, c.right);
+        },
+        2000ms);
+  };
+  ASSERT_TRUE(drive({300, -200})) << worker.status().last_error;
+  ASSERT_TRUE(WaitUntil([&] { return worker.status().cycles_ok >= 5; }, 2000ms));
+  const RobotStatus st = worker.status();
+  ASSERT_TRUE(st.sensors && st.sensors->proximity && st.sensors->steps);
+  EXPECT_EQ((*st.sensors->proximity)[0], 40);
+  EXPECT_EQ((*st.sensors->proximity)[7], 47);
+  if (GetParam().protocol >= config::RobotLink::EPUCK2_SERCOM_V2) {
+    ASSERT_TRUE(st.sensors->battery_raw);
+    EXPECT_EQ(*st.sensors->battery_raw, 3600);
+  }
+  EXPECT_EQ(st.rejections, 0U) << worker.protocol_name();
+  EXPECT_LT(st.reply_latency_ms, 50.0);
+  // The robot turned and its counters moved (left forward, right backward).
+  const auto steps = *st.sensors->steps;
+  EXPECT_GT(static_cast<std::int16_t>(steps[0]), 0);
+  EXPECT_LT(static_cast<std::int16_t>(steps[1]), 0);
+  // Stop() stops the motors.
+  worker.Stop();
+  EXPECT_TRUE(WaitUntil([&] { return emu.wheel_speeds() == std::pair<int, int>(0, 0); }, 500ms));
+}
+
+INSTANTIATE_TEST_SUITE_P(Bridge, EveryProtocol,
+                         ::testing::Values(ProtocolCase{config::RobotLink::EPUCK1_ASCII, false},
+                                           ProtocolCase{config::RobotLink::EPUCK1_BINARY, false},
+                                           ProtocolCase{config::RobotLink::EPUCK2_SERCOM_V2, false},
+                                           ProtocolCase{config::RobotLink::EPUCK2_WIFI, true}),
+                         [](const auto& tp) {
+                           return config::RobotLink::Protocol_Name(tp.param.protocol);
+                         });
+
+class NoisyLink : public ::testing::TestWithParam<config::RobotLink::Protocol> {};
+
+TEST_P(NoisyLink, GarbageAndDroppedBytesAreSkippedAndTheLinkResynchronises) {
+  TempDir dir;
+  emulator::EmulatorOptions o;
+  o.protocol = GetParam();
+  o.pty_link = dir.File("noisy");
+  o.garbage_probability = 0.01;
+  o.drop_probability = 0.005;
+  o.seed = 7;
+  emulator::EmulatorServer emu(o);
+  config::RobotLink link;
+  link.set_robot_id(1);
+  link.set_protocol(GetParam());
+  link.set_device(o.pty_link);
+  config::Bridge b = FastBridge();
+  b.mutable_timeouts()->set_reply_timeout_s(0.03);
+  b.mutable_timeouts()->set_timeouts_until_down(1000);
+  RobotWorker worker(link, b);
+  worker.Start();
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        worker.Command({100, 100});
+        return worker.status().cycles_ok >= 40 && worker.status().rejections > 0;
+      },
+      5000ms))
+      << worker.status().cycles_ok << " cycles, " << worker.status().rejections << " rejections";
+  EXPECT_EQ(emu.wheel_speeds(), (std::pair<int, int>(100, 100)));
+  // Clean again: every later cycle succeeds.
+  emu.SetFaults(0, 0);
+  std::this_thread::sleep_for(100ms);
+  const RobotStatus a = worker.status();
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        worker.Command({100, 100});
+        return worker.status().cycles_ok >= a.cycles_ok + 10;
+      },
+      2000ms));
+  const RobotStatus c = worker.status();
+  EXPECT_EQ(c.failed_replies + c.timeouts, a.failed_replies + a.timeouts);
+}
+
+INSTANTIATE_TEST_SUITE_P(Bridge, NoisyLink,
+                         ::testing::Values(config::RobotLink::EPUCK1_ASCII,
+                                           config::RobotLink::EPUCK1_BINARY,
+                                           config::RobotLink::EPUCK2_SERCOM_V2),
+                         [](const auto& tp) { return config::RobotLink::Protocol_Name(tp.param); });
+
+TEST(LinkRecovery, ReconnectsAfterTheEmulatorDropsAndReopensThePty) {
+  TempDir dir;
+  emulator::EmulatorOptions o;
+  o.pty_link = dir.File("drop");
+  o.board_link = dir.File("board");
+  emulator::EmulatorServer emu(o);
+  config::RobotLink link;
+  link.set_robot_id(1);
+  link.set_device(o.pty_link);
+  link.set_actuator_device(o.board_link);
+  RobotWorker worker(link, FastBridge());
+  worker.SetActuators({true, false, true, false, false});
+  worker.Start();
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        worker.Command({200, 200});
+        return emu.wheel_speeds().first == 200;
+      },
+      2000ms));
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return emu.board_state() == board::State{true, false, true, false, false};
+      },
+      2000ms));
+  const std::string first_slave = emu.slave_path();
+  emu.DropLink(300ms);
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        worker.Command({200, 200});
+        return worker.status().state == LinkState::kDown;
+      },
+      1000ms));
+  EXPECT_EQ(emu.wheel_speeds().first, 200);  // the real robot keeps its last speed...
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        worker.Command({-150, 150});
+        return worker.status().connects >= 2 && emu.wheel_speeds().first == -150;
+      },
+      3000ms))
+      << worker.status().last_error;
+  EXPECT_FALSE(first_slave.empty());  // (the kernel may hand out the same pts number again)
+  worker.Stop();
+  EXPECT_TRUE(WaitUntil([&] { return emu.wheel_speeds() == std::pair<int, int>(0, 0); }, 500ms));
+  EXPECT_TRUE(WaitUntil([&] { return emu.board_state() == board::State{}; }, 500ms));
+}
+
+// ---- the brids_bridge process ------------------------------------------------------------
+
+class BridgeProcess {
+ public:
+  BridgeProcess(const std::string& config, int domain) {
+    const std::string exe = std::string(BRIDS_BINARY_DIR) + "/bin/brids_bridge";
+    const std::string d = std::to_string(domain);
+    std::vector<std::string> args{exe, "--config", config, "--domain", d, "--log-level", "warn"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (::posix_spawn(&pid_, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0) pid_ = -1;
+  }
+  ~BridgeProcess() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  int Terminate() {
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  [[nodiscard]] pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+TEST(BridgeNode, DrivesToTargetAndStopsOnWatchdogEStopAndShutdown) {
+  constexpr int kDomain = 150;
+  TempDir dir;
+  emulator::EmulatorOptions o;
+  o.pty_link = dir.File("epuck1");
+  o.start = Pose2{{100, 100}, 0};
+  emulator::EmulatorServer emu(o);
+  const std::string cfg = dir.File("bridge.pbtxt");
+  std::ofstream(cfg) << "bridge { robot { robot_id: 1 device: \"epuck1\" protocol: EPUCK1_ASCII }\n"
+                        "  timeouts { reconnect_backoff_s: 0.05 } }\n";
+  dds::Domain domain(kDomain, dds::CycloneXml(config::Network()));
+  dds::Participant participant(domain, "bridge-test");
+  dds::QosOptions qos;
+  dds::Writer<wire::Pose> poses(participant, dds::kPoseTopic, qos);
+  qos.ownership_strength = 10;
+  dds::Writer<wire::Action> actions(participant, dds::kActionTopic, qos);
+  qos.ownership_strength = 0;
+  dds::Writer<wire::EStop> estops(participant, dds::kEStopTopic, qos);
+  dds::Writer<wire::OperatorCommand> ops(participant, dds::kOperatorTopic, qos);
+  BridgeProcess bridge(cfg, kDomain);
+  ASSERT_GT(bridge.pid(), 0);
+  ASSERT_TRUE(actions.WaitForReaders(1, dds::In(10s)));
+  ASSERT_TRUE(poses.WaitForReaders(1, dds::In(5s)));
+  ASSERT_TRUE(estops.WaitForReaders(1, dds::In(5s)));
+  ASSERT_TRUE(ops.WaitForReaders(1, dds::In(5s)));
+
+  bool send_poses = true, send_actions = true;
+  double tx = 300, ty = 200;
+  auto pump = [&](std::chrono::milliseconds for_at_least, const std::function<bool()>& until) {
+    const auto deadline = Clock::now() + for_at_least;
+    auto next_action = Clock::now();
+    while (Clock::now() < deadline) {
+      if (send_poses) {
+        const Pose2 p = emu.true_pose();
+        poses.Write(
+            {.entity_id = 1, .x_mm = p.position.x(), .y_mm = p.position.y(), .theta_rad = p.theta});
+      }
+      if (send_actions && Clock::now() >= next_action) {
+        actions.Write({.agent_id = 1, .action_index = -1, .target_x_mm = tx, .target_y_mm = ty});
+        next_action += 100ms;  // 10 Hz
+      }
+      if (until && until()) return true;
+      std::this_thread::sleep_for(20ms);  // 50 Hz poses, like the camera
+    }
+    return false;
+  };
+  auto distance = [&] { return (emu.true_pose().position - Vec2(tx, ty)).norm(); };
+  auto stopped = [&] { return emu.wheel_speeds() == std::pair<int, int>(0, 0); };
+
+  // Reaches the target within tolerance (5 mm + a pose period of travel).
+  ASSERT_TRUE(pump(20s, [&] { return distance() < 12.0 && stopped(); })) << distance();
+
+  // Watchdog after commands stop: motors stop within timeout + 100 ms.
+  tx = 1500;
+  ASSERT_TRUE(pump(3s, [&] { return !stopped(); }));
+  send_actions = false;
+  auto t0 = Clock::now();
+  ASSERT_TRUE(pump(2s, stopped));
+  EXPECT_LE(Clock::now() - t0, 400ms);
+  EXPECT_GE(Clock::now() - t0, 250ms);  // not before the timeout (+ one action period slack)
+
+  // Watchdog after poses stop.
+  send_actions = true;
+  ASSERT_TRUE(pump(3s, [&] { return !stopped(); }));
+  send_poses = false;
+  t0 = Clock::now();
+  ASSERT_TRUE(pump(2s, stopped));
+  EXPECT_LE(Clock::now() - t0, 400ms);
+
+  // E-stop latches; a release sample does not clear it; CLEAR_ESTOP does.
+  send_poses = true;
+  ASSERT_TRUE(pump(3s, [&] { return !stopped(); }));
+  estops.Write({.source_id = 9, .engaged = true, .reason = "test"});
+  t0 = Clock::now();
+  ASSERT_TRUE(pump(2s, stopped));
+  EXPECT_LE(Clock::now() - t0, 200ms);
+  estops.Write({.source_id = 9, .engaged = false, .reason = "release?"});
+  EXPECT_FALSE(pump(600ms, [&] { return !stopped(); }));
+  ops.Write({.command = wire::OperatorCommandKind::kClearEstop, .source_id = 9});
+  ASSERT_TRUE(pump(2s, [&] { return !stopped(); }));
+
+  // SIGTERM stops the motors and exits 0.
+  EXPECT_EQ(bridge.Terminate(), 0);
+  EXPECT_TRUE(WaitUntil(stopped, 300ms));
+}
+
+}  // namespace
+}  // namespace brids::bridge
