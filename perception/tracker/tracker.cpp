@@ -66,7 +66,7 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry)
 
   const auto& a = config_.aruco();
   const int thresh = a.threshold_window_px() > 0 ? OddAtLeast3(a.threshold_window_px())
-                                                 : OddAtLeast3(expected_marker_px_ / 2.0);
+                                                 : OddAtLeast3(expected_marker_px_ / 3.0);
   aruco::DetectorTuning full;
   full.threshold_window_min = thresh;
   full.threshold_window_max = thresh;
