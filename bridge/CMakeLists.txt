@@ -26,3 +26,7 @@ brids_test(brids_bridge_unit_tests
 brids_library(brids_bridge_node SOURCES node/bridge_node.cpp
   DEPS brids_bridge_link brids_bridge_control brids_dds)
 brids_executable(brids_bridge SOURCES node/bridge_main.cpp DEPS brids_bridge_node)
+
+# A benchmark program, not a test: command->motor latency, round trip, robots served at 10 Hz.
+brids_executable(brids_bridge_bench SOURCES bench/bridge_bench.cpp
+  DEPS brids_bridge_link brids_epuck_emulation)
