@@ -66,7 +66,8 @@ function(brids_test name)
     set(ARG_TIMEOUT 120)
   endif()
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  # gtest_main first: Debian's libfuzzylite.so exports a main() of its own.
+  target_link_libraries(${name} PRIVATE GTest::gtest_main GTest::gtest ${ARG_DEPS})
   _brids_setup(${name})
   target_compile_definitions(${name} PRIVATE
     BRIDS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" BRIDS_BINARY_DIR="${PROJECT_BINARY_DIR}")

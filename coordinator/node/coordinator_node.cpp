@@ -12,13 +12,14 @@ namespace brids::coordinator {
 using namespace std::chrono_literals;
 
 void CoordinatorNode::AddFlags(CLI::App& app, Flags& f) {
-  app.add_option("--out", f.out_dir, "directory for episodes.csv");
+  app.add_option("--out", f.out_dir, "directory for episodes.csv (default: run.out_dir)");
   app.add_flag("--quiet", f.quiet, "no table on stdout");
 }
 
 CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
     : ctx_(ctx),
       flags_(flags),
+      out_dir_(flags.out_dir.empty() ? ctx.config().run().out_dir() : flags.out_dir),
       coordinator_(ctx.loaded_config()),
       agents_(ctx.config().episode().agents()),
       states_(agents::StateSpace(ctx.config().learning().state()).size()),
@@ -172,14 +173,14 @@ int CoordinatorNode::Run() {
   control_.Write(end);
   const auto prov = coordinator::Provenance::Of(ctx_.loaded_config().file.string(),
                                            ctx_.config().run().seed(), {});
-  if (!flags_.out_dir.empty()) coordinator::WriteEpisodeCsv(flags_.out_dir + "/episodes.csv", prov, records_done_);
+  if (!out_dir_.empty()) coordinator::WriteEpisodeCsv(out_dir_ + "/episodes.csv", prov, records_done_);
   if (!flags_.quiet) {
     std::cout << "BRIDS distributed run: " << prov.config_file << ", seed " << prov.seed
               << ", strategy " << coordinator_.strategy().name() << ", " << agents_
               << " agents, " << episodes << " episodes x " << ctx_.config().episode().iterations()
               << " iterations\n";
     coordinator::PrintEpisodeTable(std::cout, records_done_, ctx_.config().episode().iterations());
-    if (!flags_.out_dir.empty()) std::cout << "wrote " << flags_.out_dir << "/episodes.csv\n";
+    if (!out_dir_.empty()) std::cout << "wrote " << out_dir_ << "/episodes.csv\n";
     std::cout.flush();
   }
   return 0;

@@ -36,6 +36,7 @@ class CoordinatorNode {
 
   dds::NodeContext& ctx_;
   Flags flags_;
+  std::string out_dir_;
   EpisodeCoordinator coordinator_;
   std::uint32_t agents_;
   std::uint32_t states_;

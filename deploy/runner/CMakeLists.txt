@@ -14,8 +14,19 @@ brids_test(brids_learning_integration_tests SOURCES learning_test.cpp
 brids_test(brids_shipped_config_tests SOURCES shipped_configs_test.cpp
   DEPS brids_episode_runner LABEL unit)
 
-# The main job, short: the README's run command path with 2 episodes.
+# The main job, short: the README's run command path (distributed, over DDS) with 2 episodes.
 brids_script_test(main_job_short
-  COMMAND brids_inprocess --config "${PROJECT_SOURCE_DIR}/deploy/config/sim_local.pbtxt"
-          --out "${PROJECT_BINARY_DIR}/test-out/main_job_short" --set episode.episodes=2 --quiet
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/main_job_test.sh" "${PROJECT_BINARY_DIR}/bin"
+          "${PROJECT_SOURCE_DIR}/deploy/config/sim_local.pbtxt"
+          "${PROJECT_BINARY_DIR}/test-out/main_job_short" 141
   LABEL integration TIMEOUT 300)
+# The in-process form of the main job.
+brids_script_test(inprocess_job_short
+  COMMAND brids_inprocess --config "${PROJECT_SOURCE_DIR}/deploy/config/sim_local.pbtxt"
+          --out "${PROJECT_BINARY_DIR}/test-out/inprocess_job_short" --set episode.episodes=2 --quiet
+  LABEL integration TIMEOUT 120)
+# Bad input to the programs: clear one-line errors naming the place, exit status 2.
+brids_script_test(bad_input_exit_codes
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh" "${PROJECT_BINARY_DIR}/bin"
+          "${PROJECT_SOURCE_DIR}" "${PROJECT_BINARY_DIR}/test-out/bad_input"
+  LABEL integration TIMEOUT 120)

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   bool quiet = false;
   bool json = false;
   app.add_option("--config", config_file, "deployment config (protobuf text)")->required();
-  app.add_option("--out", out_dir, "directory for episodes.csv (none: no files)");
+  app.add_option("--out", out_dir, "directory for episodes.csv (default: run.out_dir)");
   app.add_option("--set", overrides, "override a field: dotted.path=value (repeatable)");
   app.add_option("--seed", seed, "run seed (overrides run.seed)");
   app.add_flag("--quiet", quiet, "no progress or table on stdout");
@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   try {
     if (seed != 0) overrides.push_back("run.seed=" + std::to_string(seed));
     const config::LoadedConfig cfg = config::LoadConfig(config_file, overrides);
+    if (out_dir.empty()) out_dir = cfg.config.run().out_dir();
     deploy::InProcessRun run(cfg);
     const auto& ep = cfg.config.episode();
     const auto start = std::chrono::steady_clock::now();

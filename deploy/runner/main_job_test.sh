@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# A short run of the main job: the distributed simulated experiment over DDS on loopback
+# (simulator + 3 agents + coordinator as separate processes), 2 episodes, in its own domain.
+# Checks the launcher's exit status, the printed table and the CSV the coordinator wrote.
+# usage: main_job_test.sh <bin dir> <config> <out dir> <domain id>
+set -euo pipefail
+bin="$1" config="$2" out="$3" domain="$4"
+rm -rf "$out"
+log="$out.log"
+mkdir -p "$(dirname "$log")"
+timeout 240 "$bin/brids_launch" --config "$config" --set episode.episodes=2 \
+  --set runtime.domain_id="$domain" --set run.out_dir="$out" >"$log" 2>&1 || {
+  echo "brids_launch failed with status $?"; tail -40 "$log"; exit 1; }
+grep -q "BRIDS distributed run" "$log" || { echo "no result table printed"; tail -40 "$log"; exit 1; }
+csv="$out/episodes.csv"
+[ -f "$csv" ] || { echo "missing $csv"; exit 1; }
+rows=$(grep -vc '^#' "$csv")
+# header + 2 episodes x 3 agents
+[ "$rows" -eq 7 ] || { echo "expected 7 CSV lines, got $rows"; cat "$csv"; exit 1; }
+grep -q '^# config=' "$csv" && grep -q '^# seed=1' "$csv" || { echo "CSV lacks provenance"; exit 1; }
+echo "main job short run: ok ($(grep -c '\[agent:' "$log") agent log lines)"
