@@ -37,3 +37,4 @@ brids_test(brids_perception_offline_tests
   SOURCES tracker/offline_clip_test.cpp
   DEPS brids_perception_tracker LABEL integration TIMEOUT 120)
 add_dependencies(brids_perception_offline_tests brids_render brids_calibrate brids_track_offline)
+add_subdirectory(node)

@@ -24,13 +24,20 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
       action_count_(ctx.config().learning().actions().include_stay() ? 9 : 8),
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       actions_(ctx.MakeReader(dds::kActionTopic)),
-      poses_(ctx.MakeWriter(dds::kPoseTopic)),
-      frames_(ctx.MakeWriter(dds::kFrameTopic)),
+      in_the_loop_(ctx.config().perception().in_the_loop()),
+      poses_(ctx.MakeWriter(in_the_loop_ ? dds::kTruthTopic : dds::kPoseTopic)),
       waitset_(ctx.MakeWaitSet()),
+      tally_(ctx.config().world(), iterations_, end_on_arrival_),
       commands_(agents_),
       acted_(agents_, false) {
   waitset_.AttachData(control_);
   waitset_.AttachData(actions_);
+  if (in_the_loop_) {
+    tracker_frames_.emplace(ctx.MakeReader(dds::kFrameTopic));
+    waitset_.AttachData(*tracker_frames_);
+  } else {
+    frames_.emplace(ctx.MakeWriter(dds::kFrameTopic));
+  }
 }
 
 void SimulatorNode::StartEpisode(const wire::EpisodeControl& c) {
@@ -38,8 +45,7 @@ void SimulatorNode::StartEpisode(const wire::EpisodeControl& c) {
   sim_.Reset(c.seed);
   running_ = true;
   frame_ = 0;
-  distance_sum_ = 0.0;
-  arrival_ = 0;
+  tally_.Reset();
   std::fill(acted_.begin(), acted_.end(), false);
   ctx_.log().info("episode {} starts (seed {})", episode_, c.seed);
   PublishFrame();
@@ -71,21 +77,36 @@ void SimulatorNode::PublishFrame() {
   insect.frame = frame_;
   insect.stamp_ns = stamp;
   poses_.Write(insect);
+  if (in_the_loop_) return;  // the tracker writes the frame
 
+  const FrameOutcome outcome = tally_.Outcome();
   wire::Frame f;
   f.episode = episode_;
   f.number = frame_;
   f.stamp_ns = stamp;
   f.entity_count = static_cast<std::uint32_t>(w.robots.size() + 1);
-  f.terminated = end_on_arrival_ && arrival_ != 0;
-  f.truncated = !f.terminated && frame_ >= iterations_;
-  f.arrival_frame = arrival_;
-  f.mean_insect_goal_distance_mm = frame_ == 0 ? 0.0 : distance_sum_ / frame_;
-  frames_.Write(f);
+  f.terminated = outcome.terminated;
+  f.truncated = outcome.truncated;
+  f.arrival_frame = outcome.arrival_frame;
+  f.mean_insect_goal_distance_mm = outcome.mean_insect_goal_distance_mm;
+  frames_->Write(f);
   if (f.terminated || f.truncated) {
     running_ = false;
     ctx_.log().info("episode {} ends at frame {} (arrival {}, mean distance {:.1f} mm)", episode_,
-                    frame_, arrival_, f.mean_insect_goal_distance_mm);
+                    frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
+  }
+}
+
+void SimulatorNode::CheckTrackerEnd() {
+  if (!tracker_frames_) return;
+  for (auto& s : tracker_frames_->Take()) {
+    const wire::Frame& f = s.data;
+    if (!s.info.valid || !running_ || f.episode != episode_ || f.number != frame_) continue;
+    if (f.terminated || f.truncated) {
+      running_ = false;
+      ctx_.log().info("episode {} ends at tracked frame {} (arrival {}, mean distance {:.1f} mm)",
+                      episode_, frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
+    }
   }
 }
 
@@ -102,12 +123,6 @@ void SimulatorNode::CollectActions() {
       reject("agent id not in this deployment (1.." + std::to_string(agents_) + ")");
       continue;
     }
-    if (a.episode != episode_ || a.frame != frame_ || !running_) {
-      if (a.episode > episode_ || (a.episode == episode_ && a.frame > frame_)) {
-        reject("for a frame not yet published");
-      }
-      continue;  // an older frame's action: already applied
-    }
     if (a.action_index < -1 || a.action_index >= static_cast<std::int32_t>(action_count_)) {
       reject("action index " + std::to_string(a.action_index) + " out of range");
       continue;
@@ -115,6 +130,12 @@ void SimulatorNode::CollectActions() {
     if (!std::isfinite(a.target_x_mm) || !std::isfinite(a.target_y_mm)) {
       reject("non-finite target");
       continue;
+    }
+    if (a.episode != episode_ || a.frame != frame_ || !running_) {
+      if (a.episode > episode_ || (a.episode == episode_ && a.frame > frame_)) {
+        reject("for a frame not yet published");
+      }
+      continue;  // an older frame's action: already applied
     }
     const auto i = static_cast<std::size_t>(a.agent_id - 1);
     commands_[i] = {Vec2(a.target_x_mm, a.target_y_mm), false, a.actuators.odor_pump_1 || a.actuators.odor_pump_2};
@@ -129,8 +150,7 @@ bool SimulatorNode::AllActed() const {
 void SimulatorNode::StepFrame() {
   sim_.Step(commands_);
   ++frame_;
-  distance_sum_ += sim_.InsectGoalDistance();
-  if (arrival_ == 0 && sim_.InsectArrived()) arrival_ = frame_;
+  tally_.Record(frame_, sim_.state().insect.position);
   std::fill(acted_.begin(), acted_.end(), false);
   PublishFrame();
 }
@@ -138,20 +158,30 @@ void SimulatorNode::StepFrame() {
 int SimulatorNode::Run() {
   ctx_.log().info("simulator ready: {} robots, {} iterations per episode", agents_, iterations_);
   auto last_progress = std::chrono::steady_clock::now();
+  auto last_publish = last_progress;
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
     for (auto& s : control_.Take()) {
       if (!s.info.valid) continue;
       if (s.data.phase == wire::EpisodePhase::kStart && s.data.episode > episode_) {
         StartEpisode(s.data);
+        last_progress = last_publish = std::chrono::steady_clock::now();
       }
     }
+    CollectActions();  // between episodes too: bad samples are reported as they arrive
+    CheckTrackerEnd();
     if (!running_) continue;
-    CollectActions();
     if (AllActed()) {
       StepFrame();
       last_progress = std::chrono::steady_clock::now();
-    } else if (std::chrono::steady_clock::now() - last_progress > 5s) {
+      last_publish = last_progress;
+    } else if (std::chrono::steady_clock::now() - last_publish > 1s) {
+      // An agent that matched after the frame was written (a late joiner) never got it:
+      // publish it again; agents ignore a frame they have already handled.
+      PublishFrame();
+      last_publish = std::chrono::steady_clock::now();
+    }
+    if (running_ && !AllActed() && std::chrono::steady_clock::now() - last_progress > 5s) {
       std::string missing;
       for (std::size_t i = 0; i < acted_.size(); ++i) {
         if (!acted_[i]) missing += (missing.empty() ? "" : ", ") + std::to_string(i + 1);

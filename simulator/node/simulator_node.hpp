@@ -7,6 +7,11 @@
 // publishes the next frame, until the iteration cap (or arrival with end_on_arrival). Actions
 // from unknown agents, with an out-of-range index, non-finite targets or for another frame
 // are rejected with a logged reason naming the sender and counted, never applied.
+//
+// Perception in the loop (perception.in_the_loop): the poses go to brids/truth instead and no
+// brids/frame is written; the tracker node renders and tracks each truth frame and writes
+// brids/pose and brids/frame. The episode then ends on the tracker's final frame (its
+// terminated/truncated), so the simulator, the agents and the coordinator agree on it.
 #pragma once
 
 #include <optional>
@@ -14,6 +19,7 @@
 
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
+#include "simulator/world/episode_tally.hpp"
 #include "simulator/world/world.hpp"
 
 namespace brids::sim {
@@ -30,6 +36,7 @@ class SimulatorNode {
   void CollectActions();
   bool AllActed() const;
   void StepFrame();
+  void CheckTrackerEnd();  // in the loop: the tracker's final frame ends the episode
 
   dds::NodeContext& ctx_;
   Simulator sim_;
@@ -39,15 +46,16 @@ class SimulatorNode {
   std::uint32_t action_count_;  // valid action indices are 0..action_count_-1
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Action> actions_;
-  dds::Writer<wire::Pose> poses_;
-  dds::Writer<wire::Frame> frames_;
+  bool in_the_loop_;
+  dds::Writer<wire::Pose> poses_;                 // brids/pose, or brids/truth in the loop
+  std::optional<dds::Writer<wire::Frame>> frames_;  // not in the loop
+  std::optional<dds::Reader<wire::Frame>> tracker_frames_;  // in the loop
   dds::WaitSet waitset_;
 
   std::uint32_t episode_ = 0;
   bool running_ = false;
   std::uint32_t frame_ = 0;
-  double distance_sum_ = 0.0;
-  std::uint32_t arrival_ = 0;
+  EpisodeTally tally_;
   std::vector<RobotCommand> commands_;
   std::vector<bool> acted_;
   std::uint64_t rejected_ = 0;

@@ -1,6 +1,6 @@
 # simulator/world/: arena, walls and contacts, insect models, the one step function.
 brids_library(brids_world
-  SOURCES world.cpp
+  SOURCES world.cpp episode_tally.cpp
   DEPS brids_kinematics brids_config brids_core)
 
 brids_test(brids_world_unit_tests

@@ -1,5 +1,7 @@
 #include "simulator/world/world.hpp"
 
+#include "simulator/world/episode_tally.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -380,12 +382,8 @@ void Simulator::SetRobotPose(std::size_t index, const Pose2& pose) {
   state_.robots[index] = {pose.position, WrapTwoPi(pose.theta)};
 }
 
-double Simulator::InsectGoalDistance() const {
-  return (state_.insect.position - Vec2(world_.goal().x_mm(), world_.goal().y_mm())).norm();
-}
+double Simulator::InsectGoalDistance() const { return GoalDistance(world_, state_.insect.position); }
 
-bool Simulator::InsectArrived() const {
-  return InsectGoalDistance() <= world_.goal().arrival_radius_mm();
-}
+bool Simulator::InsectArrived() const { return InGoal(world_, state_.insect.position); }
 
 }  // namespace brids::sim

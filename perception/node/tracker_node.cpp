@@ -1,0 +1,276 @@
+#include "perception/node/tracker_node.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include "perception/node/pose_wire.hpp"
+#include "perception/tracker/frame_source.hpp"
+
+namespace brids::perception {
+
+using namespace std::chrono_literals;
+
+namespace {
+
+std::int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+bool Simulated(const config::Perception& p) {
+  return p.source().kind() == config::CameraSource::SIMULATED;
+}
+
+}  // namespace
+
+TrackerNode::TrackerNode(dds::NodeContext& ctx)
+    : ctx_(ctx),
+      config_(ctx.config().perception()),
+      agents_(ctx.config().episode().agents()),
+      insect_id_(static_cast<std::int32_t>(config_.beetle().entity_id())),
+      poses_(ctx.MakeWriter(dds::kPoseTopic)),
+      frames_(ctx.MakeWriter(dds::kFrameTopic)),
+      control_(ctx.MakeReader(dds::kEpisodeTopic)),
+      waitset_(ctx.MakeWaitSet()),
+      tally_(ctx.config().world(), ctx.config().episode().iterations(),
+             ctx.config().episode().end_on_arrival()),
+      markers_(RobotMarkers(config_)) {
+  waitset_.AttachData(control_);
+  const auto& cal = config_.calibration();
+  const bool files = !cal.intrinsics_file().empty() || !cal.homography_file().empty();
+  if (files) {
+    if (cal.intrinsics_file().empty() || cal.homography_file().empty()) {
+      throw std::invalid_argument(
+          "perception.calibration: set both intrinsics_file and homography_file (or neither "
+          "for a simulated source)");
+    }
+    geometry_ = LoadArenaGeometry(ctx.loaded_config().Resolve(cal.intrinsics_file()),
+                                  ctx.loaded_config().Resolve(cal.homography_file()));
+  }
+  if (Simulated(config_)) {
+    if (!config_.in_the_loop()) {
+      throw std::invalid_argument(
+          "perception.source.kind SIMULATED needs perception.in_the_loop: true (else nothing "
+          "publishes brids/truth)");
+    }
+    const auto& arena = ctx.config().world().arena();
+    renderer_ = std::make_unique<Renderer>(config_.renderer(), config_.aruco(), arena.width_mm(),
+                                           arena.height_mm());
+    if (!geometry_) geometry_ = renderer_->TrueGeometry();
+    truth_.emplace(ctx.MakeReader(dds::kTruthTopic));
+    waitset_.AttachData(*truth_);
+  } else if (!geometry_) {
+    throw std::invalid_argument(
+        "perception.calibration: a camera source needs intrinsics_file and homography_file "
+        "(brids_calibrate)");
+  }
+  tracker_ = std::make_unique<Tracker>(config_, *geometry_);  // checks the marker map now
+}
+
+void TrackerNode::BeginEpisode(std::uint32_t episode) {
+  episode_ = episode;
+  episode_running_ = true;
+  tracker_ = std::make_unique<Tracker>(config_, *geometry_);
+  tally_.Reset();
+  last_insect_.reset();
+  accuracy_ = {};
+}
+
+void TrackerNode::Publish(const FrameResult& result, std::uint32_t episode, std::uint32_t frame,
+                          bool with_frame) {
+  const std::int64_t stamp = NowNs();
+  last_poses_.clear();
+  for (const TrackedPose& tp : result.poses) {
+    const auto id = static_cast<std::int32_t>(tp.entity_id);
+    const auto pose = ToWirePose(tp, episode, frame, stamp);
+    if (!pose) {
+      ++lost_poses_;
+      if (live_.erase(id) > 0) {
+        wire::Pose key;
+        key.entity_id = id;
+        poses_.Dispose(key);
+        ctx_.log().warn("episode {} frame {}: entity {} LOST (no pose published) [{} lost poses]",
+                        episode, frame, id, lost_poses_);
+      }
+      continue;
+    }
+    if (tp.kind == EntityKind::kInsect) last_insect_ = tp.pose.position;
+    poses_.Write(*pose);
+    live_.insert(id);
+    last_poses_.push_back(*pose);
+  }
+  last_frame_.reset();
+  if (!with_frame) return;
+  // A lost insect keeps its last known position in the tally (counted above).
+  if (frame > 0 && last_insect_) tally_.Record(frame, *last_insect_);
+  const sim::FrameOutcome outcome = tally_.Outcome();
+  wire::Frame f;
+  f.episode = episode;
+  f.number = frame;
+  f.stamp_ns = stamp;
+  f.entity_count = static_cast<std::uint32_t>(last_poses_.size());
+  f.terminated = outcome.terminated;
+  f.truncated = outcome.truncated;
+  f.arrival_frame = outcome.arrival_frame;
+  f.mean_insect_goal_distance_mm = outcome.mean_insect_goal_distance_mm;
+  frames_.Write(f);
+  last_frame_ = f;
+  if (f.terminated || f.truncated) {
+    episode_running_ = false;
+    ctx_.log().info("episode {} ends at tracked frame {} (arrival {}, mean distance {:.1f} mm)",
+                    episode, frame, f.arrival_frame, f.mean_insect_goal_distance_mm);
+    LogAccuracy();
+  }
+}
+
+void TrackerNode::Republish() {
+  for (const auto& p : last_poses_) poses_.Write(p);
+  if (last_frame_) frames_.Write(*last_frame_);
+}
+
+void TrackerNode::LogAccuracy() const {
+  const auto& a = accuracy_;
+  if (a.robot_n == 0) return;
+  ctx_.log().info(
+      "episode {} tracked vs truth: robots {:.2f} mm rms (max {:.2f}, {} poses), insect {:.2f} "
+      "mm rms (max {:.2f}, {} poses); {} lost poses, {} rejected frames so far",
+      episode_, std::sqrt(a.robot_sq / static_cast<double>(a.robot_n)), a.robot_max, a.robot_n,
+      a.insect_n == 0 ? 0.0 : std::sqrt(a.insect_sq / static_cast<double>(a.insect_n)),
+      a.insect_max, a.insect_n, lost_poses_, tracker_ ? tracker_->stats().rejected_frames : 0);
+}
+
+void TrackerNode::TakeTruth(bool& repeat) {
+  for (auto& s : truth_->Take()) {
+    if (!s.info.valid) continue;
+    const wire::Pose& p = s.data;
+    std::string why = PoseError(p);
+    const bool robot = p.entity_id >= 1 && p.entity_id <= static_cast<std::int32_t>(agents_);
+    if (why.empty() && !robot && p.entity_id != insect_id_) {
+      why = "entity id not in this deployment (robots 1.." + std::to_string(agents_) + ", insect " +
+            std::to_string(insect_id_) + ")";
+    }
+    if (!why.empty()) {
+      ++rejected_truth_;
+      ctx_.log().warn("rejected truth pose of entity {} (episode {}, frame {}): {} [{} rejected]",
+                      p.entity_id, p.episode, p.frame, why, rejected_truth_);
+      continue;
+    }
+    if (done_ && std::pair(p.episode, p.frame) == *done_) repeat = true;
+    truth_latest_[p.entity_id] = p;
+  }
+}
+
+void TrackerNode::TrackTruthFrame(std::uint32_t episode, std::uint32_t frame,
+                                  const WorldState& scene) {
+  if (!tracker_ || episode != episode_) BeginEpisode(episode);
+  const cv::Mat image = renderer_->Render(scene, frame);
+  const FrameResult result = tracker_->Track(image, frame);
+  if (result.rejected) ctx_.log().warn("{}", result.rejection);
+  ++frames_tracked_;
+  // Tracked vs truth (logged per episode; the tracker never sees the truth).
+  for (const TrackedPose& tp : result.poses) {
+    if (tp.state == TrackState::kLost) continue;
+    const auto it = truth_latest_.find(static_cast<std::int32_t>(tp.entity_id));
+    if (it == truth_latest_.end()) continue;
+    const double e = (tp.pose.position - Vec2(it->second.x_mm, it->second.y_mm)).norm();
+    if (tp.kind == EntityKind::kInsect) {
+      accuracy_.insect_sq += e * e;
+      accuracy_.insect_max = std::max(accuracy_.insect_max, e);
+      ++accuracy_.insect_n;
+    } else {
+      accuracy_.robot_sq += e * e;
+      accuracy_.robot_max = std::max(accuracy_.robot_max, e);
+      ++accuracy_.robot_n;
+    }
+  }
+  Publish(result, episode, frame, /*with_frame=*/true);
+  done_ = std::pair(episode, frame);
+}
+
+int TrackerNode::RunSimulated() {
+  ctx_.log().info("tracker ready (simulated camera {}x{}, in the loop): {} robots + insect {}",
+                  config_.renderer().width_px(), config_.renderer().height_px(), agents_,
+                  insect_id_);
+  while (!ctx_.StopRequested()) {
+    waitset_.Wait(dds::In(1s));
+    control_.Take();  // episodes are known from the truth samples' numbers
+    bool repeat = false;
+    TakeTruth(repeat);
+    if (truth_latest_.empty()) continue;
+    // The newest frame any truth sample announces; track it once all its poses are in.
+    std::pair<std::uint32_t, std::uint32_t> newest{0, 0};
+    for (const auto& [id, p] : truth_latest_)
+      newest = std::max(newest, std::pair(p.episode, p.frame));
+    const bool fresh = !done_ || newest > *done_;
+    if (fresh) {
+      try {
+        const auto scene = SceneFromTruth(truth_latest_, newest.first, newest.second, agents_,
+                                          insect_id_, markers_);
+        if (scene) {
+          TrackTruthFrame(newest.first, newest.second, *scene);
+          continue;
+        }
+      } catch (const std::invalid_argument& e) {
+        ctx_.log().error("{}", e.what());
+        return 2;
+      }
+    }
+    if (repeat) Republish();
+  }
+  ctx_.log().info("tracker stops: {} frames tracked, {} lost poses, {} rejected truth samples",
+                  frames_tracked_, lost_poses_, rejected_truth_);
+  return 0;
+}
+
+int TrackerNode::RunCamera() {
+  const auto& src = config_.source();
+  const std::string path =
+      src.path().empty() ? "" : ctx_.loaded_config().Resolve(src.path()).string();
+  auto source = OpenFrameSource(src, path);
+  tracker_ = std::make_unique<Tracker>(config_, *geometry_);
+  ctx_.log().info("tracker ready: {}", source->Describe());
+  const bool paced = src.kind() != config::CameraSource::V4L2;  // files play at source.fps
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / src.fps()));
+  auto next = std::chrono::steady_clock::now();
+  std::int64_t index = 0;
+  std::uint32_t frame_in_episode = 0;
+  cv::Mat image;
+  while (!ctx_.StopRequested()) {
+    for (auto& s : control_.Take()) {
+      if (!s.info.valid) continue;
+      if (s.data.phase == wire::EpisodePhase::kStart && s.data.episode > episode_) {
+        episode_ = s.data.episode;
+        episode_running_ = true;
+        frame_in_episode = 0;
+        tally_.Reset();
+        ctx_.log().info("episode {} starts", episode_);
+      } else if (s.data.phase != wire::EpisodePhase::kStart && s.data.episode == episode_) {
+        episode_running_ = false;
+      }
+    }
+    const ReadStatus status = source->Read(image);
+    if (status == ReadStatus::kEnd) break;
+    if (status == ReadStatus::kCorrupt) image.release();  // rejected and counted by Track
+    const FrameResult result = tracker_->Track(image, index++);
+    if (result.rejected) ctx_.log().warn("{}", result.rejection);
+    ++frames_tracked_;
+    const bool marker = episode_running_;
+    Publish(result, episode_, marker ? frame_in_episode : 0, marker);
+    if (marker) ++frame_in_episode;
+    if (paced) {
+      next += period;
+      std::this_thread::sleep_until(next);
+    }
+  }
+  ctx_.log().info("tracker stops: {} frames tracked, {} lost poses, {} rejected frames",
+                  frames_tracked_, lost_poses_, tracker_->stats().rejected_frames);
+  return 0;
+}
+
+int TrackerNode::Run() { return Simulated(config_) ? RunSimulated() : RunCamera(); }
+
+}  // namespace brids::perception

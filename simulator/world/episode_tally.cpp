@@ -1,0 +1,39 @@
+#include "simulator/world/episode_tally.hpp"
+
+namespace brids::sim {
+
+double GoalDistance(const config::World& world, const Vec2& point) {
+  return (point - Vec2(world.goal().x_mm(), world.goal().y_mm())).norm();
+}
+
+bool InGoal(const config::World& world, const Vec2& point) {
+  return GoalDistance(world, point) <= world.goal().arrival_radius_mm();
+}
+
+EpisodeTally::EpisodeTally(const config::World& world, std::uint32_t iterations,
+                           bool end_on_arrival)
+    : world_(world), iterations_(iterations), end_on_arrival_(end_on_arrival) {}
+
+void EpisodeTally::Reset() {
+  frame_ = 0;
+  distance_sum_ = 0.0;
+  arrival_ = 0;
+}
+
+void EpisodeTally::Record(std::uint32_t frame, const Vec2& insect) {
+  if (frame <= frame_) return;
+  frame_ = frame;
+  distance_sum_ += GoalDistance(world_, insect);
+  if (arrival_ == 0 && InGoal(world_, insect)) arrival_ = frame;
+}
+
+FrameOutcome EpisodeTally::Outcome() const {
+  FrameOutcome o;
+  o.terminated = end_on_arrival_ && arrival_ != 0;
+  o.truncated = !o.terminated && frame_ >= iterations_;
+  o.arrival_frame = arrival_;
+  o.mean_insect_goal_distance_mm = frame_ == 0 ? 0.0 : distance_sum_ / frame_;
+  return o;
+}
+
+}  // namespace brids::sim

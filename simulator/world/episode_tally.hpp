@@ -1,0 +1,51 @@
+// The episode outcome that brids/frame carries, from the insect's position at every frame:
+// arrival (the first frame with the insect within the goal's arrival radius), the mean
+// insect-goal distance over frames 1..k, and whether frame k ends the episode (terminated =
+// arrival when episode.end_on_arrival, truncated = the iteration cap). One place for this
+// bookkeeping: the simulator node tallies the simulated insect, the tracker node (perception
+// in the loop, real camera) the tracked one. A plain library: no DDS, no clock.
+#pragma once
+
+#include <cstdint>
+
+#include "idl/config/world.pb.h"
+#include "idl/core/geometry.hpp"
+
+namespace brids::sim {
+
+// Distance from 'point' to world.goal, mm.
+double GoalDistance(const config::World& world, const Vec2& point);
+// True when GoalDistance(world, point) <= world.goal.arrival_radius_mm.
+bool InGoal(const config::World& world, const Vec2& point);
+
+struct FrameOutcome {
+  bool terminated = false;
+  bool truncated = false;
+  std::uint32_t arrival_frame = 0;  // 0 = none yet
+  double mean_insect_goal_distance_mm = 0.0;
+};
+
+class EpisodeTally {
+ public:
+  // 'iterations' is the cap (episode.iterations); 'end_on_arrival' as in episode.end_on_arrival.
+  EpisodeTally(const config::World& world, std::uint32_t iterations, bool end_on_arrival);
+
+  // A new episode: frame 0, nothing recorded.
+  void Reset();
+  // Records frame 'frame' (>= 1: frame 0 is the start layout and not tallied) with the insect
+  // at 'insect'. A frame at or before the last recorded one is ignored (republished frames).
+  void Record(std::uint32_t frame, const Vec2& insect);
+  // What the brids/frame sample of the last recorded frame (0 before any) carries.
+  [[nodiscard]] FrameOutcome Outcome() const;
+  [[nodiscard]] std::uint32_t frame() const { return frame_; }
+
+ private:
+  config::World world_;
+  std::uint32_t iterations_;
+  bool end_on_arrival_;
+  std::uint32_t frame_ = 0;
+  double distance_sum_ = 0.0;
+  std::uint32_t arrival_ = 0;
+};
+
+}  // namespace brids::sim
