@@ -1,2 +1,3 @@
 # tests/
 add_subdirectory(integration)
+add_subdirectory(bench)

@@ -37,11 +37,40 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
       actions_(ctx.MakeWriter(dds::kActionTopic, /*ownership_strength=*/10)),
       stats_(ctx.MakeWriter(dds::kEpisodeStatsTopic)),
       tables_(ctx.MakeWriter(dds::kQTableTopic)),
+      all_stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
       waitset_(ctx.MakeWaitSet()) {
   waitset_.AttachData(control_);
   waitset_.AttachData(frames_);
   waitset_.AttachData(poses_);
   waitset_.AttachData(merged_);
+  waitset_.AttachData(all_stats_);
+}
+
+bool AgentNode::CheckDuplicateId() {
+  bool yield = false;
+  for (auto& s : all_stats_.Take()) {
+    if (!s.info.valid || s.data.agent_id != id_ || s.info.publication == stats_.instance_handle()) {
+      continue;
+    }
+    // The other process was there first if it is past its announcement (episode > 0, or the
+    // answer below: iterations > 0) or announced earlier.
+    const bool first = s.data.episode > 0 || s.data.iterations > 0 || hello_ns_ == 0 ||
+                       s.info.source_timestamp_ns < hello_ns_;
+    if (duplicates_.insert(s.info.publication).second) {
+      ++rejected_;
+      ctx_.log().error(
+          "duplicate agent id {}: another process (publication {:#x}) also runs as agent {}; {} "
+          "[{} rejected]",
+          id_, s.info.publication, id_,
+          first ? "it was first, this process stops" : "it started later and should stop",
+          rejected_);
+    }
+    yield |= first;
+    // Answer a later one (its announcement may have replaced ours in its keep-last-1 reader).
+    if (!first)
+      stats_.Write(last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1}));
+  }
+  return yield;
 }
 
 void AgentNode::HandleControl() {
@@ -86,13 +115,15 @@ bool AgentNode::HandleFrame(const wire::Frame& f) {
     learner_.EndEpisode(*obs, f.terminated && ctx_.config().episode().end_on_arrival());
     // Table first: the coordinator waits for both; stats complete the set.
     tables_.Write(ToWire(id_, episode_, learner_.table()));
-    stats_.Write(ToWire(id_, episode_, learner_.stats()));
+    last_stats_ = ToWire(id_, episode_, learner_.stats());
+    stats_.Write(*last_stats_);
     episode_done_ = true;
     ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}", episode_,
                     learner_.stats().iterations, learner_.stats().average_reward());
     return true;
   }
   const Decision d = learner_.Act(*obs);
+  acted_in_episode_ = true;
   wire::Action a;
   a.agent_id = id_;
   a.episode = episode_;
@@ -105,12 +136,20 @@ bool AgentNode::HandleFrame(const wire::Frame& f) {
 }
 
 int AgentNode::Run() {
+  // Announce this id (statistics of episode 0, which no episode collects), after taking what
+  // is already there: of two processes with one id, the later one finds the other and stops.
+  if (CheckDuplicateId()) return 1;
+  hello_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                  std::chrono::system_clock::now().time_since_epoch())
+                  .count();
+  stats_.Write({.agent_id = id_, .episode = 0});
   ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
                   learner_.actions().size());
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
     HandleControl();
     HandleMerged();
+    if (CheckDuplicateId()) return 1;
     // Begin the next episode once the merged table of the previous one (if it shared) is in.
     if (start_ && episode_done_) {
       const std::uint32_t prev = start_->episode - 1;
@@ -130,6 +169,7 @@ int AgentNode::Run() {
       learner_.BeginEpisode(episode_, start_->seed);
       episode_done_ = false;
       last_frame_ = 0;
+      acted_in_episode_ = false;
       start_.reset();
       ctx_.log().debug("episode {} begins", episode_);
     }
@@ -137,7 +177,8 @@ int AgentNode::Run() {
       if (s.info.valid) pending_frame_ = s.data;
     }
     if (pending_frame_ && !episode_done_ && pending_frame_->episode == episode_ &&
-        (pending_frame_->number > last_frame_ || pending_frame_->number == 0)) {
+        (pending_frame_->number > last_frame_ ||
+         (pending_frame_->number == 0 && !acted_in_episode_))) {
       if (HandleFrame(*pending_frame_)) pending_frame_.reset();
     }
   }

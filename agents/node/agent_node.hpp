@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 #include <optional>
+#include <set>
 
 #include "agents/learning/learner.hpp"
 #include "idl/dds/node_runtime.hpp"
@@ -30,6 +31,9 @@ class AgentNode {
  private:
   void HandleControl();
   void HandleMerged();
+  // Logs (once per writer) another process publishing statistics under this agent's id;
+  // true when that process was first (past episode 0, or announced earlier): this one stops.
+  bool CheckDuplicateId();
   // Tries to handle the pending frame; false while its poses have not all arrived.
   bool HandleFrame(const wire::Frame& f);
   std::optional<Observation> ObservationAt(std::uint32_t episode, std::uint32_t frame);
@@ -45,9 +49,10 @@ class AgentNode {
   dds::Writer<wire::Action> actions_;
   dds::Writer<wire::EpisodeStats> stats_;
   dds::Writer<wire::QTable> tables_;
+  dds::Reader<wire::EpisodeStats> all_stats_;  // every agent's: duplicate-id detection
   dds::WaitSet waitset_;
 
-  std::uint32_t episode_ = 0;                 // current episode (0: none yet)
+  std::uint32_t episode_ = 0;                  // current episode (0: none yet)
   std::optional<wire::EpisodeControl> start_;  // a START not yet begun
   std::optional<wire::MergedQTable> merged_table_;
   std::optional<wire::Frame> pending_frame_;
@@ -55,6 +60,10 @@ class AgentNode {
   bool acted_in_episode_ = false;
   bool episode_done_ = true;
   std::uint64_t rejected_ = 0;
+  std::set<dds_instance_handle_t> duplicates_;
+  std::int64_t hello_ns_ = 0;
+  std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written  // when this
+                                                  // process announced its id (system clock)
 };
 
 }  // namespace brids::agents

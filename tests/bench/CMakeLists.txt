@@ -1,0 +1,3 @@
+# tests/bench/: benchmarks (not tests). lockstep_bench.sh runs brids_lockstep_bench and ddsperf.
+brids_executable(brids_lockstep_bench SOURCES lockstep_bench.cpp
+  DEPS brids_lockstep_support CLI11::CLI11)

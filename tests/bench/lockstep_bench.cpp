@@ -1,0 +1,137 @@
+// brids_lockstep_bench: the lockstep frame rate and the episode merge time of a distributed
+// run (brids_launch: simulator + N agents + coordinator on this machine, loopback), seen from
+// an observing participant. Not a test: run it through tests/bench/lockstep_bench.sh.
+//
+//   brids_lockstep_bench --config deploy/config/sim_local.pbtxt --agents 10 [--iterations 500]
+//                        [--episodes 3] [--domain 130] [--bin-dir DIR] [--work-dir DIR]
+//
+// Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
+// frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of its
+// last brids/qtable_merged. Prints one line of key=value figures (medians over episodes).
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <vector>
+
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/topics.hpp"
+#include "tests/integration/lockstep/lockstep_support.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using brids::dds::Clock;
+
+struct EpisodeTimes {
+  std::optional<Clock::time_point> first_frame, final_frame, last_stats, last_merged;
+  std::uint32_t stats = 0, merged = 0, final_number = 0;
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lockstep frame rate and merge time of a distributed run"};
+  std::string config_file, bin_dir, work_dir = "/tmp/brids_lockstep_bench";
+  std::uint32_t agents = 3, iterations = 500, episodes = 3, domain = 130;
+  app.add_option("--config", config_file, "deployment config")->required();
+  app.add_option("--agents", agents, "learners");
+  app.add_option("--iterations", iterations, "iterations per episode");
+  app.add_option("--episodes", episodes, "episodes");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--bin-dir", bin_dir, "where brids_launch is (default: this program's dir)");
+  app.add_option("--work-dir", work_dir, "working directory of the run (logs)");
+  CLI11_PARSE(app, argc, argv);
+  if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
+
+  const std::vector<std::string> overrides{"runtime.domain_id=" + std::to_string(domain),
+                                           "episode.agents=" + std::to_string(agents),
+                                           "episode.iterations=" + std::to_string(iterations),
+                                           "episode.episodes=" + std::to_string(episodes)};
+  const auto cfg = brids::config::LoadConfig(config_file, overrides);
+  brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(cfg.config.runtime().network()));
+  brids::dds::Participant participant(dds_domain, "lockstep-bench");
+  brids::dds::QosOptions deep;
+  deep.history_depth = 1000;
+  brids::dds::Reader<brids::wire::Frame> frames(participant, brids::dds::kFrameTopic, deep);
+  brids::dds::Reader<brids::wire::EpisodeStats> stats(participant, brids::dds::kEpisodeStatsTopic,
+                                                      deep);
+  brids::dds::Reader<brids::wire::MergedQTable> merged(participant, brids::dds::kMergedQTableTopic,
+                                                       deep);
+  brids::dds::WaitSet waitset(participant);
+  waitset.AttachData(frames);
+  waitset.AttachData(stats);
+  waitset.AttachData(merged);
+
+  fs::create_directories(work_dir);
+  std::vector<std::string> launch{(fs::path(bin_dir) / "brids_launch").string(), "--config",
+                                  fs::absolute(config_file).string()};
+  for (const auto& o : overrides) {
+    launch.push_back("--set");
+    launch.push_back(o);
+  }
+  const fs::path log = fs::path(work_dir) / ("launch_" + std::to_string(agents) + ".log");
+  fs::remove(log);
+  brids::lockstep::Process run(launch, log, work_dir);
+
+  std::map<std::uint32_t, EpisodeTimes> times;
+  const auto deadline = brids::dds::In(600s);
+  auto done = [&] {
+    const auto it = times.find(episodes);
+    return it != times.end() && it->second.merged == agents;
+  };
+  std::optional<Clock::time_point> exited;
+  while (!done() && Clock::now() < deadline) {
+    if (!exited && run.Wait(brids::dds::In(0ms))) exited = Clock::now();
+    if (exited && Clock::now() - *exited > 2s) break;  // what it published is in by now
+    waitset.Wait(brids::dds::In(100ms));
+    const auto now = Clock::now();
+    for (const auto& s : frames.Take()) {
+      if (!s.info.valid) continue;
+      auto& t = times[s.data.episode];
+      if (s.data.number == 0 && !t.first_frame) t.first_frame = now;
+      if (s.data.truncated || s.data.terminated) {
+        t.final_frame = now;
+        t.final_number = s.data.number;
+      }
+    }
+    for (const auto& s : stats.Take()) {
+      if (!s.info.valid) continue;
+      auto& t = times[s.data.episode];
+      if (++t.stats == agents) t.last_stats = now;
+    }
+    for (const auto& s : merged.Take()) {
+      if (!s.info.valid) continue;
+      auto& t = times[s.data.episode];
+      if (++t.merged == agents) t.last_merged = now;
+    }
+  }
+  if (!done()) {
+    std::fprintf(stderr, "run did not complete; see %s\n", log.c_str());
+    return 1;
+  }
+  std::vector<double> rates, merges;
+  for (const auto& [episode, t] : times) {
+    if (t.first_frame && t.final_frame && t.final_number > 0) {
+      rates.push_back(t.final_number / Seconds(*t.final_frame - *t.first_frame));
+    }
+    if (t.last_stats && t.last_merged) merges.push_back(Seconds(*t.last_merged - *t.last_stats));
+  }
+  const double rate = Median(rates);
+  std::printf("agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f merge_ms=%.2f\n",
+              agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, Median(merges) * 1e3);
+  run.Stop(brids::dds::In(20s));
+  return 0;
+}

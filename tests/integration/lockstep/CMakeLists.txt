@@ -1,0 +1,16 @@
+# Lockstep scenarios over real processes (brids_launch, the nodes), loopback-only, domain ids
+# 100..139; the network-namespace scenario needs root (it skips otherwise).
+brids_library(brids_lockstep_support SOURCES lockstep_support.cpp
+  DEPS brids_dds brids_episode_runner)
+target_compile_definitions(brids_lockstep_support PRIVATE BRIDS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+brids_executable(brids_lockstep_collector SOURCES collector_main.cpp
+  DEPS brids_lockstep_support)
+
+brids_test(brids_lockstep_integration_tests SOURCES lockstep_test.cpp
+  DEPS brids_lockstep_support LABEL integration TIMEOUT 200)
+add_dependencies(brids_lockstep_integration_tests
+  brids_launch brids_agent brids_simulator brids_coordinator)
+brids_test(brids_lockstep_netns_tests SOURCES netns_test.cpp
+  DEPS brids_lockstep_support LABEL integration TIMEOUT 200)
+add_dependencies(brids_lockstep_netns_tests
+  brids_launch brids_agent brids_simulator brids_coordinator brids_lockstep_collector)

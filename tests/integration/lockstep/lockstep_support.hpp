@@ -1,0 +1,91 @@
+// Support for the lockstep scenario tests: child processes with their output in a file,
+// waiting on log lines, collecting a run's results from the bus, and the comparison with the
+// in-process run of the same configuration and seed.
+#pragma once
+
+#include <sys/types.h>
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "idl/dds/entities.hpp"
+#include "idl/dds/messages.hpp"
+
+namespace brids::lockstep {
+
+// A child process; stdout and stderr go to 'log_file', the working directory is 'cwd'.
+// Destruction sends SIGTERM, waits up to 10 s, then SIGKILL.
+class Process {
+ public:
+  Process(std::vector<std::string> argv, const std::filesystem::path& log_file,
+          const std::filesystem::path& cwd);
+  ~Process();
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  [[nodiscard]] pid_t pid() const { return pid_; }
+  [[nodiscard]] const std::filesystem::path& log_file() const { return log_; }
+  // The wait status once exited; nullopt at 'deadline'.
+  std::optional<int> Wait(dds::Deadline deadline);
+  // SIGTERM, then the exit code (128+N for signal N); -1 if still running at 'deadline'.
+  int Stop(dds::Deadline deadline);
+  // The whole log so far.
+  [[nodiscard]] std::string Log() const;
+  // Waits until the log contains 'text'; false at 'deadline'.
+  bool WaitForLog(const std::string& text, dds::Deadline deadline) const;
+
+ private:
+  pid_t pid_ = -1;
+  std::filesystem::path log_;
+  std::optional<int> status_;
+};
+
+// The exit code of a wait status (128+N for signal N); -1 for none.
+int ExitCode(const std::optional<int>& status);
+
+// How many times 'text' occurs in 'log'.
+std::size_t Count(const std::string& log, const std::string& text);
+
+// A fresh directory for one test's files under BRIDS_BINARY_DIR/test-out/lockstep.
+std::filesystem::path TestDir(const std::string& name);
+
+// What a run published: every episode record, and every merged table by (target, episode).
+struct Collected {
+  std::map<std::uint32_t, wire::EpisodeRecord> records;
+  std::map<std::pair<std::int32_t, std::uint32_t>, wire::MergedQTable> merged;
+  // Episodes 1..episodes recorded, and the merged table of the last one for every agent.
+  [[nodiscard]] bool Complete(std::uint32_t episodes, std::uint32_t agents) const;
+};
+
+// Text form with exact (hex-float) numbers, for a collector running in another process.
+std::string Serialize(const Collected& c);
+Collected Deserialize(const std::string& text);
+
+// A participant reading brids/episode_record and brids/qtable_merged with a deep history
+// (nothing a fast run publishes is replaced before it is taken).
+class Collector {
+ public:
+  explicit Collector(const dds::Participant& participant);
+  void Poll();
+  // Polls until Complete(episodes, agents); false at 'deadline'.
+  bool WaitComplete(std::uint32_t episodes, std::uint32_t agents, dds::Deadline deadline);
+  [[nodiscard]] const Collected& collected() const { return collected_; }
+
+ private:
+  dds::Reader<wire::EpisodeRecord> records_;
+  dds::Reader<wire::MergedQTable> merged_;
+  Collected collected_;
+};
+
+// Runs the in-process runner on 'config_file' with 'overrides' and compares: every episode's
+// arrival, iterations, mean distance, seed, strategy, agent ids, scores and weights, and each
+// agent's final table against the last merged table. "" when exactly equal, else the
+// differences (one per line, the first few).
+std::string CompareWithInProcess(const Collected& got, const std::filesystem::path& config_file,
+                                 const std::vector<std::string>& overrides);
+
+}  // namespace brids::lockstep

@@ -1,0 +1,270 @@
+// Lockstep runs over real processes — brids_launch starting the simulator, the agents and the
+// coordinator — observed from this process as a DDS participant, and compared exactly with
+// the in-process run of the same configuration and seed. Domain ids 100..109.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <limits>
+
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/topics.hpp"
+#include "tests/integration/lockstep/lockstep_support.hpp"
+
+namespace brids::lockstep {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
+const fs::path kConfigs = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
+
+std::vector<std::string> NodeArgv(const std::string& program, const fs::path& config,
+                                  const std::vector<std::string>& overrides) {
+  std::vector<std::string> argv{(kBin / program).string(), "--config", config.string()};
+  for (const auto& o : overrides) {
+    argv.push_back("--set");
+    argv.push_back(o);
+  }
+  return argv;
+}
+
+std::vector<std::string> LaunchArgv(const fs::path& config,
+                                    const std::vector<std::string>& overrides,
+                                    const std::string& only = "") {
+  auto argv = NodeArgv("brids_launch", config, overrides);
+  if (!only.empty()) {
+    argv.push_back("--only");
+    argv.push_back(only);
+  }
+  return argv;
+}
+
+// This process on the run's domain, with the Cyclone XML the nodes generate.
+struct Observer {
+  Observer(const fs::path& config, const std::vector<std::string>& overrides)
+      : cfg(config::LoadConfig(config, overrides)),
+        domain(cfg.config.runtime().domain_id(), dds::CycloneXml(cfg.config.runtime().network())),
+        participant(domain, "lockstep-test"),
+        collector(participant) {}
+  config::LoadedConfig cfg;
+  dds::Domain domain;
+  dds::Participant participant;
+  Collector collector;
+};
+
+std::vector<std::string> Overrides(int domain, std::vector<std::string> more) {
+  more.insert(more.begin(), "runtime.domain_id=" + std::to_string(domain));
+  return more;
+}
+
+TEST(Lockstep, DistributedRunEqualsInProcessRun) {
+  const auto dir = TestDir("same_answer");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(100, {"episode.iterations=200"});
+  Observer obs(config, overrides);
+  const auto start = dds::Clock::now();
+  Process launch(LaunchArgv(config, overrides), dir / "launch.log", dir);
+  ASSERT_TRUE(obs.collector.WaitComplete(5, 3, dds::In(90s))) << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  std::printf("distributed run, 3 agents, 5 x 200: %.2f s\n",
+              std::chrono::duration<double>(dds::Clock::now() - start).count());
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+  // The comparison sees a difference: another seed's in-process run differs.
+  auto other_seed = overrides;
+  other_seed.push_back("run.seed=2");
+  EXPECT_NE(CompareWithInProcess(obs.collector.collected(), config, other_seed), "");
+  const std::string log = launch.Log();
+  EXPECT_NE(log.find("BRIDS distributed run"), std::string::npos) << log;
+  EXPECT_EQ(Count(log, "rejected"), 0u) << log;
+}
+
+TEST(Lockstep, TenAgentsCompleteEveryEpisode) {
+  const auto dir = TestDir("ten_agents");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides =
+      Overrides(101, {"episode.agents=10", "episode.iterations=150", "episode.episodes=3"});
+  Observer obs(config, overrides);
+  Process launch(LaunchArgv(config, overrides), dir / "launch.log", dir);
+  ASSERT_TRUE(obs.collector.WaitComplete(3, 10, dds::In(100s))) << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  for (const auto& [episode, r] : obs.collector.collected().records) {
+    EXPECT_EQ(r.scores.size(), 10u) << "episode " << episode;
+    EXPECT_EQ(r.live_agent_ids.size(), 10u) << "episode " << episode;
+  }
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+}
+
+// Agents 1 and 2 first: the coordinator must wait; agent 3 joins later; a reader joining
+// after episode 1 gets every learner's current merged table (transient-local).
+TEST(Lockstep, LateJoiningAgentAndLateReader) {
+  const auto dir = TestDir("late_join");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(102, {"episode.iterations=200"});
+  Observer obs(config, overrides);
+  dds::Reader<wire::EpisodeControl> control(obs.participant, dds::kEpisodeTopic);
+  Process first(LaunchArgv(config, overrides, "simulator,coordinator,agent:1,agent:2"),
+                dir / "first.log", dir);
+  ASSERT_TRUE(first.WaitForLog("waiting for the deployment: 2 of 3 agents", dds::In(60s)))
+      << first.Log();
+  ASSERT_TRUE(control.WaitForWriters(1, dds::In(20s)));
+  const auto joined_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count();
+  Process late(LaunchArgv(config, overrides, "agent:3"), dir / "late.log", dir);
+  std::int64_t started_ns = 0;
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        for (const auto& s : control.Take()) {
+          if (s.info.valid && s.data.episode == 1 && s.data.phase == wire::EpisodePhase::kStart) {
+            started_ns = s.info.source_timestamp_ns;
+          }
+        }
+        return started_ns != 0;
+      },
+      dds::In(60s), 5ms))
+      << first.Log() << late.Log();
+  // START 1 was written only after agent 3 was started.
+  EXPECT_GE(started_ns, joined_ns);
+
+  // A late reader: its own participant, created after episode 1's tables were published.
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        obs.collector.Poll();
+        return obs.collector.collected().merged.count({3, 1}) != 0;
+      },
+      dds::In(60s), 5ms))
+      << first.Log();
+  {
+    dds::Participant late_participant(obs.domain, "late-reader");
+    dds::Reader<wire::MergedQTable> merged(late_participant, dds::kMergedQTableTopic);
+    std::map<std::int32_t, wire::MergedQTable> got;
+    ASSERT_TRUE(dds::internal::PollUntil(
+        [&] {
+          for (auto& s : merged.Take()) {
+            if (s.info.valid) got[s.data.target_agent_id] = s.data;
+          }
+          return got.size() == 3;
+        },
+        dds::In(20s), 5ms));
+    for (const auto& [target, m] : got) {
+      EXPECT_GE(m.episode, 1u);
+      ASSERT_TRUE(dds::internal::PollUntil(
+          [&] {
+            obs.collector.Poll();
+            return obs.collector.collected().merged.count({target, m.episode}) != 0;
+          },
+          dds::In(20s), 5ms));
+      EXPECT_EQ(m, obs.collector.collected().merged.at({target, m.episode}))
+          << "agent " << target << " episode " << m.episode;
+    }
+  }
+  ASSERT_TRUE(obs.collector.WaitComplete(5, 3, dds::In(90s))) << first.Log();
+  EXPECT_EQ(ExitCode(first.Wait(dds::In(30s))), 0) << first.Log();
+  EXPECT_EQ(late.Stop(dds::In(20s)), 128 + SIGTERM) << late.Log();
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+}
+
+// The shipped two-machine config, as two launcher invocations on this machine with loopback
+// addresses substituted for the machines'.
+TEST(Lockstep, TwoMachineConfigAsTwoLaunchers) {
+  const auto dir = TestDir("two_machine");
+  const auto config = kConfigs / "two_machine_sim.pbtxt";
+  const auto overrides = Overrides(
+      103, {"episode.iterations=200", "episode.episodes=3", "runtime.network.interface=127.0.0.1",
+            "runtime.network.peers=\"127.0.0.1\""});
+  Observer obs(config, overrides);
+  ASSERT_EQ(obs.cfg.config.runtime().network().profile(), config::Network::MULTI_MACHINE);
+  Process machine_a(LaunchArgv(config, overrides, "simulator,coordinator"), dir / "a.log", dir);
+  Process machine_b(LaunchArgv(config, overrides, "agent"), dir / "b.log", dir);
+  ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(90s))) << machine_a.Log() << machine_b.Log();
+  EXPECT_EQ(ExitCode(machine_a.Wait(dds::In(30s))), 0) << machine_a.Log();
+  EXPECT_EQ(machine_b.Stop(dds::In(20s)), 128 + SIGTERM) << machine_b.Log();
+  for (int id = 1; id <= 3; ++id) {
+    EXPECT_NE(machine_b.Log().find("[agent:" + std::to_string(id) + "]"), std::string::npos);
+  }
+  EXPECT_EQ(machine_a.Log().find("[agent:"), std::string::npos);
+  EXPECT_EQ(machine_b.Log().find("[simulator]"), std::string::npos);
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+}
+
+// Bad samples written from this process: each is rejected with a logged reason naming the
+// sender, counted, never applied; the run's numbers are those of the in-process run.
+TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
+  const auto dir = TestDir("bad_input");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(105, {"episode.iterations=200", "episode.episodes=3"});
+  Observer obs(config, overrides);
+  dds::Writer<wire::Action> actions(obs.participant, dds::kActionTopic);
+  dds::Writer<wire::QTable> tables(obs.participant, dds::kQTableTopic);
+  dds::Writer<wire::Pose> poses(obs.participant, dds::kPoseTopic);
+  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
+
+  // The simulator alone first: the bad actions reach it before any agent owns an instance.
+  Process sim(LaunchArgv(config, overrides, "simulator"), dir / "sim.log", dir);
+  ASSERT_TRUE(actions.WaitForReaders(1, dds::In(30s))) << sim.Log();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  actions.Write({.agent_id = 7, .episode = 1, .frame = 0, .action_index = 0});
+  actions.Write({.agent_id = 2, .episode = 1, .frame = 0, .action_index = 42});
+  actions.Write({.agent_id = 3, .episode = 1, .frame = 0, .action_index = 1, .target_x_mm = nan});
+  ASSERT_TRUE(sim.WaitForLog("rejected action from agent 7", dds::In(20s))) << sim.Log();
+  ASSERT_TRUE(sim.WaitForLog("action index 42 out of range", dds::In(20s))) << sim.Log();
+  ASSERT_TRUE(sim.WaitForLog("rejected action from agent 3", dds::In(20s))) << sim.Log();
+  const std::string sim_log = sim.Log();
+  EXPECT_NE(sim_log.find("agent id not in this deployment"), std::string::npos) << sim_log;
+  EXPECT_NE(sim_log.find("rejected action from agent 2"), std::string::npos) << sim_log;
+  EXPECT_NE(sim_log.find("non-finite target"), std::string::npos) << sim_log;
+  EXPECT_NE(sim_log.find("[3 rejected]"), std::string::npos) << sim_log;
+
+  // A process with id 2 first, then the deployment's agents 1..3: the launcher's agent 2
+  // finds it, logs it and stops (its restarts too, until the launcher gives up on it).
+  auto dup_argv = NodeArgv("brids_agent", config, overrides);
+  dup_argv.insert(dup_argv.end(), {"--agent-id", "2", "--node-name", "agent-2-dup"});
+  Process dup(dup_argv, dir / "dup.log", dir);
+  Process agents(LaunchArgv(config, overrides, "agent"), dir / "agents.log", dir);
+  ASSERT_TRUE(dup.WaitForLog("agent 2 ready", dds::In(30s))) << dup.Log();
+  ASSERT_TRUE(agents.WaitForLog("agent:2: given up", dds::In(60s))) << agents.Log();
+  for (int id = 1; id <= 3; ++id) {
+    ASSERT_TRUE(agents.WaitForLog("agent " + std::to_string(id) + " ready", dds::In(30s)))
+        << agents.Log();
+  }
+  EXPECT_GE(Count(agents.Log(), "[agent:2] "), 1u);
+  EXPECT_GE(Count(agents.Log(), "duplicate agent id 2: another process"), 4u) << agents.Log();
+  EXPECT_GE(Count(agents.Log(), "it was first, this process stops"), 4u) << agents.Log();
+  ASSERT_TRUE(poses.WaitForReaders(3, dds::In(30s)));
+  Process coordinator(LaunchArgv(config, overrides, "coordinator"), dir / "coordinator.log", dir);
+
+  // During episode 1: a NaN pose of an entity nobody else writes (for frame 10 of episode 2)
+  // and a Q-table of the wrong shape for the current episode.
+  ASSERT_TRUE(frames.WaitFor([](const wire::Frame& f) { return f.episode == 1 && f.number >= 5; },
+                             dds::In(60s)))
+      << coordinator.Log();
+  poses.Write({.entity_id = 42, .x_mm = nan, .y_mm = 1.0, .episode = 2, .frame = 10});
+  wire::QTable bad;
+  bad.agent_id = 1;
+  bad.episode = 1;
+  bad.n_states = 3;
+  bad.n_actions = 8;
+  bad.values.assign(24, 1.0);
+  bad.visits.assign(24, 0);
+  tables.Write(bad);
+
+  ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(90s))) << coordinator.Log();
+  EXPECT_EQ(ExitCode(coordinator.Wait(dds::In(30s))), 0) << coordinator.Log();
+  EXPECT_TRUE(coordinator.WaitForLog("rejected Q-table from agent 1", dds::In(5s)))
+      << coordinator.Log();
+  EXPECT_TRUE(agents.WaitForLog("rejected pose of entity 42", dds::In(5s))) << agents.Log();
+  EXPECT_EQ(Count(agents.Log(), "duplicate agent id 1"), 0u);
+  EXPECT_EQ(Count(agents.Log(), "duplicate agent id 3"), 0u);
+  EXPECT_EQ(Count(sim.Log(), "rejected action"), 3u) << sim.Log();
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+  EXPECT_EQ(agents.Stop(dds::In(20s)), 128 + SIGTERM);
+  EXPECT_EQ(dup.Stop(dds::In(20s)), 0) << dup.Log();
+  EXPECT_EQ(sim.Stop(dds::In(20s)), 128 + SIGTERM);
+}
+
+}  // namespace
+}  // namespace brids::lockstep
