@@ -17,9 +17,9 @@ namespace {
 std::int32_t CheckedId(const dds::NodeContext& ctx, int id) {
   const auto agents = static_cast<int>(ctx.config().episode().agents());
   if (id < 1 || id > agents) {
-    throw std::invalid_argument("--agent-id " + std::to_string(id) +
-                                " is not in this deployment (agents 1.." +
-                                std::to_string(agents) + ")");
+    throw config::ConfigError(ctx.loaded_config().file.string() + ": --agent-id " +
+                              std::to_string(id) + " is not in this deployment (agents 1.." +
+                              std::to_string(agents) + ")");
   }
   return id;
 }
