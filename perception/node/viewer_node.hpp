@@ -1,0 +1,76 @@
+// The live viewer node (issue 9 item 1): subscribes to brids/pose, brids/action,
+// brids/telemetry, brids/episode_stats and brids/episode_record and draws the arena
+// (ArenaView) in an OpenCV window, or — with no display (no DISPLAY, or --headless) — writes
+// the same view to a video file (--video) and/or PNG snapshots (--snapshots DIR,
+// view_e<episode>_f<frame>.png, every --snapshot-every-th drawn view).
+//
+// It never slows the loop it watches: it only reads (keep-last 1 per instance, nothing it
+// does holds a writer back), draws at most --max-fps views a second, and always draws the
+// newest complete frame (every live entity's pose of the same episode and frame), dropping
+// the frames in between. A view is labelled with the frame its poses belong to.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "idl/dds/node_runtime.hpp"
+#include "idl/dds/topics.hpp"
+#include "perception/node/arena_view.hpp"
+
+namespace cv {
+class VideoWriter;
+}
+
+namespace brids::perception {
+
+class ViewerNode {
+ public:
+  static constexpr std::string_view kKind = "viewer";
+  struct Flags {
+    std::string video;       // video file (.avi MJPG, .mkv FFV1)
+    std::string snapshots;   // PNG directory
+    int snapshot_every = 1;  // every n-th drawn view
+    double max_fps = 10.0;   // drawn views per second at most
+    double scale = 0.4;      // px per mm
+    int trail = 300;         // insect trail length, frames
+    bool headless = false;   // never open a window
+  };
+  static void AddFlags(CLI::App& app, Flags& flags);
+  ViewerNode(dds::NodeContext& ctx, const Flags& flags);
+  ~ViewerNode();
+  ViewerNode(const ViewerNode&) = delete;
+  ViewerNode& operator=(const ViewerNode&) = delete;
+  int Run();
+
+ private:
+  void TakeAll();
+  // The newest (episode, frame) with a pose of every live entity.
+  [[nodiscard]] std::optional<std::pair<std::uint32_t, std::uint32_t>> CompleteFrame() const;
+  void Show(const cv::Mat& view);
+
+  dds::NodeContext& ctx_;
+  Flags flags_;
+  ArenaView view_;
+  dds::Reader<wire::Pose> poses_;
+  dds::Reader<wire::Action> actions_;
+  dds::Reader<wire::Telemetry> telemetry_;
+  dds::Reader<wire::EpisodeStats> stats_;
+  dds::Reader<wire::EpisodeRecord> records_;
+  dds::WaitSet waitset_;
+  bool window_ = false;
+  std::unique_ptr<cv::VideoWriter> video_;
+
+  ViewState state_;
+  std::map<std::int32_t, wire::Pose> latest_;  // by entity id
+  // The poses of the last few frames as they arrive, by (episode, frame) then entity id.
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<std::int32_t, wire::Pose>> recent_;
+  std::optional<std::pair<std::uint32_t, std::uint32_t>> drawn_;
+  std::uint64_t views_ = 0;
+  std::uint64_t snapshots_ = 0;
+  std::uint64_t rejected_ = 0;
+};
+
+}  // namespace brids::perception
