@@ -227,11 +227,10 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   Process agents(LaunchArgv(config, overrides, "agent"), dir / "agents.log", dir);
   ASSERT_TRUE(dup.WaitForLog("agent 2 ready", dds::In(30s))) << dup.Log();
   ASSERT_TRUE(agents.WaitForLog("agent:2: given up", dds::In(60s))) << agents.Log();
-  for (int id = 1; id <= 3; ++id) {
+  for (int id : {1, 3}) {  // agent 2 may stop before it says ready
     ASSERT_TRUE(agents.WaitForLog("agent " + std::to_string(id) + " ready", dds::In(30s)))
         << agents.Log();
   }
-  EXPECT_GE(Count(agents.Log(), "[agent:2] "), 1u);
   EXPECT_GE(Count(agents.Log(), "duplicate agent id 2: another process"), 4u) << agents.Log();
   EXPECT_GE(Count(agents.Log(), "it was first, this process stops"), 4u) << agents.Log();
   ASSERT_TRUE(poses.WaitForReaders(3, dds::In(30s)));
