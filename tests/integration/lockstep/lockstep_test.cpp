@@ -168,6 +168,34 @@ TEST(Lockstep, LateJoiningAgentAndLateReader) {
   EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
 }
 
+// An agent that joins after frame 0 was written (here: the coordinator starts early because
+// this process holds a third statistics writer) gets frame 0 when the simulator publishes it
+// again; the agents that already acted on it do not act twice: same numbers as in-process.
+TEST(Lockstep, AgentJoiningAfterFrameZeroGetsItAgain) {
+  const auto dir = TestDir("after_frame_zero");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(106, {"episode.iterations=200", "episode.episodes=3"});
+  Observer obs(config, overrides);
+  dds::Writer<wire::EpisodeStats> stand_in(obs.participant, dds::kEpisodeStatsTopic);
+  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
+  Process first(LaunchArgv(config, overrides, "simulator,coordinator,agent:1,agent:2"),
+                dir / "first.log", dir);
+  int frame_zero = 0;
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        for (const auto& f : frames.Take()) {
+          frame_zero += f.info.valid && f.data.episode == 1 && f.data.number == 0 ? 1 : 0;
+        }
+        return frame_zero >= 2;  // written, then written again while agent 3 is missing
+      },
+      dds::In(60s), 5ms))
+      << first.Log();
+  Process late(LaunchArgv(config, overrides, "agent:3"), dir / "late.log", dir);
+  ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(90s))) << first.Log() << late.Log();
+  EXPECT_EQ(ExitCode(first.Wait(dds::In(30s))), 0) << first.Log();
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+}
+
 // The shipped two-machine config, as two launcher invocations on this machine with loopback
 // addresses substituted for the machines'.
 TEST(Lockstep, TwoMachineConfigAsTwoLaunchers) {
