@@ -55,8 +55,10 @@ ViewerNode::ViewerNode(dds::NodeContext& ctx, const Flags& flags)
       telemetry_(ctx.MakeReader(dds::kTelemetryTopic)),
       stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
       records_(ctx.MakeReader(dds::kEpisodeRecordTopic)),
+      frames_(ctx.MakeReader(dds::kFrameTopic)),
       waitset_(ctx.MakeWaitSet()) {
   waitset_.AttachData(poses_);
+  waitset_.AttachData(frames_);
   const char* display = std::getenv("DISPLAY");
   window_ = !flags_.headless && display != nullptr && *display != '\0';
   if (!flags_.snapshots.empty()) {
@@ -107,6 +109,10 @@ void ViewerNode::TakeAll() {
     recent_[{s.data.episode, s.data.frame}][s.data.entity_id] = s.data;
   }
   while (recent_.size() > 8) recent_.erase(recent_.begin());
+  for (auto& s : frames_.Take()) {
+    if (s.info.valid) markers_[{s.data.episode, s.data.number}] = s.data.entity_count;
+  }
+  while (markers_.size() > 8) markers_.erase(markers_.begin());
   for (auto& s : actions_.Take()) {
     if (!s.info.valid || !std::isfinite(s.data.target_x_mm) || !std::isfinite(s.data.target_y_mm))
       continue;
@@ -144,9 +150,15 @@ void ViewerNode::TakeAll() {
 std::optional<std::pair<std::uint32_t, std::uint32_t>> ViewerNode::CompleteFrame() const {
   if (latest_.empty()) return std::nullopt;
   for (auto it = recent_.rbegin(); it != recent_.rend(); ++it) {
+    if (it->second.empty()) continue;
+    if (!markers_.empty()) {
+      const auto m = markers_.find(it->first);
+      if (m != markers_.end() && it->second.size() >= m->second) return it->first;
+      continue;
+    }
     const bool all = std::all_of(latest_.begin(), latest_.end(),
                                  [&](const auto& kv) { return it->second.contains(kv.first); });
-    if (all && !it->second.empty()) return it->first;
+    if (all) return it->first;
   }
   return std::nullopt;
 }

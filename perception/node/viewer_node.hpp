@@ -6,8 +6,9 @@
 //
 // It never slows the loop it watches: it only reads (keep-last 1 per instance, nothing it
 // does holds a writer back), draws at most --max-fps views a second, and always draws the
-// newest complete frame (every live entity's pose of the same episode and frame), dropping
-// the frames in between. A view is labelled with the frame its poses belong to.
+// newest complete frame (its brids/frame marker and that many poses of it; without frame
+// markers, every live entity's pose of the same episode and frame), dropping the frames in
+// between. A view is labelled with the frame its poses belong to.
 #pragma once
 
 #include <chrono>
@@ -59,6 +60,7 @@ class ViewerNode {
   dds::Reader<wire::Telemetry> telemetry_;
   dds::Reader<wire::EpisodeStats> stats_;
   dds::Reader<wire::EpisodeRecord> records_;
+  dds::Reader<wire::Frame> frames_;
   dds::WaitSet waitset_;
   bool window_ = false;
   std::unique_ptr<cv::VideoWriter> video_;
@@ -68,6 +70,9 @@ class ViewerNode {
   // The poses of the last few frames as they arrive, by (episode, frame) then entity id.
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<std::int32_t, wire::Pose>> recent_;
   std::optional<std::pair<std::uint32_t, std::uint32_t>> drawn_;
+  // Frame markers (entity count by (episode, frame)); without any, a frame is complete when
+  // every live entity has a pose of it.
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> markers_;
   std::uint64_t views_ = 0;
   std::uint64_t snapshots_ = 0;
   std::uint64_t rejected_ = 0;
