@@ -149,16 +149,17 @@ void ViewerNode::TakeAll() {
 
 std::optional<std::pair<std::uint32_t, std::uint32_t>> ViewerNode::CompleteFrame() const {
   if (latest_.empty()) return std::nullopt;
+  const std::size_t expected = ctx_.config().episode().agents() + 1;
   for (auto it = recent_.rbegin(); it != recent_.rend(); ++it) {
     if (it->second.empty()) continue;
-    if (!markers_.empty()) {
-      const auto m = markers_.find(it->first);
-      if (m != markers_.end() && it->second.size() >= m->second) return it->first;
+    const auto m = markers_.find(it->first);
+    if (m != markers_.end()) {
+      if (it->second.size() >= m->second) return it->first;
       continue;
     }
-    const bool all = std::all_of(latest_.begin(), latest_.end(),
-                                 [&](const auto& kv) { return it->second.contains(kv.first); });
-    if (all) return it->first;
+    // No marker (yet): complete with every robot of the deployment and the insect, or once a
+    // newer frame's poses arrive (the writer has moved on; lost entities stay missing).
+    if (it->second.size() >= expected || it != recent_.rbegin()) return it->first;
   }
   return std::nullopt;
 }

@@ -6,8 +6,8 @@
 //
 // It never slows the loop it watches: it only reads (keep-last 1 per instance, nothing it
 // does holds a writer back), draws at most --max-fps views a second, and always draws the
-// newest complete frame (its brids/frame marker and that many poses of it; without frame
-// markers, every live entity's pose of the same episode and frame), dropping the frames in
+// newest complete frame (its brids/frame marker and that many poses of it; without a marker,
+// episode.agents robots and the insect, or a newer frame begun), dropping the frames in
 // between. A view is labelled with the frame its poses belong to.
 #pragma once
 
@@ -70,8 +70,7 @@ class ViewerNode {
   // The poses of the last few frames as they arrive, by (episode, frame) then entity id.
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<std::int32_t, wire::Pose>> recent_;
   std::optional<std::pair<std::uint32_t, std::uint32_t>> drawn_;
-  // Frame markers (entity count by (episode, frame)); without any, a frame is complete when
-  // every live entity has a pose of it.
+  // Frame markers: entity count by (episode, frame).
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> markers_;
   std::uint64_t views_ = 0;
   std::uint64_t snapshots_ = 0;
