@@ -28,7 +28,8 @@ expect missing-config 2 "no_such.pbtxt.*no such file" -- "$bin/brids_inprocess" 
 expect unknown-strategy 2 "sharing.strategy.*'nope'" -- "$bin/brids_inprocess" --config "$cfg" --set sharing.strategy=nope --quiet
 expect nan-parameter 2 "world.insect.speed_mm.*finite" -- "$bin/brids_inprocess" --config "$cfg" --set world.insect.speed_mm=nan --quiet
 expect out-of-range 2 "learning.q.alpha.*maximum" -- "$bin/brids_inprocess" --config "$cfg" --set learning.q.alpha=3 --quiet
-sed 's/then (output1 is E)/then (output1 is Q)/' "$src/deploy/fuzzy/reward.fis" >"$tmp/bad_reward.fis"
+sed 's/^1 3 3, 5 (1) : 1/1 3 3, 9 (1) : 1/' "$src/deploy/fuzzy/reward.fis" >"$tmp/bad_reward.fis"
+cmp -s "$src/deploy/fuzzy/reward.fis" "$tmp/bad_reward.fis" && { echo "FAIL: the FIS corruption did not apply"; fail=1; }
 expect malformed-fis 2 "bad_reward.fis" -- "$bin/brids_inprocess" --config "$cfg" --set learning.reward.fis_file="$tmp/bad_reward.fis" --quiet
 expect unknown-agent-id 2 "agent-id 7 is not in this deployment" -- "$bin/brids_agent" --config "$cfg" --agent-id 7 --set runtime.domain_id=142
 exit $fail
