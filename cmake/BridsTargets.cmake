@@ -54,11 +54,14 @@ function(brids_executable name)
   set_property(GLOBAL APPEND PROPERTY BRIDS_EXECUTABLES ${name})
 endfunction()
 
-# brids_test(<name> SOURCES <files...> [DEPS <...>] LABEL unit|integration [TIMEOUT s])
+# brids_test(<name> SOURCES <files...> [DEPS <...>] LABEL unit|integration [TIMEOUT s]
+#            [RESOURCE_LOCK name])
 # GoogleTest cases become individual CTest tests carrying the label, so
-# `ctest -L unit` / `ctest -L integration` select by kind.
+# `ctest -L unit` / `ctest -L integration` select by kind. Each case runs as its own process
+# and `ctest -j` runs cases in parallel: cases that share a scenario (a DDS domain, a scratch
+# directory) set RESOURCE_LOCK so CTest never runs two of them at once.
 function(brids_test name)
-  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS" ${ARGN})
   if(NOT ARG_LABEL)
     message(FATAL_ERROR "brids_test(${name}): LABEL unit|integration is required")
   endif()
@@ -71,9 +74,13 @@ function(brids_test name)
   _brids_setup(${name})
   target_compile_definitions(${name} PRIVATE
     BRIDS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" BRIDS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set(lock)
+  if(ARG_RESOURCE_LOCK)
+    set(lock RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
+  endif()
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
+    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} ${lock})
   set_property(GLOBAL APPEND PROPERTY BRIDS_TESTS_${ARG_LABEL} ${name})
 endfunction()
 

@@ -1,6 +1,8 @@
 # Perception in the loop and the live viewer over real processes (brids_launch, the nodes),
 # loopback-only, domain ids 170..179.
 brids_test(brids_perception_loop_tests SOURCES perception_loop_test.cpp
-  DEPS brids_lockstep_support brids_perception_viewer LABEL integration TIMEOUT 200)
+  DEPS brids_lockstep_support brids_perception_viewer LABEL integration TIMEOUT 200
+  # Every case runs the one shared scenario in domain 170 and one scratch directory.
+  RESOURCE_LOCK brids_domain_170)
 add_dependencies(brids_perception_loop_tests
   brids_launch brids_agent brids_simulator brids_coordinator brids_tracker brids_viewer)
