@@ -2,10 +2,13 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace brids::plots {
 namespace {
@@ -308,6 +311,61 @@ std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_di
   }
   PlotPolicy(policy, add("policy.png"));
   return written;
+}
+
+void PlotRunEpisodes(const std::filesystem::path& episodes_csv, const std::filesystem::path& png) {
+  RequireFile(episodes_csv, png);
+  // Columns: 1 episode, 4 arrived, 5 arrival_iteration, 6 iterations, 7 mean distance,
+  // 9 agent_id, 13 score, 14 weight. Episode-level values come from each episode's first row.
+  std::ostringstream episodes;  // episode, arrival (or NaN), iterations if no arrival, distance
+  std::map<int, std::ostringstream> agents;  // agent id -> episode, score, weight
+  std::ifstream in(episodes_csv);
+  std::string line;
+  int last_episode = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("episode,", 0) == 0) continue;
+    std::vector<std::string> c;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) c.push_back(cell);
+    if (c.size() < 14) {
+      throw std::runtime_error(png.string() + ": " + episodes_csv.string() +
+                               ": a row has fewer than 14 columns");
+    }
+    const int episode = std::stoi(c[0]);
+    if (episode != last_episode) {
+      const bool arrived = c[3] == "1";
+      episodes << episode << " " << (arrived ? c[4] : "NaN") << " " << (arrived ? "NaN" : c[5])
+               << " " << c[6] << "\n";
+      last_episode = episode;
+    }
+    agents[std::stoi(c[8])] << episode << " " << c[12] << " " << c[13] << "\n";
+  }
+  if (agents.empty()) {
+    throw std::runtime_error(png.string() + ": " + episodes_csv.string() + " has no rows");
+  }
+  std::ostringstream s;
+  s << Header(png, 1200, 420, episodes_csv) << "set datafile separator whitespace\n"
+    << "$episodes << EOD\n" << episodes.str() << "EOD\n";
+  for (auto& [id, rows] : agents) s << "$agent" << id << " << EOD\n" << rows.str() << "EOD\n";
+  s << "set key off\nset multiplot layout 1,3\n"
+    << "set xlabel 'episode'\nset xtics 1\nset offsets 0.3,0.3,0,0\n"
+    << "set title 'arrival iteration (open circle: no arrival)'\nset ylabel 'iteration'\n"
+    << "plot $episodes using 1:2 with linespoints pt 7 lc rgb '" << Colour(0)
+    << "', $episodes using 1:3 with points pt 6 ps 1.5 lc rgb '" << Colour(1) << "'\n"
+    << "set title 'mean insect-goal distance'\nset ylabel 'mm'\n"
+    << "plot $episodes using 1:4 with linespoints pt 7 lc rgb '" << Colour(0) << "'\n"
+    << "set title 'expertise score (solid), merge weight (dashed)'\n"
+    << "set ylabel ''\nset yrange [0:1.05]\nset key outside right font ',8'\nplot ";
+  std::size_t k = 0;
+  for (const auto& entry : agents) {
+    const int id = entry.first;
+    s << (k ? ", " : "") << "$agent" << id << " using 1:2 with linespoints pt 7 lc rgb '"
+      << Colour(k + 1) << "' title 'agent " << id << "', $agent" << id
+      << " using 1:3 with lines dt 2 lc rgb '" << Colour(k + 1) << "' notitle";
+    ++k;
+  }
+  s << "\nunset multiplot\n";
+  RunGnuplot(s.str(), png);
 }
 
 }  // namespace brids::plots

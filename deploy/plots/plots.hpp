@@ -36,6 +36,10 @@ void PlotEpisodeIntervals(const std::filesystem::path& arrival_csv,
 // The learned greedy policy over states (policy.csv of the study).
 void PlotPolicy(const std::filesystem::path& policy_csv, const std::filesystem::path& png);
 
+// One run's episodes (episodes.csv of the main job or brids_inprocess): arrival iteration and
+// mean insect-goal distance per episode, and each agent's expertise score and merge weight.
+void PlotRunEpisodes(const std::filesystem::path& episodes_csv, const std::filesystem::path& png);
+
 // All figures of a study output directory ('csv_dir' as written by brids_study) into
 // 'out_dir'; returns the PNGs written.
 std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_dir,

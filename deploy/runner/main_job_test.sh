@@ -18,4 +18,7 @@ rows=$(grep -vc '^#' "$csv")
 # header + 2 episodes x 3 agents
 [ "$rows" -eq 7 ] || { echo "expected 7 CSV lines, got $rows"; cat "$csv"; exit 1; }
 grep -q '^# config=' "$csv" && grep -q '^# seed=1' "$csv" || { echo "CSV lacks provenance"; exit 1; }
+png="$out/episodes.png"
+"$bin/brids_plot" episodes "$csv" "$png" >/dev/null || { echo "brids_plot failed"; exit 1; }
+[ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || { echo "$png is not a PNG"; exit 1; }
 echo "main job short run: ok ($(grep -c '\[agent:' "$log") agent log lines)"
