@@ -1,5 +1,6 @@
 # idl/: the contracts at the bottom of the import graph.
 #  - brids_config: the protobuf configuration schema and its loader (no DDS)
+#  - brids_record_proto: on-disk records (saved policies, logs), protobuf
 #  - brids_core:   geometry conventions and seeded random streams shared by every library
 
 set(BRIDS_CONFIG_PROTOS
@@ -17,5 +18,6 @@ brids_test(brids_idl_unit_tests
   SOURCES config/config_loader_test.cpp core/random_stream_test.cpp core/geometry_test.cpp
   DEPS brids_config brids_core LABEL unit)
 
+add_subdirectory(record)
 add_subdirectory(wire)
 add_subdirectory(dds)
