@@ -2,3 +2,5 @@
 add_subdirectory(fuzzy)
 add_subdirectory(learning)
 add_subdirectory(node)
+add_subdirectory(teleop)
+add_subdirectory(formation)

@@ -1,3 +1,4 @@
 # tests/
 add_subdirectory(integration)
 add_subdirectory(bench)
+add_subdirectory(fuzz)

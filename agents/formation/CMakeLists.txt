@@ -1,0 +1,1 @@
+# agents/formation: targets are added here as they land.

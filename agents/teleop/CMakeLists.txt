@@ -1,0 +1,1 @@
+# agents/teleop: targets are added here as they land.

@@ -1,0 +1,1 @@
+# deploy/recorder: targets are added here as they land.

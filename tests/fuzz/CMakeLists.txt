@@ -1,0 +1,1 @@
+# tests/fuzz: targets are added here as they land.

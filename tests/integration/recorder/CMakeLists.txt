@@ -1,0 +1,1 @@
+# tests/integration/recorder: targets are added here as they land.

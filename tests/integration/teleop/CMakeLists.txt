@@ -1,0 +1,1 @@
+# tests/integration/teleop: targets are added here as they land.
