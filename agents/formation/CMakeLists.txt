@@ -1,1 +1,7 @@
-# agents/formation: targets are added here as they land.
+# agents/formation/: the G-I-S-T formation demo (thesis fig. 4.8): letters, optimal assignment,
+# separation rule and controller (a plain library), and its node.
+brids_library(brids_formation
+  SOURCES letters.cpp assignment.cpp separation.cpp formation.cpp
+  DEPS brids_core)
+brids_test(brids_formation_unit_tests SOURCES formation_test.cpp
+  DEPS brids_formation brids_kinematics LABEL unit)
