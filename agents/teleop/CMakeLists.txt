@@ -1,1 +1,4 @@
-# agents/teleop: targets are added here as they land.
+# agents/teleop/: the human operator's keyboard console (thesis fig. 4.19): key decoding, the
+# operator state machine and raw terminal handling (a plain library), and its node.
+brids_library(brids_teleop SOURCES keys.cpp operator.cpp terminal.cpp DEPS brids_core)
+brids_test(brids_teleop_unit_tests SOURCES teleop_test.cpp DEPS brids_teleop util LABEL unit)
