@@ -75,7 +75,17 @@ std::string EncodeState(const State& s) {
   return Frame(std::string("T") + b(s.pump1) + b(s.pump2) + b(s.fan1) + b(s.fan2) + b(s.vibration));
 }
 
-std::string EncodeError(std::string_view reason) { return Frame("E," + std::string(reason)); }
+std::string EncodeError(std::string_view reason) {
+  // The reason may quote rejected bytes: anything that would break the framing ('$', '*',
+  // control bytes) becomes '?', and the line is cut to the line limit, so the bridge always
+  // receives the error as one valid line. ('$' + body + '*' + 2 digits + '\n' <= kMaxLine.)
+  std::string body = "E,";
+  for (const char c : reason) {
+    if (body.size() + 5 >= kMaxLine) break;
+    body.push_back(c == '$' || c == '*' || c < 0x20 || c > 0x7e ? '?' : c);
+  }
+  return Frame(body);
+}
 
 void LineParser::Feed(std::string_view text, std::vector<std::string>& bodies) {
   Feed(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()),

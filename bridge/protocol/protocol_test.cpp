@@ -235,5 +235,26 @@ TEST(ActuatorBoard, RejectsWithReasonsAndResynchronises) {
   EXPECT_NE(err.find("$E,"), std::string::npos);
 }
 
+// Found by the actuator_line fuzz target: an error line that quoted the rejected bytes ('$',
+// newlines) or ran past the line limit reached the bridge as garbage.
+TEST(ActuatorBoard, ErrorRepliesAreAlwaysOneValidLine) {
+  board::BoardModel b;
+  std::string replies;
+  for (const std::string& line :
+       {std::string("$     ($P4,1,       *00\n"), "$" + std::string(70, '*') + "\n",
+        std::string("$\x01\x7f\xff*00\n")}) {
+    replies += b.Receive(B(line), 0);
+  }
+  board::LineParser bridge_side;
+  std::vector<std::string> bodies;
+  bridge_side.Feed(replies, bodies);
+  EXPECT_EQ(bridge_side.rejections().count(), 0U) << bridge_side.rejections().last();
+  ASSERT_GE(bodies.size(), 3U) << replies;
+  for (const auto& body : bodies) {
+    EXPECT_EQ(body.rfind("E,", 0), 0U) << body;
+    EXPECT_EQ(body.find_first_of("$*\n"), std::string::npos) << body;
+  }
+}
+
 }  // namespace
 }  // namespace brids::bridge
