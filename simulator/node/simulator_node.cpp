@@ -1,7 +1,11 @@
 #include "simulator/node/simulator_node.hpp"
 
+#include <spdlog/fmt/fmt.h>
+
 #include <chrono>
 #include <cmath>
+
+#include "idl/core/random_stream.hpp"
 
 namespace brids::sim {
 
@@ -13,11 +17,26 @@ std::int64_t NowNs() {
              std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
+
+bool RealTime(const config::Config& c) { return c.runtime().mode() == config::Runtime::REAL_TIME; }
+
+// The world this node simulates: in REAL_TIME a step lasts frame_period_s of simulated time,
+// so a robot moves at its real wheel-speed limit on the wall clock.
+config::World WorldOf(const config::Config& c) {
+  config::World w = c.world();
+  if (RealTime(c)) w.set_iteration_period_s(c.runtime().frame_period_s());
+  return w;
+}
+
+std::chrono::nanoseconds Seconds(double s) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
+}
 }  // namespace
 
 SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
     : ctx_(ctx),
-      sim_(ctx.config().world(), ctx.config().episode().agents()),
+      real_time_(RealTime(ctx.config())),
+      sim_(WorldOf(ctx.config()), ctx.config().episode().agents()),
       agents_(ctx.config().episode().agents()),
       iterations_(ctx.config().episode().iterations()),
       end_on_arrival_(ctx.config().episode().end_on_arrival()),
@@ -32,6 +51,10 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
       acted_(agents_, false) {
   waitset_.AttachData(control_);
   waitset_.AttachData(actions_);
+  if (real_time_) {
+    operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
+    waitset_.AttachData(*operator_);
+  }
   if (in_the_loop_) {
     tracker_frames_.emplace(ctx.MakeReader(dds::kFrameTopic));
     waitset_.AttachData(*tracker_frames_);
@@ -40,15 +63,69 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
   }
 }
 
-void SimulatorNode::StartEpisode(const wire::EpisodeControl& c) {
-  episode_ = c.episode;
-  sim_.Reset(c.seed);
+void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own) {
+  episode_ = episode;
+  sim_.Reset(seed);
   running_ = true;
+  own_episode_ = own;
+  aborted_ = false;
   frame_ = 0;
+  episode_start_ = dds::Clock::now();
   tally_.Reset();
   std::fill(acted_.begin(), acted_.end(), false);
-  ctx_.log().info("episode {} starts (seed {})", episode_, c.seed);
+  for (RobotCommand& c : commands_) c = {.hold = true};  // no action yet: hold still
+  ctx_.log().info("episode {} starts (seed {}{})", episode_, seed,
+                  own ? ", started by the simulator: no coordinator" : "");
   PublishFrame();
+}
+
+void SimulatorNode::StopEpisode(const char* why) {
+  running_ = false;
+  aborted_ = true;
+  ctx_.log().info("episode {} aborted at frame {} ({})", episode_, frame_, why);
+}
+
+bool SimulatorNode::HandleControl() {
+  bool started = false;
+  for (auto& s : control_.Take()) {
+    if (!s.info.valid) continue;
+    const wire::EpisodeControl& c = s.data;
+    if (c.phase == wire::EpisodePhase::kStart &&
+        (c.episode > episode_ || own_episode_ || (c.episode == episode_ && aborted_))) {
+      StartEpisode(c.episode, c.seed, false);
+      started = true;
+    } else if (c.phase == wire::EpisodePhase::kAbort && c.episode == episode_ && running_) {
+      StopEpisode("brids/episode ABORT");
+    }
+  }
+  return started;
+}
+
+bool SimulatorNode::HandleOperator() {
+  if (!operator_) return false;
+  const bool coordinator = control_.Matched().current > 0;
+  bool started = false;
+  for (auto& s : operator_->Take()) {
+    if (!s.info.valid) continue;
+    const wire::OperatorCommand& c = s.data;
+    if (coordinator) continue;  // the coordinator runs the episodes
+    if (c.command == wire::OperatorCommandKind::kStartEpisode) {
+      if (running_) {
+        ctx_.log().warn("operator {}: START_EPISODE while episode {} runs: ignored", c.source_id,
+                        episode_);
+        continue;
+      }
+      StartEpisode(episode_ + 1, EpisodeSeed(ctx_.config().run().seed(), episode_ + 1), true);
+      started = true;
+    } else if (c.command == wire::OperatorCommandKind::kAbortEpisode && running_) {
+      StopEpisode("operator ABORT_EPISODE");
+    }
+  }
+  if (!coordinator && !running_ && !started && ctx_.config().runtime().auto_start()) {
+    StartEpisode(episode_ + 1, EpisodeSeed(ctx_.config().run().seed(), episode_ + 1), true);
+    started = true;
+  }
+  return started;
 }
 
 void SimulatorNode::PublishFrame() {
@@ -101,7 +178,8 @@ void SimulatorNode::CheckTrackerEnd() {
   if (!tracker_frames_) return;
   for (auto& s : tracker_frames_->Take()) {
     const wire::Frame& f = s.data;
-    if (!s.info.valid || !running_ || f.episode != episode_ || f.number != frame_) continue;
+    if (!s.info.valid || !running_ || f.episode != episode_) continue;
+    if (!real_time_ && f.number != frame_) continue;  // free run: the tracker may lag a frame
     if (f.terminated || f.truncated) {
       running_ = false;
       ctx_.log().info("episode {} ends at tracked frame {} (arrival {}, mean distance {:.1f} mm)",
@@ -131,14 +209,22 @@ void SimulatorNode::CollectActions() {
       reject("non-finite target");
       continue;
     }
-    if (a.episode != episode_ || a.frame != frame_ || !running_) {
+    if (real_time_) {
+      // Free run: the last action of this episode (or of none: episode 0) per robot.
+      if (a.episode > episode_) {
+        reject("for an episode not yet started");
+        continue;
+      }
+      if (!running_ || (a.episode != episode_ && a.episode != 0)) continue;  // stale
+    } else if (a.episode != episode_ || a.frame != frame_ || !running_) {
       if (a.episode > episode_ || (a.episode == episode_ && a.frame > frame_)) {
         reject("for a frame not yet published");
       }
       continue;  // an older frame's action: already applied
     }
     const auto i = static_cast<std::size_t>(a.agent_id - 1);
-    commands_[i] = {Vec2(a.target_x_mm, a.target_y_mm), false, a.actuators.odor_pump_1 || a.actuators.odor_pump_2};
+    commands_[i] = {Vec2(a.target_x_mm, a.target_y_mm), false,
+                    a.actuators.odor_pump_1 || a.actuators.odor_pump_2};
     acted_[i] = true;
   }
 }
@@ -155,19 +241,49 @@ void SimulatorNode::StepFrame() {
   PublishFrame();
 }
 
-int SimulatorNode::Run() {
+int SimulatorNode::Run() { return real_time_ ? RunFree() : RunLockstep(); }
+
+int SimulatorNode::RunFree() {
+  const auto period = Seconds(ctx_.config().runtime().frame_period_s());
+  const double timeout_s = ctx_.config().runtime().episode_timeout_s();
+  ctx_.log().info(
+      "simulator ready (free run, a frame every {:.3f} s): {} robots, at most {} iterations{}",
+      ctx_.config().runtime().frame_period_s(), agents_, iterations_,
+      timeout_s > 0 ? fmt::format(" or {:.1f} s per episode", timeout_s) : std::string());
+  // With auto_start, give a coordinator a moment to be discovered before starting alone.
+  if (ctx_.config().runtime().auto_start()) control_.WaitForWriters(1, dds::In(1s));
+  dds::Deadline next = dds::Clock::now() + period;
+  std::uint64_t overruns = 0;
+  while (!ctx_.StopRequested()) {
+    waitset_.Wait(running_ ? next : dds::In(1s));
+    bool started = HandleControl();
+    started |= HandleOperator();
+    CollectActions();
+    CheckTrackerEnd();
+    if (started) next = dds::Clock::now() + period;
+    if (!running_) continue;
+    const auto now = dds::Clock::now();
+    if (now < next) continue;
+    if (timeout_s > 0 && now - episode_start_ >= Seconds(timeout_s)) tally_.Truncate();
+    StepFrame();
+    next += period;
+    if (next < now) {  // fell behind by more than a frame: keep the period, skip the backlog
+      if (++overruns % 100 == 1) {
+        ctx_.log().warn("frame {} late by more than one period ({} late frames)", frame_, overruns);
+      }
+      next = now + period;
+    }
+  }
+  return 0;
+}
+
+int SimulatorNode::RunLockstep() {
   ctx_.log().info("simulator ready: {} robots, {} iterations per episode", agents_, iterations_);
   auto last_progress = std::chrono::steady_clock::now();
   auto last_publish = last_progress;
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
-    for (auto& s : control_.Take()) {
-      if (!s.info.valid) continue;
-      if (s.data.phase == wire::EpisodePhase::kStart && s.data.episode > episode_) {
-        StartEpisode(s.data);
-        last_progress = last_publish = std::chrono::steady_clock::now();
-      }
-    }
+    if (HandleControl()) last_progress = last_publish = std::chrono::steady_clock::now();
     CollectActions();  // between episodes too: bad samples are reported as they arrive
     CheckTrackerEnd();
     if (!running_) continue;

@@ -1,12 +1,30 @@
-// The simulator node: the world as its own DDS participant (lockstep training, DESIGN.md).
+// The simulator node: the world as its own DDS participant (DESIGN.md).
 //
-// On brids/episode START n it resets the world with the episode seed and publishes frame 0
-// (every pose on brids/pose, then brids/frame). It steps when every agent of the deployment
-// has sent its brids/action for the current frame — all actions of a frame apply together,
-// in agent-id order, through the same Simulator::Step the in-process runner calls — and
-// publishes the next frame, until the iteration cap (or arrival with end_on_arrival). Actions
-// from unknown agents, with an out-of-range index, non-finite targets or for another frame
-// are rejected with a logged reason naming the sender and counted, never applied.
+// LOCKSTEP (runtime.mode, default; training): on brids/episode START n it resets the world
+// with the episode seed and publishes frame 0 (every pose on brids/pose, then brids/frame).
+// It steps when every agent of the deployment has sent its brids/action for the current
+// frame — all actions of a frame apply together, in agent-id order, through the same
+// Simulator::Step the in-process runner calls — and publishes the next frame, until the
+// iteration cap (or arrival with end_on_arrival).
+//
+// REAL_TIME (free run, for real-time runs, teleop and the formation demo): the same world
+// steps every runtime.frame_period_s of its own (steady) clock, with frame_period_s as the
+// simulated time of a step (so robots move at their real wheel-speed limit), applying the
+// LAST action received per robot; a robot with no action in this episode holds still. An
+// action's target is where the robot drives (action_index -1 = an explicit target only, e.g.
+// teleop or formation); actions of the current episode or of episode 0 (not tied to an
+// episode) are applied, older ones dropped. Each step publishes the poses, then the Frame.
+// The frame writer decides the end: terminated = arrival (episode.end_on_arrival),
+// truncated = the iteration cap or runtime.episode_timeout_s on its clock.
+// Episodes: brids/episode START n from the coordinator (it always takes over); ABORT n stops
+// episode n at once (no final frame; the coordinator discards it). Without a coordinator on
+// the bus (no writer of brids/episode matched) the simulator starts its own next episode on
+// an OperatorCommand START_EPISODE on brids/operator from any source (or at once with
+// runtime.auto_start) and stops it on ABORT_EPISODE; its seed is EpisodeSeed(run.seed, n).
+//
+// Bad actions (unknown agents, an out-of-range index, non-finite targets, a frame or episode
+// not yet published) are rejected with a logged reason naming the sender and counted, never
+// applied.
 //
 // Perception in the loop (perception.in_the_loop): the poses go to brids/truth instead and no
 // brids/frame is written; the tracker node renders and tracks each truth frame and writes
@@ -31,7 +49,14 @@ class SimulatorNode {
   int Run();
 
  private:
-  void StartEpisode(const wire::EpisodeControl& c);
+  int RunLockstep();
+  int RunFree();
+  // brids/episode: START (begins an episode), ABORT (stops it). True if an episode started.
+  bool HandleControl();
+  // brids/operator, only when no coordinator is on the bus (free run). True if one started.
+  bool HandleOperator();
+  void StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own);
+  void StopEpisode(const char* why);
   void PublishFrame();
   void CollectActions();
   bool AllActed() const;
@@ -39,6 +64,7 @@ class SimulatorNode {
   void CheckTrackerEnd();  // in the loop: the tracker's final frame ends the episode
 
   dds::NodeContext& ctx_;
+  bool real_time_;
   Simulator sim_;
   std::uint32_t agents_;
   std::uint32_t iterations_;
@@ -46,15 +72,19 @@ class SimulatorNode {
   std::uint32_t action_count_;  // valid action indices are 0..action_count_-1
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Action> actions_;
+  std::optional<dds::Reader<wire::OperatorCommand>> operator_;  // free run
   bool in_the_loop_;
-  dds::Writer<wire::Pose> poses_;                 // brids/pose, or brids/truth in the loop
+  dds::Writer<wire::Pose> poses_;                   // brids/pose, or brids/truth in the loop
   std::optional<dds::Writer<wire::Frame>> frames_;  // not in the loop
   std::optional<dds::Reader<wire::Frame>> tracker_frames_;  // in the loop
   dds::WaitSet waitset_;
 
   std::uint32_t episode_ = 0;
   bool running_ = false;
+  bool own_episode_ = false;  // started by this node (no coordinator)
+  bool aborted_ = false;      // episode_ was aborted: the coordinator may start it again
   std::uint32_t frame_ = 0;
+  dds::Deadline episode_start_{};
   EpisodeTally tally_;
   std::vector<RobotCommand> commands_;
   std::vector<bool> acted_;

@@ -18,6 +18,7 @@ void EpisodeTally::Reset() {
   frame_ = 0;
   distance_sum_ = 0.0;
   arrival_ = 0;
+  cut_ = false;
 }
 
 void EpisodeTally::Record(std::uint32_t frame, const Vec2& insect) {
@@ -30,7 +31,7 @@ void EpisodeTally::Record(std::uint32_t frame, const Vec2& insect) {
 FrameOutcome EpisodeTally::Outcome() const {
   FrameOutcome o;
   o.terminated = end_on_arrival_ && arrival_ != 0;
-  o.truncated = !o.terminated && frame_ >= iterations_;
+  o.truncated = !o.terminated && (cut_ || frame_ >= iterations_);
   o.arrival_frame = arrival_;
   o.mean_insect_goal_distance_mm = frame_ == 0 ? 0.0 : distance_sum_ / frame_;
   return o;

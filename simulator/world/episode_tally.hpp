@@ -35,6 +35,9 @@ class EpisodeTally {
   // Records frame 'frame' (>= 1: frame 0 is the start layout and not tallied) with the insect
   // at 'insect'. A frame at or before the last recorded one is ignored (republished frames).
   void Record(std::uint32_t frame, const Vec2& insect);
+  // Ends the episode at the last recorded frame (a real-time timeout, decided by the frame
+  // writer): from now on Outcome().truncated is true unless the frame is terminated.
+  void Truncate() { cut_ = true; }
   // What the brids/frame sample of the last recorded frame (0 before any) carries.
   [[nodiscard]] FrameOutcome Outcome() const;
   [[nodiscard]] std::uint32_t frame() const { return frame_; }
@@ -46,6 +49,7 @@ class EpisodeTally {
   std::uint32_t frame_ = 0;
   double distance_sum_ = 0.0;
   std::uint32_t arrival_ = 0;
+  bool cut_ = false;
 };
 
 }  // namespace brids::sim

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "idl/core/random_stream.hpp"
+#include "simulator/world/episode_tally.hpp"
 
 namespace brids::sim {
 namespace {
@@ -481,6 +482,24 @@ TEST(Simulator, DiffDriveModeMovesLikeAnEpuck) {
     ExpectValidBodies(sim, "iteration " + std::to_string(k));
   }
   EXPECT_LE((sim.state().robots[0].position - target).norm(), 3.0);
+}
+
+// A real-time timeout: the frame writer truncates at the last recorded frame; arrival wins.
+TEST(EpisodeTally, TruncateEndsTheEpisodeAtTheLastFrameUntilReset) {
+  config::World w;
+  EpisodeTally tally(w, 500, /*end_on_arrival=*/true);
+  tally.Record(1, {0, 0});
+  EXPECT_FALSE(tally.Outcome().truncated);
+  tally.Truncate();
+  EXPECT_TRUE(tally.Outcome().truncated);
+  EXPECT_FALSE(tally.Outcome().terminated);
+  EXPECT_EQ(tally.frame(), 1u);
+  tally.Reset();
+  EXPECT_FALSE(tally.Outcome().truncated);
+  tally.Record(1, GoalOf(w));
+  tally.Truncate();
+  EXPECT_TRUE(tally.Outcome().terminated);
+  EXPECT_FALSE(tally.Outcome().truncated);
 }
 
 }  // namespace

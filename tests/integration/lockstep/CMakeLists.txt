@@ -14,3 +14,8 @@ brids_test(brids_lockstep_netns_tests SOURCES netns_test.cpp
   DEPS brids_lockstep_support LABEL integration TIMEOUT 200)
 add_dependencies(brids_lockstep_netns_tests
   brids_launch brids_agent brids_simulator brids_coordinator brids_lockstep_collector)
+
+# Real-time, free-run and evaluation scenarios: domain ids 60..79.
+brids_test(brids_freerun_integration_tests SOURCES freerun_test.cpp
+  DEPS brids_lockstep_support brids_kinematics LABEL integration TIMEOUT 120)
+add_dependencies(brids_freerun_integration_tests brids_simulator)

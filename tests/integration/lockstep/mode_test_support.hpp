@@ -1,0 +1,58 @@
+// Helpers of the real-time, free-run and evaluation scenarios (real processes on loopback,
+// observed from the test process as a DDS participant): node command lines and an observer
+// on the run's domain with the Cyclone XML the nodes generate.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/entities.hpp"
+#include "idl/dds/topics.hpp"
+#include "tests/integration/lockstep/lockstep_support.hpp"
+
+namespace brids::lockstep {
+
+inline const std::filesystem::path kModeBin = std::filesystem::path(BRIDS_BINARY_DIR) / "bin";
+inline const std::filesystem::path kModeConfigs =
+    std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
+
+// <bin>/<program> --config F --set domain --set o...
+inline std::vector<std::string> ModeArgv(const std::string& program,
+                                         const std::filesystem::path& config,
+                                         const std::vector<std::string>& overrides) {
+  std::vector<std::string> argv{(kModeBin / program).string(), "--config", config.string()};
+  for (const auto& o : overrides) argv.insert(argv.end(), {"--set", o});
+  return argv;
+}
+
+// This process on the run's domain.
+struct ModeObserver {
+  ModeObserver(const std::filesystem::path& config, const std::vector<std::string>& overrides)
+      : cfg(config::LoadConfig(config, overrides)),
+        domain(cfg.config.runtime().domain_id(), dds::CycloneXml(cfg.config.runtime().network())),
+        participant(domain, "mode-test") {}
+  config::LoadedConfig cfg;
+  dds::Domain domain;
+  dds::Participant participant;
+};
+
+// The latest pose of every entity, with every frame's poses kept by (episode, frame).
+struct PoseLog {
+  explicit PoseLog(const dds::Participant& p) : reader(p, dds::kPoseTopic) {}
+  void Poll() {
+    for (auto& s : reader.Take()) {
+      if (!s.info.valid) continue;
+      latest[s.data.entity_id] = s.data;
+      history[s.data.entity_id].push_back(s.data);
+    }
+  }
+  dds::Reader<wire::Pose> reader;
+  std::map<std::int32_t, wire::Pose> latest;
+  std::map<std::int32_t, std::vector<wire::Pose>> history;
+};
+
+}  // namespace brids::lockstep
