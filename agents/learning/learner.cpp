@@ -45,8 +45,11 @@ void Learner::BeginEpisode(std::uint32_t episode, std::uint64_t episode_seed) {
 
 void Learner::Learn(const Observation& obs, std::optional<std::uint32_t> next_state) {
   if (!pending_) return;
-  const RewardInputs in = ComputeRewardInputs(pending_->insect, obs.insect, obs.goal);
-  const double r = EarnsCredit(cfg_, obs.robot, pending_->insect) ? (*reward_)(in) : 0.0;
+  // The reward inputs only for a robot that earns the step's reward (the same value either way).
+  const double r = EarnsCredit(cfg_, obs.robot, pending_->insect)
+                       ? (*reward_)(ComputeRewardInputs(pending_->insect, pending_->goal_bearing,
+                                                        obs.insect, obs.goal))
+                       : 0.0;
   last_reward_ = r;
   stats_.Add(r);
   if (!evaluate_) {
@@ -61,12 +64,12 @@ void Learner::Learn(const Observation& obs, std::optional<std::uint32_t> next_st
 }
 
 Decision Learner::Act(const Observation& obs) {
-  const std::uint32_t s = states_.Encode(obs);
-  Learn(obs, s);
+  const StateSpace::Encoded e = states_.EncodeFull(obs);
+  Learn(obs, e.state);
   const std::uint32_t a =
-      evaluate_ ? q_.Greedy(s, explore_) : EpsilonGreedy(q_, s, epsilon_, explore_);
-  pending_ = Pending{s, a, obs.insect};
-  return {a, actions_.Target(obs.robot, a, states_.ReferenceAngle(obs)), actions_.IsStay(a)};
+      evaluate_ ? q_.Greedy(e.state, explore_) : EpsilonGreedy(q_, e.state, epsilon_, explore_);
+  pending_ = Pending{e.state, a, obs.insect, e.goal_bearing};
+  return {a, actions_.Target(obs.robot, a, e.reference), actions_.IsStay(a)};
 }
 
 void Learner::EndEpisode(const Observation& obs, bool terminal) {

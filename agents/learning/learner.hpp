@@ -25,14 +25,14 @@ struct EpisodeStats {
   std::uint32_t iterations = 0;
   double sum_reward = 0.0;
   double sum_abs_reward = 0.0;
-  double sum_positive = 0.0;   // sum of r > 0
-  double sum_negative = 0.0;   // sum of -r for r < 0
+  double sum_positive = 0.0;      // sum of r > 0
+  double sum_negative = 0.0;      // sum of -r for r < 0
   std::uint32_t nonnegative = 0;  // count of r >= 0 (eq. 3.2 counts 0 as positive)
 
   void Add(double r);
-  [[nodiscard]] double average_reward() const;     // eq. 3.1
-  [[nodiscard]] double positive_fraction() const;  // eq. 3.2
-  [[nodiscard]] double abs_average_reward() const; // eq. 3.3
+  [[nodiscard]] double average_reward() const;      // eq. 3.1
+  [[nodiscard]] double positive_fraction() const;   // eq. 3.2
+  [[nodiscard]] double abs_average_reward() const;  // eq. 3.3
 };
 
 struct Decision {
@@ -87,6 +87,7 @@ class Learner {
     std::uint32_t state;
     std::uint32_t action;
     Vec2 insect;
+    double goal_bearing;  // Bearing(insect, goal), for the reward of this action
   };
   std::optional<Pending> pending_;
 };

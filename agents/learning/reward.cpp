@@ -3,7 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <mutex>
 #include <numbers>
+#include <sstream>
+#include <type_traits>
 
 #include "agents/fuzzy/compiled_fis.hpp"
 
@@ -24,51 +29,94 @@ class NormalReward final : public RewardFunction {
   double vmax_;
 };
 
-// Either engine behind one interface: fuzzylite itself or the compiled evaluator of the same
-// loaded file.
+// Either engine behind one interface: fuzzylite itself (an own copy: fuzzylite engines are
+// not re-entrant) or the compiled evaluator of the same loaded file (const and thread-safe,
+// so every learner shares one).
 template <typename Engine>
 class FuzzyReward final : public RewardFunction {
  public:
-  explicit FuzzyReward(Engine engine) : engine_(std::move(engine)) {}
+  explicit FuzzyReward(std::shared_ptr<const Engine> engine) : engine_(std::move(engine)) {}
   double operator()(const RewardInputs& in) const override {
     const std::array<double, 3> x{in.delta_distance_mm, in.angle_deg, in.distance_mm};
-    return engine_.Evaluate(x);
+    return engine_->Evaluate(x);
   }
   std::unique_ptr<RewardFunction> Clone() const override {
-    return std::make_unique<FuzzyReward>(*this);
+    if constexpr (std::is_same_v<Engine, fuzzy::FuzzySystem>) {
+      return std::make_unique<FuzzyReward>(std::make_shared<const Engine>(*engine_));
+    } else {
+      return std::make_unique<FuzzyReward>(engine_);
+    }
   }
 
  private:
-  Engine engine_;
+  std::shared_ptr<const Engine> engine_;
 };
+
+// The reward system of one file, loaded, checked and compiled once per file content: a study
+// builds thousands of learners from one file, and parsing it with fuzzylite took ~40 % of the
+// training time. Keyed by path and content, so an edited file is loaded again.
+struct LoadedReward {
+  std::shared_ptr<const fuzzy::FuzzySystem> system;
+  std::shared_ptr<const fuzzy::CompiledFis> compiled;  // on first use
+};
+
+std::string FileContent(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream content;
+  content << in.rdbuf();
+  return content.str();
+}
+
+LoadedReward LoadReward(const std::filesystem::path& file, bool compiled) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::filesystem::path, std::string>, LoadedReward> cache;
+  auto key = std::make_pair(file, FileContent(file));
+  std::lock_guard<std::mutex> lock(mutex);
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    auto fis = std::make_shared<const fuzzy::FuzzySystem>(fuzzy::FuzzySystem::Load(file));
+    if (fis->input_count() != 3) {
+      throw fuzzy::FuzzyError(fis->file().string() +
+                              ": the reward system needs 3 inputs "
+                              "(delta_distance, angle, distance), found " +
+                              std::to_string(fis->input_count()));
+    }
+    it = cache.emplace(std::move(key), LoadedReward{std::move(fis), nullptr}).first;
+  }
+  if (compiled && !it->second.compiled) {
+    it->second.compiled =
+        std::make_shared<const fuzzy::CompiledFis>(fuzzy::CompiledFis::Compile(*it->second.system));
+  }
+  return it->second;
+}
 
 }  // namespace
 
-RewardInputs ComputeRewardInputs(const Vec2& insect_before, const Vec2& insect_after,
-                                 const Vec2& goal) {
+RewardInputs ComputeRewardInputs(const Vec2& insect_before, double goal_bearing_before,
+                                 const Vec2& insect_after, const Vec2& goal) {
   const double d_prev = (goal - insect_before).norm();
   const double d_now = (goal - insect_after).norm();
   const Vec2 move = insect_after - insect_before;
   double angle = std::numbers::pi;
   if (move.norm() > kStillMoveMm) {
-    angle = WrapTwoPi(std::atan2(move.y(), move.x()) - Bearing(insect_before, goal));
+    angle = WrapTwoPi(std::atan2(move.y(), move.x()) - goal_bearing_before);
   }
   return {d_prev - d_now, angle * 180.0 / std::numbers::pi, d_now};
+}
+
+RewardInputs ComputeRewardInputs(const Vec2& insect_before, const Vec2& insect_after,
+                                 const Vec2& goal) {
+  return ComputeRewardInputs(insect_before, Bearing(insect_before, goal), insect_after, goal);
 }
 
 std::unique_ptr<RewardFunction> MakeRewardFunction(const config::LoadedConfig& cfg) {
   const config::Reward& r = cfg.config.learning().reward();
   if (r.kind() == config::Reward::NORMAL) return std::make_unique<NormalReward>(r.normal_vmax_mm());
-  fuzzy::FuzzySystem fis = fuzzy::FuzzySystem::Load(cfg.Resolve(r.fis_file()));
-  if (fis.input_count() != 3) {
-    throw fuzzy::FuzzyError(fis.file().string() + ": the reward system needs 3 inputs "
-                            "(delta_distance, angle, distance), found " +
-                            std::to_string(fis.input_count()));
-  }
-  if (r.engine() == config::Reward::COMPILED) {
-    return std::make_unique<FuzzyReward<fuzzy::CompiledFis>>(fuzzy::CompiledFis::Compile(fis));
-  }
-  return std::make_unique<FuzzyReward<fuzzy::FuzzySystem>>(std::move(fis));
+  const bool compiled = r.engine() == config::Reward::COMPILED;
+  const LoadedReward loaded = LoadReward(cfg.Resolve(r.fis_file()), compiled);
+  if (compiled) return std::make_unique<FuzzyReward<fuzzy::CompiledFis>>(loaded.compiled);
+  return std::make_unique<FuzzyReward<fuzzy::FuzzySystem>>(
+      std::make_shared<const fuzzy::FuzzySystem>(*loaded.system));
 }
 
 bool EarnsCredit(const config::Config& cfg, const Vec2& robot, const Vec2& insect_before) {

@@ -26,6 +26,9 @@ inline constexpr double kStillMoveMm = 1e-9;
 
 RewardInputs ComputeRewardInputs(const Vec2& insect_before, const Vec2& insect_after,
                                  const Vec2& goal);
+// The same with 'goal_bearing_before' == Bearing(insect_before, goal) already computed.
+RewardInputs ComputeRewardInputs(const Vec2& insect_before, double goal_bearing_before,
+                                 const Vec2& insect_after, const Vec2& goal);
 
 class RewardFunction {
  public:

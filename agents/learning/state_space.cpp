@@ -35,13 +35,14 @@ std::uint32_t StateSpace::DistanceBin(double distance_mm) const {
   return static_cast<std::uint32_t>(it - edges_.begin());
 }
 
-std::uint32_t StateSpace::Encode(const Observation& o) const {
-  const double ref = ReferenceAngle(o);
+StateSpace::Encoded StateSpace::EncodeFull(const Observation& o) const {
+  const double goal_bearing = Bearing(o.insect, o.goal);
+  const double ref = frame_ == config::StateSpace::GOAL_RELATIVE ? goal_bearing : 0.0;
   const double distance = std::max(0.0, (o.robot - o.insect).norm() - surface_offset_mm_);
   const std::uint32_t d = DistanceBin(distance);
-  const std::uint32_t theta = AngleBin(Bearing(o.insect, o.goal) - ref, theta_bins_);
+  const std::uint32_t theta = AngleBin(goal_bearing - ref, theta_bins_);
   const std::uint32_t phi = AngleBin(Bearing(o.insect, o.robot) - ref, phi_bins_);
-  return (d * theta_bins_ + theta) * phi_bins_ + phi;
+  return {(d * theta_bins_ + theta) * phi_bins_ + phi, ref, goal_bearing};
 }
 
 StateSpace::Parts StateSpace::Decode(std::uint32_t state) const {

@@ -44,7 +44,15 @@ class StateSpace {
   [[nodiscard]] double ReferenceAngle(const Observation& o) const;
   [[nodiscard]] std::uint32_t DistanceBin(double distance_mm) const;
   // State index in [0, size()): (distance_bin * theta_bins + theta_bin) * phi_bins + phi_bin.
-  [[nodiscard]] std::uint32_t Encode(const Observation& o) const;
+  [[nodiscard]] std::uint32_t Encode(const Observation& o) const { return EncodeFull(o).state; }
+  // Encode with the angles it computed on the way, so the learner's hot path does not compute
+  // them again: reference == ReferenceAngle(o), goal_bearing == Bearing(o.insect, o.goal).
+  struct Encoded {
+    std::uint32_t state;
+    double reference;
+    double goal_bearing;
+  };
+  [[nodiscard]] Encoded EncodeFull(const Observation& o) const;
 
   struct Parts {
     std::uint32_t distance, theta, phi;

@@ -9,3 +9,7 @@ brids_executable(brids_study SOURCES study_main.cpp
   DEPS brids_experiment brids_plots CLI11::CLI11)
 brids_test(brids_study_unit_tests SOURCES study_test.cpp
   DEPS brids_experiment brids_plots LABEL unit TIMEOUT 120)
+
+# Training throughput (not a test): the thesis experiment, compiled vs fuzzylite reward engine.
+brids_executable(brids_training_bench SOURCES training_bench.cpp
+  DEPS brids_experiment CLI11::CLI11)

@@ -126,6 +126,7 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  brids::deploy::KeepFreedHeap();
   try {
     return Run(argc, argv);
   } catch (const brids::config::ConfigError& e) {
