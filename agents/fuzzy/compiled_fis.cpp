@@ -42,6 +42,77 @@ void InsertionSort(double* v, std::size_t n) {
   }
 }
 
+// One output term's membership on a segment (a line), clipped at the term's degree.
+struct Line {
+  double slope, inv_slope, intercept, clip;
+  double At(double x) const { return std::max(0.0, std::min(clip, slope * x + intercept)); }
+  // Where the line meets its clip level, if strictly inside (x0, x1); else NaN.
+  double ClipPoint(double x0, double x1) const {
+    if (slope == 0.0) return NAN;
+    const double xc = (clip - intercept) * inv_slope;
+    return xc > x0 && xc < x1 ? xc : NAN;
+  }
+};
+
+// Adds the linear piece from (xa, ya) to (xb, yb): twice its area and six times its moment.
+inline void AddPiece(double xa, double ya, double xb, double yb, double& area2, double& moment6) {
+  const double dx = xb - xa;
+  area2 += dx * (ya + yb);
+  moment6 += dx * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb));
+}
+
+// The general envelope code of CompiledFis::Centroid for one or two lines on [x0, x1], written
+// out: the same sub-breakpoints, pieces and operations in the same order, so the result is
+// bit-identical, without its arrays, loops and sorts.
+inline void EnvelopeOfOne(double x0, double x1, const Line& a, double& area2, double& moment6) {
+  const double xc = a.ClipPoint(x0, x1);
+  double v0 = a.At(x0);
+  if (!std::isnan(xc)) {
+    const double vc = a.At(xc);
+    if (xc > x0) AddPiece(x0, v0, xc, vc, area2, moment6);
+    x0 = xc;
+    v0 = vc;
+  }
+  if (x1 > x0) AddPiece(x0, v0, x1, a.At(x1), area2, moment6);
+}
+
+inline void EnvelopeOfTwo(double x0, double x1, const Line& a, const Line& b, double& area2,
+                          double& moment6) {
+  std::array<double, 4> px{x0, 0.0, 0.0, 0.0};
+  std::size_t np = 1;
+  const double ca = a.ClipPoint(x0, x1);
+  if (!std::isnan(ca)) px[np++] = ca;
+  const double cb = b.ClipPoint(x0, x1);
+  if (!std::isnan(cb)) px[np++] = cb;
+  if (np == 3 && px[1] > px[2]) std::swap(px[1], px[2]);
+  px[np++] = x1;
+  double a0 = a.At(x0);
+  double b0 = b.At(x0);
+  for (std::size_t p = 1; p < np; ++p) {
+    const double xa = px[p - 1];
+    const double xb = px[p];
+    const double a1 = a.At(xb);
+    const double b1 = b.At(xb);
+    if (xb > xa) {
+      const double d0 = a0 - b0;
+      const double d1 = a1 - b1;
+      const double ya = std::max(a0, b0);
+      const double yb = std::max(a1, b1);
+      if ((d0 > 0.0 && d1 < 0.0) || (d0 < 0.0 && d1 > 0.0)) {
+        const double t = d0 / (d0 - d1);
+        const double xm = xa + t * (xb - xa);
+        const double ym = a0 + t * (a1 - a0);
+        AddPiece(xa, ya, xm, ym, area2, moment6);
+        AddPiece(xm, ym, xb, yb, area2, moment6);
+      } else {
+        AddPiece(xa, ya, xb, yb, area2, moment6);
+      }
+    }
+    a0 = a1;
+    b0 = b1;
+  }
+}
+
 }  // namespace
 
 double CompiledFis::Shape::Membership(double x) const {
@@ -264,10 +335,26 @@ double CompiledFis::Evaluate(std::span<const double> inputs) const {
     }
   };
 
-  if (all_inputs_have_choices && !cell_rules_.empty()) {
+  const std::size_t n = inputs_.size();
+  if (all_inputs_have_choices && !cell_rules_.empty() && n == 3) {
+    // Both shipped systems have 3 inputs: the odometer below as nested loops (min and max are
+    // exact, so the order of the combinations does not change the result).
+    for (std::uint32_t a = first[0]; a < first[1]; ++a) {
+      for (std::uint32_t b = first[1]; b < first[2]; ++b) {
+        const std::uint32_t cell_ab = choices[a].offset + choices[b].offset;
+        const double d_ab = std::min(choices[a].mu, choices[b].mu);
+        for (std::uint32_t c = first[2]; c < first[3]; ++c) {
+          const std::uint32_t cell = cell_ab + choices[c].offset;
+          const double d = std::min(d_ab, choices[c].mu);
+          for (std::uint32_t r = cell_first_[cell]; r < cell_first_[cell + 1]; ++r) {
+            fire(rules_[cell_rules_[r]], d);
+          }
+        }
+      }
+    }
+  } else if (all_inputs_have_choices && !cell_rules_.empty()) {
     // Every combination of one choice per input (an odometer over the inputs).
     std::array<std::uint32_t, kMaxInputs> pos{};
-    const std::size_t n = inputs_.size();
     while (true) {
       std::uint32_t cell = 0;
       double d = 1.0;
@@ -413,10 +500,6 @@ void CompiledFis::BuildSegments() {
 
 // Exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
 double CompiledFis::Centroid(std::span<const double> degrees) const {
-  struct Line {
-    double slope, inv_slope, intercept, clip;
-    double At(double x) const { return std::max(0.0, std::min(clip, slope * x + intercept)); }
-  };
   std::array<Line, kMaxOutputTerms> lines;
   std::array<double, kMaxOutputTerms + 2> px;
   std::array<double, kMaxOutputTerms> v0;
@@ -424,11 +507,8 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
   std::array<double, kMaxOutputTerms*(kMaxOutputTerms - 1) / 2 + 2> ts;
   double area2 = 0.0;    // twice the area
   double moment6 = 0.0;  // six times the first moment
-  // Adds the linear piece from (xa, ya) to (xb, yb).
   auto piece = [&](double xa, double ya, double xb, double yb) {
-    const double dx = xb - xa;
-    area2 += dx * (ya + yb);
-    moment6 += dx * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb));
+    AddPiece(xa, ya, xb, yb, area2, moment6);
   };
 
   for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
@@ -439,6 +519,16 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
         lines[n++] = {st.slope, st.inv_slope, st.intercept, degrees[st.term]};
     }
     if (n == 0) continue;
+    if (n <= 2) {
+      // The common case (output terms overlapping pairwise), without the general machinery:
+      // the same breakpoints and pieces as below.
+      if (n == 1) {
+        EnvelopeOfOne(segment_x_[k], segment_x_[k + 1], lines[0], area2, moment6);
+      } else {
+        EnvelopeOfTwo(segment_x_[k], segment_x_[k + 1], lines[0], lines[1], area2, moment6);
+      }
+      continue;
+    }
     const double x0 = segment_x_[k];
     const double x1 = segment_x_[k + 1];
     // Sub-breakpoints: where a line meets its clip level.

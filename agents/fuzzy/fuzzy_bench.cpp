@@ -2,7 +2,7 @@
 // compiled evaluator (CompiledFis), on the same 1e5 seeded random inputs, for both shipped
 // systems. Prints Google Benchmark's table, then a summary: ns per inference, the speed-up over
 // fuzzylite@100 (goal >= 100x) and the max |compiled - fuzzylite@10000| over all 1e5 inputs
-// (goal <= 1e-3).
+// (goal <= 1e-3), and one machine-readable "BENCH fuzzy ..." line per system.
 //
 // Usage: brids_fuzzy_bench [--fis_dir=<dir with reward.fis, expertise.fis>] [benchmark flags]
 // The directory defaults to deploy/fuzzy (run from the repository root).
@@ -140,6 +140,11 @@ int main(int argc, char** argv) {
     std::printf("%-14s %14.1f %16.1f %12.1f %9.0fx %16.2e %16.2e\n", s.name.c_str(),
                 ns("fuzzylite@100"), ns("fuzzylite@10000"), ns("compiled"), speedup, worst,
                 worst100);
+    // Machine-readable, for tests/bench/run_all.sh.
+    std::printf(
+        "BENCH fuzzy system=%s compiled_ns=%.1f fuzzylite100_ns=%.1f speedup=%.1f "
+        "maxdiff10000=%.3e inputs=%zu\n",
+        s.name.c_str(), ns("compiled"), ns("fuzzylite@100"), speedup, worst, s.inputs.size());
     ok = ok && worst <= 1e-3;
   }
   std::printf(
