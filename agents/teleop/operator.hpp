@@ -27,6 +27,7 @@
 
 #include "agents/teleop/keys.hpp"
 #include "idl/core/geometry.hpp"
+#include "idl/dds/messages.hpp"
 
 namespace brids::teleop {
 
@@ -34,14 +35,8 @@ namespace brids::teleop {
 // formation controller's (50): the operator overrides both.
 inline constexpr int kTeleopOwnershipStrength = 100;
 
-struct Actuators {
-  bool odor_pump_1 = false;
-  bool odor_pump_2 = false;
-  bool fan_1 = false;
-  bool fan_2 = false;
-  bool vibration = false;
-  friend bool operator==(const Actuators&, const Actuators&) = default;
-};
+// The actuator flags travel as they are on the wire (a plain value type, no DDS).
+using Actuators = wire::Actuators;
 
 enum class Heading { kNone, kUp, kDown, kLeft, kRight };
 
