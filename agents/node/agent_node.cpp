@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "agents/node/learning_wire.hpp"
+#include "agents/node/policy_file.hpp"
 
 namespace brids::agents {
 
@@ -11,6 +12,9 @@ using namespace std::chrono_literals;
 
 void AgentNode::AddFlags(CLI::App& app, Flags& f) {
   app.add_option("--agent-id", f.agent_id, "this learner's id (1..episode.agents)")->required();
+  app.add_option("--policy", f.policy,
+                 "evaluation mode: act greedily on this saved table (overrides "
+                 "learning.evaluation.policy_file)");
 }
 
 namespace {
@@ -23,11 +27,16 @@ std::int32_t CheckedId(const dds::NodeContext& ctx, int id) {
   }
   return id;
 }
+
+std::chrono::nanoseconds Seconds(double s) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
+}
 }  // namespace
 
 AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
     : ctx_(ctx),
       id_(CheckedId(ctx, flags.agent_id)),
+      real_time_(ctx.config().runtime().mode() == config::Runtime::REAL_TIME),
       learner_(ctx.loaded_config(), static_cast<std::uint32_t>(id_)),
       goal_(ctx.config().world().goal().x_mm(), ctx.config().world().goal().y_mm()),
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
@@ -44,6 +53,19 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
   waitset_.AttachData(poses_);
   waitset_.AttachData(merged_);
   waitset_.AttachData(all_stats_);
+  const std::string policy =
+      !flags.policy.empty()
+          ? flags.policy
+          : PolicyPathFor(ctx.config().learning().evaluation().policy_file(), id_);
+  if (!policy.empty()) {
+    learner_.mutable_table() =
+        LoadPolicy(policy, learner_.states().size(), learner_.actions().size());
+    learner_.SetEvaluationMode(true);
+    evaluating_ = true;
+    ctx_.log().info("evaluation mode: greedy on {} (no exploration, no learning)", policy);
+  } else if (!ctx.config().run().out_dir().empty()) {
+    policy_out_ = ctx.config().run().out_dir() + "/policy_agent" + std::to_string(id_) + ".pb";
+  }
 }
 
 bool AgentNode::CheckDuplicateId() {
@@ -77,7 +99,19 @@ void AgentNode::HandleControl() {
   for (auto& s : control_.Take()) {
     if (!s.info.valid) continue;
     const wire::EpisodeControl& c = s.data;
-    if (c.phase == wire::EpisodePhase::kStart && c.episode > episode_) start_ = c;
+    if (c.phase == wire::EpisodePhase::kStart &&
+        (c.episode > episode_ || (c.episode == episode_ && aborted_))) {
+      start_ = c;
+    } else if (c.phase == wire::EpisodePhase::kAbort) {
+      if (start_ && start_->episode == c.episode) {
+        start_.reset();  // never begun
+      } else if (c.episode == episode_ && !aborted_ && episode_ > 0) {
+        learner_.mutable_table() = episode_start_table_;
+        episode_done_ = true;
+        aborted_ = true;
+        ctx_.log().info("episode {} aborted: table back to its start, nothing published", episode_);
+      }
+    }
   }
 }
 
@@ -88,23 +122,99 @@ void AgentNode::HandleMerged() {
   }
 }
 
-std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode, std::uint32_t frame) {
+void AgentNode::AdoptMerged() {
+  const std::uint32_t period = ctx_.config().sharing().period_episodes();
+  if (evaluating_ || !episode_done_ || aborted_ || episode_ == 0 || episode_ % period != 0 ||
+      adopted_ >= episode_ || !merged_table_ || merged_table_->episode < episode_) {
+    return;
+  }
+  adopted_ = episode_;
+  try {
+    learner_.mutable_table().SetValues(
+        MergedValues(*merged_table_, learner_.states().size(), learner_.actions().size()));
+  } catch (const std::invalid_argument& e) {
+    ++rejected_;
+    ctx_.log().error("rejected {} (keeping own table)", e.what());
+  }
+  SavePolicyFile();
+}
+
+void AgentNode::SavePolicyFile() {
+  if (policy_out_.empty()) return;
+  try {
+    SavePolicy(policy_out_, learner_.table(), ProvenanceOf(ctx_.loaded_config(), id_, episode_));
+  } catch (const std::exception& e) {
+    ctx_.log().error("{}", e.what());
+  }
+}
+
+void AgentNode::BeginPending() {
+  // Begin the next episode once the merged table of the previous one (if it shared) is in.
+  if (!start_ || !episode_done_) return;
+  const std::uint32_t prev = start_->episode - 1;
+  const std::uint32_t period = ctx_.config().sharing().period_episodes();
+  const bool needs_merge =
+      !evaluating_ && prev >= 1 && prev % period == 0 && prev == episode_ && !aborted_;
+  if (needs_merge && adopted_ < prev) return;
+  episode_ = start_->episode;
+  learner_.BeginEpisode(episode_, start_->seed);
+  episode_start_table_ = learner_.table();
+  episode_done_ = false;
+  aborted_ = false;
+  last_frame_ = 0;
+  acted_in_episode_ = false;
+  next_decision_ = dds::Clock::now();
+  start_.reset();
+  ctx_.log().debug("episode {} begins", episode_);
+}
+
+std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
+                                                    std::optional<std::uint32_t> frame,
+                                                    std::uint32_t* frame_out) {
   std::optional<Vec2> robot;
   std::optional<Vec2> insect;
   for (const auto& s : poses_.Read()) {
     const wire::Pose& p = s.data;
-    if (!s.info.valid || p.episode != episode || p.frame != frame) continue;
+    if (!s.info.valid || p.episode != episode || (frame && p.frame != *frame)) continue;
     if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm)) {
       ++rejected_;
       ctx_.log().warn("rejected pose of entity {} (frame {}): non-finite position", p.entity_id,
                       p.frame);
       continue;
     }
-    if (p.entity_id == id_) robot = Vec2(p.x_mm, p.y_mm);
+    if (p.entity_id == id_) {
+      robot = Vec2(p.x_mm, p.y_mm);
+      if (frame_out) *frame_out = p.frame;
+    }
     if (p.entity_id == wire::kInsectEntityId) insect = Vec2(p.x_mm, p.y_mm);
   }
   if (!robot || !insect) return std::nullopt;
   return Observation{*robot, *insect, goal_};
+}
+
+void AgentNode::FinishEpisode(const Observation& obs, bool terminated) {
+  learner_.EndEpisode(obs, terminated && ctx_.config().episode().end_on_arrival());
+  // Table first: the coordinator waits for both; stats complete the set.
+  tables_.Write(ToWire(id_, episode_, learner_.table()));
+  last_stats_ = ToWire(id_, episode_, learner_.stats());
+  stats_.Write(*last_stats_);
+  episode_done_ = true;
+  ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}", episode_,
+                  learner_.stats().iterations, learner_.stats().average_reward());
+  if (episode_ % ctx_.config().sharing().period_episodes() != 0) SavePolicyFile();
+}
+
+void AgentNode::Decide(const Observation& obs, std::uint32_t frame) {
+  const Decision d = learner_.Act(obs);
+  acted_in_episode_ = true;
+  wire::Action a;
+  a.agent_id = id_;
+  a.episode = episode_;
+  a.frame = frame;
+  a.action_index = static_cast<std::int32_t>(d.action);
+  a.target_x_mm = d.hold ? obs.robot.x() : d.target.x();
+  a.target_y_mm = d.hold ? obs.robot.y() : d.target.y();
+  actions_.Write(a);
 }
 
 bool AgentNode::HandleFrame(const wire::Frame& f) {
@@ -112,27 +222,32 @@ bool AgentNode::HandleFrame(const wire::Frame& f) {
   if (!obs) return false;
   last_frame_ = f.number;
   if (f.truncated || f.terminated) {
-    learner_.EndEpisode(*obs, f.terminated && ctx_.config().episode().end_on_arrival());
-    // Table first: the coordinator waits for both; stats complete the set.
-    tables_.Write(ToWire(id_, episode_, learner_.table()));
-    last_stats_ = ToWire(id_, episode_, learner_.stats());
-    stats_.Write(*last_stats_);
-    episode_done_ = true;
-    ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}", episode_,
-                    learner_.stats().iterations, learner_.stats().average_reward());
-    return true;
+    FinishEpisode(*obs, f.terminated);
+  } else {
+    Decide(*obs, f.number);
   }
-  const Decision d = learner_.Act(*obs);
-  acted_in_episode_ = true;
-  wire::Action a;
-  a.agent_id = id_;
-  a.episode = episode_;
-  a.frame = f.number;
-  a.action_index = static_cast<std::int32_t>(d.action);
-  a.target_x_mm = d.hold ? obs->robot.x() : d.target.x();
-  a.target_y_mm = d.hold ? obs->robot.y() : d.target.y();
-  actions_.Write(a);
   return true;
+}
+
+void AgentNode::RealTimeStep() {
+  if (episode_done_) return;
+  if (pending_frame_ && pending_frame_->episode == episode_ &&
+      (pending_frame_->terminated || pending_frame_->truncated)) {
+    auto obs = ObservationAt(episode_, pending_frame_->number);
+    if (!obs) obs = ObservationAt(episode_, std::nullopt);
+    if (!obs) return;
+    FinishEpisode(*obs, pending_frame_->terminated);
+    pending_frame_.reset();
+    return;
+  }
+  const auto now = dds::Clock::now();
+  if (now < next_decision_) return;
+  std::uint32_t frame = 0;
+  const auto obs = ObservationAt(episode_, std::nullopt, &frame);
+  if (!obs) return;  // no poses of this episode yet
+  Decide(*obs, frame);
+  next_decision_ += Seconds(ctx_.config().runtime().decision_period_s());
+  if (next_decision_ < now) next_decision_ = now;  // late: decide again at once, no backlog
 }
 
 int AgentNode::Run() {
@@ -146,42 +261,26 @@ int AgentNode::Run() {
   ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
                   learner_.actions().size());
   while (!ctx_.StopRequested()) {
-    waitset_.Wait(dds::In(1s));
+    waitset_.Wait(real_time_ && !episode_done_ ? next_decision_ : dds::In(1s));
     HandleControl();
     HandleMerged();
     if (CheckDuplicateId()) return 1;
-    // Begin the next episode once the merged table of the previous one (if it shared) is in.
-    if (start_ && episode_done_) {
-      const std::uint32_t prev = start_->episode - 1;
-      const std::uint32_t period = ctx_.config().sharing().period_episodes();
-      const bool needs_merge = prev >= 1 && prev % period == 0 && prev == episode_;
-      if (needs_merge && (!merged_table_ || merged_table_->episode < prev)) continue;
-      if (needs_merge) {
-        try {
-          learner_.mutable_table().SetValues(MergedValues(*merged_table_, learner_.states().size(),
-                                                          learner_.actions().size()));
-        } catch (const std::invalid_argument& e) {
-          ++rejected_;
-          ctx_.log().error("rejected {} (keeping own table)", e.what());
-        }
-      }
-      episode_ = start_->episode;
-      learner_.BeginEpisode(episode_, start_->seed);
-      episode_done_ = false;
-      last_frame_ = 0;
-      acted_in_episode_ = false;
-      start_.reset();
-      ctx_.log().debug("episode {} begins", episode_);
-    }
+    AdoptMerged();
+    BeginPending();
     for (auto& s : frames_.Take()) {
       if (s.info.valid) pending_frame_ = s.data;
     }
-    if (pending_frame_ && !episode_done_ && pending_frame_->episode == episode_ &&
-        (pending_frame_->number > last_frame_ ||
-         (pending_frame_->number == 0 && !acted_in_episode_))) {
+    if (real_time_) {
+      RealTimeStep();
+    } else if (pending_frame_ && !episode_done_ && pending_frame_->episode == episode_ &&
+               (pending_frame_->number > last_frame_ ||
+                (pending_frame_->number == 0 && !acted_in_episode_))) {
       if (HandleFrame(*pending_frame_)) pending_frame_.reset();
     }
   }
+  // The last episode's merged table may have come in just before the stop: keep it.
+  HandleMerged();
+  AdoptMerged();
   return 0;
 }
 

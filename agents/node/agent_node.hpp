@@ -1,10 +1,24 @@
-// The agent node: one learner as its own DDS participant (lockstep training, DESIGN.md).
+// The agent node: one learner as its own DDS participant (DESIGN.md). It has no branch on
+// which backend (simulator, or bridge + tracker) writes the poses and frames.
 //
 // On brids/episode START n it adopts its merged table of episode n-1 (when that episode
-// shared), then begins episode n. On each brids/frame k of the current episode it waits for
-// frame k's poses of its robot and the insect, then either acts (brids/action for frame k)
-// or, on the final frame, learns the last step and publishes brids/episode_stats and
-// brids/qtable. It calls exactly the library code the in-process runner calls.
+// shared), then begins episode n.
+// LOCKSTEP (runtime.mode): on each brids/frame k of the current episode it waits for frame
+// k's poses of its robot and the insect, then either acts (brids/action for frame k) or, on
+// the final frame, learns the last step and publishes brids/episode_stats and brids/qtable.
+// REAL_TIME: every runtime.decision_period_s of its clock it decides on the latest poses of
+// the episode (the learner scores the previous decision's action on the insect's move since,
+// as per frame in lockstep); the final frame (terminated/truncated) ends the episode as in
+// lockstep. Either mode: brids/episode ABORT n discards the attempt — the table goes back to
+// what it was when episode n began, nothing is published — and START n may follow again.
+// It calls exactly the library code the in-process runner calls.
+//
+// Evaluation mode (learning.evaluation.policy_file or --policy FILE): the saved table is
+// loaded at start (a missing, corrupt or mis-shaped file: exit 2 naming it) and the learner
+// acts greedily (no exploration, no learning); merged tables are ignored. Statistics and the
+// (unchanged) table are still published, so the coordinator's episode cycle is the same.
+// Training: whenever its table takes its end-of-episode value (its merged table, or its own
+// when the episode does not share) the agent writes it to run.out_dir/policy_agent<N>.pb.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -22,6 +36,7 @@ class AgentNode {
   static constexpr std::string_view kKind = "agent";
   struct Flags {
     int agent_id = 0;
+    std::string policy;
   };
   static void AddFlags(CLI::App& app, Flags& f);
 
@@ -31,16 +46,31 @@ class AgentNode {
  private:
   void HandleControl();
   void HandleMerged();
+  // Adopts the merged table of the finished episode once it is in (training only).
+  void AdoptMerged();
   // Logs (once per writer) another process publishing statistics under this agent's id;
   // true when that process was first (past episode 0, or announced earlier): this one stops.
   bool CheckDuplicateId();
-  // Tries to handle the pending frame; false while its poses have not all arrived.
+  void BeginPending();
+  // Lockstep: tries to handle the pending frame; false while its poses have not all arrived.
   bool HandleFrame(const wire::Frame& f);
-  std::optional<Observation> ObservationAt(std::uint32_t episode, std::uint32_t frame);
+  // Real time: the final frame ends the episode; a decision is due every decision period.
+  void RealTimeStep();
+  void Decide(const Observation& obs, std::uint32_t frame);
+  void FinishEpisode(const Observation& obs, bool terminated);
+  void SavePolicyFile();
+  // Poses of this robot and the insect in 'episode' (at 'frame', or the latest of any frame);
+  // 'frame_out' gets the robot pose's frame.
+  std::optional<Observation> ObservationAt(std::uint32_t episode,
+                                           std::optional<std::uint32_t> frame,
+                                           std::uint32_t* frame_out = nullptr);
 
   dds::NodeContext& ctx_;
   std::int32_t id_;
+  bool real_time_;
   Learner learner_;
+  bool evaluating_ = false;
+  std::string policy_out_;  // "" = do not write
   Vec2 goal_;
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Frame> frames_;
@@ -55,15 +85,18 @@ class AgentNode {
   std::uint32_t episode_ = 0;                  // current episode (0: none yet)
   std::optional<wire::EpisodeControl> start_;  // a START not yet begun
   std::optional<wire::MergedQTable> merged_table_;
+  std::uint32_t adopted_ = 0;  // the last episode whose merged table is adopted
   std::optional<wire::Frame> pending_frame_;
   std::uint32_t last_frame_ = 0;
   bool acted_in_episode_ = false;
   bool episode_done_ = true;
+  bool aborted_ = false;        // episode_ was aborted: its START may come again
+  QTable episode_start_table_;  // restored on ABORT
+  dds::Deadline next_decision_{};
   std::uint64_t rejected_ = 0;
   std::set<dds_instance_handle_t> duplicates_;
-  std::int64_t hello_ns_ = 0;
-  std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written  // when this
-                                                  // process announced its id (system clock)
+  std::int64_t hello_ns_ = 0;                     // when this process announced its id
+  std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written
 };
 
 }  // namespace brids::agents

@@ -34,6 +34,40 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
   waitset_.AttachData(frames_);
   waitset_.AttachData(stats_);
   waitset_.AttachData(tables_);
+  if (ctx.config().runtime().mode() == config::Runtime::REAL_TIME) {
+    operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
+    waitset_.AttachData(*operator_);
+  }
+}
+
+void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase phase) {
+  wire::EpisodeControl c;
+  c.episode = episode;
+  c.phase = phase;
+  c.seed = coordinator_.EpisodeSeed(episode);
+  c.strategy = coordinator_.strategy().name();
+  control_.Write(c);
+}
+
+bool CoordinatorNode::WaitForOperatorStart(std::uint32_t episode) {
+  if (ctx_.config().runtime().auto_start()) return true;
+  ctx_.log().info("episode {}: waiting for the operator (START_EPISODE on brids/operator)",
+                  episode);
+  while (!ctx_.StopRequested()) {
+    for (auto& s : operator_->Take()) {
+      if (!s.info.valid) continue;
+      if (s.data.command == wire::OperatorCommandKind::kStartEpisode) {
+        ctx_.log().info("episode {}: started by operator {}", episode, s.data.source_id);
+        return true;
+      }
+      if (s.data.command == wire::OperatorCommandKind::kAbortEpisode) {
+        ctx_.log().warn("operator {}: ABORT_EPISODE with no episode running: ignored",
+                        s.data.source_id);
+      }
+    }
+    waitset_.Wait(dds::In(1s));
+  }
+  return false;
 }
 
 bool CoordinatorNode::WaitForAgents() {
@@ -42,14 +76,14 @@ bool CoordinatorNode::WaitForAgents() {
     const auto agents_up = stats_.Matched().current;
     const auto sim_up = frames_.Matched().current;
     if (agents_up >= agents_ && sim_up >= 1) return true;
-    ctx_.log().info("waiting for the deployment: {} of {} agents, {} simulator", agents_up,
-                    agents_, sim_up);
+    ctx_.log().info("waiting for the deployment: {} of {} agents, {} simulator", agents_up, agents_,
+                    sim_up);
     stats_.WaitForWriters(agents_, dds::In(2s));
   }
   return false;
 }
 
-bool CoordinatorNode::CollectEpisode(std::uint32_t episode) {
+CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode) {
   final_frame_.reset();
   episode_stats_.clear();
   episode_tables_.clear();
@@ -58,6 +92,24 @@ bool CoordinatorNode::CollectEpisode(std::uint32_t episode) {
     for (auto& s : frames_.Take()) {
       if (s.info.valid && s.data.episode == episode && (s.data.truncated || s.data.terminated)) {
         final_frame_ = s.data;
+      }
+    }
+    if (operator_) {
+      for (auto& s : operator_->Take()) {
+        if (!s.info.valid) continue;
+        if (s.data.command == wire::OperatorCommandKind::kAbortEpisode && !final_frame_) {
+          WriteControl(episode, wire::EpisodePhase::kAbort);
+          ++aborted_attempts_;
+          ctx_.log().info(
+              "episode {} aborted by operator {}: discarded (not scored, merged or recorded); "
+              "the next START runs it again",
+              episode, s.data.source_id);
+          return Collected::kAborted;
+        }
+        if (s.data.command == wire::OperatorCommandKind::kStartEpisode) {
+          ctx_.log().warn("operator {}: START_EPISODE while episode {} runs: ignored",
+                          s.data.source_id, episode);
+        }
       }
     }
     for (auto& s : tables_.Take()) {
@@ -89,7 +141,7 @@ bool CoordinatorNode::CollectEpisode(std::uint32_t episode) {
       }
     }
     if (final_frame_ && episode_stats_.size() == agents_ && episode_tables_.size() == agents_) {
-      return true;
+      return Collected::kDone;
     }
     if (std::chrono::steady_clock::now() - last_log > 10s) {
       ctx_.log().info("episode {}: waiting (final frame {}, {} of {} tables, {} of {} stats)",
@@ -99,7 +151,7 @@ bool CoordinatorNode::CollectEpisode(std::uint32_t episode) {
     }
     waitset_.Wait(dds::In(1s));
   }
-  return false;
+  return Collected::kStopped;
 }
 
 void CoordinatorNode::Publish(std::uint32_t episode, const EpisodeCoordinator::Outcome& out) {
@@ -135,14 +187,12 @@ int CoordinatorNode::Run() {
   if (!WaitForAgents()) return 0;
   const std::uint32_t episodes = ctx_.config().episode().episodes();
   const auto start = std::chrono::steady_clock::now();
-  for (std::uint32_t n = 1; n <= episodes && !ctx_.StopRequested(); ++n) {
-    wire::EpisodeControl c;
-    c.episode = n;
-    c.phase = wire::EpisodePhase::kStart;
-    c.seed = coordinator_.EpisodeSeed(n);
-    c.strategy = coordinator_.strategy().name();
-    control_.Write(c);
-    if (!CollectEpisode(n)) break;
+  for (std::uint32_t n = 1; n <= episodes && !ctx_.StopRequested();) {
+    if (operator_ && !WaitForOperatorStart(n)) break;
+    WriteControl(n, wire::EpisodePhase::kStart);
+    const Collected got = CollectEpisode(n);
+    if (got == Collected::kStopped) break;
+    if (got == Collected::kAborted) continue;  // episode n again
     std::vector<Contribution> contributions;
     for (auto& [id, table] : episode_tables_) {
       contributions.push_back({static_cast<std::uint32_t>(id), &table, episode_stats_.at(id), 0.0});
@@ -150,8 +200,8 @@ int CoordinatorNode::Run() {
     EpisodeCoordinator::Outcome out = coordinator_.FinishEpisode(n, std::move(contributions));
     EpisodeRecord r;
     r.episode = n;
-    r.seed = c.seed;
-    r.strategy = c.strategy;
+    r.seed = coordinator_.EpisodeSeed(n);
+    r.strategy = coordinator_.strategy().name();
     if (final_frame_->arrival_frame != 0) r.arrival_iteration = final_frame_->arrival_frame;
     r.iterations = final_frame_->number;
     r.mean_goal_distance_mm = final_frame_->mean_insect_goal_distance_mm;
@@ -159,27 +209,29 @@ int CoordinatorNode::Run() {
     r.agents = out.agents;
     records_done_.push_back(r);
     Publish(n, out);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    ctx_.log().info("episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left)",
-                    n, episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
-                    r.mean_goal_distance_mm, s, s / n * (episodes - n));
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ctx_.log().info(
+        "episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left)", n,
+        episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
+        r.mean_goal_distance_mm, s, s / n * (episodes - n));
+    ++n;
   }
   if (records_done_.size() != episodes) return ctx_.StopRequested() ? 0 : 1;
-  wire::EpisodeControl end;
-  end.episode = episodes;
-  end.phase = wire::EpisodePhase::kEnd;
-  end.seed = coordinator_.EpisodeSeed(episodes);
-  end.strategy = coordinator_.strategy().name();
-  control_.Write(end);
+  WriteControl(episodes, wire::EpisodePhase::kEnd);
   const auto prov = coordinator::Provenance::Of(ctx_.loaded_config().file.string(),
-                                           ctx_.config().run().seed(), {});
-  if (!out_dir_.empty()) coordinator::WriteEpisodeCsv(out_dir_ + "/episodes.csv", prov, records_done_);
+                                                ctx_.config().run().seed(), {});
+  if (!out_dir_.empty())
+    coordinator::WriteEpisodeCsv(out_dir_ + "/episodes.csv", prov, records_done_);
   if (!flags_.quiet) {
     std::cout << "BRIDS distributed run: " << prov.config_file << ", seed " << prov.seed
-              << ", strategy " << coordinator_.strategy().name() << ", " << agents_
-              << " agents, " << episodes << " episodes x " << ctx_.config().episode().iterations()
+              << ", strategy " << coordinator_.strategy().name() << ", " << agents_ << " agents, "
+              << episodes << " episodes x " << ctx_.config().episode().iterations()
               << " iterations\n";
     coordinator::PrintEpisodeTable(std::cout, records_done_, ctx_.config().episode().iterations());
+    if (aborted_attempts_ > 0) {
+      std::cout << aborted_attempts_ << " aborted attempt(s) discarded and run again\n";
+    }
     if (!out_dir_.empty()) std::cout << "wrote " << out_dir_ << "/episodes.csv\n";
     std::cout.flush();
   }

@@ -1,9 +1,17 @@
-// The coordinator node (lockstep training, DESIGN.md): waits until every agent of the
-// deployment is on the bus, then for each episode n publishes START n with its seed, waits for
-// the episode's final brids/frame (its outcome) and every agent's brids/qtable and
-// brids/episode_stats, scores and merges through EpisodeCoordinator (the in-process runner's
-// code), publishes each learner's brids/qtable_merged and the brids/episode_record. After the
-// last episode it prints the per-episode table, writes the CSV (--out) and exits 0.
+// The coordinator node (DESIGN.md): waits until every agent of the deployment is on the bus,
+// then for each episode n publishes START n with its seed, waits for the episode's final
+// brids/frame (its outcome) and every agent's brids/qtable and brids/episode_stats, scores and
+// merges through EpisodeCoordinator (the in-process runner's code), publishes each learner's
+// brids/qtable_merged and the brids/episode_record. After the last episode it writes END,
+// prints the per-episode table, writes the CSV (--out) and exits 0.
+//
+// LOCKSTEP (runtime.mode): episode n+1 starts as soon as episode n is recorded.
+// REAL_TIME: episode n starts on an OperatorCommand START_EPISODE on brids/operator (any
+// source: teleop, CLI), or at once with runtime.auto_start. It ends on the frame writer's
+// final frame (terminated = arrival, truncated = iteration cap or runtime.episode_timeout_s).
+// ABORT_EPISODE while it runs writes brids/episode ABORT n: the attempt is discarded — not
+// scored, merged or recorded (the agents put their tables back, as when the thesis's
+// operator re-placed the beetle) — and the next START runs episode n again (same seed).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -30,8 +38,13 @@ class CoordinatorNode {
 
  private:
   bool WaitForAgents();
-  // Collects the episode's outcome and contributions; false if stopped first.
-  bool CollectEpisode(std::uint32_t episode);
+  // REAL_TIME: waits for the operator's START (or returns at once with auto_start); false
+  // if stopped first.
+  bool WaitForOperatorStart(std::uint32_t episode);
+  enum class Collected { kDone, kAborted, kStopped };
+  // Collects the episode's outcome and contributions (REAL_TIME: or the operator's abort).
+  Collected CollectEpisode(std::uint32_t episode);
+  void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
   void Publish(std::uint32_t episode, const EpisodeCoordinator::Outcome& out);
 
   dds::NodeContext& ctx_;
@@ -47,6 +60,7 @@ class CoordinatorNode {
   dds::Reader<wire::Frame> frames_;
   dds::Reader<wire::EpisodeStats> stats_;
   dds::Reader<wire::QTable> tables_;
+  std::optional<dds::Reader<wire::OperatorCommand>> operator_;  // REAL_TIME
   dds::WaitSet waitset_;
 
   std::optional<wire::Frame> final_frame_;
@@ -54,6 +68,7 @@ class CoordinatorNode {
   std::map<std::int32_t, agents::QTable> episode_tables_;
   std::vector<EpisodeRecord> records_done_;
   std::uint64_t rejected_ = 0;
+  std::uint32_t aborted_attempts_ = 0;
 };
 
 }  // namespace brids::coordinator

@@ -1,0 +1,113 @@
+#include "agents/node/policy_file.hpp"
+
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "idl/config/learning.pb.h"
+#include "idl/record/policy.pb.h"
+
+namespace brids::agents {
+namespace {
+constexpr std::uint32_t kPolicySchemaVersion = 1;
+}  // namespace
+
+PolicyProvenance ProvenanceOf(const config::LoadedConfig& cfg, std::int32_t agent_id,
+                              std::uint32_t episode) {
+  return {agent_id,
+          episode,
+          cfg.config.run().seed(),
+          cfg.config.sharing().strategy(),
+          cfg.file.string(),
+          config::StateSpace::BearingFrame_Name(cfg.config.learning().state().frame())};
+}
+
+void SavePolicy(const std::filesystem::path& path, const QTable& table, const PolicyProvenance& p) {
+  record::Policy policy;
+  policy.set_schema_version(kPolicySchemaVersion);
+  policy.set_agent_id(p.agent_id);
+  policy.set_episode(p.episode);
+  policy.set_n_states(table.states());
+  policy.set_n_actions(table.actions());
+  const auto& v = table.values();
+  policy.mutable_values()->Add(v.data(), v.data() + v.size());
+  const auto& n = table.visit_counts();
+  policy.mutable_visits()->Add(n.data(), n.data() + n.size());
+  policy.set_seed(p.seed);
+  policy.set_strategy(p.strategy);
+  policy.set_config_file(p.config_file);
+  policy.set_state_frame(p.state_frame);
+  std::error_code ec;
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out || !policy.SerializeToOstream(&out) || !out.flush()) {
+      throw std::runtime_error(path.string() + ": cannot write the policy");
+    }
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error(path.string() + ": cannot write the policy: " + ec.message());
+}
+
+QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions) {
+  auto fail = [&](const std::string& why) {
+    return config::ConfigError(path.string() + ": policy: " + why);
+  };
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw fail("cannot open the file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string bytes = buffer.str();
+  record::Policy policy;
+  if (!policy.ParseFromString(bytes) &&
+      !google::protobuf::TextFormat::ParseFromString(bytes, &policy)) {
+    throw fail("not a brids.record.Policy (neither binary nor text format)");
+  }
+  if (policy.schema_version() != kPolicySchemaVersion) {
+    throw fail("schema_version " + std::to_string(policy.schema_version()) + " (known: 1)");
+  }
+  if (policy.n_states() != states || policy.n_actions() != actions) {
+    throw fail("shape " + std::to_string(policy.n_states()) + " x " +
+               std::to_string(policy.n_actions()) + " does not match the configured " +
+               std::to_string(states) + " states x " + std::to_string(actions) + " actions");
+  }
+  const auto cells = static_cast<int>(states * actions);
+  if (policy.values_size() != cells) {
+    throw fail("values has " + std::to_string(policy.values_size()) + " elements, " +
+               std::to_string(cells) + " expected");
+  }
+  if (policy.visits_size() != 0 && policy.visits_size() != cells) {
+    throw fail("visits has " + std::to_string(policy.visits_size()) + " elements, 0 or " +
+               std::to_string(cells) + " expected");
+  }
+  QTable table(states, actions);
+  QTable::Values values(states, actions);
+  for (int i = 0; i < cells; ++i) {
+    if (!std::isfinite(policy.values(i))) {
+      throw fail("value " + std::to_string(i) + " is not finite");
+    }
+    values.data()[i] = policy.values(i);
+  }
+  table.SetValues(values);
+  if (policy.visits_size() == cells) {
+    QTable::Visits visits(states, actions);
+    for (int i = 0; i < cells; ++i) visits.data()[i] = policy.visits(i);
+    table.SetVisits(visits);
+  }
+  return table;
+}
+
+std::string PolicyPathFor(const std::string& pattern, std::int32_t agent_id) {
+  std::string out = pattern;
+  const std::string key = "{agent}";
+  for (auto at = out.find(key); at != std::string::npos; at = out.find(key, at)) {
+    out.replace(at, key.size(), std::to_string(agent_id));
+  }
+  return out;
+}
+
+}  // namespace brids::agents

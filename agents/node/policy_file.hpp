@@ -1,0 +1,41 @@
+// Saved Q-tables on disk (idl/record/policy.proto, brids.record.Policy): what evaluation mode
+// loads and what a run leaves behind (run.out_dir/policy_agent<N>.pb). A plain library: no
+// DDS, no clock.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "agents/learning/q_table.hpp"
+#include "idl/config/config_loader.hpp"
+
+namespace brids::agents {
+
+struct PolicyProvenance {
+  std::int32_t agent_id = 0;  // 0 = merged / unknown
+  std::uint32_t episode = 0;  // the last episode folded into the table
+  std::uint64_t seed = 0;     // run.seed
+  std::string strategy;
+  std::string config_file;
+  std::string state_frame;  // learning.state.frame's name
+};
+
+// The provenance of agent 'agent_id''s table after 'episode' in the run of 'cfg'.
+PolicyProvenance ProvenanceOf(const config::LoadedConfig& cfg, std::int32_t agent_id,
+                              std::uint32_t episode);
+
+// Writes 'table' (values and visits) as a binary Policy to 'path', creating its directory;
+// the file is replaced atomically (written beside it, then renamed). Throws
+// std::runtime_error naming the file.
+void SavePolicy(const std::filesystem::path& path, const QTable& table, const PolicyProvenance& p);
+
+// Reads a Policy (binary or text format) and checks it: a known schema version, the shape
+// 'states' x 'actions' of the configured spaces, sizes consistent, values finite. Throws
+// config::ConfigError with a one-line reason naming the file.
+QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions);
+
+// The policy file of agent 'agent_id' for a configured pattern: every "{agent}" replaced by
+// the id (one file for all agents without it).
+std::string PolicyPathFor(const std::string& pattern, std::int32_t agent_id);
+
+}  // namespace brids::agents
