@@ -1,3 +1,5 @@
 #include "agents/node/agent_node.hpp"
 
-int main(int argc, char** argv) { return brids::dds::RunNode<brids::agents::AgentNode>(argc, argv); }
+int main(int argc, char** argv) {
+  return brids::dds::RunNode<brids::agents::AgentNode>(argc, argv);
+}

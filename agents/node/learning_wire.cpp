@@ -14,13 +14,15 @@ void CheckShape(const std::string& what, std::int32_t id, std::uint32_t n_states
                 std::uint32_t n_actions, std::size_t n_values, std::uint32_t states,
                 std::uint32_t actions) {
   if (n_states != states || n_actions != actions) {
-    Reject(what, id, "shape " + std::to_string(n_states) + "x" + std::to_string(n_actions) +
-                         " does not match this deployment's " + std::to_string(states) + "x" +
-                         std::to_string(actions));
+    Reject(what, id,
+           "shape " + std::to_string(n_states) + "x" + std::to_string(n_actions) +
+               " does not match this deployment's " + std::to_string(states) + "x" +
+               std::to_string(actions));
   }
   if (n_values != static_cast<std::size_t>(states) * actions) {
-    Reject(what, id, "has " + std::to_string(n_values) + " values for a " +
-                         std::to_string(states) + "x" + std::to_string(actions) + " table");
+    Reject(what, id,
+           "has " + std::to_string(n_values) + " values for a " + std::to_string(states) + "x" +
+               std::to_string(actions) + " table");
   }
 }
 
@@ -31,8 +33,8 @@ QTable::Values ValuesOf(const std::string& what, std::int32_t id, const std::vec
     for (std::uint32_t a = 0; a < actions; ++a) {
       const double x = v[static_cast<std::size_t>(s) * actions + a];
       if (!std::isfinite(x)) {
-        Reject(what, id, "non-finite value at state " + std::to_string(s) + " action " +
-                             std::to_string(a));
+        Reject(what, id,
+               "non-finite value at state " + std::to_string(s) + " action " + std::to_string(a));
       }
       out(s, a) = x;
     }
@@ -73,15 +75,16 @@ QTable FromWire(const wire::QTable& msg, std::uint32_t states, std::uint32_t act
   CheckShape("Q-table", msg.agent_id, msg.n_states, msg.n_actions, msg.values.size(), states,
              actions);
   if (msg.visits.size() != msg.values.size()) {
-    Reject("Q-table", msg.agent_id, "has " + std::to_string(msg.visits.size()) +
-                                        " visit counts for " + std::to_string(msg.values.size()) +
-                                        " values");
+    Reject("Q-table", msg.agent_id,
+           "has " + std::to_string(msg.visits.size()) + " visit counts for " +
+               std::to_string(msg.values.size()) + " values");
   }
   QTable t(states, actions);
   t.SetValues(ValuesOf("Q-table", msg.agent_id, msg.values, states, actions));
   QTable::Visits n(states, actions);
   for (std::uint32_t s = 0; s < states; ++s) {
-    for (std::uint32_t a = 0; a < actions; ++a) n(s, a) = msg.visits[static_cast<std::size_t>(s) * actions + a];
+    for (std::uint32_t a = 0; a < actions; ++a)
+      n(s, a) = msg.visits[static_cast<std::size_t>(s) * actions + a];
   }
   t.SetVisits(n);
   return t;
@@ -89,8 +92,8 @@ QTable FromWire(const wire::QTable& msg, std::uint32_t states, std::uint32_t act
 
 QTable::Values MergedValues(const wire::MergedQTable& msg, std::uint32_t states,
                             std::uint32_t actions) {
-  CheckShape("merged Q-table", msg.target_agent_id, msg.n_states, msg.n_actions,
-             msg.values.size(), states, actions);
+  CheckShape("merged Q-table", msg.target_agent_id, msg.n_states, msg.n_actions, msg.values.size(),
+             states, actions);
   return ValuesOf("merged Q-table", msg.target_agent_id, msg.values, states, actions);
 }
 
@@ -108,8 +111,7 @@ EpisodeStats FromWire(const wire::EpisodeStats& msg) {
   s.sum_abs_reward = msg.abs_reward_sum;
   s.sum_positive = msg.positive_reward_sum;
   s.sum_negative = msg.negative_reward_sum;
-  s.nonnegative =
-      static_cast<std::uint32_t>(std::llround(msg.positive_fraction * msg.iterations));
+  s.nonnegative = static_cast<std::uint32_t>(std::llround(msg.positive_fraction * msg.iterations));
   return s;
 }
 
