@@ -246,8 +246,9 @@ void AgentNode::RealTimeStep() {
   const auto obs = ObservationAt(episode_, std::nullopt, &frame);
   if (!obs) return;  // no poses of this episode yet
   Decide(*obs, frame);
-  next_decision_ += Seconds(ctx_.config().runtime().decision_period_s());
-  if (next_decision_ < now) next_decision_ = now;  // late: decide again at once, no backlog
+  const auto period = Seconds(ctx_.config().runtime().decision_period_s());
+  next_decision_ += period;
+  if (next_decision_ < now) next_decision_ = now + period;  // late: no backlog, no burst
 }
 
 int AgentNode::Run() {

@@ -19,3 +19,7 @@ add_dependencies(brids_lockstep_netns_tests
 brids_test(brids_freerun_integration_tests SOURCES freerun_test.cpp
   DEPS brids_lockstep_support brids_kinematics LABEL integration TIMEOUT 120)
 add_dependencies(brids_freerun_integration_tests brids_simulator)
+brids_test(brids_realtime_integration_tests SOURCES realtime_test.cpp
+  DEPS brids_lockstep_support LABEL integration TIMEOUT 200)
+add_dependencies(brids_realtime_integration_tests
+  brids_launch brids_agent brids_simulator brids_coordinator)

@@ -17,26 +17,40 @@ using namespace std::chrono_literals;
 
 Vec2 At(const wire::Pose& p) { return {p.x_mm, p.y_mm}; }
 
+// A free-running simulator process (sim_realtime.pbtxt, no coordinator) and this process on
+// its domain with frame, operator and action endpoints.
+struct FreeSim {
+  FreeSim(const std::string& name, std::vector<std::string> overrides)
+      : dir(TestDir(name)),
+        obs(kModeConfigs / "sim_realtime.pbtxt", overrides),
+        frames(obs.participant, dds::kFrameTopic),
+        op(obs.participant, dds::kOperatorTopic),
+        actions(obs.participant, dds::kActionTopic),
+        sim(ModeArgv("brids_simulator", kModeConfigs / "sim_realtime.pbtxt", overrides),
+            dir / "sim.log", dir) {}
+  void Operator(wire::OperatorCommandKind kind) { op.Write({.command = kind, .source_id = 77}); }
+  std::filesystem::path dir;
+  ModeObserver obs;
+  dds::Reader<wire::Frame> frames;
+  dds::Writer<wire::OperatorCommand> op;
+  dds::Writer<wire::Action> actions;
+  Process sim;
+};
+
 TEST(FreeRun, ExplicitTargetIsReachedOnTheClockAndIdleRobotsHoldStill) {
-  const auto dir = TestDir("free_run");
-  const auto config = kModeConfigs / "sim_realtime.pbtxt";
-  const std::vector<std::string> overrides{"runtime.domain_id=60", "episode.iterations=100000",
-                                           "runtime.episode_timeout_s=0"};
-  ModeObserver obs(config, overrides);
+  FreeSim run("free_run",
+              {"runtime.domain_id=60", "episode.iterations=100000", "runtime.episode_timeout_s=0"});
+  auto& [dir, obs, frames, op, actions, sim] = run;
   const double period = obs.cfg.config.runtime().frame_period_s();
   const double limit =
       sim::DiffDriveParams::FromConfig(obs.cfg.config.world().robot()).max_speed_mm_s() * period;
   PoseLog poses(obs.participant);
-  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
-  dds::Writer<wire::OperatorCommand> op(obs.participant, dds::kOperatorTopic);
-  dds::Writer<wire::Action> actions(obs.participant, dds::kActionTopic);
-  Process sim(ModeArgv("brids_simulator", config, overrides), dir / "sim.log", dir);
   ASSERT_TRUE(op.WaitForReaders(1, dds::In(30s))) << sim.Log();
   ASSERT_TRUE(actions.WaitForReaders(1, dds::In(30s))) << sim.Log();
   ASSERT_TRUE(poses.reader.WaitForWriters(1, dds::In(30s))) << sim.Log();
 
   // No coordinator: the operator's START starts episode 1 in the simulator itself.
-  op.Write({.command = wire::OperatorCommandKind::kStartEpisode, .source_id = 77});
+  run.Operator(wire::OperatorCommandKind::kStartEpisode);
   std::map<std::int32_t, wire::Pose> start;
   ASSERT_TRUE(dds::internal::PollUntil(
       [&] {
@@ -102,10 +116,10 @@ TEST(FreeRun, ExplicitTargetIsReachedOnTheClockAndIdleRobotsHoldStill) {
 
   // The operator aborts: frames of episode 1 stop; START begins episode 2, where robot 1 has
   // no action (episode 1's is stale) and holds still.
-  op.Write({.command = wire::OperatorCommandKind::kAbortEpisode, .source_id = 77});
+  run.Operator(wire::OperatorCommandKind::kAbortEpisode);
   ASSERT_TRUE(sim.WaitForLog("episode 1 aborted", dds::In(20s))) << sim.Log();
   frames.Take();
-  op.Write({.command = wire::OperatorCommandKind::kStartEpisode, .source_id = 77});
+  run.Operator(wire::OperatorCommandKind::kStartEpisode);
   std::uint32_t late_frames_of_1 = 0;
   std::map<std::int32_t, wire::Pose> start2;
   std::uint32_t frames_of_2 = 0;
@@ -129,6 +143,51 @@ TEST(FreeRun, ExplicitTargetIsReachedOnTheClockAndIdleRobotsHoldStill) {
   EXPECT_GE(poses.latest.at(1).frame, 9u);
   EXPECT_EQ(sim.Stop(dds::In(20s)), 0) << sim.Log();
   EXPECT_EQ(Count(sim.Log(), "rejected"), 0u) << sim.Log();
+}
+
+// The frame writer truncates an episode after runtime.episode_timeout_s of its clock; the
+// next operator START begins the next episode.
+TEST(FreeRun, EpisodeTimeoutTruncatesOnTheSimulatorsClock) {
+  FreeSim run("free_run_timeout",
+              {"runtime.domain_id=61", "episode.iterations=100000", "runtime.episode_timeout_s=1"});
+  auto& [dir, obs, frames, op, actions, sim] = run;
+  ASSERT_TRUE(op.WaitForReaders(1, dds::In(30s))) << sim.Log();
+  ASSERT_TRUE(frames.WaitForWriters(1, dds::In(30s))) << sim.Log();
+  run.Operator(wire::OperatorCommandKind::kStartEpisode);
+  std::vector<std::pair<wire::Frame, dds::Deadline>> got;
+  auto take = [&] {
+    for (auto& f : frames.Take()) {
+      if (f.info.valid) got.emplace_back(f.data, dds::Clock::now());
+    }
+  };
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        take();
+        return !got.empty() && got.back().first.truncated;
+      },
+      dds::In(30s), 2ms))
+      << sim.Log();
+  const wire::Frame& last = got.back().first;
+  EXPECT_EQ(last.episode, 1u);
+  EXPECT_FALSE(last.terminated);
+  EXPECT_LE(last.number, 11u);  // 1 s of 0.1 s frames (fewer if the machine was slow)
+  EXPECT_GE(last.number, 2u);
+  EXPECT_GE(std::chrono::duration<double>(got.back().second - got.front().second).count(),
+            1.0 - 0.1 * (got.front().first.number + 1));
+  ASSERT_TRUE(sim.WaitForLog("episode 1 ends at frame", dds::In(5s))) << sim.Log();
+  run.Operator(wire::OperatorCommandKind::kStartEpisode);
+  const std::size_t before = got.size();
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        take();
+        return got.size() > before && got.back().first.episode == 2;
+      },
+      dds::In(30s), 2ms))
+      << sim.Log();
+  for (std::size_t k = before; k < got.size(); ++k) {
+    EXPECT_EQ(got[k].first.episode, 2u) << "a frame of episode 1 after its final frame";
+  }
+  EXPECT_EQ(sim.Stop(dds::In(20s)), 0) << sim.Log();
 }
 
 }  // namespace
