@@ -1,1 +1,14 @@
-# deploy/recorder: targets are added here as they land.
+# deploy/recorder/: the session log (format library without DDS), the recorder and replay
+# nodes, and the CSV export.
+find_package(ZLIB REQUIRED)
+
+brids_library(brids_record_log SOURCES log_format.cpp log_export.cpp
+  DEPS brids_record_proto brids_config_proto PRIVATE_DEPS ZLIB::ZLIB)
+brids_test(brids_record_log_unit_tests SOURCES log_format_test.cpp
+  DEPS brids_record_log LABEL unit)
+
+brids_library(brids_recorder_nodes SOURCES recorder_node.cpp replay_node.cpp
+  DEPS brids_record_log brids_dds)
+brids_executable(brids_recorder SOURCES recorder_main.cpp DEPS brids_recorder_nodes)
+brids_executable(brids_replay SOURCES replay_main.cpp DEPS brids_recorder_nodes)
+brids_executable(brids_export SOURCES export_main.cpp DEPS brids_record_log CLI11::CLI11)

@@ -1,0 +1,41 @@
+// Every BRIDS topic as a compile-time list, for the nodes that handle all of them (recorder,
+// replay), and the log header's description of them.
+#pragma once
+
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "deploy/recorder/log_format.hpp"
+#include "idl/dds/topics.hpp"
+
+namespace brids::record {
+
+inline constexpr auto kAllTopics = std::make_tuple(
+    dds::kPoseTopic, dds::kFrameTopic, dds::kTruthTopic, dds::kActionTopic, dds::kEStopTopic,
+    dds::kEpisodeTopic, dds::kOperatorTopic, dds::kEpisodeStatsTopic, dds::kQTableTopic,
+    dds::kMergedQTableTopic, dds::kEpisodeRecordTopic, dds::kTelemetryTopic);
+static_assert(std::tuple_size_v<decltype(kAllTopics)> == dds::kAllTopicNames.size(),
+              "a topic was added to idl/dds/topics.hpp: add it to kAllTopics");
+
+// Calls f(topic_def) for every topic, in the order of dds::kAllTopicNames.
+template <typename F>
+void ForEachTopic(F&& f) {
+  std::apply([&](const auto&... topic) { (f(topic), ...); }, kAllTopics);
+}
+
+// The header's entry for 'topic'.
+template <typename T>
+LogTopic Describe(const dds::TopicDef<T>& topic) {
+  LogTopic t;
+  t.set_name(std::string(topic.name));
+  t.set_type(std::string(PayloadNameOf<T>()));
+  t.set_profile(std::string(dds::ProfileName(topic.profile)));
+  return t;
+}
+
+inline std::vector<std::string> AllTopicNames() {
+  return {dds::kAllTopicNames.begin(), dds::kAllTopicNames.end()};
+}
+
+}  // namespace brids::record
