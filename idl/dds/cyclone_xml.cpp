@@ -22,9 +22,55 @@ bool LooksLikeAddress(const std::string& value) {
          (value.find('.') != std::string::npos || value.find(':') != std::string::npos);
 }
 
+std::string FileUri(const std::filesystem::path& path, const std::string& field) {
+  const std::string text = std::filesystem::absolute(path).string();
+  if (text.find_first_of("<>&\"'") != std::string::npos) {
+    throw std::invalid_argument(field + ": invalid character in '" + text + "'");
+  }
+  return "file:" + text;
+}
+
+void AppendSecurity(std::ostringstream& xml, const SecurityFiles& f) {
+  xml << "<Security><Authentication>"
+      << "<IdentityCA>" << FileUri(f.identity_ca, "security.dir") << "</IdentityCA>"
+      << "<IdentityCertificate>" << FileUri(f.certificate, "security.dir")
+      << "</IdentityCertificate>"
+      << "<PrivateKey>" << FileUri(f.private_key, "security.dir") << "</PrivateKey>"
+      << "</Authentication><AccessControl>"
+      << "<PermissionsCA>" << FileUri(f.identity_ca, "security.dir") << "</PermissionsCA>"
+      << "<Governance>" << FileUri(f.governance, "security.dir") << "</Governance>"
+      << "<Permissions>" << FileUri(f.permissions, "security.dir") << "</Permissions>"
+      << "</AccessControl></Security>";
+}
+
 }  // namespace
 
-std::string CycloneXml(const config::Network& network) {
+std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded,
+                                              std::string_view node_name) {
+  const auto& security = loaded.config.security();
+  if (!security.enabled()) return std::nullopt;
+  if (security.dir().empty()) {
+    throw config::ConfigError(
+        "security.dir: empty while security.enabled is true (make the files with "
+        "deploy/security/make_certs.sh and name its --out directory)");
+  }
+  const std::filesystem::path dir = loaded.Resolve(security.dir());
+  const std::string node(node_name);
+  SecurityFiles files{dir / "ca.cert.pem", dir / "identities" / (node + ".cert.pem"),
+                      dir / "identities" / (node + ".key.pem"), dir / "governance.p7s",
+                      dir / "permissions.p7s"};
+  for (const auto* path : {&files.identity_ca, &files.certificate, &files.private_key,
+                           &files.governance, &files.permissions}) {
+    if (!std::filesystem::is_regular_file(*path)) {
+      throw config::ConfigError("security.dir: " + path->string() + " does not exist (node '" +
+                                node + "' has no identity there? see deploy/security/README.md)");
+    }
+  }
+  return files;
+}
+
+std::string CycloneXml(const config::Network& network,
+                       const std::optional<SecurityFiles>& security) {
   const bool loopback = network.profile() == config::Network::LOOPBACK;
   std::ostringstream xml;
   xml << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>";
@@ -51,8 +97,9 @@ std::string CycloneXml(const config::Network& network) {
     }
   }
   const auto lease_ms = static_cast<long long>(std::llround(network.lease_duration_s() * 1000.0));
-  xml << "</Peers><LeaseDuration>" << lease_ms << "ms</LeaseDuration></Discovery>"
-      << "</Domain></CycloneDDS>";
+  xml << "</Peers><LeaseDuration>" << lease_ms << "ms</LeaseDuration></Discovery>";
+  if (security) AppendSecurity(xml, *security);
+  xml << "</Domain></CycloneDDS>";
   return xml.str();
 }
 

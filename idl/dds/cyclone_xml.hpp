@@ -7,16 +7,38 @@
 //  MULTI_MACHINE: interface by name or address (or Cyclone's choice), the listed unicast
 //    peers (plus multicast if enabled), the same participant index rules.
 //  Both: Discovery/LeaseDuration = lease_duration_s.
+//  With security (config `security`, deploy/security/make_certs.sh): the builtin DDS Security
+//    plugins with this node's identity; an unauthenticated participant then matches nothing.
 #pragma once
 
+#include <filesystem>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "idl/config/brids_config.pb.h"
+#include "idl/config/config_loader.hpp"
 
 namespace brids::dds {
 
-// Returns the <CycloneDDS> XML document for 'network'. Throws std::invalid_argument naming
-// the field for values that would make invalid XML (e.g. '<' in an address).
-std::string CycloneXml(const config::Network& network);
+// The files of one node's DDS Security identity and of the deployment's policy.
+struct SecurityFiles {
+  std::filesystem::path identity_ca;  // ca.cert.pem (also the permissions CA)
+  std::filesystem::path certificate;  // identities/<node>.cert.pem
+  std::filesystem::path private_key;  // identities/<node>.key.pem
+  std::filesystem::path governance;   // governance.p7s
+  std::filesystem::path permissions;  // permissions.p7s
+};
+
+// The security files of node 'node_name' when loaded.config().security().enabled(), else
+// nullopt. Throws config::ConfigError naming the setting and the missing file.
+std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded,
+                                              std::string_view node_name);
+
+// Returns the <CycloneDDS> XML document for 'network' (and 'security' when given). Throws
+// std::invalid_argument naming the field for values that would make invalid XML (e.g. '<' in
+// an address).
+std::string CycloneXml(const config::Network& network,
+                       const std::optional<SecurityFiles>& security = std::nullopt);
 
 }  // namespace brids::dds

@@ -1,6 +1,10 @@
 #include "idl/dds/cyclone_xml.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 
 #include "idl/dds/entities.hpp"
 
@@ -79,6 +83,44 @@ TEST(CycloneXml, CycloneAcceptsBothProfiles) {
   multi.add_peers("127.0.0.1");
   multi.set_lease_duration_s(1.5);
   EXPECT_NO_THROW({ Domain d(226, CycloneXml(multi)); });
+}
+
+TEST(CycloneXml, SecurityOffAddsNothingAndOnNamesThisNodesIdentity) {
+  config::LoadedConfig loaded;
+  EXPECT_FALSE(SecurityFilesFor(loaded, "agent-1").has_value());
+  EXPECT_FALSE(Has(CycloneXml(loaded.config.runtime().network()), "<Security>"));
+
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("brids_cyclone_xml_security_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir / "identities");
+  for (const char* f : {"ca.cert.pem", "governance.p7s", "permissions.p7s",
+                        "identities/agent-1.cert.pem", "identities/agent-1.key.pem"}) {
+    std::ofstream(dir / f) << "x";
+  }
+  loaded.config.mutable_security()->set_enabled(true);
+  loaded.config.mutable_security()->set_dir(dir.string());
+  const auto files = SecurityFilesFor(loaded, "agent-1");
+  ASSERT_TRUE(files.has_value());
+  const std::string xml = CycloneXml(loaded.config.runtime().network(), files);
+  EXPECT_TRUE(
+      Has(xml, "<IdentityCertificate>file:" + (dir / "identities/agent-1.cert.pem").string() +
+                   "</IdentityCertificate>"))
+      << xml;
+  EXPECT_TRUE(Has(xml, "<PrivateKey>file:" + (dir / "identities/agent-1.key.pem").string())) << xml;
+  EXPECT_TRUE(Has(xml, "<Permissions>file:" + (dir / "permissions.p7s").string())) << xml;
+  EXPECT_TRUE(Has(xml, "<Governance>file:" + (dir / "governance.p7s").string())) << xml;
+  EXPECT_TRUE(Has(xml, "<PermissionsCA>file:" + (dir / "ca.cert.pem").string())) << xml;
+
+  // Another node has no identity there: the error names the missing file.
+  try {
+    (void)SecurityFilesFor(loaded, "agent-2");
+    FAIL() << "agent-2 has no identity";
+  } catch (const config::ConfigError& e) {
+    EXPECT_TRUE(Has(e.what(), "identities/agent-2.cert.pem does not exist")) << e.what();
+  }
+  loaded.config.mutable_security()->clear_dir();
+  EXPECT_THROW((void)SecurityFilesFor(loaded, "agent-1"), config::ConfigError);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

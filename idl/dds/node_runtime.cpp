@@ -14,6 +14,22 @@
 namespace brids::dds {
 
 namespace {
+// With security on, Cyclone refuses the participant when the identity or the signed
+// documents do not verify: say which files to check rather than a bare return code.
+Participant MakeParticipant(const Domain& domain, const std::string& name,
+                            const config::LoadedConfig& loaded) {
+  try {
+    return Participant(domain, name);
+  } catch (const DdsError& e) {
+    if (!loaded.config.security().enabled()) throw;
+    throw config::ConfigError(
+        "security: participant '" + name + "' refused by DDS Security (" + e.what() +
+        "): its certificate, governance.p7s or permissions.p7s in security.dir '" +
+        loaded.Resolve(loaded.config.security().dir()).string() +
+        "' does not verify against ca.cert.pem, or grants it nothing");
+  }
+}
+
 std::chrono::nanoseconds Seconds(double s) {
   return std::chrono::nanoseconds(static_cast<std::int64_t>(s * 1e9));
 }
@@ -24,8 +40,9 @@ NodeContext::NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id,
     : loaded_(std::move(loaded)),
       node_name_(std::move(node_name)),
       log_(std::move(log)),
-      domain_(domain_id, CycloneXml(loaded_.config.runtime().network())),
-      participant_(domain_, node_name_),
+      domain_(domain_id, CycloneXml(loaded_.config.runtime().network(),
+                                    SecurityFilesFor(loaded_, node_name_))),
+      participant_(MakeParticipant(domain_, node_name_, loaded_)),
       stop_guard_(participant_) {}
 
 QosOptions NodeContext::qos_options() const {

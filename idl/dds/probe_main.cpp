@@ -4,6 +4,8 @@
 //                     tests/integration/dds/independent_reader.c checks, then keeps the
 //                     writers alive until stopped (or --linger seconds);
 //   --repeat-ms P     re-publishes everything every P ms while it lingers;
+//   --action-strength S  ownership strength of the action writer (default K), e.g. to
+//                     outrank the learners as an intruder would;
 //   --wait-readers N  before publishing, waits (up to 10 s) until N readers match each
 //                     volatile topic (the latched ones reach late joiners anyway).
 // Exits 0 when stopped by SIGINT/SIGTERM or when --linger ends.
@@ -30,6 +32,7 @@ class ProbeNode {
     unsigned wait_readers = 0;
     double linger_s = 3600;
     int repeat_ms = 0;
+    int action_strength = -1;
   };
   static void AddFlags(CLI::App& app, Flags& flags) {
     app.add_option("--publish-all", flags.publish_all, "pattern value K")->check(CLI::Range(1, 99));
@@ -37,6 +40,9 @@ class ProbeNode {
     app.add_option("--linger", flags.linger_s, "seconds to stay up after publishing");
     app.add_option("--repeat-ms", flags.repeat_ms, "re-publish everything this often (0 = once)")
         ->check(CLI::Range(0, 60000));
+    app.add_option("--action-strength", flags.action_strength,
+                   "ownership strength of its brids/action writer (default K)")
+        ->check(CLI::Range(0, 1000000));
   }
   ProbeNode(NodeContext& context, const Flags& flags) : context_(context), flags_(flags) {}
 
@@ -47,7 +53,8 @@ class ProbeNode {
     auto pose = context_.MakeWriter(kPoseTopic);
     auto frame = context_.MakeWriter(kFrameTopic);
     auto truth = context_.MakeWriter(kTruthTopic);
-    auto action = context_.MakeWriter(kActionTopic, k);
+    auto action =
+        context_.MakeWriter(kActionTopic, flags_.action_strength >= 0 ? flags_.action_strength : k);
     auto estop = context_.MakeWriter(kEStopTopic);
     auto episode = context_.MakeWriter(kEpisodeTopic);
     auto op = context_.MakeWriter(kOperatorTopic);

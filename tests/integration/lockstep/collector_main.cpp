@@ -1,6 +1,7 @@
 // brids_lockstep_collector: a BRIDS node (same flags, same generated Cyclone XML as every
 // node) that collects a lockstep run's episode records and merged tables and writes them
-// exactly (hex floats) to --out once every episode of the config is in. For scenarios where
+// exactly (hex floats) to --out once every episode of the config is in (or, at --timeout-s,
+// whatever did arrive). For scenarios where
 // the test process cannot itself join the domain (another network namespace).
 // Exit status: 0 complete, 1 not complete within --timeout-s, 0 as well when stopped.
 #include <chrono>
@@ -33,17 +34,23 @@ class CollectorNode {
     while (!ctx_.StopRequested() && brids::dds::Clock::now() < deadline) {
       if (collector_.WaitComplete(episode.episodes(), episode.agents(),
                                   brids::dds::In(std::chrono::milliseconds(200)))) {
-        const std::string tmp = flags_.out + ".tmp";
-        std::ofstream(tmp) << brids::lockstep::Serialize(collector_.collected());
-        std::filesystem::rename(tmp, flags_.out);
-        ctx_.log().info("collected {} episodes", collector_.collected().records.size());
+        Write();
         return 0;
       }
     }
+    Write();  // what did arrive (perhaps nothing: the security scenario checks that)
     return ctx_.StopRequested() ? 0 : 1;
   }
 
  private:
+  void Write() {
+    const std::string tmp = flags_.out + ".tmp";
+    std::ofstream(tmp) << brids::lockstep::Serialize(collector_.collected());
+    std::filesystem::rename(tmp, flags_.out);
+    ctx_.log().info("collected {} episodes, {} merged tables",
+                    collector_.collected().records.size(), collector_.collected().merged.size());
+  }
+
   brids::dds::NodeContext& ctx_;
   Flags flags_;
   brids::lockstep::Collector collector_;

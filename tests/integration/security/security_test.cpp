@@ -1,0 +1,147 @@
+// DDS Security over real processes: the deployment's files come from
+// deploy/security/make_certs.sh, the nodes from brids_launch with security on (domain ids
+// 145..147, loopback only). Checked: an authenticated run completes and gives exactly the
+// in-process run's numbers while intruders — a participant without credentials and one whose
+// certificate comes from another CA — publish episode control, merged tables and actions that
+// outrank the learners; neither intruder receives anything of the deployment's; tampered
+// permissions and a node without an identity are refused at start-up with one line naming the file.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "tests/integration/lockstep/lockstep_support.hpp"
+
+namespace brids::lockstep {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
+const fs::path kSource = fs::path(BRIDS_SOURCE_DIR);
+const fs::path kConfig = kSource / "deploy" / "config" / "sim_local.pbtxt";
+
+std::vector<std::string> Argv(const std::string& program, const std::vector<std::string>& sets,
+                              const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> argv{(kBin / program).string(), "--config", kConfig.string()};
+  for (const auto& s : sets) {
+    argv.push_back("--set");
+    argv.push_back(s);
+  }
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+// Runs make_certs.sh into 'out'; its exit code.
+int MakeCerts(const fs::path& out, const fs::path& dir, const std::string& org) {
+  Process p({(kSource / "deploy" / "security" / "make_certs.sh").string(), "--out", out.string(),
+             "--agents", "2", "--org", org},
+            dir / ("make_certs_" + org + ".log"), dir);
+  return ExitCode(p.Wait(dds::In(120s)));
+}
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::vector<std::string> Secured(int domain, const fs::path& keys) {
+  return {"runtime.domain_id=" + std::to_string(domain),
+          "episode.agents=2",
+          "episode.episodes=2",
+          "episode.iterations=80",
+          "security.enabled=true",
+          "security.dir=\"" + keys.string() + "\""};
+}
+
+TEST(Security, AuthenticatedRunIsExactAndIntrudersGetNothingAndChangeNothing) {
+  const fs::path dir = TestDir("security_run");
+  ASSERT_EQ(MakeCerts(dir / "keys", dir, "BRIDS"), 0);
+  ASSERT_EQ(MakeCerts(dir / "other", dir, "Elsewhere"), 0);
+  const auto sets = Secured(145, dir / "keys");
+
+  // Intruders, up before the run: without credentials, and with another CA's identity. Each
+  // writes every topic every 5 ms — episode 1 END, merged tables and actions for agent 1 with
+  // an ownership strength far above the learners' — and collects what it can.
+  auto unsecured = sets;
+  unsecured.push_back("security.enabled=false");
+  auto foreign = sets;
+  foreign.push_back("security.dir=\"" + (dir / "other").string() + "\"");
+  const std::vector<std::string> intrude{"--publish-all",     "1",     "--repeat-ms", "5",
+                                         "--action-strength", "100000"};
+  Process probe_a(Argv("brids_dds_probe", unsecured, intrude), dir / "probe_unsecured.log", dir);
+  Process probe_b(Argv("brids_dds_probe", foreign, intrude), dir / "probe_foreign.log", dir);
+  Process spy_a(Argv("brids_lockstep_collector", unsecured,
+                     {"--out", (dir / "spy_unsecured.txt").string(), "--timeout-s", "100"}),
+                dir / "spy_unsecured.log", dir);
+  Process spy_b(Argv("brids_lockstep_collector", foreign,
+                     {"--out", (dir / "spy_foreign.txt").string(), "--timeout-s", "100"}),
+                dir / "spy_foreign.log", dir);
+  ASSERT_TRUE(probe_a.WaitForLog("published every topic", dds::In(30s))) << probe_a.Log();
+  ASSERT_TRUE(probe_b.WaitForLog("published every topic", dds::In(30s))) << probe_b.Log();
+
+  const fs::path result = dir / "collected.txt";
+  Process collector(
+      Argv("brids_lockstep_collector", sets, {"--out", result.string(), "--timeout-s", "100"}),
+      dir / "collector.log", dir);
+  ASSERT_TRUE(collector.WaitForLog("up: domain", dds::In(30s))) << collector.Log();
+  Process launch(Argv("brids_launch", sets), dir / "launch.log", dir);
+  ASSERT_EQ(ExitCode(collector.Wait(dds::In(110s))), 0) << collector.Log() << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+
+  // Exactly the in-process numbers: no intruder sample was applied anywhere.
+  const Collected got = Deserialize(ReadFile(result));
+  EXPECT_TRUE(got.Complete(2, 2));
+  EXPECT_EQ(CompareWithInProcess(got, kConfig, sets), "");
+  // The comparison sees a difference when there is one.
+  auto other_seed = sets;
+  other_seed.push_back("run.seed=2");
+  EXPECT_NE(CompareWithInProcess(got, kConfig, other_seed), "");
+
+  // The spies stop (the run is over) and report what arrived: only their fellow intruder's
+  // samples (strategy "brids-1", which shows the spies do receive what reaches them), nothing
+  // of the deployment's.
+  for (Process* spy : {&spy_a, &spy_b}) spy->Stop(dds::In(20s));
+  for (const char* name : {"spy_unsecured.txt", "spy_foreign.txt"}) {
+    const Collected spied = Deserialize(ReadFile(dir / name));
+    EXPECT_FALSE(spied.records.empty()) << name << ": not even the fellow intruder's record";
+    for (const auto& [episode, r] : spied.records) {
+      EXPECT_EQ(r.strategy, "brids-1")
+          << name << ": the deployment's record of episode " << episode;
+    }
+    for (const auto& [key, m] : spied.merged) {
+      EXPECT_EQ(m.strategy, "brids-1")
+          << name << ": the deployment's merged table for agent " << key.first;
+    }
+  }
+  EXPECT_NE(launch.Log().find("BRIDS distributed run"), std::string::npos) << launch.Log();
+}
+
+TEST(Security, TamperedPermissionsAndMissingIdentitiesAreRefusedAtStartup) {
+  const fs::path dir = TestDir("security_refused");
+  ASSERT_EQ(MakeCerts(dir / "keys", dir, "BRIDS"), 0);
+  // One changed byte inside the signed permissions: the signature no longer verifies.
+  std::string permissions = ReadFile(dir / "keys" / "permissions.p7s");
+  const auto at = permissions.find("<topic>brids/pose</topic>");
+  ASSERT_NE(at, std::string::npos);
+  permissions[at + 13] = 'X';
+  std::ofstream(dir / "keys" / "permissions.p7s") << permissions;
+
+  Process tampered(Argv("brids_simulator", Secured(146, dir / "keys")), dir / "tampered.log", dir);
+  EXPECT_EQ(ExitCode(tampered.Wait(dds::In(30s))), 2) << tampered.Log();
+  EXPECT_NE(tampered.Log().find("refused by DDS Security"), std::string::npos) << tampered.Log();
+  EXPECT_NE(tampered.Log().find("permissions.p7s"), std::string::npos) << tampered.Log();
+
+  Process stranger(Argv("brids_simulator", Secured(147, dir / "keys"), {"--node-name", "stranger"}),
+                   dir / "stranger.log", dir);
+  EXPECT_EQ(ExitCode(stranger.Wait(dds::In(30s))), 2) << stranger.Log();
+  EXPECT_NE(stranger.Log().find("identities/stranger.cert.pem does not exist"), std::string::npos)
+      << stranger.Log();
+}
+
+}  // namespace
+}  // namespace brids::lockstep
