@@ -11,12 +11,16 @@ set(BRIDS_CONFIG_PROTOS
 
 brids_proto_library(brids_config_proto PROTOS ${BRIDS_CONFIG_PROTOS})
 
-brids_library(brids_config SOURCES config/config_loader.cpp DEPS brids_config_proto)
+brids_library(brids_config SOURCES config/config_loader.cpp config/config_reference.cpp
+  DEPS brids_config_proto)
+brids_executable(brids_config_reference SOURCES config/config_reference_main.cpp
+  DEPS brids_config)
 
 brids_library(brids_core SOURCES core/random_stream.cpp DEPS Eigen3::Eigen)
 
 brids_test(brids_idl_unit_tests
-  SOURCES config/config_loader_test.cpp core/random_stream_test.cpp core/geometry_test.cpp
+  SOURCES config/config_loader_test.cpp config/config_reference_test.cpp
+          core/random_stream_test.cpp core/geometry_test.cpp
   DEPS brids_config brids_core LABEL unit)
 
 add_subdirectory(record)
