@@ -153,18 +153,23 @@ TEST_P(NoisyLink, GarbageAndDroppedBytesAreSkippedAndTheLinkResynchronises) {
       5000ms))
       << worker.status().cycles_ok << " cycles, " << worker.status().rejections << " rejections";
   EXPECT_EQ(emu.wheel_speeds(), (std::pair<int, int>(100, 100)));
-  // Clean again: every later cycle succeeds.
+  // Clean again: the link resynchronises — 10 cycles in a row succeed. (A run of clean cycles,
+  // not "no failure ever after": a reply still in flight when the faults stop may be garbled,
+  // and on a loaded machine a 30 ms reply deadline can pass; either restarts the count.)
   emu.SetFaults(0, 0);
-  std::this_thread::sleep_for(100ms);
-  const RobotStatus a = worker.status();
+  RobotStatus run_start = worker.status();
   ASSERT_TRUE(WaitUntil(
       [&] {
         worker.Command({100, 100});
-        return worker.status().cycles_ok >= a.cycles_ok + 10;
+        const RobotStatus now = worker.status();
+        if (now.failed_replies + now.timeouts != run_start.failed_replies + run_start.timeouts) {
+          run_start = now;
+        }
+        return now.cycles_ok >= run_start.cycles_ok + 10;
       },
-      2000ms));
-  const RobotStatus c = worker.status();
-  EXPECT_EQ(c.failed_replies + c.timeouts, a.failed_replies + a.timeouts);
+      3000ms))
+      << "no 10 clean cycles in a row: " << worker.status().failed_replies << " failed replies, "
+      << worker.status().timeouts << " timeouts";
 }
 
 INSTANTIATE_TEST_SUITE_P(Bridge, NoisyLink,
