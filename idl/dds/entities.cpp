@@ -147,6 +147,15 @@ bool WaitOn(dds_entity_t participant, dds_entity_t condition, Deadline deadline)
   return rc > 0;
 }
 
+FetchScratch& Scratch(std::size_t max) {
+  thread_local FetchScratch scratch;
+  if (scratch.samples.size() < max) {
+    scratch.samples.resize(max);
+    scratch.infos.resize(max);
+  }
+  return scratch;
+}
+
 bool PollUntil(const std::function<bool()>& predicate, Deadline deadline,
                std::chrono::milliseconds period) {
   while (!predicate()) {

@@ -45,6 +45,14 @@ class DdsError : public std::runtime_error {
 
 // Returns 'rc' if it is >= 0, else throws DdsError("<where>: <dds_strretcode(rc)>").
 dds_return_t Check(dds_return_t rc, const std::string& where);
+// The same for a call on a topic, building the message "<call>(<topic>)" only on failure
+// (the hot path writes and takes thousands of samples a second).
+inline dds_return_t CheckCall(dds_return_t rc, const char* call, const std::string& topic) {
+  if (rc < 0) [[unlikely]] {
+    throw DdsError(std::string(call) + "(" + topic + ")", rc);
+  }
+  return rc;
+}
 
 // Relative DDS timeout until 'deadline' (0 if it passed; DDS_INFINITY for Deadline::max()).
 dds_duration_t TimeoutUntil(Deadline deadline);
@@ -138,6 +146,12 @@ class OwnedHandle : public Entity {
  public:
   explicit OwnedHandle(dds_entity_t handle) : Entity(handle) {}
 };
+// Per-thread pointer and sample-info arrays for Reader<T>::Fetch, with room for 'max' samples.
+struct FetchScratch {
+  std::vector<void*> samples;
+  std::vector<dds_sample_info_t> infos;
+};
+FetchScratch& Scratch(std::size_t max);
 }  // namespace internal
 
 // Writes 'T' samples on one topic with the topic's QoS profile.
@@ -159,13 +173,13 @@ class Writer {
   void Write(const T& value) {
     typename WireTraits<T>::CType c{};
     WireTraits<T>::ToC(value, c);
-    Check(dds_write(writer_.handle(), &c), "dds_write(" + name_ + ")");
+    CheckCall(dds_write(writer_.handle(), &c), "dds_write", name_);
   }
   // Disposes the instance whose key fields are those of 'key'.
   void Dispose(const T& key) {
     typename WireTraits<T>::CType c{};
     WireTraits<T>::ToC(key, c);
-    Check(dds_dispose(writer_.handle(), &c), "dds_dispose(" + name_ + ")");
+    CheckCall(dds_dispose(writer_.handle(), &c), "dds_dispose", name_);
   }
   [[nodiscard]] MatchedStatus Matched() const {
     return internal::PublicationMatched(writer_.handle(), name_);
@@ -178,7 +192,7 @@ class Writer {
   [[nodiscard]] dds_entity_t handle() const { return writer_.handle(); }
   [[nodiscard]] dds_instance_handle_t instance_handle() const {
     dds_instance_handle_t h = 0;
-    Check(dds_get_instance_handle(writer_.handle(), &h), "dds_get_instance_handle(" + name_ + ")");
+    CheckCall(dds_get_instance_handle(writer_.handle(), &h), "dds_get_instance_handle", name_);
     return h;
   }
   [[nodiscard]] const std::string& topic_name() const { return name_; }
@@ -255,33 +269,33 @@ class Reader {
  private:
   static constexpr std::size_t kBatch = 64;
 
-  // Takes/reads into zeroed C samples of our own (Cyclone allocates their strings and
-  // sequences to the received size, so nothing is truncated), copies them into values, and
-  // frees the contents with dds_sample_free(..., DDS_FREE_CONTENTS) whatever happens.
+  // Takes/reads loaned samples (Cyclone's own buffers, sized as received: nothing is truncated
+  // and only the samples that are there are touched), copies them into values and returns the
+  // loan whatever happens. The pointer and info arrays are per-thread scratch space, so a
+  // fetch allocates nothing but the values it returns.
   std::size_t Fetch(bool take, std::size_t max, std::vector<Sample<T>>& out) {
     using CType = typename WireTraits<T>::CType;
-    struct Buffers {
-      std::vector<CType> samples;
-      std::vector<void*> pointers;
-      explicit Buffers(std::size_t n) : samples(n), pointers(n) {
-        for (std::size_t i = 0; i < n; ++i) pointers[i] = &samples[i];
-      }
-      ~Buffers() {
-        for (auto& c : samples) dds_sample_free(&c, WireTraits<T>::Descriptor(), DDS_FREE_CONTENTS);
-      }
-      Buffers(const Buffers&) = delete;
-      Buffers& operator=(const Buffers&) = delete;
-    } buffers(max);
-    std::vector<dds_sample_info_t> infos(max);
+    internal::FetchScratch& scratch = internal::Scratch(max);
+    void** samples = scratch.samples.data();
+    samples[0] = nullptr;  // ask for a loan
     const auto n = static_cast<std::size_t>(
-        Check(take ? dds_take(reader_.handle(), buffers.pointers.data(), infos.data(), max,
-                              static_cast<uint32_t>(max))
-                   : dds_read(reader_.handle(), buffers.pointers.data(), infos.data(), max,
-                              static_cast<uint32_t>(max)),
-              (take ? "dds_take(" : "dds_read(") + name_ + ")"));
+        CheckCall(take ? dds_take(reader_.handle(), samples, scratch.infos.data(), max,
+                                  static_cast<uint32_t>(max))
+                       : dds_read(reader_.handle(), samples, scratch.infos.data(), max,
+                                  static_cast<uint32_t>(max)),
+                  take ? "dds_take" : "dds_read", name_));
+    struct Loan {
+      dds_entity_t reader;
+      void** samples;
+      std::size_t n;
+      ~Loan() {
+        if (n > 0) dds_return_loan(reader, samples, static_cast<int32_t>(n));
+      }
+    } loan{reader_.handle(), samples, n};
     out.reserve(out.size() + n);
     for (std::size_t i = 0; i < n; ++i) {
-      out.push_back({WireTraits<T>::FromC(buffers.samples[i]), internal::ConvertInfo(infos[i])});
+      out.push_back({WireTraits<T>::FromC(*static_cast<const CType*>(samples[i])),
+                     internal::ConvertInfo(scratch.infos[i])});
     }
     return n;
   }

@@ -3,17 +3,22 @@
 // an observing participant. Not a test: run it through tests/bench/lockstep_bench.sh.
 //
 //   brids_lockstep_bench --config deploy/config/sim_local.pbtxt --agents 10 [--iterations 500]
-//                        [--episodes 3] [--domain 130] [--bin-dir DIR] [--work-dir DIR]
+//                        [--episodes 3] [--domain 40] [--bin-dir DIR] [--work-dir DIR]
+//                        [--set dotted.path=value ...]
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
 // frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of its
-// last brids/qtable_merged. Prints one line of key=value figures (medians over episodes).
+// last brids/qtable_merged. Memory: the peak resident set (VmHWM) of every node process (the
+// launcher's children), sampled every 100 ms while the run lasts. Prints one line of key=value
+// figures (medians over episodes; memory in KiB, the largest agent and each other node).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <vector>
 
 #include "idl/config/config_loader.hpp"
@@ -40,12 +45,40 @@ double Median(std::vector<double> v) {
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+// The children of process 'pid' (Linux /proc/<pid>/task/<tid>/children).
+std::vector<pid_t> Children(pid_t pid) {
+  std::vector<pid_t> out;
+  std::error_code ec;
+  for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
+    std::ifstream in(task.path() / "children");
+    for (pid_t child; in >> child;) out.push_back(child);
+  }
+  return out;
+}
+
+// Program name (argv[0] without its directory) and VmHWM (KiB) of a process; empty name if it
+// is gone.
+std::pair<std::string, long> PeakResident(pid_t pid) {
+  const std::string dir = "/proc/" + std::to_string(pid);
+  std::ifstream cmdline(dir + "/cmdline");
+  std::string argv0;
+  std::getline(cmdline, argv0, '\0');
+  const std::string name = fs::path(argv0).filename().string();
+  std::ifstream status(dir + "/status");
+  long kib = 0;
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("VmHWM:", 0) == 0) std::istringstream(line.substr(6)) >> kib;
+  }
+  return {name, kib};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"lockstep frame rate and merge time of a distributed run"};
   std::string config_file, bin_dir, work_dir = "/tmp/brids_lockstep_bench";
-  std::uint32_t agents = 3, iterations = 500, episodes = 3, domain = 130;
+  std::uint32_t agents = 3, iterations = 500, episodes = 3, domain = 40;
+  std::vector<std::string> extra;
   app.add_option("--config", config_file, "deployment config")->required();
   app.add_option("--agents", agents, "learners");
   app.add_option("--iterations", iterations, "iterations per episode");
@@ -53,13 +86,15 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id");
   app.add_option("--bin-dir", bin_dir, "where brids_launch is (default: this program's dir)");
   app.add_option("--work-dir", work_dir, "working directory of the run (logs)");
+  app.add_option("--set", extra, "more config overrides (dotted.path=value)");
   CLI11_PARSE(app, argc, argv);
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
 
-  const std::vector<std::string> overrides{"runtime.domain_id=" + std::to_string(domain),
-                                           "episode.agents=" + std::to_string(agents),
-                                           "episode.iterations=" + std::to_string(iterations),
-                                           "episode.episodes=" + std::to_string(episodes)};
+  std::vector<std::string> overrides{"runtime.domain_id=" + std::to_string(domain),
+                                     "episode.agents=" + std::to_string(agents),
+                                     "episode.iterations=" + std::to_string(iterations),
+                                     "episode.episodes=" + std::to_string(episodes)};
+  overrides.insert(overrides.end(), extra.begin(), extra.end());
   const auto cfg = brids::config::LoadConfig(config_file, overrides);
   brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(cfg.config.runtime().network()));
   brids::dds::Participant participant(dds_domain, "lockstep-bench");
@@ -93,7 +128,22 @@ int main(int argc, char** argv) {
     return it != times.end() && it->second.merged == agents;
   };
   std::optional<Clock::time_point> exited;
+  std::map<pid_t, std::pair<std::string, long>> peak;  // per node process: name, max VmHWM
+  auto sample_memory = [&] {
+    for (const pid_t child : Children(run.pid())) {
+      const auto [name, kib] = PeakResident(child);
+      if (name.empty()) continue;
+      auto& p = peak[child];
+      p.first = name;
+      p.second = std::max(p.second, kib);
+    }
+  };
+  auto last_sample = Clock::now() - 1s;
   while (!done() && Clock::now() < deadline) {
+    if (Clock::now() - last_sample > 100ms) {
+      sample_memory();
+      last_sample = Clock::now();
+    }
     if (!exited && run.Wait(brids::dds::In(0ms))) exited = Clock::now();
     if (exited && Clock::now() - *exited > 2s) break;  // what it published is in by now
     waitset.Wait(brids::dds::In(100ms));
@@ -129,9 +179,19 @@ int main(int argc, char** argv) {
     }
     if (t.last_stats && t.last_merged) merges.push_back(Seconds(*t.last_merged - *t.last_stats));
   }
+  sample_memory();
   const double rate = Median(rates);
-  std::printf("agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f merge_ms=%.2f\n",
-              agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, Median(merges) * 1e3);
+  std::map<std::string, long> memory;  // node kind -> peak KiB (agents: the largest)
+  for (const auto& [pid, p] : peak) {
+    const std::string kind = p.first.rfind("brids_", 0) == 0 ? p.first.substr(6) : p.first;
+    memory[kind] = std::max(memory[kind], p.second);
+  }
+  std::string memory_text;
+  for (const auto& [kind, kib] : memory)
+    memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);
+  std::printf("agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f merge_ms=%.2f%s\n",
+              agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, Median(merges) * 1e3,
+              memory_text.c_str());
   run.Stop(brids::dds::In(20s));
   return 0;
 }

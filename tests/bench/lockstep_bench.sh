@@ -6,7 +6,7 @@
 #
 # BUILD_DIR holds bin/brids_lockstep_bench and bin/brids_launch (cmake --build BUILD_DIR
 # --target brids_lockstep_bench brids_launch brids_agent brids_simulator brids_coordinator).
-# Domain ids 130..133. ddsperf (cyclonedds-tools) runs with a CYCLONEDDS_URI that pins
+# Domain ids 50..53. ddsperf (cyclonedds-tools) runs with a CYCLONEDDS_URI that pins
 # 127.0.0.1 with no multicast, for a bounded duration, in waitset mode (the nodes wait on
 # waitsets).
 set -euo pipefail
@@ -21,9 +21,9 @@ trap 'rm -rf "$work"' EXIT
 export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
 
 # ddsperf ping-pong: median and mean round trip (us) over the last reported second.
-timeout 20 ddsperf -i 133 -D 8 pong waitset > "$work/pong.txt" 2>&1 &
+timeout 20 ddsperf -i 53 -D 8 pong waitset > "$work/pong.txt" 2>&1 &
 pong=$!
-timeout 20 ddsperf -i 133 -D 6 ping waitset > "$work/ping.txt" 2>&1 || true
+timeout 20 ddsperf -i 53 -D 6 ping waitset > "$work/ping.txt" 2>&1 || true
 wait "$pong" || true
 rtt_line=$(grep ' mean ' "$work/ping.txt" | tail -1)
 rtt_mean=$(sed -E 's/.* mean ([0-9.]+)us.*/\1/' <<<"$rtt_line")
@@ -35,7 +35,7 @@ fi
 
 printf '%-7s %10s %14s %14s %16s %16s\n' agents frames/s "period (us)" "merge (ms)" \
   "period/rtt50" "period/rttmean"
-domain=130
+domain=50
 for n in 3 10 30; do
   line=$("$build/bin/brids_lockstep_bench" --config "$config" --agents "$n" \
     --iterations "$iterations" --episodes "$episodes" --domain "$domain" --work-dir "$work")

@@ -1,0 +1,155 @@
+#!/usr/bin/env bash
+# Runs every BRIDS benchmark and prints ONE table: figure | project | baseline | ratio | goal |
+# met?. Each benchmark compares against a baseline measured in the same process or script
+# (the machines are shared and noisy: medians and ratios). Not part of the test suite.
+#
+#   tests/bench/run_all.sh [BIN_DIR]      (default: build/release/bin, or $BRIDS_BENCH_BIN)
+#
+# Environment: BRIDS_BENCH_QUICK=1 shortens every run (a smoke test of the driver, not figures);
+# BRIDS_BENCH_OUT=DIR keeps the raw outputs there (default: a temporary directory).
+# DDS: domain ids 40..59 only, with a CYCLONEDDS_URI pinning 127.0.0.1 without multicast (the
+# nodes generate the same loopback configuration from deploy/config/sim_local.pbtxt).
+# Every step is bounded by `timeout`; the whole run takes ~6-10 min on 2 busy cores.
+set -uo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+bin=${1:-${BRIDS_BENCH_BIN:-$root/build/release/bin}}
+bin=$(cd "$bin" && pwd) || { echo "run_all.sh: no bin dir $bin" >&2; exit 2; }
+quick=${BRIDS_BENCH_QUICK:-0}
+if [[ -n "${BRIDS_BENCH_OUT:-}" ]]; then
+  out=$BRIDS_BENCH_OUT
+  mkdir -p "$out"
+else
+  out=$(mktemp -d /tmp/brids_bench.XXXXXX)
+  trap 'rm -rf "$out"' EXIT
+fi
+cd "$root"
+
+export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+
+log() { printf '[bench] %s\n' "$*" >&2; }
+# field KEY LINE: the value of KEY=value in LINE (empty if absent).
+field() { sed -nE "s/.*[ ^]$1=([^ ]+).*/\1/p" <<<" $2" | head -1; }
+calc() { awk "BEGIN { printf \"%.${2:-2}f\", $1 }" 2>/dev/null; }
+rows=()
+row() { rows+=("$(printf '| %s | %s | %s | %s | %s | %s |' "$@")"); }
+yesno() { awk "BEGIN { print ($1) ? \"yes\" : \"no\" }"; }
+
+start=$(date +%s)
+if [[ $quick == 1 ]]; then
+  seeds=5 fl_seeds=2 repeats=1 iters=50 eps=2 fuzzy_min=0.05 ping_s=2 frames=5
+else
+  seeds=100 fl_seeds=100 repeats=3 iters=500 eps=3 fuzzy_min=0.3 ping_s=6 frames=50
+fi
+
+# 1. ddsperf ping-pong round trip (waitset mode, as the nodes wait), domain 59.
+log "ddsperf ping-pong (${ping_s} s)"
+timeout 30 ddsperf -i 59 -D $((ping_s + 3)) pong waitset >"$out/pong.txt" 2>&1 &
+pong=$!
+timeout 30 ddsperf -i 59 -D "$ping_s" ping waitset >"$out/ping.txt" 2>&1
+wait "$pong" 2>/dev/null
+rtt_line=$(grep ' mean ' "$out/ping.txt" | tail -1)
+rtt=$(sed -nE 's/.* 50% ([0-9.]+)us.*/\1/p' <<<"$rtt_line")
+rtt=${rtt:-nan}
+
+# 2. Fuzzy inference: compiled vs fuzzylite@100, accuracy vs fuzzylite@10000 on 1e5 inputs.
+log "fuzzy inference (brids_fuzzy_bench)"
+timeout 400 "$bin/brids_fuzzy_bench" --fis_dir=deploy/fuzzy --benchmark_min_time="$fuzzy_min" \
+  >"$out/fuzzy.txt" 2>&1
+while read -r line; do
+  sys=$(field system "$line")
+  c=$(field compiled_ns "$line") f=$(field fuzzylite100_ns "$line")
+  sp=$(field speedup "$line") d=$(field maxdiff10000 "$line")
+  row "fuzzy inference, $sys (1 inference, CPU)" "compiled $(calc "$c" 0) ns" \
+    "fuzzylite @ res. 100: $(calc "$f" 0) ns" "$(calc "$sp" 0)x" ">= 100x" "$(yesno "$sp >= 100")"
+  row "fuzzy accuracy, $sys ($(field inputs "$line") random inputs)" "max abs diff $d" \
+    "fuzzylite @ res. 10000" "-" "<= 1e-3" "$(yesno "$d <= 0.001")"
+done < <(grep '^BENCH fuzzy' "$out/fuzzy.txt")
+
+# 3. Training throughput: the thesis experiment over N seeds, one thread.
+log "training throughput (brids_training_bench, $seeds seeds)"
+timeout 300 "$bin/brids_training_bench" --config deploy/config/study_thesis.pbtxt \
+  --seeds "$seeds" --baseline-seeds "$fl_seeds" --repeats "$repeats" >"$out/training.txt" 2>&1
+line=$(grep '^BENCH training' "$out/training.txt" | tail -1)
+if [[ -n $line ]]; then
+  c=$(field compiled_s "$line") f=$(field fuzzylite_s "$line")
+  row "training: 3 strategies x 5 ep. x 500 it. x 3 agents, $seeds seeds, 1 core (CPU)" \
+    "$(calc "$c" 2) s, $(calc "$(field steps_per_s "$line")/1e6" 2) M agent-steps/s" \
+    "fuzzylite reward engine: $(calc "$f" 2) s, $(calc "$(field fuzzylite_steps_per_s "$line")/1e6" 2) M/s" \
+    "$(calc "$f/$c" 1)x" "< 1 s (100 seeds)" "$(yesno "$c * 100 / $seeds < 1")"
+fi
+
+# 4. Episode merge, the library alone.
+log "episode merge (brids_merge_bench)"
+timeout 120 "$bin/brids_merge_bench" >"$out/merge.txt" 2>&1
+while read -r line; do
+  n=$(field agents "$line") st=$(field states "$line") m=$(field merge_us "$line")
+  mode=$(field malloc "$line")
+  goal="-" met="-"
+  if [[ $n == 30 && $st == 640 ]]; then goal="<= 5 ms (30 agents, 640x9)"; met=$(yesno "$m <= 5000"); fi
+  row "merge library, score_weighted, $n agents, ${st}x9, malloc $mode (CPU)" "$(calc "$m" 0) us" \
+    "copying the $n tables: $(calc "$(field copy_us "$line")" 0) us" "$(calc "$(field ratio "$line")" 1)x" \
+    "$goal" "$met"
+done < <(grep -E '^BENCH merge .*strategy=score_weighted' "$out/merge.txt")
+
+# 5. Lockstep over DDS: simulator + N agents + coordinator, frame rate, merge time, memory.
+domain=40
+for n in 3 10 30; do
+  it=$iters ep=$eps
+  if [[ $n == 30 && $quick != 1 ]]; then it=100 ep=2; fi  # bounded: 30 agents are slow
+  log "lockstep, $n agents ($it iterations x $ep episodes, domain $domain)"
+  line=$(timeout 420 "$bin/brids_lockstep_bench" --config deploy/config/sim_local.pbtxt \
+    --agents "$n" --iterations "$it" --episodes "$ep" --domain "$domain" \
+    --work-dir "$out/lockstep" 2>>"$out/lockstep_err.txt" | tail -1)
+  echo "$line" >>"$out/lockstep.txt"
+  domain=$((domain + 1))
+  period=$(field frame_period_us "$line")
+  [[ -z $period ]] && { row "lockstep frame period, $n agents" "failed" "-" "-" "-" "-"; continue; }
+  goal="-" met="-"
+  if [[ $n == 3 ]]; then goal="<= 2x round trip"; met=$(yesno "$period <= 2 * $rtt"); fi
+  row "lockstep frame period, sim + $n agents + coordinator (loopback)" \
+    "$(calc "$period/1000" 2) ms ($(field frames_per_s "$line") frames/s)" \
+    "ddsperf ping-pong round trip $rtt us" "$(calc "$period/$rtt" 0)x" "$goal" "$met"
+  merge_ms=$(field merge_ms "$line")
+  goal="-" met="-"
+  if [[ $n == 30 ]]; then goal="<= 5 ms (30 agents)"; met=$(yesno "$merge_ms <= 5"); fi
+  row "episode merge end to end, $n agents, 640x9 (last stats -> last merged table)" \
+    "$merge_ms ms" "-" "-" "$goal" "$met"
+  agent_kib=$(field rss_agent_kib "$line")
+  if [[ -n $agent_kib ]]; then
+    others=""
+    for k in simulator coordinator launch; do
+      v=$(field "rss_${k}_kib" "$line")
+      [[ -n $v ]] && others+="$k $(calc "$v/1024" 1) MiB, "
+    done
+    row "peak resident memory, $n agents (VmHWM)" "agent $(calc "$agent_kib/1024" 1) MiB" \
+      "${others%, }" "-" "agent < 30 MiB" "$(yesno "$agent_kib < 30720")"
+  fi
+done
+
+# 6. The other subsystems' benchmarks (their own baselines), when built.
+if [[ -x "$bin/brids_perception_bench" ]]; then
+  log "tracker (brids_perception_bench, $frames frames)"
+  timeout 300 "$bin/brids_perception_bench" --frames "$frames" >"$out/tracker.txt" 2>&1
+  t=$(grep -m1 'tracker (robots' "$out/tracker.txt" | awk -F'|' '{gsub(/ /,"",$5); print $5}')
+  p=$(grep -m1 'detectMarkers' "$out/tracker.txt" | awk -F'|' '{gsub(/ /,"",$5); print $5}')
+  [[ -n $t && -n $p ]] && row "tracker, 1024x768, 10 robots + beetle, 70 mm markers" "$t ms/frame" \
+    "full-frame detectMarkers, defaults: $p ms" "$(calc "$p/$t" 1)x" "-" "-"
+fi
+if [[ -x "$bin/brids_bridge_bench" ]]; then
+  log "bridge (brids_bridge_bench)"
+  timeout 120 "$bin/brids_bridge_bench" >"$out/bridge.txt" 2>&1
+  b=$(grep -m1 'command->motor' "$out/bridge.txt")
+  [[ -n $b ]] && row "bridge command -> motor, $(awk '{print $1}' <<<"$b")" \
+    "$(sed -nE 's/.*command->motor median +([0-9.]+) ms.*/\1/p' <<<"$b") ms" \
+    "reply round trip $(sed -nE 's/.*round trip median +([0-9.]+) ms.*/\1/p' <<<"$b") ms" "-" "-" "-"
+fi
+
+echo
+echo "| figure | project | baseline | ratio | goal | met? |"
+echo "|---|---|---|---|---|---|"
+printf '%s\n' "${rows[@]}"
+echo
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load $(cut -d' ' -f1-3 /proc/loadavg); $(date -u '+%Y-%m-%d %H:%M UTC'); commit $(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown); $(( $(date +%s) - start )) s"
+[[ -n "${BRIDS_BENCH_OUT:-}" ]] && echo "raw outputs: $out"
+exit 0
