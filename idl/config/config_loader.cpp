@@ -6,8 +6,10 @@
 
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "idl/config/options.pb.h"
 
@@ -49,7 +51,8 @@ struct Locator {
   }
   Locator Child(const pb::FieldDescriptor* field, int index) const {
     Locator child{file, nullptr};
-    if (tree != nullptr) child.tree = tree->GetTreeForNested(field, field->is_repeated() ? index : -1);
+    if (tree != nullptr)
+      child.tree = tree->GetTreeForNested(field, field->is_repeated() ? index : -1);
     return child;
   }
 };
@@ -123,12 +126,14 @@ void CheckMessage(const pb::Message& m, const std::string& prefix, const Locator
       const std::string ipath = f->is_repeated() ? path + "[" + std::to_string(i) + "]" : path;
       if (!std::isfinite(*value)) Fail(where, ipath, "must be a finite number, got " + Num(*value));
       if (spec.has_min() && *value < spec.min()) {
-        Fail(where, ipath, Num(*value) + " is below the minimum " + Num(spec.min()) +
-                               (spec.unit().empty() ? "" : " " + spec.unit()));
+        Fail(where, ipath,
+             Num(*value) + " is below the minimum " + Num(spec.min()) +
+                 (spec.unit().empty() ? "" : " " + spec.unit()));
       }
       if (spec.has_max() && *value > spec.max()) {
-        Fail(where, ipath, Num(*value) + " is above the maximum " + Num(spec.max()) +
-                               (spec.unit().empty() ? "" : " " + spec.unit()));
+        Fail(where, ipath,
+             Num(*value) + " is above the maximum " + Num(spec.max()) +
+                 (spec.unit().empty() ? "" : " " + spec.unit()));
       }
     }
   }
@@ -138,16 +143,16 @@ void CheckMessage(const pb::Message& m, const std::string& prefix, const Locator
 void CheckCrossFields(const Config& c, const std::string& where) {
   const World& w = c.world();
   if (w.goal().x_mm() > w.arena().width_mm() || w.goal().y_mm() > w.arena().height_mm()) {
-    Fail(where, "world.goal", "(" + Num(w.goal().x_mm()) + ", " + Num(w.goal().y_mm()) +
-                                  ") lies outside the arena " + Num(w.arena().width_mm()) + " x " +
-                                  Num(w.arena().height_mm()) + " mm");
+    Fail(where, "world.goal",
+         "(" + Num(w.goal().x_mm()) + ", " + Num(w.goal().y_mm()) + ") lies outside the arena " +
+             Num(w.arena().width_mm()) + " x " + Num(w.arena().height_mm()) + " mm");
   }
   if (w.start().has_insect()) {
     const Point& p = w.start().insect();
     if (p.x_mm() < 0 || p.y_mm() < 0 || p.x_mm() > w.arena().width_mm() ||
         p.y_mm() > w.arena().height_mm()) {
-      Fail(where, "world.start.insect", "(" + Num(p.x_mm()) + ", " + Num(p.y_mm()) +
-                                            ") lies outside the arena");
+      Fail(where, "world.start.insect",
+           "(" + Num(p.x_mm()) + ", " + Num(p.y_mm()) + ") lies outside the arena");
     }
   }
   if (w.start().robot_ring_min_mm() > w.start().robot_ring_max_mm()) {
@@ -158,7 +163,8 @@ void CheckCrossFields(const Config& c, const std::string& where) {
   for (int i = 1; i < edges.size(); ++i) {
     if (!(edges[i] > edges[i - 1])) {
       Fail(where, "learning.state.distance_edges_mm",
-           "edges must be strictly ascending (" + Num(edges[i - 1]) + " then " + Num(edges[i]) + ")");
+           "edges must be strictly ascending (" + Num(edges[i - 1]) + " then " + Num(edges[i]) +
+               ")");
     }
   }
   const QLearning& q = c.learning().q();
@@ -167,8 +173,32 @@ void CheckCrossFields(const Config& c, const std::string& where) {
   }
 }
 
+// Writes every field set in 'from' over 'to': sections field by field, lists and values
+// whole (a list in the amending file replaces the base's list).
+void MergeReplacing(const pb::Message& from, pb::Message* to) {
+  const pb::Reflection* r = from.GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  r->ListFields(from, &fields);
+  for (const pb::FieldDescriptor* f : fields) {
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE && !f->is_repeated()) {
+      MergeReplacing(r->GetMessage(from, f), to->GetReflection()->MutableMessage(to, f));
+      continue;
+    }
+    std::unique_ptr<pb::Message> only(from.New());
+    only->CopyFrom(from);
+    for (const pb::FieldDescriptor* g : fields) {
+      if (g != f) only->GetReflection()->ClearField(only.get(), g);
+    }
+    to->GetReflection()->ClearField(to, f);
+    to->MergeFrom(*only);
+  }
+}
+
+constexpr int kMaxBaseDepth = 8;
+LoadedConfig LoadFile(const std::filesystem::path& path, int depth);
+
 LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::path& name,
-                                const std::vector<std::string>& overrides) {
+                                const std::vector<std::string>& overrides, int depth = 0) {
   LoadedConfig out;
   out.file = name;
   pb::TextFormat::Parser parser;
@@ -178,6 +208,21 @@ LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::
   parser.WriteLocationsTo(&tree);
   if (!parser.ParseFromString(text, &out.config)) {
     throw ConfigError(errors.first().empty() ? name.string() + ": cannot parse" : errors.first());
+  }
+  if (out.config.has_base()) {
+    const Locator here{name.string(), &tree};
+    const std::string at = here.At(Config::descriptor()->FindFieldByName("base"), 0);
+    if (depth >= kMaxBaseDepth) {
+      throw ConfigError(at + ": base: more than " + std::to_string(kMaxBaseDepth) +
+                        " files deep (a cycle of bases?)");
+    }
+    const std::filesystem::path base = out.Resolve(out.config.base());
+    if (!std::filesystem::is_regular_file(base)) {
+      throw ConfigError(at + ": base: " + base.string() + ": no such file");
+    }
+    Config merged = LoadFile(base, depth + 1).config;
+    MergeReplacing(out.config, &merged);
+    out.config = std::move(merged);
   }
   CheckMessage(out.config, "", Locator{name.string(), &tree});
   CheckCrossFields(out.config, name.string());
@@ -194,8 +239,8 @@ std::filesystem::path LoadedConfig::Resolve(const std::string& relative) const {
   return (file.parent_path() / p).lexically_normal();
 }
 
-LoadedConfig LoadConfig(const std::filesystem::path& path,
-                        const std::vector<std::string>& overrides) {
+namespace {
+std::string ReadConfigFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw ConfigError(path.string() + ": cannot open configuration file (" +
@@ -203,7 +248,17 @@ LoadedConfig LoadConfig(const std::filesystem::path& path,
   }
   std::ostringstream text;
   text << in.rdbuf();
-  return ParseWithOverrides(text.str(), path, overrides);
+  return text.str();
+}
+
+LoadedConfig LoadFile(const std::filesystem::path& path, int depth) {
+  return ParseWithOverrides(ReadConfigFile(path), path, {}, depth);
+}
+}  // namespace
+
+LoadedConfig LoadConfig(const std::filesystem::path& path,
+                        const std::vector<std::string>& overrides) {
+  return ParseWithOverrides(ReadConfigFile(path), path, overrides);
 }
 
 LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& display_name,
@@ -246,8 +301,8 @@ void ApplyOverride(Config& config, const std::string& assignment) {
         const bool quoted = value.size() >= 2 && value.front() == '"' && value.back() == '"';
         msg->GetReflection()->SetString(msg, f, quoted ? value.substr(1, value.size() - 2) : value);
       } else if (!pb::TextFormat::ParseFieldValueFromString(value, f, msg)) {
-        throw ConfigError(where + ": cannot parse '" + value + "' as " + f->type_name() +
-                          " for " + path);
+        throw ConfigError(where + ": cannot parse '" + value + "' as " + f->type_name() + " for " +
+                          path);
       }
       return;
     }

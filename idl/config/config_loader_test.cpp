@@ -1,8 +1,11 @@
 #include "idl/config/config_loader.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace brids::config {
@@ -73,10 +76,11 @@ TEST(ConfigLoader, RequiredFieldsOfPresentMessages) {
 }
 
 TEST(ConfigLoader, OverridesApplyAndAreChecked) {
-  const LoadedConfig c = ParseConfig("", "t.pbtxt",
-                                     {"learning.q.alpha=0.5", "learning.state.frame=WORLD",
-                                      "learning.state.distance_edges_mm=5,20,50",
-                                      "sharing.strategy=equal", "sharing.expertise_fis_file=\"x.fis\""});
+  const LoadedConfig c =
+      ParseConfig("", "t.pbtxt",
+                  {"learning.q.alpha=0.5", "learning.state.frame=WORLD",
+                   "learning.state.distance_edges_mm=5,20,50", "sharing.strategy=equal",
+                   "sharing.expertise_fis_file=\"x.fis\""});
   EXPECT_EQ(c.config.sharing().strategy(), "equal");
   EXPECT_EQ(c.config.sharing().expertise_fis_file(), "x.fis");
   EXPECT_DOUBLE_EQ(c.config.learning().q().alpha(), 0.5);
@@ -103,6 +107,64 @@ TEST(ConfigLoader, ResolveIsRelativeToTheConfigFile) {
   c.file = "deploy/config/sim.pbtxt";
   EXPECT_EQ(c.Resolve("../fuzzy/reward.fis"), std::filesystem::path("deploy/fuzzy/reward.fis"));
   EXPECT_EQ(c.Resolve("/abs/x"), std::filesystem::path("/abs/x"));
+}
+
+// A scratch directory of config files, removed at the end.
+struct ConfigDir {
+  std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("brids_config_base_" + std::to_string(getpid()));
+  ConfigDir() { std::filesystem::create_directories(dir); }
+  ~ConfigDir() { std::filesystem::remove_all(dir); }
+  std::filesystem::path Write(const std::string& name, const std::string& text) const {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  }
+};
+
+std::string LoadError(const std::filesystem::path& file) {
+  try {
+    LoadConfig(file);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigLoader, BaseFileIsAmendedFieldByFieldAndListsReplaceWhole) {
+  ConfigDir d;
+  d.Write("base.pbtxt",
+          "world { goal { x_mm: 1500 y_mm: 1000 } }\n"
+          "episode { agents: 3 iterations: 500 }\n"
+          "runtime { launch { node { kind: \"simulator\" } node { kind: \"agent\" } } }\n");
+  const auto overlay = d.Write("overlay.pbtxt",
+                               "base: \"base.pbtxt\"\n"
+                               "episode { agents: 5 }\n"
+                               "runtime { launch { node { kind: \"bridge\" } } }\n");
+  const LoadedConfig c = LoadConfig(overlay);
+  EXPECT_EQ(c.config.world().goal().x_mm(), 1500);        // from the base
+  EXPECT_EQ(c.config.episode().iterations(), 500u);       // from the base, beside...
+  EXPECT_EQ(c.config.episode().agents(), 5u);             // ...the amended field
+  ASSERT_EQ(c.config.runtime().launch().node_size(), 1);  // the list replaced, not appended
+  EXPECT_EQ(c.config.runtime().launch().node(0).kind(), "bridge");
+  EXPECT_EQ(c.file, overlay);  // relative paths resolve against the amending file
+}
+
+TEST(ConfigLoader, BaseErrorsNameTheFileTheyAreIn) {
+  ConfigDir d;
+  d.Write("bad_base.pbtxt", "episode {\n  agents: 0\n}\n");
+  const auto overlay = d.Write("o1.pbtxt", "base: \"bad_base.pbtxt\"\n");
+  EXPECT_NE(LoadError(overlay).find("bad_base.pbtxt:2:3: episode.agents"), std::string::npos)
+      << LoadError(overlay);
+  const auto missing = d.Write("o2.pbtxt", "\nbase: \"nowhere.pbtxt\"\n");
+  EXPECT_NE(LoadError(missing).find("o2.pbtxt:2:1: base: "), std::string::npos)
+      << LoadError(missing);
+  EXPECT_NE(LoadError(missing).find("nowhere.pbtxt: no such file"), std::string::npos);
+  const auto cycle = d.Write("cycle.pbtxt", "base: \"cycle.pbtxt\"\n");
+  EXPECT_NE(LoadError(cycle).find("a cycle of bases"), std::string::npos) << LoadError(cycle);
+  // An amended value is checked like any other, at its own line.
+  d.Write("good_base.pbtxt", "episode { agents: 3 }\n");
+  const auto bad = d.Write("o3.pbtxt", "base: \"good_base.pbtxt\"\nepisode { agents: 0 }\n");
+  EXPECT_NE(LoadError(bad).find("o3.pbtxt:2:"), std::string::npos) << LoadError(bad);
 }
 
 }  // namespace
