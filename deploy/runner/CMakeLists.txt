@@ -5,7 +5,7 @@ brids_library(brids_episode_runner
   DEPS brids_learning brids_coordination brids_world brids_config)
 
 brids_executable(brids_inprocess SOURCES inprocess_main.cpp
-  DEPS brids_episode_runner CLI11::CLI11)
+  DEPS brids_episode_runner brids_policy_file CLI11::CLI11)
 
 brids_test(brids_runner_unit_tests SOURCES episode_runner_test.cpp
   DEPS brids_episode_runner brids_statistics LABEL unit TIMEOUT 300)

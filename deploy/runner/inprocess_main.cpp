@@ -6,8 +6,9 @@
 #include <iostream>
 
 #include "agents/fuzzy/fuzzy_system.hpp"
-#include "deploy/runner/episode_runner.hpp"
+#include "agents/node/policy_file.hpp"
 #include "coordinator/episode_report.hpp"
+#include "deploy/runner/episode_runner.hpp"
 
 int main(int argc, char** argv) {
   using namespace brids;
@@ -43,11 +44,19 @@ int main(int argc, char** argv) {
       if (quiet || json) return;
       const double s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::cerr << "[brids] episode " << r.episode << " of " << ep.episodes() << " done ("
-                << s << " s, " << (s / r.episode) * (ep.episodes() - r.episode) << " s left)\n";
+      std::cerr << "[brids] episode " << r.episode << " of " << ep.episodes() << " done (" << s
+                << " s, " << (s / r.episode) * (ep.episodes() - r.episode) << " s left)\n";
     });
     const auto prov = coordinator::Provenance::Of(config_file, cfg.config.run().seed(), overrides);
-    if (!out_dir.empty()) coordinator::WriteEpisodeCsv(out_dir + "/episodes.csv", prov, result.episodes);
+    if (!out_dir.empty()) {
+      coordinator::WriteEpisodeCsv(out_dir + "/episodes.csv", prov, result.episodes);
+      // The final tables, as the distributed agents write them (evaluation mode reads them).
+      for (std::size_t i = 0; i < result.final_tables.size(); ++i) {
+        const auto id = static_cast<std::int32_t>(i + 1);
+        agents::SavePolicy(out_dir + "/policy_agent" + std::to_string(id) + ".pb",
+                           result.final_tables[i], agents::ProvenanceOf(cfg, id, ep.episodes()));
+      }
+    }
     if (json) {
       std::cout << coordinator::EpisodesJson(prov, result.episodes) << "\n";
     } else if (!quiet) {

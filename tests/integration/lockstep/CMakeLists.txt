@@ -26,4 +26,4 @@ add_dependencies(brids_realtime_integration_tests
 brids_test(brids_evaluation_integration_tests SOURCES evaluation_test.cpp
   DEPS brids_lockstep_support brids_policy_file LABEL integration TIMEOUT 300)
 add_dependencies(brids_evaluation_integration_tests
-  brids_launch brids_agent brids_simulator brids_coordinator)
+  brids_launch brids_agent brids_simulator brids_coordinator brids_inprocess)
