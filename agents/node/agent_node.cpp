@@ -156,6 +156,9 @@ void AgentNode::BeginPending() {
   const bool needs_merge =
       !evaluating_ && prev >= 1 && prev % period == 0 && prev == episode_ && !aborted_;
   if (needs_merge && adopted_ < prev) return;
+  // A rerun of an aborted episode: the poses of the aborted attempt carry the same episode
+  // number; drop them so the first decision waits for the rerun's own poses.
+  if (aborted_ && start_->episode == episode_) poses_.Take();
   episode_ = start_->episode;
   learner_.BeginEpisode(episode_, start_->seed);
   episode_start_table_ = learner_.table();
