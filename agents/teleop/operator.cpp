@@ -293,7 +293,8 @@ std::vector<std::string> StatusLines(const Operator& op, const Scene& scene, std
   head += " | speed " + std::to_string(op.speed_level()) + "/" +
           std::to_string(op.settings().speed_levels) + " (" + Mm(op.speed_mm_s()) +
           " mm/s) | episode " + std::to_string(scene.episode) + " frame " +
-          std::to_string(scene.frame) + (scene.episode_running ? " running" : "") + " | E-STOP ";
+          std::to_string(scene.frame) + (scene.episode_running ? " running" : "") +
+          " | operator readers " + std::to_string(scene.operator_readers) + " | E-STOP ";
   if (scene.estop_sources.empty() && !op.estop()) {
     head += "clear";
   } else {

@@ -118,6 +118,7 @@ struct Scene {
   std::uint32_t frame = 0;
   bool episode_running = false;
   std::vector<int> estop_sources;  // e-stops engaged on the bus (any source)
+  int operator_readers = 0;        // matched readers of brids/operator (coordinator, simulator)
   std::string message;
 };
 

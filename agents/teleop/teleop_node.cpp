@@ -4,6 +4,7 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -131,7 +132,15 @@ void TeleopNode::PublishSelected() {
 }
 
 void TeleopNode::Apply(const Reaction& r) {
-  Say(r.message);
+  const bool to_operator = std::any_of(r.requests.begin(), r.requests.end(), [](Request q) {
+    return q == Request::kStartEpisode || q == Request::kAbortEpisode || q == Request::kEStopClear;
+  });
+  if (to_operator && operator_.Matched().current == 0) {
+    Say("nobody reads brids/operator yet (no coordinator or simulator): " + r.message +
+        ", but nobody got it");
+  } else {
+    Say(r.message);
+  }
   if (r.released) {
     const auto pose = scene_.robots.find(*r.released);
     if (pose != scene_.robots.end() && actions_.count(*r.released) != 0) {
@@ -198,6 +207,7 @@ void TeleopNode::PollBus() {
       estop_sources_.erase(s.data.source_id);
     }
   }
+  scene_.operator_readers = static_cast<int>(operator_.Matched().current);
   scene_.estop_sources.clear();
   for (const auto& [source, engaged] : estop_sources_) {
     if (engaged) scene_.estop_sources.push_back(source);

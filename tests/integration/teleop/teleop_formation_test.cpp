@@ -274,6 +274,8 @@ TEST(Teleop, KeysOnAPtyDriveARobotOverItsLearnerAndTheTerminalIsRestored) {
   // The operator starts the episode (s: START_EPISODE on brids/operator; the coordinator
   // starts it on brids/episode), then the learners drive: agent 2's compass actions arrive.
   ASSERT_TRUE(coordinator.WaitForLog("waiting for the operator", dds::In(60s))) << logs();
+  // The console shows who reads its commands: the coordinator and the simulator.
+  ASSERT_TRUE(tty.WaitForScreen("operator readers 2", dds::In(30s))) << tty.Screen();
   tty.Type("s");
   ASSERT_TRUE(tty.WaitForScreen("start of an episode requested", dds::In(10s))) << tty.Screen();
   ASSERT_TRUE(coordinator.WaitForLog("started by operator 200", dds::In(20s))) << logs();
