@@ -1,3 +1,5 @@
-# deploy/plots/: figures (gnuplot pngcairo) from the experiment CSVs.
+# deploy/plots/: figures (gnuplot pngcairo) from the experiment CSVs and from session logs.
 brids_library(brids_plots SOURCES plots.cpp)
-brids_executable(brids_plot SOURCES plot_main.cpp DEPS brids_plots)
+brids_library(brids_log_figures SOURCES log_figures.cpp
+  DEPS brids_plots brids_record_log brids_experiment brids_learning)
+brids_executable(brids_plot SOURCES plot_main.cpp DEPS brids_log_figures CLI11::CLI11)

@@ -20,6 +20,11 @@ std::string Quote(const std::string& s) {
   return q + "'";
 }
 std::string QuotePath(const std::filesystem::path& p) { return Quote(p.string()); }
+std::string Number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 
 void RequireFile(const std::filesystem::path& f, const std::filesystem::path& png) {
   if (!std::filesystem::is_regular_file(f)) {
@@ -132,18 +137,23 @@ std::vector<std::string> ArmsOf(const std::filesystem::path& csv) {
 }
 
 void PlotTrajectory(const std::filesystem::path& trajectory_csv, std::uint32_t episode,
-                    const std::filesystem::path& png) {
+                    const std::filesystem::path& png, const ArenaGeometry& arena) {
   RequireFile(trajectory_csv, png);
   const auto arms = ArmsOf(trajectory_csv);
   std::ostringstream s;
   s << Header(png, 640 * static_cast<int>(std::max<std::size_t>(1, arms.size())), 560,
               trajectory_csv);
   s << "set multiplot layout 1," << std::max<std::size_t>(1, arms.size()) << "\n"
-    << "set size ratio -1\nset xrange [0:2200]\nset yrange [0:1800]\n"
+    << "set size ratio -1\nset xrange [0:" << arena.width_mm
+    << "]\nset yrange [0:" << arena.height_mm << "]\n"
     << "set xlabel 'x (mm)'\nset ylabel 'y (mm)'\nset key top left font ',8'\n";
   for (const auto& arm : arms) {
     s << "set title " << Quote(arm + ", episode " + std::to_string(episode)) << " noenhanced\n";
-    s << "set object 1 circle at 1500,1000 size 20 fc rgb 'red' fs solid\n";
+    s << "set object 1 circle at " << arena.goal_x_mm << "," << arena.goal_y_mm << " size "
+      << arena.arrival_radius_mm << " fc rgb 'red' fs solid\n"
+      << "set label 3 " << Quote("goal, arrival r = " + Number(arena.arrival_radius_mm) + " mm")
+      << " at " << arena.goal_x_mm + 0.02 * arena.width_mm << "," << arena.goal_y_mm
+      << " tc rgb 'red' font ',8'\n";
     s << "plot ";
     const std::string sel = "(" + ArmIs(arm) + " && $3==" + std::to_string(episode) + ")";
     const int robots = std::max(0, (ColumnCount(trajectory_csv) - 7) / 2);
@@ -166,6 +176,7 @@ void PlotDistanceTrace(const std::filesystem::path& trajectory_csv, std::uint32_
   RequireFile(trajectory_csv, png);
   const auto arms = ArmsOf(trajectory_csv);
   std::ostringstream s;
+  const int distance_column = ColumnCount(trajectory_csv);  // the last one
   s << Header(png, 800, 480, trajectory_csv);
   s << "set title "
     << Quote("insect-goal distance per iteration, episode " + std::to_string(episode))
@@ -173,8 +184,8 @@ void PlotDistanceTrace(const std::filesystem::path& trajectory_csv, std::uint32_
   s << "plot ";
   for (std::size_t i = 0; i < arms.size(); ++i) {
     s << (i ? ", " : "") << QuotePath(trajectory_csv) << " using 4:((" << ArmIs(arms[i])
-      << " && $3==" << episode << ") ? $" << 13 << " : NaN) with lines lw 2 lc rgb '" << Colour(i)
-      << "' title " << Quote(arms[i]) << " noenhanced";
+      << " && $3==" << episode << ") ? $" << distance_column << " : NaN) with lines lw 2 lc rgb '"
+      << Colour(i) << "' title " << Quote(arms[i]) << " noenhanced";
   }
   s << "\n";
   RunGnuplot(s.str(), png);
@@ -345,7 +356,8 @@ void PlotRunEpisodes(const std::filesystem::path& episodes_csv, const std::files
   }
   std::ostringstream s;
   s << Header(png, 1200, 420, episodes_csv) << "set datafile separator whitespace\n"
-    << "$episodes << EOD\n" << episodes.str() << "EOD\n";
+    << "$episodes << EOD\n"
+    << episodes.str() << "EOD\n";
   for (auto& [id, rows] : agents) s << "$agent" << id << " << EOD\n" << rows.str() << "EOD\n";
   s << "set key off\nset multiplot layout 1,3\n"
     << "set xlabel 'episode'\nset xtics 1\nset offsets 0.3,0.3,0,0\n"

@@ -18,9 +18,20 @@ std::string ProvenanceLabel(const std::filesystem::path& csv);
 // The distinct values of the first column (arm names) of a CSV, in order of appearance.
 std::vector<std::string> ArmsOf(const std::filesystem::path& csv);
 
+// The arena drawn under trajectories (mm): its size, the goal and the arrival circle.
+struct ArenaGeometry {
+  double width_mm = 2200;
+  double height_mm = 1800;
+  double goal_x_mm = 1500;
+  double goal_y_mm = 1000;
+  double arrival_radius_mm = 20;
+};
+
 // Figs. 3.8-3.9: trajectories over the arena (one panel per traced arm) of 'episode'.
+// trajectory.csv columns: arm, seed, episode, iteration, insect x, y, robot 1 x, y, ...,
+// distance_mm (the study's and brids_plot log's format).
 void PlotTrajectory(const std::filesystem::path& trajectory_csv, std::uint32_t episode,
-                    const std::filesystem::path& png);
+                    const std::filesystem::path& png, const ArenaGeometry& arena = {});
 // Fig. 3.9: insect-goal distance per iteration of the traced runs in 'episode'.
 void PlotDistanceTrace(const std::filesystem::path& trajectory_csv, std::uint32_t episode,
                        const std::filesystem::path& png);

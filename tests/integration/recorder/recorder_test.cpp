@@ -1,0 +1,493 @@
+// Recording and replay over real processes: brids_launch runs a short distributed episode
+// (simulator, 3 agents, coordinator) in domain 80 while brids_recorder records it and this
+// process watches as an independent participant; brids_replay then publishes the log into
+// fresh domains (180: a subscriber with deep histories; 181: a headless brids_viewer), and
+// brids_export turns it into CSV. Domain 81: the recorder joining late still gets every
+// transient-local topic. Loopback only; domain ids 80, 81, 180, 181.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <tuple>
+
+#include "deploy/recorder/log_export.hpp"
+#include "deploy/recorder/log_format.hpp"
+#include "deploy/recorder/topic_set.hpp"
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
+#include "perception/node/arena_view.hpp"
+#include "tests/integration/lockstep/lockstep_support.hpp"
+
+namespace brids::record {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using lockstep::Process;
+
+const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
+const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_local.pbtxt";
+constexpr std::uint32_t kEpisodes = 2;
+constexpr std::uint32_t kIterations = 40;
+constexpr std::uint32_t kAgents = 3;
+
+using PoseKey = std::tuple<std::int32_t, std::uint32_t, std::uint32_t>;  // entity, episode, frame
+
+dds::QosOptions Deep() {
+  dds::QosOptions o;
+  o.history_depth = 100000;
+  return o;
+}
+
+std::vector<std::string> Overrides(int domain, const fs::path& dir) {
+  return {"runtime.domain_id=" + std::to_string(domain),
+          "episode.episodes=" + std::to_string(kEpisodes),
+          "episode.iterations=" + std::to_string(kIterations),
+          "run.out_dir=" + (dir / "out").string()};
+}
+
+std::vector<std::string> Argv(const std::string& program, const std::vector<std::string>& overrides,
+                              const std::vector<std::string>& extra) {
+  std::vector<std::string> argv{(kBin / program).string(), "--config", kConfig.string()};
+  for (const auto& o : overrides) {
+    argv.push_back("--set");
+    argv.push_back(o);
+  }
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+// Reads every BRIDS topic with deep histories and keeps each topic's samples in arrival order.
+class Subscriber {
+ public:
+  explicit Subscriber(const dds::Participant& p) {
+    ForEachTopic([&](const auto& topic) {
+      using T = typename std::decay_t<decltype(topic)>::Type;
+      auto reader = std::make_shared<dds::Reader<T>>(p, topic, Deep());
+      const std::string name(topic.name);
+      polls_.push_back([this, reader, name] {
+        for (auto& s : reader->Take()) {
+          if (s.info.valid) seen_[name].push_back(WireValue(std::move(s.data)));
+        }
+      });
+    });
+  }
+  void Poll() {
+    for (auto& p : polls_) p();
+  }
+  [[nodiscard]] const std::map<std::string, std::vector<WireValue>>& seen() const { return seen_; }
+
+ private:
+  std::vector<std::function<void()>> polls_;
+  std::map<std::string, std::vector<WireValue>> seen_;
+};
+
+// Each topic's samples in the log, in log order.
+std::map<std::string, std::vector<WireValue>> ByTopic(const LogContents& log) {
+  std::map<std::string, std::vector<WireValue>> out;
+  for (const auto& s : log.samples) {
+    out[log.header.topics(static_cast<int>(s.topic)).name()].push_back(s.value);
+  }
+  return out;
+}
+
+std::map<PoseKey, wire::Pose> PosesOf(const std::vector<WireValue>& values) {
+  std::map<PoseKey, wire::Pose> out;
+  for (const auto& v : values) {
+    const auto& p = std::get<wire::Pose>(v);
+    out[{p.entity_id, p.episode, p.frame}] = p;
+  }
+  return out;
+}
+
+// The instance key of a sample (0 for unkeyed topics): samples of one instance come from one
+// writer in its order, while different writers' samples interleave differently per reader.
+std::int64_t KeyOf(const WireValue& v) {
+  return std::visit(
+      [](const auto& x) -> std::int64_t {
+        using T = std::decay_t<decltype(x)>;
+        if constexpr (std::is_same_v<T, wire::Pose>) return x.entity_id;
+        if constexpr (std::is_same_v<T, wire::Action> || std::is_same_v<T, wire::EpisodeStats> ||
+                      std::is_same_v<T, wire::QTable>)
+          return x.agent_id;
+        if constexpr (std::is_same_v<T, wire::MergedQTable>) return x.target_agent_id;
+        if constexpr (std::is_same_v<T, wire::EpisodeRecord>) return x.episode;
+        if constexpr (std::is_same_v<T, wire::EStop>) return x.source_id;
+        if constexpr (std::is_same_v<T, wire::Telemetry>) return x.robot_id;
+        return 0;
+      },
+      v);
+}
+std::map<std::int64_t, std::vector<WireValue>> ByKey(const std::vector<WireValue>& values) {
+  std::map<std::int64_t, std::vector<WireValue>> out;
+  for (const auto& v : values) out[KeyOf(v)].push_back(v);
+  return out;
+}
+// "" when every topic's samples agree instance by instance, in order; else the first
+// difference.
+std::string Difference(const std::map<std::string, std::vector<WireValue>>& got,
+                       const std::map<std::string, std::vector<WireValue>>& want) {
+  for (const auto& [topic, values] : want) {
+    const auto it = got.find(topic);
+    if (it == got.end()) return topic + ": none seen of " + std::to_string(values.size());
+    const auto g = ByKey(it->second);
+    for (const auto& [key, w] : ByKey(values)) {
+      const auto k = g.find(key);
+      const std::size_t n = k == g.end() ? 0 : k->second.size();
+      if (n != w.size()) {
+        return topic + " instance " + std::to_string(key) + ": " + std::to_string(n) +
+               " samples, expected " + std::to_string(w.size());
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!(k->second[i] == w[i])) {
+          return topic + " instance " + std::to_string(key) + ": sample " + std::to_string(i) +
+                 " differs";
+        }
+      }
+    }
+  }
+  for (const auto& [topic, values] : got) {
+    if (!want.contains(topic)) return topic + ": " + std::to_string(values.size()) + " unexpected";
+  }
+  return "";
+}
+
+// One recorded session shared by the tests of this file.
+struct Session {
+  fs::path dir;
+  fs::path log;
+  config::LoadedConfig cfg;
+  std::map<std::string, std::vector<WireValue>> live;  // what an independent observer saw
+  int launch_exit = -1;
+  int recorder_exit = -1;
+  std::string launch_log, recorder_log;
+};
+Session* g_session = nullptr;
+
+class Recording : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto* s = new Session;
+    g_session = s;
+    s->dir = lockstep::TestDir("recorder_session");
+    s->log = s->dir / "session.log";
+    const auto overrides = Overrides(80, s->dir);
+    s->cfg = config::LoadConfig(kConfig, overrides);
+    dds::Domain domain(80, dds::CycloneXml(s->cfg.config.runtime().network()));
+    dds::Participant participant(domain, "recorder-test-observer");
+    Subscriber observer(participant);
+    Process recorder(Argv("brids_recorder", overrides, {"--output", s->log.string()}),
+                     s->dir / "recorder.log", s->dir);
+    ASSERT_TRUE(recorder.WaitForLog("recorder ready", dds::In(20s))) << recorder.Log();
+    Process launch(Argv("brids_launch", overrides, {}), s->dir / "launch.log", s->dir);
+    const auto deadline = dds::In(150s);
+    std::optional<int> status;
+    while (!status && dds::Clock::now() < deadline) {
+      observer.Poll();
+      status = launch.Wait(dds::In(20ms));
+    }
+    s->launch_exit = lockstep::ExitCode(status);
+    // The last merged tables and records are on the bus once the launch ended; give the
+    // observer and the recorder until they hold the final episode's record.
+    dds::internal::PollUntil(
+        [&] {
+          observer.Poll();
+          const auto it = observer.seen().find("brids/episode_record");
+          return it != observer.seen().end() && it->second.size() >= kEpisodes;
+        },
+        dds::In(10s), 10ms);
+    s->recorder_exit = recorder.Stop(dds::In(15s));
+    observer.Poll();
+    s->live = observer.seen();
+    s->launch_log = launch.Log();
+    s->recorder_log = recorder.Log();
+  }
+  static void TearDownTestSuite() {
+    delete g_session;
+    g_session = nullptr;
+  }
+};
+
+TEST_F(Recording, LogHoldsWhatTheBusCarried) {
+  const Session& s = *g_session;
+  ASSERT_EQ(s.launch_exit, 0) << s.launch_log;
+  ASSERT_EQ(s.recorder_exit, 0) << s.recorder_log;
+  EXPECT_NE(s.recorder_log.find("recorded "), std::string::npos) << s.recorder_log;
+  const LogContents log = ReadLog(s.log);
+  EXPECT_TRUE(log.warnings.empty());
+  EXPECT_EQ(log.header.wire_schema_version(), wire::kWireSchemaVersion);
+  EXPECT_EQ(log.header.topics_size(), static_cast<int>(dds::kAllTopicNames.size()));
+  EXPECT_EQ(log.header.domain_id(), 80u);
+  EXPECT_EQ(RecordedConfig(log.header, s.log).episode().iterations(), kIterations);
+  const auto recorded = ByTopic(log);
+  // Every frame of every episode, poses and frame markers, as the observer saw them.
+  const auto poses = PosesOf(recorded.at("brids/pose"));
+  for (std::uint32_t e = 1; e <= kEpisodes; ++e) {
+    for (std::uint32_t f = 0; f <= kIterations; ++f) {
+      for (std::int32_t id : {1, 2, 3, wire::kInsectEntityId}) {
+        ASSERT_TRUE(poses.contains({id, e, f}))
+            << "entity " << id << " episode " << e << " frame " << f;
+      }
+    }
+  }
+  for (const char* topic :
+       {"brids/pose", "brids/frame", "brids/action", "brids/episode", "brids/episode_record",
+        "brids/qtable_merged", "brids/episode_stats", "brids/qtable"}) {
+    EXPECT_TRUE(recorded.contains(topic)) << topic;
+  }
+  // The same samples, instance by instance in the same order, as an independent observer.
+  EXPECT_EQ(Difference(recorded, s.live), "");
+  std::set<std::pair<std::uint32_t, std::uint32_t>> frames;
+  for (const auto& v : recorded.at("brids/frame")) {
+    frames.insert({std::get<wire::Frame>(v).episode, std::get<wire::Frame>(v).number});
+  }
+  EXPECT_EQ(frames.size(), kEpisodes * (kIterations + 1));
+  EXPECT_EQ(recorded.at("brids/episode_record").size(), kEpisodes);
+  // Writer order across topics survives: each frame marker follows its frame's poses.
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> poses_before;
+  for (const auto& smp : log.samples) {
+    if (const auto* p = std::get_if<wire::Pose>(&smp.value);
+        p != nullptr && log.header.topics(static_cast<int>(smp.topic)).name() == "brids/pose") {
+      ++poses_before[{p->episode, p->frame}];
+    } else if (const auto* f = std::get_if<wire::Frame>(&smp.value)) {
+      const std::pair<std::uint32_t, std::uint32_t> key{f->episode, f->number};
+      EXPECT_EQ(poses_before[key], kAgents + 1)
+          << "frame marker " << f->episode << "/" << f->number << " at offset " << smp.offset;
+    }
+  }
+}
+
+TEST_F(Recording, ReplayIntoAFreshDomainDeliversTheSameSamplesInOrder) {
+  const Session& s = *g_session;
+  const auto recorded = ByTopic(ReadLog(s.log));
+  std::size_t total = 0;
+  for (const auto& [topic, values] : recorded) total += values.size();
+  const auto cfg = config::LoadConfig(kConfig, Overrides(180, s.dir));
+  dds::Domain domain(180, dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(domain, "replay-subscriber");
+  Subscriber subscriber(participant);
+  Process replay({(kBin / "brids_replay").string(), s.log.string(), "--config", kConfig.string(),
+                  "--domain", "180", "--wait-readers", "1", "--linger", "60"},
+                 s.dir / "replay.log", s.dir);
+  std::size_t seen = 0;
+  dds::internal::PollUntil(
+      [&] {
+        subscriber.Poll();
+        seen = 0;
+        for (const auto& [topic, values] : subscriber.seen()) seen += values.size();
+        return seen >= total;
+      },
+      dds::In(90s), 10ms);
+  EXPECT_EQ(seen, total) << replay.Log();
+  EXPECT_TRUE(replay.WaitForLog(
+      "replayed " + std::to_string(total) + " of " + std::to_string(total) + " samples in",
+      dds::In(10s)))
+      << replay.Log();
+  // Every sample of every topic, instance by instance in log order (DDS orders a reader's
+  // samples per instance; a take returns them grouped by instance).
+  EXPECT_EQ(Difference(subscriber.seen(), recorded), "");
+  EXPECT_EQ(replay.Stop(dds::In(15s)), 0) << replay.Log();
+}
+
+// Splits a CSV data line.
+std::vector<std::string> Cells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream in(line);
+  for (std::string c; std::getline(in, c, ',');) cells.push_back(c);
+  return cells;
+}
+
+TEST_F(Recording, ExportedPoseCsvHoldsTheRecordedPoses) {
+  const Session& s = *g_session;
+  const auto out = s.dir / "csv";
+  Process exporter({(kBin / "brids_export").string(), s.log.string(), out.string()},
+                   s.dir / "export.log", s.dir);
+  ASSERT_EQ(lockstep::ExitCode(exporter.Wait(dds::In(60s))), 0) << exporter.Log();
+  const auto poses = ByTopic(ReadLog(s.log)).at("brids/pose");
+  std::ifstream in(out / "pose.csv");
+  ASSERT_TRUE(in) << exporter.Log();
+  std::string line;
+  std::vector<std::string> header;
+  std::size_t row = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header.empty()) {
+      header = Cells(line);
+      continue;
+    }
+    const auto c = Cells(line);
+    ASSERT_EQ(c.size(), header.size()) << line;
+    ASSERT_LT(row, poses.size());
+    std::map<std::string, std::string> cell;
+    for (std::size_t i = 0; i < c.size(); ++i) cell[header[i]] = c[i];
+    const auto& p = std::get<wire::Pose>(poses[row++]);
+    EXPECT_EQ(std::stoi(cell["entity_id"]), p.entity_id) << line;
+    EXPECT_EQ(std::stoul(cell["episode"]), p.episode) << line;
+    EXPECT_EQ(std::stoul(cell["frame"]), p.frame) << line;
+    EXPECT_EQ(std::stod(cell["x_mm"]), p.x_mm) << line;
+    EXPECT_EQ(std::stod(cell["y_mm"]), p.y_mm) << line;
+    EXPECT_EQ(std::stod(cell["theta_rad"]), p.theta_rad) << line;
+  }
+  EXPECT_EQ(row, poses.size());
+  EXPECT_GE(row, kEpisodes * (kIterations + 1) * (kAgents + 1));
+
+  // The figures from the log: trajectory.csv (the study's columns) holds the recorded
+  // positions, and the three PNGs are drawn.
+  const auto figures = s.dir / "figures";
+  Process plot({(kBin / "brids_plot").string(), "log", s.log.string(), figures.string()},
+               s.dir / "plot.log", s.dir);
+  ASSERT_EQ(lockstep::ExitCode(plot.Wait(dds::In(120s))), 0) << plot.Log();
+  const auto by_key = PosesOf(poses);
+  std::ifstream traj(figures / "trajectory.csv");
+  std::size_t frames = 0;
+  header.clear();
+  while (std::getline(traj, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header.empty()) {
+      header = Cells(line);
+      ASSERT_EQ(header.size(), 7 + 2 * kAgents) << line;
+      continue;
+    }
+    const auto c = Cells(line);
+    const auto e = static_cast<std::uint32_t>(std::stoul(c[2]));
+    const auto f = static_cast<std::uint32_t>(std::stoul(c[3]));
+    const auto& insect = by_key.at({wire::kInsectEntityId, e, f});
+    EXPECT_NEAR(std::stod(c[4]), insect.x_mm, 1e-3) << line;
+    EXPECT_NEAR(std::stod(c[5]), insect.y_mm, 1e-3) << line;
+    const auto& robot2 = by_key.at({2, e, f});
+    EXPECT_NEAR(std::stod(c[8]), robot2.x_mm, 1e-3) << line;
+    EXPECT_NEAR(std::stod(c[9]), robot2.y_mm, 1e-3) << line;
+    ++frames;
+  }
+  EXPECT_EQ(frames, kEpisodes * (kIterations + 1));
+  for (const char* png : {"trajectory.png", "distance_trace.png", "policy.png"}) {
+    std::ifstream file(figures / png, std::ios::binary);
+    char magic[8] = {};
+    file.read(magic, 8);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG") << png << "\n" << plot.Log();
+  }
+}
+
+TEST_F(Recording, HeadlessViewerOnTheReplayDrawsRobotsAtTheirRecordedPositions) {
+  const Session& s = *g_session;
+  const auto shots = s.dir / "replay_shots";
+  fs::remove_all(shots);
+  const auto overrides = Overrides(181, s.dir);
+  Process viewer(
+      Argv("brids_viewer", overrides,
+           {"--headless", "--snapshots", shots.string(), "--max-fps", "30", "--scale", "0.4"}),
+      s.dir / "replay_viewer.log", s.dir);
+  ASSERT_TRUE(viewer.WaitForLog("viewer ready", dds::In(20s))) << viewer.Log();
+  Process replay({(kBin / "brids_replay").string(), s.log.string(), "--config", kConfig.string(),
+                  "--domain", "181", "--speed", "0.02", "--wait-readers", "1", "--wait-topics",
+                  "brids/pose,brids/frame", "--linger", "1"},
+                 s.dir / "replay_view.log", s.dir);
+  ASSERT_EQ(lockstep::ExitCode(replay.Wait(dds::In(90s))), 0) << replay.Log();
+  EXPECT_EQ(viewer.Stop(dds::In(15s)), 0) << viewer.Log();
+
+  const auto poses = PosesOf(ByTopic(ReadLog(s.log)).at("brids/pose"));
+  const perception::ArenaView view(s.cfg.config.world(), 0.4);
+  std::size_t checked = 0, robots_checked = 0;
+  for (const auto& e : fs::directory_iterator(shots)) {
+    unsigned episode = 0, frame = 0;
+    ASSERT_EQ(std::sscanf(e.path().filename().c_str(), "view_e%u_f%u.png", &episode, &frame), 2);
+    const cv::Mat img = cv::imread(e.path().string(), cv::IMREAD_COLOR);
+    ASSERT_EQ(img.size(), view.ImageSize()) << e.path();
+    for (std::int32_t id = 1; id <= static_cast<std::int32_t>(kAgents); ++id) {
+      const auto it = poses.find({id, episode, frame});
+      ASSERT_NE(it, poses.end()) << e.path() << ": no recorded pose of robot " << id;
+      // A robot closer than a body and a label to another entity may be drawn over: skip it.
+      bool crowded = false;
+      for (std::int32_t other : {1, 2, 3, wire::kInsectEntityId}) {
+        const auto o = poses.find({other, episode, frame});
+        crowded = crowded || (other != id && o != poses.end() &&
+                              std::hypot(o->second.x_mm - it->second.x_mm,
+                                         o->second.y_mm - it->second.y_mm) < 120);
+      }
+      if (crowded) continue;
+      const cv::Point px = view.ToPixel(Vec2(it->second.x_mm, it->second.y_mm));
+      EXPECT_EQ(img.at<cv::Vec3b>(px), perception::ArenaView::RobotColour(id))
+          << e.path().filename() << ": robot " << id << " recorded at (" << it->second.x_mm << ", "
+          << it->second.y_mm << ") -> " << px;
+      ++robots_checked;
+    }
+    ++checked;
+  }
+  // A fiftieth of the recorded pace (the live run took well under a second) at 30 views/s.
+  EXPECT_GE(checked, 5u) << viewer.Log();
+  EXPECT_GE(robots_checked, 10u) << viewer.Log();
+}
+
+// The recorder joining after everything was published still gets every transient-local topic
+// (and none of the volatile ones, which were gone before it came).
+TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
+  const auto dir = lockstep::TestDir("recorder_late_join");
+  const std::vector<std::string> overrides{"runtime.domain_id=81"};
+  Process probe(Argv("brids_dds_probe", overrides, {"--publish-all", "3", "--linger", "120"}),
+                dir / "probe.log", dir);
+  ASSERT_TRUE(probe.WaitForLog("published every topic with pattern 3", dds::In(20s)))
+      << probe.Log();
+  const auto log = dir / "late.log";
+  Process recorder(
+      Argv("brids_recorder", overrides, {"--output", log.string(), "--flush-ms", "20"}),
+      dir / "recorder.log", dir);
+  const std::vector<std::string> latched{"brids/estop",         "brids/episode",
+                                         "brids/episode_stats", "brids/qtable",
+                                         "brids/qtable_merged", "brids/episode_record"};
+  std::map<std::string, std::vector<WireValue>> got;
+  dds::internal::PollUntil(
+      [&] {
+        if (!fs::exists(log)) return false;
+        got = ByTopic(ReadLog(log));
+        for (const auto& t : latched) {
+          if (!got.contains(t)) return false;
+        }
+        return true;
+      },
+      dds::In(30s), 20ms);
+  EXPECT_EQ(recorder.Stop(dds::In(15s)), 0) << recorder.Log();
+  got = ByTopic(ReadLog(log));
+  for (const auto& t : latched) ASSERT_EQ(got[t].size(), 1u) << t << "\n" << recorder.Log();
+  EXPECT_EQ(std::get<wire::EStop>(got["brids/estop"][0]), (wire::EStop{3, true, "brids-3", 3}));
+  EXPECT_EQ(std::get<wire::EpisodeControl>(got["brids/episode"][0]),
+            (wire::EpisodeControl{3, wire::EpisodePhase::kEnd, 1003, "brids-3", 3}));
+  EXPECT_EQ(std::get<wire::EpisodeStats>(got["brids/episode_stats"][0]).avg_reward, 3.5);
+  EXPECT_EQ(std::get<wire::EpisodeRecord>(got["brids/episode_record"][0]).arrival_frame, 30u);
+  EXPECT_EQ(std::get<wire::MergedQTable>(got["brids/qtable_merged"][0]).values.front(), -3000.0);
+  for (const char* t : {"brids/pose", "brids/frame", "brids/action", "brids/telemetry"}) {
+    EXPECT_FALSE(got.contains(t)) << t;
+  }
+}
+
+// Bad input: one-line errors naming the place, usage errors exit 2.
+TEST(RecorderBadInput, UnknownTopicAndBadLogAreOneLineErrors) {
+  const auto dir = lockstep::TestDir("recorder_bad_input");
+  {
+    Process p(Argv("brids_recorder", {"runtime.domain_id=81"},
+                   {"--output", (dir / "x.log").string(), "--topics", "brids/pose,brids/posse"}),
+              dir / "topics.log", dir);
+    EXPECT_EQ(lockstep::ExitCode(p.Wait(dds::In(20s))), 2);
+    EXPECT_NE(p.Log().find("--topics: unknown topic 'brids/posse' (known: brids/pose,"),
+              std::string::npos)
+        << p.Log();
+  }
+  std::ofstream(dir / "notalog.log") << "episode,arrival\n";
+  for (const std::string program : {"brids_replay", "brids_export"}) {
+    std::vector<std::string> argv{(kBin / program).string(), (dir / "notalog.log").string()};
+    if (program == "brids_export") argv.push_back((dir / "csv").string());
+    Process p(argv, dir / (program + ".log"), dir);
+    EXPECT_EQ(lockstep::ExitCode(p.Wait(dds::In(20s))), 2) << program;
+    EXPECT_NE(p.Log().find((dir / "notalog.log").string() +
+                           ": offset 0: not a BRIDS log (no BRIDSLOG magic)"),
+              std::string::npos)
+        << p.Log();
+  }
+}
+
+}  // namespace
+}  // namespace brids::record
