@@ -13,13 +13,13 @@
 #                                       [--domain N]
 #   --short     2 episodes x 100 iterations (a quick check) instead of the main job's 5 x 500
 #   --bin       the BRIDS executables (default build/release/bin)
-#   --out       where the figures go (default docs/figures)
-#   --work      scratch directory (default out/readme_figures; emptied first)
+#   --out       where the figures go (default docs/figures; relative to the repository root)
+#   --work      scratch directory (default out/readme_figures; emptied first; relative to the root)
 #   --domain    DDS domain id (default 87)
 # Exit codes: 0 figures written; 1 a step failed (its log is shown); 2 bad command line.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-bin="$root/build/release/bin" out="$root/docs/figures" work="$root/out/readme_figures"
+bin="$root/build/release/bin" out=docs/figures work=out/readme_figures
 domain=87 short=0
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
@@ -34,10 +34,14 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
+bin=$(cd "$bin" 2>/dev/null && pwd) || { echo "readme_figures.sh: --bin: no such directory" >&2; exit 2; }
 for p in brids_launch brids_recorder brids_viewer brids_plot brids_export; do
   [ -x "$bin/$p" ] || { echo "readme_figures.sh: $bin/$p missing: build first (./brids build)" >&2; exit 2; }
 done
-config="$root/deploy/config/sim_local.pbtxt"
+# Relative paths and the commit in the figures' provenance, never this machine's paths.
+cd "$root"
+config=deploy/config/sim_local.pbtxt
+export BRIDS_COMMIT="${BRIDS_COMMIT:-$(git rev-parse --short HEAD 2>/dev/null || echo unknown)}"
 rm -rf "$work"
 mkdir -p "$work" "$out"
 sets=(--set "runtime.domain_id=$domain" --set "run.out_dir=$work/out")
