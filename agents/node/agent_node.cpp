@@ -50,7 +50,11 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
       waitset_(ctx.MakeWaitSet()) {
   waitset_.AttachData(control_);
   waitset_.AttachData(frames_);
-  waitset_.AttachData(poses_);
+  // Lockstep: not the poses. The simulator (or tracker) writes brids/frame after every pose of
+  // a frame, so the frame is the one wake-up per frame; waking on each of the N+1 poses cost
+  // every agent N+2 wake-ups and O(N^2) sample copies per frame. A frame whose poses are not all
+  // in yet waits on the pose reader in Run().
+  if (real_time_) waitset_.AttachData(poses_);
   waitset_.AttachData(merged_);
   waitset_.AttachData(all_stats_);
   const std::string policy =
@@ -171,28 +175,37 @@ void AgentNode::BeginPending() {
   ctx_.log().debug("episode {} begins", episode_);
 }
 
-std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
-                                                    std::optional<std::uint32_t> frame,
-                                                    std::uint32_t* frame_out) {
-  std::optional<Vec2> robot;
-  std::optional<Vec2> insect;
-  for (const auto& s : poses_.Read()) {
+void AgentNode::TakePoses() {
+  auto newer = [](const std::optional<wire::Pose>& have, const wire::Pose& p) {
+    return !have || p.episode > have->episode ||
+           (p.episode == have->episode && p.frame >= have->frame);
+  };
+  for (const auto& s : poses_.Take()) {
     const wire::Pose& p = s.data;
-    if (!s.info.valid || p.episode != episode || (frame && p.frame != *frame)) continue;
-    if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm)) {
+    if (!s.info.valid) continue;
+    if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm)) {  // of any entity: named, counted
       ++rejected_;
       ctx_.log().warn("rejected pose of entity {} (frame {}): non-finite position", p.entity_id,
                       p.frame);
       continue;
     }
-    if (p.entity_id == id_) {
-      robot = Vec2(p.x_mm, p.y_mm);
-      if (frame_out) *frame_out = p.frame;
-    }
-    if (p.entity_id == wire::kInsectEntityId) insect = Vec2(p.x_mm, p.y_mm);
+    if (p.entity_id != id_ && p.entity_id != wire::kInsectEntityId) continue;  // not observed
+    auto& slot = p.entity_id == id_ ? robot_pose_ : insect_pose_;
+    if (newer(slot, p)) slot = p;
   }
-  if (!robot || !insect) return std::nullopt;
-  return Observation{*robot, *insect, goal_};
+}
+
+std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
+                                                    std::optional<std::uint32_t> frame,
+                                                    std::uint32_t* frame_out) {
+  TakePoses();
+  auto at = [&](const std::optional<wire::Pose>& p) {
+    return p && p->episode == episode && (!frame || p->frame == *frame);
+  };
+  if (!at(robot_pose_) || !at(insect_pose_)) return std::nullopt;
+  if (frame_out) *frame_out = robot_pose_->frame;
+  return Observation{Vec2(robot_pose_->x_mm, robot_pose_->y_mm),
+                     Vec2(insect_pose_->x_mm, insect_pose_->y_mm), goal_};
 }
 
 void AgentNode::FinishEpisode(const Observation& obs, bool terminated) {
@@ -279,7 +292,14 @@ int AgentNode::Run() {
     } else if (pending_frame_ && !episode_done_ && pending_frame_->episode == episode_ &&
                (pending_frame_->number > last_frame_ ||
                 (pending_frame_->number == 0 && !acted_in_episode_))) {
-      if (HandleFrame(*pending_frame_)) pending_frame_.reset();
+      // Its poses were written before it: if they are not all in yet, they are on their way.
+      bool handled = HandleFrame(*pending_frame_);
+      for (const auto until = dds::In(1s);
+           !handled && !ctx_.StopRequested() && dds::Clock::now() < until;) {
+        poses_.WaitForData(dds::In(5ms));
+        handled = HandleFrame(*pending_frame_);
+      }
+      if (handled) pending_frame_.reset();
     }
   }
   // The last episode's merged table may have come in just before the stop: keep it.

@@ -61,6 +61,9 @@ class AgentNode {
   void SavePolicyFile();
   // Poses of this robot and the insect in 'episode' (at 'frame', or the latest of any frame);
   // 'frame_out' gets the robot pose's frame.
+  // Takes the poses that arrived since the last call and keeps the newest of this robot and of
+  // the insect (the only two this learner observes).
+  void TakePoses();
   std::optional<Observation> ObservationAt(std::uint32_t episode,
                                            std::optional<std::uint32_t> frame,
                                            std::uint32_t* frame_out = nullptr);
@@ -87,6 +90,7 @@ class AgentNode {
   std::optional<wire::MergedQTable> merged_table_;
   std::uint32_t adopted_ = 0;  // the last episode whose merged table is adopted
   std::optional<wire::Frame> pending_frame_;
+  std::optional<wire::Pose> robot_pose_, insect_pose_;  // newest valid ones taken (TakePoses)
   std::uint32_t last_frame_ = 0;
   bool acted_in_episode_ = false;
   bool episode_done_ = true;
