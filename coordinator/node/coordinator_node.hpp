@@ -29,7 +29,6 @@ class CoordinatorNode {
   static constexpr std::string_view kKind = "coordinator";
   struct Flags {
     std::string out_dir;
-    bool quiet = false;
   };
   static void AddFlags(CLI::App& app, Flags& f);
 

@@ -4,6 +4,7 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <mutex>
@@ -123,26 +124,74 @@ std::string DefaultNodeName(std::string_view kind, CLI::App& app) {
   return name;
 }
 
+constexpr std::string_view kExitCodes =
+    "Exit codes: 0 ok; 1 runtime failure (logged); 2 usage or configuration error (one line "
+    "naming the flag or file:line:col).";
+
+std::string ProgramName(std::string_view kind, char** argv) {
+  if (argv == nullptr || argv[0] == nullptr) return "brids_" + std::string(kind);
+  const std::string path = argv[0];
+  const auto slash = path.rfind('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// Examples (the node's, or a generic one) and the exit codes, after what the node's AddFlags
+// put in the footer.
+void SetFooter(CLI::App& app, const NodeHooks& hooks, const std::string& program) {
+  std::string footer = app.get_footer();
+  if (footer.find("Examples:") == std::string::npos) {
+    std::string examples(hooks.examples);
+    if (examples.empty()) examples = program + " --config deploy/config/sim_local.pbtxt\n";
+    std::string indented;
+    std::size_t at = 0;
+    while (at < examples.size()) {
+      const auto end = examples.find('\n', at);
+      const auto line = examples.substr(at, end == std::string::npos ? end : end - at);
+      if (!line.empty()) indented += "  " + line + "\n";
+      at = end == std::string::npos ? examples.size() : end + 1;
+    }
+    footer = "Examples:\n" + indented + (footer.empty() ? "" : footer + "\n");
+  } else {
+    footer += "\n";
+  }
+  app.footer(footer + std::string(kExitCodes));
+}
+
 }  // namespace
 
 int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
   SignalWatcher signals;
-  CLI::App app("BRIDS " + std::string(hooks.kind) + " node");
+  const std::string program = ProgramName(hooks.kind, argv);
+  CLI::App app("BRIDS " + std::string(hooks.kind) + " node", program);
   CommonFlags flags;
+  bool quiet = false;
   app.add_option("--config", flags.config_file, "deployment config (protobuf text format)")
       ->check(CLI::ExistingFile);
   app.add_option("--set", flags.overrides, "config override dotted.path=value (repeatable)");
   app.add_option("--domain", flags.domain, "DDS domain id (overrides runtime.domain_id)")
       ->check(CLI::Range(0, 232));
-  app.add_option("--log-level", flags.log_level, "trace|debug|info|warn|error")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  auto* level =
+      app.add_option("--log-level", flags.log_level, "trace|debug|info|warn|error")
+          ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  app.add_flag("-q,--quiet", quiet, "warnings and errors only (--log-level warn)")->excludes(level);
   app.add_option("--node-name", flags.node_name, "participant and log name");
   hooks.add_flags(app);
+  SetFooter(app, hooks, program);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    // One line: what is wrong and where to look.
+    std::string what = e.what();
+    std::replace(what.begin(), what.end(), '\n', ' ');
+    std::fprintf(stderr, "%s: %s (see %s --help)\n", program.c_str(), what.c_str(),
+                 program.c_str());
+    return 2;
   }
+  if (quiet) flags.log_level = "warn";
 
   const std::string name =
       flags.node_name.empty() ? DefaultNodeName(hooks.kind, app) : flags.node_name;

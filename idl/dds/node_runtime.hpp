@@ -12,9 +12,13 @@
 //   --log-level L         trace|debug|info|warn|error (default info)
 //   --node-name NAME      participant / log name (default: the node's kKind, plus
 //                         "-<agent id>" when the node adds such a flag and sets it)
+//   -q, --quiet           warnings and errors only (same as --log-level warn)
+//   -h, --help            usage, the node's examples and the exit codes
 //
 // A node type N provides:
 //   static constexpr std::string_view kKind = "simulator";
+//   static constexpr std::string_view kExamples =          (optional: one command a line;
+//       "brids_simulator --config deploy/config/sim_local.pbtxt\n";   default: --config F)
 //   struct Flags { ... };                                    (optional)
 //   static void AddFlags(CLI::App& app, Flags& flags);       (optional, with Flags)
 //   N(NodeContext& context, const Flags& flags);   or   N(NodeContext& context);
@@ -22,9 +26,10 @@
 //               // context.StopRequested() (wait on a WaitSet from context.MakeWaitSet(),
 //               // which wakes on the stop guard).
 //
-// Exit status of RunNode: what Run() returned; 2 for a usage or configuration error
-// (message on stderr naming file:line:col / flag); 1 for an exception escaping the node
-// (logged). Destroying the node then the participant disposes every instance it wrote.
+// Exit status of RunNode (printed by --help): what Run() returned (0 ok); 2 for a usage or
+// configuration error (one line on stderr naming the flag, or file:line:col, and what to fix);
+// 1 for an exception escaping the node (logged on one line). Destroying the node then the
+// participant disposes every instance it wrote.
 #pragma once
 
 #include <spdlog/logger.h>
@@ -101,6 +106,7 @@ class NodeContext {
 namespace internal {
 struct NodeHooks {
   std::string_view kind;
+  std::string_view examples;  // "" = a generic one
   std::function<void(CLI::App&)> add_flags;
   std::function<int(NodeContext&)> run;  // constructs the node and runs it
 };
@@ -110,21 +116,30 @@ template <typename N>
 concept HasFlags = requires {
   typename N::Flags;
 };
+template <typename N>
+constexpr std::string_view ExamplesOf() {
+  if constexpr (requires { N::kExamples; }) {
+    return N::kExamples;
+  } else {
+    return {};
+  }
+}
 }  // namespace internal
 
 template <typename N>
 int RunNode(int argc, char** argv) {
   if constexpr (internal::HasFlags<N>) {
     auto flags = std::make_shared<typename N::Flags>();
-    return internal::NodeMain(argc, argv,
-                              {N::kKind, [flags](CLI::App& app) { N::AddFlags(app, *flags); },
-                               [flags](NodeContext& context) {
-                                 N node(context, static_cast<const typename N::Flags&>(*flags));
-                                 return node.Run();
-                               }});
+    return internal::NodeMain(
+        argc, argv,
+        {N::kKind, internal::ExamplesOf<N>(), [flags](CLI::App& app) { N::AddFlags(app, *flags); },
+         [flags](NodeContext& context) {
+           N node(context, static_cast<const typename N::Flags&>(*flags));
+           return node.Run();
+         }});
   } else {
     return internal::NodeMain(argc, argv,
-                              {N::kKind, [](CLI::App&) {},
+                              {N::kKind, internal::ExamplesOf<N>(), [](CLI::App&) {},
                                [](NodeContext& context) {
                                  N node(context);
                                  return node.Run();
