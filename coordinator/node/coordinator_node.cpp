@@ -13,6 +13,7 @@ using namespace std::chrono_literals;
 
 void CoordinatorNode::AddFlags(CLI::App& app, Flags& f) {
   app.add_option("--out", f.out_dir, "directory for episodes.csv (default: run.out_dir)");
+  app.add_flag("--json", f.json, "print the run summary as one JSON object instead of the table");
   // --quiet is the runtime's (logs at warn and above); it also drops the table on stdout.
 }
 
@@ -223,7 +224,9 @@ int CoordinatorNode::Run() {
                                                 ctx_.config().run().seed(), {});
   if (!out_dir_.empty())
     coordinator::WriteEpisodeCsv(out_dir_ + "/episodes.csv", prov, records_done_);
-  if (ctx_.log().should_log(spdlog::level::info)) {  // not with --quiet
+  if (flags_.json) {
+    std::cout << coordinator::EpisodesJson(prov, records_done_) << std::endl;
+  } else if (ctx_.log().should_log(spdlog::level::info)) {  // not with --quiet
     std::cout << "BRIDS distributed run: " << prov.config_file << ", seed " << prov.seed
               << ", strategy " << coordinator_.strategy().name() << ", " << agents_ << " agents, "
               << episodes << " episodes x " << ctx_.config().episode().iterations()

@@ -29,6 +29,7 @@ class CoordinatorNode {
   static constexpr std::string_view kKind = "coordinator";
   struct Flags {
     std::string out_dir;
+    bool json = false;
   };
   static void AddFlags(CLI::App& app, Flags& f);
 

@@ -21,4 +21,17 @@ grep -q '^# config=' "$csv" && grep -q '^# seed=1' "$csv" || { echo "CSV lacks p
 png="$out/episodes.png"
 "$bin/brids_plot" episodes "$csv" "$png" >/dev/null || { echo "brids_plot failed"; exit 1; }
 [ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || { echo "$png is not a PNG"; exit 1; }
+# The same deployment for scripts: the coordinator started by hand with --json prints one JSON
+# object instead of the table (the simulator and agents from the launcher, --only).
+jlog="$out.json.log"
+sets=(--set episode.episodes=1 --set episode.iterations=50 --set runtime.domain_id="$domain")
+timeout 240 "$bin/brids_launch" --config "$config" "${sets[@]}" --only simulator,agent \
+  >"$jlog.nodes" 2>&1 &
+nodes=$!
+timeout 240 "$bin/brids_coordinator" --config "$config" "${sets[@]}" --out "$out/json" --json \
+  >"$jlog" 2>"$jlog.err" || { echo "brids_coordinator --json failed with status $?";
+  tail -20 "$jlog.err"; kill "$nodes"; exit 1; }
+kill "$nodes"; wait "$nodes" || true
+grep -q '^{"config":.*"episodes":\[{"episode":1,' "$jlog" || { echo "no JSON summary"; cat "$jlog"; exit 1; }
+[ "$(wc -l <"$jlog")" -eq 1 ] || { echo "stdout is more than the JSON line"; cat "$jlog"; exit 1; }
 echo "main job short run: ok ($(grep -c '\[agent:' "$log") agent log lines)"
