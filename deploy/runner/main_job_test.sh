@@ -30,8 +30,8 @@ timeout 240 "$bin/brids_launch" --config "$config" "${sets[@]}" --only simulator
 nodes=$!
 timeout 240 "$bin/brids_coordinator" --config "$config" "${sets[@]}" --out "$out/json" --json \
   >"$jlog" 2>"$jlog.err" || { echo "brids_coordinator --json failed with status $?";
-  tail -20 "$jlog.err"; kill "$nodes"; exit 1; }
-kill "$nodes"; wait "$nodes" || true
+  tail -20 "$jlog.err"; kill "$nodes" 2>/dev/null; exit 1; }
+kill "$nodes" 2>/dev/null || true; wait "$nodes" || true
 grep -q '^{"config":.*"episodes":\[{"episode":1,' "$jlog" || { echo "no JSON summary"; cat "$jlog"; exit 1; }
 [ "$(wc -l <"$jlog")" -eq 1 ] || { echo "stdout is more than the JSON line"; cat "$jlog"; exit 1; }
 echo "main job short run: ok ($(grep -c '\[agent:' "$log") agent log lines)"
