@@ -11,12 +11,6 @@ using namespace std::chrono_literals;
 
 namespace {
 
-std::int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 FormationParams Params(const dds::NodeContext& ctx, const FormationNode::Flags& f) {
   const config::World& world = ctx.config().world();
   FormationParams p;
@@ -97,7 +91,7 @@ FormationNode::FormationNode(dds::NodeContext& ctx, const Flags& flags)
       controller_(Params(ctx, flags), robots_),
       poses_(ctx.MakeReader(dds::kPoseTopic)),
       frames_(ctx.MakeReader(dds::kFrameTopic)),
-      actions_(ctx.MakeWriter(dds::kActionTopic, kFormationOwnershipStrength)),
+      actions_(ctx.MakeWriter(dds::kActionTopic, dds::kFormationStrength)),
       waitset_(ctx.MakeWaitSet()),
       start_(std::chrono::steady_clock::now()) {
   waitset_.AttachData(poses_);
@@ -152,7 +146,7 @@ bool FormationNode::Step(const wire::Frame& frame) {
     a.action_index = -1;
     a.target_x_mm = out.targets[i].x();
     a.target_y_mm = out.targets[i].y();
-    a.stamp_ns = NowNs();
+    a.stamp_ns = dds::StampNowNs();
     actions_.Write(a);
   }
   if (out.finished) ctx_.RequestStop();

@@ -43,7 +43,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
       frames_(ctx.MakeReader(dds::kFrameTopic)),
       poses_(ctx.MakeReader(dds::kPoseTopic)),
       merged_(ctx.MakeReader(dds::kMergedQTableTopic)),
-      actions_(ctx.MakeWriter(dds::kActionTopic, /*ownership_strength=*/10)),
+      actions_(ctx.MakeWriter(dds::kActionTopic, dds::kLearnerStrength)),
       stats_(ctx.MakeWriter(dds::kEpisodeStatsTopic)),
       tables_(ctx.MakeWriter(dds::kQTableTopic)),
       all_stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
@@ -271,9 +271,7 @@ int AgentNode::Run() {
   // Announce this id (statistics of episode 0, which no episode collects), after taking what
   // is already there: of two processes with one id, the later one finds the other and stops.
   if (CheckDuplicateId()) return 1;
-  hello_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                  std::chrono::system_clock::now().time_since_epoch())
-                  .count();
+  hello_ns_ = dds::StampNowNs();
   stats_.Write({.agent_id = id_, .episode = 0});
   ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
                   learner_.actions().size());

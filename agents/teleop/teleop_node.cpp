@@ -19,12 +19,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 void WriteAll(int fd, const std::string& text) {
   std::size_t at = 0;
   while (at < text.size()) {
@@ -79,7 +73,7 @@ void TeleopNode::AddFlags(CLI::App& app, Flags& f) {
   std::string keys = "\nKeys:\n";
   for (const auto& line : KeyHelp()) keys += "  " + line + "\n";
   keys += "The selected robot is driven through brids/action with ownership strength " +
-          std::to_string(kTeleopOwnershipStrength) +
+          std::to_string(dds::kOperatorStrength) +
           " (learners: 10, formation: 50), so it obeys the operator, not its learner.\n";
   app.footer(keys);
 }
@@ -108,8 +102,8 @@ void TeleopNode::Say(const std::string& message) {
 void TeleopNode::Publish(const Command& c) {
   auto it = actions_.find(c.robot);
   if (it == actions_.end()) {
-    it = actions_.emplace(c.robot, ctx_.MakeWriter(dds::kActionTopic, kTeleopOwnershipStrength))
-             .first;
+    it =
+        actions_.emplace(c.robot, ctx_.MakeWriter(dds::kActionTopic, dds::kOperatorStrength)).first;
   }
   wire::Action a;
   a.agent_id = c.robot;
@@ -119,7 +113,7 @@ void TeleopNode::Publish(const Command& c) {
   a.target_x_mm = c.target.x();
   a.target_y_mm = c.target.y();
   a.actuators = c.actuators;
-  a.stamp_ns = NowNs();
+  a.stamp_ns = dds::StampNowNs();
   it->second.Write(a);
 }
 
@@ -154,26 +148,26 @@ void TeleopNode::Apply(const Reaction& r) {
         estop_.Write({.source_id = flags_.source_id,
                       .engaged = true,
                       .reason = "operator e-stop (teleop)",
-                      .stamp_ns = NowNs()});
+                      .stamp_ns = dds::StampNowNs()});
         break;
       case Request::kEStopClear:
         estop_.Write({.source_id = flags_.source_id,
                       .engaged = false,
                       .reason = "cleared by the operator (teleop)",
-                      .stamp_ns = NowNs()});
+                      .stamp_ns = dds::StampNowNs()});
         operator_.Write({.command = wire::OperatorCommandKind::kClearEstop,
                          .source_id = flags_.source_id,
-                         .stamp_ns = NowNs()});
+                         .stamp_ns = dds::StampNowNs()});
         break;
       case Request::kStartEpisode:
         operator_.Write({.command = wire::OperatorCommandKind::kStartEpisode,
                          .source_id = flags_.source_id,
-                         .stamp_ns = NowNs()});
+                         .stamp_ns = dds::StampNowNs()});
         break;
       case Request::kAbortEpisode:
         operator_.Write({.command = wire::OperatorCommandKind::kAbortEpisode,
                          .source_id = flags_.source_id,
-                         .stamp_ns = NowNs()});
+                         .stamp_ns = dds::StampNowNs()});
         break;
       case Request::kQuit:
         quit_ = true;

@@ -7,11 +7,6 @@ namespace brids::bridge {
 using Clock = std::chrono::steady_clock;
 
 namespace {
-std::int64_t WallNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 std::int64_t SecondsToNs(double s) { return static_cast<std::int64_t>(s * 1e9); }
 }  // namespace
 
@@ -165,7 +160,7 @@ void BridgeNode::PublishTelemetry() {
         t.right_steps = static_cast<std::int16_t>((*st.sensors->steps)[1]);
       }
     }
-    t.stamp_ns = WallNs();
+    t.stamp_ns = dds::StampNowNs();
     telemetry_.Write(t);
   }
 }

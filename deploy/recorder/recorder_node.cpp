@@ -8,14 +8,6 @@
 
 namespace brids::record {
 
-namespace {
-std::int64_t UnixNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-}  // namespace
-
 void RecorderNode::AddFlags(CLI::App& app, Flags& f) {
   app.add_option("-o,--output", f.output, "the log file to write (truncated if it exists)")
       ->required();
@@ -38,7 +30,7 @@ RecorderNode::RecorderNode(dds::NodeContext& ctx, const Flags& flags)
   LogHeader header;
   header.set_format_version(kLogFormatVersion);
   header.set_wire_schema_version(wire::kWireSchemaVersion);
-  header.set_start_unix_ns(UnixNowNs());
+  header.set_start_unix_ns(dds::StampNowNs());
   header.set_config_file(ctx.loaded_config().file.empty() ? "<defaults>"
                                                           : ctx.loaded_config().file.string());
   std::string text;
@@ -69,7 +61,7 @@ void RecorderNode::Subscribe(const dds::TopicDef<T>& topic, std::uint32_t index)
     const auto elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(
                              std::chrono::steady_clock::now() - start_)
                              .count();
-    const std::int64_t now = UnixNowNs();
+    const std::int64_t now = dds::StampNowNs();
     for (auto& s : reader->Take()) {
       if (!s.info.valid) continue;  // instance-state changes carry no sample
       out.push_back({s.info.source_timestamp_ns,

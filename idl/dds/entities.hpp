@@ -34,6 +34,14 @@ using Deadline = Clock::time_point;
 // A deadline 'timeout' from now.
 inline Deadline In(std::chrono::nanoseconds timeout) { return Clock::now() + timeout; }
 
+// The wall clock in ns since the Unix epoch: the stamp_ns of every sample (for logs and
+// viewers; frame numbers, not stamps, order a run).
+inline std::int64_t StampNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
 class DdsError : public std::runtime_error {
  public:
   DdsError(const std::string& where, dds_return_t code);

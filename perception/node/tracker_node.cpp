@@ -14,12 +14,6 @@ using namespace std::chrono_literals;
 
 namespace {
 
-std::int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 bool Simulated(const config::Perception& p) {
   return p.source().kind() == config::CameraSource::SIMULATED;
 }
@@ -81,7 +75,7 @@ void TrackerNode::BeginEpisode(std::uint32_t episode) {
 
 void TrackerNode::Publish(const FrameResult& result, std::uint32_t episode, std::uint32_t frame,
                           bool with_frame) {
-  const std::int64_t stamp = NowNs();
+  const std::int64_t stamp = dds::StampNowNs();
   last_poses_.clear();
   for (const TrackedPose& tp : result.poses) {
     const auto id = static_cast<std::int32_t>(tp.entity_id);

@@ -12,11 +12,6 @@ namespace brids::sim {
 using namespace std::chrono_literals;
 
 namespace {
-std::int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 bool RealTime(const config::Config& c) { return c.runtime().mode() == config::Runtime::REAL_TIME; }
 
@@ -130,7 +125,7 @@ bool SimulatorNode::HandleOperator() {
 
 void SimulatorNode::PublishFrame() {
   const WorldState& w = sim_.state();
-  const std::int64_t stamp = NowNs();
+  const std::int64_t stamp = dds::StampNowNs();
   for (std::size_t i = 0; i < w.robots.size(); ++i) {
     wire::Pose p;
     p.entity_id = static_cast<std::int32_t>(i + 1);

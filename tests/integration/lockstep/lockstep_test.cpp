@@ -19,18 +19,7 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
 const fs::path kConfigs = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
-
-std::vector<std::string> NodeArgv(const std::string& program, const fs::path& config,
-                                  const std::vector<std::string>& overrides) {
-  std::vector<std::string> argv{(kBin / program).string(), "--config", config.string()};
-  for (const auto& o : overrides) {
-    argv.push_back("--set");
-    argv.push_back(o);
-  }
-  return argv;
-}
 
 std::vector<std::string> LaunchArgv(const fs::path& config,
                                     const std::vector<std::string>& overrides,
@@ -111,9 +100,7 @@ TEST(Lockstep, LateJoiningAgentAndLateReader) {
   ASSERT_TRUE(first.WaitForLog("waiting for the deployment: 2 of 3 agents", dds::In(60s)))
       << first.Log();
   ASSERT_TRUE(control.WaitForWriters(1, dds::In(20s)));
-  const auto joined_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                             std::chrono::system_clock::now().time_since_epoch())
-                             .count();
+  const auto joined_ns = dds::StampNowNs();
   Process late(LaunchArgv(config, overrides, "agent:3"), dir / "late.log", dir);
   std::int64_t started_ns = 0;
   ASSERT_TRUE(dds::internal::PollUntil(
