@@ -3,7 +3,7 @@
 // On every brids/frame whose poses of all robots (1..episode.agents) have arrived, it runs one
 // period of the FormationController (agents/formation/formation.hpp) and publishes one
 // explicit-target action per robot on brids/action (action_index -1) with ownership strength
-// kFormationOwnershipStrength: above the learners' (10), below teleop's (100), so an operator
+// dds::kFormationStrength: above the learners' (10), below teleop's (100), so an operator
 // can take any robot over. The beetle is kept clear of. It logs each letter's start, its
 // forming (elapsed time and largest error) or its timeout, and exits 0 after --cycles cycles
 // (0 = runs until stopped). Works the same on the free-running simulator (runtime.mode
@@ -20,8 +20,6 @@
 #include "idl/dds/topics.hpp"
 
 namespace brids::formation {
-
-inline constexpr int kFormationOwnershipStrength = 50;
 
 class FormationNode {
  public:

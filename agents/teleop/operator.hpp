@@ -31,10 +31,6 @@
 
 namespace brids::teleop {
 
-// Above the learners' ownership strength of brids/action (10, agents/node) and the
-// formation controller's (50): the operator overrides both.
-inline constexpr int kTeleopOwnershipStrength = 100;
-
 // The actuator flags travel as they are on the wire (a plain value type, no DDS).
 using Actuators = wire::Actuators;
 

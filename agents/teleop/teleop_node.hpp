@@ -4,7 +4,7 @@
 // operator state machine (operator.hpp) and publishes:
 //   brids/action    for the selected robot, every --period-s: an explicit target
 //                   (action_index -1) and the actuator flags, with ownership strength
-//                   kTeleopOwnershipStrength (above the learners' and the formation's), so the
+//                   dds::kOperatorStrength (above the learners' and the formation's), so the
 //                   operator overrides them. One writer per robot taken over; releasing a
 //                   robot (r, or selecting another) publishes one hold and deletes that
 //                   writer, and the robot's learner owns it again.

@@ -28,6 +28,13 @@ enum class QosProfile { kPose, kFrame, kTruth, kAction, kControl, kCommand, kLat
 
 std::string_view ProfileName(QosProfile profile);
 
+// Who may command a robot on brids/action (exclusive ownership: the strongest live writer of
+// an instance wins). One table, so the order learner < formation < operator holds by
+// construction.
+inline constexpr std::int32_t kLearnerStrength = 10;
+inline constexpr std::int32_t kFormationStrength = 50;
+inline constexpr std::int32_t kOperatorStrength = 100;  // teleop: the human overrides all
+
 struct QosOptions {
   std::chrono::nanoseconds liveliness_lease = std::chrono::seconds(1);
   // kPose only: the maximum period between samples of an instance; 0 = no deadline.
