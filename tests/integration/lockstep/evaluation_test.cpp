@@ -64,7 +64,7 @@ EvalRun RunDeployment(const fs::path& dir, const std::vector<std::string>& overr
       if (s.info.valid) run.poses[{s.data.entity_id, s.data.episode, s.data.frame}] = s.data;
     }
   };
-  Process launch(ModeArgv("brids_launch", kConfig, overrides), dir / "launch.log", dir);
+  Process launch(NodeArgv("brids_launch", kConfig, overrides), dir / "launch.log", dir);
   const bool complete = dds::internal::PollUntil(
       [&] {
         poll();
@@ -121,7 +121,7 @@ TEST(Evaluation, SavedPolicyIsPlayedGreedilyAndReproducibly) {
   }
 
   // The in-process runner writes the same files, byte for byte.
-  auto inproc_argv = ModeArgv("brids_inprocess", kConfig, Overrides(70, "out/inproc"));
+  auto inproc_argv = NodeArgv("brids_inprocess", kConfig, Overrides(70, "out/inproc"));
   inproc_argv.push_back("--quiet");
   Process inproc(inproc_argv, dir / "inproc.log", dir);
   ASSERT_EQ(ExitCode(inproc.Wait(dds::In(60s))), 0) << inproc.Log();
@@ -185,7 +185,7 @@ TEST(Evaluation, SavedPolicyIsPlayedGreedilyAndReproducibly) {
 
 void ExpectRejected(const fs::path& dir, const std::string& name, const fs::path& policy,
                     std::vector<std::string> overrides, const std::string& why) {
-  auto argv = ModeArgv("brids_agent", kConfig, overrides);
+  auto argv = NodeArgv("brids_agent", kConfig, overrides);
   argv.insert(argv.end(), {"--agent-id", "1", "--policy", policy.string()});
   Process agent(argv, dir / (name + ".log"), dir);
   EXPECT_EQ(ExitCode(agent.Wait(dds::In(30s))), 2) << agent.Log();
@@ -211,7 +211,7 @@ TEST(Evaluation, BadPolicyFilesStopTheAgentWithExit2NamingTheFile) {
   ExpectRejected(dir, "corrupt", corrupt, {"runtime.domain_id=73"}, "not a brids.record.Policy");
   ExpectRejected(dir, "missing", dir / "missing.pb", {"runtime.domain_id=73"}, "cannot open");
   // The good file in the right deployment loads (the agent then runs until stopped).
-  auto argv = ModeArgv("brids_agent", kConfig, {"runtime.domain_id=73"});
+  auto argv = NodeArgv("brids_agent", kConfig, {"runtime.domain_id=73"});
   argv.insert(argv.end(), {"--agent-id", "1", "--policy", good.string()});
   Process agent(argv, dir / "good.log", dir);
   ASSERT_TRUE(agent.WaitForLog("evaluation mode: greedy on " + good.string(), dds::In(30s)))

@@ -26,7 +26,7 @@ struct FreeSim {
         frames(obs.participant, dds::kFrameTopic),
         op(obs.participant, dds::kOperatorTopic),
         actions(obs.participant, dds::kActionTopic),
-        sim(ModeArgv("brids_simulator", kModeConfigs / "sim_realtime.pbtxt", overrides),
+        sim(NodeArgv("brids_simulator", kModeConfigs / "sim_realtime.pbtxt", overrides),
             dir / "sim.log", dir) {}
   void Operator(wire::OperatorCommandKind kind) { op.Write({.command = kind, .source_id = 77}); }
   std::filesystem::path dir;

@@ -63,8 +63,21 @@ int Process::Stop(dds::Deadline deadline) {
   return ExitCode(Wait(deadline));
 }
 
-std::string Process::Log() const {
-  std::ifstream in(log_);
+std::string Process::Log() const { return ReadFile(log_); }
+
+std::vector<std::string> NodeArgv(const std::string& program, const std::filesystem::path& config,
+                                  const std::vector<std::string>& overrides,
+                                  const std::vector<std::string>& extra) {
+  std::vector<std::string> argv{
+      (std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / program).string(), "--config",
+      config.string()};
+  for (const auto& o : overrides) argv.insert(argv.end(), {"--set", o});
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
   std::stringstream s;
   s << in.rdbuf();
   return s.str();

@@ -44,6 +44,15 @@ class Process {
   std::optional<int> status_;
 };
 
+// <build>/bin/<program> --config CONFIG --set o... extra...: a node or tool started as a user
+// would start it.
+std::vector<std::string> NodeArgv(const std::string& program, const std::filesystem::path& config,
+                                  const std::vector<std::string>& overrides,
+                                  const std::vector<std::string>& extra = {});
+
+// The whole file ("" if it cannot be read).
+std::string ReadFile(const std::filesystem::path& path);
+
 // The exit code of a wait status (128+N for signal N); -1 for none.
 int ExitCode(const std::optional<int>& status);
 

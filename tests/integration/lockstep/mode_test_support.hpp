@@ -1,5 +1,5 @@
 // Helpers of the real-time, free-run and evaluation scenarios (real processes on loopback,
-// observed from the test process as a DDS participant): node command lines and an observer
+// observed from the test process as a DDS participant): the shipped configs and an observer
 // on the run's domain with the Cyclone XML the nodes generate.
 #pragma once
 
@@ -16,18 +16,8 @@
 
 namespace brids::lockstep {
 
-inline const std::filesystem::path kModeBin = std::filesystem::path(BRIDS_BINARY_DIR) / "bin";
 inline const std::filesystem::path kModeConfigs =
     std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
-
-// <bin>/<program> --config F --set domain --set o...
-inline std::vector<std::string> ModeArgv(const std::string& program,
-                                         const std::filesystem::path& config,
-                                         const std::vector<std::string>& overrides) {
-  std::vector<std::string> argv{(kModeBin / program).string(), "--config", config.string()};
-  for (const auto& o : overrides) argv.insert(argv.end(), {"--set", o});
-  return argv;
-}
 
 // This process on the run's domain.
 struct ModeObserver {

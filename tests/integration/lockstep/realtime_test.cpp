@@ -84,7 +84,7 @@ TEST(RealTime, OperatorStartsAndAbortsEpisodesOnTheClock) {
   ModeObserver obs(config, overrides);
   const double decision_s = obs.cfg.config.runtime().decision_period_s();
   Bus bus(obs.participant);
-  Process launch(ModeArgv("brids_launch", config, overrides), dir / "launch.log", dir);
+  Process launch(NodeArgv("brids_launch", config, overrides), dir / "launch.log", dir);
   const std::string waiting = "episode 1: waiting for the operator";
   ASSERT_TRUE(launch.WaitForLog(waiting, dds::In(60s))) << launch.Log();
   ASSERT_TRUE(bus.op.WaitForReaders(2, dds::In(20s))) << launch.Log();  // coordinator, simulator

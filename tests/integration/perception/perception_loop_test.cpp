@@ -24,9 +24,9 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
+using lockstep::NodeArgv;
 using lockstep::Process;
 
-const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
 const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_tracker.pbtxt";
 constexpr std::uint32_t kIterations = 60;
 constexpr std::uint32_t kAgents = 3;
@@ -38,17 +38,6 @@ dds::QosOptions Deep() {
   dds::QosOptions o;
   o.history_depth = 100000;
   return o;
-}
-
-std::vector<std::string> Argv(const std::string& program, const std::vector<std::string>& extra,
-                              const std::vector<std::string>& overrides) {
-  std::vector<std::string> argv{(kBin / program).string(), "--config", kConfig.string()};
-  for (const auto& o : overrides) {
-    argv.push_back("--set");
-    argv.push_back(o);
-  }
-  argv.insert(argv.end(), extra.begin(), extra.end());
-  return argv;
 }
 
 // One run shared by the tests of this file.
@@ -86,13 +75,13 @@ class PerceptionLoop : public ::testing::Test {
     dds::Reader<wire::EpisodeRecord> records(participant, dds::kEpisodeRecordTopic, Deep());
 
     const auto start = dds::Clock::now();
-    Process viewer(Argv("brids_viewer",
-                        {"--headless", "--snapshots", (run->dir / "shots").string(), "--video",
-                         (run->dir / "view.avi").string(), "--max-fps", "30", "--scale", "0.4"},
-                        overrides),
-                   run->dir / "viewer.log", run->dir);
+    Process viewer(
+        NodeArgv("brids_viewer", kConfig, overrides,
+                 {"--headless", "--snapshots", (run->dir / "shots").string(), "--video",
+                  (run->dir / "view.avi").string(), "--max-fps", "30", "--scale", "0.4"}),
+        run->dir / "viewer.log", run->dir);
     ASSERT_TRUE(viewer.WaitForLog("viewer ready", dds::In(20s))) << viewer.Log();
-    Process launch(Argv("brids_launch", {}, overrides), run->dir / "launch.log", run->dir);
+    Process launch(NodeArgv("brids_launch", kConfig, overrides), run->dir / "launch.log", run->dir);
     const auto deadline = dds::In(120s);
     while (!run->record && dds::Clock::now() < deadline) {
       poses.WaitForData(dds::In(100ms));

@@ -28,6 +28,7 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
+using lockstep::NodeArgv;
 using lockstep::Process;
 
 const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
@@ -49,17 +50,6 @@ std::vector<std::string> Overrides(int domain, const fs::path& dir) {
           "episode.episodes=" + std::to_string(kEpisodes),
           "episode.iterations=" + std::to_string(kIterations),
           "run.out_dir=" + (dir / "out").string()};
-}
-
-std::vector<std::string> Argv(const std::string& program, const std::vector<std::string>& overrides,
-                              const std::vector<std::string>& extra) {
-  std::vector<std::string> argv{(kBin / program).string(), "--config", kConfig.string()};
-  for (const auto& o : overrides) {
-    argv.push_back("--set");
-    argv.push_back(o);
-  }
-  argv.insert(argv.end(), extra.begin(), extra.end());
-  return argv;
 }
 
 // Reads every BRIDS topic with deep histories and keeps each topic's samples in arrival order.
@@ -181,10 +171,10 @@ class Recording : public ::testing::Test {
     dds::Domain domain(80, dds::CycloneXml(s->cfg.config.runtime().network()));
     dds::Participant participant(domain, "recorder-test-observer");
     Subscriber observer(participant);
-    Process recorder(Argv("brids_recorder", overrides, {"--output", s->log.string()}),
+    Process recorder(NodeArgv("brids_recorder", kConfig, overrides, {"--output", s->log.string()}),
                      s->dir / "recorder.log", s->dir);
     ASSERT_TRUE(recorder.WaitForLog("recorder ready", dds::In(20s))) << recorder.Log();
-    Process launch(Argv("brids_launch", overrides, {}), s->dir / "launch.log", s->dir);
+    Process launch(NodeArgv("brids_launch", kConfig, overrides, {}), s->dir / "launch.log", s->dir);
     const auto deadline = dds::In(150s);
     std::optional<int> status;
     while (!status && dds::Clock::now() < deadline) {
@@ -379,8 +369,8 @@ TEST_F(Recording, HeadlessViewerOnTheReplayDrawsRobotsAtTheirRecordedPositions) 
   fs::remove_all(shots);
   const auto overrides = Overrides(181, s.dir);
   Process viewer(
-      Argv("brids_viewer", overrides,
-           {"--headless", "--snapshots", shots.string(), "--max-fps", "30", "--scale", "0.4"}),
+      NodeArgv("brids_viewer", kConfig, overrides,
+               {"--headless", "--snapshots", shots.string(), "--max-fps", "30", "--scale", "0.4"}),
       s.dir / "replay_viewer.log", s.dir);
   ASSERT_TRUE(viewer.WaitForLog("viewer ready", dds::In(20s))) << viewer.Log();
   Process replay({(kBin / "brids_replay").string(), s.log.string(), "--config", kConfig.string(),
@@ -428,14 +418,15 @@ TEST_F(Recording, HeadlessViewerOnTheReplayDrawsRobotsAtTheirRecordedPositions) 
 TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
   const auto dir = lockstep::TestDir("recorder_late_join");
   const std::vector<std::string> overrides{"runtime.domain_id=81"};
-  Process probe(Argv("brids_dds_probe", overrides, {"--publish-all", "3", "--linger", "120"}),
-                dir / "probe.log", dir);
+  Process probe(
+      NodeArgv("brids_dds_probe", kConfig, overrides, {"--publish-all", "3", "--linger", "120"}),
+      dir / "probe.log", dir);
   ASSERT_TRUE(probe.WaitForLog("published every topic with pattern 3", dds::In(20s)))
       << probe.Log();
   const auto log = dir / "late.log";
-  Process recorder(
-      Argv("brids_recorder", overrides, {"--output", log.string(), "--flush-ms", "20"}),
-      dir / "recorder.log", dir);
+  Process recorder(NodeArgv("brids_recorder", kConfig, overrides,
+                            {"--output", log.string(), "--flush-ms", "20"}),
+                   dir / "recorder.log", dir);
   const std::vector<std::string> latched{"brids/estop",         "brids/episode",
                                          "brids/episode_stats", "brids/qtable",
                                          "brids/qtable_merged", "brids/episode_record"};
@@ -468,9 +459,10 @@ TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
 TEST(RecorderBadInput, UnknownTopicAndBadLogAreOneLineErrors) {
   const auto dir = lockstep::TestDir("recorder_bad_input");
   {
-    Process p(Argv("brids_recorder", {"runtime.domain_id=81"},
-                   {"--output", (dir / "x.log").string(), "--topics", "brids/pose,brids/posse"}),
-              dir / "topics.log", dir);
+    Process p(
+        NodeArgv("brids_recorder", kConfig, {"runtime.domain_id=81"},
+                 {"--output", (dir / "x.log").string(), "--topics", "brids/pose,brids/posse"}),
+        dir / "topics.log", dir);
     EXPECT_EQ(lockstep::ExitCode(p.Wait(dds::In(20s))), 2);
     EXPECT_NE(p.Log().find("--topics: unknown topic 'brids/posse' (known: brids/pose,"),
               std::string::npos)

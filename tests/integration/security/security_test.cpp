@@ -19,20 +19,8 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
 const fs::path kSource = fs::path(BRIDS_SOURCE_DIR);
 const fs::path kConfig = kSource / "deploy" / "config" / "sim_local.pbtxt";
-
-std::vector<std::string> Argv(const std::string& program, const std::vector<std::string>& sets,
-                              const std::vector<std::string>& extra = {}) {
-  std::vector<std::string> argv{(kBin / program).string(), "--config", kConfig.string()};
-  for (const auto& s : sets) {
-    argv.push_back("--set");
-    argv.push_back(s);
-  }
-  argv.insert(argv.end(), extra.begin(), extra.end());
-  return argv;
-}
 
 // Runs make_certs.sh into 'out'; its exit code.
 int MakeCerts(const fs::path& out, const fs::path& dir, const std::string& org) {
@@ -40,13 +28,6 @@ int MakeCerts(const fs::path& out, const fs::path& dir, const std::string& org) 
              "--agents", "2", "--org", org},
             dir / ("make_certs_" + org + ".log"), dir);
   return ExitCode(p.Wait(dds::In(120s)));
-}
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 std::vector<std::string> Secured(int domain, const fs::path& keys) {
@@ -73,23 +54,25 @@ TEST(Security, AuthenticatedRunIsExactAndIntrudersGetNothingAndChangeNothing) {
   foreign.push_back("security.dir=\"" + (dir / "other").string() + "\"");
   const std::vector<std::string> intrude{"--publish-all",     "1",     "--repeat-ms", "5",
                                          "--action-strength", "100000"};
-  Process probe_a(Argv("brids_dds_probe", unsecured, intrude), dir / "probe_unsecured.log", dir);
-  Process probe_b(Argv("brids_dds_probe", foreign, intrude), dir / "probe_foreign.log", dir);
-  Process spy_a(Argv("brids_lockstep_collector", unsecured,
-                     {"--out", (dir / "spy_unsecured.txt").string(), "--timeout-s", "100"}),
+  Process probe_a(NodeArgv("brids_dds_probe", kConfig, unsecured, intrude),
+                  dir / "probe_unsecured.log", dir);
+  Process probe_b(NodeArgv("brids_dds_probe", kConfig, foreign, intrude), dir / "probe_foreign.log",
+                  dir);
+  Process spy_a(NodeArgv("brids_lockstep_collector", kConfig, unsecured,
+                         {"--out", (dir / "spy_unsecured.txt").string(), "--timeout-s", "100"}),
                 dir / "spy_unsecured.log", dir);
-  Process spy_b(Argv("brids_lockstep_collector", foreign,
-                     {"--out", (dir / "spy_foreign.txt").string(), "--timeout-s", "100"}),
+  Process spy_b(NodeArgv("brids_lockstep_collector", kConfig, foreign,
+                         {"--out", (dir / "spy_foreign.txt").string(), "--timeout-s", "100"}),
                 dir / "spy_foreign.log", dir);
   ASSERT_TRUE(probe_a.WaitForLog("published every topic", dds::In(30s))) << probe_a.Log();
   ASSERT_TRUE(probe_b.WaitForLog("published every topic", dds::In(30s))) << probe_b.Log();
 
   const fs::path result = dir / "collected.txt";
-  Process collector(
-      Argv("brids_lockstep_collector", sets, {"--out", result.string(), "--timeout-s", "100"}),
-      dir / "collector.log", dir);
+  Process collector(NodeArgv("brids_lockstep_collector", kConfig, sets,
+                             {"--out", result.string(), "--timeout-s", "100"}),
+                    dir / "collector.log", dir);
   ASSERT_TRUE(collector.WaitForLog("up: domain", dds::In(30s))) << collector.Log();
-  Process launch(Argv("brids_launch", sets), dir / "launch.log", dir);
+  Process launch(NodeArgv("brids_launch", kConfig, sets), dir / "launch.log", dir);
   ASSERT_EQ(ExitCode(collector.Wait(dds::In(110s))), 0) << collector.Log() << launch.Log();
   EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
 
@@ -131,13 +114,15 @@ TEST(Security, TamperedPermissionsAndMissingIdentitiesAreRefusedAtStartup) {
   permissions[at + 13] = 'X';
   std::ofstream(dir / "keys" / "permissions.p7s") << permissions;
 
-  Process tampered(Argv("brids_simulator", Secured(146, dir / "keys")), dir / "tampered.log", dir);
+  Process tampered(NodeArgv("brids_simulator", kConfig, Secured(146, dir / "keys")),
+                   dir / "tampered.log", dir);
   EXPECT_EQ(ExitCode(tampered.Wait(dds::In(30s))), 2) << tampered.Log();
   EXPECT_NE(tampered.Log().find("refused by DDS Security"), std::string::npos) << tampered.Log();
   EXPECT_NE(tampered.Log().find("permissions.p7s"), std::string::npos) << tampered.Log();
 
-  Process stranger(Argv("brids_simulator", Secured(147, dir / "keys"), {"--node-name", "stranger"}),
-                   dir / "stranger.log", dir);
+  Process stranger(
+      NodeArgv("brids_simulator", kConfig, Secured(147, dir / "keys"), {"--node-name", "stranger"}),
+      dir / "stranger.log", dir);
   EXPECT_EQ(ExitCode(stranger.Wait(dds::In(30s))), 2) << stranger.Log();
   EXPECT_NE(stranger.Log().find("identities/stranger.cert.pem does not exist"), std::string::npos)
       << stranger.Log();

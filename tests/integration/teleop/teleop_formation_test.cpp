@@ -76,8 +76,8 @@ TEST(FormationDemo, TenRobotsFormGistKeepingTheClearance) {
   const std::vector<formation::Letter> letters{formation::Letter::kG, formation::Letter::kI,
                                                formation::Letter::kS, formation::Letter::kT};
   dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, Deep());
-  Process sim(ModeArgv("brids_simulator", config, overrides), dir / "sim.log", dir);
-  auto argv = ModeArgv("brids_formation", config, overrides);
+  Process sim(NodeArgv("brids_simulator", config, overrides), dir / "sim.log", dir);
+  auto argv = NodeArgv("brids_formation", config, overrides);
   argv.insert(argv.end(), {"--cycles", "1"});
   Process form(argv, dir / "formation.log", dir);
 
@@ -249,12 +249,12 @@ TEST(Teleop, KeysOnAPtyDriveARobotOverItsLearnerAndTheTerminalIsRestored) {
   PoseLog poses(obs.participant);
   dds::Reader<wire::Action> actions(obs.participant, dds::kActionTopic, Deep());
   dds::Reader<wire::EStop> estops(obs.participant, dds::kEStopTopic);
-  Process sim(ModeArgv("brids_simulator", config, overrides), dir / "sim.log", dir);
-  Process coordinator(ModeArgv("brids_coordinator", config, overrides), dir / "coordinator.log",
+  Process sim(NodeArgv("brids_simulator", config, overrides), dir / "sim.log", dir);
+  Process coordinator(NodeArgv("brids_coordinator", config, overrides), dir / "coordinator.log",
                       dir);
   std::vector<std::unique_ptr<Process>> agents;
   for (int id = 1; id <= 3; ++id) {
-    auto argv = ModeArgv("brids_agent", config, overrides);
+    auto argv = NodeArgv("brids_agent", config, overrides);
     argv.insert(argv.end(), {"--agent-id", std::to_string(id)});
     agents.push_back(
         std::make_unique<Process>(argv, dir / ("agent" + std::to_string(id) + ".log"), dir));
@@ -265,7 +265,7 @@ TEST(Teleop, KeysOnAPtyDriveARobotOverItsLearnerAndTheTerminalIsRestored) {
     return all;
   };
 
-  PtyProcess tty(ModeArgv("brids_teleop", config, overrides));
+  PtyProcess tty(NodeArgv("brids_teleop", config, overrides));
   ASSERT_TRUE(
       dds::internal::PollUntil([&] { return teleop::IsRaw(tty.Settings()); }, dds::In(30s), 10ms))
       << tty.Screen();
@@ -378,7 +378,7 @@ TEST(Teleop, KeysOnAPtyDriveARobotOverItsLearnerAndTheTerminalIsRestored) {
 
 TEST(Teleop, SigtermRestoresTheTerminal) {
   PtyProcess tty(
-      ModeArgv("brids_teleop", kModeConfigs / "sim_realtime.pbtxt", {"runtime.domain_id=22"}));
+      NodeArgv("brids_teleop", kModeConfigs / "sim_realtime.pbtxt", {"runtime.domain_id=22"}));
   ASSERT_TRUE(
       dds::internal::PollUntil([&] { return teleop::IsRaw(tty.Settings()); }, dds::In(30s), 10ms))
       << tty.Screen();
@@ -394,7 +394,7 @@ TEST(Teleop, WithoutATerminalItSaysSoInOneLine) {
   const auto dir = TestDir("teleop_no_tty");
   // Process gives the child the test's stdin; /dev/null is no terminal.
   auto argv =
-      ModeArgv("brids_teleop", kModeConfigs / "sim_realtime.pbtxt", {"runtime.domain_id=23"});
+      NodeArgv("brids_teleop", kModeConfigs / "sim_realtime.pbtxt", {"runtime.domain_id=23"});
   std::vector<std::string> shell{"/bin/sh", "-c", ""};
   for (const auto& a : argv) shell[2] += "'" + a + "' ";
   shell[2] += "< /dev/null";
