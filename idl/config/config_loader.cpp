@@ -179,19 +179,18 @@ void MergeReplacing(const pb::Message& from, pb::Message* to) {
   const pb::Reflection* r = from.GetReflection();
   std::vector<const pb::FieldDescriptor*> fields;
   r->ListFields(from, &fields);
+  std::vector<const pb::FieldDescriptor*> whole;  // values and lists: taken as they are
   for (const pb::FieldDescriptor* f : fields) {
     if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE && !f->is_repeated()) {
       MergeReplacing(r->GetMessage(from, f), to->GetReflection()->MutableMessage(to, f));
-      continue;
+    } else {
+      whole.push_back(f);
     }
-    std::unique_ptr<pb::Message> only(from.New());
-    only->CopyFrom(from);
-    for (const pb::FieldDescriptor* g : fields) {
-      if (g != f) only->GetReflection()->ClearField(only.get(), g);
-    }
-    to->GetReflection()->ClearField(to, f);
-    to->MergeFrom(*only);
   }
+  if (whole.empty()) return;
+  std::unique_ptr<pb::Message> copy(from.New());
+  copy->CopyFrom(from);
+  to->GetReflection()->SwapFields(to, copy.get(), whole);
 }
 
 constexpr int kMaxBaseDepth = 8;

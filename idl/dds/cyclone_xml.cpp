@@ -7,11 +7,10 @@
 namespace brids::dds {
 namespace {
 
-// Rejects characters that would need escaping: addresses and names never contain them.
+// Rejects characters that would need escaping: addresses, names and paths never contain them.
 const std::string& Plain(const std::string& value, const std::string& field) {
   if (value.find_first_of("<>&\"'") != std::string::npos) {
-    throw std::invalid_argument("runtime.network." + field + ": invalid character in '" + value +
-                                "'");
+    throw std::invalid_argument(field + ": invalid character in '" + value + "'");
   }
   return value;
 }
@@ -22,24 +21,19 @@ bool LooksLikeAddress(const std::string& value) {
          (value.find('.') != std::string::npos || value.find(':') != std::string::npos);
 }
 
-std::string FileUri(const std::filesystem::path& path, const std::string& field) {
-  const std::string text = std::filesystem::absolute(path).string();
-  if (text.find_first_of("<>&\"'") != std::string::npos) {
-    throw std::invalid_argument(field + ": invalid character in '" + text + "'");
-  }
-  return "file:" + text;
+std::string FileUri(const std::filesystem::path& path) {
+  return "file:" + Plain(std::filesystem::absolute(path).string(), "security.dir");
 }
 
 void AppendSecurity(std::ostringstream& xml, const SecurityFiles& f) {
   xml << "<Security><Authentication>"
-      << "<IdentityCA>" << FileUri(f.identity_ca, "security.dir") << "</IdentityCA>"
-      << "<IdentityCertificate>" << FileUri(f.certificate, "security.dir")
-      << "</IdentityCertificate>"
-      << "<PrivateKey>" << FileUri(f.private_key, "security.dir") << "</PrivateKey>"
+      << "<IdentityCA>" << FileUri(f.identity_ca) << "</IdentityCA>"
+      << "<IdentityCertificate>" << FileUri(f.certificate) << "</IdentityCertificate>"
+      << "<PrivateKey>" << FileUri(f.private_key) << "</PrivateKey>"
       << "</Authentication><AccessControl>"
-      << "<PermissionsCA>" << FileUri(f.identity_ca, "security.dir") << "</PermissionsCA>"
-      << "<Governance>" << FileUri(f.governance, "security.dir") << "</Governance>"
-      << "<Permissions>" << FileUri(f.permissions, "security.dir") << "</Permissions>"
+      << "<PermissionsCA>" << FileUri(f.identity_ca) << "</PermissionsCA>"
+      << "<Governance>" << FileUri(f.governance) << "</Governance>"
+      << "<Permissions>" << FileUri(f.permissions) << "</Permissions>"
       << "</AccessControl></Security>";
 }
 
@@ -77,7 +71,7 @@ std::string CycloneXml(const config::Network& network,
   if (loopback) {
     xml << "<NetworkInterface address=\"127.0.0.1\"/>";
   } else if (!network.interface().empty()) {
-    const std::string& itf = Plain(network.interface(), "interface");
+    const std::string& itf = Plain(network.interface(), "runtime.network.interface");
     xml << "<NetworkInterface " << (LooksLikeAddress(itf) ? "address" : "name") << "=\"" << itf
         << "\"/>";
   } else {
@@ -92,8 +86,8 @@ std::string CycloneXml(const config::Network& network,
     xml << "<Peer address=\"127.0.0.1\"/>";
   } else {
     for (int i = 0; i < network.peers_size(); ++i) {
-      xml << "<Peer address=\"" << Plain(network.peers(i), "peers[" + std::to_string(i) + "]")
-          << "\"/>";
+      xml << "<Peer address=\""
+          << Plain(network.peers(i), "runtime.network.peers[" + std::to_string(i) + "]") << "\"/>";
     }
   }
   const auto lease_ms = static_cast<long long>(std::llround(network.lease_duration_s() * 1000.0));
