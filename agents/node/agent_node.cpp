@@ -230,6 +230,10 @@ void AgentNode::Decide(const Observation& obs, std::uint32_t frame) {
   a.action_index = static_cast<std::int32_t>(d.action);
   a.target_x_mm = d.hold ? obs.robot.x() : d.target.x();
   a.target_y_mm = d.hold ? obs.robot.y() : d.target.y();
+  if (!wrote_action_) {
+    ctx_.AwaitReaders(actions_, 1);  // the simulator or bridge, and runtime.observers
+    wrote_action_ = true;
+  }
   actions_.Write(a);
 }
 

@@ -93,6 +93,7 @@ class AgentNode {
   std::optional<wire::Pose> robot_pose_, insect_pose_;  // newest valid ones taken (TakePoses)
   std::uint32_t last_frame_ = 0;
   bool acted_in_episode_ = false;
+  bool wrote_action_ = false;  // the run's first action waits for its readers (AwaitReaders)
   bool episode_done_ = true;
   bool aborted_ = false;        // episode_ was aborted: its START may come again
   QTable episode_start_table_;  // restored on ABORT

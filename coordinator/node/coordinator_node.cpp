@@ -47,7 +47,13 @@ void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase pha
   c.phase = phase;
   c.seed = coordinator_.EpisodeSeed(episode);
   c.strategy = coordinator_.strategy().name();
+  c.stamp_ns = dds::StampNowNs();
   control_.Write(c);
+  // Keep-last 1 (what a late joiner gets): the next control must not replace this one before
+  // every reader has it.
+  if (!control_.WaitForAcks(dds::In(1s))) {
+    ctx_.log().warn("episode {} control: not every reader acknowledged it within 1 s", episode);
+  }
 }
 
 bool CoordinatorNode::WaitForOperatorStart(std::uint32_t episode) {
@@ -76,7 +82,12 @@ bool CoordinatorNode::WaitForAgents() {
   while (!ctx_.StopRequested()) {
     const auto agents_up = stats_.Matched().current;
     const auto sim_up = frames_.Matched().current;
-    if (agents_up >= agents_ && sim_up >= 1) return true;
+    if (agents_up >= agents_ && sim_up >= 1) {
+      // Episode control is kept for late joiners, but only the newest: the first START must
+      // reach the agents, the simulator and runtime.observers before the next replaces it.
+      ctx_.AwaitReaders(control_, agents_ + 1);
+      return true;
+    }
     ctx_.log().info("waiting for the deployment: {} of {} agents, {} simulator", agents_up, agents_,
                     sim_up);
     stats_.WaitForWriters(agents_, dds::In(2s));

@@ -70,6 +70,7 @@ void RecorderNode::Subscribe(const dds::TopicDef<T>& topic, std::uint32_t index)
     }
     return n;
   };
+  c.writers = [reader] { return reader->Matched().current; };
   channels_.push_back(std::move(c));
 }
 
@@ -84,6 +85,18 @@ std::size_t RecorderNode::Drain() {
   return batch.size();
 }
 
+void RecorderNode::ReportWriters() {
+  bool changed = false;
+  std::string counts;
+  for (Channel& c : channels_) {
+    const std::uint32_t n = c.writers();
+    changed = changed || n != c.writers_seen;
+    c.writers_seen = n;
+    if (n > 0) counts += (counts.empty() ? "" : ", ") + c.name + " " + std::to_string(n);
+  }
+  if (changed) ctx_.log().info("writers: {}", counts.empty() ? "none" : counts);
+}
+
 int RecorderNode::Run() {
   ctx_.log().info("recorder ready: {} topics to {}", channels_.size(), flags_.output);
   const auto flush_period = std::chrono::milliseconds(flags_.flush_ms);
@@ -91,6 +104,7 @@ int RecorderNode::Run() {
   while (!ctx_.StopRequested()) {
     waitset_.Wait(std::min(next_flush, dds::In(flush_period)));
     Drain();
+    ReportWriters();
     if (std::chrono::steady_clock::now() >= next_flush) {
       log_->Flush();
       next_flush = std::chrono::steady_clock::now() + flush_period;

@@ -6,7 +6,9 @@
 // transient-local topics (episode control, e-stop, statistics, Q-tables, merged tables,
 // episode records) reach it even when it joins late. Samples taken together are written in
 // source-timestamp order; frames are flushed every --flush-ms, so a kill loses at most that
-// much and leaves at worst one torn frame, which readers skip with a warning.
+// much and leaves at worst one torn frame, which readers skip with a warning. Whenever the
+// writers it is matched with change, it logs their count per topic ("writers: brids/pose 1,
+// ..."): a script can wait for that line before starting a run it must record from its start.
 #pragma once
 
 #include <chrono>
@@ -47,11 +49,15 @@ class RecorderNode {
     std::uint64_t count = 0;
     std::shared_ptr<void> reader;
     std::function<std::size_t(std::vector<Pending>&)> take;  // returns how many it took
+    std::function<std::uint32_t()> writers;                  // matched writers now
+    std::uint32_t writers_seen = 0;                          // as last reported
   };
   template <typename T>
   void Subscribe(const dds::TopicDef<T>& topic, std::uint32_t index);
   // Takes everything available and writes it; the number of samples written.
   std::size_t Drain();
+  // Logs the matched writers of every topic when any count changed since the last report.
+  void ReportWriters();
 
   dds::NodeContext& ctx_;
   Flags flags_;

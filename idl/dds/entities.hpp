@@ -12,6 +12,7 @@
 
 #include <dds/dds.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -172,9 +173,11 @@ class Writer {
       : name_(topic.name),
         topic_(internal::CreateTopic(participant.handle(), WireTraits<T>::Descriptor(), topic.name,
                                      topic.profile, options)),
-        writer_(Check(dds_create_writer(participant.handle(), topic_.handle(),
-                                        MakeQos(topic.profile, options).get(), nullptr),
-                      "dds_create_writer(" + name_ + ")")) {}
+        writer_(Check(
+            dds_create_writer(participant.handle(), topic_.handle(),
+                              MakeQos(topic.profile, WriterOptions(topic.profile, options)).get(),
+                              nullptr),
+            "dds_create_writer(" + name_ + ")")) {}
 
   // Publishes 'value'. Throws DdsError (e.g. DDS_RETCODE_TIMEOUT when reliable readers
   // do not keep up).
@@ -191,6 +194,13 @@ class Writer {
   }
   [[nodiscard]] MatchedStatus Matched() const {
     return internal::PublicationMatched(writer_.handle(), name_);
+  }
+  // Waits until every matched reliable reader has acknowledged everything written so far;
+  // false at 'deadline' (a reader that is gone or far behind).
+  bool WaitForAcks(Deadline deadline) const {
+    const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - Clock::now());
+    return dds_wait_for_acks(writer_.handle(), std::max<std::int64_t>(0, left.count())) ==
+           DDS_RETCODE_OK;
   }
   // Waits until at least 'count' readers are matched; false at 'deadline'.
   bool WaitForReaders(std::uint32_t count, Deadline deadline) const {

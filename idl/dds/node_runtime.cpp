@@ -53,6 +53,12 @@ QosOptions NodeContext::qos_options() const {
   return options;
 }
 
+bool NodeContext::PollUntilStopped(const std::function<bool()>& done) const {
+  return internal::PollUntil([&] { return done() || StopRequested(); },
+                             In(std::chrono::seconds(10)), std::chrono::milliseconds(2)) &&
+         !StopRequested();
+}
+
 WaitSet NodeContext::MakeWaitSet() const {
   WaitSet waitset(participant_);
   waitset.Attach(stop_guard_);

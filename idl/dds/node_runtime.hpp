@@ -85,6 +85,27 @@ class NodeContext {
     options.ownership_strength = ownership_strength;
     return Writer<T>(participant_, topic, options);
   }
+  // Before a node's first write of a run: waits until 'writer' is matched by 'deployment'
+  // readers (the nodes of the run that read it) plus runtime.observers (recorders, viewers
+  // that must see the run from its first sample), for up to 10 s or a stop. A volatile sample
+  // written earlier never reaches a reader that matches later. False (with a warning naming
+  // the topic) when they did not all come.
+  template <WireType T>
+  bool AwaitReaders(const Writer<T>& writer, std::uint32_t deployment) const {
+    const std::uint32_t want = deployment + config().runtime().observers();
+    if (PollUntilStopped([&] { return writer.Matched().current >= want; })) return true;
+    log().warn("{}: {} of {} readers matched (runtime.observers = {}); writing anyway",
+               writer.topic_name(), writer.Matched().current, want, config().runtime().observers());
+    return false;
+  }
+  // The same for a reader and the deployment's writers of its topic.
+  template <WireType T>
+  bool AwaitWriters(const Reader<T>& reader, std::uint32_t deployment) const {
+    if (PollUntilStopped([&] { return reader.Matched().current >= deployment; })) return true;
+    log().warn("{}: {} of {} writers matched; going on", reader.topic_name(),
+               reader.Matched().current, deployment);
+    return false;
+  }
   // A WaitSet with the stop guard already attached.
   [[nodiscard]] WaitSet MakeWaitSet() const;
 
@@ -94,6 +115,9 @@ class NodeContext {
   void RequestStop();
 
  private:
+  // Polls 'done' until it holds (true), 10 s pass or a stop is requested (false).
+  bool PollUntilStopped(const std::function<bool()>& done) const;
+
   config::LoadedConfig loaded_;
   std::string node_name_;
   std::shared_ptr<spdlog::logger> log_;

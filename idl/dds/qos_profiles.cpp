@@ -39,6 +39,12 @@ std::string_view ProfileName(QosProfile profile) {
   return "?";
 }
 
+QosOptions WriterOptions(QosProfile profile, QosOptions options) {
+  const bool deep = profile != QosProfile::kControl && profile != QosProfile::kTelemetry;
+  if (deep && options.history_depth == 0) options.history_depth = kWriterHistoryDepth;
+  return options;
+}
+
 Qos MakeQos(QosProfile profile, const QosOptions& options) {
   Qos qos;
   dds_qos_t* q = qos.get();

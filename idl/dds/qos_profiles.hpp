@@ -14,6 +14,14 @@
 //  kLatched    reliable     keep-last 1       transient-local  (stats, q-tables, merged tables,
 //                                                               episode records: per instance)
 //  kTelemetry  best-effort  keep-last 1       volatile
+//
+// The depths above are the readers'. Writers of every reliable profile but kControl keep the
+// last kWriterHistoryDepth samples per instance (WriterOptions), so a reliable reader that
+// falls behind for a moment (a recorder, a viewer, an observer on a loaded machine) still
+// receives every sample instead of only the newest, and a late joiner with a deep history
+// gets an instance's recent history; a depth-1 reader still ends up with the newest. kControl
+// writers keep 1 (a late joiner is handed the current episode command only) and wait for
+// acknowledgements instead (Writer::WaitForAcks).
 #pragma once
 
 #include <dds/dds.h>
@@ -63,5 +71,9 @@ class Qos {
 
 // Builds the QoS of 'profile' (the table above) with 'options'.
 Qos MakeQos(QosProfile profile, const QosOptions& options = {});
+
+inline constexpr std::int32_t kWriterHistoryDepth = 64;
+// 'options' for a writer of 'profile' (see the table above).
+QosOptions WriterOptions(QosProfile profile, QosOptions options);
 
 }  // namespace brids::dds

@@ -1,3 +1,5 @@
 #include "simulator/node/simulator_node.hpp"
 
-int main(int argc, char** argv) { return brids::dds::RunNode<brids::sim::SimulatorNode>(argc, argv); }
+int main(int argc, char** argv) {
+  return brids::dds::RunNode<brids::sim::SimulatorNode>(argc, argv);
+}

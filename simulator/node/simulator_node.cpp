@@ -71,7 +71,23 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
   for (RobotCommand& c : commands_) c = {.hold = true};  // no action yet: hold still
   ctx_.log().info("episode {} starts (seed {}{})", episode_, seed,
                   own ? ", started by the simulator: no coordinator" : "");
+  WaitForAgentReaders();
   PublishFrame();
+}
+
+void SimulatorNode::WaitForAgentReaders() {
+  // In lockstep the coordinator starts a run once it sees every agent's writers; this node's
+  // endpoints may not have matched the agents' yet, and a volatile sample written before a
+  // match never arrives (the frame would only be repeated a second later). So the run's first
+  // frame waits for the agents' action writers and pose and frame readers (and the
+  // coordinator's frame reader). A free run keeps its clock whoever is there: it waits for
+  // runtime.observers only.
+  if (awaited_readers_ || in_the_loop_) return;
+  awaited_readers_ = true;
+  const std::uint32_t agents = real_time_ ? 0 : agents_;
+  if (!real_time_) ctx_.AwaitWriters(actions_, agents);
+  ctx_.AwaitReaders(poses_, agents);
+  ctx_.AwaitReaders(*frames_, agents + (own_episode_ || real_time_ ? 0 : 1));
 }
 
 void SimulatorNode::StopEpisode(const char* why) {

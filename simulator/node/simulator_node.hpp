@@ -57,6 +57,7 @@ class SimulatorNode {
   bool HandleOperator();
   void StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own);
   void StopEpisode(const char* why);
+  void WaitForAgentReaders();
   void PublishFrame();
   void CollectActions();
   bool AllActed() const;
@@ -80,6 +81,7 @@ class SimulatorNode {
   dds::WaitSet waitset_;
 
   std::uint32_t episode_ = 0;
+  bool awaited_readers_ = false;  // the run's first frame waited for its readers
   bool running_ = false;
   bool own_episode_ = false;  // started by this node (no coordinator)
   bool aborted_ = false;      // episode_ was aborted: the coordinator may start it again

@@ -1,18 +1,22 @@
-// Recording and replay over real processes: brids_launch runs a short distributed episode
-// (simulator, 3 agents, coordinator) in domain 80 while brids_recorder records it and this
-// process watches as an independent participant; brids_replay then publishes the log into
-// fresh domains (180: a subscriber with deep histories; 181: a headless brids_viewer), and
-// brids_export turns it into CSV. Domain 81: the recorder joining late still gets every
-// transient-local topic. Loopback only; domain ids 80, 81, 180, 181.
+// Recording and replay over real processes: a short distributed run (brids_launch --only
+// simulator,agent, then --only coordinator once the recorder and this process, an independent
+// observer, are matched with every simulator and agent writer; runtime.observers=2 makes the
+// nodes wait for both) in domain 80 while brids_recorder records it; brids_replay then
+// publishes the log into fresh domains (180: a subscriber with deep histories; 181: a headless
+// brids_viewer), and brids_export turns it into CSV. Domain 81: the recorder joining late
+// still gets every transient-local topic. Loopback only; domain ids 80, 81, 180, 181.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include "deploy/recorder/log_export.hpp"
@@ -60,6 +64,7 @@ class Subscriber {
       using T = typename std::decay_t<decltype(topic)>::Type;
       auto reader = std::make_shared<dds::Reader<T>>(p, topic, Deep());
       const std::string name(topic.name);
+      writers_[name] = [reader] { return reader->Matched().current; };
       polls_.push_back([this, reader, name] {
         for (auto& s : reader->Take()) {
           if (s.info.valid) seen_[name].push_back(WireValue(std::move(s.data)));
@@ -70,12 +75,32 @@ class Subscriber {
   void Poll() {
     for (auto& p : polls_) p();
   }
+  // Writers matched on 'topic' now.
+  [[nodiscard]] std::uint32_t Writers(const std::string& topic) const {
+    return writers_.at(topic)();
+  }
   [[nodiscard]] const std::map<std::string, std::vector<WireValue>>& seen() const { return seen_; }
 
  private:
   std::vector<std::function<void()>> polls_;
+  std::map<std::string, std::function<std::uint32_t()>> writers_;
   std::map<std::string, std::vector<WireValue>> seen_;
 };
+
+// The writers per topic of the recorder's last "writers: brids/pose 1, ..." line.
+std::map<std::string, std::uint32_t> RecorderWriters(const std::string& log) {
+  std::map<std::string, std::uint32_t> out;
+  const auto at = log.rfind("writers: ");
+  if (at == std::string::npos) return out;
+  std::stringstream line(log.substr(at + 9, log.find('\n', at) - at - 9));
+  for (std::string item; std::getline(line, item, ',');) {
+    std::stringstream words(item);
+    std::string topic;
+    std::uint32_t n = 0;
+    if (words >> topic >> n) out[topic] = n;
+  }
+  return out;
+}
 
 // Each topic's samples in the log, in log order.
 std::map<std::string, std::vector<WireValue>> ByTopic(const LogContents& log) {
@@ -153,7 +178,8 @@ struct Session {
   fs::path log;
   config::LoadedConfig cfg;
   std::map<std::string, std::vector<WireValue>> live;  // what an independent observer saw
-  int launch_exit = -1;
+  int launch_exit = -1;                                // the coordinator's launcher
+  int nodes_exit = -1;                                 // the simulator's and agents' launcher
   int recorder_exit = -1;
   std::string launch_log, recorder_log;
 };
@@ -166,7 +192,9 @@ class Recording : public ::testing::Test {
     g_session = s;
     s->dir = lockstep::TestDir("recorder_session");
     s->log = s->dir / "session.log";
-    const auto overrides = Overrides(80, s->dir);
+    // The recorder and this observer see the run from its first sample (runtime.observers).
+    auto overrides = Overrides(80, s->dir);
+    overrides.push_back("runtime.observers=2");
     s->cfg = config::LoadConfig(kConfig, overrides);
     dds::Domain domain(80, dds::CycloneXml(s->cfg.config.runtime().network()));
     dds::Participant participant(domain, "recorder-test-observer");
@@ -174,7 +202,27 @@ class Recording : public ::testing::Test {
     Process recorder(NodeArgv("brids_recorder", kConfig, overrides, {"--output", s->log.string()}),
                      s->dir / "recorder.log", s->dir);
     ASSERT_TRUE(recorder.WaitForLog("recorder ready", dds::In(20s))) << recorder.Log();
-    Process launch(NodeArgv("brids_launch", kConfig, overrides, {}), s->dir / "launch.log", s->dir);
+    // Every writer of the simulator and the agents is matched by both before the coordinator
+    // starts the run: a volatile sample reaches only the readers that know its writer.
+    Process nodes(NodeArgv("brids_launch", kConfig, overrides, {"--only", "simulator,agent"}),
+                  s->dir / "nodes.log", s->dir);
+    const std::map<std::string, std::uint32_t> writers = {
+        {"brids/pose", 1}, {"brids/frame", 1}, {"brids/action", kAgents}};
+    const bool matched = dds::internal::PollUntil(
+        [&] {
+          const auto recorder_writers = RecorderWriters(recorder.Log());
+          for (const auto& [topic, n] : writers) {
+            const auto it = recorder_writers.find(topic);
+            if (observer.Writers(topic) < n || it == recorder_writers.end() || it->second < n) {
+              return false;
+            }
+          }
+          return true;
+        },
+        dds::In(30s), 10ms);
+    ASSERT_TRUE(matched) << recorder.Log() << nodes.Log();
+    Process launch(NodeArgv("brids_launch", kConfig, overrides, {"--only", "coordinator"}),
+                   s->dir / "launch.log", s->dir);
     const auto deadline = dds::In(150s);
     std::optional<int> status;
     while (!status && dds::Clock::now() < deadline) {
@@ -191,10 +239,11 @@ class Recording : public ::testing::Test {
           return it != observer.seen().end() && it->second.size() >= kEpisodes;
         },
         dds::In(10s), 10ms);
+    s->nodes_exit = nodes.Stop(dds::In(15s));
     s->recorder_exit = recorder.Stop(dds::In(15s));
     observer.Poll();
     s->live = observer.seen();
-    s->launch_log = launch.Log();
+    s->launch_log = launch.Log() + nodes.Log();
     s->recorder_log = recorder.Log();
   }
   static void TearDownTestSuite() {
@@ -206,6 +255,10 @@ class Recording : public ::testing::Test {
 TEST_F(Recording, LogHoldsWhatTheBusCarried) {
   const Session& s = *g_session;
   ASSERT_EQ(s.launch_exit, 0) << s.launch_log;
+  ASSERT_EQ(s.nodes_exit, 128 + SIGTERM) << s.launch_log;  // stopped by the test
+  for (const std::string node : {"simulator", "agent:1", "agent:2", "agent:3"}) {
+    EXPECT_NE(s.launch_log.find(node + ": exited with status 0"), std::string::npos) << node;
+  }
   ASSERT_EQ(s.recorder_exit, 0) << s.recorder_log;
   EXPECT_NE(s.recorder_log.find("recorded "), std::string::npos) << s.recorder_log;
   const LogContents log = ReadLog(s.log);
@@ -238,9 +291,15 @@ TEST_F(Recording, LogHoldsWhatTheBusCarried) {
   }
   EXPECT_EQ(frames.size(), kEpisodes * (kIterations + 1));
   EXPECT_EQ(recorded.at("brids/episode_record").size(), kEpisodes);
-  // Writer order across topics survives: each frame marker follows its frame's poses.
+  // Writer order across topics is kept: in the writers' source-timestamp order the log holds,
+  // each frame marker follows its frame's poses. (Arrival order across topics is not the
+  // writers' order: DDS orders per writer, and a repaired pose may arrive after its frame.)
+  std::vector<LoggedSample> by_source = log.samples;
+  std::stable_sort(by_source.begin(), by_source.end(), [](const auto& a, const auto& b) {
+    return a.source_timestamp_ns < b.source_timestamp_ns;
+  });
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> poses_before;
-  for (const auto& smp : log.samples) {
+  for (const auto& smp : by_source) {
     if (const auto* p = std::get_if<wire::Pose>(&smp.value);
         p != nullptr && log.header.topics(static_cast<int>(smp.topic)).name() == "brids/pose") {
       ++poses_before[{p->episode, p->frame}];
@@ -373,14 +432,24 @@ TEST_F(Recording, HeadlessViewerOnTheReplayDrawsRobotsAtTheirRecordedPositions) 
                {"--headless", "--snapshots", shots.string(), "--max-fps", "30", "--scale", "0.4"}),
       s.dir / "replay_viewer.log", s.dir);
   ASSERT_TRUE(viewer.WaitForLog("viewer ready", dds::In(20s))) << viewer.Log();
+  // The poses and frames, paced to last about 8 s whatever the live run took.
+  const LogContents log = ReadLog(s.log);
+  std::int64_t first_ns = -1, last_ns = 0;
+  for (const auto& smp : log.samples) {
+    if (!std::holds_alternative<wire::Pose>(smp.value)) continue;
+    if (first_ns < 0) first_ns = smp.elapsed_ns;
+    last_ns = smp.elapsed_ns;
+  }
+  ASSERT_GE(first_ns, 0);
+  const double speed = std::max(1e-3, static_cast<double>(last_ns - first_ns) / 1e9 / 8.0);
   Process replay({(kBin / "brids_replay").string(), s.log.string(), "--config", kConfig.string(),
-                  "--domain", "181", "--speed", "0.02", "--wait-readers", "1", "--wait-topics",
-                  "brids/pose,brids/frame", "--linger", "1"},
+                  "--domain", "181", "--speed", std::to_string(speed), "--topics",
+                  "brids/pose,brids/frame", "--wait-readers", "1", "--linger", "1"},
                  s.dir / "replay_view.log", s.dir);
   ASSERT_EQ(lockstep::ExitCode(replay.Wait(dds::In(90s))), 0) << replay.Log();
   EXPECT_EQ(viewer.Stop(dds::In(15s)), 0) << viewer.Log();
 
-  const auto poses = PosesOf(ByTopic(ReadLog(s.log)).at("brids/pose"));
+  const auto poses = PosesOf(ByTopic(log).at("brids/pose"));
   const perception::ArenaView view(s.cfg.config.world(), 0.4);
   std::size_t checked = 0, robots_checked = 0;
   for (const auto& e : fs::directory_iterator(shots)) {
@@ -408,7 +477,7 @@ TEST_F(Recording, HeadlessViewerOnTheReplayDrawsRobotsAtTheirRecordedPositions) 
     }
     ++checked;
   }
-  // A fiftieth of the recorded pace (the live run took well under a second) at 30 views/s.
+  // About 8 s of frames at 30 views/s at most.
   EXPECT_GE(checked, 5u) << viewer.Log();
   EXPECT_GE(robots_checked, 10u) << viewer.Log();
 }
