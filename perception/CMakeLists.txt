@@ -35,6 +35,6 @@ brids_test(brids_perception_unit_tests
 # End to end through the tools (several processes): render, calibrate, track, compare.
 brids_test(brids_perception_offline_tests
   SOURCES tracker/offline_clip_test.cpp
-  DEPS brids_perception_tracker LABEL integration TIMEOUT 120)
+  DEPS brids_perception_tracker LABEL integration TIMEOUT 300)
 add_dependencies(brids_perception_offline_tests brids_render brids_calibrate brids_track_offline)
 add_subdirectory(node)

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "bridge/emulator/emulator_server.hpp"
+#include "idl/config/command_line.hpp"
 
 namespace {
 volatile std::sig_atomic_t g_stop = 0;
@@ -42,7 +43,13 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "seed of the fault stream");
   app.add_option("--truth-period-ms", truth_ms, "period of truth lines (0 = none)")
       ->check(CLI::Range(0, 60000));
-  CLI11_PARSE(app, argc, argv);
+  brids::config::SetHelpFooter(
+      app,
+      "brids_epuck_emulator --robot-id 1 --pty-link /tmp/epuck1\n"
+      "brids_epuck_emulator --robot-id 2 --protocol EPUCK2_WIFI --tcp-port 0\n"
+      "brids_epuck_emulator --robot-id 1 --pty-link /tmp/epuck1 --garbage 0.01 --seed 3",
+      "0 stopped by SIGINT/SIGTERM; 1 runtime failure; 2 bad flags (one line).");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   brids::config::RobotLink::Protocol p;
   if (!brids::config::RobotLink::Protocol_Parse(protocol, &p)) {
     std::fprintf(stderr, "--protocol: unknown protocol '%s'\n", protocol.c_str());

@@ -14,6 +14,7 @@
 #include "deploy/experiment/study_report.hpp"
 #include "deploy/experiment/sweep.hpp"
 #include "deploy/plots/plots.hpp"
+#include "idl/config/command_line.hpp"
 
 namespace {
 
@@ -39,10 +40,16 @@ std::vector<deploy::Arm> SelectArms(const std::string& filter) {
 }
 
 int Run(int argc, char** argv) {
-  CLI::App app{
-      "Run the thesis protocol over many seeds for every merge strategy and reward kind.\n"
-      "Example: brids_study --config deploy/config/study_thesis.pbtxt --seeds 100 --jobs 2 "
-      "--figures docs/figures"};
+  CLI::App app{"Run the thesis protocol over many seeds for every merge strategy and reward kind."};
+  brids::config::SetHelpFooter(
+      app,
+      "brids_study --config deploy/config/study_thesis.pbtxt --seeds 100 --jobs 2 --figures "
+      "docs/figures\n"
+      "brids_study --config deploy/config/study_thesis.pbtxt --seeds 30 --arms "
+      "none,score_weighted\n"
+      "brids_study --config deploy/config/study_thesis.pbtxt --sweep --jobs 2",
+      "0 ok; 1 runtime failure; 2 bad flags or config (one line naming the file:line:col or "
+      "flag).");
   std::string config_file;
   std::string out_dir = "out/study";
   std::string figures_dir;
@@ -64,11 +71,7 @@ int Run(int argc, char** argv) {
   app.add_option("--figures", figures_dir, "also draw the figures (PNG) into this directory");
   app.add_flag("--sweep", sweep, "run the sensitivity sweep instead of the study");
   app.add_flag("--quiet", quiet, "no tables on stdout");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   if (sweep) {
     if (app.count("--seeds") == 0) seeds = 50;
     if (app.count("--first-seed") == 0) first_seed = 1001;

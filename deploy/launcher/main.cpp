@@ -8,6 +8,7 @@
 
 #include "deploy/launcher/launch_plan.hpp"
 #include "deploy/launcher/supervisor.hpp"
+#include "idl/config/command_line.hpp"
 #include "idl/config/config_loader.hpp"
 
 namespace {
@@ -34,11 +35,15 @@ int main(int argc, char** argv) {
   app.add_option("--only", only, "start a subset: agent:2 | agent | simulator,coordinator");
   app.add_option("--bin-dir", bin_dir, "where brids_<kind> executables are (default: mine)");
   app.add_flag("--dry-run", dry_run, "print the command lines and exit");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : launcher::kExitUsage;
-  }
+  brids::config::SetHelpFooter(
+      app,
+      "brids_launch --config deploy/config/sim_local.pbtxt\n"
+      "brids_launch --config deploy/config/sim_local.pbtxt --set episode.episodes=2 --dry-run\n"
+      "brids_launch --config deploy/config/two_machine_sim.pbtxt --only agent:2,agent:3",
+      "0 the run ended well; 1 an essential node failed for good; 2 bad flags or config (one line "
+      "naming the file:line:col or flag); 3 the run ended but a node failed for good; 128+N "
+      "stopped by signal N.");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   try {
     const auto loaded = brids::config::LoadConfig(config_file, overrides);
     auto plan = launcher::BuildPlan(loaded.config, {config_file, overrides, bin_dir, only});

@@ -9,6 +9,7 @@
 
 #include "deploy/plots/log_figures.hpp"
 #include "deploy/plots/plots.hpp"
+#include "idl/config/command_line.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app("brids_plot: figures (gnuplot, PNG) from BRIDS CSV files or a session log");
@@ -34,18 +35,13 @@ int main(int argc, char** argv) {
   log->add_option("--agent", options.policy_agent, "whose merged table the policy shows");
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "print nothing but errors");
-  app.footer(
-      "Examples:\n"
-      "  brids_plot episodes out/main/episodes.csv out/main/episodes.png\n"
-      "  brids_plot study out/study docs/figures\n"
-      "  brids_plot log out/session.log out/figures --episode 5\n"
-      "Exit codes: 0 written; 1 a figure could not be drawn (gnuplot missing, bad input file); "
-      "2 bad command line.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  brids::config::SetHelpFooter(app,
+                               "brids_plot episodes out/main/episodes.csv out/main/episodes.png\n"
+                               "brids_plot study out/study docs/figures\n"
+                               "brids_plot log out/session.log out/figures --episode 5",
+                               "0 written; 1 a figure could not be drawn (gnuplot missing, bad "
+                               "input file); 2 bad command line.");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   try {
     std::vector<std::filesystem::path> written;
     if (*episodes) {

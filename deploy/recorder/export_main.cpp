@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "deploy/recorder/log_export.hpp"
+#include "idl/config/command_line.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app("brids_export: a BRIDS session log (brids_recorder) as CSV, one file per topic");
@@ -13,16 +14,13 @@ int main(int argc, char** argv) {
   app.add_option("out_dir", out_dir, "directory for the CSV files")->required();
   app.add_option("--topics", topics, "export only these topics (default: all)")->delimiter(',');
   app.add_flag("-q,--quiet", quiet, "print nothing but errors");
-  app.footer(
-      "Examples:\n  brids_export out/session.log out/session\n"
-      "  brids_export out/session.log out/poses --topics brids/pose,brids/frame\n"
-      "Exit codes: 0 written; 1 a file could not be written; 2 bad command line or not a "
-      "BRIDS log.\nDamaged frames are skipped with a warning naming the file and byte offset.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  brids::config::SetHelpFooter(
+      app,
+      "brids_export out/session.log out/session\n"
+      "brids_export out/session.log out/poses --topics brids/pose,brids/frame",
+      "0 written; 1 a file could not be written; 2 bad command line or not a BRIDS log.",
+      "Damaged frames are skipped with a warning naming the file and byte offset.");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   brids::record::LogContents contents;
   try {
     contents = brids::record::ReadLog(

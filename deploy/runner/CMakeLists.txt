@@ -30,3 +30,7 @@ brids_script_test(bad_input_exit_codes
   COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh" "${PROJECT_BINARY_DIR}/bin"
           "${PROJECT_SOURCE_DIR}" "${PROJECT_BINARY_DIR}/test-out/bad_input"
   LABEL integration TIMEOUT 120)
+# Command-line manners: --help with examples and exit codes, one-line flag errors, status 2.
+brids_script_test(help_examples_and_exit_codes
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/help_test.sh" "${PROJECT_BINARY_DIR}/bin"
+  LABEL integration TIMEOUT 120)

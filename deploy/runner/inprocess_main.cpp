@@ -9,13 +9,19 @@
 #include "agents/node/policy_file.hpp"
 #include "coordinator/episode_report.hpp"
 #include "deploy/runner/episode_runner.hpp"
+#include "idl/config/command_line.hpp"
 
 int main(int argc, char** argv) {
   using namespace brids;
-  CLI::App app{
-      "Run BRIDS episodes (learners, simulator, coordinator) in one process.\n"
-      "Example: brids_inprocess --config deploy/config/sim_local.pbtxt --seed 7 "
-      "--set sharing.strategy=equal"};
+  CLI::App app{"Run BRIDS episodes (learners, simulator, coordinator) in one process."};
+  brids::config::SetHelpFooter(
+      app,
+      "brids_inprocess --config deploy/config/sim_local.pbtxt\n"
+      "brids_inprocess --config deploy/config/sim_local.pbtxt --seed 7 --set "
+      "sharing.strategy=equal\n"
+      "brids_inprocess --config deploy/config/sim_local.pbtxt --json --out /tmp/run",
+      "0 ok; 1 runtime failure; 2 bad flags or config (one line naming the file:line:col or "
+      "flag).");
   std::string config_file;
   std::string out_dir;
   std::vector<std::string> overrides;
@@ -28,11 +34,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "run seed (overrides run.seed)");
   app.add_flag("--quiet", quiet, "no progress or table on stdout");
   app.add_flag("--json", json, "print a JSON summary instead of the table");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   try {
     if (seed != 0) overrides.push_back("run.seed=" + std::to_string(seed));
     const config::LoadedConfig cfg = config::LoadConfig(config_file, overrides);

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <thread>
 
+#include "idl/config/command_line.hpp"
 #include "idl/dds/cyclone_xml.hpp"
 
 namespace brids::dds {
@@ -131,7 +132,7 @@ std::string DefaultNodeName(std::string_view kind, CLI::App& app) {
 }
 
 constexpr std::string_view kExitCodes =
-    "Exit codes: 0 ok; 1 runtime failure (logged); 2 usage or configuration error (one line "
+    "0 ok; 1 runtime failure (logged); 2 usage or configuration error (one line "
     "naming the flag or file:line:col).";
 
 std::string ProgramName(std::string_view kind, char** argv) {
@@ -141,26 +142,13 @@ std::string ProgramName(std::string_view kind, char** argv) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
-// Examples (the node's, or a generic one) and the exit codes, after what the node's AddFlags
-// put in the footer.
+// Examples (the node's, or a generic one), what the node's AddFlags put in the footer, and
+// the exit codes.
 void SetFooter(CLI::App& app, const NodeHooks& hooks, const std::string& program) {
-  std::string footer = app.get_footer();
-  if (footer.find("Examples:") == std::string::npos) {
-    std::string examples(hooks.examples);
-    if (examples.empty()) examples = program + " --config deploy/config/sim_local.pbtxt\n";
-    std::string indented;
-    std::size_t at = 0;
-    while (at < examples.size()) {
-      const auto end = examples.find('\n', at);
-      const auto line = examples.substr(at, end == std::string::npos ? end : end - at);
-      if (!line.empty()) indented += "  " + line + "\n";
-      at = end == std::string::npos ? examples.size() : end + 1;
-    }
-    footer = "Examples:\n" + indented + (footer.empty() ? "" : footer + "\n");
-  } else {
-    footer += "\n";
-  }
-  app.footer(footer + std::string(kExitCodes));
+  const std::string examples = hooks.examples.empty()
+                                   ? program + " --config deploy/config/sim_local.pbtxt"
+                                   : std::string(hooks.examples);
+  config::SetHelpFooter(app, examples, kExitCodes, app.get_footer());
 }
 
 }  // namespace
@@ -183,20 +171,7 @@ int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
   app.add_option("--node-name", flags.node_name, "participant and log name");
   hooks.add_flags(app);
   SetFooter(app, hooks, program);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    // One line: what is wrong and where to look.
-    std::string what = e.what();
-    std::replace(what.begin(), what.end(), '\n', ' ');
-    std::fprintf(stderr, "%s: %s (see %s --help)\n", program.c_str(), what.c_str(),
-                 program.c_str());
-    return 2;
-  }
+  if (const auto status = config::ParseCommandLine(app, argc, argv)) return *status;
   if (quiet) flags.log_level = "warn";
 
   const std::string name =

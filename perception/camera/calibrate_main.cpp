@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "idl/config/command_line.hpp"
 #include "perception/camera/calibration.hpp"
 
 namespace {
@@ -58,7 +59,17 @@ int main(int argc, char** argv) {
   hom->add_option("--arena-mm", arena, "arena WxH for the default markers");
   hom->add_option("--marker-height-mm", marker_height, "marker plane above the floor");
   hom->add_option("--out", hom_out, "homography YAML to write")->required();
-  CLI11_PARSE(app, argc, argv);
+  brids::config::SetHelpFooter(
+      app,
+      "brids_calibrate intrinsics --board 9x6 --square-mm 60 --out intrinsics.yaml boards/*.png\n"
+      "brids_calibrate homography --intrinsics intrinsics.yaml --image arena.png --out "
+      "homography.yaml\n"
+      "brids_calibrate homography --intrinsics intrinsics.yaml --image arena.png --marker "
+      "40,100,100 --marker 41,2100,100 --marker 42,2100,1700 --marker 43,100,1700 --out "
+      "homography.yaml",
+      "0 written; 1 calibration failed (too few views or markers, unreadable image); 2 bad command "
+      "line.");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
 
   try {
     if (intr->parsed()) {

@@ -40,10 +40,6 @@ void ViewerNode::AddFlags(CLI::App& app, Flags& f) {
   app.add_option("--scale", f.scale, "pixels per mm")->check(CLI::Range(0.05, 5.0));
   app.add_option("--trail", f.trail, "insect trail length in frames")->check(CLI::Range(0, 100000));
   app.add_flag("--headless", f.headless, "never open a window (the default without DISPLAY)");
-  app.footer(
-      "Examples:\n  brids_viewer --config deploy/config/sim_local.pbtxt\n"
-      "  brids_viewer --config deploy/config/sim_local.pbtxt --headless --video view.avi\n"
-      "  brids_viewer --headless --snapshots shots --snapshot-every 50");
 }
 
 ViewerNode::ViewerNode(dds::NodeContext& ctx, const Flags& flags)

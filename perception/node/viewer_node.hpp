@@ -30,6 +30,10 @@ namespace brids::perception {
 class ViewerNode {
  public:
   static constexpr std::string_view kKind = "viewer";
+  static constexpr std::string_view kExamples =
+      "brids_viewer --config deploy/config/sim_local.pbtxt\n"
+      "brids_viewer --config deploy/config/sim_local.pbtxt --headless --video view.avi\n"
+      "brids_viewer --headless --snapshots shots --snapshot-every 50\n";
   struct Flags {
     std::string video;       // video file (.avi MJPG, .mkv FFV1)
     std::string snapshots;   // PNG directory

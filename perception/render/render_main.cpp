@@ -16,6 +16,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "idl/config/command_line.hpp"
 #include "idl/config/config_loader.hpp"
 #include "perception/camera/calibration.hpp"
 #include "perception/render/renderer.hpp"
@@ -66,7 +67,15 @@ int main(int argc, char** argv) {
   auto* arena = app.add_subcommand("arena-markers", "the default arena calibration markers");
   std::string arena_out;
   arena->add_option("--out", arena_out)->required();
-  CLI11_PARSE(app, argc, argv);
+  brids::config::SetHelpFooter(
+      app,
+      "brids_render clip --out clip.avi --truth truth.csv --frames 150 --seed 1\n"
+      "brids_render --config deploy/config/sim_tracker.pbtxt clip --out frames/f%05d.png --truth "
+      "truth.csv\n"
+      "brids_render chessboards --out-dir boards --count 12\n"
+      "brids_render arena-markers --out arena.png",
+      "0 written; 1 a file could not be written or the config is bad; 2 bad command line.");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
 
   try {
     const auto loaded = config_file.empty()

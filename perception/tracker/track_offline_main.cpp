@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "idl/config/command_line.hpp"
 #include "idl/config/config_loader.hpp"
 #include "perception/tracker/frame_source.hpp"
 #include "perception/tracker/tracker.hpp"
@@ -30,7 +31,14 @@ int main(int argc, char** argv) {
   app.add_option("--intrinsics", intrinsics, "intrinsics YAML");
   app.add_option("--homography", homography, "homography YAML");
   app.add_option("--out", out, "pose CSV to write")->required();
-  CLI11_PARSE(app, argc, argv);
+  brids::config::SetHelpFooter(app,
+                               "brids_track_offline --input clip.avi --intrinsics intrinsics.yaml "
+                               "--homography homography.yaml --out poses.csv\n"
+                               "brids_track_offline --config deploy/config/sim_tracker.pbtxt "
+                               "--input frames/f%05d.png --out poses.csv",
+                               "0 tracked at least one frame; 1 no frame tracked, an unreadable "
+                               "input or calibration, or a bad config; 2 bad command line.");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   try {
     const auto loaded = config_file.empty()
                             ? brids::config::ParseConfig("", "<defaults>", overrides)
