@@ -4,13 +4,18 @@
 // in-process run's numbers while intruders — a participant without credentials and one whose
 // certificate comes from another CA — publish episode control, merged tables and actions that
 // outrank the learners; neither intruder receives anything of the deployment's; tampered
-// permissions and a node without an identity are refused at start-up with one line naming the file.
+// permissions and a node without an identity are refused at start-up with one line naming the
+// file; through a secured bridge, the intruders' actions never move an emulated e-puck.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
+#include "bridge/emulator/emulator_server.hpp"
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
 namespace brids::lockstep {
@@ -126,6 +131,98 @@ TEST(Security, TamperedPermissionsAndMissingIdentitiesAreRefusedAtStartup) {
   EXPECT_EQ(ExitCode(stranger.Wait(dds::In(30s))), 2) << stranger.Log();
   EXPECT_NE(stranger.Log().find("identities/stranger.cert.pem does not exist"), std::string::npos)
       << stranger.Log();
+}
+
+// A real robot's view: a secured brids_bridge drives an emulated e-puck over a real pty. The
+// two intruders write actions for it (strength 100000), an engaged e-stop and poses every
+// 5 ms for 2 s while the bridge's link is up and its poses flow: the robot never moves. Then
+// the deployment's own operator (identity "probe", which may write every topic) sends one
+// target and the robot drives there, so the chain the intruders tried was live. Domain 148.
+TEST(Security, IntrudersNeverMoveARobotThroughTheBridgeWhileTheOperatorDoes) {
+  constexpr int kDomain = 148;
+  const fs::path dir = TestDir("security_bridge");
+  ASSERT_EQ(MakeCerts(dir / "keys", dir, "BRIDS"), 0);
+  ASSERT_EQ(MakeCerts(dir / "other", dir, "Elsewhere"), 0);
+  bridge::emulator::EmulatorOptions o;
+  o.pty_link = (dir / "epuck1").string();
+  o.start = Pose2{{400, 400}, 0};
+  bridge::emulator::EmulatorServer robot(o);
+  const fs::path cfg = dir / "bridge.pbtxt";
+  std::ofstream(cfg)
+      << "base: \"" << kConfig.string() << "\"\n"
+      << "bridge { robot { robot_id: 1 device: \"epuck1\" protocol: EPUCK1_ASCII } }\n";
+  const std::vector<std::string> sets{"runtime.domain_id=" + std::to_string(kDomain),
+                                      "security.enabled=true",
+                                      "security.dir=\"" + (dir / "keys").string() + "\""};
+  const auto loaded = config::LoadConfig(cfg, sets);
+  dds::Domain domain(kDomain, dds::CycloneXml(loaded.config.runtime().network(),
+                                              dds::SecurityFilesFor(loaded, "probe")));
+  dds::Participant participant(domain, "probe");
+  dds::QosOptions qos;
+  dds::Writer<wire::Pose> poses(participant, dds::kPoseTopic, qos);
+  qos.ownership_strength = dds::kOperatorStrength;
+  dds::Writer<wire::Action> actions(participant, dds::kActionTopic, qos);
+  dds::Reader<wire::Telemetry> telemetry(participant, dds::kTelemetryTopic, {});
+  Process bridge(NodeArgv("brids_bridge", cfg, sets), dir / "bridge.log", dir);
+  ASSERT_TRUE(poses.WaitForReaders(1, dds::In(30s))) << bridge.Log();
+  ASSERT_TRUE(actions.WaitForReaders(1, dds::In(10s))) << bridge.Log();
+
+  auto unsecured = sets;
+  unsecured.push_back("security.enabled=false");
+  auto foreign = sets;
+  foreign.push_back("security.dir=\"" + (dir / "other").string() + "\"");
+  const std::vector<std::string> intrude{"--publish-all",     "1",      "--repeat-ms", "5",
+                                         "--action-strength", "100000", "--linger",    "60"};
+  Process probe_a(NodeArgv("brids_dds_probe", cfg, unsecured, intrude), dir / "probe_a.log", dir);
+  Process probe_b(NodeArgv("brids_dds_probe", cfg, foreign, intrude), dir / "probe_b.log", dir);
+  ASSERT_TRUE(probe_a.WaitForLog("published every topic", dds::In(30s))) << probe_a.Log();
+  ASSERT_TRUE(probe_b.WaitForLog("published every topic", dds::In(30s))) << probe_b.Log();
+
+  const auto publish_pose = [&] {
+    const Pose2 p = robot.true_pose();
+    poses.Write({.entity_id = 1,
+                 .x_mm = p.position.x(),
+                 .y_mm = p.position.y(),
+                 .theta_rad = p.theta,
+                 .source = wire::PoseSource::kTracker});
+  };
+  // The bridge has the robot's link up and takes its poses.
+  bool link_up = false;
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        publish_pose();
+        for (const auto& t : telemetry.Take()) {
+          link_up = link_up || (t.info.valid && t.data.robot_id == 1 &&
+                                t.data.link_state == wire::LinkState::kUp);
+        }
+        return link_up;
+      },
+      dds::In(20s), 20ms))
+      << bridge.Log();
+  // 100 pose periods (2 s) of intruders: the wheels never turn, the robot stays put.
+  const Vec2 start = robot.true_pose().position;
+  for (int i = 0; i < 100; ++i) {
+    publish_pose();
+    ASSERT_EQ(robot.wheel_speeds(), (std::pair<int, int>(0, 0))) << "period " << i;
+    std::this_thread::sleep_for(20ms);  // the camera's pace, not a wait for something
+  }
+  EXPECT_LT((robot.true_pose().position - start).norm(), 0.5);
+  EXPECT_EQ(bridge.Log().find("E-STOP"), std::string::npos) << bridge.Log();
+
+  // The operator's target moves it (the live chain the intruders could not use).
+  const Vec2 target(600, 400);
+  const bool arrived = dds::internal::PollUntil(
+      [&] {
+        publish_pose();
+        actions.Write({.agent_id = 1,
+                       .action_index = -1,
+                       .target_x_mm = target.x(),
+                       .target_y_mm = target.y()});
+        return (robot.true_pose().position - target).norm() < 15.0;
+      },
+      dds::In(30s), 20ms);
+  EXPECT_TRUE(arrived) << (robot.true_pose().position - target).norm() << "\n" << bridge.Log();
+  EXPECT_EQ(bridge.Stop(dds::In(15s)), 0) << bridge.Log();
 }
 
 }  // namespace
