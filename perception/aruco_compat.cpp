@@ -21,6 +21,8 @@ Detector::Detector(const DetectorTuning& tuning) : impl_(std::make_unique<Impl>(
   p.cornerRefinementMethod =
       tuning.subpixel ? cv::aruco::CORNER_REFINE_SUBPIX : cv::aruco::CORNER_REFINE_NONE;
   p.cornerRefinementWinSize = tuning.refine_window;
+  p.polygonalApproxAccuracyRate = tuning.polygonal_approx_rate;
+  p.perspectiveRemovePixelPerCell = tuning.perspective_px_per_cell;
 }
 
 Detector::~Detector() = default;

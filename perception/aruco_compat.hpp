@@ -19,6 +19,8 @@ struct DetectorTuning {
   double max_perimeter_rate = 4.0;
   bool subpixel = false;  // CORNER_REFINE_SUBPIX
   int refine_window = 5;
+  double polygonal_approx_rate = 0.03;  // contour polygon tolerance / perimeter
+  int perspective_px_per_cell = 4;      // resolution of a bit cell when reading the code
 };
 
 // A detector bound to the 4x4 dictionary (DICT_4X4_1000, so ids 0..999).

@@ -2,11 +2,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <thread>
 
 #include "perception/node/pose_wire.hpp"
-#include "perception/tracker/frame_source.hpp"
+#include "perception/tracker/annotate.hpp"
 
 namespace brids::perception {
 
@@ -18,10 +23,29 @@ bool Simulated(const config::Perception& p) {
   return p.source().kind() == config::CameraSource::SIMULATED;
 }
 
+constexpr const char* kWindow = "brids_tracker";
+
 }  // namespace
 
-TrackerNode::TrackerNode(dds::NodeContext& ctx)
+void TrackerNode::AddFlags(CLI::App& app, Flags& f) {
+  app.add_flag("--show", f.show,
+               "live window with the detections drawn (needs a display; without one, a one-line "
+               "notice and the tracker runs on)");
+  app.add_option("--snapshots", f.snapshots,
+                 "write the annotated frames as PNGs here (frame_<index>.png; in the loop "
+                 "e<episode>_f<frame>.png)");
+  app.add_option("--snapshot-every", f.snapshot_every, "every n-th frame becomes a snapshot")
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--episode", f.episode,
+                 "video file / image sequence: publish the recording as this episode (frame k = "
+                 "the file's k-th frame, frame markers from the first frame; brids/episode is "
+                 "ignored)")
+      ->check(CLI::Range(1, 1000000000));
+}
+
+TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
     : ctx_(ctx),
+      flags_(flags),
       config_(ctx.config().perception()),
       agents_(ctx.config().episode().agents()),
       insect_id_(static_cast<std::int32_t>(config_.beetle().entity_id())),
@@ -37,16 +61,20 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx)
   const bool files = !cal.intrinsics_file().empty() || !cal.homography_file().empty();
   if (files) {
     if (cal.intrinsics_file().empty() || cal.homography_file().empty()) {
-      throw std::invalid_argument(
+      throw config::ConfigError(
           "perception.calibration: set both intrinsics_file and homography_file (or neither "
           "for a simulated source)");
     }
-    geometry_ = LoadArenaGeometry(ctx.loaded_config().Resolve(cal.intrinsics_file()),
-                                  ctx.loaded_config().Resolve(cal.homography_file()));
+    try {
+      geometry_ = LoadArenaGeometry(ctx.loaded_config().Resolve(cal.intrinsics_file()),
+                                    ctx.loaded_config().Resolve(cal.homography_file()));
+    } catch (const CalibrationError& e) {
+      throw config::ConfigError(std::string("perception.calibration: ") + e.what());
+    }
   }
   if (Simulated(config_)) {
     if (!config_.in_the_loop()) {
-      throw std::invalid_argument(
+      throw config::ConfigError(
           "perception.source.kind SIMULATED needs perception.in_the_loop: true (else nothing "
           "publishes brids/truth)");
     }
@@ -57,11 +85,81 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx)
     truth_.emplace(ctx.MakeReader(dds::kTruthTopic));
     waitset_.AttachData(*truth_);
   } else if (!geometry_) {
-    throw std::invalid_argument(
+    throw config::ConfigError(
         "perception.calibration: a camera source needs intrinsics_file and homography_file "
         "(brids_calibrate)");
+  } else {
+    const auto& src = config_.source();
+    if (flags_.episode > 0 && src.kind() == config::CameraSource::V4L2) {
+      throw config::ConfigError("--episode replays a recording: not with a live V4L2 camera");
+    }
+    const std::string path =
+        src.path().empty() ? "" : ctx_.loaded_config().Resolve(src.path()).string();
+    try {
+      source_ = OpenFrameSource(src, path);
+    } catch (const SourceError& e) {
+      throw config::ConfigError(std::string("perception.source: ") + e.what());
+    }
   }
-  tracker_ = std::make_unique<Tracker>(config_, *geometry_);  // checks the marker map now
+  if (flags_.episode > 0 && Simulated(config_)) {
+    throw config::ConfigError("--episode replays a recording: not with a SIMULATED source");
+  }
+  try {
+    tracker_ = std::make_unique<Tracker>(config_, *geometry_);  // checks the marker map now
+  } catch (const std::invalid_argument& e) {
+    throw config::ConfigError(e.what());
+  }
+  if (!flags_.snapshots.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(flags_.snapshots, ec);
+    if (ec) {
+      throw config::ConfigError("--snapshots " + flags_.snapshots +
+                                ": cannot create the directory: " + ec.message());
+    }
+  }
+  if (flags_.show) {
+    const char* display = std::getenv("DISPLAY");
+    if (display == nullptr || *display == '\0') {
+      ctx_.log().warn(
+          "--show: no display (DISPLAY is not set): no live window; the tracker runs on{}",
+          flags_.snapshots.empty() ? " (--snapshots DIR writes the annotated frames)"
+                                   : ", annotated frames go to " + flags_.snapshots);
+    } else {
+      try {
+        cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE);
+        window_ = true;
+      } catch (const cv::Exception& e) {
+        ctx_.log().warn("--show: cannot open a window on display {} ({}); the tracker runs on",
+                        display, e.err);
+      }
+    }
+  }
+}
+
+TrackerNode::~TrackerNode() {
+  if (window_) cv::destroyWindow(kWindow);
+}
+
+void TrackerNode::Annotated(const cv::Mat& image, const FrameResult& result,
+                            const std::string& name) {
+  const bool snapshot = !flags_.snapshots.empty() &&
+                        annotated_ % static_cast<std::uint64_t>(flags_.snapshot_every) == 0;
+  ++annotated_;
+  if (!window_ && !snapshot) return;
+  const cv::Mat view = Annotate(image, result, *geometry_, config_.aruco().marker_size_mm(),
+                                config_.renderer().beetle_length_mm());
+  if (snapshot) {
+    const auto file = std::filesystem::path(flags_.snapshots) / (name + ".png");
+    if (cv::imwrite(file.string(), view)) {
+      ++snapshots_;
+    } else {
+      ctx_.log().warn("{}: cannot write the snapshot", file.string());
+    }
+  }
+  if (window_) {
+    cv::imshow(kWindow, view);
+    cv::waitKey(1);
+  }
 }
 
 void TrackerNode::BeginEpisode(std::uint32_t episode) {
@@ -120,6 +218,16 @@ void TrackerNode::Publish(const FrameResult& result, std::uint32_t episode, std:
   }
 }
 
+void TrackerNode::LogUnknownMarkers(const FrameResult& result, const std::string& where) {
+  for (const int id : result.unknown_markers) {
+    if (!unknown_markers_.insert(id).second) continue;  // logged once per id, always counted
+    ctx_.log().warn(
+        "{}: frame {}: marker {} is not in perception.markers: ignored, never published [{} "
+        "unknown-marker detections]",
+        where, result.frame_index, id, tracker_->stats().unknown_marker_detections);
+  }
+}
+
 void TrackerNode::Republish() {
   for (const auto& p : last_poses_) poses_.Write(p);
   if (last_frame_) frames_.Write(*last_frame_);
@@ -163,6 +271,7 @@ void TrackerNode::TrackTruthFrame(std::uint32_t episode, std::uint32_t frame,
   const cv::Mat image = renderer_->Render(scene, frame);
   const FrameResult result = tracker_->Track(image, frame);
   if (result.rejected) ctx_.log().warn("{}", result.rejection);
+  LogUnknownMarkers(result, "episode " + std::to_string(episode));
   ++frames_tracked_;
   // Tracked vs truth (logged per episode; the tracker never sees the truth).
   for (const TrackedPose& tp : result.poses) {
@@ -182,6 +291,9 @@ void TrackerNode::TrackTruthFrame(std::uint32_t episode, std::uint32_t frame,
   }
   Publish(result, episode, frame, /*with_frame=*/true);
   done_ = std::pair(episode, frame);
+  if (window_ || !flags_.snapshots.empty()) {
+    Annotated(image, result, "e" + std::to_string(episode) + "_f" + std::to_string(frame));
+  }
 }
 
 int TrackerNode::RunSimulated() {
@@ -221,11 +333,16 @@ int TrackerNode::RunSimulated() {
 
 int TrackerNode::RunCamera() {
   const auto& src = config_.source();
-  const std::string path =
-      src.path().empty() ? "" : ctx_.loaded_config().Resolve(src.path()).string();
-  auto source = OpenFrameSource(src, path);
-  tracker_ = std::make_unique<Tracker>(config_, *geometry_);
-  ctx_.log().info("tracker ready: {}", source->Describe());
+  ctx_.log().info("tracker ready: {}{}", source_->Describe(),
+                  flags_.episode > 0 ? " as episode " + std::to_string(flags_.episode) : "");
+  // Observers (recorders, viewers, tests) see the stream from its first frame.
+  ctx_.AwaitReaders(poses_, 0);
+  ctx_.AwaitReaders(frames_, 0);
+  if (flags_.episode > 0) {
+    episode_ = flags_.episode;
+    episode_running_ = true;
+    tally_.Reset();
+  }
   const bool paced = src.kind() != config::CameraSource::V4L2;  // files play at source.fps
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(1.0 / src.fps()));
@@ -235,7 +352,7 @@ int TrackerNode::RunCamera() {
   cv::Mat image;
   while (!ctx_.StopRequested()) {
     for (auto& s : control_.Take()) {
-      if (!s.info.valid) continue;
+      if (!s.info.valid || flags_.episode > 0) continue;
       if (s.data.phase == wire::EpisodePhase::kStart && s.data.episode > episode_) {
         episode_ = s.data.episode;
         episode_running_ = true;
@@ -246,22 +363,35 @@ int TrackerNode::RunCamera() {
         episode_running_ = false;
       }
     }
-    const ReadStatus status = source->Read(image);
+    const ReadStatus status = source_->Read(image);
     if (status == ReadStatus::kEnd) break;
     if (status == ReadStatus::kCorrupt) image.release();  // rejected and counted by Track
-    const FrameResult result = tracker_->Track(image, index++);
-    if (result.rejected) ctx_.log().warn("{}", result.rejection);
+    const std::int64_t this_index = index++;
+    const FrameResult result = tracker_->Track(image, this_index);
+    if (result.rejected) {
+      ctx_.log().warn("{}: {} [{} rejected]", source_->Describe(), result.rejection,
+                      tracker_->stats().rejected_frames);
+    }
+    LogUnknownMarkers(result, source_->Describe());
     ++frames_tracked_;
     const bool marker = episode_running_;
     Publish(result, episode_, marker ? frame_in_episode : 0, marker);
     if (marker) ++frame_in_episode;
+    if (window_ || !flags_.snapshots.empty()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%06lld", static_cast<long long>(this_index));
+      Annotated(image, result, name);
+    }
     if (paced) {
       next += period;
       std::this_thread::sleep_until(next);
     }
   }
-  ctx_.log().info("tracker stops: {} frames tracked, {} lost poses, {} rejected frames",
-                  frames_tracked_, lost_poses_, tracker_->stats().rejected_frames);
+  const auto& st = tracker_->stats();
+  ctx_.log().info(
+      "tracker stops: {} frames tracked, {} lost poses, {} rejected frames, {} unknown-marker "
+      "detections, {} snapshots",
+      frames_tracked_, lost_poses_, st.rejected_frames, st.unknown_marker_detections, snapshots_);
   return 0;
 }
 

@@ -13,10 +13,26 @@
 //     perception.calibration or, without files, the renderer's exact maps), tracked and
 //     published. A new episode starts a fresh Tracker. Truth republished for a frame already
 //     tracked (the simulator's late-joiner resend) republishes that frame's output.
-//   V4L2 / VIDEO_FILE / IMAGE_SEQUENCE (real-time): frames as they come; poses always, frame
-//     markers while an episode started on brids/episode runs (frame numbers count from its
-//     START); the run ends with the stream.
-// Bad truth samples (non-finite, unknown entity) are logged and counted, never rendered.
+//   V4L2 / VIDEO_FILE / IMAGE_SEQUENCE (real-time): frames as they come (files paced at
+//     source.fps); poses always, frame markers while an episode started on brids/episode runs
+//     (frame numbers count from its START) or, with --episode N (files only), for the whole
+//     recording as episode N (frame k = the k-th frame of the file, brids/episode ignored: a
+//     replay). The first frame waits (up to 10 s) for runtime.observers readers of brids/pose
+//     and brids/frame. The run ends with the stream (exit 0).
+// Bad truth samples (non-finite, unknown entity) are logged and counted, never rendered. A
+// corrupt frame (an undecodable image of a sequence, a frame of the wrong size or type) is one
+// line naming the source and frame, counted; its poses are the filter's predictions.
+//
+// Annotated view (issue 5 item 7): --show opens a live window with every frame's detections
+// drawn (perception/tracker/annotate.hpp); without a display it says so in one line and runs
+// on. --snapshots DIR writes the same view as PNGs (frame_<source index>.png for camera
+// sources, e<episode>_f<frame>.png in the loop), every --snapshot-every-th frame.
+//
+// Exit status: 0 at the end of the stream or on SIGINT/SIGTERM; 2 for a configuration error,
+// one line naming it: calibration files missing or of the wrong shape, a source that cannot be
+// opened (no such video file or first image, a file that is not a video, a bad image pattern,
+// no such V4L2 device /dev/videoN), --episode with a live camera, a snapshot directory that
+// cannot be made; 1 for anything unexpected ("fatal: ...").
 #pragma once
 
 #include <cstdint>
@@ -30,6 +46,7 @@
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 #include "perception/render/renderer.hpp"
+#include "perception/tracker/frame_source.hpp"
 #include "perception/tracker/tracker.hpp"
 #include "simulator/world/episode_tally.hpp"
 
@@ -38,9 +55,25 @@ namespace brids::perception {
 class TrackerNode {
  public:
   static constexpr std::string_view kKind = "tracker";
-  // Throws std::invalid_argument for an unusable configuration (SIMULATED without
-  // in_the_loop, calibration files that do not load, a source that cannot be opened).
-  explicit TrackerNode(dds::NodeContext& ctx);
+  static constexpr std::string_view kExamples =
+      "brids_tracker --config deploy/config/sim_tracker.pbtxt   (in the loop, via brids_launch)\n"
+      "brids_tracker --config deploy/config/sim_local.pbtxt --set "
+      "perception.source.kind=VIDEO_FILE "
+      "--set perception.source.path=clip.mkv --set perception.calibration.intrinsics_file=i.yaml "
+      "--set perception.calibration.homography_file=h.yaml --episode 1 --snapshots shots\n";
+  struct Flags {
+    bool show = false;          // live annotated window (needs a display)
+    std::string snapshots;      // annotated PNGs in this directory
+    int snapshot_every = 1;     // every n-th frame
+    std::uint32_t episode = 0;  // files: the recording is this episode (0: from brids/episode)
+  };
+  static void AddFlags(CLI::App& app, Flags& flags);
+  // Throws config::ConfigError for an unusable configuration (SIMULATED without in_the_loop,
+  // calibration files that do not load, a source that cannot be opened, bad flags).
+  TrackerNode(dds::NodeContext& ctx, const Flags& flags);
+  ~TrackerNode();
+  TrackerNode(const TrackerNode&) = delete;
+  TrackerNode& operator=(const TrackerNode&) = delete;
   int Run();
 
  private:
@@ -57,9 +90,14 @@ class TrackerNode {
   void Publish(const FrameResult& result, std::uint32_t episode, std::uint32_t frame,
                bool with_frame);
   void Republish();
+  // One warning per marker id not in the config ('where': the source or episode).
+  void LogUnknownMarkers(const FrameResult& result, const std::string& where);
   void LogAccuracy() const;
+  // The annotated view of 'image' in the window and/or the snapshot 'name' (.png added).
+  void Annotated(const cv::Mat& image, const FrameResult& result, const std::string& name);
 
   dds::NodeContext& ctx_;
+  Flags flags_;
   config::Perception config_;
   std::uint32_t agents_;
   std::int32_t insect_id_;
@@ -71,6 +109,10 @@ class TrackerNode {
   std::unique_ptr<Renderer> renderer_;
   std::optional<ArenaGeometry> geometry_;
   std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<FrameSource> source_;  // camera sources, opened by the constructor
+  bool window_ = false;
+  std::uint64_t annotated_ = 0;
+  std::uint64_t snapshots_ = 0;
   sim::EpisodeTally tally_;
   std::map<std::uint32_t, std::uint32_t> markers_;  // robot id -> marker id
 
@@ -80,7 +122,8 @@ class TrackerNode {
   bool episode_running_ = false;
   std::vector<wire::Pose> last_poses_;  // the last frame's output, for republishing
   std::optional<wire::Frame> last_frame_;
-  std::set<std::int32_t> live_;  // entities with a published, undisposed pose
+  std::set<int> unknown_markers_;  // marker ids not in the config, already logged
+  std::set<std::int32_t> live_;    // entities with a published, undisposed pose
   std::optional<Vec2> last_insect_;
   Accuracy accuracy_;
   std::uint64_t rejected_truth_ = 0;

@@ -83,9 +83,21 @@ std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
   switch (config.kind()) {
     case config::CameraSource::V4L2: {
       const std::string name = "/dev/video" + std::to_string(config.device_index());
+      const std::string field =
+          " (perception.source.device_index " + std::to_string(config.device_index()) + ")";
+      std::error_code ec;
+      if (!std::filesystem::exists(name, ec)) {
+        throw SourceError(name + ": no such V4L2 device" + field);
+      }
+      if (!std::filesystem::is_character_file(name, ec)) {
+        throw SourceError(name + ": not a character device, so not a V4L2 camera" + field);
+      }
       cv::VideoCapture cap;
       if (!cap.open(static_cast<int>(config.device_index()), cv::CAP_V4L2)) {
-        throw SourceError(name + ": cannot open V4L2 camera");
+        throw SourceError(name +
+                          ": cannot open as a V4L2 camera (busy, no permission, or not a "
+                          "capture device)" +
+                          field);
       }
       cap.set(cv::CAP_PROP_FRAME_WIDTH, config.width_px());
       cap.set(cv::CAP_PROP_FRAME_HEIGHT, config.height_px());

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "idl/core/geometry.hpp"
+#include "perception/tracker/pose_score.hpp"
 #include "perception/tracker/tracked_pose.hpp"
 
 namespace brids::perception {
@@ -41,43 +42,6 @@ std::string Slurp(const fs::path& f) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-struct Score {
-  double detected = 0;  // fraction of truth rows with a MEASURED pose of the same id
-  double pos_rms = 0;
-  double heading_rms_deg = 0;
-};
-
-Score Compare(const std::vector<PoseRow>& truth, const std::vector<PoseRow>& tracked,
-              EntityKind kind, std::int64_t heading_from_frame) {
-  std::map<std::pair<std::int64_t, std::uint32_t>, TrackedPose> got;
-  for (const auto& r : tracked) got[{r.frame, r.pose.entity_id}] = r.pose;
-  int n = 0;
-  int hit = 0;
-  int nh = 0;
-  double se = 0;
-  double sh = 0;
-  for (const auto& t : truth) {
-    if (t.pose.kind != kind) continue;
-    ++n;
-    const auto it = got.find({t.frame, t.pose.entity_id});
-    if (it == got.end() || it->second.state != TrackState::kMeasured || it->second.kind != kind) {
-      continue;
-    }
-    ++hit;
-    se += (it->second.pose.position - t.pose.pose.position).squaredNorm();
-    if (t.frame >= heading_from_frame) {
-      const double d = WrapPi(it->second.pose.theta - t.pose.pose.theta);
-      sh += d * d;
-      ++nh;
-    }
-  }
-  Score s;
-  s.detected = n > 0 ? static_cast<double>(hit) / n : 0.0;
-  s.pos_rms = hit > 0 ? std::sqrt(se / hit) : INFINITY;
-  s.heading_rms_deg = nh > 0 ? std::sqrt(sh / nh) * 180.0 / std::numbers::pi : INFINITY;
-  return s;
 }
 
 class OfflineClip : public ::testing::Test {
@@ -131,18 +95,11 @@ TEST_F(OfflineClip, IssueConditionsMeetTheAccuracyTargets) {
       << Slurp(d / "track.log");
   const auto truth = ReadPoseCsv(d / "truth.csv");
   const auto tracked = ReadPoseCsv(d / "poses.csv");
-  const Score robots = Compare(truth, tracked, EntityKind::kRobot, 0);
-  const Score beetle = Compare(truth, tracked, EntityKind::kInsect, 50);
-  std::cout << "robots: detected " << robots.detected << ", centre rms " << robots.pos_rms
-            << " mm, heading rms " << robots.heading_rms_deg << " deg\n"
-            << "beetle: detected " << beetle.detected << ", centre rms " << beetle.pos_rms
-            << " mm, heading rms (after 1 s) " << beetle.heading_rms_deg << " deg\n";
-  EXPECT_GE(robots.detected, 0.995);
-  EXPECT_LE(robots.pos_rms, 1.0);
-  EXPECT_LE(robots.heading_rms_deg, 1.0);
-  EXPECT_GE(beetle.detected, 0.99);
-  EXPECT_LE(beetle.pos_rms, 2.0);
-  EXPECT_LE(beetle.heading_rms_deg, 10.0);
+  const PoseScore robots = ScorePoses(truth, tracked, EntityKind::kRobot, 0);
+  const PoseScore beetle = ScorePoses(truth, tracked, EntityKind::kInsect, 50);
+  std::cout << "robots: " << Describe(robots)
+            << "\nbeetle (heading after 1 s): " << Describe(beetle) << "\n";
+  EXPECT_EQ(MissedTargets(robots, beetle), "");
   // Never a pose for an entity that is not in the scene.
   for (const auto& r : tracked) {
     EXPECT_TRUE((r.pose.entity_id >= 1 && r.pose.entity_id <= 10) || r.pose.entity_id == 100);

@@ -1,17 +1,21 @@
 // brids_track_offline: tracks a video (or image sequence) without DDS and writes every
 // frame's poses to CSV (frame,entity_id,kind,x_mm,y_mm,theta_rad,quality,state).
 //   brids_track_offline --config cfg.pbtxt --intrinsics i.yaml --homography h.yaml
-//                       --input clip.mkv --out poses.csv
+//                       --input clip.mkv --out poses.csv [--truth truth.csv]
+// --truth (a brids_render ground-truth CSV) also prints the robot and beetle figures of issue 5
+// (detection, centre and heading rms; beetle heading from --heading-after-s on).
 // --input / --intrinsics / --homography override perception.source.path and
 // perception.calibration.*; a path with '%' is read as an image sequence.
 // g++ 12 reports a false -Wnull-dereference inside CLI11's inlined string splitting.
 #pragma GCC diagnostic ignored "-Wnull-dereference"
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 
 #include "idl/config/config_loader.hpp"
 #include "perception/tracker/frame_source.hpp"
+#include "perception/tracker/pose_score.hpp"
 #include "perception/tracker/tracker.hpp"
 
 namespace bp = brids::perception;
@@ -24,12 +28,17 @@ int main(int argc, char** argv) {
   std::string intrinsics;
   std::string homography;
   std::string out;
+  std::string truth;
+  double heading_after_s = 1.0;
   app.add_option("--config", config_file, "deployment config (protobuf text format)");
   app.add_option("--set", overrides, "config override path=value (repeatable)");
   app.add_option("--input", input, "video file or image pattern");
   app.add_option("--intrinsics", intrinsics, "intrinsics YAML");
   app.add_option("--homography", homography, "homography YAML");
   app.add_option("--out", out, "pose CSV to write")->required();
+  app.add_option("--truth", truth, "ground-truth CSV to score the poses against");
+  app.add_option("--heading-after-s", heading_after_s, "beetle heading scored from this time on")
+      ->check(CLI::Range(0.0, 1e6));
   CLI11_PARSE(app, argc, argv);
   try {
     const auto loaded = config_file.empty()
@@ -67,7 +76,21 @@ int main(int argc, char** argv) {
     std::cout << index << " frames from " << source->Describe() << ": " << s.rejected_frames
               << " rejected, " << s.unknown_marker_detections << " unknown-marker detections, "
               << s.full_scans << " full scans, " << s.window_hits << "/" << s.window_searches
-              << " window hits, " << s.beetle_misses << " beetle misses -> " << out << "\n";
+              << " window hits (" << s.upsampled_hits << " upsampled), " << s.beetle_misses
+              << " beetle misses -> " << out << "\n";
+    if (!truth.empty()) {
+      csv.close();
+      const auto t = bp::ReadPoseCsv(truth);
+      const auto got = bp::ReadPoseCsv(out);
+      const auto from =
+          static_cast<std::int64_t>(std::lround(heading_after_s * perception.source().fps()));
+      const auto robots = bp::ScorePoses(t, got, bp::EntityKind::kRobot);
+      const auto beetle = bp::ScorePoses(t, got, bp::EntityKind::kInsect, from);
+      const std::string missed = bp::MissedTargets(robots, beetle);
+      std::cout << "robots: " << bp::Describe(robots) << "\nbeetle: " << bp::Describe(beetle)
+                << " (heading from frame " << from
+                << ")\nissue 5 targets: " << (missed.empty() ? "met" : "missed: " + missed) << "\n";
+    }
     return s.frames > 0 ? 0 : 1;
   } catch (const std::exception& e) {
     std::cerr << "brids_track_offline: " << e.what() << "\n";

@@ -11,6 +11,20 @@ namespace brids::perception {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// A beetle seen from above is about twice as long as wide; an ArUco marker of a robot not yet
+// tracked (so not masked) is a dark square of similar area at 50 mm. Without a prediction the
+// beetle is only acquired from a blob at least this elongated (axis ratio of its moments).
+constexpr double kMinAcquireElongation = 1.35;
+
+double Elongation(const cv::Mat& blob) {
+  const cv::Moments m = cv::moments(blob, true);
+  const double a = m.mu20;
+  const double c = m.mu02;
+  const double b = m.mu11;
+  const double root = std::sqrt((a - c) * (a - c) + 4 * b * b);
+  const double small = (a + c - root) / 2;
+  return small > 0 ? std::sqrt(((a + c + root) / 2) / small) : kNaN;
+}
 
 int OddAtLeast3(double v) {
   int n = std::max(3, static_cast<int>(std::lround(v)));
@@ -77,12 +91,21 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry)
   full.max_perimeter_rate = 1.6 * perimeter_px / longest;
   full.subpixel = a.subpixel_refinement();
   full.refine_window = static_cast<int>(a.refine_window_px());
+  // Bits read at 8 px a cell instead of OpenCV's 4: fewer rejected candidates at ~21 px markers
+  // (full-frame detection of 300 rendered 50 mm markers: 295 -> 298 found), none lost at 30 px.
+  full.perspective_px_per_cell = 8;
   full_detector_ = std::make_unique<aruco::Detector>(full);
   aruco::DetectorTuning window = full;
   const double window_px = a.window_scale() * expected_marker_px_ * 1.3;
   window.min_perimeter_rate = 0.6 * perimeter_px / window_px;
   window.max_perimeter_rate = 4.0;
   window_detector_ = std::make_unique<aruco::Detector>(window);
+  // The same window at twice the resolution: the perimeter rates hold, pixel sizes double.
+  aruco::DetectorTuning up = window;
+  up.threshold_window_min = OddAtLeast3(2.0 * thresh);
+  up.threshold_window_max = up.threshold_window_min;
+  up.refine_window = 2 * window.refine_window;
+  upsampled_detector_ = std::make_unique<aruco::Detector>(up);
 }
 
 void Tracker::Update(Filter& f, const Vec2& z, double theta, double quality, double t) const {
@@ -160,7 +183,9 @@ FrameResult Tracker::Track(const cv::Mat& frame, std::int64_t frame_index) {
     } else {
       gray = frame;
     }
+    unknown_now_.clear();
     DetectRobots(gray, t, frame_index);
+    result.unknown_markers = unknown_now_;
     if (config_.beetle().enabled()) DetectBeetle(gray, t);
   }
   for (const auto& [marker, track] : robots_) {
@@ -181,7 +206,10 @@ void Tracker::AddObservations(const std::vector<std::vector<cv::Point2f>>& corne
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (found.count(ids[i]) != 0) continue;
     if (marker_to_robot_.count(ids[i]) == 0) {
-      ++stats_.unknown_marker_detections;  // counted, never reported as a robot
+      if (std::find(unknown_now_.begin(), unknown_now_.end(), ids[i]) == unknown_now_.end()) {
+        ++stats_.unknown_marker_detections;  // counted once a frame, never reported as a robot
+        unknown_now_.push_back(ids[i]);
+      }
       continue;
     }
     MarkerObservation obs{ids[i], corners[i]};
@@ -216,6 +244,18 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
     window_detector_->Detect(gray(roi), corners, ids);
     AddObservations(corners, ids, cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y)),
                     found);
+    if (found.count(marker) == 0) {
+      // Second pass: bilinear 2x, so that a source pixel centre x is at 2x + 0.5.
+      cv::Mat up;
+      cv::resize(gray(roi), up, cv::Size(), 2.0, 2.0, cv::INTER_LINEAR);
+      upsampled_detector_->Detect(up, corners, ids);
+      for (auto& quad : corners) {
+        for (auto& c : quad) c = c * 0.5F - cv::Point2f(0.25F, 0.25F);
+      }
+      AddObservations(corners, ids,
+                      cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y)), found);
+      if (found.count(marker) != 0) ++stats_.upsampled_hits;
+    }
     if (found.count(marker) != 0) {
       ++stats_.window_hits;
     } else {
@@ -339,7 +379,14 @@ void Tracker::DetectBeetle(const cv::Mat& gray, double t) {
       if (area > max_area || area < 0.4 * min_area) continue;
       const cv::Point2d c(centroids.at<double>(i, 0) + roi.x, centroids.at<double>(i, 1) + roi.y);
       double score = -area;
-      if (near) score = (geometry_.PixelToFloor(c) - *near).norm();
+      if (near) {
+        score = (geometry_.PixelToFloor(c) - *near).norm();
+      } else {
+        const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                           stats.at<int>(i, cv::CC_STAT_WIDTH),
+                           stats.at<int>(i, cv::CC_STAT_HEIGHT));
+        if (!(Elongation(labels(box) == i) >= kMinAcquireElongation)) continue;
+      }
       if (score < best_score) {
         best_score = score;
         chosen = i;

@@ -3,10 +3,11 @@
 // each frame with its index; time is frame_index / source.fps.
 //
 // Robots: each tracked marker is predicted by a constant-velocity (alpha-beta) filter and
-// searched in a small window first; the full frame is searched when a window misses, and
-// every 'full_scan_interval' frames while a configured robot is not tracked. Position is
-// the marker centre on the marker plane, heading the direction of the marker's top edge.
-// Beetle: pixels darker than 'dark_threshold', with every robot's plate masked out; the
+// searched in a small window first, then in the same window upsampled 2x (small markers,
+// ~20 px, are found there when the first pass misses them); the full frame is searched when
+// both miss, and every 'full_scan_interval' frames while a configured robot is not tracked.
+// Position is the marker centre on the marker plane, heading the direction of the marker's top
+// edge. Beetle: pixels darker than 'dark_threshold', with every robot's plate masked out; the
 // blob's world moments give centroid and body axis; head/tail follows motion direction and
 // heading continuity; when a plate hides part of it, the centre is placed from the visible
 // tip and the body extent learnt while it was fully visible.
@@ -33,18 +34,20 @@ namespace brids::perception {
 struct TrackerStats {
   std::int64_t frames = 0;
   std::int64_t rejected_frames = 0;            // empty, wrong size or wrong type
-  std::int64_t unknown_marker_detections = 0;  // markers whose id is not in the config
+  std::int64_t unknown_marker_detections = 0;  // (frame, marker id) pairs not in the config
   std::int64_t window_searches = 0;
   std::int64_t window_hits = 0;
+  std::int64_t upsampled_hits = 0;  // window misses found again in the 2x upsampled window
   std::int64_t full_scans = 0;
   std::int64_t beetle_misses = 0;
 };
 
 struct FrameResult {
   std::int64_t frame_index = 0;
-  std::vector<TrackedPose> poses;  // robots by id, then the insect
-  bool rejected = false;           // the frame was unusable; poses are predictions
-  std::string rejection;           // why, naming the frame
+  std::vector<TrackedPose> poses;    // robots by id, then the insect
+  bool rejected = false;             // the frame was unusable; poses are predictions
+  std::string rejection;             // why, naming the frame
+  std::vector<int> unknown_markers;  // detected marker ids not in the config (counted, ignored)
 };
 
 class Tracker {
@@ -110,10 +113,12 @@ class Tracker {
   BeetleTrack beetle_;
   std::unique_ptr<aruco::Detector> full_detector_;
   std::unique_ptr<aruco::Detector> window_detector_;
+  std::unique_ptr<aruco::Detector> upsampled_detector_;  // second pass on a missed window
   double expected_marker_px_ = 0.0;
   double floor_mm_per_px_ = 0.0;
   std::int64_t last_full_scan_ = -1000000;
   std::optional<std::int64_t> last_frame_;
+  std::vector<int> unknown_now_;  // this frame's unknown marker ids
   TrackerStats stats_;
 };
 

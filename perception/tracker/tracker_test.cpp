@@ -9,6 +9,7 @@
 
 #include "perception/render/scripted_motion.hpp"
 #include "perception/testing/default_scene.hpp"
+#include "perception/tracker/annotate.hpp"
 #include "perception/tracker/frame_source.hpp"
 
 namespace brids::perception {
@@ -73,7 +74,24 @@ TEST_F(TrackerTest, UnknownMarkerIsCountedAndNeverReported) {
   const FrameResult r = tracker.Track(renderer_->Render(s, 0), 0);
   EXPECT_NE(Find(r, 2), nullptr);
   EXPECT_EQ(Find(r, 42), nullptr);
-  EXPECT_GE(tracker.stats().unknown_marker_detections, 1);
+  EXPECT_EQ(tracker.stats().unknown_marker_detections, 1);
+  EXPECT_EQ(r.unknown_markers, std::vector<int>{42});
+}
+
+TEST_F(TrackerTest, BeetleIsNotAcquiredFromTheMarkerOfAnUntrackedRobot) {
+  // At 50 mm a marker's dark square has a beetle's area; an unknown marker is never masked.
+  const auto c = testing::DefaultConfig(
+      {"perception.aruco.marker_size_mm=50", "perception.aruco.plate_size_mm=66"});
+  const Renderer renderer = testing::DefaultRenderer(c);
+  WorldState s;
+  s.robots.push_back({42, {{1500, 500}, 0.3}});
+  s.beetle = Pose2{{600, 1200}, 1.0};
+  Tracker tracker(c.perception(), renderer.TrueGeometry());
+  const FrameResult r = tracker.Track(renderer.Render(s, 0), 0);
+  const TrackedPose* b = Find(r, 100);
+  ASSERT_NE(b, nullptr);
+  EXPECT_LT((b->pose.position - s.beetle->position).norm(), 3.0);
+  EXPECT_EQ(r.unknown_markers, std::vector<int>{42});
 }
 
 TEST_F(TrackerTest, MarkerMapFromConfigRenamesRobots) {
@@ -174,6 +192,58 @@ TEST(FrameSource, MissingUnreadableAndBadPatternAreClearErrors) {
   EXPECT_THROW((void)OpenFrameSource(src, (dir / "none_%03d.png").string()), SourceError);
   src.set_kind(config::CameraSource::SIMULATED);
   EXPECT_THROW((void)OpenFrameSource(src, ""), SourceError);
+  // A V4L2 camera cannot be opened on a test machine; a device that is not there is named.
+  src.set_kind(config::CameraSource::V4L2);
+  src.set_device_index(63);
+  ASSERT_FALSE(std::filesystem::exists("/dev/video63"));
+  try {
+    (void)OpenFrameSource(src, "");
+    FAIL();
+  } catch (const SourceError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "/dev/video63: no such V4L2 device (perception.source.device_index 63)");
+  }
+}
+
+TEST_F(TrackerTest, AnnotationDrawsEveryTrackedEntityInItsColour) {
+  ScriptOptions o;
+  o.frames = 3;
+  const auto clip = ScriptedClip(o);
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  FrameResult r;
+  for (std::size_t k = 0; k < 3; ++k) {
+    r = tracker.Track(renderer_->Render(clip[k], k), static_cast<std::int64_t>(k));
+  }
+  const cv::Mat frame = renderer_->Render(clip[2], 2);
+  const ArenaGeometry& g = tracker.geometry();
+  const cv::Mat view = Annotate(frame, r, g, 70, 45);
+  ASSERT_EQ(view.type(), CV_8UC3);
+  ASSERT_EQ(view.size(), frame.size());
+  int robots = 0;
+  for (const auto& p : r.poses) {
+    ASSERT_EQ(p.state, TrackState::kMeasured) << p.entity_id;
+    const bool insect = p.kind == EntityKind::kInsect;
+    const cv::Point2d px =
+        insect ? g.FloorToPixel(p.pose.position) : g.MarkerPlaneToPixel(p.pose.position);
+    const cv::Point at(static_cast<int>(std::lround(px.x)), static_cast<int>(std::lround(px.y)));
+    EXPECT_EQ(view.at<cv::Vec3b>(at), insect ? kBeetleColour : kMeasuredColour) << p.entity_id;
+    robots += insect ? 0 : 1;
+    // The camera frame itself is grey there: the colour is the annotation's.
+    const std::uint8_t grey = frame.at<std::uint8_t>(at);
+    EXPECT_NE(cv::Vec3b(grey, grey, grey), view.at<cv::Vec3b>(at));
+  }
+  EXPECT_EQ(robots, 10);
+  // A LOST entity is listed, never drawn at a position; a rejected frame gives a black view.
+  FrameResult lost;
+  lost.rejected = true;
+  lost.rejection = "frame 7: empty or corrupt frame";
+  lost.poses.push_back({3, EntityKind::kRobot, {{NAN, NAN}, NAN}, 0.0, TrackState::kLost});
+  const cv::Mat black = Annotate(cv::Mat(), lost, g, 70, 45);
+  ASSERT_EQ(black.size(), frame.size());
+  EXPECT_EQ(black.at<cv::Vec3b>(700, 1000), cv::Vec3b(0, 0, 0));
+  cv::Mat red;
+  cv::inRange(black, cv::Scalar(0, 0, 180), cv::Scalar(80, 80, 255), red);
+  EXPECT_GT(cv::countNonZero(red), 20);  // the "LOST: 3" and "REJECTED" labels
 }
 
 TEST(FrameSource, CorruptImageInASequenceIsOneBadFrame) {

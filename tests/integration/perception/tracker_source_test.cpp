@@ -1,0 +1,384 @@
+// The tracker node on recorded footage, as real processes: brids_render writes a clip (an FFV1
+// video, or a PNG image sequence) with its ground-truth CSV, brids_calibrate calibrates the
+// camera from rendered chessboards and arena markers, brids_tracker reads the recording
+// (perception.source VIDEO_FILE / IMAGE_SEQUENCE, --episode N) and publishes brids/pose and
+// brids/frame on loopback; this process subscribes as an independent participant
+// (runtime.observers = 1, so the tracker waits for it) and checks the poses against the ground
+// truth, the frame markers after their poses, and the annotated snapshots. Bad inputs: one
+// line naming the problem, exit status 2, no crash. Domain ids 171 (video), 172 (sequence),
+// 173 (bad inputs).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/core/persistence.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <tuple>
+
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/topics.hpp"
+#include "perception/camera/camera_model.hpp"
+#include "perception/tracker/annotate.hpp"
+#include "perception/tracker/pose_score.hpp"
+#include "perception/tracker/tracked_pose.hpp"
+#include "tests/integration/lockstep/lockstep_support.hpp"
+
+namespace brids::perception {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using lockstep::NodeArgv;
+using lockstep::Process;
+
+const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_local.pbtxt";
+const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
+constexpr std::uint32_t kRobots = 10;  // perception.default_robot_count: markers 1..10
+constexpr std::uint32_t kUnknownMarker = 11;
+constexpr std::int32_t kInsect = 100;
+
+// Runs a tool to completion (a Process with a deadline); the exit code.
+int RunTool(const std::string& tool, const std::vector<std::string>& args, const fs::path& dir,
+            const std::string& log) {
+  std::vector<std::string> argv{(kBin / tool).string()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  Process p(argv, dir / log, dir);
+  return lockstep::ExitCode(p.Wait(dds::In(120s)));
+}
+
+// Intrinsics and plane maps from rendered views, as a user would make them.
+void Calibrate(const fs::path& dir) {
+  ASSERT_EQ(RunTool("brids_render",
+                    {"--set", "perception.renderer.supersampling=2", "chessboards", "--count", "7",
+                     "--out-dir", (dir / "boards").string()},
+                    dir, "boards.log"),
+            0)
+      << lockstep::ReadFile(dir / "boards.log");
+  std::vector<std::string> args{"intrinsics",
+                                "--board",
+                                "9x6",
+                                "--square-mm",
+                                "60",
+                                "--out",
+                                (dir / "intrinsics.yaml").string()};
+  for (int i = 0; i < 7; ++i)
+    args.push_back((dir / "boards" / ("board_" + std::to_string(i) + ".png")).string());
+  ASSERT_EQ(RunTool("brids_calibrate", args, dir, "intrinsics.log"), 0)
+      << lockstep::ReadFile(dir / "intrinsics.log");
+  ASSERT_EQ(RunTool("brids_render", {"arena-markers", "--out", (dir / "arena.png").string()}, dir,
+                    "arena.log"),
+            0);
+  ASSERT_EQ(RunTool("brids_calibrate",
+                    {"homography", "--intrinsics", (dir / "intrinsics.yaml").string(), "--image",
+                     (dir / "arena.png").string(), "--out", (dir / "homography.yaml").string()},
+                    dir, "homography.log"),
+            0)
+      << lockstep::ReadFile(dir / "homography.log");
+}
+
+std::vector<std::string> Overrides(std::uint32_t domain, const fs::path& dir,
+                                   const std::string& kind, const std::string& path) {
+  std::vector<std::string> o{
+      "runtime.domain_id=" + std::to_string(domain),
+      "runtime.observers=1",
+      "episode.iterations=100000",
+      "perception.source.kind=" + kind,
+      "perception.calibration.intrinsics_file=" + (dir / "intrinsics.yaml").string(),
+      "perception.calibration.homography_file=" + (dir / "homography.yaml").string()};
+  if (!path.empty()) o.push_back("perception.source.path=" + path);
+  return o;
+}
+
+struct Received {
+  std::map<std::pair<std::uint32_t, std::int32_t>, dds::Sample<wire::Pose>> poses;  // frame, id
+  std::vector<dds::Sample<wire::Frame>> frames;
+  std::vector<std::string> errors;  // ordering and content problems found while receiving
+  int exit_code = -1;
+  std::string log;
+};
+
+// Starts brids_tracker with 'overrides' + 'extra' and takes everything it publishes on
+// 'domain' until it exits (deep histories: nothing is replaced before it is taken).
+Received RunTracker(std::uint32_t domain, const fs::path& dir,
+                    const std::vector<std::string>& overrides,
+                    const std::vector<std::string>& extra) {
+  Received r;
+  const auto cfg = config::LoadConfig(kConfig, overrides);
+  dds::Domain dom(domain, dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(dom, "tracker-source-test");
+  dds::QosOptions deep;
+  deep.history_depth = 100000;
+  dds::Reader<wire::Pose> poses(participant, dds::kPoseTopic, deep);
+  dds::Reader<wire::Frame> frames(participant, dds::kFrameTopic, deep);
+  ::unsetenv("DISPLAY");  // headless, whatever the machine
+  Process tracker(NodeArgv("brids_tracker", kConfig, overrides, extra), dir / "tracker.log", dir);
+  std::optional<int> status;
+  auto take = [&] {
+    for (auto& f : frames.Take()) {
+      if (f.info.valid) r.frames.push_back(f);
+    }
+    for (auto& p : poses.Take()) {
+      if (p.info.valid) r.poses[{p.data.frame, p.data.entity_id}] = p;
+    }
+  };
+  const auto deadline = dds::In(90s);
+  while (!status && dds::Clock::now() < deadline) {
+    frames.WaitForData(dds::In(50ms));
+    take();
+    status = tracker.Wait(dds::In(0ms));
+  }
+  take();
+  // Each marker was written after its frame's poses (source timestamps, one writing thread),
+  // carries their stamp and counts them.
+  for (const auto& f : r.frames) {
+    std::uint32_t count = 0;
+    for (const auto& [key, p] : r.poses) {
+      if (key.first != f.data.number) continue;
+      ++count;
+      if (p.info.source_timestamp_ns > f.info.source_timestamp_ns ||
+          p.data.stamp_ns != f.data.stamp_ns) {
+        r.errors.push_back("frame " + std::to_string(f.data.number) + ": pose of entity " +
+                           std::to_string(key.second) + " written after its frame marker");
+      }
+    }
+    if (count != f.data.entity_count) {
+      r.errors.push_back("frame " + std::to_string(f.data.number) + ": marker counts " +
+                         std::to_string(f.data.entity_count) + " poses, " + std::to_string(count) +
+                         " published");
+    }
+  }
+  r.exit_code = lockstep::ExitCode(status);
+  r.log = tracker.Log();
+  return r;
+}
+
+// The published poses as pose CSV rows (frame = the published frame number).
+std::vector<PoseRow> AsRows(const Received& r) {
+  std::vector<PoseRow> rows;
+  for (const auto& [key, s] : r.poses) {
+    const wire::Pose& p = s.data;
+    rows.push_back({p.frame,
+                    {static_cast<std::uint32_t>(p.entity_id),
+                     p.kind == wire::EntityKind::kInsect ? EntityKind::kInsect : EntityKind::kRobot,
+                     Pose2{{p.x_mm, p.y_mm}, p.theta_rad}, p.quality, TrackState::kMeasured}});
+  }
+  return rows;
+}
+
+std::vector<PoseRow> TruthWithout(const fs::path& csv, std::uint32_t id) {
+  auto rows = ReadPoseCsv(csv);
+  std::erase_if(rows, [&](const PoseRow& r) { return r.pose.entity_id == id; });
+  return rows;
+}
+
+// The issue's accuracy targets (the offline test's), on what came over DDS.
+void ExpectIssueFigures(const std::vector<PoseRow>& truth, const std::vector<PoseRow>& got,
+                        double fps) {
+  const PoseScore robots = ScorePoses(truth, got, EntityKind::kRobot);
+  const PoseScore beetle =
+      ScorePoses(truth, got, EntityKind::kInsect, static_cast<std::int64_t>(fps));
+  std::printf("over DDS: robots %s\n          beetle %s\n", Describe(robots).c_str(),
+              Describe(beetle).c_str());
+  EXPECT_EQ(MissedTargets(robots, beetle), "");
+}
+
+// Every frame 0..frames-1 has one marker of 'episode', in order, none ending the episode;
+// the last one's mean insect-goal distance is the tracked insect's.
+void ExpectFrameMarkers(const Received& r, std::uint32_t episode, std::uint32_t frames,
+                        const config::Config& cfg) {
+  for (const auto& e : r.errors) ADD_FAILURE() << e;
+  ASSERT_EQ(r.frames.size(), frames);
+  double sum = 0;
+  for (std::uint32_t k = 0; k < frames; ++k) {
+    const wire::Frame& f = r.frames[k].data;
+    EXPECT_EQ(f.episode, episode);
+    EXPECT_EQ(f.number, k);
+    EXPECT_FALSE(f.terminated || f.truncated) << "frame " << k;
+    if (k == 0) continue;
+    const auto it = r.poses.find({k, kInsect});
+    ASSERT_NE(it, r.poses.end()) << "frame " << k;
+    sum += std::hypot(it->second.data.x_mm - cfg.world().goal().x_mm(),
+                      it->second.data.y_mm - cfg.world().goal().y_mm());
+  }
+  EXPECT_NEAR(r.frames.back().data.mean_insect_goal_distance_mm, sum / (frames - 1), 1e-6);
+  for (const auto& [key, s] : r.poses) {
+    EXPECT_EQ(s.data.source, wire::PoseSource::kTracker);
+    EXPECT_EQ(s.data.episode, episode);
+  }
+}
+
+TEST(TrackerNodeSource, VideoFileGivesPosesMatchingTheGroundTruth) {
+  const fs::path dir = lockstep::TestDir("tracker_video");
+  Calibrate(dir);
+  if (HasFatalFailure()) return;
+  // 3 s at 50 fps; an 11th robot carries marker 11, which the config does not know.
+  constexpr std::uint32_t kFrames = 150;
+  ASSERT_EQ(RunTool("brids_render",
+                    {"clip", "--frames", std::to_string(kFrames), "--seed", "11", "--robots",
+                     std::to_string(kUnknownMarker), "--out", (dir / "clip.mkv").string(),
+                     "--truth", (dir / "truth.csv").string()},
+                    dir, "clip.log"),
+            0)
+      << lockstep::ReadFile(dir / "clip.log");
+  const auto overrides = Overrides(171, dir, "VIDEO_FILE", (dir / "clip.mkv").string());
+  const auto cfg = config::LoadConfig(kConfig, overrides).config;
+  const Received r = RunTracker(171, dir, overrides,
+                                {"--episode", "3", "--show", "--snapshots",
+                                 (dir / "shots").string(), "--snapshot-every", "25"});
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  // Headless: one notice, and the tracker ran on.
+  EXPECT_EQ(lockstep::Count(r.log, "--show: no display"), 1u) << r.log;
+  // The unknown marker: logged once, counted, never published.
+  EXPECT_EQ(lockstep::Count(r.log, "marker 11 is not in perception.markers"), 1u) << r.log;
+  EXPECT_NE(r.log.find("frames tracked, "), std::string::npos);
+  for (const auto& [key, s] : r.poses) {
+    ASSERT_TRUE((key.second >= 1 && key.second <= static_cast<std::int32_t>(kRobots)) ||
+                key.second == kInsect)
+        << "pose for entity " << key.second;
+  }
+  ExpectFrameMarkers(r, 3, kFrames, cfg);
+  ExpectIssueFigures(TruthWithout(dir / "truth.csv", kUnknownMarker), AsRows(r),
+                     cfg.perception().source().fps());
+
+  // Annotated snapshots of frames 0, 25, ...: each robot's and the beetle's centre dot sits
+  // where the published pose maps into the image, in the annotation colour.
+  const ArenaGeometry g = LoadArenaGeometry(dir / "intrinsics.yaml", dir / "homography.yaml");
+  int snapshots = 0;
+  for (std::uint32_t k = 0; k < kFrames; k += 25) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06u.png", k);
+    const cv::Mat img = cv::imread((dir / "shots" / name).string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(img.empty()) << name;
+    ASSERT_EQ(img.size(), g.camera.intrinsics().image_size);
+    ++snapshots;
+    for (std::int32_t id = 1; id <= static_cast<std::int32_t>(kRobots); ++id) {
+      const auto it = r.poses.find({k, id});
+      ASSERT_NE(it, r.poses.end()) << name << " robot " << id;
+      const cv::Point2d px = g.MarkerPlaneToPixel({it->second.data.x_mm, it->second.data.y_mm});
+      const cv::Point at(static_cast<int>(std::lround(px.x)), static_cast<int>(std::lround(px.y)));
+      EXPECT_EQ(img.at<cv::Vec3b>(at), kMeasuredColour) << name << " robot " << id << " at " << at;
+    }
+    const auto b = r.poses.find({k, kInsect});
+    ASSERT_NE(b, r.poses.end()) << name;
+    const cv::Point2d px = g.FloorToPixel({b->second.data.x_mm, b->second.data.y_mm});
+    EXPECT_EQ(img.at<cv::Vec3b>(cv::Point(static_cast<int>(std::lround(px.x)),
+                                          static_cast<int>(std::lround(px.y)))),
+              kBeetleColour)
+        << name;
+  }
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir / "shots")) files += e.is_regular_file() ? 1 : 0;
+  EXPECT_EQ(files, static_cast<std::size_t>(snapshots));
+}
+
+TEST(TrackerNodeSource, ImageSequenceWithACorruptImageRejectsThatFrameOnly) {
+  const fs::path dir = lockstep::TestDir("tracker_sequence");
+  Calibrate(dir);
+  if (HasFatalFailure()) return;
+  constexpr std::uint32_t kFrames = 60;
+  constexpr std::uint32_t kCorrupt = 30;
+  fs::create_directories(dir / "seq");
+  const std::string pattern = (dir / "seq" / "f_%05d.png").string();
+  ASSERT_EQ(RunTool("brids_render",
+                    {"clip", "--frames", std::to_string(kFrames), "--seed", "12", "--no-touch",
+                     "--out", pattern, "--truth", (dir / "truth.csv").string()},
+                    dir, "clip.log"),
+            0)
+      << lockstep::ReadFile(dir / "clip.log");
+  { std::ofstream(dir / "seq" / "f_00030.png", std::ios::trunc) << "\x89PNG garbage"; }
+  const auto overrides = Overrides(172, dir, "IMAGE_SEQUENCE", pattern);
+  const auto cfg = config::LoadConfig(kConfig, overrides).config;
+  const Received r = RunTracker(172, dir, overrides, {"--episode", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  // One line naming the source and the frame, and the count at the end.
+  EXPECT_EQ(lockstep::Count(r.log, "frame 30: empty or corrupt frame"), 1u) << r.log;
+  EXPECT_NE(r.log.find("image sequence " + pattern + ": frame 30: empty or corrupt frame"),
+            std::string::npos)
+      << r.log;
+  EXPECT_NE(r.log.find(", 1 rejected frames"), std::string::npos) << r.log;
+  ExpectFrameMarkers(r, 2, kFrames, cfg);
+  // The corrupt frame still has every robot's pose: the filter's prediction, close to the truth.
+  const auto truth = ReadPoseCsv(dir / "truth.csv");
+  for (const auto& t : truth) {
+    if (t.frame != kCorrupt) continue;
+    const auto it = r.poses.find({kCorrupt, static_cast<std::int32_t>(t.pose.entity_id)});
+    ASSERT_NE(it, r.poses.end()) << "entity " << t.pose.entity_id;
+    EXPECT_LT(it->second.data.quality, 1.0);
+    EXPECT_LT(std::hypot(it->second.data.x_mm - t.pose.pose.position.x(),
+                         it->second.data.y_mm - t.pose.pose.position.y()),
+              5.0)
+        << "entity " << t.pose.entity_id;
+  }
+  auto measured = AsRows(r);
+  std::erase_if(measured, [&](const PoseRow& p) { return p.frame == kCorrupt; });
+  auto good_truth = truth;
+  std::erase_if(good_truth, [&](const PoseRow& p) { return p.frame == kCorrupt; });
+  ExpectIssueFigures(good_truth, measured, cfg.perception().source().fps());
+}
+
+// A bad input: exit status 2 and the one line 'message' (exactly once), no crash.
+void ExpectRefused(const fs::path& dir, const std::string& name,
+                   const std::vector<std::string>& overrides, const std::string& message) {
+  Process tracker(NodeArgv("brids_tracker", kConfig, overrides), dir / (name + ".log"), dir);
+  const int code = lockstep::ExitCode(tracker.Wait(dds::In(30s)));
+  const std::string log = tracker.Log();
+  EXPECT_EQ(code, 2) << name << ":\n" << log;
+  EXPECT_EQ(lockstep::Count(log, message), 1u) << name << ":\n" << log;
+  EXPECT_EQ(log.find("fatal"), std::string::npos) << log;
+}
+
+TEST(TrackerNodeSource, BadInputsAreOneLineErrorsWithExitStatus2) {
+  const fs::path dir = lockstep::TestDir("tracker_bad_input");
+  // Calibration files of the right shape are needed for the source errors: write them from the
+  // renderer's model without the chessboard pipeline.
+  {
+    cv::FileStorage fs_i((dir / "intrinsics.yaml").string(), cv::FileStorage::WRITE);
+    fs_i << "image_width" << 1024 << "image_height" << 768;
+    fs_i << "camera_matrix" << cv::Mat(cv::Matx33d(1068, 0, 511.5, 0, 1068, 383.5, 0, 0, 1));
+    fs_i << "distortion_coefficients" << cv::Mat(cv::Matx<double, 1, 5>(-0.05, 0, 0, 0, 0));
+    fs_i << "rms_reprojection_px" << 0.1;
+    cv::FileStorage fs_h((dir / "homography.yaml").string(), cv::FileStorage::WRITE);
+    fs_h << "marker_height_mm" << 50.0 << "floor_height_mm" << 0.0 << "fit_rms_mm" << 0.1;
+    fs_h << "marker_plane_homography" << cv::Mat(cv::Matx33d(2, 0, 1100, 0, -2, 900, 0, 0, 1));
+    fs_h << "floor_homography" << cv::Mat(cv::Matx33d(2.1, 0, 1100, 0, -2.1, 900, 0, 0, 1));
+  }
+  const std::string video = (dir / "nope.mkv").string();
+  ExpectRefused(dir, "missing", Overrides(173, dir, "VIDEO_FILE", video),
+                "perception.source: " + video + ": video file does not exist");
+  { std::ofstream(dir / "garbage.mkv") << "this is not a video at all"; }
+  const std::string garbage = (dir / "garbage.mkv").string();
+  ExpectRefused(dir, "corrupt", Overrides(173, dir, "VIDEO_FILE", garbage),
+                "perception.source: " + garbage + ": cannot open as a video");
+  const std::string none = (dir / "none_%04d.png").string();
+  ExpectRefused(dir, "no_images", Overrides(173, dir, "IMAGE_SEQUENCE", none),
+                "first image " + (dir / "none_0000.png").string() + " does not exist");
+  auto v4l2 = Overrides(173, dir, "V4L2", "");
+  v4l2.push_back("perception.source.device_index=63");
+  ASSERT_FALSE(fs::exists("/dev/video63"));
+  ExpectRefused(dir, "v4l2", v4l2,
+                "perception.source: /dev/video63: no such V4L2 device "
+                "(perception.source.device_index 63)");
+  // A calibration file of the wrong shape: the camera matrix is 2x3.
+  {
+    cv::FileStorage bad((dir / "bad_intrinsics.yaml").string(), cv::FileStorage::WRITE);
+    bad << "image_width" << 1024 << "image_height" << 768;
+    bad << "camera_matrix" << cv::Mat(cv::Matx23d(1068, 0, 511.5, 0, 1068, 383.5));
+    bad << "distortion_coefficients" << cv::Mat(cv::Matx<double, 1, 5>(-0.05, 0, 0, 0, 0));
+  }
+  auto shape = Overrides(173, dir, "VIDEO_FILE", garbage);
+  shape.push_back("perception.calibration.intrinsics_file=" +
+                  (dir / "bad_intrinsics.yaml").string());
+  ExpectRefused(dir, "shape", shape, "node 'camera_matrix' must be 3x3, got 2x3");
+}
+
+}  // namespace
+}  // namespace brids::perception
