@@ -41,6 +41,17 @@ void TrackerNode::AddFlags(CLI::App& app, Flags& f) {
                  "the file's k-th frame, frame markers from the first frame; brids/episode is "
                  "ignored)")
       ->check(CLI::Range(1, 1000000000));
+  app.footer(
+      "Examples:\n"
+      "  brids_launch --config deploy/config/sim_tracker.pbtxt   (in the loop)\n"
+      "  brids_tracker --config deploy/config/sim_local.pbtxt --set "
+      "perception.source.kind=VIDEO_FILE"
+      " --set perception.source.path=clip.mkv --set perception.calibration.intrinsics_file=i.yaml"
+      " --set perception.calibration.homography_file=h.yaml --episode 1 --snapshots shots\n"
+      "  brids_tracker --config F --set perception.source.kind=V4L2 --show\n"
+      "Status 0 also at the end of a file; 2 also for a source that cannot be opened (no such "
+      "video file or first image, not a video, no such /dev/videoN) and for calibration files "
+      "that are missing or of the wrong shape.");
 }
 
 TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)

@@ -55,12 +55,6 @@ namespace brids::perception {
 class TrackerNode {
  public:
   static constexpr std::string_view kKind = "tracker";
-  static constexpr std::string_view kExamples =
-      "brids_tracker --config deploy/config/sim_tracker.pbtxt   (in the loop, via brids_launch)\n"
-      "brids_tracker --config deploy/config/sim_local.pbtxt --set "
-      "perception.source.kind=VIDEO_FILE "
-      "--set perception.source.path=clip.mkv --set perception.calibration.intrinsics_file=i.yaml "
-      "--set perception.calibration.homography_file=h.yaml --episode 1 --snapshots shots\n";
   struct Flags {
     bool show = false;          // live annotated window (needs a display)
     std::string snapshots;      // annotated PNGs in this directory

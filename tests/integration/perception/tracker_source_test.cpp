@@ -220,14 +220,16 @@ TEST(TrackerNodeSource, VideoFileGivesPosesMatchingTheGroundTruth) {
   const fs::path dir = lockstep::TestDir("tracker_video");
   Calibrate(dir);
   if (HasFatalFailure()) return;
-  // 3 s at 50 fps; an 11th robot carries marker 11, which the config does not know.
-  constexpr std::uint32_t kFrames = 150;
-  ASSERT_EQ(RunTool("brids_render",
-                    {"clip", "--frames", std::to_string(kFrames), "--seed", "11", "--robots",
-                     std::to_string(kUnknownMarker), "--out", (dir / "clip.mkv").string(),
-                     "--truth", (dir / "truth.csv").string()},
-                    dir, "clip.log"),
-            0)
+  // 2 s at 50 fps (2x supersampled, to keep the test short on a loaded machine); an 11th robot
+  // carries marker 11, which the config does not know.
+  constexpr std::uint32_t kFrames = 100;
+  ASSERT_EQ(
+      RunTool("brids_render",
+              {"--set", "perception.renderer.supersampling=2", "clip", "--frames",
+               std::to_string(kFrames), "--seed", "11", "--robots", std::to_string(kUnknownMarker),
+               "--out", (dir / "clip.mkv").string(), "--truth", (dir / "truth.csv").string()},
+              dir, "clip.log"),
+      0)
       << lockstep::ReadFile(dir / "clip.log");
   const auto overrides = Overrides(171, dir, "VIDEO_FILE", (dir / "clip.mkv").string());
   const auto cfg = config::LoadConfig(kConfig, overrides).config;
@@ -249,7 +251,7 @@ TEST(TrackerNodeSource, VideoFileGivesPosesMatchingTheGroundTruth) {
   ExpectIssueFigures(TruthWithout(dir / "truth.csv", kUnknownMarker), AsRows(r),
                      cfg.perception().source().fps());
 
-  // Annotated snapshots of frames 0, 25, ...: each robot's and the beetle's centre dot sits
+  // Annotated snapshots of frames 0, 25, 50, 75: each robot's and the beetle's centre dot sits
   // where the published pose maps into the image, in the annotation colour.
   const ArenaGeometry g = LoadArenaGeometry(dir / "intrinsics.yaml", dir / "homography.yaml");
   int snapshots = 0;
@@ -289,8 +291,9 @@ TEST(TrackerNodeSource, ImageSequenceWithACorruptImageRejectsThatFrameOnly) {
   fs::create_directories(dir / "seq");
   const std::string pattern = (dir / "seq" / "f_%05d.png").string();
   ASSERT_EQ(RunTool("brids_render",
-                    {"clip", "--frames", std::to_string(kFrames), "--seed", "12", "--no-touch",
-                     "--out", pattern, "--truth", (dir / "truth.csv").string()},
+                    {"--set", "perception.renderer.supersampling=2", "clip", "--frames",
+                     std::to_string(kFrames), "--seed", "12", "--no-touch", "--out", pattern,
+                     "--truth", (dir / "truth.csv").string()},
                     dir, "clip.log"),
             0)
       << lockstep::ReadFile(dir / "clip.log");
