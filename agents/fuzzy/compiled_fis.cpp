@@ -10,6 +10,9 @@
 namespace brids::fuzzy {
 namespace {
 
+// Slots (at most one per input term plus one per input) are indexed by a byte.
+static_assert(CompiledFis::kMaxInputTerms + CompiledFis::kMaxInputs <= 255);
+
 [[noreturn]] void Unsupported(const FuzzySystem& system, const std::string& what) {
   throw FuzzyError(system.file().string() + ": cannot compile exactly: " + what);
 }
@@ -292,100 +295,69 @@ double CompiledFis::Evaluate(std::span<const double> inputs) const {
   for (std::size_t i = 0; !bad && i < inputs.size(); ++i) bad = !std::isfinite(inputs[i]);
   if (bad) detail::ThrowBadInputs(file_, input_names_, inputs);
 
-  // Sparse fuzzification: per input, the non-zero terms (as cell offsets) and "any".
-  struct Choice {
-    std::uint32_t offset;
-    double mu;
-  };
+  // Sparse fuzzification: per input, its segment and the memberships of the segment's terms
+  // in the input's slots (and in mu, for the general rules).
   std::array<double, kMaxInputTerms> mu;
   if (!general_rules_.empty()) std::fill_n(mu.begin(), input_terms_.size(), 0.0);
-  std::array<Choice, kMaxInputTerms + kMaxInputs> choices;
-  std::array<std::uint32_t, kMaxInputs + 1> first;
-  std::uint32_t nc = 0;
-  bool all_inputs_have_choices = true;
+  std::array<double, kMaxInputTerms + kMaxInputs> slots;
+  std::uint32_t cell = 0;
   for (std::size_t i = 0; i < inputs_.size(); ++i) {
     const Input& in = inputs_[i];
     const double x = std::clamp(inputs[i], in.min, in.max);
-    first[i] = nc;
     // The segment: how many interior breakpoints lie at or below x (branch-free).
-    std::size_t k = 0;
+    std::uint32_t k = 0;
     for (std::size_t b = 1; b + 1 < in.breaks.size(); ++b) k += in.breaks[b] <= x ? 1 : 0;
+    cell += k * in.cell_stride;
+    double* slot = slots.data() + in.slot_base;
     for (std::uint32_t e = in.segment_first[k]; e < in.segment_first[k + 1]; ++e) {
       const std::uint32_t t = in.segment_terms[e];
       const double m = fast_input_terms_[t].Membership(x);
       mu[t] = m;
-      choices[nc] = {(t - in.first_term) * in.stride, m};
-      nc += m > 0.0 ? 1 : 0;
+      *slot++ = m;
     }
-    if (in.has_any) choices[nc++] = {in.term_count * in.stride, 1.0};
-    all_inputs_have_choices = all_inputs_have_choices && nc > first[i];
+    slots[in.slot_base + in.max_terms] = 1.0;
   }
-  first[inputs_.size()] = nc;
 
   std::array<double, kMaxOutputTerms> degree{};
-  bool fired = false;
-  auto fire = [&](const Rule& rule, double d) {
-    d *= rule.weight;
-    // fuzzylite triggers a rule only if its degree is greater than 0 by more than macheps.
-    if (!(d >= fire_threshold_)) return;
-    fired = true;
-    for (std::uint32_t c = 0; c < rule.consequent_count; ++c) {
-      double& slot = degree[consequents_[rule.first_consequent + c]];
-      slot = std::max(slot, d);
-    }
+  // fuzzylite triggers a rule only if its degree is greater than 0 by more than macheps.
+  const double threshold = fire_threshold_;
+  auto activate = [&](std::uint32_t term, double d) {
+    d = d >= threshold ? d : 0.0;
+    degree[term] = std::max(degree[term], d);
   };
-
+  const CellEntry* entry = cell_entries_.data() + cell_first_[cell];
+  const CellEntry* const end = cell_entries_.data() + cell_first_[cell + 1];
   const std::size_t n = inputs_.size();
-  if (all_inputs_have_choices && !cell_rules_.empty() && n == 3) {
-    // Both shipped systems have 3 inputs: the odometer below as nested loops (min and max are
-    // exact, so the order of the combinations does not change the result).
-    for (std::uint32_t a = first[0]; a < first[1]; ++a) {
-      for (std::uint32_t b = first[1]; b < first[2]; ++b) {
-        const std::uint32_t cell_ab = choices[a].offset + choices[b].offset;
-        const double d_ab = std::min(choices[a].mu, choices[b].mu);
-        for (std::uint32_t c = first[2]; c < first[3]; ++c) {
-          const std::uint32_t cell = cell_ab + choices[c].offset;
-          const double d = std::min(d_ab, choices[c].mu);
-          for (std::uint32_t r = cell_first_[cell]; r < cell_first_[cell + 1]; ++r) {
-            fire(rules_[cell_rules_[r]], d);
-          }
-        }
-      }
+  if (n == 3) {
+    // Both shipped systems have 3 inputs.
+    for (; entry != end; ++entry) {
+      const double d = std::min(std::min(slots[entry->slot[0]], slots[entry->slot[1]]),
+                                slots[entry->slot[2]]);
+      activate(entry->term, d * entry->weight);
     }
-  } else if (all_inputs_have_choices && !cell_rules_.empty()) {
-    // Every combination of one choice per input (an odometer over the inputs).
-    std::array<std::uint32_t, kMaxInputs> pos{};
-    while (true) {
-      std::uint32_t cell = 0;
+  } else {
+    for (; entry != end; ++entry) {
       double d = 1.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const Choice& c = choices[first[i] + pos[i]];
-        cell += c.offset;
-        d = std::min(d, c.mu);
-      }
-      for (std::uint32_t r = cell_first_[cell]; r < cell_first_[cell + 1]; ++r) {
-        fire(rules_[cell_rules_[r]], d);
-      }
-      std::size_t i = 0;
-      for (; i < n; ++i) {
-        if (++pos[i] < first[i + 1] - first[i]) break;
-        pos[i] = 0;
-      }
-      if (i == n) break;
+      for (std::size_t i = 0; i < n; ++i) d = std::min(d, slots[entry->slot[i]]);
+      activate(entry->term, d * entry->weight);
     }
   }
   for (const std::uint32_t index : general_rules_) {
     const Rule& rule = rules_[index];
     const Proposition* p = propositions_.data() + rule.first_proposition;
-    const Proposition* end = p + rule.proposition_count;
+    const Proposition* prop_end = p + rule.proposition_count;
     double d = rule.disjunction ? 0.0 : 1.0;
-    for (; p != end; ++p) {
+    for (; p != prop_end; ++p) {
       const double m = p->negate ? 1.0 - mu[p->term] : mu[p->term];
       d = rule.disjunction ? std::max(d, m) : std::min(d, m);
     }
-    fire(rule, d);
+    for (std::uint32_t c = 0; c < rule.consequent_count; ++c) {
+      activate(consequents_[rule.first_consequent + c], d * rule.weight);
+    }
   }
-  if (!fired) return default_;
+  double strongest = 0.0;
+  for (std::size_t j = 0; j < output_terms_.size(); ++j) strongest = std::max(strongest, degree[j]);
+  if (!(strongest > 0.0)) return default_;
   return Centroid(std::span<const double>(degree.data(), output_terms_.size()));
 }
 
@@ -398,56 +370,82 @@ void CompiledFis::BuildCells() {
       input_of[inputs_[i].first_term + t] = i;
     }
   }
-  // Per rule: the local term per input (-1: not used), or empty if it is a general rule.
-  std::vector<std::vector<int>> keys(rules_.size());
+  // Per rule: the global term per input (-1: not used), or empty if it is a general rule.
+  std::vector<std::vector<std::int64_t>> keys(rules_.size());
   for (std::size_t r = 0; r < rules_.size(); ++r) {
     const Rule& rule = rules_[r];
     bool cell = !rule.disjunction || rule.proposition_count <= 1;
-    std::vector<int> key(n, -1);
+    std::vector<std::int64_t> key(n, -1);
     for (std::uint32_t k = 0; cell && k < rule.proposition_count; ++k) {
       const Proposition& p = propositions_[rule.first_proposition + k];
       const std::size_t i = input_of[p.term];
       if (p.negate || key[i] != -1) cell = false;
-      key[i] = static_cast<int>(p.term - inputs_[i].first_term);
+      key[i] = p.term;
     }
     if (cell) keys[r] = key;
   }
-  for (const auto& key : keys) {
-    for (std::size_t i = 0; i < key.size(); ++i) inputs_[i].has_any |= key[i] == -1;
-  }
   std::size_t cells = 1;
+  std::uint32_t slot_count = 0;
   for (Input& in : inputs_) {
-    in.stride = static_cast<std::uint32_t>(cells);
-    cells *= in.term_count + (in.has_any ? 1 : 0);
-    if (cells > (1u << 16)) break;
+    in.slot_base = slot_count;
+    in.max_terms = 0;
+    for (std::size_t k = 0; k + 1 < in.segment_first.size(); ++k) {
+      in.max_terms = std::max(in.max_terms, in.segment_first[k + 1] - in.segment_first[k]);
+    }
+    slot_count += in.max_terms + 1;
+    in.cell_stride = static_cast<std::uint32_t>(cells);
+    cells = std::min<std::size_t>(cells * (in.segment_first.size() - 1), (1u << 16) + 1);
   }
   general_rules_.clear();
-  cell_rules_.clear();
+  cell_entries_.clear();
+  cell_first_.assign(1, 0);
   if (cells > (1u << 16)) {
-    for (Input& in : inputs_) in.has_any = false;
+    // Too many cells: every rule is general; one empty cell.
+    for (Input& in : inputs_) in.cell_stride = 0;
     for (std::size_t r = 0; r < rules_.size(); ++r) {
       general_rules_.push_back(static_cast<std::uint32_t>(r));
     }
-    cell_first_.assign(2, 0);
+    cell_first_.push_back(0);
     return;
   }
-  std::vector<std::vector<std::uint32_t>> buckets(cells);
   for (std::size_t r = 0; r < rules_.size(); ++r) {
-    if (keys[r].empty()) {
-      general_rules_.push_back(static_cast<std::uint32_t>(r));
-      continue;
-    }
-    std::size_t cell = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const int t = keys[r][i];
-      cell += (t < 0 ? inputs_[i].term_count : static_cast<std::uint32_t>(t)) * inputs_[i].stride;
-    }
-    buckets[cell].push_back(static_cast<std::uint32_t>(r));
+    if (keys[r].empty()) general_rules_.push_back(static_cast<std::uint32_t>(r));
   }
-  cell_first_ = {0};
-  for (const auto& bucket : buckets) {
-    cell_rules_.insert(cell_rules_.end(), bucket.begin(), bucket.end());
-    cell_first_.push_back(static_cast<std::uint32_t>(cell_rules_.size()));
+  std::vector<std::uint32_t> segment(n, 0);  // an odometer over the cells
+  for (std::size_t c = 0; c < cells; ++c) {
+    for (std::size_t r = 0; r < rules_.size(); ++r) {
+      if (keys[r].empty()) continue;
+      CellEntry entry{};
+      bool candidate = true;
+      for (std::size_t i = 0; candidate && i < n; ++i) {
+        const Input& in = inputs_[i];
+        if (keys[r][i] < 0) {
+          entry.slot[i] = static_cast<std::uint8_t>(in.slot_base + in.max_terms);
+          continue;
+        }
+        candidate = false;
+        for (std::uint32_t e = in.segment_first[segment[i]]; e < in.segment_first[segment[i] + 1];
+             ++e) {
+          if (in.segment_terms[e] == keys[r][i]) {
+            entry.slot[i] =
+                static_cast<std::uint8_t>(in.slot_base + (e - in.segment_first[segment[i]]));
+            candidate = true;
+          }
+        }
+      }
+      if (!candidate) continue;
+      const Rule& rule = rules_[r];
+      entry.weight = rule.weight;
+      for (std::uint32_t k = 0; k < rule.consequent_count; ++k) {
+        entry.term = consequents_[rule.first_consequent + k];
+        cell_entries_.push_back(entry);
+      }
+    }
+    cell_first_.push_back(static_cast<std::uint32_t>(cell_entries_.size()));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (++segment[i] + 1 < inputs_[i].segment_first.size()) break;
+      segment[i] = 0;
+    }
   }
 }
 
@@ -463,10 +461,18 @@ void CompiledFis::BuildSegments() {
     std::sort(in.breaks.begin(), in.breaks.end());
     in.breaks.erase(std::unique(in.breaks.begin(), in.breaks.end()), in.breaks.end());
     in.segment_first = {0};
-    for (std::size_t k = 0; k + 1 < in.breaks.size(); ++k) {
+    const std::size_t segments = in.breaks.size() - 1;
+    for (std::size_t k = 0; k < segments; ++k) {
+      // No vertex lies inside the segment, so a term is non-zero somewhere on it iff it is
+      // non-zero at its middle or at its ends (a vertical edge at a breakpoint).
+      const double x0 = in.breaks[k];
+      const double x1 = in.breaks[k + 1];
       for (std::uint32_t t = in.first_term; t < in.first_term + in.term_count; ++t) {
         const Shape& s = input_terms_[t];
-        if (s.a <= in.breaks[k + 1] && s.d >= in.breaks[k]) in.segment_terms.push_back(t);
+        if (s.Membership(0.5 * (x0 + x1)) > 0.0 || s.Membership(x0) > 0.0 ||
+            (k + 1 == segments && s.Membership(x1) > 0.0)) {
+          in.segment_terms.push_back(t);
+        }
       }
       in.segment_first.push_back(static_cast<std::uint32_t>(in.segment_terms.size()));
     }
@@ -482,19 +488,33 @@ void CompiledFis::BuildSegments() {
   segment_first_ = {0};
   for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
     const double x0 = segment_x_[k];
-    const double dx = segment_x_[k + 1] - x0;
+    const double x1 = segment_x_[k + 1];
+    const double dx = x1 - x0;
     // No vertex lies strictly inside the segment, so each membership is linear there; two
     // interior samples give its line exactly.
     const double xa = x0 + 0.25 * dx;
     const double xb = x0 + 0.75 * dx;
+    std::vector<std::uint32_t> on;
     for (std::uint32_t j = 0; j < output_terms_.size(); ++j) {
       const double ya = output_terms_[j].Membership(xa);
       const double yb = output_terms_[j].Membership(xb);
       if (ya <= 0.0 && yb <= 0.0) continue;
       const double slope = (yb - ya) / (xb - xa);
       segment_terms_.push_back({j, slope, slope != 0.0 ? 1.0 / slope : 0.0, ya - slope * xa});
+      on.push_back(j);
     }
     segment_first_.push_back(static_cast<std::uint32_t>(segment_terms_.size()));
+    // The closed form needs exactly: falling = [.. x0 x0 x1] (c == x0, d == x1) and
+    // rising = [x0 x1 ..] (a == x0, b == x1), both of height 1.
+    auto falls = [&](const Shape& s) { return s.c == x0 && s.d == x1 && s.height == 1.0; };
+    auto rises = [&](const Shape& s) { return s.a == x0 && s.b == x1 && s.height == 1.0; };
+    if (on.size() == 2 && falls(output_terms_[on[0]]) && rises(output_terms_[on[1]])) {
+      pair_segments_.push_back({x0, dx, on[0], on[1]});
+    } else if (on.size() == 2 && falls(output_terms_[on[1]]) && rises(output_terms_[on[0]])) {
+      pair_segments_.push_back({x0, dx, on[1], on[0]});
+    } else if (!on.empty()) {
+      general_segments_.push_back(static_cast<std::uint32_t>(k));
+    }
   }
 }
 
@@ -511,7 +531,26 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
     AddPiece(xa, ya, xb, yb, area2, moment6);
   };
 
-  for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
+  // The pair segments in closed form. In t = (x - x0) / width the clipped terms are
+  // A = min(p, 1 - t) and B = min(q, t), and the envelope max(A, B) = A + B - min(A, B) with
+  // min(A, B) = min(m, t, 1 - t), m = min(p, q, 1/2): over [0, 1] their areas are
+  // p - p^2/2, q - q^2/2 and m - m^2, their moments about t = 0 are p (3 - 3p + p^2) / 6,
+  // q/2 - q^3/6 and (m - m^2) / 2.
+  double area = 0.0;
+  double moment = 0.0;
+  for (const PairSegment& s : pair_segments_) {
+    const double p = std::min(degrees[s.falling], 1.0);
+    const double q = std::min(degrees[s.rising], 1.0);
+    const double m = std::min(std::min(p, q), 0.5);
+    const double overlap = m - m * m;
+    const double a = p - 0.5 * p * p + q - 0.5 * q * q - overlap;
+    const double mt = p * (3.0 - 3.0 * p + p * p) * (1.0 / 6.0) + 0.5 * q -
+                      q * q * q * (1.0 / 6.0) - 0.5 * overlap;
+    area += s.width * a;
+    moment += s.width * (s.x0 * a + s.width * mt);
+  }
+
+  for (const std::uint32_t k : general_segments_) {
     std::size_t n = 0;
     for (std::uint32_t e = segment_first_[k]; e < segment_first_[k + 1]; ++e) {
       const SegmentTerm& st = segment_terms_[e];
@@ -595,8 +634,10 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
       std::copy_n(v1.begin(), n, v0.begin());
     }
   }
-  if (!(area2 > 0.0)) return default_;
-  const double result = moment6 / (3.0 * area2);
+  area += 0.5 * area2;
+  moment += moment6 * (1.0 / 6.0);
+  if (!(area > 0.0)) return default_;
+  const double result = moment / area;
   if (!std::isfinite(result)) return default_;
   return std::clamp(result, out_min_, out_max_);
 }

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -75,12 +76,16 @@ class CompiledFis {
     double min, max;
     std::uint32_t first_term, term_count;
     // Sparse fuzzification: breakpoints (term vertices and range ends, sorted) and, for each
-    // segment between them, the terms whose closed support meets it.
+    // segment [breaks[k], breaks[k+1]) (the last one closed), the terms that are non-zero
+    // somewhere on it (global input term indices). Segment k's terms fill the input's slots
+    // slot_base .. slot_base + m - 1; slot slot_base + max_terms holds 1 ("any": a rule that
+    // does not use this input).
     std::vector<double> breaks;
     std::vector<std::uint32_t> segment_first;  // size breaks.size()
-    std::vector<std::uint32_t> segment_terms;  // global input term indices
-    bool has_any = false;                      // some cell rule does not use this input
-    std::uint32_t stride = 0;                  // cell index stride
+    std::vector<std::uint32_t> segment_terms;
+    std::uint32_t slot_base = 0;
+    std::uint32_t max_terms = 0;    // most terms on one segment
+    std::uint32_t cell_stride = 0;  // segment index stride in the cell index
   };
   struct Proposition {
     std::uint32_t term;  // index into input_terms_
@@ -99,6 +104,21 @@ class CompiledFis {
     std::uint32_t term;
     double slope, inv_slope, intercept;
   };
+  // An output segment [x0, x0 + width] where exactly two terms are non-zero, both of height 1,
+  // one falling from 1 to 0 and one rising from 0 to 1 (a partition of unity, as in both
+  // shipped systems): the centroid's area and moment on it have a closed form in the two
+  // clip levels.
+  struct PairSegment {
+    double x0, width;
+    std::uint32_t falling, rising;
+  };
+  // A candidate rule of one input cell (one segment per input): the slot of each input's term
+  // (or its "any" slot), the output term and the rule weight. One entry per consequent.
+  struct CellEntry {
+    std::array<std::uint8_t, kMaxInputs> slot;
+    std::uint32_t term;
+    double weight;
+  };
 
   CompiledFis() = default;
   void BuildSegments();
@@ -113,17 +133,20 @@ class CompiledFis {
   std::vector<Proposition> propositions_;
   std::vector<std::uint32_t> consequents_;  // output term indices
   std::vector<Rule> rules_;
-  // Rules that are a plain "and" of at most one non-negated term per input sit in a dense
-  // table of cells (one coordinate per input: its term, or "any" when the rule does not use
-  // it), so only the cells of the few non-zero terms are visited. The other rules are in
-  // general_rules_ and are evaluated one by one.
-  std::vector<std::uint32_t> cell_first_;  // cell c: cell_rules_[first[c], first[c+1])
-  std::vector<std::uint32_t> cell_rules_;
+  // Rules that are a plain "and" of at most one non-negated term per input are listed, per
+  // input cell (the product of one fuzzification segment per input), where all their terms
+  // can be non-zero: an input value visits only its cell's few candidates. The other rules
+  // (or all of them, if the cells would be too many) are in general_rules_, evaluated one by
+  // one.
+  std::vector<std::uint32_t> cell_first_;  // cell c: cell_entries_[first[c], first[c+1])
+  std::vector<CellEntry> cell_entries_;
   std::vector<std::uint32_t> general_rules_;
   std::vector<Shape> output_terms_;
   std::vector<double> segment_x_;             // sorted breakpoints, out_min_ .. out_max_
   std::vector<std::uint32_t> segment_first_;  // segment k: segment_terms_[first[k], first[k+1])
   std::vector<SegmentTerm> segment_terms_;
+  std::vector<PairSegment> pair_segments_;
+  std::vector<std::uint32_t> general_segments_;  // the other segments, by index
   double out_min_ = 0, out_max_ = 0, default_ = 0;
   double fire_threshold_ = 0;
 };

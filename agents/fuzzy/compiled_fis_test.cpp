@@ -121,6 +121,131 @@ MF3='big':'trimf',[1 2.5 3]
   ExpectMatchesFuzzylite(fis.path(), 1000);
 }
 
+// The per-input segment lookup and the per-cell rule lists at their edges: each input exactly
+// at every term vertex, one ulp either side of it, at both range ends and beyond them (clamped,
+// so the answer equals the range end's exactly), the other inputs at seeded random values.
+void ExpectEdgesMatchFuzzylite(const std::filesystem::path& file) {
+  FuzzySystem reference = FuzzySystem::Load(file);
+  ASSERT_EQ(reference.input_count(), 3u);
+  reference.SetResolution(10000);
+  const CompiledFis compiled = CompiledFis::Compile(reference);
+  RandomStream rng(7, "compiled_fis_test/edges");
+  const auto& engine = reference.engine();
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double lo = reference.input_min(i);
+    const double hi = reference.input_max(i);
+    std::vector<double> xs;
+    for (double v : Vertices(*engine.getInputVariable(i))) {
+      xs.insert(xs.end(), {v, std::nextafter(v, -1e300), std::nextafter(v, 1e300)});
+    }
+    for (int other = 0; other < 20; ++other) {
+      std::array<double, 3> in{};
+      for (std::size_t j = 0; j < 3; ++j) {
+        in[j] = rng.Uniform(reference.input_min(j), reference.input_max(j));
+      }
+      for (double x : xs) {
+        in[i] = x;
+        ASSERT_NEAR(compiled.Evaluate(in), reference.Evaluate(in), kTolerance)
+            << "input " << i << " at " << x << "; " << in[0] << " " << in[1] << " " << in[2];
+      }
+      in[i] = lo;
+      const double at_lo = compiled.Evaluate(in);
+      in[i] = hi;
+      const double at_hi = compiled.Evaluate(in);
+      for (double below : {lo - 0.01 * (hi - lo), std::nextafter(lo, -1e300), -1e300}) {
+        in[i] = below;
+        EXPECT_EQ(compiled.Evaluate(in), at_lo) << "input " << i << " at " << below;
+        ASSERT_NEAR(compiled.Evaluate(in), reference.Evaluate(in), kTolerance);
+      }
+      for (double above : {hi + 0.01 * (hi - lo), std::nextafter(hi, 1e300), 1e300}) {
+        in[i] = above;
+        EXPECT_EQ(compiled.Evaluate(in), at_hi) << "input " << i << " at " << above;
+        ASSERT_NEAR(compiled.Evaluate(in), reference.Evaluate(in), kTolerance);
+      }
+    }
+  }
+}
+
+TEST(CompiledFis, RewardMatchesFuzzyliteAtBreakpointsAndRangeEnds) {
+  ExpectEdgesMatchFuzzylite(ShippedFis("reward.fis"));
+}
+
+TEST(CompiledFis, ExpertiseMatchesFuzzyliteAtBreakpointsAndRangeEnds) {
+  ExpectEdgesMatchFuzzylite(ShippedFis("expertise.fis"));
+}
+
+// Vertical term edges inside an input's range (the edge point belongs to the plateau, as in
+// fuzzylite), a term that is non-zero only on one segment, rules that skip an input, weights
+// above 1 (the clip level then exceeds the term: the closed-form centroid clamps it) and an
+// output that is a partition of unity on [0, 2] (closed form) but not on [2, 4] (a trapezoid
+// of height 0.7 and a triangle: the general envelope).
+const char* const kEdgesFis = R"([System]
+Name='edges'
+AndMethod='min'
+OrMethod='max'
+ImpMethod='min'
+AggMethod='max'
+DefuzzMethod='centroid'
+
+[Input1]
+Name='a'
+Range=[0 1]
+MF1='lo':'trapmf',[0 0 0.3 0.3]
+MF2='mid':'trapmf',[0.3 0.3 0.6 0.8]
+MF3='hi':'trimf',[0.6 0.8 1]
+
+[Input2]
+Name='b'
+Range=[-1 1]
+MF1='neg':'trimf',[-1 -1 0]
+MF2='pos':'trimf',[0 1 1]
+MF3='spot':'trimf',[-0.2 0 0.2]
+
+[Input3]
+Name='c'
+Range=[0 10]
+MF1='low':'trapmf',[0 0 4 6]
+MF2='high':'trapmf',[4 6 10 10]
+
+[Output1]
+Name='y'
+Range=[0 4]
+Default=1
+MF1='L':'trimf',[0 0 1]
+MF2='M':'trimf',[0 1 2]
+MF3='H':'trimf',[1 2 2]
+MF4='T':'trapmf',[2 2.5 3 3.5]
+MF5='U':'trimf',[2.2 3.6 4]
+
+[Rules]
+1 1 1, 1 (1) : 1
+1 2 0, 2 (0.5) : 1
+2 3 2, 3 (2) : 1
+2 0 1, 4 (1) : 1
+3 2 0, 5 (1.5) : 1
+3 1 2, 2 (1) : 1
+0 3 0, 1 (0.7) : 1
+)";
+
+TEST(CompiledFis, VerticalEdgesSkippedInputsAndMixedOutputSegmentsMatchFuzzylite) {
+  TempFis fis("compiled_edges", kEdgesFis);
+  ExpectMatchesFuzzylite(fis.path(), 1000);
+  FuzzySystem reference = FuzzySystem::Load(fis.path());
+  reference.SetResolution(10000);
+  const CompiledFis compiled = CompiledFis::Compile(reference);
+  // Exactly at the vertical edges 0.3 (lo's right edge, mid's left edge) and 0.6/0.8 and one
+  // step (1e-4, beyond fuzzylite's 1e-6 comparison tolerance) either side.
+  for (double a : {0.3, 0.3 - 1e-4, 0.3 + 1e-4, 0.6, 0.8, 0.0, 1.0}) {
+    for (double b : {-1.0, -0.2, -0.1, 0.0, 0.1, 0.2, 1.0}) {
+      for (double c : {0.0, 4.0, 5.0, 6.0, 10.0}) {
+        const std::array<double, 3> in{a, b, c};
+        ASSERT_NEAR(compiled.Evaluate(in), reference.Evaluate(in), kTolerance)
+            << a << " " << b << " " << c;
+      }
+    }
+  }
+}
+
 TEST(CompiledFis, NonFiniteInputIsRejectedNamingTheInput) {
   const CompiledFis compiled = CompiledFis::Compile(FuzzySystem::Load(ShippedFis("reward.fis")));
   try {
