@@ -5,13 +5,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace brids::fuzzy {
 namespace {
-
-// Slots (at most one per input term plus one per input) are indexed by a byte.
-static_assert(CompiledFis::kMaxInputTerms + CompiledFis::kMaxInputs <= 255);
 
 [[noreturn]] void Unsupported(const FuzzySystem& system, const std::string& what) {
   throw FuzzyError(system.file().string() + ": cannot compile exactly: " + what);
@@ -291,55 +289,73 @@ CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
 }
 
 double CompiledFis::Evaluate(std::span<const double> inputs) const {
-  bool bad = inputs.size() != inputs_.size();
-  for (std::size_t i = 0; !bad && i < inputs.size(); ++i) bad = !std::isfinite(inputs[i]);
-  if (bad) detail::ThrowBadInputs(file_, input_names_, inputs);
+  // x - x is 0 for a finite x and NaN for NaN or an infinity: one test for all inputs.
+  double nan_if_bad = 0.0;
+  for (const double x : inputs) nan_if_bad += x - x;
+  if (inputs.size() != inputs_.size() || !(nan_if_bad == 0.0)) {
+    detail::ThrowBadInputs(file_, input_names_, inputs);
+  }
+  // Both shipped systems have 3 inputs with at most 2 non-zero terms per segment: for them
+  // the loops over the inputs and their terms are unrolled.
+  if (inputs.size() == 3 && uniform_max_terms_ == 2) return EvaluateFixed<3, 2>(inputs.data());
+  return EvaluateFixed<0, 0>(inputs.data());
+}
 
+template <std::size_t N, std::uint32_t M>
+double CompiledFis::EvaluateFixed(const double* inputs) const {
+  const std::size_t n = N == 0 ? inputs_.size() : N;
   // Sparse fuzzification: per input, its segment and the memberships of the segment's terms
   // in the input's slots (and in mu, for the general rules).
-  std::array<double, kMaxInputTerms> mu;
-  if (!general_rules_.empty()) std::fill_n(mu.begin(), input_terms_.size(), 0.0);
-  std::array<double, kMaxInputTerms + kMaxInputs> slots;
+  std::array<double, kMaxInputTerms + 1> mu;  // + the zero term
+  const bool general = !general_rules_.empty();
+  if (general) std::fill_n(mu.begin(), input_terms_.size(), 0.0);
+  std::array<double, kMaxSlots> slots;
   std::uint32_t cell = 0;
-  for (std::size_t i = 0; i < inputs_.size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     const Input& in = inputs_[i];
-    const double x = std::clamp(inputs[i], in.min, in.max);
-    // The segment: how many interior breakpoints lie at or below x (branch-free).
-    std::uint32_t k = 0;
-    for (std::size_t b = 1; b + 1 < in.breaks.size(); ++b) k += in.breaks[b] <= x ? 1 : 0;
+    const double x = detail::MinOf(detail::MaxOf(inputs[i], in.min), in.max);
+    // The segment: the grid's guess, then across the breakpoints in between (at most one but
+    // for rounding at a grid cell's edge).
+    const double* guarded = in.guarded.data();
+    const auto g = static_cast<std::uint32_t>((x - in.min) * in.grid_scale);
+    std::uint32_t k = in.grid[std::min<std::size_t>(g, in.grid.size() - 1)];
+    k += x >= guarded[k + 1] ? 1 : 0;
+    while (x < guarded[k]) --k;
+    while (x >= guarded[k + 1]) ++k;
     cell += k * in.cell_stride;
     double* slot = slots.data() + in.slot_base;
-    for (std::uint32_t e = in.segment_first[k]; e < in.segment_first[k + 1]; ++e) {
-      const std::uint32_t t = in.segment_terms[e];
-      const double m = fast_input_terms_[t].Membership(x);
-      mu[t] = m;
-      *slot++ = m;
+    const std::uint32_t max_terms = M == 0 ? in.max_terms : M;
+    const std::uint32_t* term = in.segment_terms.data() + k * max_terms;
+    for (std::uint32_t j = 0; j < max_terms; ++j) {
+      const double m = fast_input_terms_[term[j]].Membership(x);
+      if (general) mu[term[j]] = m;
+      slot[j] = m;
     }
-    slots[in.slot_base + in.max_terms] = 1.0;
+    slot[max_terms] = 1.0;
   }
+  slots[zero_slot_] = 0.0;
 
+  // Each output term's degree: the max over its rules' strengths. (fuzzylite triggers a rule
+  // only if its strength is at least macheps: the max of the triggered ones is the max of
+  // all, thresholded once below.)
+  const std::size_t terms = output_terms_.size();
   std::array<double, kMaxOutputTerms> degree{};
-  // fuzzylite triggers a rule only if its degree is greater than 0 by more than macheps.
-  const double threshold = fire_threshold_;
   auto activate = [&](std::uint32_t term, double d) {
-    d = d >= threshold ? d : 0.0;
-    degree[term] = std::max(degree[term], d);
+    degree[term] = detail::MaxOf(degree[term], d);
   };
-  const CellEntry* entry = cell_entries_.data() + cell_first_[cell];
-  const CellEntry* const end = cell_entries_.data() + cell_first_[cell + 1];
-  const std::size_t n = inputs_.size();
-  if (n == 3) {
-    // Both shipped systems have 3 inputs.
-    for (; entry != end; ++entry) {
-      const double d = std::min(std::min(slots[entry->slot[0]], slots[entry->slot[1]]),
-                                slots[entry->slot[2]]);
-      activate(entry->term, d * entry->weight);
+  const CellEntry* entry = cell_entries_.data() + std::size_t{cell} * cell_size_;
+  const std::uint8_t* slot = cell_slots_.data() + std::size_t{cell} * cell_size_ * n;
+  if (unit_weights_) {
+    for (std::uint32_t e = 0; e < cell_size_; ++e, ++entry, slot += n) {
+      double d = slots[slot[0]];
+      for (std::size_t i = 1; i < n; ++i) d = detail::MinOf(d, slots[slot[i]]);
+      activate(entry->term, d);
     }
   } else {
-    for (; entry != end; ++entry) {
-      double d = 1.0;
-      for (std::size_t i = 0; i < n; ++i) d = std::min(d, slots[entry->slot[i]]);
-      activate(entry->term, d * entry->weight);
+    for (std::uint32_t e = 0; e < cell_size_; ++e, ++entry, slot += n) {
+      double d = slots[slot[0]];
+      for (std::size_t i = 1; i < n; ++i) d = detail::MinOf(d, slots[slot[i]]);
+      activate(entry->term, d * weights_[entry->weight]);
     }
   }
   for (const std::uint32_t index : general_rules_) {
@@ -355,10 +371,35 @@ double CompiledFis::Evaluate(std::span<const double> inputs) const {
       activate(consequents_[rule.first_consequent + c], d * rule.weight);
     }
   }
-  double strongest = 0.0;
-  for (std::size_t j = 0; j < output_terms_.size(); ++j) strongest = std::max(strongest, degree[j]);
-  if (!(strongest > 0.0)) return default_;
-  return Centroid(std::span<const double>(degree.data(), output_terms_.size()));
+
+  // The exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
+  // The pair segments in closed form (the polynomials are summed in BuildSegments).
+  const double threshold = fire_threshold_;
+  double area = 0.0;
+  double moment = 0.0;
+  std::array<double, kMaxOutputTerms> clipped;
+  const TermPolynomial* t = term_polynomials_.data();
+  for (std::size_t j = 0; j < terms; ++j, ++t) {
+    degree[j] = detail::KeepIfAtLeast(degree[j], threshold);
+    const double d = detail::MinOf(degree[j], 1.0);
+    clipped[j] = d;
+    area += d * (t->area1 + d * t->area2);
+    moment += d * (t->moment1 + d * (t->moment2 + d * t->moment3));
+  }
+  for (const PairOverlap& o : pair_overlaps_) {
+    const double m = detail::MinOf(detail::MinOf(clipped[o.falling], clipped[o.rising]), 0.5);
+    const double overlap = m - m * m;
+    area -= o.area * overlap;
+    moment -= o.moment * overlap;
+  }
+  if (!general_segments_.empty()) {
+    AddGeneralSegments(std::span<const double>(degree.data(), terms), area, moment);
+  }
+  // No rule fired: all degrees are 0, and so is the area.
+  if (!(area > 0.0)) return default_;
+  const double result = moment / area;
+  if (!std::isfinite(result)) return default_;
+  return std::clamp(result, out_min_, out_max_);
 }
 
 void CompiledFis::BuildCells() {
@@ -384,72 +425,86 @@ void CompiledFis::BuildCells() {
     }
     if (cell) keys[r] = key;
   }
+  constexpr std::size_t kMaxCells = 1u << 16;
   std::size_t cells = 1;
-  std::uint32_t slot_count = 0;
   for (Input& in : inputs_) {
-    in.slot_base = slot_count;
-    in.max_terms = 0;
-    for (std::size_t k = 0; k + 1 < in.segment_first.size(); ++k) {
-      in.max_terms = std::max(in.max_terms, in.segment_first[k + 1] - in.segment_first[k]);
-    }
-    slot_count += in.max_terms + 1;
     in.cell_stride = static_cast<std::uint32_t>(cells);
-    cells = std::min<std::size_t>(cells * (in.segment_first.size() - 1), (1u << 16) + 1);
+    cells = std::min(cells * (in.breaks.size() - 1), kMaxCells + 1);
   }
   general_rules_.clear();
   cell_entries_.clear();
-  cell_first_.assign(1, 0);
-  if (cells > (1u << 16)) {
-    // Too many cells: every rule is general; one empty cell.
+  cell_slots_.clear();
+  weights_ = {0.0};  // the padding entries' (their degree is 0 anyway)
+  if (cells > kMaxCells) {
+    // Too many cells: every rule is general; one cell without entries.
     for (Input& in : inputs_) in.cell_stride = 0;
     for (std::size_t r = 0; r < rules_.size(); ++r) {
       general_rules_.push_back(static_cast<std::uint32_t>(r));
     }
-    cell_first_.push_back(0);
+    cell_size_ = 0;
     return;
   }
   for (std::size_t r = 0; r < rules_.size(); ++r) {
     if (keys[r].empty()) general_rules_.push_back(static_cast<std::uint32_t>(r));
   }
+  std::vector<std::vector<CellEntry>> entries(cells);
+  std::vector<std::vector<std::uint8_t>> slots(cells);
   std::vector<std::uint32_t> segment(n, 0);  // an odometer over the cells
   for (std::size_t c = 0; c < cells; ++c) {
     for (std::size_t r = 0; r < rules_.size(); ++r) {
       if (keys[r].empty()) continue;
-      CellEntry entry{};
+      std::vector<std::uint8_t> slot(n);
       bool candidate = true;
       for (std::size_t i = 0; candidate && i < n; ++i) {
         const Input& in = inputs_[i];
         if (keys[r][i] < 0) {
-          entry.slot[i] = static_cast<std::uint8_t>(in.slot_base + in.max_terms);
+          slot[i] = static_cast<std::uint8_t>(in.slot_base + in.max_terms);
           continue;
         }
         candidate = false;
-        for (std::uint32_t e = in.segment_first[segment[i]]; e < in.segment_first[segment[i] + 1];
-             ++e) {
-          if (in.segment_terms[e] == keys[r][i]) {
-            entry.slot[i] =
-                static_cast<std::uint8_t>(in.slot_base + (e - in.segment_first[segment[i]]));
+        for (std::uint32_t j = 0; j < in.max_terms; ++j) {
+          if (in.segment_terms[segment[i] * in.max_terms + j] == keys[r][i]) {
+            slot[i] = static_cast<std::uint8_t>(in.slot_base + j);
             candidate = true;
           }
         }
       }
       if (!candidate) continue;
       const Rule& rule = rules_[r];
-      entry.weight = rule.weight;
+      const auto weight = std::find(weights_.begin(), weights_.end(), rule.weight);
+      const auto w = static_cast<std::uint32_t>(weight - weights_.begin());
+      if (weight == weights_.end()) weights_.push_back(rule.weight);
       for (std::uint32_t k = 0; k < rule.consequent_count; ++k) {
-        entry.term = consequents_[rule.first_consequent + k];
-        cell_entries_.push_back(entry);
+        entries[c].push_back({consequents_[rule.first_consequent + k], w});
+        slots[c].insert(slots[c].end(), slot.begin(), slot.end());
       }
     }
-    cell_first_.push_back(static_cast<std::uint32_t>(cell_entries_.size()));
     for (std::size_t i = 0; i < n; ++i) {
-      if (++segment[i] + 1 < inputs_[i].segment_first.size()) break;
+      if (++segment[i] + 1 < inputs_[i].breaks.size()) break;
       segment[i] = 0;
     }
+  }
+  // Every cell padded to the same number of entries (the loop's trip count is then the same
+  // for every input), with entries on the zero slot.
+  unit_weights_ =
+      std::all_of(weights_.begin() + 1, weights_.end(), [](double w) { return w == 1.0; });
+  cell_size_ = 0;
+  for (const auto& e : entries)
+    cell_size_ = std::max(cell_size_, static_cast<std::uint32_t>(e.size()));
+  for (std::size_t c = 0; c < cells; ++c) {
+    entries[c].resize(cell_size_, CellEntry{0, 0});
+    slots[c].resize(std::size_t{cell_size_} * n, static_cast<std::uint8_t>(zero_slot_));
+    cell_entries_.insert(cell_entries_.end(), entries[c].begin(), entries[c].end());
+    cell_slots_.insert(cell_slots_.end(), slots[c].begin(), slots[c].end());
   }
 }
 
 void CompiledFis::BuildSegments() {
+  static_assert(kMaxSlots <= 256, "slots are indexed by a byte");
+  // The zero term (membership 0 everywhere) pads the segments' term lists.
+  const auto zero_term = static_cast<std::uint32_t>(input_terms_.size());
+  fast_input_terms_.emplace_back(Shape{0, 0, 0, 0, 0});
+  std::uint32_t slot_count = 0;
   for (Input& in : inputs_) {
     in.breaks = {in.min, in.max};
     for (std::uint32_t t = in.first_term; t < in.first_term + in.term_count; ++t) {
@@ -476,7 +531,44 @@ void CompiledFis::BuildSegments() {
       }
       in.segment_first.push_back(static_cast<std::uint32_t>(in.segment_terms.size()));
     }
+    // Every segment's list padded to the same length with the zero term (a fixed trip count).
+    in.max_terms = 0;
+    for (std::size_t k = 0; k < segments; ++k) {
+      in.max_terms = std::max(in.max_terms, in.segment_first[k + 1] - in.segment_first[k]);
+    }
+    std::vector<std::uint32_t> padded;
+    for (std::size_t k = 0; k < segments; ++k) {
+      padded.insert(padded.end(), in.segment_terms.begin() + in.segment_first[k],
+                    in.segment_terms.begin() + in.segment_first[k + 1]);
+      padded.resize((k + 1) * in.max_terms, zero_term);
+    }
+    in.segment_terms = std::move(padded);
+    in.slot_base = slot_count;
+    slot_count += in.max_terms + 1;
+    uniform_max_terms_ =
+        &in == &inputs_.front() || uniform_max_terms_ == in.max_terms ? in.max_terms : 0;
+    in.guarded = in.breaks;
+    in.guarded.front() = -std::numeric_limits<double>::infinity();
+    in.guarded.back() = std::numeric_limits<double>::infinity();
+    // A grid of cells at most a quarter of the narrowest segment (at most 4096 cells).
+    double narrowest = in.max - in.min;
+    for (std::size_t k = 0; k < segments; ++k) {
+      narrowest = std::min(narrowest, in.breaks[k + 1] - in.breaks[k]);
+    }
+    std::size_t cells = 1;
+    while (cells < 4096 && (in.max - in.min) / static_cast<double>(cells) > 0.25 * narrowest) {
+      cells *= 2;
+    }
+    in.grid_scale = static_cast<double>(cells) / (in.max - in.min);
+    in.grid.resize(cells);
+    for (std::size_t g = 0; g < cells; ++g) {
+      const double left = in.min + static_cast<double>(g) / in.grid_scale;
+      std::uint16_t k = 0;
+      while (k + 1u < segments && in.breaks[k + 1u] <= left) ++k;
+      in.grid[g] = k;
+    }
   }
+  zero_slot_ = slot_count;
   segment_x_ = {out_min_, out_max_};
   for (const Shape& t : output_terms_) {
     for (double x : {t.a, t.b, t.c, t.d}) {
@@ -486,6 +578,7 @@ void CompiledFis::BuildSegments() {
   std::sort(segment_x_.begin(), segment_x_.end());
   segment_x_.erase(std::unique(segment_x_.begin(), segment_x_.end()), segment_x_.end());
   segment_first_ = {0};
+  term_polynomials_.assign(output_terms_.size(), TermPolynomial{});
   for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
     const double x0 = segment_x_[k];
     const double x1 = segment_x_[k + 1];
@@ -508,18 +601,39 @@ void CompiledFis::BuildSegments() {
     // rising = [x0 x1 ..] (a == x0, b == x1), both of height 1.
     auto falls = [&](const Shape& s) { return s.c == x0 && s.d == x1 && s.height == 1.0; };
     auto rises = [&](const Shape& s) { return s.a == x0 && s.b == x1 && s.height == 1.0; };
+    if (on.size() == 2 && falls(output_terms_[on[1]]) && rises(output_terms_[on[0]])) {
+      std::swap(on[0], on[1]);
+    }
     if (on.size() == 2 && falls(output_terms_[on[0]]) && rises(output_terms_[on[1]])) {
-      pair_segments_.push_back({x0, dx, on[0], on[1]});
-    } else if (on.size() == 2 && falls(output_terms_[on[1]]) && rises(output_terms_[on[0]])) {
-      pair_segments_.push_back({x0, dx, on[1], on[0]});
+      // In t = (x - x0) / w the clipped terms are A = min(p, 1 - t) and B = min(q, t), and
+      // the envelope max(A, B) = A + B - min(A, B) with min(A, B) = min(m, t, 1 - t),
+      // m = min(p, q, 1/2). Over t in [0, 1]: the areas are p - p^2/2, q - q^2/2 and m - m^2;
+      // the moments about t = 0 are p/2 - p^2/2 + p^3/6, q/2 - q^3/6 and (m - m^2)/2. In x:
+      // area w * a(t), moment w * (x0 * a(t) + w * moment(t)).
+      const double w = dx;
+      TermPolynomial& fall = term_polynomials_[on[0]];
+      fall.area1 += w;
+      fall.area2 -= 0.5 * w;
+      fall.moment1 += w * x0 + 0.5 * w * w;
+      fall.moment2 -= 0.5 * w * x0 + 0.5 * w * w;
+      fall.moment3 += w * w / 6.0;
+      TermPolynomial& rise = term_polynomials_[on[1]];
+      rise.area1 += w;
+      rise.area2 -= 0.5 * w;
+      rise.moment1 += w * x0 + 0.5 * w * w;
+      rise.moment2 -= 0.5 * w * x0;
+      rise.moment3 -= w * w / 6.0;
+      pair_overlaps_.push_back({on[0], on[1], w, w * x0 + 0.5 * w * w});
     } else if (!on.empty()) {
       general_segments_.push_back(static_cast<std::uint32_t>(k));
     }
   }
 }
 
-// Exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
-double CompiledFis::Centroid(std::span<const double> degrees) const {
+// The output segments that are not pair segments: the max-union of the clipped terms,
+// integrated piecewise linearly between the segment ends, clip points and pairwise crossings.
+void CompiledFis::AddGeneralSegments(std::span<const double> degrees, double& area,
+                                     double& moment) const {
   std::array<Line, kMaxOutputTerms> lines;
   std::array<double, kMaxOutputTerms + 2> px;
   std::array<double, kMaxOutputTerms> v0;
@@ -530,25 +644,6 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
   auto piece = [&](double xa, double ya, double xb, double yb) {
     AddPiece(xa, ya, xb, yb, area2, moment6);
   };
-
-  // The pair segments in closed form. In t = (x - x0) / width the clipped terms are
-  // A = min(p, 1 - t) and B = min(q, t), and the envelope max(A, B) = A + B - min(A, B) with
-  // min(A, B) = min(m, t, 1 - t), m = min(p, q, 1/2): over [0, 1] their areas are
-  // p - p^2/2, q - q^2/2 and m - m^2, their moments about t = 0 are p (3 - 3p + p^2) / 6,
-  // q/2 - q^3/6 and (m - m^2) / 2.
-  double area = 0.0;
-  double moment = 0.0;
-  for (const PairSegment& s : pair_segments_) {
-    const double p = std::min(degrees[s.falling], 1.0);
-    const double q = std::min(degrees[s.rising], 1.0);
-    const double m = std::min(std::min(p, q), 0.5);
-    const double overlap = m - m * m;
-    const double a = p - 0.5 * p * p + q - 0.5 * q * q - overlap;
-    const double mt = p * (3.0 - 3.0 * p + p * p) * (1.0 / 6.0) + 0.5 * q -
-                      q * q * q * (1.0 / 6.0) - 0.5 * overlap;
-    area += s.width * a;
-    moment += s.width * (s.x0 * a + s.width * mt);
-  }
 
   for (const std::uint32_t k : general_segments_) {
     std::size_t n = 0;
@@ -636,10 +731,6 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
   }
   area += 0.5 * area2;
   moment += moment6 * (1.0 / 6.0);
-  if (!(area > 0.0)) return default_;
-  const double result = moment / area;
-  if (!std::isfinite(result)) return default_;
-  return std::clamp(result, out_min_, out_max_);
 }
 
 }  // namespace brids::fuzzy

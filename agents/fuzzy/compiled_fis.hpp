@@ -22,7 +22,40 @@
 
 #include "agents/fuzzy/fuzzy_system.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace brids::fuzzy {
+namespace detail {
+
+// min / max of two doubles without a branch (std::min / std::max on data-dependent values
+// often compile to compare-and-jump, which mispredicts on random inputs). Same results as
+// std::min / std::max for non-NaN operands.
+template <bool kMax>
+inline double Extreme(double a, double b) {
+#if defined(__SSE2__)
+  const __m128d x = _mm_set_sd(a);
+  const __m128d y = _mm_set_sd(b);
+  return _mm_cvtsd_f64(kMax ? _mm_max_sd(x, y) : _mm_min_sd(x, y));
+#else
+  return (kMax ? a < b : b < a) ? b : a;
+#endif
+}
+inline double MinOf(double a, double b) { return Extreme<false>(a, b); }
+inline double MaxOf(double a, double b) { return Extreme<true>(a, b); }
+
+// 'd' if d >= threshold, else 0, without a branch.
+inline double KeepIfAtLeast(double d, double threshold) {
+#if defined(__SSE2__)
+  const __m128d v = _mm_set_sd(d);
+  return _mm_cvtsd_f64(_mm_and_pd(_mm_cmpge_sd(v, _mm_set_sd(threshold)), v));
+#else
+  return d >= threshold ? d : 0.0;
+#endif
+}
+
+}  // namespace detail
 
 class CompiledFis {
  public:
@@ -68,7 +101,7 @@ class CompiledFis {
     double Membership(double x) const {
       const double rise = (x - a) * rise_scale + rise_offset;
       const double fall = (d - x) * fall_scale + fall_offset;
-      return height * std::max(0.0, std::min(1.0, std::min(rise, fall)));
+      return height * detail::MaxOf(0.0, detail::MinOf(1.0, detail::MinOf(rise, fall)));
     }
   };
   struct Input {
@@ -77,15 +110,23 @@ class CompiledFis {
     std::uint32_t first_term, term_count;
     // Sparse fuzzification: breakpoints (term vertices and range ends, sorted) and, for each
     // segment [breaks[k], breaks[k+1]) (the last one closed), the terms that are non-zero
-    // somewhere on it (global input term indices). Segment k's terms fill the input's slots
-    // slot_base .. slot_base + m - 1; slot slot_base + max_terms holds 1 ("any": a rule that
-    // does not use this input).
+    // somewhere on it (global input term indices), padded with the zero term to max_terms:
+    // segment k's are segment_terms[k * max_terms, (k + 1) * max_terms). They fill the input's
+    // slots slot_base .. slot_base + max_terms - 1; slot slot_base + max_terms holds 1
+    // ("any": a rule that does not use this input).
     std::vector<double> breaks;
-    std::vector<std::uint32_t> segment_first;  // size breaks.size()
+    std::vector<std::uint32_t> segment_first;  // before padding; size breaks.size()
     std::vector<std::uint32_t> segment_terms;
     std::uint32_t slot_base = 0;
     std::uint32_t max_terms = 0;    // most terms on one segment
     std::uint32_t cell_stride = 0;  // segment index stride in the cell index
+    // Segment lookup: a uniform grid of 'grid.size()' cells over [min, max] gives the segment
+    // of each grid cell's left end; then x is moved across the few breakpoints between (the
+    // grid is fine enough that a grid cell holds at most one). 'guarded' is the interior
+    // breakpoints between -inf and +inf: segment k is [guarded[k], guarded[k + 1]).
+    std::vector<std::uint16_t> grid;
+    double grid_scale = 0;
+    std::vector<double> guarded;
   };
   struct Proposition {
     std::uint32_t term;  // index into input_terms_
@@ -104,26 +145,38 @@ class CompiledFis {
     std::uint32_t term;
     double slope, inv_slope, intercept;
   };
-  // An output segment [x0, x0 + width] where exactly two terms are non-zero, both of height 1,
-  // one falling from 1 to 0 and one rising from 0 to 1 (a partition of unity, as in both
-  // shipped systems): the centroid's area and moment on it have a closed form in the two
-  // clip levels.
-  struct PairSegment {
-    double x0, width;
+  // Output segments [x0, x1] where exactly two terms are non-zero, both of height 1, one
+  // falling from 1 to 0 and one rising from 0 to 1 (a partition of unity, as in both shipped
+  // systems), are "pair segments": the centroid's area and moment on them have a closed form
+  // in the two clip levels p, q (see Centroid).
+  // Summed over the pair segments, output term j at degree d (clipped at 1) adds
+  // d * (area1 + d * area2) to the area and d * (moment1 + d * (moment2 + d * moment3)) to
+  // the moment; each pair segment then takes off the overlap of its two terms.
+  struct TermPolynomial {
+    double area1 = 0, area2 = 0, moment1 = 0, moment2 = 0, moment3 = 0;
+  };
+  struct PairOverlap {
     std::uint32_t falling, rising;
+    double area, moment;  // per unit of m - m^2, m = min(p, q, 1/2)
   };
-  // A candidate rule of one input cell (one segment per input): the slot of each input's term
-  // (or its "any" slot), the output term and the rule weight. One entry per consequent.
+  // A candidate rule of one input cell (one segment per input): the output term and the rule
+  // weight (index into weights_). One entry per consequent; its input slots are in
+  // cell_slots_.
   struct CellEntry {
-    std::array<std::uint8_t, kMaxInputs> slot;
     std::uint32_t term;
-    double weight;
+    std::uint32_t weight;
   };
+  // Slots: per input its segment's terms, then "any"; then the zero slot. A byte indexes them.
+  static constexpr std::size_t kMaxSlots = kMaxInputTerms + kMaxInputs + 1;
 
   CompiledFis() = default;
   void BuildSegments();
   void BuildCells();
-  double Centroid(std::span<const double> degrees) const;
+  // Adds the area and first moment of the general output segments (all but the pair ones).
+  void AddGeneralSegments(std::span<const double> degrees, double& area, double& moment) const;
+  // Evaluate on checked inputs, for N inputs with M = max_terms each (0: any number).
+  template <std::size_t N, std::uint32_t M>
+  double EvaluateFixed(const double* inputs) const;
 
   std::string file_;
   std::vector<Input> inputs_;
@@ -135,18 +188,24 @@ class CompiledFis {
   std::vector<Rule> rules_;
   // Rules that are a plain "and" of at most one non-negated term per input are listed, per
   // input cell (the product of one fuzzification segment per input), where all their terms
-  // can be non-zero: an input value visits only its cell's few candidates. The other rules
-  // (or all of them, if the cells would be too many) are in general_rules_, evaluated one by
-  // one.
-  std::vector<std::uint32_t> cell_first_;  // cell c: cell_entries_[first[c], first[c+1])
-  std::vector<CellEntry> cell_entries_;
+  // can be non-zero: an input value visits only its cell's few candidates. Every cell has
+  // cell_size_ entries (padded with entries on the zero slot). The other rules (or all of
+  // them, if the cells would be too many) are in general_rules_, evaluated one by one.
+  std::vector<CellEntry> cell_entries_;   // cell c: [c * cell_size_, (c + 1) * cell_size_)
+  std::vector<std::uint8_t> cell_slots_;  // entry e, input i: cell_slots_[e * inputs + i]
+  std::vector<double> weights_;
+  bool unit_weights_ = false;            // every entry's weight is 1
+  std::uint32_t uniform_max_terms_ = 0;  // every input's max_terms, if they are all equal
+  std::uint32_t cell_size_ = 0;
+  std::uint32_t zero_slot_ = 0;
   std::vector<std::uint32_t> general_rules_;
   std::vector<Shape> output_terms_;
   std::vector<double> segment_x_;             // sorted breakpoints, out_min_ .. out_max_
   std::vector<std::uint32_t> segment_first_;  // segment k: segment_terms_[first[k], first[k+1])
   std::vector<SegmentTerm> segment_terms_;
-  std::vector<PairSegment> pair_segments_;
-  std::vector<std::uint32_t> general_segments_;  // the other segments, by index
+  std::vector<TermPolynomial> term_polynomials_;  // one per output term
+  std::vector<PairOverlap> pair_overlaps_;        // one per pair segment
+  std::vector<std::uint32_t> general_segments_;   // the other segments, by index
   double out_min_ = 0, out_max_ = 0, default_ = 0;
   double fire_threshold_ = 0;
 };
