@@ -9,6 +9,15 @@
 // points and pairwise crossings). fuzzylite's Centroid samples that same function at
 // 'resolution' midpoints, so the two agree to O(1/resolution^2) (<= 1e-3 at resolution 10000,
 // checked by the tests and the benchmark).
+//
+// How it is fast (see agents/fuzzy/README.md): per input, a uniform grid finds the segment
+// between term vertices that holds the value and only that segment's non-zero terms are
+// evaluated; per input cell (one segment per input) a precomputed list holds the rules that
+// can fire there; on output segments where two full-height terms form a partition of unity
+// (both shipped systems everywhere) the centroid's area and moment are closed-form
+// polynomials in the clip levels, summed per output term at compile time. Lists are padded to
+// fixed lengths and min/max are branch-free, so the hot path has almost no data-dependent
+// branches.
 #pragma once
 
 #include <algorithm>
