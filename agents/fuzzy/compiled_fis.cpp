@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace brids::fuzzy {
@@ -288,105 +289,117 @@ CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
 }
 
 double CompiledFis::Evaluate(std::span<const double> inputs) const {
-  bool bad = inputs.size() != inputs_.size();
-  for (std::size_t i = 0; !bad && i < inputs.size(); ++i) bad = !std::isfinite(inputs[i]);
-  if (bad) detail::ThrowBadInputs(file_, input_names_, inputs);
-
-  // Sparse fuzzification: per input, the non-zero terms (as cell offsets) and "any".
-  struct Choice {
-    std::uint32_t offset;
-    double mu;
-  };
-  std::array<double, kMaxInputTerms> mu;
-  if (!general_rules_.empty()) std::fill_n(mu.begin(), input_terms_.size(), 0.0);
-  std::array<Choice, kMaxInputTerms + kMaxInputs> choices;
-  std::array<std::uint32_t, kMaxInputs + 1> first;
-  std::uint32_t nc = 0;
-  bool all_inputs_have_choices = true;
-  for (std::size_t i = 0; i < inputs_.size(); ++i) {
-    const Input& in = inputs_[i];
-    const double x = std::clamp(inputs[i], in.min, in.max);
-    first[i] = nc;
-    // The segment: how many interior breakpoints lie at or below x (branch-free).
-    std::size_t k = 0;
-    for (std::size_t b = 1; b + 1 < in.breaks.size(); ++b) k += in.breaks[b] <= x ? 1 : 0;
-    for (std::uint32_t e = in.segment_first[k]; e < in.segment_first[k + 1]; ++e) {
-      const std::uint32_t t = in.segment_terms[e];
-      const double m = fast_input_terms_[t].Membership(x);
-      mu[t] = m;
-      choices[nc] = {(t - in.first_term) * in.stride, m};
-      nc += m > 0.0 ? 1 : 0;
-    }
-    if (in.has_any) choices[nc++] = {in.term_count * in.stride, 1.0};
-    all_inputs_have_choices = all_inputs_have_choices && nc > first[i];
+  // x - x is 0 for a finite x and NaN for NaN or an infinity: one test for all inputs.
+  double nan_if_bad = 0.0;
+  for (const double x : inputs) nan_if_bad += x - x;
+  if (inputs.size() != inputs_.size() || !(nan_if_bad == 0.0)) {
+    detail::ThrowBadInputs(file_, input_names_, inputs);
   }
-  first[inputs_.size()] = nc;
+  // Both shipped systems have 3 inputs with at most 2 non-zero terms per segment: for them
+  // the loops over the inputs and their terms are unrolled.
+  if (inputs.size() == 3 && uniform_max_terms_ == 2) return EvaluateFixed<3, 2>(inputs.data());
+  return EvaluateFixed<0, 0>(inputs.data());
+}
 
+template <std::size_t N, std::uint32_t M>
+double CompiledFis::EvaluateFixed(const double* inputs) const {
+  const std::size_t n = N == 0 ? inputs_.size() : N;
+  // Sparse fuzzification: per input, its segment and the memberships of the segment's terms
+  // in the input's slots (and in mu, for the general rules).
+  std::array<double, kMaxInputTerms + 1> mu;  // + the zero term
+  const bool general = !general_rules_.empty();
+  if (general) std::fill_n(mu.begin(), input_terms_.size(), 0.0);
+  std::array<double, kMaxSlots> slots;
+  std::uint32_t cell = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Input& in = inputs_[i];
+    const double x = detail::MinOf(detail::MaxOf(inputs[i], in.min), in.max);
+    // The segment: the grid's guess, then across the breakpoints in between (at most one but
+    // for rounding at a grid cell's edge).
+    const double* guarded = in.guarded.data();
+    const auto g = static_cast<std::uint32_t>((x - in.min) * in.grid_scale);
+    std::uint32_t k = in.grid[std::min<std::size_t>(g, in.grid.size() - 1)];
+    k += x >= guarded[k + 1] ? 1 : 0;
+    while (x < guarded[k]) --k;
+    while (x >= guarded[k + 1]) ++k;
+    cell += k * in.cell_stride;
+    double* slot = slots.data() + in.slot_base;
+    const std::uint32_t max_terms = M == 0 ? in.max_terms : M;
+    const std::uint32_t* term = in.segment_terms.data() + k * max_terms;
+    for (std::uint32_t j = 0; j < max_terms; ++j) {
+      const double m = fast_input_terms_[term[j]].Membership(x);
+      if (general) mu[term[j]] = m;
+      slot[j] = m;
+    }
+    slot[max_terms] = 1.0;
+  }
+  slots[zero_slot_] = 0.0;
+
+  // Each output term's degree: the max over its rules' strengths. (fuzzylite triggers a rule
+  // only if its strength is at least macheps: the max of the triggered ones is the max of
+  // all, thresholded once below.)
+  const std::size_t terms = output_terms_.size();
   std::array<double, kMaxOutputTerms> degree{};
-  bool fired = false;
-  auto fire = [&](const Rule& rule, double d) {
-    d *= rule.weight;
-    // fuzzylite triggers a rule only if its degree is greater than 0 by more than macheps.
-    if (!(d >= fire_threshold_)) return;
-    fired = true;
-    for (std::uint32_t c = 0; c < rule.consequent_count; ++c) {
-      double& slot = degree[consequents_[rule.first_consequent + c]];
-      slot = std::max(slot, d);
-    }
+  auto activate = [&](std::uint32_t term, double d) {
+    degree[term] = detail::MaxOf(degree[term], d);
   };
-
-  const std::size_t n = inputs_.size();
-  if (all_inputs_have_choices && !cell_rules_.empty() && n == 3) {
-    // Both shipped systems have 3 inputs: the odometer below as nested loops (min and max are
-    // exact, so the order of the combinations does not change the result).
-    for (std::uint32_t a = first[0]; a < first[1]; ++a) {
-      for (std::uint32_t b = first[1]; b < first[2]; ++b) {
-        const std::uint32_t cell_ab = choices[a].offset + choices[b].offset;
-        const double d_ab = std::min(choices[a].mu, choices[b].mu);
-        for (std::uint32_t c = first[2]; c < first[3]; ++c) {
-          const std::uint32_t cell = cell_ab + choices[c].offset;
-          const double d = std::min(d_ab, choices[c].mu);
-          for (std::uint32_t r = cell_first_[cell]; r < cell_first_[cell + 1]; ++r) {
-            fire(rules_[cell_rules_[r]], d);
-          }
-        }
-      }
+  const CellEntry* entry = cell_entries_.data() + std::size_t{cell} * cell_size_;
+  const std::uint8_t* slot = cell_slots_.data() + std::size_t{cell} * cell_size_ * n;
+  if (unit_weights_) {
+    for (std::uint32_t e = 0; e < cell_size_; ++e, ++entry, slot += n) {
+      double d = slots[slot[0]];
+      for (std::size_t i = 1; i < n; ++i) d = detail::MinOf(d, slots[slot[i]]);
+      activate(entry->term, d);
     }
-  } else if (all_inputs_have_choices && !cell_rules_.empty()) {
-    // Every combination of one choice per input (an odometer over the inputs).
-    std::array<std::uint32_t, kMaxInputs> pos{};
-    while (true) {
-      std::uint32_t cell = 0;
-      double d = 1.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const Choice& c = choices[first[i] + pos[i]];
-        cell += c.offset;
-        d = std::min(d, c.mu);
-      }
-      for (std::uint32_t r = cell_first_[cell]; r < cell_first_[cell + 1]; ++r) {
-        fire(rules_[cell_rules_[r]], d);
-      }
-      std::size_t i = 0;
-      for (; i < n; ++i) {
-        if (++pos[i] < first[i + 1] - first[i]) break;
-        pos[i] = 0;
-      }
-      if (i == n) break;
+  } else {
+    for (std::uint32_t e = 0; e < cell_size_; ++e, ++entry, slot += n) {
+      double d = slots[slot[0]];
+      for (std::size_t i = 1; i < n; ++i) d = detail::MinOf(d, slots[slot[i]]);
+      activate(entry->term, d * weights_[entry->weight]);
     }
   }
   for (const std::uint32_t index : general_rules_) {
     const Rule& rule = rules_[index];
     const Proposition* p = propositions_.data() + rule.first_proposition;
-    const Proposition* end = p + rule.proposition_count;
+    const Proposition* prop_end = p + rule.proposition_count;
     double d = rule.disjunction ? 0.0 : 1.0;
-    for (; p != end; ++p) {
+    for (; p != prop_end; ++p) {
       const double m = p->negate ? 1.0 - mu[p->term] : mu[p->term];
       d = rule.disjunction ? std::max(d, m) : std::min(d, m);
     }
-    fire(rule, d);
+    for (std::uint32_t c = 0; c < rule.consequent_count; ++c) {
+      activate(consequents_[rule.first_consequent + c], d * rule.weight);
+    }
   }
-  if (!fired) return default_;
-  return Centroid(std::span<const double>(degree.data(), output_terms_.size()));
+
+  // The exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
+  // The pair segments in closed form (the polynomials are summed in BuildSegments).
+  const double threshold = fire_threshold_;
+  double area = 0.0;
+  double moment = 0.0;
+  std::array<double, kMaxOutputTerms> clipped;
+  const TermPolynomial* t = term_polynomials_.data();
+  for (std::size_t j = 0; j < terms; ++j, ++t) {
+    degree[j] = detail::KeepIfAtLeast(degree[j], threshold);
+    const double d = detail::MinOf(degree[j], 1.0);
+    clipped[j] = d;
+    area += d * (t->area1 + d * t->area2);
+    moment += d * (t->moment1 + d * (t->moment2 + d * t->moment3));
+  }
+  for (const PairOverlap& o : pair_overlaps_) {
+    const double m = detail::MinOf(detail::MinOf(clipped[o.falling], clipped[o.rising]), 0.5);
+    const double overlap = m - m * m;
+    area -= o.area * overlap;
+    moment -= o.moment * overlap;
+  }
+  if (!general_segments_.empty()) {
+    AddGeneralSegments(std::span<const double>(degree.data(), terms), area, moment);
+  }
+  // No rule fired: all degrees are 0, and so is the area.
+  if (!(area > 0.0)) return default_;
+  const double result = moment / area;
+  if (!std::isfinite(result)) return default_;
+  return std::clamp(result, out_min_, out_max_);
 }
 
 void CompiledFis::BuildCells() {
@@ -398,60 +411,100 @@ void CompiledFis::BuildCells() {
       input_of[inputs_[i].first_term + t] = i;
     }
   }
-  // Per rule: the local term per input (-1: not used), or empty if it is a general rule.
-  std::vector<std::vector<int>> keys(rules_.size());
+  // Per rule: the global term per input (-1: not used), or empty if it is a general rule.
+  std::vector<std::vector<std::int64_t>> keys(rules_.size());
   for (std::size_t r = 0; r < rules_.size(); ++r) {
     const Rule& rule = rules_[r];
     bool cell = !rule.disjunction || rule.proposition_count <= 1;
-    std::vector<int> key(n, -1);
+    std::vector<std::int64_t> key(n, -1);
     for (std::uint32_t k = 0; cell && k < rule.proposition_count; ++k) {
       const Proposition& p = propositions_[rule.first_proposition + k];
       const std::size_t i = input_of[p.term];
       if (p.negate || key[i] != -1) cell = false;
-      key[i] = static_cast<int>(p.term - inputs_[i].first_term);
+      key[i] = p.term;
     }
     if (cell) keys[r] = key;
   }
-  for (const auto& key : keys) {
-    for (std::size_t i = 0; i < key.size(); ++i) inputs_[i].has_any |= key[i] == -1;
-  }
+  constexpr std::size_t kMaxCells = 1u << 16;
   std::size_t cells = 1;
   for (Input& in : inputs_) {
-    in.stride = static_cast<std::uint32_t>(cells);
-    cells *= in.term_count + (in.has_any ? 1 : 0);
-    if (cells > (1u << 16)) break;
+    in.cell_stride = static_cast<std::uint32_t>(cells);
+    cells = std::min(cells * (in.breaks.size() - 1), kMaxCells + 1);
   }
   general_rules_.clear();
-  cell_rules_.clear();
-  if (cells > (1u << 16)) {
-    for (Input& in : inputs_) in.has_any = false;
+  cell_entries_.clear();
+  cell_slots_.clear();
+  weights_ = {0.0};  // the padding entries' (their degree is 0 anyway)
+  if (cells > kMaxCells) {
+    // Too many cells: every rule is general; one cell without entries.
+    for (Input& in : inputs_) in.cell_stride = 0;
     for (std::size_t r = 0; r < rules_.size(); ++r) {
       general_rules_.push_back(static_cast<std::uint32_t>(r));
     }
-    cell_first_.assign(2, 0);
+    cell_size_ = 0;
     return;
   }
-  std::vector<std::vector<std::uint32_t>> buckets(cells);
   for (std::size_t r = 0; r < rules_.size(); ++r) {
-    if (keys[r].empty()) {
-      general_rules_.push_back(static_cast<std::uint32_t>(r));
-      continue;
-    }
-    std::size_t cell = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const int t = keys[r][i];
-      cell += (t < 0 ? inputs_[i].term_count : static_cast<std::uint32_t>(t)) * inputs_[i].stride;
-    }
-    buckets[cell].push_back(static_cast<std::uint32_t>(r));
+    if (keys[r].empty()) general_rules_.push_back(static_cast<std::uint32_t>(r));
   }
-  cell_first_ = {0};
-  for (const auto& bucket : buckets) {
-    cell_rules_.insert(cell_rules_.end(), bucket.begin(), bucket.end());
-    cell_first_.push_back(static_cast<std::uint32_t>(cell_rules_.size()));
+  std::vector<std::vector<CellEntry>> entries(cells);
+  std::vector<std::vector<std::uint8_t>> slots(cells);
+  std::vector<std::uint32_t> segment(n, 0);  // an odometer over the cells
+  for (std::size_t c = 0; c < cells; ++c) {
+    for (std::size_t r = 0; r < rules_.size(); ++r) {
+      if (keys[r].empty()) continue;
+      std::vector<std::uint8_t> slot(n);
+      bool candidate = true;
+      for (std::size_t i = 0; candidate && i < n; ++i) {
+        const Input& in = inputs_[i];
+        if (keys[r][i] < 0) {
+          slot[i] = static_cast<std::uint8_t>(in.slot_base + in.max_terms);
+          continue;
+        }
+        candidate = false;
+        for (std::uint32_t j = 0; j < in.max_terms; ++j) {
+          if (in.segment_terms[segment[i] * in.max_terms + j] == keys[r][i]) {
+            slot[i] = static_cast<std::uint8_t>(in.slot_base + j);
+            candidate = true;
+          }
+        }
+      }
+      if (!candidate) continue;
+      const Rule& rule = rules_[r];
+      const auto weight = std::find(weights_.begin(), weights_.end(), rule.weight);
+      const auto w = static_cast<std::uint32_t>(weight - weights_.begin());
+      if (weight == weights_.end()) weights_.push_back(rule.weight);
+      for (std::uint32_t k = 0; k < rule.consequent_count; ++k) {
+        entries[c].push_back({consequents_[rule.first_consequent + k], w});
+        slots[c].insert(slots[c].end(), slot.begin(), slot.end());
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (++segment[i] + 1 < inputs_[i].breaks.size()) break;
+      segment[i] = 0;
+    }
+  }
+  // Every cell padded to the same number of entries (the loop's trip count is then the same
+  // for every input), with entries on the zero slot.
+  unit_weights_ =
+      std::all_of(weights_.begin() + 1, weights_.end(), [](double w) { return w == 1.0; });
+  cell_size_ = 0;
+  for (const auto& e : entries)
+    cell_size_ = std::max(cell_size_, static_cast<std::uint32_t>(e.size()));
+  for (std::size_t c = 0; c < cells; ++c) {
+    entries[c].resize(cell_size_, CellEntry{0, 0});
+    slots[c].resize(std::size_t{cell_size_} * n, static_cast<std::uint8_t>(zero_slot_));
+    cell_entries_.insert(cell_entries_.end(), entries[c].begin(), entries[c].end());
+    cell_slots_.insert(cell_slots_.end(), slots[c].begin(), slots[c].end());
   }
 }
 
 void CompiledFis::BuildSegments() {
+  static_assert(kMaxSlots <= 256, "slots are indexed by a byte");
+  // The zero term (membership 0 everywhere) pads the segments' term lists.
+  const auto zero_term = static_cast<std::uint32_t>(input_terms_.size());
+  fast_input_terms_.emplace_back(Shape{0, 0, 0, 0, 0});
+  std::uint32_t slot_count = 0;
   for (Input& in : inputs_) {
     in.breaks = {in.min, in.max};
     for (std::uint32_t t = in.first_term; t < in.first_term + in.term_count; ++t) {
@@ -463,14 +516,59 @@ void CompiledFis::BuildSegments() {
     std::sort(in.breaks.begin(), in.breaks.end());
     in.breaks.erase(std::unique(in.breaks.begin(), in.breaks.end()), in.breaks.end());
     in.segment_first = {0};
-    for (std::size_t k = 0; k + 1 < in.breaks.size(); ++k) {
+    const std::size_t segments = in.breaks.size() - 1;
+    for (std::size_t k = 0; k < segments; ++k) {
+      // No vertex lies inside the segment, so a term is non-zero somewhere on it iff it is
+      // non-zero at its middle or at its ends (a vertical edge at a breakpoint).
+      const double x0 = in.breaks[k];
+      const double x1 = in.breaks[k + 1];
       for (std::uint32_t t = in.first_term; t < in.first_term + in.term_count; ++t) {
         const Shape& s = input_terms_[t];
-        if (s.a <= in.breaks[k + 1] && s.d >= in.breaks[k]) in.segment_terms.push_back(t);
+        if (s.Membership(0.5 * (x0 + x1)) > 0.0 || s.Membership(x0) > 0.0 ||
+            (k + 1 == segments && s.Membership(x1) > 0.0)) {
+          in.segment_terms.push_back(t);
+        }
       }
       in.segment_first.push_back(static_cast<std::uint32_t>(in.segment_terms.size()));
     }
+    // Every segment's list padded to the same length with the zero term (a fixed trip count).
+    in.max_terms = 0;
+    for (std::size_t k = 0; k < segments; ++k) {
+      in.max_terms = std::max(in.max_terms, in.segment_first[k + 1] - in.segment_first[k]);
+    }
+    std::vector<std::uint32_t> padded;
+    for (std::size_t k = 0; k < segments; ++k) {
+      padded.insert(padded.end(), in.segment_terms.begin() + in.segment_first[k],
+                    in.segment_terms.begin() + in.segment_first[k + 1]);
+      padded.resize((k + 1) * in.max_terms, zero_term);
+    }
+    in.segment_terms = std::move(padded);
+    in.slot_base = slot_count;
+    slot_count += in.max_terms + 1;
+    uniform_max_terms_ =
+        &in == &inputs_.front() || uniform_max_terms_ == in.max_terms ? in.max_terms : 0;
+    in.guarded = in.breaks;
+    in.guarded.front() = -std::numeric_limits<double>::infinity();
+    in.guarded.back() = std::numeric_limits<double>::infinity();
+    // A grid of cells at most a quarter of the narrowest segment (at most 4096 cells).
+    double narrowest = in.max - in.min;
+    for (std::size_t k = 0; k < segments; ++k) {
+      narrowest = std::min(narrowest, in.breaks[k + 1] - in.breaks[k]);
+    }
+    std::size_t cells = 1;
+    while (cells < 4096 && (in.max - in.min) / static_cast<double>(cells) > 0.25 * narrowest) {
+      cells *= 2;
+    }
+    in.grid_scale = static_cast<double>(cells) / (in.max - in.min);
+    in.grid.resize(cells);
+    for (std::size_t g = 0; g < cells; ++g) {
+      const double left = in.min + static_cast<double>(g) / in.grid_scale;
+      std::uint16_t k = 0;
+      while (k + 1u < segments && in.breaks[k + 1u] <= left) ++k;
+      in.grid[g] = k;
+    }
   }
+  zero_slot_ = slot_count;
   segment_x_ = {out_min_, out_max_};
   for (const Shape& t : output_terms_) {
     for (double x : {t.a, t.b, t.c, t.d}) {
@@ -480,26 +578,62 @@ void CompiledFis::BuildSegments() {
   std::sort(segment_x_.begin(), segment_x_.end());
   segment_x_.erase(std::unique(segment_x_.begin(), segment_x_.end()), segment_x_.end());
   segment_first_ = {0};
+  term_polynomials_.assign(output_terms_.size(), TermPolynomial{});
   for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
     const double x0 = segment_x_[k];
-    const double dx = segment_x_[k + 1] - x0;
+    const double x1 = segment_x_[k + 1];
+    const double dx = x1 - x0;
     // No vertex lies strictly inside the segment, so each membership is linear there; two
     // interior samples give its line exactly.
     const double xa = x0 + 0.25 * dx;
     const double xb = x0 + 0.75 * dx;
+    std::vector<std::uint32_t> on;
     for (std::uint32_t j = 0; j < output_terms_.size(); ++j) {
       const double ya = output_terms_[j].Membership(xa);
       const double yb = output_terms_[j].Membership(xb);
       if (ya <= 0.0 && yb <= 0.0) continue;
       const double slope = (yb - ya) / (xb - xa);
       segment_terms_.push_back({j, slope, slope != 0.0 ? 1.0 / slope : 0.0, ya - slope * xa});
+      on.push_back(j);
     }
     segment_first_.push_back(static_cast<std::uint32_t>(segment_terms_.size()));
+    // The closed form needs exactly: falling = [.. x0 x0 x1] (c == x0, d == x1) and
+    // rising = [x0 x1 ..] (a == x0, b == x1), both of height 1.
+    auto falls = [&](const Shape& s) { return s.c == x0 && s.d == x1 && s.height == 1.0; };
+    auto rises = [&](const Shape& s) { return s.a == x0 && s.b == x1 && s.height == 1.0; };
+    if (on.size() == 2 && falls(output_terms_[on[1]]) && rises(output_terms_[on[0]])) {
+      std::swap(on[0], on[1]);
+    }
+    if (on.size() == 2 && falls(output_terms_[on[0]]) && rises(output_terms_[on[1]])) {
+      // In t = (x - x0) / w the clipped terms are A = min(p, 1 - t) and B = min(q, t), and
+      // the envelope max(A, B) = A + B - min(A, B) with min(A, B) = min(m, t, 1 - t),
+      // m = min(p, q, 1/2). Over t in [0, 1]: the areas are p - p^2/2, q - q^2/2 and m - m^2;
+      // the moments about t = 0 are p/2 - p^2/2 + p^3/6, q/2 - q^3/6 and (m - m^2)/2. In x:
+      // area w * a(t), moment w * (x0 * a(t) + w * moment(t)).
+      const double w = dx;
+      TermPolynomial& fall = term_polynomials_[on[0]];
+      fall.area1 += w;
+      fall.area2 -= 0.5 * w;
+      fall.moment1 += w * x0 + 0.5 * w * w;
+      fall.moment2 -= 0.5 * w * x0 + 0.5 * w * w;
+      fall.moment3 += w * w / 6.0;
+      TermPolynomial& rise = term_polynomials_[on[1]];
+      rise.area1 += w;
+      rise.area2 -= 0.5 * w;
+      rise.moment1 += w * x0 + 0.5 * w * w;
+      rise.moment2 -= 0.5 * w * x0;
+      rise.moment3 -= w * w / 6.0;
+      pair_overlaps_.push_back({on[0], on[1], w, w * x0 + 0.5 * w * w});
+    } else if (!on.empty()) {
+      general_segments_.push_back(static_cast<std::uint32_t>(k));
+    }
   }
 }
 
-// Exact centroid over [out_min_, out_max_] of F(x) = max_j min(degree_j, term_j(x)).
-double CompiledFis::Centroid(std::span<const double> degrees) const {
+// The output segments that are not pair segments: the max-union of the clipped terms,
+// integrated piecewise linearly between the segment ends, clip points and pairwise crossings.
+void CompiledFis::AddGeneralSegments(std::span<const double> degrees, double& area,
+                                     double& moment) const {
   std::array<Line, kMaxOutputTerms> lines;
   std::array<double, kMaxOutputTerms + 2> px;
   std::array<double, kMaxOutputTerms> v0;
@@ -511,7 +645,7 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
     AddPiece(xa, ya, xb, yb, area2, moment6);
   };
 
-  for (std::size_t k = 0; k + 1 < segment_x_.size(); ++k) {
+  for (const std::uint32_t k : general_segments_) {
     std::size_t n = 0;
     for (std::uint32_t e = segment_first_[k]; e < segment_first_[k + 1]; ++e) {
       const SegmentTerm& st = segment_terms_[e];
@@ -595,10 +729,8 @@ double CompiledFis::Centroid(std::span<const double> degrees) const {
       std::copy_n(v1.begin(), n, v0.begin());
     }
   }
-  if (!(area2 > 0.0)) return default_;
-  const double result = moment6 / (3.0 * area2);
-  if (!std::isfinite(result)) return default_;
-  return std::clamp(result, out_min_, out_max_);
+  area += 0.5 * area2;
+  moment += moment6 * (1.0 / 6.0);
 }
 
 }  // namespace brids::fuzzy
