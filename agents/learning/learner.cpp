@@ -31,13 +31,34 @@ Learner::Learner(const config::LoadedConfig& cfg, std::uint32_t agent_id)
               cfg.config.world().insect().body_radius_mm()),
       actions_(cfg.config.learning().actions()),
       q_(states_.size(), actions_.size(), cfg.config.learning().q().initial_q()),
-      reward_(MakeRewardFunction(cfg)) {}
+      reward_(MakeRewardFunction(cfg)) {
+  for (const config::AgentProfile& a : cfg.config.world().agent()) {
+    if (a.id() != agent_id) continue;
+    pose_bias_ = Vec2(a.pose_bias_x_mm(), a.pose_bias_y_mm());
+    pose_noise_mm_ = a.pose_noise_mm();
+    fresh_from_episode_ = a.fresh_from_episode();
+  }
+}
+
+Observation Learner::Perceive(const Observation& obs) {
+  Observation seen = obs;
+  seen.robot += pose_bias_;
+  if (pose_noise_mm_ > 0.0) {
+    seen.robot +=
+        Vec2(pose_rng_.Normal(0.0, pose_noise_mm_), pose_rng_.Normal(0.0, pose_noise_mm_));
+  }
+  return seen;
+}
 
 void Learner::BeginEpisode(std::uint32_t episode, std::uint64_t episode_seed) {
   const config::QLearning& q = cfg_.learning().q();
   epsilon_ = std::max(q.epsilon_min(),
                       q.epsilon() * std::pow(q.epsilon_decay(), static_cast<double>(episode) - 1));
   explore_ = RandomStream(episode_seed, "explore", id_);
+  pose_rng_ = RandomStream(episode_seed, "pose", id_);
+  if (episode == fresh_from_episode_) {
+    q_ = QTable(states_.size(), actions_.size(), q.initial_q());
+  }
   stats_ = {};
   pending_.reset();
   last_reward_ = 0.0;
@@ -64,8 +85,9 @@ void Learner::Learn(const Observation& obs, std::optional<std::uint32_t> next_st
 }
 
 Decision Learner::Act(const Observation& obs) {
-  const StateSpace::Encoded e = states_.EncodeFull(obs);
-  Learn(obs, e.state);
+  const Observation seen = Perceive(obs);
+  const StateSpace::Encoded e = states_.EncodeFull(seen);
+  Learn(seen, e.state);
   const std::uint32_t a =
       evaluate_ ? q_.Greedy(e.state, explore_) : EpsilonGreedy(q_, e.state, epsilon_, explore_);
   pending_ = Pending{e.state, a, obs.insect, e.goal_bearing};
@@ -73,10 +95,11 @@ Decision Learner::Act(const Observation& obs) {
 }
 
 void Learner::EndEpisode(const Observation& obs, bool terminal) {
+  const Observation seen = Perceive(obs);
   if (terminal) {
-    Learn(obs, std::nullopt);
+    Learn(seen, std::nullopt);
   } else {
-    Learn(obs, states_.Encode(obs));
+    Learn(seen, states_.Encode(seen));
   }
 }
 

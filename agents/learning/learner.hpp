@@ -5,6 +5,13 @@
 // credit), updates Q(s_{k-1}, a_{k-1}) toward s_k, then picks an epsilon-greedy action for
 // frame k. The in-process runner and the distributed agent node drive this same class, which
 // is what makes a lockstep distributed run reproduce the in-process numbers exactly.
+//
+// Heterogeneous agents (config world.agent, the profile with this agent's id): with a pose
+// error the learner perceives its own position as true + bias + N(0, pose_noise^2) per axis
+// (drawn every frame from RandomStream(episode_seed, "pose", id)); its state and its credit
+// use the perceived position, its move is the chosen displacement from the true position (the
+// robot executes the step, it only mislocates itself). With fresh_from_episode = K the Q-table
+// and visit counts are reset to initial Q when episode K begins (a newcomer).
 #pragma once
 
 #include <cstdint>
@@ -56,6 +63,10 @@ class Learner {
   // 'terminal' (arrival with end_on_arrival) updates without bootstrapping.
   void EndEpisode(const Observation& obs, bool terminal);
 
+  // What the learner perceives of 'obs' (its own position with the profile's pose error).
+  // Draws this frame's pose noise, so call it once per frame; Act and EndEpisode call it.
+  Observation Perceive(const Observation& obs);
+
   // Greedy evaluation (no exploration, no learning), e.g. for a saved table.
   void SetEvaluationMode(bool on) { evaluate_ = on; }
 
@@ -78,6 +89,10 @@ class Learner {
   QTable q_;
   std::unique_ptr<RewardFunction> reward_;
   RandomStream explore_{0, "explore", 0};
+  RandomStream pose_rng_{0, "pose", 0};
+  Vec2 pose_bias_{0, 0};
+  double pose_noise_mm_ = 0.0;
+  std::uint32_t fresh_from_episode_ = 0;
   double epsilon_ = 0.0;
   bool evaluate_ = false;
   EpisodeStats stats_;

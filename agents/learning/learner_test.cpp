@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
 namespace brids::agents {
 namespace {
 
@@ -104,6 +107,95 @@ TEST(Learner, EvaluationModeNeitherExploresNorLearns) {
   EXPECT_EQ(l.table().visit_counts().sum(), 0u);
   EXPECT_EQ(l.table().values().cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ(l.stats().iterations, 50u);
+}
+
+config::LoadedConfig WithProfile(double bias_x, double bias_y, double noise, std::uint32_t fresh) {
+  config::LoadedConfig c = NormalRewardConfig();
+  auto* a = c.config.mutable_world()->add_agent();
+  a->set_id(2);
+  a->set_pose_bias_x_mm(bias_x);
+  a->set_pose_bias_y_mm(bias_y);
+  a->set_pose_noise_mm(noise);
+  a->set_fresh_from_episode(fresh);
+  return c;
+}
+
+TEST(LearnerProfile, BiasShiftsThePerceivedPoseByExactlyTheBias) {
+  const config::LoadedConfig cfg = WithProfile(25.0, -40.0, 0.0, 0);
+  Learner biased(cfg, 2);
+  Learner nominal(cfg, 1);  // the profile is agent 2's only
+  biased.BeginEpisode(1, 5);
+  nominal.BeginEpisode(1, 5);
+  const Observation o{{400, 500}, {500, 550}, {1500, 1000}};
+  EXPECT_EQ(biased.Perceive(o).robot, o.robot + Vec2(25.0, -40.0));
+  EXPECT_EQ(biased.Perceive(o).insect, o.insect);
+  EXPECT_EQ(nominal.Perceive(o).robot, o.robot);
+  // The state is that of the perceived pose; the move is the step from the true pose.
+  const Decision d = biased.Act(o);
+  const Observation seen{o.robot + Vec2(25.0, -40.0), o.insect, o.goal};
+  EXPECT_NEAR((d.target - o.robot).norm(), biased.actions().step_mm(), 1e-9);
+  EXPECT_EQ(d.target,
+            biased.actions().Target(o.robot, d.action, biased.states().ReferenceAngle(seen)));
+}
+
+TEST(LearnerProfile, PoseNoiseHasTheConfiguredSigmaAndIsSeeded) {
+  constexpr double kSigma = 30.0;
+  const config::LoadedConfig cfg = WithProfile(0.0, 0.0, kSigma, 0);
+  Learner l(cfg, 2);
+  l.BeginEpisode(1, 17);
+  const Observation o{{400, 500}, {500, 550}, {1500, 1000}};
+  std::vector<double> errors;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec2 e = l.Perceive(o).robot - o.robot;
+    errors.push_back(e.x());
+    errors.push_back(e.y());
+  }
+  const double n = static_cast<double>(errors.size());
+  double sum = 0.0, sq = 0.0;
+  for (double e : errors) sum += e;
+  const double mean = sum / n;
+  for (double e : errors) sq += (e - mean) * (e - mean);
+  // Mean within 4 standard errors; (n-1) s^2 / sigma^2 ~ chi^2(n-1), within 4 of its standard
+  // deviations sqrt(2 (n-1)) (normal approximation; n = 4000).
+  EXPECT_LT(std::abs(mean), 4.0 * kSigma / std::sqrt(n));
+  const double chi2 = sq / (kSigma * kSigma);
+  EXPECT_LT(std::abs(chi2 - (n - 1)), 4.0 * std::sqrt(2.0 * (n - 1)));
+  // The same episode seed gives the same draws.
+  Learner again(cfg, 2);
+  again.BeginEpisode(1, 17);
+  EXPECT_DOUBLE_EQ((again.Perceive(o).robot - o.robot).x(), errors[0]);
+}
+
+TEST(LearnerProfile, FreshFromEpisodeResetsTheTableWhenThatEpisodeBegins) {
+  config::LoadedConfig cfg = WithProfile(0.0, 0.0, 0.0, 2);
+  cfg.config.mutable_learning()->mutable_q()->set_initial_q(0.25);
+  Learner l(cfg, 2);
+  const Vec2 goal{1500, 1000};
+  l.BeginEpisode(1, 3);
+  Observation o{{400, 500}, {500, 550}, goal};
+  for (int k = 0; k < 20; ++k) {
+    const Decision d = l.Act(o);
+    o = {d.target, o.insect + Vec2(3, 1), goal};
+  }
+  l.EndEpisode(o, false);
+  const QTable learned = l.table();
+  ASSERT_NE(learned.values(), QTable(learned.states(), learned.actions(), 0.25).values());
+  l.BeginEpisode(2, 4);
+  const QTable fresh(learned.states(), learned.actions(), 0.25);
+  EXPECT_EQ(l.table().values(), fresh.values());
+  for (std::uint32_t s = 0; s < fresh.states(); ++s) {
+    for (std::uint32_t a = 0; a < fresh.actions(); ++a) ASSERT_EQ(l.table().visits(s, a), 0u);
+  }
+  // Only that episode: a later episode keeps what was learned since.
+  o = {{400, 500}, {500, 550}, goal};
+  for (int k = 0; k < 5; ++k) {
+    const Decision d = l.Act(o);
+    o = {d.target, o.insect + Vec2(3, 1), goal};
+  }
+  l.EndEpisode(o, false);
+  const QTable after = l.table();
+  l.BeginEpisode(3, 5);
+  EXPECT_EQ(l.table().values(), after.values());
 }
 
 }  // namespace

@@ -105,6 +105,41 @@ Vec2 HerderTarget(const sim::WorldState& w, std::size_t i, std::size_t n, const 
   return insect + orbit * Unit(current + turn);
 }
 
+// The leader's target for sprayer 'i' (ODOR model): a point ahead of the insect on its line to
+// the goal, 'lead' from the insect (between the follow gap and the odor range, so the beetle
+// keeps walking at full speed). A sprayer that is not ahead circles the insect toward the
+// front; the beetle follows it all the while.
+Vec2 LeaderTarget(const sim::WorldState& w, std::size_t i, const Vec2& goal,
+                  const config::World& world) {
+  const Vec2 insect = w.insect.position;
+  const Vec2 rel = w.robots[i].position - insect;
+  const auto& m = world.insect();
+  const double contact = world.robot().body_radius_mm() + world.insect().body_radius_mm();
+  const double lead = std::max(contact + 8.0, 0.5 * (m.odor_follow_gap_mm() + m.odor_range_mm()));
+  const Vec2 ahead = goal - insect;
+  const double desired = std::atan2(ahead.y(), ahead.x());
+  const double current = std::atan2(rel.y(), rel.x());
+  const double delta = WrapPi(desired - current);
+  if (std::abs(delta) <= std::numbers::pi / 6.0) return insect + lead * Unit(desired);
+  const double turn = std::clamp(delta, -std::numbers::pi / 4.0, std::numbers::pi / 4.0);
+  return insect + std::max(contact + 20.0, rel.norm()) * Unit(current + turn);
+}
+
+// A robot that is not leading keeps clear: while it is within 'clear' of the insect it moves
+// sideways away from the insect's line to the goal (out of the beetle's and the leader's way),
+// else it stays.
+sim::RobotCommand KeepClear(const sim::WorldState& w, std::size_t i, const Vec2& goal,
+                            double clear) {
+  const Vec2 robot = w.robots[i].position;
+  const Vec2 rel = robot - w.insect.position;
+  const Vec2 line = goal - w.insect.position;
+  if (rel.norm() >= clear || line.norm() == 0.0) return {robot, true, false};
+  const Vec2 u = line.normalized();
+  Vec2 side = rel - rel.dot(u) * u;
+  if (side.norm() < 1e-9) side = Vec2(-u.y(), u.x());
+  return {robot + clear * side.normalized(), false, false};
+}
+
 std::vector<EpisodeOutcome> BoundRun(const std::vector<EpisodeOutcome>& herder,
                                      const config::World& world, std::uint32_t iterations,
                                      DistanceTrace* trace) {
@@ -155,6 +190,23 @@ std::vector<Arm> DefaultArms() {
   return arms;
 }
 
+ReferencePolicy HandCodedReference(const config::World& world) {
+  return world.insect().kind() == config::InsectModel::ODOR ? ReferencePolicy::kLeader
+                                                            : ReferencePolicy::kHerder;
+}
+
+const char* ReferenceName(ReferencePolicy policy) {
+  switch (policy) {
+    case ReferencePolicy::kRandom:
+      return "random";
+    case ReferencePolicy::kHerder:
+      return "herder";
+    case ReferencePolicy::kLeader:
+      return "leader";
+  }
+  return "?";
+}
+
 std::uint32_t StraightLineBound(double start_goal_distance_mm, const config::World& world) {
   const double gap = start_goal_distance_mm - world.goal().arrival_radius_mm();
   if (gap <= 0.0) return 0;
@@ -176,6 +228,14 @@ EpisodeOutcome RunReferenceEpisode(const config::LoadedConfig& cfg, ReferencePol
     rng.emplace_back(episode_seed, "reference_random", static_cast<std::uint32_t>(i + 1));
   }
   std::vector<sim::RobotCommand> commands(n);
+  std::vector<bool> sprayer(n, false);
+  for (const config::AgentProfile& a : c.world().agent()) {
+    if (a.id() >= 1 && a.id() <= n) sprayer[a.id() - 1] = a.sprays_odor();
+  }
+  const double clear =
+      c.world().insect().odor_range_mm() > 0.0
+          ? 0.5 * (c.world().insect().odor_follow_gap_mm() + c.world().insect().odor_range_mm())
+          : 0.0;
   EpisodeOutcome out;
   out.start_goal_distance_mm = sim.InsectGoalDistance();
   if (trace) trace->clear();
@@ -185,13 +245,19 @@ EpisodeOutcome RunReferenceEpisode(const config::LoadedConfig& cfg, ReferencePol
   for (std::uint32_t k = 0; k < iterations; ++k) {
     const sim::WorldState& w = sim.state();
     for (std::size_t i = 0; i < n; ++i) {
-      Vec2 target;
-      if (policy == ReferencePolicy::kRandom) {
-        target = actions.Target(w.robots[i].position, rng[i].Index(8), 0.0);
-      } else {
-        target = HerderTarget(w, i, n, goal, c.world());
+      switch (policy) {
+        case ReferencePolicy::kRandom:
+          commands[i] = {actions.Target(w.robots[i].position, rng[i].Index(8), 0.0), false, false};
+          break;
+        case ReferencePolicy::kHerder:
+          commands[i] = {HerderTarget(w, i, n, goal, c.world()), false, false};
+          break;
+        case ReferencePolicy::kLeader:
+          commands[i] = sprayer[i]
+                            ? sim::RobotCommand{LeaderTarget(w, i, goal, c.world()), false, false}
+                            : KeepClear(w, i, goal, clear);
+          break;
       }
-      commands[i] = {target, false, false};
     }
     sim.Step(commands);
     const double d = sim.InsectGoalDistance();
@@ -253,7 +319,8 @@ StudyResult RunStudy(const config::LoadedConfig& base, const std::vector<Arm>& a
   if (!options.with_references) return result;
 
   // References: one task per (policy, seed), every episode seed of that run seed.
-  const ReferencePolicy policies[] = {ReferencePolicy::kRandom, ReferencePolicy::kHerder};
+  const ReferencePolicy policies[] = {ReferencePolicy::kRandom,
+                                      HandCodedReference(base.config.world())};
   const std::size_t ref_tasks = 2 * seeds;
   std::vector<std::vector<EpisodeOutcome>> ref_out(ref_tasks);
   std::vector<DistanceTrace> ref_traces(ref_tasks);
@@ -265,13 +332,12 @@ StudyResult RunStudy(const config::LoadedConfig& base, const std::vector<Arm>& a
                                                &ref_traces[t].back()));
     }
   });
-  const char* names[] = {"random", "herder"};
   ArmRuns bound;
   bound.arm = {"bound", {}, true};
   std::vector<DistanceTrace> bound_traces;
   for (std::size_t p = 0; p < 2; ++p) {
     ArmRuns ar;
-    ar.arm = {names[p], {}, true};
+    ar.arm = {ReferenceName(policies[p]), {}, true};
     std::vector<DistanceTrace> arm_traces;
     for (std::size_t s = 0; s < seeds; ++s) {
       if (p == 1) {

@@ -54,7 +54,7 @@ struct ArmRuns {
 struct StudyOptions {
   std::vector<std::uint64_t> seeds;
   unsigned jobs = 1;
-  bool with_references = true;  // add the random, herder and bound arms
+  bool with_references = true;  // add the random, herder (or leader) and bound arms
 };
 
 struct StudyResult {
@@ -70,7 +70,15 @@ StudyResult RunStudy(const config::LoadedConfig& base, const std::vector<Arm>& a
 
 // Reference policies -------------------------------------------------------------------------
 
-enum class ReferencePolicy { kRandom, kHerder };
+// kHerder (REPEL model): robots drive the insect from behind on the goal line. kLeader (ODOR
+// model; pushing a beetle that follows odor is no fair reference): every sprayer (world.agent
+// sprays_odor) walks ahead of the beetle toward the goal, the other robots keep clear of it.
+enum class ReferencePolicy { kRandom, kHerder, kLeader };
+
+// The hand-coded reference of the world's insect model: kHerder for REPEL, kLeader for ODOR.
+ReferencePolicy HandCodedReference(const config::World& world);
+// Its arm name in a study: "herder" or "leader".
+const char* ReferenceName(ReferencePolicy policy);
 
 // Runs 'policy' for one episode with the simulator of 'cfg' reset with 'episode_seed' (the same
 // start layout as the learners' episode with that seed); 'trace' gets the per-iteration

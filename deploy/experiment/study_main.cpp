@@ -29,7 +29,8 @@ std::vector<deploy::Arm> SelectArms(const std::string& filter) {
   while (std::getline(s, name, ',')) {
     bool found = false;
     for (const auto& a : all) {
-      if (a.name == name) {
+      // "*/fuzzy" selects every arm with that reward suffix.
+      if (a.name == name || (name.starts_with("*/") && a.name.ends_with(name.substr(1)))) {
         out.push_back(a);
         found = true;
       }
@@ -66,7 +67,8 @@ int Run(int argc, char** argv) {
                  "first run seed (default 1; sweep: 1001, disjoint from the evaluation seeds)");
   app.add_option("--jobs", jobs, "worker threads (results do not depend on it)");
   app.add_option("--set", overrides, "override a base config field: dotted.path=value");
-  app.add_option("--arms", arms_filter, "comma-separated arm names (default: all)");
+  app.add_option("--arms", arms_filter,
+                 "comma-separated arm names, '*/fuzzy' for every fuzzy-reward arm (default: all)");
   app.add_option("--out", out_dir, "directory for the CSVs (default out/study)");
   app.add_option("--figures", figures_dir, "also draw the figures (PNG) into this directory");
   app.add_flag("--sweep", sweep, "run the sensitivity sweep instead of the study");

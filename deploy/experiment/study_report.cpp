@@ -98,7 +98,10 @@ std::vector<std::pair<std::size_t, std::size_t>> ComparisonPairs(const StudyResu
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
   std::size_t herder = r.arms.size();
   for (std::size_t i = 0; i < r.arms.size(); ++i) {
-    if (r.arms[i].arm.name == "herder") herder = i;
+    if (r.arms[i].arm.name == ReferenceName(ReferencePolicy::kHerder) ||
+        r.arms[i].arm.name == ReferenceName(ReferencePolicy::kLeader)) {
+      herder = i;
+    }
   }
   for (std::size_t i = 0; i < r.arms.size(); ++i) {
     if (r.arms[i].arm.reference) continue;
@@ -121,7 +124,8 @@ void PrintStudy(std::ostream& out, const StudyResult& r, const StudyProvenance& 
   out << "\nTable 3.4 (reproduced): mean arrival iteration +- 95 % CI (Student t) over seeds,\n"
          "non-arrivals counted as "
       << r.iterations << "; in brackets the success rate (arrival within " << r.iterations
-      << " iterations).\nreferences: random moves, hand-coded herder, straight-line bound "
+      << " iterations).\nreferences: random moves, hand-coded herder (repel model) or leader "
+         "(odor model), straight-line bound "
          "(insect-goal distance / insect speed)\n";
   PrintTable(out, r, true);
   out << "\nTable 3.5 (reproduced): mean insect-goal distance over the trajectory (mm) +- 95 % "

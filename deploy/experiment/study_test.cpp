@@ -121,6 +121,59 @@ TEST(RunStudy, DeterministicForASeedListAndIndependentOfJobs) {
             one.arms[1].runs[0][0].mean_goal_distance_mm);
 }
 
+// The scenarios of issue 4 items 6 and 7 (odor beetle; one heterogeneous agent each): the
+// study is a function of the seed list, whatever the number of threads, and the difference
+// does change the runs (the heterogeneous team is not the nominal one).
+TEST(RunStudy, OdorAndHeterogeneousScenariosAreDeterministicForASeedList) {
+  const std::string dir = std::string(BRIDS_SOURCE_DIR) + "/deploy/config/";
+  const std::vector<Arm> arms = {ArmNamed("equal/fuzzy"), ArmNamed("score_weighted/fuzzy"),
+                                 ArmNamed("wss_normal/fuzzy")};
+  const std::vector<std::string> overrides;  // the whole protocol: a run takes milliseconds
+  StudyOptions o;
+  o.seeds = {2, 7};
+  o.with_references = false;
+  const StudyResult nominal = RunStudy(config::LoadConfig(kConfig, overrides), arms, o);
+  for (const char* name : {"study_odor", "study_hetero_noise", "study_hetero_bias",
+                           "study_hetero_slow", "study_hetero_newcomer"}) {
+    const auto cfg = config::LoadConfig(dir + name + ".pbtxt", overrides);
+    o.jobs = 1;
+    const StudyResult one = RunStudy(cfg, arms, o);
+    o.jobs = 2;
+    const StudyResult two = RunStudy(cfg, arms, o);
+    EXPECT_TRUE(SameOutcomes(one, two)) << name;
+    EXPECT_FALSE(SameOutcomes(one, nominal)) << name;
+  }
+}
+
+TEST(ReferencePolicies, TheOdorModelsReferenceIsTheLeaderAndItLeads) {
+  const auto cfg =
+      config::LoadConfig(std::string(BRIDS_SOURCE_DIR) + "/deploy/config/study_odor.pbtxt");
+  ASSERT_EQ(HandCodedReference(cfg.config.world()), ReferencePolicy::kLeader);
+  EXPECT_STREQ(ReferenceName(ReferencePolicy::kLeader), "leader");
+  EXPECT_EQ(HandCodedReference(config::LoadConfig(kConfig).config.world()),
+            ReferencePolicy::kHerder);
+  const std::uint32_t cap = cfg.config.episode().iterations();
+  for (std::uint64_t seed = 11; seed <= 15; ++seed) {
+    const std::uint64_t es = EpisodeSeed(seed, 1);
+    const auto leader = RunReferenceEpisode(cfg, ReferencePolicy::kLeader, es);
+    const auto random = RunReferenceEpisode(cfg, ReferencePolicy::kRandom, es);
+    ASSERT_TRUE(leader.arrival.has_value()) << "seed " << seed;
+    EXPECT_LT(ArrivalOrCap(leader, cap), ArrivalOrCap(random, cap)) << "seed " << seed;
+    // Within 1.2x of the nominal bound: the beetle walks at full speed behind the leader.
+    EXPECT_LE(*leader.arrival,
+              1.2 * StraightLineBound(leader.start_goal_distance_mm, cfg.config.world()))
+        << "seed " << seed;
+  }
+  StudyOptions o;
+  o.seeds = {1};
+  const auto r =
+      RunStudy(config::LoadConfig(std::string(BRIDS_SOURCE_DIR) + "/deploy/config/study_odor.pbtxt",
+                                  {"episode.iterations=50", "episode.episodes=1"}),
+               {ArmNamed("none/fuzzy")}, o);
+  ASSERT_EQ(r.arms.size(), 4u);
+  EXPECT_EQ(r.arms[2].arm.name, "leader");
+}
+
 TEST(RunStudy, BadArmOverrideNamesTheArm) {
   const auto cfg = config::LoadConfig(kConfig, {"episode.iterations=10"});
   StudyOptions o;

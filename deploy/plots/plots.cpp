@@ -284,7 +284,7 @@ std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_di
 
   const std::uint32_t episodes = EpisodesOf(arrival);
   std::vector<std::string> fuzzy, normal, refs;
-  bool herder = false;
+  std::string hand_coded;  // the herder (repel model) or the leader (odor model)
   for (const auto& a : ArmsOf(arrival)) {
     if (a.ends_with("/fuzzy"))
       fuzzy.push_back(a);
@@ -292,7 +292,7 @@ std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_di
       normal.push_back(a);
     else
       refs.push_back(a);
-    herder = herder || a == "herder";
+    if (a == "herder" || a == "leader") hand_coded = a;
   }
   auto add = [&](const std::string& name) {
     written.push_back(out_dir / name);
@@ -301,11 +301,11 @@ std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_di
   PlotTrajectory(trajectory, episodes, add("trajectory.png"));
   PlotDistanceTrace(trajectory, episodes, add("distance_trace.png"));
   if (!fuzzy.empty()) {
-    PlotEpisodesPerArm(per_iteration, fuzzy, herder ? "herder" : "", episodes,
+    PlotEpisodesPerArm(per_iteration, fuzzy, hand_coded, episodes,
                        add("episodes_per_strategy_fuzzy.png"));
   }
   if (!normal.empty()) {
-    PlotEpisodesPerArm(per_iteration, normal, herder ? "herder" : "", episodes,
+    PlotEpisodesPerArm(per_iteration, normal, hand_coded, episodes,
                        add("episodes_per_strategy_normal.png"));
   }
   std::vector<std::string> with_refs = fuzzy;

@@ -1,12 +1,12 @@
 #include "simulator/world/world.hpp"
 
-#include "simulator/world/episode_tally.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include "simulator/world/episode_tally.hpp"
 
 namespace brids::sim {
 namespace {
@@ -73,7 +73,8 @@ double WallHit(double x, double dx, double lo, double hi) {
 }  // namespace
 
 Simulator::Simulator(const config::World& world, std::size_t robot_count)
-    : world_(world), drive_(DiffDriveParams::FromConfig(world.robot())), robot_count_(robot_count) {
+    : world_(world), robot_count_(robot_count) {
+  const DiffDriveParams nominal = DiffDriveParams::FromConfig(world.robot());
   const auto& arena = world_.arena();
   RequirePositive(arena.width_mm(), "arena.width_mm");
   RequirePositive(arena.height_mm(), "arena.height_mm");
@@ -128,7 +129,30 @@ Simulator::Simulator(const config::World& world, std::size_t robot_count)
     throw std::invalid_argument("Simulator: robot_count " + std::to_string(robot_count_) +
                                 " exceeds 10000");
   }
-  max_move_mm_ = drive_.max_speed_mm_s() * world_.iteration_period_s();
+  drive_.assign(robot_count_, nominal);
+  sprays_.assign(robot_count_, false);
+  std::vector<bool> seen(robot_count_, false);
+  for (int k = 0; k < world_.agent_size(); ++k) {
+    const config::AgentProfile& a = world_.agent(k);
+    const std::string field = "world.agent[" + std::to_string(k) + "]";
+    if (a.id() < 1 || a.id() > robot_count_ || seen[a.id() - 1]) {
+      throw std::invalid_argument(field + ".id: " + std::to_string(a.id()) +
+                                  (a.id() >= 1 && a.id() <= robot_count_
+                                       ? " is listed twice"
+                                       : " is not a robot id 1.." + std::to_string(robot_count_)));
+    }
+    seen[a.id() - 1] = true;
+    if (!(a.speed_factor() > 0.0 && a.speed_factor() <= 1.0)) {
+      throw std::invalid_argument(field + ".speed_factor: " + Num(a.speed_factor()) +
+                                  " is not in (0, 1]");
+    }
+    drive_[a.id() - 1].max_steps_per_s *= a.speed_factor();
+    sprays_[a.id() - 1] = a.sprays_odor();
+  }
+  max_move_mm_.resize(robot_count_);
+  for (std::size_t i = 0; i < robot_count_; ++i) {
+    max_move_mm_[i] = drive_[i].max_speed_mm_s() * world_.iteration_period_s();
+  }
   state_.robots.resize(robot_count_);
   Reset(0);
 }
@@ -209,7 +233,7 @@ void Simulator::MoveRobotStraight(std::size_t i, const Vec2& target) {
   Vec2 delta = target - pose.position;
   const double len = delta.norm();
   if (len == 0.0) return;
-  if (len > max_move_mm_) delta *= max_move_mm_ / len;
+  if (len > max_move_mm_[i]) delta *= max_move_mm_[i] / len;
   pose.theta = WrapTwoPi(std::atan2(delta.y(), delta.x()));  // heading = commanded direction
   pose.position = SweepMove(i, pose.position, delta);
 }
@@ -219,9 +243,9 @@ void Simulator::MoveRobotDiffDrive(std::size_t i, const Vec2& target) {
   const std::uint32_t n = world_.diff_drive_substeps();
   const double dt = world_.iteration_period_s() / n;
   for (std::uint32_t k = 0; k < n; ++k) {
-    const WheelSpeeds w = GoToPoint(pose, target, drive_);
+    const WheelSpeeds w = GoToPoint(pose, target, drive_[i]);
     if (w.left_steps_s == 0.0 && w.right_steps_s == 0.0) break;
-    const Pose2 next = IntegrateWheels(pose, w, dt, drive_);
+    const Pose2 next = IntegrateWheels(pose, w, dt, drive_[i]);
     pose.position = SweepMove(i, pose.position, next.position - pose.position);
     pose.theta = next.theta;
   }
@@ -262,7 +286,7 @@ void Simulator::MoveInsect(std::span<const RobotCommand> commands) {
     double nearest = std::numeric_limits<double>::infinity();
     Vec2 toward = Vec2::Zero();
     for (std::size_t i = 0; i < robot_count_; ++i) {
-      if (!commands[i].odor) continue;
+      if (!Sprays(commands, i)) continue;
       const Vec2 rel = state_.robots[i].position - insect.position;
       const double d = rel.norm();
       if (d <= model.odor_range_mm() && d < nearest) {
@@ -382,7 +406,9 @@ void Simulator::SetRobotPose(std::size_t index, const Pose2& pose) {
   state_.robots[index] = {pose.position, WrapTwoPi(pose.theta)};
 }
 
-double Simulator::InsectGoalDistance() const { return GoalDistance(world_, state_.insect.position); }
+double Simulator::InsectGoalDistance() const {
+  return GoalDistance(world_, state_.insect.position);
+}
 
 bool Simulator::InsectArrived() const { return InGoal(world_, state_.insect.position); }
 

@@ -11,6 +11,10 @@
 // Contacts: a moving body stops where it first touches another body or a wall and slides
 // along that contact with the rest of its move (one slide); bodies never pass through each
 // other. See simulator/README.md for the model choices.
+//
+// Per-robot differences (world.agent, config::AgentProfile): a robot with speed_factor f moves
+// at most f * max wheel speed * iteration_period_s per iteration (DIFF_DRIVE: its wheel limit
+// is scaled by f); a robot with sprays_odor sprays every frame, whatever its command says.
 #pragma once
 
 #include <cstddef>
@@ -41,7 +45,8 @@ struct RobotCommand {  // one robot's action for one frame
 class Simulator {
  public:
   // Checks 'world' (finite values, radii and ring consistent, the insect start and the
-  // robots fitting in the arena) and throws std::invalid_argument naming the field.
+  // robots fitting in the arena, agent profile ids in [1, robot_count] and unique) and
+  // throws std::invalid_argument naming the field.
   // The state is that of Reset(0) until Reset is called.
   Simulator(const config::World& world, std::size_t robot_count);
 
@@ -78,6 +83,9 @@ class Simulator {
  private:
   void MoveRobotStraight(std::size_t i, const Vec2& target);
   void MoveRobotDiffDrive(std::size_t i, const Vec2& target);
+  [[nodiscard]] bool Sprays(std::span<const RobotCommand> commands, std::size_t i) const {
+    return commands[i].odor || sprays_[i];
+  }
   void MoveInsect(std::span<const RobotCommand> commands);
   // Moves body 'self' (robot index, or kInsect) from 'from' by 'delta', stopping at the
   // first contact and sliding once; returns the reached position.
@@ -86,11 +94,12 @@ class Simulator {
   static constexpr std::size_t kInsect = static_cast<std::size_t>(-1);
 
   config::World world_;
-  DiffDriveParams drive_;
   std::size_t robot_count_;
+  std::vector<DiffDriveParams> drive_;  // per robot (speed factor applied)
+  std::vector<double> max_move_mm_;     // per robot, per iteration
+  std::vector<bool> sprays_;            // per robot: carries the odor sprayer
   double robot_radius_;
   double insect_radius_;
-  double max_move_mm_;  // per iteration
   WorldState state_;
   RandomStream insect_rng_{0, "insect", 0};
 };

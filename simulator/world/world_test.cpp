@@ -449,6 +449,72 @@ TEST(InsectOdor, IgnoresNonSprayingOrFarRobot) {
   }
 }
 
+TEST(AgentProfile, SpeedFactorScalesTheLongestMove) {
+  for (const auto motion : {config::World::STRAIGHT, config::World::DIFF_DRIVE}) {
+    config::World w;
+    w.set_robot_motion(motion);
+    auto* slow = w.add_agent();
+    slow->set_id(2);
+    slow->set_speed_factor(0.5);
+    Simulator sim(w, 2);
+    sim.SetRobotPose(0, {{300, 300}, 0});
+    sim.SetRobotPose(1, {{300, 1500}, 0});
+    Commands cmd(2);
+    cmd[0].target = {1900, 300};  // far away: both move their longest move
+    cmd[1].target = {1900, 1500};
+    sim.Step(cmd);
+    const double nominal = sim.state().robots[0].position.x() - 300;
+    const double halved = sim.state().robots[1].position.x() - 300;
+    EXPECT_NEAR(halved, 0.5 * nominal, 1e-9) << motion;
+    if (motion != config::World::STRAIGHT) continue;
+    EXPECT_NEAR(nominal,
+                DiffDriveParams::FromConfig(w.robot()).max_speed_mm_s() * w.iteration_period_s(),
+                1e-9);
+    // A target within its reach is reached exactly.
+    cmd[1].target = sim.state().robots[1].position + Vec2(10, 0);
+    const Vec2 want = cmd[1].target;
+    sim.Step(cmd);
+    EXPECT_EQ(sim.state().robots[1].position, want);
+  }
+}
+
+TEST(AgentProfile, SprayerIsFollowedWhateverItsCommandSays) {
+  config::World w = OdorWorld();
+  w.mutable_insect()->set_odor_noise_mm(0);
+  w.add_agent()->set_id(2);  // nominal entry: does not spray
+  auto* sprayer = w.add_agent();
+  sprayer->set_id(1);
+  sprayer->set_sprays_odor(true);
+  Simulator sim(w, 2);
+  sim.Reset(3);
+  const Vec2 insect = sim.state().insect.position;
+  sim.SetRobotPose(0, {insect + Vec2(0, 200), 0});  // the sprayer, inside the odor range
+  sim.SetRobotPose(1, {insect + Vec2(150, 0), 0});  // nearer, but does not spray
+  sim.Step(HoldAll(2));                             // no command sets odor
+  EXPECT_NEAR((sim.state().insect.position - insect - Vec2(0, w.insect().speed_mm())).norm(), 0.0,
+              1e-9);
+}
+
+TEST(AgentProfile, BadIdsAndSpeedFactorsAreRejectedNamingTheField) {
+  auto expect_reject = [](const config::World& w, const std::string& field) {
+    try {
+      Simulator sim(w, 3);
+      FAIL() << "expected std::invalid_argument for " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  config::World w;
+  w.add_agent()->set_id(4);
+  expect_reject(w, "world.agent[0].id");
+  w.mutable_agent(0)->set_id(2);
+  w.add_agent()->set_id(2);
+  expect_reject(w, "world.agent[1].id");
+  w.mutable_agent(1)->set_id(3);
+  w.mutable_agent(1)->set_speed_factor(0);
+  expect_reject(w, "world.agent[1].speed_factor");
+}
+
 TEST(Simulator, InsectArrivedAtRadiusBoundary) {
   config::World w;
   const double r = w.goal().arrival_radius_mm();
