@@ -105,6 +105,11 @@ Vec2 HerderTarget(const sim::WorldState& w, std::size_t i, std::size_t n, const 
   return insect + orbit * Unit(current + turn);
 }
 
+// Between the odor follow gap and the odor range: the beetle keeps walking at full speed.
+double LeadDistance(const config::World& world) {
+  return 0.5 * (world.insect().odor_follow_gap_mm() + world.insect().odor_range_mm());
+}
+
 // The leader's target for sprayer 'i' (ODOR model): a point ahead of the insect on its line to
 // the goal, 'lead' from the insect (between the follow gap and the odor range, so the beetle
 // keeps walking at full speed). A sprayer that is not ahead circles the insect toward the
@@ -113,9 +118,8 @@ Vec2 LeaderTarget(const sim::WorldState& w, std::size_t i, const Vec2& goal,
                   const config::World& world) {
   const Vec2 insect = w.insect.position;
   const Vec2 rel = w.robots[i].position - insect;
-  const auto& m = world.insect();
   const double contact = world.robot().body_radius_mm() + world.insect().body_radius_mm();
-  const double lead = std::max(contact + 8.0, 0.5 * (m.odor_follow_gap_mm() + m.odor_range_mm()));
+  const double lead = std::max(contact + 8.0, LeadDistance(world));
   const Vec2 ahead = goal - insect;
   const double desired = std::atan2(ahead.y(), ahead.x());
   const double current = std::atan2(rel.y(), rel.x());
@@ -228,14 +232,7 @@ EpisodeOutcome RunReferenceEpisode(const config::LoadedConfig& cfg, ReferencePol
     rng.emplace_back(episode_seed, "reference_random", static_cast<std::uint32_t>(i + 1));
   }
   std::vector<sim::RobotCommand> commands(n);
-  std::vector<bool> sprayer(n, false);
-  for (const config::AgentProfile& a : c.world().agent()) {
-    if (a.id() >= 1 && a.id() <= n) sprayer[a.id() - 1] = a.sprays_odor();
-  }
-  const double clear =
-      c.world().insect().odor_range_mm() > 0.0
-          ? 0.5 * (c.world().insect().odor_follow_gap_mm() + c.world().insect().odor_range_mm())
-          : 0.0;
+  const double clear = c.world().insect().odor_range_mm() > 0.0 ? LeadDistance(c.world()) : 0.0;
   EpisodeOutcome out;
   out.start_goal_distance_mm = sim.InsectGoalDistance();
   if (trace) trace->clear();
@@ -253,7 +250,7 @@ EpisodeOutcome RunReferenceEpisode(const config::LoadedConfig& cfg, ReferencePol
           commands[i] = {HerderTarget(w, i, n, goal, c.world()), false, false};
           break;
         case ReferencePolicy::kLeader:
-          commands[i] = sprayer[i]
+          commands[i] = sim.CarriesSprayer(i)
                             ? sim::RobotCommand{LeaderTarget(w, i, goal, c.world()), false, false}
                             : KeepClear(w, i, goal, clear);
           break;

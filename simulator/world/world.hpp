@@ -79,6 +79,8 @@ class Simulator {
   [[nodiscard]] bool InsectArrived() const;
 
   [[nodiscard]] const config::World& world() const { return world_; }
+  // Robot i carries the odor sprayer (its world.agent profile's sprays_odor).
+  [[nodiscard]] bool CarriesSprayer(std::size_t i) const { return sprays_[i]; }
 
  private:
   void MoveRobotStraight(std::size_t i, const Vec2& target);
