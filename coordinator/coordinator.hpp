@@ -23,14 +23,15 @@ struct AgentOutcome {
 };
 
 struct EpisodeRecord {
-  std::uint32_t episode = 0;   // 1-based
-  std::uint64_t seed = 0;      // the episode seed
+  std::uint32_t episode = 0;  // 1-based
+  std::uint64_t seed = 0;     // the episode seed
   std::string strategy;
   std::optional<std::uint32_t> arrival_iteration;  // first iteration the insect was in the goal
   std::uint32_t iterations = 0;                    // iterations actually run
   double mean_goal_distance_mm = 0.0;              // over the trajectory (table 3.5)
   bool shared = false;                             // tables were merged after this episode
-  std::vector<AgentOutcome> agents;
+  std::vector<AgentOutcome> agents;                // the learners that completed it
+  std::vector<std::uint32_t> absent_agent_ids;     // learners that did not (dead, restarted)
 };
 
 class EpisodeCoordinator {

@@ -1,9 +1,11 @@
 #include "coordinator/episode_report.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <set>
 #include <sstream>
 
 namespace brids::coordinator {
@@ -17,8 +19,14 @@ Provenance Provenance::Of(const std::string& config_file, std::uint64_t seed,
 void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& episodes,
                        std::uint32_t iterations_cap) {
   if (episodes.empty()) return;
+  // A column per learner that took part in any episode; "absent" where one did not.
+  std::set<std::uint32_t> ids;
+  for (const auto& e : episodes) {
+    for (const auto& a : e.agents) ids.insert(a.agent_id);
+    ids.insert(e.absent_agent_ids.begin(), e.absent_agent_ids.end());
+  }
   out << "episode  arrival  mean dist (mm)";
-  for (const auto& a : episodes.front().agents) out << "  agent " << a.agent_id << " score/weight";
+  for (auto id : ids) out << "  agent " << id << " score/weight";
   out << "\n";
   for (const auto& e : episodes) {
     std::ostringstream arrival;
@@ -29,9 +37,15 @@ void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& epis
     }
     out << std::setw(7) << e.episode << "  " << std::setw(7) << arrival.str() << "  "
         << std::setw(14) << std::fixed << std::setprecision(1) << e.mean_goal_distance_mm;
-    for (const auto& a : e.agents) {
+    for (auto id : ids) {
       std::ostringstream cell;
-      cell << std::fixed << std::setprecision(3) << a.score << " / " << a.weight;
+      const auto a = std::find_if(e.agents.begin(), e.agents.end(),
+                                  [&](const AgentOutcome& o) { return o.agent_id == id; });
+      if (a != e.agents.end()) {
+        cell << std::fixed << std::setprecision(3) << a->score << " / " << a->weight;
+      } else {
+        cell << "absent";
+      }
       out << "  " << std::setw(20) << cell.str();
     }
     out << "\n";
@@ -52,9 +66,8 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
   out << std::setprecision(10);
   for (const auto& e : episodes) {
     for (const auto& a : e.agents) {
-      out << e.episode << "," << e.seed << "," << e.strategy << ","
-          << (e.arrival_iteration ? 1 : 0) << ","
-          << (e.arrival_iteration ? std::to_string(*e.arrival_iteration) : "") << ","
+      out << e.episode << "," << e.seed << "," << e.strategy << "," << (e.arrival_iteration ? 1 : 0)
+          << "," << (e.arrival_iteration ? std::to_string(*e.arrival_iteration) : "") << ","
           << e.iterations << "," << e.mean_goal_distance_mm << "," << (e.shared ? 1 : 0) << ","
           << a.agent_id << "," << a.stats.average_reward() << "," << a.stats.positive_fraction()
           << "," << a.stats.abs_average_reward() << "," << a.score << "," << a.weight << "\n";
@@ -63,8 +76,7 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
   if (!out) throw std::runtime_error(file.string() + ": write failed");
 }
 
-std::string EpisodesJson(const Provenance& p,
-                         const std::vector<EpisodeRecord>& episodes) {
+std::string EpisodesJson(const Provenance& p, const std::vector<EpisodeRecord>& episodes) {
   std::ostringstream j;
   j << std::setprecision(10) << "{\"config\":\"" << p.config_file << "\",\"commit\":\"" << p.commit
     << "\",\"seed\":" << p.seed << ",\"episodes\":[";
@@ -74,8 +86,12 @@ std::string EpisodesJson(const Provenance& p,
       << (e.arrival_iteration ? std::to_string(*e.arrival_iteration) : "null")
       << ",\"mean_goal_distance_mm\":" << e.mean_goal_distance_mm << ",\"agents\":[";
     for (std::size_t k = 0; k < e.agents.size(); ++k) {
-      j << (k ? "," : "") << "{\"id\":" << e.agents[k].agent_id << ",\"score\":" << e.agents[k].score
-        << ",\"weight\":" << e.agents[k].weight << "}";
+      j << (k ? "," : "") << "{\"id\":" << e.agents[k].agent_id
+        << ",\"score\":" << e.agents[k].score << ",\"weight\":" << e.agents[k].weight << "}";
+    }
+    j << "],\"absent\":[";
+    for (std::size_t k = 0; k < e.absent_agent_ids.size(); ++k) {
+      j << (k ? "," : "") << e.absent_agent_ids[k];
     }
     j << "]}";
   }

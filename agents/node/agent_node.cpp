@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 
 #include "agents/node/learning_wire.hpp"
 #include "agents/node/policy_file.hpp"
@@ -152,6 +153,29 @@ void AgentNode::SavePolicyFile() {
   }
 }
 
+void AgentNode::ResumeFromCheckpoint(std::uint32_t episode) {
+  if (policy_out_.empty() || episode <= 1 || !std::filesystem::exists(policy_out_)) return;
+  try {
+    PolicyProvenance saved;
+    QTable table =
+        LoadPolicy(policy_out_, learner_.states().size(), learner_.actions().size(), &saved);
+    if (!SameRun(saved, ProvenanceOf(ctx_.loaded_config(), id_, 0)) || saved.episode >= episode) {
+      ctx_.log().info("{}: a checkpoint of another run (episode {}): not resumed", policy_out_,
+                      saved.episode);
+      return;
+    }
+    learner_.mutable_table() = std::move(table);
+    adopted_ = saved.episode;
+    ctx_.log().info("START {}: resumed from checkpoint {} (its table after episode {})", episode,
+                    policy_out_, saved.episode);
+    tables_.Write(ToWire(id_, saved.episode, learner_.table()));
+  } catch (const std::exception& e) {
+    ++rejected_;
+    ctx_.log().error("{}: not resumed, starting from the initial table [{} rejected]", e.what(),
+                     rejected_);
+  }
+}
+
 void AgentNode::BeginPending() {
   // Begin the next episode once the merged table of the previous one (if it shared) is in.
   if (!start_ || !episode_done_) return;
@@ -163,6 +187,8 @@ void AgentNode::BeginPending() {
   // A rerun of an aborted episode: the poses of the aborted attempt carry the same episode
   // number; drop them so the first decision waits for the rerun's own poses.
   if (aborted_ && start_->episode == episode_) poses_.Take();
+  if (!begun_ && !evaluating_ && !real_time_) ResumeFromCheckpoint(start_->episode);
+  begun_ = true;
   episode_ = start_->episode;
   learner_.BeginEpisode(episode_, start_->seed);
   episode_start_table_ = learner_.table();
@@ -288,6 +314,16 @@ int AgentNode::Run() {
     BeginPending();
     for (auto& s : frames_.Take()) {
       if (s.info.valid) pending_frame_ = s.data;
+    }
+    if (!real_time_ && !wrote_action_ && !episode_done_ && pending_frame_ &&
+        pending_frame_->episode == episode_ && pending_frame_->number > 0) {
+      // This process started while the episode was under way (a restart after a crash): the
+      // lockstep went on without it. It joins at the next START.
+      ctx_.log().warn("episode {} is under way (frame {}): this agent joins at the next episode",
+                      episode_, pending_frame_->number);
+      episode_done_ = true;
+      adopted_ = episode_;  // no merged table of an episode it sat out
+      pending_frame_.reset();
     }
     if (real_time_) {
       RealTimeStep();

@@ -18,7 +18,13 @@
 // acts greedily (no exploration, no learning); merged tables are ignored. Statistics and the
 // (unchanged) table are still published, so the coordinator's episode cycle is the same.
 // Training: whenever its table takes its end-of-episode value (its merged table, or its own
-// when the episode does not share) the agent writes it to run.out_dir/policy_agent<N>.pb.
+// when the episode does not share) the agent writes it to run.out_dir/policy_agent<N>.pb,
+// atomically: that file is also its checkpoint.
+// Crashes (LOCKSTEP): a process that finds an episode already past frame 0 when it starts
+// (an agent restarted after a crash) sits that episode out and joins at the next START. If
+// that START is past episode 1 and its checkpoint belongs to this run (policy_file SameRun)
+// and to an earlier episode, it resumes from it — its table as of its last completed
+// episode — and publishes that table on brids/qtable under the checkpoint's episode.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -59,6 +65,8 @@ class AgentNode {
   void Decide(const Observation& obs, std::uint32_t frame);
   void FinishEpisode(const Observation& obs, bool terminated);
   void SavePolicyFile();
+  // At this process's first episode, past episode 1: the table from its checkpoint.
+  void ResumeFromCheckpoint(std::uint32_t episode);
   // Poses of this robot and the insect in 'episode' (at 'frame', or the latest of any frame);
   // 'frame_out' gets the robot pose's frame.
   // Takes the poses that arrived since the last call and keeps the newest of this robot and of
@@ -95,6 +103,7 @@ class AgentNode {
   bool acted_in_episode_ = false;
   bool wrote_action_ = false;  // the run's first action waits for its readers (AwaitReaders)
   bool episode_done_ = true;
+  bool begun_ = false;          // this process has begun an episode (or sat one out)
   bool aborted_ = false;        // episode_ was aborted: its START may come again
   QTable episode_start_table_;  // restored on ABORT
   dds::Deadline next_decision_{};

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "idl/config/learning.pb.h"
+#include "idl/record/durable_file.hpp"
 #include "idl/record/policy.pb.h"
 
 namespace brids::agents {
@@ -40,20 +41,21 @@ void SavePolicy(const std::filesystem::path& path, const QTable& table, const Po
   policy.set_strategy(p.strategy);
   policy.set_config_file(p.config_file);
   policy.set_state_frame(p.state_frame);
-  std::error_code ec;
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out || !policy.SerializeToOstream(&out) || !out.flush()) {
-      throw std::runtime_error(path.string() + ": cannot write the policy");
-    }
+  try {
+    record::WriteFileAtomically(path, policy.SerializeAsString());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) + " (writing the policy)");
   }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(path.string() + ": cannot write the policy: " + ec.message());
 }
 
-QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions) {
+bool SameRun(const PolicyProvenance& saved, const PolicyProvenance& current) {
+  return saved.agent_id == current.agent_id && saved.seed == current.seed &&
+         saved.strategy == current.strategy && saved.config_file == current.config_file &&
+         saved.state_frame == current.state_frame;
+}
+
+QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions,
+                  PolicyProvenance* provenance) {
   auto fail = [&](const std::string& why) {
     return config::ConfigError(path.string() + ": policy: " + why);
   };
@@ -97,6 +99,10 @@ QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::
     QTable::Visits visits(states, actions);
     for (int i = 0; i < cells; ++i) visits.data()[i] = policy.visits(i);
     table.SetVisits(visits);
+  }
+  if (provenance) {
+    *provenance = {policy.agent_id(), policy.episode(),     policy.seed(),
+                   policy.strategy(), policy.config_file(), policy.state_frame()};
   }
   return table;
 }

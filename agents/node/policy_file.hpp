@@ -25,14 +25,20 @@ PolicyProvenance ProvenanceOf(const config::LoadedConfig& cfg, std::int32_t agen
                               std::uint32_t episode);
 
 // Writes 'table' (values and visits) as a binary Policy to 'path', creating its directory;
-// the file is replaced atomically (written beside it, then renamed). Throws
-// std::runtime_error naming the file.
+// the file is replaced atomically and durably (record::WriteFileAtomically: temp file, fsync,
+// rename), so it is also the agent's checkpoint. Throws std::runtime_error naming the file.
 void SavePolicy(const std::filesystem::path& path, const QTable& table, const PolicyProvenance& p);
 
 // Reads a Policy (binary or text format) and checks it: a known schema version, the shape
 // 'states' x 'actions' of the configured spaces, sizes consistent, values finite. Throws
-// config::ConfigError with a one-line reason naming the file.
-QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions);
+// config::ConfigError with a one-line reason naming the file. 'provenance' (optional) gets
+// the file's provenance.
+QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions,
+                  PolicyProvenance* provenance = nullptr);
+
+// Whether a checkpoint with provenance 'saved' belongs to the run 'current' describes (same
+// agent, seed, strategy, config file and state frame; the episode is not compared).
+bool SameRun(const PolicyProvenance& saved, const PolicyProvenance& current);
 
 // The policy file of agent 'agent_id' for a configured pattern: every "{agent}" replaced by
 // the id (one file for all agents without it).

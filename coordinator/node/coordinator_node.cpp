@@ -1,5 +1,6 @@
 #include "coordinator/node/coordinator_node.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 
@@ -31,9 +32,13 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       frames_(ctx.MakeReader(dds::kFrameTopic)),
       stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
       tables_(ctx.MakeReader(dds::kQTableTopic)),
-      waitset_(ctx.MakeWaitSet()) {
+      waitset_(ctx.MakeWaitSet()),
+      checkpoint_file_(out_dir_.empty() ? std::filesystem::path()
+                                        : std::filesystem::path(out_dir_) / "coordinator.ckpt"),
+      run_(RunIdentity::Of(ctx.loaded_config())) {
   waitset_.AttachData(frames_);
   waitset_.AttachData(stats_);
+  waitset_.AttachStatus(stats_);  // an agent's writer dying wakes it
   waitset_.AttachData(tables_);
   if (ctx.config().runtime().mode() == config::Runtime::REAL_TIME) {
     operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
@@ -48,6 +53,7 @@ void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase pha
   c.seed = coordinator_.EpisodeSeed(episode);
   c.strategy = coordinator_.strategy().name();
   c.stamp_ns = dds::StampNowNs();
+  if (phase == wire::EpisodePhase::kStart) c.agent_ids = taking_part_;
   control_.Write(c);
   // Keep-last 1 (what a late joiner gets): the next control must not replace this one before
   // every reader has it.
@@ -95,6 +101,94 @@ bool CoordinatorNode::WaitForAgents() {
   return false;
 }
 
+void CoordinatorNode::TrackAgents(const std::vector<dds::Sample<wire::EpisodeStats>>& samples) {
+  live_stats_.Update(stats_);
+  for (const auto& s : samples) {
+    if (!s.info.valid) continue;
+    auto& seen = writers_[s.data.agent_id];
+    if (std::find(seen.begin(), seen.end(), s.info.publication) != seen.end()) continue;
+    seen.push_back(s.info.publication);
+    if (seen.size() > 1) {
+      ctx_.log().info("agent {}: a new process announced itself (writer {:#x})", s.data.agent_id,
+                      s.info.publication);
+    }
+  }
+  for (auto& [id, seen] : writers_) {
+    const auto part = part_writer_.find(id);
+    std::erase_if(seen, [&](dds_instance_handle_t h) {
+      return !live_stats_.Alive(h) && (part == part_writer_.end() || h != part->second);
+    });
+    if (part != part_writer_.end() && !live_stats_.Alive(part->second) &&
+        reported_down_.insert(id).second) {
+      ctx_.log().warn("agent {} is gone (its statistics writer lost liveliness)", id);
+    }
+  }
+}
+
+bool CoordinatorNode::Up(std::int32_t id) const {
+  const auto it = writers_.find(id);
+  if (it == writers_.end()) return false;
+  return std::any_of(it->second.begin(), it->second.end(),
+                     [&](dds_instance_handle_t h) { return live_stats_.Alive(h); });
+}
+
+void CoordinatorNode::ChooseWriters() {
+  // The oldest live writer: of two processes with one id the first keeps it (the later one
+  // stops itself, see AgentNode); a restarted agent's old writer is dead.
+  part_writer_.clear();
+  reported_down_.clear();
+  for (std::int32_t id : taking_part_) {
+    const auto it = writers_.find(id);
+    if (it == writers_.end()) continue;  // not seen yet: chosen when it is (CollectEpisode)
+    for (dds_instance_handle_t h : it->second) {
+      if (live_stats_.Alive(h)) {
+        part_writer_[id] = h;
+        break;
+      }
+    }
+  }
+}
+
+std::vector<std::int32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
+  std::vector<std::int32_t> all;
+  for (std::uint32_t i = 1; i <= agents_; ++i) all.push_back(static_cast<std::int32_t>(i));
+  if (episode == 1 && records_done_.empty()) return all;  // WaitForAgents saw every one
+  auto missing = [&] {
+    std::vector<std::int32_t> out;
+    for (std::int32_t id : all) {
+      if (!Up(id)) out.push_back(id);
+    }
+    return out;
+  };
+  auto names = [](const std::vector<std::int32_t>& ids) {
+    std::string out;
+    for (auto id : ids) out += (out.empty() ? "" : ", ") + std::to_string(id);
+    return out;
+  };
+  TrackAgents(stats_.Read());
+  std::vector<std::int32_t> gone = missing();
+  if (!gone.empty()) {
+    const double wait_s = ctx_.config().runtime().rejoin_wait_s();
+    ctx_.log().info("episode {}: waiting up to {:.1f} s for agents {} to come back", episode,
+                    wait_s, names(gone));
+    const auto until = dds::In(std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::duration<double>(wait_s)));
+    while (!gone.empty() && !ctx_.StopRequested() && dds::Clock::now() < until) {
+      waitset_.Wait(std::min(until, dds::In(100ms)));
+      TrackAgents(stats_.Read());
+      gone = missing();
+    }
+    if (!gone.empty()) {
+      ctx_.log().warn("episode {}: starting without agents {} (not back)", episode, names(gone));
+    }
+  }
+  std::vector<std::int32_t> out;
+  for (std::int32_t id : all) {
+    if (std::find(gone.begin(), gone.end(), id) == gone.end()) out.push_back(id);
+  }
+  return out;
+}
+
 CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode) {
   final_frame_.reset();
   episode_stats_.clear();
@@ -138,7 +232,14 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
         ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
       }
     }
-    for (auto& s : stats_.Take()) {
+    auto stats = stats_.Take();
+    TrackAgents(stats);
+    for (std::int32_t id : taking_part_) {  // writers seen for the first time this episode
+      if (part_writer_.count(id) == 0 && writers_.count(id) != 0 && !writers_[id].empty()) {
+        part_writer_[id] = writers_[id].front();
+      }
+    }
+    for (auto& s : stats) {
       if (!s.info.valid || s.data.episode != episode) continue;
       try {
         if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
@@ -152,8 +253,15 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
         ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
       }
     }
-    if (final_frame_ && episode_stats_.size() == agents_ && episode_tables_.size() == agents_) {
-      return Collected::kDone;
+    if (final_frame_) {
+      bool complete = true;
+      for (std::int32_t id : taking_part_) {
+        const bool contributed = episode_stats_.count(id) != 0 && episode_tables_.count(id) != 0;
+        const auto w = part_writer_.find(id);
+        const bool gone = w != part_writer_.end() && !live_stats_.Alive(w->second);
+        complete &= contributed || gone;
+      }
+      if (complete) return Collected::kDone;
     }
     if (std::chrono::steady_clock::now() - last_log > 10s) {
       ctx_.log().info("episode {}: waiting (final frame {}, {} of {} tables, {} of {} stats)",
@@ -166,12 +274,12 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
   return Collected::kStopped;
 }
 
-void CoordinatorNode::Publish(std::uint32_t episode, const EpisodeCoordinator::Outcome& out) {
-  for (const MergedTable& m : out.merged) {
+void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged) {
+  for (const MergedTable& m : merged) {
     wire::MergedQTable w;
     w.target_agent_id = static_cast<std::int32_t>(m.target_agent_id);
-    w.episode = episode;
-    w.strategy = coordinator_.strategy().name();
+    w.episode = r.episode;
+    w.strategy = r.strategy;
     for (auto id : m.source_ids) w.source_ids.push_back(static_cast<std::int32_t>(id));
     w.weights = m.weights;
     w.n_states = static_cast<std::uint32_t>(m.values.rows());
@@ -179,9 +287,8 @@ void CoordinatorNode::Publish(std::uint32_t episode, const EpisodeCoordinator::O
     w.values.assign(m.values.data(), m.values.data() + m.values.size());
     merged_.Write(w);
   }
-  const EpisodeRecord& r = records_done_.back();
   wire::EpisodeRecord rec;
-  rec.episode = episode;
+  rec.episode = r.episode;
   rec.arrived = r.arrival_iteration.has_value();
   rec.arrival_frame = r.arrival_iteration.value_or(0);
   rec.iterations = r.iterations;
@@ -190,26 +297,71 @@ void CoordinatorNode::Publish(std::uint32_t episode, const EpisodeCoordinator::O
     rec.live_agent_ids.push_back(static_cast<std::int32_t>(a.agent_id));
     rec.scores.push_back({static_cast<std::int32_t>(a.agent_id), a.score, a.weight});
   }
+  for (auto id : r.absent_agent_ids) rec.absent_agent_ids.push_back(static_cast<std::int32_t>(id));
   rec.strategy = r.strategy;
   rec.seed = r.seed;
   records_.Write(rec);
 }
 
+std::uint32_t CoordinatorNode::ResumeOrStart() {
+  if (checkpoint_file_.empty()) return 1;
+  const std::uint32_t episodes = ctx_.config().episode().episodes();
+  try {
+    Checkpoint c = LoadCheckpoint(checkpoint_file_, run_,
+                                  [&](const std::string& w) { ctx_.log().warn("{}", w); });
+    const auto done = static_cast<std::uint32_t>(c.episodes.size());
+    bool mid_run = false;
+    if (done > 0 && done < episodes) {
+      // Mid-run: an agent has statistics of an episode (their history reaches a new reader
+      // shortly after it matched the agents' writers).
+      dds::internal::PollUntil(
+          [&] {
+            for (const auto& s : stats_.Read()) mid_run |= s.info.valid && s.data.episode >= 1;
+            return mid_run;
+          },
+          dds::In(2s), 20ms);
+    }
+    if (mid_run) {
+      for (auto& e : c.episodes) records_done_.push_back(e.record);
+      last_merged_ = c.episodes.back().merged;
+      ctx_.log().info("resuming from checkpoint {} after episode {} of {}",
+                      checkpoint_file_.string(), done, episodes);
+      Publish(records_done_.back(), last_merged_);  // again: the old writer's copies are gone
+      return done + 1;
+    }
+    if (done > 0) {
+      ctx_.log().info("checkpoint {} ({} of {} episodes) not resumed: {}; a new run starts",
+                      checkpoint_file_.string(), done, episodes,
+                      done >= episodes ? "that run is complete" : "no agent is past episode 0");
+    }
+    ResetCheckpoint(checkpoint_file_);
+  } catch (const std::exception& e) {
+    ctx_.log().error("{} (running without a checkpoint)", e.what());
+    checkpoint_file_.clear();
+  }
+  return 1;
+}
+
 int CoordinatorNode::Run() {
   if (!WaitForAgents()) return 0;
   const std::uint32_t episodes = ctx_.config().episode().episodes();
+  const std::uint32_t first = ResumeOrStart();
   const auto start = std::chrono::steady_clock::now();
-  for (std::uint32_t n = 1; n <= episodes && !ctx_.StopRequested();) {
+  for (std::uint32_t n = first; n <= episodes && !ctx_.StopRequested();) {
     if (operator_ && !WaitForOperatorStart(n)) break;
+    taking_part_ = AgentsFor(n);
+    ChooseWriters();
     WriteControl(n, wire::EpisodePhase::kStart);
     const Collected got = CollectEpisode(n);
     if (got == Collected::kStopped) break;
     if (got == Collected::kAborted) continue;  // episode n again
     std::vector<Contribution> contributions;
     for (auto& [id, table] : episode_tables_) {
+      if (episode_stats_.count(id) == 0) continue;  // died between its table and its stats
       contributions.push_back({static_cast<std::uint32_t>(id), &table, episode_stats_.at(id), 0.0});
     }
-    EpisodeCoordinator::Outcome out = coordinator_.FinishEpisode(n, std::move(contributions));
+    EpisodeCoordinator::Outcome out;
+    if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
     EpisodeRecord r;
     r.episode = n;
     r.seed = coordinator_.EpisodeSeed(n);
@@ -219,14 +371,33 @@ int CoordinatorNode::Run() {
     r.mean_goal_distance_mm = final_frame_->mean_insect_goal_distance_mm;
     r.shared = !out.merged.empty();
     r.agents = out.agents;
+    for (std::uint32_t id = 1; id <= agents_; ++id) {
+      const auto k = static_cast<std::int32_t>(id);
+      if (episode_stats_.count(k) == 0 || episode_tables_.count(k) == 0) {
+        r.absent_agent_ids.push_back(id);
+      }
+    }
+    if (!r.absent_agent_ids.empty()) {
+      std::string ids;
+      for (auto id : r.absent_agent_ids) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+      ctx_.log().warn("episode {}: completed without agents {} (absent); merged over the other {}",
+                      n, ids, r.agents.size());
+    }
     records_done_.push_back(r);
-    Publish(n, out);
+    if (!checkpoint_file_.empty()) {
+      try {
+        AppendCheckpoint(checkpoint_file_, run_, {r, out.merged});
+      } catch (const std::exception& e) {
+        ctx_.log().error("{} (episode {} is not checkpointed)", e.what(), n);
+      }
+    }
+    Publish(r, out.merged);
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ctx_.log().info(
         "episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left)", n,
         episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
-        r.mean_goal_distance_mm, s, s / n * (episodes - n));
+        r.mean_goal_distance_mm, s, s / (n - first + 1) * (episodes - n));
     ++n;
   }
   if (records_done_.size() != episodes) return ctx_.StopRequested() ? 0 : 1;

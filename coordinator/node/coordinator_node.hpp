@@ -6,6 +6,19 @@
 // prints the per-episode table, writes the CSV (--out) and exits 0.
 //
 // LOCKSTEP (runtime.mode): episode n+1 starts as soon as episode n is recorded.
+// Crashes: an agent whose statistics writer is gone (LiveWriters: liveliness lost, or
+// unmatched) during episode n is absent from it: the episode completes with the survivors
+// (their scores, and merge weights renormalised over them), the EpisodeRecord names the
+// absent agents, and the run goes on. Before each later episode the coordinator waits up to
+// runtime.rejoin_wait_s for agents that are down to come back (a restarted process announces
+// itself), and START lists the agents taking part (EpisodeControl.agent_ids).
+// Checkpoint (run.out_dir/coordinator.ckpt, coordinator/checkpoint.hpp): every completed
+// episode is appended durably before it is published. A coordinator restarted with the same
+// config while the deployment is mid-run (an agent's statistics are past episode 0) resumes
+// after the last checkpointed episode: it publishes that episode's merged tables and record
+// again and collects the next one (whose outcome and contributions the simulator and agents
+// still hold); otherwise it starts a new run and a new checkpoint.
+//
 // REAL_TIME: episode n starts on an OperatorCommand START_EPISODE on brids/operator (any
 // source: teleop, CLI), or at once with runtime.auto_start. It ends on the frame writer's
 // final frame (terminated = arrival, truncated = iteration cap or runtime.episode_timeout_s).
@@ -15,9 +28,12 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <map>
 #include <optional>
+#include <set>
 
+#include "coordinator/checkpoint.hpp"
 #include "coordinator/coordinator.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
@@ -45,7 +61,17 @@ class CoordinatorNode {
   // Collects the episode's outcome and contributions (REAL_TIME: or the operator's abort).
   Collected CollectEpisode(std::uint32_t episode);
   void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
-  void Publish(std::uint32_t episode, const EpisodeCoordinator::Outcome& out);
+  void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);
+  // Resumes from the checkpoint when it belongs to this run and the deployment is mid-run
+  // (else starts a new checkpoint); returns the first episode to run.
+  std::uint32_t ResumeOrStart();
+  // Notes which process writes each agent's statistics and which of them are alive.
+  void TrackAgents(const std::vector<dds::Sample<wire::EpisodeStats>>& samples);
+  [[nodiscard]] bool Up(std::int32_t id) const;  // some writer of its statistics is alive
+  // Episode n > 1: waits up to runtime.rejoin_wait_s for agents that are down; the agents
+  // taking part in episode n.
+  std::vector<std::int32_t> AgentsFor(std::uint32_t episode);
+  void ChooseWriters();  // the writer of each taking-part agent for this episode
 
   dds::NodeContext& ctx_;
   Flags flags_;
@@ -67,6 +93,14 @@ class CoordinatorNode {
   std::map<std::int32_t, agents::EpisodeStats> episode_stats_;
   std::map<std::int32_t, agents::QTable> episode_tables_;
   std::vector<EpisodeRecord> records_done_;
+  std::vector<MergedTable> last_merged_;
+  std::filesystem::path checkpoint_file_;  // "" = no checkpoint (no out dir)
+  RunIdentity run_;
+  dds::LiveWriters live_stats_;
+  std::map<std::int32_t, std::vector<dds_instance_handle_t>> writers_;  // in order seen
+  std::vector<std::int32_t> taking_part_;                               // this episode's
+  std::map<std::int32_t, dds_instance_handle_t> part_writer_;           // of each taking part
+  std::set<std::int32_t> reported_down_;
   std::uint64_t rejected_ = 0;
   std::uint32_t aborted_attempts_ = 0;
 };

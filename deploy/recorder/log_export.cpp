@@ -93,6 +93,7 @@ void Fields(Row& r, const wire::EpisodeControl& e) {
   r.Field("seed", e.seed);
   r.Field("strategy", e.strategy);
   r.Field("stamp_ns", e.stamp_ns);
+  r.Field("agent_ids", Joined(e.agent_ids));
 }
 void Fields(Row& r, const wire::OperatorCommand& c) {
   r.Field("command", c.command);
@@ -183,6 +184,7 @@ std::vector<Row> RowsOf(const WireValue& value, const std::function<void(Row&)>&
             r.Field("seed", v.seed);
             r.Field("strategy", v.strategy);
             r.Field("live_agent_ids", Joined(v.live_agent_ids));
+            r.Field("absent_agent_ids", Joined(v.absent_agent_ids));
             r.Field("agent_id", s.agent_id);
             r.Field("score", s.score);
             r.Field("weight", s.weight);

@@ -1,7 +1,5 @@
 #include "deploy/recorder/log_format.hpp"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <array>
 #include <cstring>
@@ -115,9 +113,11 @@ void ToProto(const wire::EpisodeControl& v, EpisodeControl& p) {
   p.set_seed(v.seed);
   p.set_strategy(v.strategy);
   p.set_stamp_ns(v.stamp_ns);
+  Put(v.agent_ids, p.mutable_agent_ids());
 }
 wire::EpisodeControl FromProto(const EpisodeControl& p) {
-  return {p.episode(), EnumOf<wire::EpisodePhase>(p.phase()), p.seed(), p.strategy(), p.stamp_ns()};
+  return {p.episode(),  EnumOf<wire::EpisodePhase>(p.phase()), p.seed(), p.strategy(),
+          p.stamp_ns(), Get<std::int32_t>(p.agent_ids())};
 }
 
 void ToProto(const wire::OperatorCommand& v, OperatorCommand& p) {
@@ -195,6 +195,7 @@ void ToProto(const wire::EpisodeRecord& v, EpisodeRecord& p) {
   }
   p.set_strategy(v.strategy);
   p.set_seed(v.seed);
+  Put(v.absent_agent_ids, p.mutable_absent_agent_ids());
 }
 wire::EpisodeRecord FromProto(const EpisodeRecord& p) {
   wire::EpisodeRecord r{p.episode(),
@@ -205,7 +206,8 @@ wire::EpisodeRecord FromProto(const EpisodeRecord& p) {
                         Get<std::int32_t>(p.live_agent_ids()),
                         {},
                         p.strategy(),
-                        p.seed()};
+                        p.seed(),
+                        Get<std::int32_t>(p.absent_agent_ids())};
   for (const AgentScore& a : p.scores()) r.scores.push_back({a.agent_id(), a.score(), a.weight()});
   return r;
 }
@@ -233,22 +235,6 @@ wire::Telemetry FromProto(const Telemetry& p) {
   t.right_steps = p.right_steps();
   t.stamp_ns = p.stamp_ns();
   return t;
-}
-
-void PutU32(std::string& out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-std::uint32_t GetU32(const std::string& in, std::uint64_t at) {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) {
-    v |= static_cast<std::uint32_t>(static_cast<unsigned char>(in[at + static_cast<unsigned>(i)]))
-         << (8 * i);
-  }
-  return v;
-}
-std::uint32_t Crc(const char* data, std::size_t n, std::uint32_t crc = 0) {
-  return static_cast<std::uint32_t>(
-      crc32(crc, reinterpret_cast<const Bytef*>(data), static_cast<uInt>(n)));
 }
 
 }  // namespace
@@ -309,18 +295,6 @@ std::optional<WireValue> GetPayload(const LogRecord& r) {
   return std::nullopt;
 }
 
-std::string FrameBytes(const std::string& payload) {
-  std::string out;
-  out.reserve(kFrameHeaderBytes + payload.size());
-  PutU32(out, kFrameSync);
-  std::string length;
-  PutU32(length, static_cast<std::uint32_t>(payload.size()));
-  out += length;
-  PutU32(out, Crc(payload.data(), payload.size(), Crc(length.data(), length.size())));
-  out += payload;
-  return out;
-}
-
 LogWriter::LogWriter(const std::filesystem::path& file, const LogHeader& header) : file_(file) {
   if (file.has_parent_path()) {
     std::error_code ec;
@@ -368,7 +342,7 @@ LogReader::LogReader(const std::filesystem::path& file, WarningSink warn)
   }
   std::string payload, why;
   std::uint64_t next = 0;
-  if (CheckFrame(sizeof kFileMagic, payload, next, why) != FrameResult::kOk) {
+  if (CheckFrame(data_, sizeof kFileMagic, payload, next, why) != FrameResult::kOk) {
     throw LogError(file.string() + ": offset " + std::to_string(sizeof kFileMagic) +
                    ": unreadable header: " + why);
   }
@@ -384,47 +358,6 @@ LogReader::LogReader(const std::filesystem::path& file, WarningSink warn)
   at_ = next;
 }
 
-LogReader::FrameResult LogReader::CheckFrame(std::uint64_t at, std::string& payload,
-                                             std::uint64_t& next, std::string& why) const {
-  const std::uint64_t size = data_.size();
-  if (at >= size) return FrameResult::kEnd;
-  if (size - at < kFrameHeaderBytes) {
-    why = "the file ends inside a frame header (torn write)";
-    return FrameResult::kTorn;
-  }
-  if (GetU32(data_, at) != kFrameSync) {
-    why = "no frame sync word";
-    return FrameResult::kBad;
-  }
-  const std::uint32_t length = GetU32(data_, at + 4);
-  if (length > kMaxPayloadBytes) {
-    why = "implausible frame length " + std::to_string(length);
-    return FrameResult::kBad;
-  }
-  if (size - at - kFrameHeaderBytes < length) {
-    why = "the file ends inside a frame of " + std::to_string(length) + " bytes (torn write)";
-    return FrameResult::kTorn;
-  }
-  const char* body = data_.data() + at + kFrameHeaderBytes;
-  if (Crc(body, length, Crc(data_.data() + at + 4, 4)) != GetU32(data_, at + 8)) {
-    why = "CRC mismatch";
-    return FrameResult::kBad;
-  }
-  payload.assign(body, length);
-  next = at + kFrameHeaderBytes + length;
-  return FrameResult::kOk;
-}
-
-std::uint64_t LogReader::Resync(std::uint64_t from) const {
-  std::string payload, why;
-  std::uint64_t next = 0;
-  for (std::uint64_t at = from; at + kFrameHeaderBytes <= data_.size(); ++at) {
-    if (GetU32(data_, at) == kFrameSync && CheckFrame(at, payload, next, why) == FrameResult::kOk)
-      return at;
-  }
-  return data_.size();
-}
-
 void LogReader::Warn(std::uint64_t at, const std::string& why, std::uint64_t skipped) {
   ++warnings_;
   if (warn_) {
@@ -438,12 +371,12 @@ std::optional<LoggedSample> LogReader::Next() {
     std::string payload, why;
     std::uint64_t next = 0;
     const std::uint64_t at = at_;
-    switch (CheckFrame(at, payload, next, why)) {
+    switch (CheckFrame(data_, at, payload, next, why)) {
       case FrameResult::kEnd:
         return std::nullopt;
       case FrameResult::kTorn:
       case FrameResult::kBad: {
-        next = Resync(at + 1);
+        next = ResyncFrame(data_, at + 1);
         Warn(at, why, next - at);
         at_ = next;
         continue;

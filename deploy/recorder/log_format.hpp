@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "idl/dds/messages.hpp"
+#include "idl/record/durable_file.hpp"
 #include "idl/record/log.pb.h"
 
 namespace brids::record {
@@ -60,13 +61,8 @@ struct LoggedSample {
 };
 
 inline constexpr char kFileMagic[8] = {'B', 'R', 'I', 'D', 'S', 'L', 'O', 'G'};
-inline constexpr std::uint32_t kFrameSync = 0x4252444C;
-inline constexpr std::size_t kFrameHeaderBytes = 12;          // sync, length, CRC
-inline constexpr std::uint32_t kMaxPayloadBytes = 64u << 20;  // larger is corruption
 inline constexpr std::uint32_t kLogFormatVersion = 1;
-
-// The frame bytes of 'payload' (sync, length, CRC-32, payload).
-std::string FrameBytes(const std::string& payload);
+// Frames: FrameBytes, CheckFrame, ResyncFrame (idl/record/durable_file.hpp).
 
 // Appends frames to a new file (truncating an existing one). Throws LogError naming the file.
 class LogWriter {
@@ -101,12 +97,6 @@ class LogReader {
   [[nodiscard]] const std::filesystem::path& file() const { return file_; }
 
  private:
-  enum class FrameResult { kOk, kEnd, kTorn, kBad };
-  // Checks the frame at 'at'; on kOk fills 'payload' and 'next'.
-  FrameResult CheckFrame(std::uint64_t at, std::string& payload, std::uint64_t& next,
-                         std::string& why) const;
-  // The next offset after 'from' where a frame checks out (or the file size).
-  [[nodiscard]] std::uint64_t Resync(std::uint64_t from) const;
   void Warn(std::uint64_t at, const std::string& why, std::uint64_t skipped);
 
   std::filesystem::path file_;

@@ -51,7 +51,7 @@ std::vector<WireValue> EveryType(std::uint32_t k) {
           wire::Frame{2, k, 99, 4, true, false, 17, u(rng)},
           wire::Action{3, 2, k, 5, u(rng), u(rng), {true, false, true, false, true}, 42},
           wire::EStop{9, true, "operator, key 'e'", 5},
-          wire::EpisodeControl{4, wire::EpisodePhase::kAbort, 0xffffffffffffull, "wss", 6},
+          wire::EpisodeControl{4, wire::EpisodePhase::kAbort, 0xffffffffffffull, "wss", 6, {1, 3}},
           wire::OperatorCommand{wire::OperatorCommandKind::kClearEstop, 8, 7},
           wire::EpisodeStats{2, 3, 500, u(rng), 0.5, u(rng), u(rng), u(rng), u(rng), u(rng)},
           wire::QTable{
@@ -66,7 +66,8 @@ std::vector<WireValue> EveryType(std::uint32_t k) {
                               {1, 2, 3},
                               {{1, 0.9, 0.4}, {2, 0.5, 0.6}},
                               "score_weighted",
-                              1234},
+                              1234,
+                              {3}},
           t};
 }
 

@@ -72,6 +72,19 @@ void WaitSet::Attach(dds_entity_t condition) {
   Check(dds_waitset_attach(handle(), condition, condition), "dds_waitset_attach");
 }
 
+void LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
+  const LivelinessStatus l = internal::LivelinessChanged(reader, topic);
+  if (l.not_alive_change > 0) {
+    not_alive_.insert(l.last_publication);
+  } else if (l.alive_change > 0) {
+    not_alive_.erase(l.last_publication);
+  }
+  internal::SubscriptionMatched(reader, topic);  // resets the matched status flag
+  const auto matched = internal::MatchedPublications(reader, topic);
+  matched_ = std::set<dds_instance_handle_t>(matched.begin(), matched.end());
+  std::erase_if(not_alive_, [&](dds_instance_handle_t h) { return matched_.count(h) == 0; });
+}
+
 void WaitSet::AttachStatusOf(dds_entity_t reader) {
   Check(
       dds_set_status_mask(reader, DDS_LIVELINESS_CHANGED_STATUS | DDS_SUBSCRIPTION_MATCHED_STATUS |
@@ -136,6 +149,21 @@ LivelinessStatus LivelinessChanged(dds_entity_t reader, std::string_view topic) 
         "dds_get_liveliness_changed_status(" + std::string(topic) + ")");
   return {s.alive_count, s.not_alive_count, s.alive_count_change, s.not_alive_count_change,
           s.last_publication_handle};
+}
+
+std::vector<dds_instance_handle_t> MatchedPublications(dds_entity_t reader,
+                                                       std::string_view topic) {
+  std::vector<dds_instance_handle_t> handles(16);
+  while (true) {
+    const auto n = static_cast<std::size_t>(
+        Check(dds_get_matched_publications(reader, handles.data(), handles.size()),
+              "dds_get_matched_publications(" + std::string(topic) + ")"));
+    if (n <= handles.size()) {
+      handles.resize(n);
+      return handles;
+    }
+    handles.resize(n);
+  }
 }
 
 bool WaitOn(dds_entity_t participant, dds_entity_t condition, Deadline deadline) {

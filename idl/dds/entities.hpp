@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -146,6 +147,8 @@ SampleInfo ConvertInfo(const dds_sample_info_t& info);
 MatchedStatus PublicationMatched(dds_entity_t writer, std::string_view topic);
 MatchedStatus SubscriptionMatched(dds_entity_t reader, std::string_view topic);
 LivelinessStatus LivelinessChanged(dds_entity_t reader, std::string_view topic);
+// The publication handles of the writers matched by 'reader' right now.
+std::vector<dds_instance_handle_t> MatchedPublications(dds_entity_t reader, std::string_view topic);
 // Waits until 'condition' triggers or 'deadline'; true if it triggered.
 bool WaitOn(dds_entity_t participant, dds_entity_t condition, Deadline deadline);
 // Polls 'predicate' every 'period' until it holds or 'deadline'.
@@ -323,6 +326,29 @@ class Reader {
   internal::OwnedHandle topic_;
   internal::OwnedHandle reader_;
   internal::OwnedHandle unread_;
+};
+
+// Which writers of one reader's topic are alive: matched, and not reported not-alive by the
+// reader's liveliness-changed status. A writer whose process was killed (SIGKILL) drops out
+// when its liveliness lease ends (runtime.liveliness_lease_s: the status names it) or, at the
+// latest, when its participant's lease ends and it is unmatched (runtime.network
+// .lease_duration_s). Attach the reader's status to the node's WaitSet (AttachStatus) so a
+// change wakes it, and call Update after every wake: it reads, and so resets, the reader's
+// liveliness and matched statuses. Compare with SampleInfo::publication.
+class LiveWriters {
+ public:
+  template <typename R>
+  void Update(const R& reader) {
+    Update(reader.handle(), reader.topic_name());
+  }
+  [[nodiscard]] bool Alive(dds_instance_handle_t publication) const {
+    return matched_.count(publication) != 0 && not_alive_.count(publication) == 0;
+  }
+
+ private:
+  void Update(dds_entity_t reader, std::string_view topic);
+  std::set<dds_instance_handle_t> matched_;
+  std::set<dds_instance_handle_t> not_alive_;
 };
 
 // A condition a thread can trigger to wake a WaitSet (e.g. on shutdown).

@@ -50,7 +50,7 @@ wire::EStop MakeSample() {
 }
 template <>
 wire::EpisodeControl MakeSample() {
-  return {8, wire::EpisodePhase::kAbort, 0xFFFFFFFFFFull, "score_weighted", 66};
+  return {8, wire::EpisodePhase::kAbort, 0xFFFFFFFFFFull, "score_weighted", 66, {1, 3}};
 }
 template <>
 wire::OperatorCommand MakeSample() {
@@ -78,7 +78,7 @@ wire::MergedQTable MakeSample() {
 template <>
 wire::EpisodeRecord MakeSample() {
   return {6,       true, 213, 500, 310.5, {1, 2, 3}, {{1, 0.9, 0.5}, {2, 0.1, 0.2}, {3, 0.5, 0.3}},
-          "equal", 42};
+          "equal", 42,   {4}};
 }
 template <>
 wire::Telemetry MakeSample() {

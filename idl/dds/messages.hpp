@@ -16,7 +16,7 @@
 
 namespace brids::wire {
 
-inline constexpr std::uint32_t kWireSchemaVersion = 2;  // = WIRE_SCHEMA_VERSION in the IDL
+inline constexpr std::uint32_t kWireSchemaVersion = 3;  // = WIRE_SCHEMA_VERSION in the IDL
 inline constexpr std::int32_t kInsectEntityId = 100;    // robots are 1..N
 inline constexpr std::size_t kProximitySensors = 8;
 
@@ -51,8 +51,8 @@ struct Frame {
   std::uint32_t number = 0;
   std::int64_t stamp_ns = 0;
   std::uint32_t entity_count = 0;
-  bool terminated = false;  // arrival
-  bool truncated = false;   // iteration cap or real-time timeout
+  bool terminated = false;                  // arrival
+  bool truncated = false;                   // iteration cap or real-time timeout
   std::uint32_t arrival_frame = 0;          // first frame with the insect in the goal; 0 = none
   double mean_insect_goal_distance_mm = 0;  // mean over frames 1..number
   friend bool operator==(const Frame&, const Frame&) = default;
@@ -96,6 +96,7 @@ struct EpisodeControl {
   std::uint64_t seed = 0;
   std::string strategy;
   std::int64_t stamp_ns = 0;
+  std::vector<std::int32_t> agent_ids;  // START: the agents taking part; empty = all
   friend bool operator==(const EpisodeControl&, const EpisodeControl&) = default;
 };
 
@@ -164,6 +165,7 @@ struct EpisodeRecord {
   std::vector<AgentScore> scores;
   std::string strategy;
   std::uint64_t seed = 0;
+  std::vector<std::int32_t> absent_agent_ids;  // did not complete the episode
   friend bool operator==(const EpisodeRecord&, const EpisodeRecord&) = default;
 };
 

@@ -85,7 +85,7 @@ class ProbeNode {
       frame.Write({ku, ku + 1, k, 4, true, false});
       action.Write({k, ku, ku, k % 8, d, d * 2, {true, false, true, false, true}, k});
       estop.Write({k, true, s, k});
-      episode.Write({ku, wire::EpisodePhase::kEnd, 1000u + ku, s, k});
+      episode.Write({ku, wire::EpisodePhase::kEnd, 1000u + ku, s, k, {}});
       op.Write({wire::OperatorCommandKind::kAbortEpisode, k, k});
       stats.Write({k, ku, 500, d, 0.5, d, d, d, d, -d});
       qtable.Write({k, ku, ku, 3, Ramp<double>(k, 0.5), Ramp<std::uint32_t>(k, 1)});
@@ -99,7 +99,8 @@ class ProbeNode {
                     Ramp<std::int32_t>(k, 1),
                     {{k, 0.5, 0.25}, {k + 1, 0.75, 0.75}},
                     s,
-                    7});
+                    7,
+                    {}});
       telemetry.Write({k, wire::LinkState::kUp, d, 3.5, {0, 1, 2, 3, 4, 5, 6, 7}, -k, k, k});
     };
     publish();

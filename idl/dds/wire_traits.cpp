@@ -69,9 +69,8 @@ void WireTraits<wire::Frame>::ToC(const wire::Frame& v, CType& c) {
   c.mean_insect_goal_distance_mm = v.mean_insect_goal_distance_mm;
 }
 wire::Frame WireTraits<wire::Frame>::FromC(const CType& c) {
-  return {c.episode,    c.number,        c.stamp_ns,
-          c.entity_count, c.terminated, c.truncated,
-          c.arrival_frame, c.mean_insect_goal_distance_mm};
+  return {c.episode,    c.number,    c.stamp_ns,      c.entity_count,
+          c.terminated, c.truncated, c.arrival_frame, c.mean_insect_goal_distance_mm};
 }
 
 void WireTraits<wire::Action>::ToC(const wire::Action& v, CType& c) {
@@ -118,9 +117,11 @@ void WireTraits<wire::EpisodeControl>::ToC(const wire::EpisodeControl& v, CType&
   c.seed = v.seed;
   c.strategy = Borrow(v.strategy);
   c.stamp_ns = v.stamp_ns;
+  Borrow(v.agent_ids, c.agent_ids);
 }
 wire::EpisodeControl WireTraits<wire::EpisodeControl>::FromC(const CType& c) {
-  return {c.episode, Enum<wire::EpisodePhase>(c.phase), c.seed, Copy(c.strategy), c.stamp_ns};
+  return {c.episode,  Enum<wire::EpisodePhase>(c.phase), c.seed, Copy(c.strategy),
+          c.stamp_ns, Copy<std::int32_t>(c.agent_ids)};
 }
 
 void WireTraits<wire::OperatorCommand>::ToC(const wire::OperatorCommand& v, CType& c) {
@@ -202,6 +203,7 @@ void WireTraits<wire::EpisodeRecord>::ToC(const wire::EpisodeRecord& v, CType& c
   c.scores._release = false;
   c.strategy = Borrow(v.strategy);
   c.seed = v.seed;
+  Borrow(v.absent_agent_ids, c.absent_agent_ids);
 }
 wire::EpisodeRecord WireTraits<wire::EpisodeRecord>::FromC(const CType& c) {
   wire::EpisodeRecord v;
@@ -219,6 +221,7 @@ wire::EpisodeRecord WireTraits<wire::EpisodeRecord>::FromC(const CType& c) {
   }
   v.strategy = Copy(c.strategy);
   v.seed = c.seed;
+  v.absent_agent_ids = Copy<std::int32_t>(c.absent_agent_ids);
   return v;
 }
 

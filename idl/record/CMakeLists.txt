@@ -1,2 +1,9 @@
-# idl/record/: what BRIDS writes to disk (saved policies, recorded logs), protobuf; no DDS.
-brids_proto_library(brids_record_proto PROTOS policy.proto log.proto)
+# idl/record/: what BRIDS writes to disk (saved policies, recorded logs, checkpoints),
+# protobuf, and the durable-file layer they share (atomic replacement, checksummed frames);
+# no DDS.
+find_package(ZLIB REQUIRED)
+
+brids_proto_library(brids_record_proto PROTOS policy.proto log.proto checkpoint.proto)
+brids_library(brids_durable_file SOURCES durable_file.cpp PRIVATE_DEPS ZLIB::ZLIB)
+brids_test(brids_durable_file_unit_tests SOURCES durable_file_test.cpp
+  DEPS brids_durable_file LABEL unit)

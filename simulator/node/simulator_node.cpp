@@ -43,9 +43,13 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
       waitset_(ctx.MakeWaitSet()),
       tally_(ctx.config().world(), iterations_, end_on_arrival_),
       commands_(agents_),
-      acted_(agents_, false) {
+      acted_(agents_, false),
+      taking_part_(agents_, true),
+      gone_(agents_, false),
+      action_writer_(agents_, 0) {
   waitset_.AttachData(control_);
   waitset_.AttachData(actions_);
+  if (!real_time_) waitset_.AttachStatus(actions_);  // a dead agent's writer wakes it
   if (real_time_) {
     operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
     waitset_.AttachData(*operator_);
@@ -58,8 +62,22 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
   }
 }
 
-void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own) {
+void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
+                                 const std::vector<std::int32_t>& agent_ids) {
   episode_ = episode;
+  final_frame_.reset();
+  std::string out;
+  for (std::size_t i = 0; i < agents_; ++i) {
+    const auto id = static_cast<std::int32_t>(i + 1);
+    taking_part_[i] =
+        agent_ids.empty() || std::find(agent_ids.begin(), agent_ids.end(), id) != agent_ids.end();
+    gone_[i] = false;
+    // A listed agent whose last writer died comes back as a new process (a new writer).
+    if (action_writer_[i] != 0 && !live_actions_.Alive(action_writer_[i])) action_writer_[i] = 0;
+    if (!taking_part_[i]) out += (out.empty() ? "" : ", ") + std::to_string(id);
+  }
+  if (!out.empty())
+    ctx_.log().warn("episode {}: without agents {} (not taking part)", episode, out);
   sim_.Reset(seed);
   running_ = true;
   own_episode_ = own;
@@ -103,7 +121,7 @@ bool SimulatorNode::HandleControl() {
     const wire::EpisodeControl& c = s.data;
     if (c.phase == wire::EpisodePhase::kStart &&
         (c.episode > episode_ || own_episode_ || (c.episode == episode_ && aborted_))) {
-      StartEpisode(c.episode, c.seed, false);
+      StartEpisode(c.episode, c.seed, false, c.agent_ids);
       started = true;
     } else if (c.phase == wire::EpisodePhase::kAbort && c.episode == episode_ && running_) {
       StopEpisode("brids/episode ABORT");
@@ -180,6 +198,7 @@ void SimulatorNode::PublishFrame() {
   frames_->Write(f);
   if (f.terminated || f.truncated) {
     running_ = false;
+    final_frame_ = f;
     ctx_.log().info("episode {} ends at frame {} (arrival {}, mean distance {:.1f} mm)", episode_,
                     frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
   }
@@ -234,17 +253,44 @@ void SimulatorNode::CollectActions() {
       continue;  // an older frame's action: already applied
     }
     const auto i = static_cast<std::size_t>(a.agent_id - 1);
+    action_writer_[i] = s.info.publication;
+    if (gone_[i]) {
+      gone_[i] = false;
+      ctx_.log().info("episode {} frame {}: agent {} acts again", episode_, frame_, a.agent_id);
+    }
     commands_[i] = {Vec2(a.target_x_mm, a.target_y_mm), false,
                     a.actuators.odor_pump_1 || a.actuators.odor_pump_2};
     acted_[i] = true;
   }
 }
 
+void SimulatorNode::CheckGone() {
+  live_actions_.Update(actions_);
+  if (!running_) return;
+  for (std::size_t i = 0; i < agents_; ++i) {
+    if (!taking_part_[i] || gone_[i] || action_writer_[i] == 0 ||
+        live_actions_.Alive(action_writer_[i])) {
+      continue;
+    }
+    gone_[i] = true;
+    ctx_.log().warn(
+        "episode {} frame {}: agent {} is gone (its action writer lost liveliness): stepping "
+        "without it, its robot holds still",
+        episode_, frame_, i + 1);
+  }
+}
+
 bool SimulatorNode::AllActed() const {
-  return std::all_of(acted_.begin(), acted_.end(), [](bool b) { return b; });
+  for (std::size_t i = 0; i < agents_; ++i) {
+    if (!acted_[i] && taking_part_[i] && !gone_[i]) return false;
+  }
+  return true;
 }
 
 void SimulatorNode::StepFrame() {
+  for (std::size_t i = 0; i < agents_; ++i) {
+    if (!acted_[i]) commands_[i] = {.hold = true};  // out of the episode: holds still
+  }
   sim_.Step(commands_);
   ++frame_;
   tally_.Record(frame_, sim_.state().insect.position);
@@ -297,7 +343,14 @@ int SimulatorNode::RunLockstep() {
     if (HandleControl()) last_progress = last_publish = std::chrono::steady_clock::now();
     CollectActions();  // between episodes too: bad samples are reported as they arrive
     CheckTrackerEnd();
-    if (!running_) continue;
+    CheckGone();
+    if (!running_) {
+      if (final_frame_ && frames_ && std::chrono::steady_clock::now() - last_publish > 1s) {
+        frames_->Write(*final_frame_);  // for a coordinator that restarted
+        last_publish = std::chrono::steady_clock::now();
+      }
+      continue;
+    }
     if (AllActed()) {
       StepFrame();
       last_progress = std::chrono::steady_clock::now();
@@ -311,7 +364,8 @@ int SimulatorNode::RunLockstep() {
     if (running_ && !AllActed() && std::chrono::steady_clock::now() - last_progress > 5s) {
       std::string missing;
       for (std::size_t i = 0; i < acted_.size(); ++i) {
-        if (!acted_[i]) missing += (missing.empty() ? "" : ", ") + std::to_string(i + 1);
+        if (!acted_[i] && taking_part_[i] && !gone_[i])
+          missing += (missing.empty() ? "" : ", ") + std::to_string(i + 1);
       }
       ctx_.log().warn("episode {} frame {}: still waiting for agents {}", episode_, frame_,
                       missing);

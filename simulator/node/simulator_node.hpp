@@ -22,6 +22,14 @@
 // an OperatorCommand START_EPISODE on brids/operator from any source (or at once with
 // runtime.auto_start) and stops it on ABORT_EPISODE; its seed is EpisodeSeed(run.seed, n).
 //
+// Crashes (LOCKSTEP): an episode's START lists the agents taking part (EpisodeControl
+// .agent_ids; empty = all). The simulator waits only for those, and stops waiting for one
+// whose action writer is gone (LiveWriters: liveliness lost, or unmatched): it logs it, its
+// robot holds still, and the lockstep goes on with the survivors. An agent the coordinator
+// lists again (restarted) takes part from that episode's frame 0. While idle after an
+// episode it writes the final frame again every second, so a coordinator that restarted
+// gets the outcome.
+//
 // Bad actions (unknown agents, an out-of-range index, non-finite targets, a frame or episode
 // not yet published) are rejected with a logged reason naming the sender and counted, never
 // applied.
@@ -55,11 +63,14 @@ class SimulatorNode {
   bool HandleControl();
   // brids/operator, only when no coordinator is on the bus (free run). True if one started.
   bool HandleOperator();
-  void StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own);
+  void StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
+                    const std::vector<std::int32_t>& agent_ids = {});
   void StopEpisode(const char* why);
   void WaitForAgentReaders();
   void PublishFrame();
   void CollectActions();
+  // LOCKSTEP: marks agents whose action writer is gone as out of this episode.
+  void CheckGone();
   bool AllActed() const;
   void StepFrame();
   void CheckTrackerEnd();  // in the loop: the tracker's final frame ends the episode
@@ -90,6 +101,11 @@ class SimulatorNode {
   EpisodeTally tally_;
   std::vector<RobotCommand> commands_;
   std::vector<bool> acted_;
+  std::vector<bool> taking_part_;  // listed in this episode's START
+  std::vector<bool> gone_;         // taking part, but its writer died during the episode
+  std::vector<dds_instance_handle_t> action_writer_;  // of each agent's last valid action
+  dds::LiveWriters live_actions_;
+  std::optional<wire::Frame> final_frame_;  // the last episode's, written again while idle
   std::uint64_t rejected_ = 0;
 };
 

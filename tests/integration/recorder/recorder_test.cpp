@@ -515,7 +515,7 @@ TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
   for (const auto& t : latched) ASSERT_EQ(got[t].size(), 1u) << t << "\n" << recorder.Log();
   EXPECT_EQ(std::get<wire::EStop>(got["brids/estop"][0]), (wire::EStop{3, true, "brids-3", 3}));
   EXPECT_EQ(std::get<wire::EpisodeControl>(got["brids/episode"][0]),
-            (wire::EpisodeControl{3, wire::EpisodePhase::kEnd, 1003, "brids-3", 3}));
+            (wire::EpisodeControl{3, wire::EpisodePhase::kEnd, 1003, "brids-3", 3, {}}));
   EXPECT_EQ(std::get<wire::EpisodeStats>(got["brids/episode_stats"][0]).avg_reward, 3.5);
   EXPECT_EQ(std::get<wire::EpisodeRecord>(got["brids/episode_record"][0]).arrival_frame, 30u);
   EXPECT_EQ(std::get<wire::MergedQTable>(got["brids/qtable_merged"][0]).values.front(), -3000.0);
