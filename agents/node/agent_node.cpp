@@ -1,11 +1,13 @@
 #include "agents/node/agent_node.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 
 #include "agents/node/learning_wire.hpp"
 #include "agents/node/policy_file.hpp"
+#include "idl/dds/sample_checks.hpp"
 
 namespace brids::agents {
 
@@ -209,15 +211,23 @@ void AgentNode::TakePoses() {
   for (const auto& s : poses_.Take()) {
     const wire::Pose& p = s.data;
     if (!s.info.valid) continue;
-    if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm)) {  // of any entity: named, counted
-      ++rejected_;
-      ctx_.log().warn("rejected pose of entity {} (frame {}): non-finite position", p.entity_id,
-                      p.frame);
+    if (const std::string why =
+            dds::PoseProblem(p, ctx_.config().world(), ctx_.config().episode().agents());
+        !why.empty()) {
+      ++rejected_;  // of any entity: named, counted
+      ctx_.log().warn(
+          "rejected pose of entity {} (episode {}, frame {}, publication {:#x}): {} [{} "
+          "rejected]",
+          p.entity_id, p.episode, p.frame, s.info.publication, why, rejected_);
       continue;
     }
     if (p.entity_id != id_ && p.entity_id != wire::kInsectEntityId) continue;  // not observed
-    auto& slot = p.entity_id == id_ ? robot_pose_ : insect_pose_;
-    if (newer(slot, p)) slot = p;
+    const bool robot = p.entity_id == id_;
+    auto& slot = robot ? robot_pose_ : insect_pose_;
+    if (!newer(slot, p)) continue;
+    if (!slot || slot->episode != p.episode || slot->frame != p.frame)
+      (robot ? robot_seen_ : insect_seen_) = dds::Clock::now();
+    slot = p;
   }
 }
 
@@ -288,13 +298,37 @@ void AgentNode::RealTimeStep() {
   }
   const auto now = dds::Clock::now();
   if (now < next_decision_) return;
+  const auto period = Seconds(ctx_.config().runtime().decision_period_s());
   std::uint32_t frame = 0;
   const auto obs = ObservationAt(episode_, std::nullopt, &frame);
-  if (!obs) return;  // no poses of this episode yet
-  Decide(*obs, frame);
-  const auto period = Seconds(ctx_.config().runtime().decision_period_s());
+  if (obs && !PosesStale(now)) Decide(*obs, frame);  // else: no poses of this episode yet
   next_decision_ += period;
   if (next_decision_ < now) next_decision_ = now + period;  // late: no backlog, no burst
+}
+
+bool AgentNode::PosesStale(dds::Clock::time_point now) {
+  const double limit_s = ctx_.config().runtime().pose_stale_s();
+  if (limit_s <= 0) return false;
+  const auto oldest = std::min(robot_seen_, insect_seen_);
+  auto seconds = [](dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); };
+  if (now - oldest > Seconds(limit_s)) {
+    if (!stale_since_) {
+      stale_since_ = now;
+      ++outages_;
+      ctx_.log().warn(
+          "episode {}: no new pose of {} for {:.2f} s (runtime.pose_stale_s {:.2f}): not "
+          "acting until poses return [outage {}]",
+          episode_, robot_seen_ <= insect_seen_ ? "robot " + std::to_string(id_) : "the insect",
+          seconds(now - oldest), limit_s, outages_);
+    }
+    return true;
+  }
+  if (stale_since_) {
+    ctx_.log().info("episode {}: poses again after {:.2f} s without: acting", episode_,
+                    seconds(now - *stale_since_));
+    stale_since_.reset();
+  }
+  return false;
 }
 
 int AgentNode::Run() {

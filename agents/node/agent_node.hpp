@@ -62,6 +62,9 @@ class AgentNode {
   bool HandleFrame(const wire::Frame& f);
   // Real time: the final frame ends the episode; a decision is due every decision period.
   void RealTimeStep();
+  // Real time: true while this robot's or the insect's newest pose is older than
+  // runtime.pose_stale_s (the simulator or tracker is gone); says so once per outage.
+  bool PosesStale(dds::Clock::time_point now);
   void Decide(const Observation& obs, std::uint32_t frame);
   void FinishEpisode(const Observation& obs, bool terminated);
   void SavePolicyFile();
@@ -99,6 +102,10 @@ class AgentNode {
   std::uint32_t adopted_ = 0;  // the last episode whose merged table is adopted
   std::optional<wire::Frame> pending_frame_;
   std::optional<wire::Pose> robot_pose_, insect_pose_;  // newest valid ones taken (TakePoses)
+  // When robot_pose_ / insect_pose_ last moved on to a newer frame (real time).
+  dds::Clock::time_point robot_seen_{}, insect_seen_{};
+  std::optional<dds::Clock::time_point> stale_since_;  // poses too old: not acting since
+  std::uint64_t outages_ = 0;
   std::uint32_t last_frame_ = 0;
   bool acted_in_episode_ = false;
   bool wrote_action_ = false;  // the run's first action waits for its readers (AwaitReaders)

@@ -1,5 +1,6 @@
 #include "bridge/node/bridge_node.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace brids::bridge {
@@ -44,6 +45,10 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
                           PoseTracker(motion_.drive, SecondsToNs(b.timeouts().odometry_gap_s())),
                           std::nullopt, board::State{}, StopReason::kNoCommand, 0});
   }
+  // Poses of the deployment's robots (episode.agents) and of any robot listed here.
+  pose_ids_ = ctx.config().episode().agents();
+  for (const auto& [id, robot] : robots_)
+    pose_ids_ = std::max(pose_ids_, static_cast<std::uint32_t>(id));
   waitset_.AttachData(actions_);
   waitset_.AttachData(poses_);
   waitset_.AttachData(estops_);
@@ -78,10 +83,11 @@ void BridgeNode::TakeInputs(std::int64_t now) {
   for (auto& s : poses_.Take()) {
     if (!s.info.valid) continue;
     const wire::Pose& p = s.data;
-    if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm) || !std::isfinite(p.theta_rad)) {
+    if (const std::string why = dds::PoseProblem(p, ctx_.config().world(), pose_ids_);
+        !why.empty()) {
       ++rejected_;
-      ctx_.log().warn("rejected pose of entity {}: non-finite [{} rejected]", p.entity_id,
-                      rejected_);
+      ctx_.log().warn("rejected pose of entity {} (publication {:#x}): {} [{} rejected]",
+                      p.entity_id, s.info.publication, why, rejected_);
       continue;
     }
     if (p.kind == wire::EntityKind::kInsect) {

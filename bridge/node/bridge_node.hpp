@@ -18,6 +18,7 @@
 #include "bridge/control/safety.hpp"
 #include "bridge/link/robot_worker.hpp"
 #include "idl/dds/node_runtime.hpp"
+#include "idl/dds/sample_checks.hpp"
 
 namespace brids::bridge {
 
@@ -49,6 +50,7 @@ class BridgeNode {
   std::int64_t beetle_ns_ = -1;
   EStopLatch estop_;
   std::uint64_t rejected_ = 0;
+  std::uint32_t pose_ids_ = 0;  // poses of robots 1..pose_ids_ (and the insect) are taken
   std::chrono::steady_clock::time_point start_;
   dds::Reader<wire::Action> actions_;
   dds::Reader<wire::Pose> poses_;

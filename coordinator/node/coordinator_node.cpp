@@ -189,6 +189,22 @@ std::vector<std::int32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
   return out;
 }
 
+bool CoordinatorNode::OfEpisode(const char* what, std::int32_t agent, std::uint32_t of,
+                                std::uint32_t episode) {
+  if (of == episode) return true;
+  if (of > episode) {
+    ++rejected_;
+    ctx_.log().warn(
+        "rejected {} from agent {} for episode {}: episode {} is being collected [{} "
+        "rejected]",
+        what, agent, of, episode, rejected_);
+  } else if (of > 0) {  // 0: an agent's announcement
+    ctx_.log().info("{} from agent {} for episode {} is stale (collecting {}): not used", what,
+                    agent, of, episode);
+  }
+  return false;
+}
+
 CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode) {
   final_frame_.reset();
   episode_stats_.clear();
@@ -219,7 +235,8 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
       }
     }
     for (auto& s : tables_.Take()) {
-      if (!s.info.valid || s.data.episode != episode) continue;
+      if (!s.info.valid || !OfEpisode("Q-table", s.data.agent_id, s.data.episode, episode))
+        continue;
       try {
         if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
           throw std::invalid_argument("Q-table from agent " + std::to_string(s.data.agent_id) +
@@ -240,7 +257,9 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
       }
     }
     for (auto& s : stats) {
-      if (!s.info.valid || s.data.episode != episode) continue;
+      if (!s.info.valid ||
+          !OfEpisode("episode statistics", s.data.agent_id, s.data.episode, episode))
+        continue;
       try {
         if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
           throw std::invalid_argument("episode statistics from agent " +

@@ -59,6 +59,9 @@ class CoordinatorNode {
   bool WaitForOperatorStart(std::uint32_t episode);
   enum class Collected { kDone, kAborted, kStopped };
   // Collects the episode's outcome and contributions (REAL_TIME: or the operator's abort).
+  // True for a sample of 'episode'; a later one is rejected (logged, counted), an earlier one
+  // (past episode 0, the agents' announcements) logged as stale; neither is used.
+  bool OfEpisode(const char* what, std::int32_t agent, std::uint32_t of, std::uint32_t episode);
   Collected CollectEpisode(std::uint32_t episode);
   void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
   void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);

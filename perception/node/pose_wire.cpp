@@ -63,14 +63,4 @@ std::optional<WorldState> SceneFromTruth(const std::map<std::int32_t, wire::Pose
   return state;
 }
 
-std::string PoseError(const wire::Pose& pose) {
-  if (!std::isfinite(pose.x_mm) || !std::isfinite(pose.y_mm) || !std::isfinite(pose.theta_rad)) {
-    return "non-finite pose";
-  }
-  if (pose.kind != wire::EntityKind::kRobot && pose.kind != wire::EntityKind::kInsect) {
-    return "unknown entity kind " + std::to_string(static_cast<std::uint32_t>(pose.kind));
-  }
-  return "";
-}
-
 }  // namespace brids::perception

@@ -33,7 +33,4 @@ std::optional<WorldState> SceneFromTruth(const std::map<std::int32_t, wire::Pose
                                          std::uint32_t robots, std::int32_t insect_id,
                                          const std::map<std::uint32_t, std::uint32_t>& markers);
 
-// "" for a usable truth/pose sample, else why not (non-finite, unknown kind).
-std::string PoseError(const wire::Pose& pose);
-
 }  // namespace brids::perception

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "idl/dds/sample_checks.hpp"
 #include "perception/node/pose_wire.hpp"
 #include "perception/tracker/annotate.hpp"
 
@@ -252,12 +253,7 @@ void TrackerNode::TakeTruth(bool& repeat) {
   for (auto& s : truth_->Take()) {
     if (!s.info.valid) continue;
     const wire::Pose& p = s.data;
-    std::string why = PoseError(p);
-    const bool robot = p.entity_id >= 1 && p.entity_id <= static_cast<std::int32_t>(agents_);
-    if (why.empty() && !robot && p.entity_id != insect_id_) {
-      why = "entity id not in this deployment (robots 1.." + std::to_string(agents_) + ", insect " +
-            std::to_string(insect_id_) + ")";
-    }
+    const std::string why = dds::PoseProblem(p, ctx_.config().world(), agents_, insect_id_);
     if (!why.empty()) {
       ++rejected_truth_;
       ctx_.log().warn("rejected truth pose of entity {} (episode {}, frame {}): {} [{} rejected]",

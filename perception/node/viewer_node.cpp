@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "idl/dds/sample_checks.hpp"
 #include "perception/node/pose_wire.hpp"
 
 namespace brids::perception {
@@ -95,7 +96,9 @@ void ViewerNode::TakeAll() {
       }
       continue;
     }
-    if (const std::string why = PoseError(s.data); !why.empty()) {
+    if (const std::string why =
+            dds::PoseProblem(s.data, ctx_.config().world(), ctx_.config().episode().agents());
+        !why.empty()) {
       ++rejected_;
       ctx_.log().warn("rejected pose of entity {}: {} [{} rejected]", s.data.entity_id, why,
                       rejected_);

@@ -1,7 +1,8 @@
 // Crash tolerance over real processes: an agent killed with SIGKILL mid-episode (the lockstep
 // goes on with the survivors, the restarted agent rejoins at the next episode from its
 // checkpoint), and the coordinator killed with SIGKILL and restarted (it resumes from its
-// checkpoint; every episode is accounted exactly once). Domain ids 90..99.
+// checkpoint; every episode is accounted exactly once), and the tracker killed in a real-time
+// run (the agents stop acting until its poses return). Domain ids 90..99.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -255,6 +256,96 @@ TEST(Crash, CoordinatorKilledAndRestartedResumesFromItsCheckpoint) {
   EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), kConfig, overrides), "");
   EXPECT_EQ(nodes.Stop(dds::In(20s)), 128 + SIGTERM) << nodes.Log();
   EXPECT_EQ(Count(nodes.Log(), "rejected"), 0u) << nodes.Log();
+}
+
+// Real time with the tracker in the loop (deploy/config/sim_tracker.pbtxt): the tracker is
+// killed with SIGKILL while the agents act. With no new pose for runtime.pose_stale_s (1 s) each
+// agent says so and stops acting (on the real arena the bridge's watchdog then stops its
+// robot: tests/integration/bridge); a new tracker process brings the poses back and every
+// agent acts again.
+TEST(Crash, TrackerKilledAgentsStopActingUntilItsPosesReturn) {
+  const auto dir = TestDir("crash_tracker");
+  const fs::path config = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_tracker.pbtxt";
+  const std::vector<std::string> overrides{"runtime.domain_id=92",
+                                           "runtime.mode=REAL_TIME",
+                                           "runtime.auto_start=true",
+                                           "runtime.frame_period_s=0.1",
+                                           "runtime.decision_period_s=0.2",
+                                           "runtime.pose_stale_s=1",
+                                           "episode.episodes=1",
+                                           "episode.iterations=6000",
+                                           "episode.end_on_arrival=false",
+                                           "run.out_dir=\"" + (dir / "out").string() + "\""};
+  const auto cfg = config::LoadConfig(config, overrides);
+  dds::Domain domain(92, dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(domain, "crash-test");
+  dds::QosOptions deep;
+  deep.history_depth = 1000;
+  dds::Reader<wire::Action> actions(participant, dds::kActionTopic, deep);
+  const std::set<std::int32_t> everyone{1, 2, 3};
+  // Waits until every agent has written an action; the newest action's frame per agent.
+  auto all_act = [&](dds::Deadline deadline) {
+    std::map<std::int32_t, std::uint32_t> frame;
+    const bool ok = dds::internal::PollUntil(
+        [&] {
+          for (const auto& a : actions.Take()) {
+            if (a.info.valid)
+              frame[a.data.agent_id] = std::max(frame[a.data.agent_id], a.data.frame);
+          }
+          return frame.size() == everyone.size();
+        },
+        deadline, 5ms);
+    return ok ? frame : std::map<std::int32_t, std::uint32_t>{};
+  };
+
+  Process nodes(
+      NodeArgv("brids_launch", config, overrides, {"--only", "simulator,agent,coordinator"}),
+      dir / "nodes.log", dir);
+  const auto tracker_argv = NodeArgv("brids_tracker", config, overrides);
+  auto tracker = std::make_unique<Process>(tracker_argv, dir / "tracker1.log", dir);
+  ASSERT_FALSE(all_act(dds::In(90s)).empty()) << nodes.Log() << tracker->Log();
+
+  // Counted in what the nodes log after 'offset' (a slow tracker frame before the kill is not
+  // this outage).
+  auto since = [&](std::size_t offset, const std::string& text) {
+    const std::string log = nodes.Log();
+    return offset < log.size() ? Count(log.substr(offset), text) : 0;
+  };
+  const std::size_t at_kill = nodes.Log().size();
+  const auto killed = dds::Clock::now();
+  ASSERT_EQ(::kill(tracker->pid(), SIGKILL), 0);
+  EXPECT_EQ(ExitCode(tracker->Wait(dds::In(10s))), 128 + SIGKILL);
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] { return since(at_kill, "not acting until poses return") == everyone.size(); },
+      dds::In(20s), 10ms))
+      << nodes.Log();
+  std::printf("tracker killed: all 3 agents stopped acting within %.2f s\n",
+              Seconds(dds::Clock::now() - killed));
+  // From now on (every agent has said it stopped) no action is written while the poses are
+  // gone: an observation window of 2 s, 10 decision periods.
+  actions.Take();
+  std::size_t written = 0;
+  dds::internal::PollUntil(
+      [&] {
+        for (const auto& a : actions.Take()) written += a.info.valid ? 1 : 0;
+        return false;
+      },
+      dds::In(2s), 10ms);
+  EXPECT_EQ(written, 0u) << nodes.Log();
+
+  const std::size_t at_restart = nodes.Log().size();
+  const auto restarted = dds::Clock::now();
+  Process second(tracker_argv, dir / "tracker2.log", dir);
+  ASSERT_FALSE(all_act(dds::In(60s)).empty()) << nodes.Log() << second.Log();
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] { return since(at_restart, "poses again after") == everyone.size(); }, dds::In(10s),
+      10ms))
+      << nodes.Log();
+  std::printf("tracker restarted: all 3 agents acted again %.2f s later\n",
+              Seconds(dds::Clock::now() - restarted));
+  EXPECT_EQ(Count(nodes.Log(), "rejected"), 0u) << nodes.Log();
+  EXPECT_EQ(second.Stop(dds::In(20s)), 128 + SIGTERM) << second.Log();
+  EXPECT_EQ(nodes.Stop(dds::In(20s)), 128 + SIGTERM) << nodes.Log();
 }
 
 }  // namespace

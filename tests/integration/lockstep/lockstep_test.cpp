@@ -251,8 +251,8 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   ASSERT_TRUE(poses.WaitForReaders(3, dds::In(30s)));
   Process coordinator(LaunchArgv(config, overrides, "coordinator"), dir / "coordinator.log", dir);
 
-  // During episode 1: a NaN pose of an entity nobody else writes (for frame 10 of episode 2)
-  // and a Q-table of the wrong shape for the current episode.
+  // During episode 1: a NaN pose of an entity nobody else writes (for frame 10 of episode 2),
+  // a Q-table of the wrong shape for the current episode and one for an episode not begun.
   ASSERT_TRUE(frames.WaitFor([](const wire::Frame& f) { return f.episode == 1 && f.number >= 5; },
                              dds::In(60s)))
       << coordinator.Log();
@@ -265,12 +265,22 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   bad.values.assign(24, 1.0);
   bad.visits.assign(24, 0);
   tables.Write(bad);
+  wire::QTable future = bad;  // an episode not yet begun
+  future.agent_id = 3;
+  future.episode = 99;
+  tables.Write(future);
 
   ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(90s))) << coordinator.Log();
   EXPECT_EQ(ExitCode(coordinator.Wait(dds::In(30s))), 0) << coordinator.Log();
   EXPECT_TRUE(coordinator.WaitForLog("rejected Q-table from agent 1", dds::In(5s)))
       << coordinator.Log();
+  EXPECT_TRUE(coordinator.WaitForLog(
+      "rejected Q-table from agent 3 for episode 99: episode 1 is being collected", dds::In(5s)))
+      << coordinator.Log();
   EXPECT_TRUE(agents.WaitForLog("rejected pose of entity 42", dds::In(5s))) << agents.Log();
+  EXPECT_NE(agents.Log().find("entity id not in this deployment (robots 1..3, the insect 100)"),
+            std::string::npos)
+      << agents.Log();
   EXPECT_EQ(Count(agents.Log(), "duplicate agent id 1"), 0u);
   EXPECT_EQ(Count(agents.Log(), "duplicate agent id 3"), 0u);
   EXPECT_EQ(Count(sim.Log(), "rejected action"), 3u) << sim.Log();
