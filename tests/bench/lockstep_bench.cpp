@@ -16,15 +16,14 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <vector>
 
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/topics.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
+#include "tests/procfs/procfs.hpp"
 
 namespace {
 
@@ -44,33 +43,6 @@ double Median(std::vector<double> v) {
 }
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
-
-// The children of process 'pid' (Linux /proc/<pid>/task/<tid>/children).
-std::vector<pid_t> Children(pid_t pid) {
-  std::vector<pid_t> out;
-  std::error_code ec;
-  for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
-    std::ifstream in(task.path() / "children");
-    for (pid_t child; in >> child;) out.push_back(child);
-  }
-  return out;
-}
-
-// Program name (argv[0] without its directory) and VmHWM (KiB) of a process; empty name if it
-// is gone.
-std::pair<std::string, long> PeakResident(pid_t pid) {
-  const std::string dir = "/proc/" + std::to_string(pid);
-  std::ifstream cmdline(dir + "/cmdline");
-  std::string argv0;
-  std::getline(cmdline, argv0, '\0');
-  const std::string name = fs::path(argv0).filename().string();
-  std::ifstream status(dir + "/status");
-  long kib = 0;
-  for (std::string line; std::getline(status, line);) {
-    if (line.rfind("VmHWM:", 0) == 0) std::istringstream(line.substr(6)) >> kib;
-  }
-  return {name, kib};
-}
 
 }  // namespace
 
@@ -111,15 +83,11 @@ int main(int argc, char** argv) {
   waitset.AttachData(merged);
 
   fs::create_directories(work_dir);
-  std::vector<std::string> launch{(fs::path(bin_dir) / "brids_launch").string(), "--config",
-                                  fs::absolute(config_file).string()};
-  for (const auto& o : overrides) {
-    launch.push_back("--set");
-    launch.push_back(o);
-  }
   const fs::path log = fs::path(work_dir) / ("launch_" + std::to_string(agents) + ".log");
   fs::remove(log);
-  brids::lockstep::Process run(launch, log, work_dir);
+  brids::lockstep::Process run(brids::lockstep::CommandLine(fs::path(bin_dir) / "brids_launch",
+                                                            fs::absolute(config_file), overrides),
+                               log, work_dir);
 
   std::map<std::uint32_t, EpisodeTimes> times;
   const auto deadline = brids::dds::In(600s);
@@ -128,13 +96,14 @@ int main(int argc, char** argv) {
     return it != times.end() && it->second.merged == agents;
   };
   std::optional<Clock::time_point> exited;
-  std::map<pid_t, std::pair<std::string, long>> peak;  // per node process: name, max VmHWM
+  std::map<pid_t, std::pair<std::string, long>> peak;  // per node process: kind, max VmHWM
   auto sample_memory = [&] {
-    for (const pid_t child : Children(run.pid())) {
-      const auto [name, kib] = PeakResident(child);
-      if (name.empty()) continue;
+    for (const pid_t child : brids::procfs::Children(run.pid())) {
+      const std::string kind = brids::procfs::NodeKind(child);
+      const long kib = brids::procfs::StatusKib(child, "VmHWM");
+      if (kind.empty() || kib < 0) continue;
       auto& p = peak[child];
-      p.first = name;
+      p.first = kind;
       p.second = std::max(p.second, kib);
     }
   };
@@ -182,10 +151,7 @@ int main(int argc, char** argv) {
   sample_memory();
   const double rate = Median(rates);
   std::map<std::string, long> memory;  // node kind -> peak KiB (agents: the largest)
-  for (const auto& [pid, p] : peak) {
-    const std::string kind = p.first.rfind("brids_", 0) == 0 ? p.first.substr(6) : p.first;
-    memory[kind] = std::max(memory[kind], p.second);
-  }
+  for (const auto& [pid, p] : peak) memory[p.first] = std::max(memory[p.first], p.second);
   std::string memory_text;
   for (const auto& [kind, kib] : memory)
     memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);

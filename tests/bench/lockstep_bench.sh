@@ -18,7 +18,8 @@ config="$here/../../deploy/config/sim_local.pbtxt"
 work=$(mktemp -d /tmp/brids_lockstep_bench.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
-export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+# shellcheck source=../loopback_cyclonedds.sh
+source "$here/../loopback_cyclonedds.sh"
 
 # ddsperf ping-pong: median and mean round trip (us) over the last reported second.
 timeout 20 ddsperf -i 53 -D 8 pong waitset > "$work/pong.txt" 2>&1 &

@@ -25,7 +25,8 @@ else
 fi
 cd "$root"
 
-export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+# shellcheck source=../loopback_cyclonedds.sh
+source "$root/tests/loopback_cyclonedds.sh"
 
 log() { printf '[bench] %s\n' "$*" >&2; }
 # field KEY LINE: the value of KEY=value in LINE (empty if absent).

@@ -65,15 +65,21 @@ int Process::Stop(dds::Deadline deadline) {
 
 std::string Process::Log() const { return ReadFile(log_); }
 
-std::vector<std::string> NodeArgv(const std::string& program, const std::filesystem::path& config,
-                                  const std::vector<std::string>& overrides,
-                                  const std::vector<std::string>& extra) {
-  std::vector<std::string> argv{
-      (std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / program).string(), "--config",
-      config.string()};
+std::vector<std::string> CommandLine(const std::filesystem::path& program,
+                                     const std::filesystem::path& config,
+                                     const std::vector<std::string>& overrides,
+                                     const std::vector<std::string>& extra) {
+  std::vector<std::string> argv{program.string(), "--config", config.string()};
   for (const auto& o : overrides) argv.insert(argv.end(), {"--set", o});
   argv.insert(argv.end(), extra.begin(), extra.end());
   return argv;
+}
+
+std::vector<std::string> NodeArgv(const std::string& program, const std::filesystem::path& config,
+                                  const std::vector<std::string>& overrides,
+                                  const std::vector<std::string>& extra) {
+  return CommandLine(std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / program, config, overrides,
+                     extra);
 }
 
 std::string ReadFile(const std::filesystem::path& path) {

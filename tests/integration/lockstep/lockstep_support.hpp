@@ -44,8 +44,12 @@ class Process {
   std::optional<int> status_;
 };
 
-// <build>/bin/<program> --config CONFIG --set o... extra...: a node or tool started as a user
-// would start it.
+// PROGRAM --config CONFIG --set o... extra...: a node or tool started as a user would start it.
+std::vector<std::string> CommandLine(const std::filesystem::path& program,
+                                     const std::filesystem::path& config,
+                                     const std::vector<std::string>& overrides,
+                                     const std::vector<std::string>& extra = {});
+// The same for <build>/bin/<program>.
 std::vector<std::string> NodeArgv(const std::string& program, const std::filesystem::path& config,
                                   const std::vector<std::string>& overrides,
                                   const std::vector<std::string>& extra = {});
