@@ -23,7 +23,10 @@
 //    observer (the system clock, same host); pose -> action: an Action's source timestamp minus
 //    the stamp of the frame it answers (Action.frame; in REAL_TIME an agent decides every
 //    decision period on its newest poses, so this includes how old they were);
-//  - episodes completed (brids/episode_record), the load average.
+//  - episodes started (brids/episode START) and completed (brids/episode_record), the load
+//    average.
+// Every RSS sample also goes to WORK_DIR/rss.csv (t_s,pid,kind,rss_kib), the nodes' log lines to
+// WORK_DIR/launch.log.
 // Exit status: 0 report printed; 1 no frames observed, or brids_launch ended before the time
 // was up (the report is printed then too); 2 bad flags or config.
 #include <spdlog/fmt/fmt.h>
@@ -35,6 +38,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <optional>
 #include <regex>
@@ -106,11 +110,13 @@ class Observer {
         frames_(p, brids::dds::kFrameTopic, Deep()),
         actions_(p, brids::dds::kActionTopic, Deep()),
         records_(p, brids::dds::kEpisodeRecordTopic, Deep()),
+        control_(p, brids::dds::kEpisodeTopic, Deep()),
         waitset_(p) {
     waitset_.AttachData(poses_);
     waitset_.AttachData(frames_);
     waitset_.AttachData(actions_);
     waitset_.AttachData(records_);
+    waitset_.AttachData(control_);
   }
 
   void Poll(brids::dds::Deadline until) {
@@ -144,12 +150,17 @@ class Observer {
     for (const auto& s : records_.Take()) {
       if (s.info.valid) recorded.insert(s.data.episode);
     }
+    for (const auto& s : control_.Take()) {
+      if (s.info.valid && s.data.phase == brids::wire::EpisodePhase::kStart) {
+        started.insert(s.data.episode);
+      }
+    }
     MatchActions(now);
   }
 
   std::uint64_t poses = 0, frames = 0, final_frames = 0, actions = 0, unmatched_actions = 0;
   std::uint64_t pose_gaps = 0, frame_gaps = 0, late_frames = 0;
-  std::set<std::uint32_t> recorded;
+  std::set<std::uint32_t> recorded, started;
   std::set<std::int32_t> acting;
   Distribution pose_latency, action_latency, frame_interval;
 
@@ -185,6 +196,8 @@ class Observer {
   brids::dds::Reader<brids::wire::Frame> frames_;
   brids::dds::Reader<brids::wire::Action> actions_;
   brids::dds::Reader<brids::wire::EpisodeRecord> records_;
+  // Read so that the coordinator, waiting for runtime.observers on it, finds this reader.
+  brids::dds::Reader<brids::wire::EpisodeControl> control_;
   brids::dds::WaitSet waitset_;
   std::map<std::int32_t, Sequence> pose_seq_;
   Sequence frame_seq_;
@@ -203,6 +216,9 @@ class MemoryLog {
     double max_growth_mib = 0, max_slope_mib_h = 0;
   };
 
+  // Appends every sample to 'csv' (t_s,pid,kind,rss_kib) as well.
+  explicit MemoryLog(const fs::path& csv) : csv_(csv) { csv_ << "t_s,pid,kind,rss_kib\n"; }
+
   void Sample(pid_t launcher, double t_s) {
     std::vector<pid_t> pids = brids::procfs::Children(launcher);
     pids.push_back(launcher);
@@ -211,6 +227,7 @@ class MemoryLog {
       const long kib = brids::procfs::StatusKib(pid, "VmRSS");
       std::string kind = pid == getpid() ? "observer" : brids::procfs::NodeKind(pid);
       if (kib < 0 || kind.empty()) continue;
+      csv_ << fmt::format("{:.1f},{},{},{}\n", t_s, pid, kind, kib);
       auto& s = series_[pid];
       s.kind = std::move(kind);
       s.points.emplace_back(t_s, static_cast<double>(kib) / 1024.0);
@@ -273,6 +290,7 @@ class MemoryLog {
     return stt > 0 ? stv / stt : 0.0;
   }
   std::map<pid_t, Series> series_;
+  std::ofstream csv_;
 };
 
 // The largest K of the simulator's "late by more than one period (K late frames)" lines.
@@ -350,7 +368,7 @@ int main(int argc, char** argv) {
                                                             fs::absolute(config_file), overrides),
                                log, work_dir);
 
-  MemoryLog memory;
+  MemoryLog memory(fs::path(work_dir) / "rss.csv");
   double load_sum = 0;
   std::size_t load_samples = 0;
   const auto end =
@@ -423,8 +441,8 @@ int main(int argc, char** argv) {
              bus.pose_gaps);
   fmt::print("| actions matched to their frame / unmatched / agents acting | {} / {} / {} |\n",
              bus.actions, bus.unmatched_actions, bus.acting.size());
-  fmt::print("| episodes completed (records) / final frames | {} / {} |\n", bus.recorded.size(),
-             bus.final_frames);
+  fmt::print("| episodes started / completed (records) / final frames | {} / {} / {} |\n",
+             bus.started.size(), bus.recorded.size(), bus.final_frames);
   fmt::print("| load average (1 min): start, mean, end ({} cores) | {:.2f}, {:.2f}, {:.2f} |\n",
              cores, load_start[0], load_mean, load_end[0]);
   fmt::print("| launcher | {} (exit {}) |\n\n", exited ? "exited early" : "stopped at the end",
@@ -455,10 +473,11 @@ int main(int argc, char** argv) {
       bus.frames, bus.frame_gaps, bus.late_frames, logged_late, bus.poses, bus.pose_gaps,
       bus.actions, bus.unmatched_actions, bus.acting.size());
   fmt::print(
-      "SOAK episodes={} final_frames={} load_start={:.2f} load_mean={:.2f} load_end={:.2f} "
+      "SOAK episodes_started={} episodes={} final_frames={} load_start={:.2f} load_mean={:.2f} "
+      "load_end={:.2f} "
       "cores={} launcher_exit={} exited_early={}\n",
-      bus.recorded.size(), bus.final_frames, load_start[0], load_mean, load_end[0], cores, stopped,
-      exited ? 1 : 0);
+      bus.started.size(), bus.recorded.size(), bus.final_frames, load_start[0], load_mean,
+      load_end[0], cores, stopped, exited ? 1 : 0);
   std::fflush(stdout);
   return exited ? 1 : 0;
 }

@@ -58,6 +58,7 @@ TEST(Soak, ShortRunReportsConsistentFigures) {
   EXPECT_GT(r.run.at("frames"), 0);
   EXPECT_GE(r.run.at("poses"), r.run.at("frames")) << "a frame follows its poses";
   EXPECT_GT(r.run.at("episodes"), 0);
+  EXPECT_GE(r.run.at("episodes_started"), r.run.at("episodes"));
   EXPECT_GE(r.run.at("final_frames"), r.run.at("episodes"));
   EXPECT_EQ(r.run.at("agents_acting"), 3);
   for (const char* key : {"pose_latency", "action_latency", "frame_interval"}) {
