@@ -324,8 +324,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1.0, 3600.0));
   app.add_option("--warmup", warmup, "seconds before the start RSS; at most a quarter of the run");
   app.add_option("--sample-s", sample_s, "RSS sampling period")->check(CLI::Range(0.1, 600.0));
-  app.add_option("--domain", domain, "DDS domain id (soak runs: 230..239)")
-      ->check(CLI::Range(230, 239));
+  // Soak runs own domain ids 230..239; runtime.domain_id stops at 232 (Cyclone's ports are
+  // 7400 + 250 x domain: above 232 they pass 65535).
+  app.add_option("--domain", domain, "DDS domain id: 230 (smoke test), 231, 232")
+      ->check(CLI::Range(230, 232));
   app.add_option("--bin-dir", bin_dir, "where brids_launch is (default: this program's dir)");
   app.add_option("--work-dir", work_dir, "working directory of the run (log, out/)");
   app.add_option("--set", extra, "more config overrides (dotted.path=value)");

@@ -7,7 +7,7 @@
 #
 #   tests/soak/soak.sh BIN_DIR [--minutes M | --seconds S] [--agents N] [--rate HZ]
 #                      [--decision-hz HZ] [--episode-s S] [--warmup S] [--sample-s S]
-#                      [--domain 231..239] [--work-dir DIR] [--set dotted.path=value ...]
+#                      [--domain 230..232] [--work-dir DIR] [--set dotted.path=value ...]
 #
 # Defaults: 10 minutes, 30 agents (31 poses a frame), 50 Hz, decisions at the frame rate,
 # 20 s episodes, 30 s warm-up, RSS every 5 s, domain 231. BIN_DIR holds brids_soak and
