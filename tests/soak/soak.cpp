@@ -24,7 +24,7 @@
 //    the stamp of the frame it answers (Action.frame; in REAL_TIME an agent decides every
 //    decision period on its newest poses, so this includes how old they were);
 //  - episodes started (brids/episode START) and completed (brids/episode_record), the load
-//    average.
+//    average, the nodes' warning lines (and how many say a writer lost liveliness, "is gone").
 // Every RSS sample also goes to WORK_DIR/rss.csv (t_s,pid,kind,rss_kib), the nodes' log lines to
 // WORK_DIR/launch.log.
 // Exit status: 0 report printed; 1 no frames observed, or brids_launch ended before the time
@@ -43,6 +43,7 @@
 #include <optional>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -293,15 +294,26 @@ class MemoryLog {
   std::ofstream csv_;
 };
 
-// The largest K of the simulator's "late by more than one period (K late frames)" lines.
-std::uint64_t LoggedLateFrames(const std::string& log) {
-  static const std::regex kLine(R"(\((\d+) late frames\))");
-  std::uint64_t most = 0;
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), kLine); it != std::sregex_iterator();
-       ++it) {
-    most = std::max<std::uint64_t>(most, std::stoull((*it)[1].str()));
+// What the nodes logged: warning lines (all but the simulator's late-frame lines), of which
+// liveliness losses ("... is gone ..."), and the largest K of the simulator's "late by more
+// than one period (K late frames)" lines.
+struct LoggedCounts {
+  std::uint64_t warnings = 0, gone = 0, late_frames = 0;
+};
+LoggedCounts CountLogged(const std::string& log) {
+  static const std::regex kLate(R"(late by more than one period \((\d+) late frames\))");
+  LoggedCounts c;
+  std::istringstream in(log);
+  std::smatch m;
+  for (std::string line; std::getline(in, line);) {
+    if (std::regex_search(line, m, kLate)) {
+      c.late_frames = std::max<std::uint64_t>(c.late_frames, std::stoull(m[1].str()));
+    } else if (line.find(" warning ") != std::string::npos) {
+      ++c.warnings;
+      if (line.find(" is gone ") != std::string::npos) ++c.gone;
+    }
   }
-  return most;
+  return c;
 }
 
 }  // namespace
@@ -403,7 +415,7 @@ int main(int argc, char** argv) {
   }
 
   // One table (markdown, as it goes into the README), then the same as `SOAK key=value` lines.
-  const std::uint64_t logged_late = LoggedLateFrames(launch_log);
+  const LoggedCounts logged = CountLogged(launch_log);
   const auto kinds = memory.Summary(warmup);
   const double load_mean = load_samples ? load_sum / static_cast<double>(load_samples) : 0.0;
   const long cores = sysconf(_SC_NPROCESSORS_ONLN);
@@ -438,7 +450,7 @@ int main(int argc, char** argv) {
              static_cast<double>(bus.frames) / elapsed);
   fmt::print("| frames missed (sequence gaps at the observer) | {} |\n", bus.frame_gaps);
   fmt::print("| frames late (interval > 1.5 periods) / simulator-logged late | {} / {} |\n",
-             bus.late_frames, logged_late);
+             bus.late_frames, logged.late_frames);
   fmt::print("| poses observed / missed (per-entity sequence gaps) | {} / {} |\n", bus.poses,
              bus.pose_gaps);
   fmt::print("| actions matched to their frame / unmatched / agents acting | {} / {} / {} |\n",
@@ -447,6 +459,9 @@ int main(int argc, char** argv) {
              bus.started.size(), bus.recorded.size(), bus.final_frames);
   fmt::print("| load average (1 min): start, mean, end ({} cores) | {:.2f}, {:.2f}, {:.2f} |\n",
              cores, load_start[0], load_mean, load_end[0]);
+  fmt::print(
+      "| node warnings logged (late-frame lines aside) / of them liveliness lost | {} / {} |\n",
+      logged.warnings, logged.gone);
   fmt::print("| launcher | {} (exit {}) |\n\n", exited ? "exited early" : "stopped at the end",
              stopped);
 
@@ -471,13 +486,13 @@ int main(int argc, char** argv) {
   }
   fmt::print(
       "SOAK frames={} frames_missed={} frames_late={} sim_logged_late={} poses={} "
-      "poses_missed={} actions={} actions_unmatched={} agents_acting={}\n",
-      bus.frames, bus.frame_gaps, bus.late_frames, logged_late, bus.poses, bus.pose_gaps,
-      bus.actions, bus.unmatched_actions, bus.acting.size());
+      "poses_missed={} actions={} actions_unmatched={} agents_acting={} warnings={} "
+      "liveliness_lost={}\n",
+      bus.frames, bus.frame_gaps, bus.late_frames, logged.late_frames, bus.poses, bus.pose_gaps,
+      bus.actions, bus.unmatched_actions, bus.acting.size(), logged.warnings, logged.gone);
   fmt::print(
       "SOAK episodes_started={} episodes={} final_frames={} load_start={:.2f} load_mean={:.2f} "
-      "load_end={:.2f} "
-      "cores={} launcher_exit={} exited_early={}\n",
+      "load_end={:.2f} cores={} launcher_exit={} exited_early={}\n",
       bus.started.size(), bus.recorded.size(), bus.final_frames, load_start[0], load_mean,
       load_end[0], cores, stopped, exited ? 1 : 0);
   std::fflush(stdout);
