@@ -294,9 +294,9 @@ class MemoryLog {
   std::ofstream csv_;
 };
 
-// What the nodes logged: warning lines (all but the simulator's late-frame lines), of which
-// liveliness losses ("... is gone ..."), and the largest K of the simulator's "late by more
-// than one period (K late frames)" lines.
+// What the nodes logged until the stop: warning lines (all but the simulator's late-frame lines),
+// of which liveliness losses ("... is gone ..."), and the largest K of the simulator's "late by
+// more than one period (K late frames)" lines.
 struct LoggedCounts {
   std::uint64_t warnings = 0, gone = 0, late_frames = 0;
 };
@@ -404,9 +404,9 @@ int main(int argc, char** argv) {
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   memory.Sample(run.pid(), elapsed);
   const auto load_end = brids::procfs::LoadAverage();
+  const std::string launch_log = run.Log();  // the run's lines, not those of the shutdown
   const int stopped = exited ? brids::lockstep::ExitCode(exited) : run.Stop(brids::dds::In(30s));
   for (const auto until = brids::dds::In(1s); Clock::now() < until;) bus.Poll(until);
-  const std::string launch_log = run.Log();
   if (exited)
     std::fprintf(stderr, "brids_launch exited early (%d); see %s\n", stopped, log.c_str());
   if (bus.frames == 0) {
