@@ -114,6 +114,83 @@ inline void EnvelopeOfTwo(double x0, double x1, const Line& a, const Line& b, do
   }
 }
 
+// Two doubles processed together (SSE2 packed; a plain pair elsewhere), for the lean path.
+#if defined(__SSE2__)
+struct Pair {
+  __m128d v;
+};
+inline Pair Load2(const double* p) { return {_mm_loadu_pd(p)}; }
+// The two halves loaded one by one: each is forwarded from the scalar store that wrote it (a
+// 16-byte load over two 8-byte stores would wait for them to reach the cache).
+inline Pair LoadHalves(const double* p) { return {_mm_loadh_pd(_mm_load_sd(p), p + 1)}; }
+inline void Store2(double* p, Pair a) { _mm_storeu_pd(p, a.v); }
+inline Pair Both(double x) { return {_mm_set1_pd(x)}; }
+inline Pair Lanes(double lo, double hi) { return {_mm_set_pd(hi, lo)}; }
+inline Pair operator+(Pair a, Pair b) { return {_mm_add_pd(a.v, b.v)}; }
+inline Pair operator-(Pair a, Pair b) { return {_mm_sub_pd(a.v, b.v)}; }
+inline Pair operator*(Pair a, Pair b) { return {_mm_mul_pd(a.v, b.v)}; }
+inline Pair Min(Pair a, Pair b) { return {_mm_min_pd(a.v, b.v)}; }
+inline Pair Max(Pair a, Pair b) { return {_mm_max_pd(a.v, b.v)}; }
+// Per lane: a if a >= t, else 0.
+inline Pair KeepIfAtLeast(Pair a, Pair t) { return {_mm_and_pd(_mm_cmpge_pd(a.v, t.v), a.v)}; }
+// {a.hi, b.lo}.
+inline Pair Shift(Pair a, Pair b) { return {_mm_shuffle_pd(a.v, b.v, 1)}; }
+inline double Sum(Pair a) { return _mm_cvtsd_f64(_mm_add_sd(a.v, _mm_unpackhi_pd(a.v, a.v))); }
+#else
+struct Pair {
+  double lo, hi;
+};
+inline Pair Load2(const double* p) { return {p[0], p[1]}; }
+inline Pair LoadHalves(const double* p) { return {p[0], p[1]}; }
+inline void Store2(double* p, Pair a) {
+  p[0] = a.lo;
+  p[1] = a.hi;
+}
+inline Pair Both(double x) { return {x, x}; }
+inline Pair Lanes(double lo, double hi) { return {lo, hi}; }
+inline Pair operator+(Pair a, Pair b) { return {a.lo + b.lo, a.hi + b.hi}; }
+inline Pair operator-(Pair a, Pair b) { return {a.lo - b.lo, a.hi - b.hi}; }
+inline Pair operator*(Pair a, Pair b) { return {a.lo * b.lo, a.hi * b.hi}; }
+inline Pair Min(Pair a, Pair b) { return {a.lo < b.lo ? a.lo : b.lo, a.hi < b.hi ? a.hi : b.hi}; }
+inline Pair Max(Pair a, Pair b) { return {a.lo > b.lo ? a.lo : b.lo, a.hi > b.hi ? a.hi : b.hi}; }
+inline Pair KeepIfAtLeast(Pair a, Pair t) {
+  return {a.lo >= t.lo ? a.lo : 0.0, a.hi >= t.hi ? a.hi : 0.0};
+}
+inline Pair Shift(Pair a, Pair b) { return {a.hi, b.lo}; }
+inline double Sum(Pair a) { return a.lo + a.hi; }
+#endif
+
+// One lean-path rule entry (see CompiledFis::fast_entries_): degree[e[3]] = max(degree[e[3]],
+// min of the three slots). Written as compares so that it compiles to minsd / maxsd.
+inline void ApplyEntry(const double* slots, double* degree, const std::uint8_t* e) {
+  const double a = slots[e[0]];
+  const double b = slots[e[1]];
+  const double c = slots[e[2]];
+  double d = b < a ? b : a;
+  d = c < d ? c : d;
+  double& g = degree[e[3]];
+  g = d > g ? d : g;
+}
+
+// The line (x - x0) * slope + offset that 'shape' (a, b, c, d, height) is on the segment
+// [x0, x1] of its input when no vertex lies strictly inside it.
+template <typename Shape>
+void LineOn(const Shape& s, double x0, double x1, double& slope, double& offset) {
+  const double mid = 0.5 * (x0 + x1);
+  slope = 0.0;
+  offset = 0.0;
+  if (mid <= s.a || mid >= s.d) return;
+  if (mid < s.b) {
+    slope = s.height / (s.b - s.a);
+    offset = s.height * (x0 - s.a) / (s.b - s.a);
+  } else if (mid <= s.c) {
+    offset = s.height;
+  } else {
+    slope = -s.height / (s.d - s.c);
+    offset = s.height * (s.d - x0) / (s.d - s.c);
+  }
+}
+
 }  // namespace
 
 double CompiledFis::Shape::Membership(double x) const {
@@ -133,7 +210,7 @@ CompiledFis::FastShape::FastShape(const Shape& s)
       fall_offset(s.d > s.c ? 0.0 : 1.0),
       height(s.height) {}
 
-CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
+CompiledFis CompiledFis::Compile(const FuzzySystem& system, Path path) {
   const fl::Engine& engine = system.engine();
   CompiledFis out;
   out.file_ = system.file().string();
@@ -285,18 +362,35 @@ CompiledFis CompiledFis::Compile(const FuzzySystem& system) {
   for (const Shape& shape : out.input_terms_) out.fast_input_terms_.emplace_back(shape);
   out.BuildSegments();
   out.BuildCells();
+  if (path == Path::kFastest) out.BuildFast();
   return out;
 }
 
 double CompiledFis::Evaluate(std::span<const double> inputs) const {
   // x - x is 0 for a finite x and NaN for NaN or an infinity: one test for all inputs.
+  if (fast_vectors_ != 0 && inputs.size() == 3) {
+    const double* x = inputs.data();
+    if ((x[0] - x[0]) + (x[1] - x[1]) + (x[2] - x[2]) == 0.0) {
+      // Both shipped systems have the lean path's shape (see BuildFast).
+      switch (fast_vectors_) {
+        case 1:
+          return EvaluateFast<1>(x);
+        case 2:
+          return EvaluateFast<2>(x);
+        case 3:
+          return EvaluateFast<3>(x);
+        default:
+          return EvaluateFast<4>(x);
+      }
+    }
+  }
   double nan_if_bad = 0.0;
   for (const double x : inputs) nan_if_bad += x - x;
   if (inputs.size() != inputs_.size() || !(nan_if_bad == 0.0)) {
     detail::ThrowBadInputs(file_, input_names_, inputs);
   }
-  // Both shipped systems have 3 inputs with at most 2 non-zero terms per segment: for them
-  // the loops over the inputs and their terms are unrolled.
+  // 3 inputs with at most 2 non-zero terms per segment: the loops over the inputs and their
+  // terms are unrolled.
   if (inputs.size() == 3 && uniform_max_terms_ == 2) return EvaluateFixed<3, 2>(inputs.data());
   return EvaluateFixed<0, 0>(inputs.data());
 }
@@ -400,6 +494,209 @@ double CompiledFis::EvaluateFixed(const double* inputs) const {
   const double result = moment / area;
   if (!std::isfinite(result)) return default_;
   return std::clamp(result, out_min_, out_max_);
+}
+
+template <std::size_t V>
+double CompiledFis::EvaluateFast(const double* inputs) const {
+  // Per input: its segment from the grid, the memberships of the segment's two terms in slots
+  // 4i, 4i + 1, then "any" (1) and zero; and the cell's offset into fast_entries_.
+  alignas(16) std::array<double, 12> slots;
+  alignas(16) std::array<double, kFastTerms + 2> degree;  // chain positions, then 2 dummies
+  for (std::size_t v = 0; v < degree.size(); v += 2) Store2(degree.data() + v, Both(0.0));
+  const FastSegment* segments = fast_segments_.data();
+  const FastGridCell* grid = fast_grid_.data();
+  auto fuzzify = [&](std::size_t i) {
+    const FastInput& in = fast_inputs_[i];
+    double x = inputs[i];
+    x = x > in.min ? x : in.min;
+    x = x < in.max ? x : in.max;
+    const auto g = static_cast<std::uint32_t>((x - in.min) * in.grid_scale);
+    const FastGridCell& cell = grid[in.grid_first + (g < in.grid_last ? g : in.grid_last)];
+    const FastSegment& s = segments[cell.segment + (x >= cell.split ? 1u : 0u)];
+    const Pair line = Both(x - s.x0) * Load2(s.slope) + Load2(s.offset);
+    Store2(slots.data() + 4 * i, Min(Max(line, Both(0.0)), Load2(s.height)));
+    Store2(slots.data() + 4 * i + 2, Lanes(1.0, 0.0));
+    return s.cell_offset;
+  };
+  const std::uint32_t offset = fuzzify(0) + fuzzify(1) + fuzzify(2);
+
+  // The cell's rules: each output term's degree is the max of its rules' strengths.
+  const std::uint8_t* e = fast_entries_.data() + offset;
+  const std::uint8_t* const end = e + fast_entry_bytes_;
+  for (; e != end; e += 8) {  // an even number of 4-byte entries per cell
+    ApplyEntry(slots.data(), degree.data(), e);
+    ApplyEntry(slots.data(), degree.data(), e + 4);
+  }
+
+  // The centroid in closed form (as in EvaluateFixed), two chain positions at a time; the
+  // overlap of position p is with p + 1. Separate sums per pair, added at the end.
+  const FastCentroid& c = fast_centroid_;
+  const Pair threshold = Both(fire_threshold_);
+  std::array<Pair, V + 1> d;
+  for (std::size_t v = 0; v < V; ++v) {
+    d[v] = Min(KeepIfAtLeast(LoadHalves(degree.data() + 2 * v), threshold), Both(1.0));
+  }
+  d[V] = Both(0.0);
+  std::array<Pair, V> area;
+  std::array<Pair, V> moment;
+  for (std::size_t v = 0; v < V; ++v) {
+    const std::size_t p = 2 * v;
+    const Pair m = Min(Min(d[v], Shift(d[v], d[v + 1])), Both(0.5));
+    const Pair overlap = m - m * m;
+    area[v] = d[v] * (Load2(&c.area1[p]) + d[v] * Load2(&c.area2[p])) -
+              Load2(&c.overlap_area[p]) * overlap;
+    moment[v] = d[v] * (Load2(&c.moment1[p]) +
+                        d[v] * (Load2(&c.moment2[p]) + d[v] * Load2(&c.moment3[p]))) -
+                Load2(&c.overlap_moment[p]) * overlap;
+  }
+  for (std::size_t v = 1; v < V; ++v) {
+    area[0] = area[0] + area[v];
+    moment[0] = moment[0] + moment[v];
+  }
+  const double total_area = Sum(area[0]);
+  // No rule fired: all degrees are 0, and so is the area.
+  if (!(total_area > 0.0)) return default_;
+  double result = Sum(moment[0]) / total_area;
+  if (!std::isfinite(result)) return default_;
+  result = result > out_min_ ? result : out_min_;
+  return result < out_max_ ? result : out_max_;
+}
+
+void CompiledFis::BuildFast() {
+  fast_vectors_ = 0;
+  const std::size_t terms = output_terms_.size();
+  if (inputs_.size() != 3 || !general_rules_.empty() || !general_segments_.empty() ||
+      !unit_weights_ || cell_size_ == 0 || terms == 0 || terms > kFastTerms) {
+    return;
+  }
+  // The output terms as chains: every pair segment must join neighbours (falling, rising).
+  constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  std::vector<std::uint32_t> next(terms, kNone);
+  std::vector<std::uint32_t> prev(terms, kNone);
+  for (const PairOverlap& o : pair_overlaps_) {
+    if (o.falling == o.rising || (next[o.falling] != kNone && next[o.falling] != o.rising) ||
+        (prev[o.rising] != kNone && prev[o.rising] != o.falling)) {
+      return;
+    }
+    next[o.falling] = o.rising;
+    prev[o.rising] = o.falling;
+  }
+  std::vector<std::uint32_t> position(terms, kNone);
+  std::uint32_t placed = 0;
+  for (std::uint32_t j = 0; j < terms; ++j) {
+    if (prev[j] != kNone) continue;
+    for (std::uint32_t t = j; t != kNone; t = next[t]) position[t] = placed++;
+  }
+  if (placed != terms) return;  // a cycle
+  FastCentroid centroid;
+  for (std::uint32_t j = 0; j < terms; ++j) {
+    const TermPolynomial& t = term_polynomials_[j];
+    const std::uint32_t p = position[j];
+    centroid.area1[p] = t.area1;
+    centroid.area2[p] = t.area2;
+    centroid.moment1[p] = t.moment1;
+    centroid.moment2[p] = t.moment2;
+    centroid.moment3[p] = t.moment3;
+  }
+  for (const PairOverlap& o : pair_overlaps_) {
+    centroid.overlap_area[position[o.falling]] += o.area;
+    centroid.overlap_moment[position[o.falling]] += o.moment;
+  }
+
+  // Inputs: at most one breakpoint per grid cell, and each segment's terms lines there.
+  const std::uint32_t entries = cell_size_ + (cell_size_ & 1u);
+  const std::uint32_t entry_bytes = 4 * entries;
+  const auto zero_term = static_cast<std::uint32_t>(input_terms_.size());
+  std::array<FastInput, 3> fast_inputs{};
+  std::vector<FastSegment> segments;
+  std::vector<FastGridCell> grid;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Input& in = inputs_[i];
+    if (in.max_terms > 2) return;
+    FastInput& fi = fast_inputs[i];
+    fi.min = in.min;
+    fi.max = in.max;
+    fi.grid_scale = in.grid_scale;
+    fi.grid_first = static_cast<std::uint32_t>(grid.size());
+    fi.grid_last = static_cast<std::uint32_t>(in.grid.size() - 1);
+    const auto segment_first = static_cast<std::uint32_t>(segments.size());
+    // The grid cell of x, computed exactly as EvaluateFast does.
+    auto cell_of = [&fi](double x) {
+      const auto g = static_cast<std::uint32_t>((x - fi.min) * fi.grid_scale);
+      return g < fi.grid_last ? g : fi.grid_last;
+    };
+    const std::size_t first_cell = grid.size();
+    grid.resize(first_cell + fi.grid_last + 1,
+                {std::numeric_limits<double>::infinity(), segment_first});
+    // Breakpoint b (interior, index k + 1) starts segment k + 1: cells after b's get at least
+    // k + 1; b's own cell splits at b (at most one breakpoint per cell, else no lean path).
+    for (std::size_t k = 0; k + 2 < in.breaks.size(); ++k) {
+      const double b = in.breaks[k + 1];
+      FastGridCell& own = grid[first_cell + cell_of(b)];
+      if (own.split != std::numeric_limits<double>::infinity()) return;
+      own.split = b;
+      own.segment = segment_first + static_cast<std::uint32_t>(k);
+      for (std::size_t g = cell_of(b) + 1; g <= fi.grid_last; ++g) {
+        grid[first_cell + g].segment = segment_first + static_cast<std::uint32_t>(k + 1);
+      }
+    }
+    const std::size_t count = in.breaks.size() - 1;
+    for (std::size_t k = 0; k < count; ++k) {
+      const double x0 = in.breaks[k];
+      const double x1 = in.breaks[k + 1];
+      FastSegment seg{};
+      seg.x0 = x0;
+      seg.cell_offset = static_cast<std::uint32_t>(k * in.cell_stride * entry_bytes);
+      for (std::uint32_t j = 0; j < in.max_terms; ++j) {
+        const std::uint32_t t = in.segment_terms[k * in.max_terms + j];
+        if (t == zero_term) continue;
+        const Shape& shape = input_terms_[t];
+        LineOn(shape, x0, x1, seg.slope[j], seg.offset[j]);
+        seg.height[j] = shape.height;
+        // The line must give the membership on all of [x0, x1) (and at x1 on the last
+        // segment): not so for a vertical edge falling at x0, whose point x0 is on the plateau.
+        for (const double x : {x0, 0.5 * (x0 + x1), k + 1 == count ? x1 : x0}) {
+          const double line =
+              std::min(std::max((x - x0) * seg.slope[j] + seg.offset[j], 0.0), shape.height);
+          if (!(std::abs(line - shape.Membership(x)) <= 1e-12 * std::max(1.0, shape.height))) {
+            return;
+          }
+        }
+      }
+      segments.push_back(seg);
+    }
+  }
+
+  // The cell entries, with the lean slot numbering; padding entries on the zero slot, into
+  // the two dummy degrees (not a chain of read-modify-writes on a real one).
+  const std::size_t cells = cell_entries_.size() / cell_size_;
+  std::vector<std::uint8_t> bytes;
+  bytes.reserve(cells * entry_bytes);
+  for (std::size_t c = 0; c < cells; ++c) {
+    for (std::uint32_t e = 0; e < entries; ++e) {
+      const std::size_t index = c * cell_size_ + e;
+      const bool padding = e >= cell_size_ || cell_slots_[index * 3] == zero_slot_;
+      for (std::size_t i = 0; i < 3; ++i) {
+        std::uint32_t slot = 3;  // zero
+        if (!padding) {
+          const Input& in = inputs_[i];
+          const std::uint32_t local = cell_slots_[index * 3 + i] - in.slot_base;
+          slot = static_cast<std::uint32_t>(4 * i) + (local < in.max_terms ? local : 2);
+        }
+        bytes.push_back(static_cast<std::uint8_t>(slot));
+      }
+      bytes.push_back(static_cast<std::uint8_t>(padding ? kFastTerms + e % 2
+                                                        : position[cell_entries_[index].term]));
+    }
+  }
+
+  fast_inputs_ = fast_inputs;
+  fast_segments_ = std::move(segments);
+  fast_grid_ = std::move(grid);
+  fast_entries_ = std::move(bytes);
+  fast_entry_bytes_ = entry_bytes;
+  fast_centroid_ = centroid;
+  fast_vectors_ = static_cast<std::uint32_t>((terms + 1) / 2);
 }
 
 void CompiledFis::BuildCells() {

@@ -18,6 +18,14 @@
 // polynomials in the clip levels, summed per output term at compile time. Lists are padded to
 // fixed lengths and min/max are branch-free, so the hot path has almost no data-dependent
 // branches.
+//
+// Systems of the shipped shape (3 inputs, at most 2 non-zero terms per input segment and each
+// of them one line there, every rule a plain "and" of weight 1, every output segment such a
+// partition of unity, the output terms a chain of at most 8 where each pair segment joins
+// neighbours) take a leaner path, EvaluateFast: per segment the two memberships are one line
+// each (x - x0) * slope + offset, evaluated as a pair; the cell's rules index one small slot
+// array; the centroid runs on the clip levels two at a time with the overlaps between chain
+// neighbours. Same formulas, different rounding (within ~1e-15 of the general path).
 #pragma once
 
 #include <algorithm>
@@ -80,8 +88,13 @@ class CompiledFis {
   // than Minimum, disjunction other than Maximum, implication other than Minimum, aggregation
   // other than Maximum, a defuzzifier other than Centroid, activation other than General,
   // disabled variables, or more than the limits above.
-  static CompiledFis Compile(const FuzzySystem& system);
+  // kFastest takes the lean path (EvaluateFast) when the system has its shape, else the general
+  // one; kGeneral always takes the general one (the tests compare the two).
+  enum class Path { kFastest, kGeneral };
+  static CompiledFis Compile(const FuzzySystem& system, Path path = Path::kFastest);
 
+  // Whether Evaluate takes the lean path.
+  bool fast_path() const { return fast_vectors_ != 0; }
   std::size_t input_count() const { return inputs_.size(); }
   double output_min() const { return out_min_; }
   double output_max() const { return out_max_; }
@@ -178,14 +191,50 @@ class CompiledFis {
   // Slots: per input its segment's terms, then "any"; then the zero slot. A byte indexes them.
   static constexpr std::size_t kMaxSlots = kMaxInputTerms + kMaxInputs + 1;
 
+  // The lean path's data. Per input segment [x0, next vertex), its (up to) two non-zero terms'
+  // memberships are min(max((x - x0) * slope + offset, 0), height); a missing second term has
+  // all three 0. cell_offset: this segment's share of the cell's offset into fast_entries_.
+  struct FastSegment {
+    double slope[2], offset[2], height[2];
+    double x0;
+    std::uint32_t cell_offset;
+  };
+  // A cell of an input's uniform grid, g = min(trunc((x - min) * grid_scale), last): the
+  // segment (index into fast_segments_) of the cell's smallest x, and the one breakpoint
+  // inside the cell (+inf if none): x's segment is segment + (x >= split). Built with the same
+  // arithmetic as the lookup, which is monotone in x, so it is exact, rounding included.
+  struct FastGridCell {
+    double split;
+    std::uint32_t segment;
+  };
+  // An input: clamp range and its grid (in fast_grid_).
+  struct FastInput {
+    double min, max, grid_scale;
+    std::uint32_t grid_first, grid_last;
+  };
+  // At most this many output terms on the lean path (the chain positions); the degree array
+  // holds two more, dummies: the padding entries' targets.
+  static constexpr std::size_t kFastTerms = 8;
+  // The centroid coefficients by chain position: TermPolynomial's, and the overlap between
+  // positions p and p + 1 (0 where they share no pair segment).
+  struct FastCentroid {
+    alignas(16) std::array<double, kFastTerms> area1{}, area2{}, moment1{}, moment2{}, moment3{},
+        overlap_area{}, overlap_moment{};
+  };
+
   CompiledFis() = default;
   void BuildSegments();
   void BuildCells();
+  // Fills the lean path's data if the system has its shape (else leaves fast_vectors_ 0).
+  void BuildFast();
   // Adds the area and first moment of the general output segments (all but the pair ones).
   void AddGeneralSegments(std::span<const double> degrees, double& area, double& moment) const;
   // Evaluate on checked inputs, for N inputs with M = max_terms each (0: any number).
   template <std::size_t N, std::uint32_t M>
   double EvaluateFixed(const double* inputs) const;
+  // The lean path on checked inputs, with V = fast_vectors_ pairs of chain positions.
+  template <std::size_t V>
+  double EvaluateFast(const double* inputs) const;
 
   std::string file_;
   std::vector<Input> inputs_;
@@ -217,6 +266,17 @@ class CompiledFis {
   std::vector<std::uint32_t> general_segments_;   // the other segments, by index
   double out_min_ = 0, out_max_ = 0, default_ = 0;
   double fire_threshold_ = 0;
+  // The lean path (BuildFast): used iff fast_vectors_ != 0 (the output's chain positions, in
+  // pairs: 1..4). Per cell fast_entry_bytes_ bytes of entries, each 4 bytes: the slot of each
+  // input (input i: 4i, 4i + 1 its segment's terms, 4i + 2 "any" = 1, 4i + 3 zero) and the
+  // degree index (a chain position, or a dummy for padding entries).
+  std::uint32_t fast_vectors_ = 0;
+  std::uint32_t fast_entry_bytes_ = 0;
+  std::array<FastInput, 3> fast_inputs_{};
+  std::vector<FastSegment> fast_segments_;
+  std::vector<FastGridCell> fast_grid_;
+  std::vector<std::uint8_t> fast_entries_;
+  FastCentroid fast_centroid_;
 };
 
 }  // namespace brids::fuzzy
