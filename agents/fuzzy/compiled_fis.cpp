@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <utility>
 
 namespace brids::fuzzy {
 namespace {
@@ -158,6 +159,17 @@ inline Pair KeepIfAtLeast(Pair a, Pair t) {
 }
 inline Pair Shift(Pair a, Pair b) { return {a.hi, b.lo}; }
 inline double Sum(Pair a) { return a.lo + a.hi; }
+#endif
+
+#if defined(__SSE2__)
+// 'yes' ? a : b without a branch.
+inline double Select(bool yes, double a, double b) {
+  const __m128d mask = _mm_castsi128_pd(_mm_set1_epi64x(-static_cast<std::int64_t>(yes)));
+  return _mm_cvtsd_f64(
+      _mm_or_pd(_mm_and_pd(mask, _mm_set_sd(a)), _mm_andnot_pd(mask, _mm_set_sd(b))));
+}
+#else
+inline double Select(bool yes, double a, double b) { return yes ? a : b; }
 #endif
 
 // One lean-path rule entry (see CompiledFis::fast_entries_): degree[e[3]] = max(degree[e[3]],
@@ -520,46 +532,57 @@ double CompiledFis::EvaluateFast(const double* inputs) const {
   };
   const std::uint32_t offset = fuzzify(0) + fuzzify(1) + fuzzify(2);
 
-  // The cell's rules: each output term's degree is the max of its rules' strengths.
-  const std::uint8_t* e = fast_entries_.data() + offset;
-  const std::uint8_t* const end = e + fast_entry_bytes_;
-  for (; e != end; e += 8) {  // an even number of 4-byte entries per cell
+  // The cell's rules: each output term's degree is the max of its rules' strengths. Entries
+  // come in pairs; a long cell's tail is behind one (mostly predicted) branch.
+  const std::uint8_t* const block = fast_entries_.data() + offset;
+  const std::uint8_t* e = block + 4;
+  for (const std::uint8_t* end = e + fast_short_bytes_; e != end; e += 8) {
     ApplyEntry(slots.data(), degree.data(), e);
     ApplyEntry(slots.data(), degree.data(), e + 4);
   }
+  if (block[0] != 0) {
+    for (const std::uint8_t* end = block + 4 + fast_entry_bytes_; e != end; e += 8) {
+      ApplyEntry(slots.data(), degree.data(), e);
+      ApplyEntry(slots.data(), degree.data(), e + 4);
+    }
+  }
 
   // The centroid in closed form (as in EvaluateFixed), two chain positions at a time; the
-  // overlap of position p is with p + 1. Separate sums per pair, added at the end.
+  // overlap of position p is with p + 1. Unrolled (a fold over v), so all stays in registers.
   const FastCentroid& c = fast_centroid_;
   const Pair threshold = Both(fire_threshold_);
   std::array<Pair, V + 1> d;
-  for (std::size_t v = 0; v < V; ++v) {
-    d[v] = Min(KeepIfAtLeast(LoadHalves(degree.data() + 2 * v), threshold), Both(1.0));
-  }
-  d[V] = Both(0.0);
   std::array<Pair, V> area;
   std::array<Pair, V> moment;
-  for (std::size_t v = 0; v < V; ++v) {
-    const std::size_t p = 2 * v;
-    const Pair m = Min(Min(d[v], Shift(d[v], d[v + 1])), Both(0.5));
-    const Pair overlap = m - m * m;
-    area[v] = d[v] * (Load2(&c.area1[p]) + d[v] * Load2(&c.area2[p])) -
-              Load2(&c.overlap_area[p]) * overlap;
-    moment[v] = d[v] * (Load2(&c.moment1[p]) +
-                        d[v] * (Load2(&c.moment2[p]) + d[v] * Load2(&c.moment3[p]))) -
-                Load2(&c.overlap_moment[p]) * overlap;
+  [&]<std::size_t... v>(std::index_sequence<v...>) {
+    ((d[v] = Min(KeepIfAtLeast(LoadHalves(degree.data() + 2 * v), threshold), Both(1.0))), ...);
+    d[V] = Both(0.0);
+    auto pair = [&](std::size_t u) {
+      const std::size_t p = 2 * u;
+      const Pair m = Min(Min(d[u], Shift(d[u], d[u + 1])), Both(0.5));
+      const Pair overlap = m - m * m;
+      area[u] = d[u] * (Load2(&c.area1[p]) + d[u] * Load2(&c.area2[p])) -
+                Load2(&c.overlap_area[p]) * overlap;
+      moment[u] = d[u] * (Load2(&c.moment1[p]) +
+                          d[u] * (Load2(&c.moment2[p]) + d[u] * Load2(&c.moment3[p]))) -
+                  Load2(&c.overlap_moment[p]) * overlap;
+    };
+    (pair(v), ...);
   }
+  (std::make_index_sequence<V>{});
   for (std::size_t v = 1; v < V; ++v) {
     area[0] = area[0] + area[v];
     moment[0] = moment[0] + moment[v];
   }
+  // No rule fired: all degrees are 0, and so is the area; then (or if the quotient is not
+  // finite) the default, selected without a branch.
   const double total_area = Sum(area[0]);
-  // No rule fired: all degrees are 0, and so is the area.
-  if (!(total_area > 0.0)) return default_;
-  double result = Sum(moment[0]) / total_area;
-  if (!std::isfinite(result)) return default_;
+  const bool fired = total_area > 0.0;
+  double result = Sum(moment[0]) / (fired ? total_area : 1.0);
+  const bool finite = fired && std::abs(result) <= std::numeric_limits<double>::max();
   result = result > out_min_ ? result : out_min_;
-  return result < out_max_ ? result : out_max_;
+  result = result < out_max_ ? result : out_max_;
+  return Select(finite, result, default_);
 }
 
 void CompiledFis::BuildFast() {
@@ -605,7 +628,7 @@ void CompiledFis::BuildFast() {
 
   // Inputs: at most one breakpoint per grid cell, and each segment's terms lines there.
   const std::uint32_t entries = cell_size_ + (cell_size_ & 1u);
-  const std::uint32_t entry_bytes = 4 * entries;
+  const std::uint32_t block_bytes = 4 + 4 * entries;
   const auto zero_term = static_cast<std::uint32_t>(input_terms_.size());
   std::array<FastInput, 3> fast_inputs{};
   std::vector<FastSegment> segments;
@@ -646,7 +669,7 @@ void CompiledFis::BuildFast() {
       const double x1 = in.breaks[k + 1];
       FastSegment seg{};
       seg.x0 = x0;
-      seg.cell_offset = static_cast<std::uint32_t>(k * in.cell_stride * entry_bytes);
+      seg.cell_offset = static_cast<std::uint32_t>(k * in.cell_stride * block_bytes);
       for (std::uint32_t j = 0; j < in.max_terms; ++j) {
         const std::uint32_t t = in.segment_terms[k * in.max_terms + j];
         if (t == zero_term) continue;
@@ -667,12 +690,42 @@ void CompiledFis::BuildFast() {
     }
   }
 
-  // The cell entries, with the lean slot numbering; padding entries on the zero slot, into
-  // the two dummy degrees (not a chain of read-modify-writes on a real one).
+  // How many entries every cell runs ('short', even): the fewest expected entries per
+  // evaluation for inputs uniform over the ranges, a long cell costing its whole list plus a
+  // mispredicted branch (counted as 6 entries). A cell's share of the input volume is the
+  // product of its segments' shares.
   const std::size_t cells = cell_entries_.size() / cell_size_;
-  std::vector<std::uint8_t> bytes;
-  bytes.reserve(cells * entry_bytes);
+  std::vector<std::uint32_t> real(cells, 0);
+  std::vector<double> share(cells, 1.0);
   for (std::size_t c = 0; c < cells; ++c) {
+    for (std::uint32_t e = 0; e < cell_size_; ++e) {
+      if (cell_slots_[(c * cell_size_ + e) * 3] != zero_slot_) ++real[c];
+    }
+    for (const Input& in : inputs_) {
+      const std::size_t k = c / in.cell_stride % (in.breaks.size() - 1);
+      share[c] *= (in.breaks[k + 1] - in.breaks[k]) / (in.max - in.min);
+    }
+  }
+  std::uint32_t short_entries = entries;
+  double best = entries;
+  for (std::uint32_t n = 0; n < entries; n += 2) {
+    double cost = n;
+    for (std::size_t c = 0; c < cells; ++c) {
+      if (real[c] > n) cost += share[c] * (entries - n + 6.0);
+    }
+    if (cost < best) {
+      best = cost;
+      short_entries = n;
+    }
+  }
+
+  // The cell blocks, with the lean slot numbering; padding entries on the zero slot, into the
+  // two dummy degrees (not a chain of read-modify-writes on a real one).
+  std::vector<std::uint8_t> bytes;
+  bytes.reserve(cells * block_bytes);
+  for (std::size_t c = 0; c < cells; ++c) {
+    bytes.insert(bytes.end(),
+                 {real[c] > short_entries ? std::uint8_t{1} : std::uint8_t{0}, 0, 0, 0});
     for (std::uint32_t e = 0; e < entries; ++e) {
       const std::size_t index = c * cell_size_ + e;
       const bool padding = e >= cell_size_ || cell_slots_[index * 3] == zero_slot_;
@@ -694,7 +747,8 @@ void CompiledFis::BuildFast() {
   fast_segments_ = std::move(segments);
   fast_grid_ = std::move(grid);
   fast_entries_ = std::move(bytes);
-  fast_entry_bytes_ = entry_bytes;
+  fast_entry_bytes_ = 4 * entries;
+  fast_short_bytes_ = 4 * short_entries;
   fast_centroid_ = centroid;
   fast_vectors_ = static_cast<std::uint32_t>((terms + 1) / 2);
 }

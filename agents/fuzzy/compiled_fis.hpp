@@ -193,7 +193,7 @@ class CompiledFis {
 
   // The lean path's data. Per input segment [x0, next vertex), its (up to) two non-zero terms'
   // memberships are min(max((x - x0) * slope + offset, 0), height); a missing second term has
-  // all three 0. cell_offset: this segment's share of the cell's offset into fast_entries_.
+  // all three 0. cell_offset: this segment's share of its cell's block offset in fast_entries_.
   struct FastSegment {
     double slope[2], offset[2], height[2];
     double x0;
@@ -234,7 +234,7 @@ class CompiledFis {
   double EvaluateFixed(const double* inputs) const;
   // The lean path on checked inputs, with V = fast_vectors_ pairs of chain positions.
   template <std::size_t V>
-  double EvaluateFast(const double* inputs) const;
+  [[gnu::always_inline]] inline double EvaluateFast(const double* inputs) const;
 
   std::string file_;
   std::vector<Input> inputs_;
@@ -267,11 +267,15 @@ class CompiledFis {
   double out_min_ = 0, out_max_ = 0, default_ = 0;
   double fire_threshold_ = 0;
   // The lean path (BuildFast): used iff fast_vectors_ != 0 (the output's chain positions, in
-  // pairs: 1..4). Per cell fast_entry_bytes_ bytes of entries, each 4 bytes: the slot of each
-  // input (input i: 4i, 4i + 1 its segment's terms, 4i + 2 "any" = 1, 4i + 3 zero) and the
-  // degree index (a chain position, or a dummy for padding entries).
+  // pairs: 1..4). Per cell a block in fast_entries_: a 4-byte header (first byte 1 if the cell
+  // has more than fast_short_bytes_ / 4 entries), then fast_entry_bytes_ bytes of entries,
+  // each 4 bytes: the slot of each input (input i: 4i, 4i + 1 its segment's terms, 4i + 2
+  // "any" = 1, 4i + 3 zero) and the degree index (a chain position, or a dummy for padding).
+  // Every cell runs its first fast_short_bytes_; only long cells the rest (most cells hold few
+  // rules: expertise 0-3 of at most 8).
   std::uint32_t fast_vectors_ = 0;
   std::uint32_t fast_entry_bytes_ = 0;
+  std::uint32_t fast_short_bytes_ = 0;
   std::array<FastInput, 3> fast_inputs_{};
   std::vector<FastSegment> fast_segments_;
   std::vector<FastGridCell> fast_grid_;
