@@ -547,9 +547,11 @@ double CompiledFis::EvaluateFast(const double* inputs) const {
     }
   }
 
-  // The centroid in closed form (as in EvaluateFixed), two chain positions at a time; the
-  // overlap of position p is with p + 1. Unrolled (a fold over v), so all stays in registers.
+  // The centroid in closed form (as in EvaluateFixed) over the cell's window of chain
+  // positions, two at a time; the overlap of position p is with p + 1 (0 at the window's
+  // ends: the degrees outside it are 0). Unrolled (a fold over v), so all stays in registers.
   const FastCentroid& c = fast_centroid_;
+  const std::size_t w = block[1];
   const Pair threshold = Both(fire_threshold_);
   std::array<Pair, V + 1> d;
   std::array<Pair, V> area;
@@ -558,7 +560,7 @@ double CompiledFis::EvaluateFast(const double* inputs) const {
     ((d[v] = Min(KeepIfAtLeast(LoadHalves(degree.data() + 2 * v), threshold), Both(1.0))), ...);
     d[V] = Both(0.0);
     auto pair = [&](std::size_t u) {
-      const std::size_t p = 2 * u;
+      const std::size_t p = w + 2 * u;
       const Pair m = Min(Min(d[u], Shift(d[u], d[u + 1])), Both(0.5));
       const Pair overlap = m - m * m;
       area[u] = d[u] * (Load2(&c.area1[p]) + d[u] * Load2(&c.area2[p])) -
@@ -706,6 +708,21 @@ void CompiledFis::BuildFast() {
       share[c] *= (in.breaks[k + 1] - in.breaks[k]) / (in.max - in.min);
     }
   }
+  // Each cell's window: from its lowest position, wide enough for every cell (in pairs).
+  std::vector<std::uint32_t> window(cells, 0);
+  std::uint32_t pairs = 1;
+  for (std::size_t c = 0; c < cells; ++c) {
+    std::uint32_t lo = kNone;
+    std::uint32_t hi = 0;
+    for (std::uint32_t e = 0; e < real[c]; ++e) {
+      const std::uint32_t p = position[cell_entries_[c * cell_size_ + e].term];
+      lo = std::min(lo, p);
+      hi = std::max(hi, p);
+    }
+    if (lo == kNone) continue;
+    window[c] = lo;
+    pairs = std::max(pairs, (hi - lo + 2) / 2);
+  }
   std::uint32_t short_entries = entries;
   double best = entries;
   for (std::uint32_t n = 0; n < entries; n += 2) {
@@ -724,8 +741,8 @@ void CompiledFis::BuildFast() {
   std::vector<std::uint8_t> bytes;
   bytes.reserve(cells * block_bytes);
   for (std::size_t c = 0; c < cells; ++c) {
-    bytes.insert(bytes.end(),
-                 {real[c] > short_entries ? std::uint8_t{1} : std::uint8_t{0}, 0, 0, 0});
+    bytes.insert(bytes.end(), {real[c] > short_entries ? std::uint8_t{1} : std::uint8_t{0},
+                               static_cast<std::uint8_t>(window[c]), 0, 0});
     for (std::uint32_t e = 0; e < entries; ++e) {
       const std::size_t index = c * cell_size_ + e;
       const bool padding = e >= cell_size_ || cell_slots_[index * 3] == zero_slot_;
@@ -738,8 +755,8 @@ void CompiledFis::BuildFast() {
         }
         bytes.push_back(static_cast<std::uint8_t>(slot));
       }
-      bytes.push_back(static_cast<std::uint8_t>(padding ? kFastTerms + e % 2
-                                                        : position[cell_entries_[index].term]));
+      bytes.push_back(static_cast<std::uint8_t>(
+          padding ? kFastTerms + e % 2 : position[cell_entries_[index].term] - window[c]));
     }
   }
 
@@ -750,7 +767,7 @@ void CompiledFis::BuildFast() {
   fast_entry_bytes_ = 4 * entries;
   fast_short_bytes_ = 4 * short_entries;
   fast_centroid_ = centroid;
-  fast_vectors_ = static_cast<std::uint32_t>((terms + 1) / 2);
+  fast_vectors_ = pairs;
 }
 
 void CompiledFis::BuildCells() {

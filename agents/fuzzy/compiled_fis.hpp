@@ -216,10 +216,11 @@ class CompiledFis {
   // holds two more, dummies: the padding entries' targets.
   static constexpr std::size_t kFastTerms = 8;
   // The centroid coefficients by chain position: TermPolynomial's, and the overlap between
-  // positions p and p + 1 (0 where they share no pair segment).
+  // positions p and p + 1 (0 where they share no pair segment); zero beyond the last term, so
+  // that a window of positions may start at any term.
   struct FastCentroid {
-    alignas(16) std::array<double, kFastTerms> area1{}, area2{}, moment1{}, moment2{}, moment3{},
-        overlap_area{}, overlap_moment{};
+    alignas(16) std::array<double, 2 * kFastTerms> area1{}, area2{}, moment1{}, moment2{},
+        moment3{}, overlap_area{}, overlap_moment{};
   };
 
   CompiledFis() = default;
@@ -232,7 +233,7 @@ class CompiledFis {
   // Evaluate on checked inputs, for N inputs with M = max_terms each (0: any number).
   template <std::size_t N, std::uint32_t M>
   double EvaluateFixed(const double* inputs) const;
-  // The lean path on checked inputs, with V = fast_vectors_ pairs of chain positions.
+  // The lean path on checked inputs, with V = fast_vectors_ pairs of chain positions a window.
   template <std::size_t V>
   [[gnu::always_inline]] inline double EvaluateFast(const double* inputs) const;
 
@@ -266,11 +267,14 @@ class CompiledFis {
   std::vector<std::uint32_t> general_segments_;   // the other segments, by index
   double out_min_ = 0, out_max_ = 0, default_ = 0;
   double fire_threshold_ = 0;
-  // The lean path (BuildFast): used iff fast_vectors_ != 0 (the output's chain positions, in
-  // pairs: 1..4). Per cell a block in fast_entries_: a 4-byte header (first byte 1 if the cell
-  // has more than fast_short_bytes_ / 4 entries), then fast_entry_bytes_ bytes of entries,
+  // The lean path (BuildFast): used iff fast_vectors_ != 0. A cell's rules reach a window of
+  // at most 2 * fast_vectors_ consecutive chain positions (1..4 pairs); the centroid is
+  // computed on that window only (the other degrees are 0). Per cell a block in
+  // fast_entries_: a 4-byte header (byte 0: 1 if the cell has more than fast_short_bytes_ / 4
+  // entries; byte 1: the window's first position), then fast_entry_bytes_ bytes of entries,
   // each 4 bytes: the slot of each input (input i: 4i, 4i + 1 its segment's terms, 4i + 2
-  // "any" = 1, 4i + 3 zero) and the degree index (a chain position, or a dummy for padding).
+  // "any" = 1, 4i + 3 zero) and the degree index (a position in the window, or a dummy for
+  // padding).
   // Every cell runs its first fast_short_bytes_; only long cells the rest (most cells hold few
   // rules: expertise 0-3 of at most 8).
   std::uint32_t fast_vectors_ = 0;
