@@ -3,9 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -66,6 +68,132 @@ void ExpectMatchesFuzzylite(const std::filesystem::path& file, int random_count)
   ::testing::Test::RecordProperty("max_abs_difference", std::to_string(worst));
 }
 
+// The lean path (both shipped files take it) against the general path (Path::kGeneral): the
+// same formulas, rounded differently. Seeded random inputs (5 % beyond the ranges), every
+// vertex-grid corner, and each input at every vertex, one ulp either side and beyond the
+// range ends, the others random.
+void ExpectLeanMatchesGeneral(const std::filesystem::path& file, int random_count) {
+  const FuzzySystem system = FuzzySystem::Load(file);
+  const CompiledFis lean = CompiledFis::Compile(system);
+  const CompiledFis general = CompiledFis::Compile(system, CompiledFis::Path::kGeneral);
+  ASSERT_TRUE(lean.fast_path());
+  EXPECT_FALSE(general.fast_path());
+  std::vector<std::array<double, 3>> inputs = Inputs(system, random_count, 20260101);
+  RandomStream rng(11, "compiled_fis_test/lean");
+  const auto& engine = system.engine();
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double lo = system.input_min(i);
+    const double hi = system.input_max(i);
+    std::vector<double> xs{lo - 1.0, hi + 1.0, std::nextafter(lo, -1e300),
+                           std::nextafter(hi, 1e300)};
+    for (double v : Vertices(*engine.getInputVariable(i))) {
+      xs.insert(xs.end(), {v, std::nextafter(v, -1e300), std::nextafter(v, 1e300)});
+    }
+    for (int other = 0; other < 50; ++other) {
+      std::array<double, 3> in{};
+      for (std::size_t j = 0; j < 3; ++j)
+        in[j] = rng.Uniform(system.input_min(j), system.input_max(j));
+      for (double x : xs) {
+        in[i] = x;
+        inputs.push_back(in);
+      }
+    }
+  }
+  double worst = 0.0;
+  for (const auto& in : inputs) {
+    const double a = lean.Evaluate(in);
+    const double b = general.Evaluate(in);
+    ASSERT_NEAR(a, b, 1e-12) << in[0] << " " << in[1] << " " << in[2];
+    worst = std::max(worst, std::abs(a - b));
+  }
+  ::testing::Test::RecordProperty("max_abs_lean_general", std::to_string(worst));
+}
+
+TEST(CompiledFis, ShippedSystemsTakeTheLeanPathAndItMatchesTheGeneralPath) {
+  ExpectLeanMatchesGeneral(ShippedFis("reward.fis"), 100000);
+  ExpectLeanMatchesGeneral(ShippedFis("expertise.fis"), 100000);
+}
+
+// A system of the lean path's shape that differs from the shipped ones: term heights below 1
+// on an input, a vertical edge rising inside a range (the edge point is on the plateau), an
+// input term that alone covers a segment, rules that skip one or two inputs (any input), cells
+// with many rules (a long cell's tail) and the output terms declared out of their order along
+// the axis (the chain is found by the pair segments).
+const char* const kLeanFis = R"([System]
+Name='lean'
+AndMethod='min'
+OrMethod='max'
+ImpMethod='min'
+AggMethod='max'
+DefuzzMethod='centroid'
+
+[Input1]
+Name='a'
+Range=[0 1]
+MF1='lo':'trapmf',[0 0 0.2 0.5]
+MF2='hi':'trapmf',[0.2 0.5 1 1 0.8]
+
+[Input2]
+Name='b'
+Range=[-5 5]
+MF1='neg':'trimf',[-5 -5 0]
+MF2='pos':'trapmf',[0 0 5 5]
+
+[Input3]
+Name='c'
+Range=[0 10]
+MF1='low':'trimf',[0 0 6 0.9]
+MF2='high':'trimf',[4 10 10]
+
+[Output1]
+Name='y'
+Range=[0 3]
+Default=1.5
+MF1='H':'trimf',[1 2 3]
+MF2='L':'trimf',[0 0 1]
+MF3='T':'trimf',[2 3 3]
+MF4='M':'trimf',[0 1 2]
+
+[Rules]
+1 1 1, 2 (1) : 1
+2 0 0, 3 (1) : 1
+0 2 2, 1 (1) : 1
+1 2 0, 4 (1) : 1
+2 1 2, 4 (1) : 1
+2 2 1, 2 (1) : 1
+1 1 2, 1 (1) : 1
+0 0 1, 4 (1) : 1
+2 2 2, 3 (1) : 1
+1 2 1, 1 (1) : 1
+)";
+
+TEST(CompiledFis, LeanPathOfAnotherShapeMatchesFuzzyliteAndTheGeneralPath) {
+  TempFis fis("compiled_lean", kLeanFis);
+  ExpectLeanMatchesGeneral(fis.path(), 20000);
+  ExpectMatchesFuzzylite(fis.path(), 1000);
+  // At every vertex and range end and 1e-4 either side (fuzzylite compares with a 1e-6
+  // tolerance, which moves the vertical edge at b = 0 by up to 1e-6).
+  FuzzySystem reference = FuzzySystem::Load(fis.path());
+  reference.SetResolution(10000);
+  const CompiledFis compiled = CompiledFis::Compile(reference);
+  ASSERT_TRUE(compiled.fast_path());
+  std::array<std::vector<double>, 3> xs;
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (double v : Vertices(*reference.engine().getInputVariable(i))) {
+      xs[i].insert(xs[i].end(), {v, v - 1e-4, v + 1e-4});
+    }
+  }
+  for (double a : xs[0]) {
+    for (double b : xs[1]) {
+      for (double c : xs[2]) {
+        const std::array<double, 3> in{a, b, c};
+        ASSERT_NEAR(compiled.Evaluate(in), reference.Evaluate(in), kTolerance)
+            << a << " " << b << " " << c;
+      }
+    }
+  }
+}
+
 TEST(CompiledFis, RewardMatchesFuzzyliteAtResolution10000) {
   ExpectMatchesFuzzylite(ShippedFis("reward.fis"), 1000);
 }
@@ -119,6 +247,7 @@ MF3='big':'trimf',[1 2.5 3]
 )";
   TempFis fis("compiled_general", text);
   ExpectMatchesFuzzylite(fis.path(), 1000);
+  EXPECT_FALSE(CompiledFis::Compile(FuzzySystem::Load(fis.path())).fast_path());
 }
 
 // The per-input segment lookup and the per-cell rule lists at their edges: each input exactly
@@ -233,6 +362,7 @@ TEST(CompiledFis, VerticalEdgesSkippedInputsAndMixedOutputSegmentsMatchFuzzylite
   FuzzySystem reference = FuzzySystem::Load(fis.path());
   reference.SetResolution(10000);
   const CompiledFis compiled = CompiledFis::Compile(reference);
+  EXPECT_FALSE(compiled.fast_path());  // weights, a vertical edge falling inside a range
   // Exactly at the vertical edges 0.3 (lo's right edge, mid's left edge) and 0.6/0.8 and one
   // step (1e-4, beyond fuzzylite's 1e-6 comparison tolerance) either side.
   for (double a : {0.3, 0.3 - 1e-4, 0.3 + 1e-4, 0.6, 0.8, 0.0, 1.0}) {
