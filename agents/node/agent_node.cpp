@@ -53,11 +53,11 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
       waitset_(ctx.MakeWaitSet()) {
   waitset_.AttachData(control_);
   waitset_.AttachData(frames_);
-  // Lockstep: not the poses. The simulator (or tracker) writes brids/frame after every pose of
-  // a frame, so the frame is the one wake-up per frame; waking on each of the N+1 poses cost
-  // every agent N+2 wake-ups and O(N^2) sample copies per frame. A frame whose poses are not all
-  // in yet waits on the pose reader in Run().
-  if (real_time_) waitset_.AttachData(poses_);
+  // Not the poses. The simulator (or tracker) writes brids/frame after every pose of a frame,
+  // so the frame is the one wake-up per frame; waking on each of the N+1 poses cost every agent
+  // N+2 wake-ups and O(N^2) sample copies per frame (in real time at 30 agents and 50 Hz the
+  // simulator managed 5 frames/s instead of 50; tests/soak). Lockstep: a frame whose poses are
+  // not all in yet waits on the pose reader in Run(); real time: decisions take the newest.
   waitset_.AttachData(merged_);
   waitset_.AttachData(all_stats_);
   const std::string policy =
@@ -301,7 +301,13 @@ void AgentNode::RealTimeStep() {
   const auto period = Seconds(ctx_.config().runtime().decision_period_s());
   std::uint32_t frame = 0;
   const auto obs = ObservationAt(episode_, std::nullopt, &frame);
-  if (obs && !PosesStale(now)) Decide(*obs, frame);  // else: no poses of this episode yet
+  // One decision per frame: a decision period without a new frame (frames slower than
+  // decisions) is skipped, not a second learning step on the same poses.
+  const bool fresh_frame = !acted_in_episode_ || frame != last_frame_;
+  if (obs && !PosesStale(now) && fresh_frame) {  // else: no poses of this episode yet
+    Decide(*obs, frame);
+    last_frame_ = frame;
+  }
   next_decision_ += period;
   if (next_decision_ < now) next_decision_ = now + period;  // late: no backlog, no burst
 }

@@ -368,5 +368,15 @@ TEST(Shape, QTableShapeErrorsNameTheProblem) {
   EXPECT_NE(wire::ShapeError(m).find("weights"), std::string::npos);
 }
 
+TEST(WriterOptions, DepthPerProfile) {
+  EXPECT_EQ(WriterOptions(QosProfile::kPose, {}).history_depth, kWriterHistoryDepth);
+  EXPECT_EQ(WriterOptions(QosProfile::kAction, {}).history_depth, kWriterHistoryDepth);
+  EXPECT_EQ(WriterOptions(QosProfile::kLatched, {}).history_depth, kLatchedWriterHistoryDepth);
+  EXPECT_EQ(WriterOptions(QosProfile::kControl, {}).history_depth, 0);  // the profile's 1
+  QosOptions asked;
+  asked.history_depth = 3;
+  EXPECT_EQ(WriterOptions(QosProfile::kLatched, asked).history_depth, 3);
+}
+
 }  // namespace
 }  // namespace brids::dds

@@ -41,7 +41,10 @@ std::string_view ProfileName(QosProfile profile) {
 
 QosOptions WriterOptions(QosProfile profile, QosOptions options) {
   const bool deep = profile != QosProfile::kControl && profile != QosProfile::kTelemetry;
-  if (deep && options.history_depth == 0) options.history_depth = kWriterHistoryDepth;
+  if (deep && options.history_depth == 0) {
+    options.history_depth =
+        profile == QosProfile::kLatched ? kLatchedWriterHistoryDepth : kWriterHistoryDepth;
+  }
   return options;
 }
 

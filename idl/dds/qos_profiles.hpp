@@ -19,9 +19,11 @@
 // last kWriterHistoryDepth samples per instance (WriterOptions), so a reliable reader that
 // falls behind for a moment (a recorder, a viewer, an observer on a loaded machine) still
 // receives every sample instead of only the newest, and a late joiner with a deep history
-// gets an instance's recent history; a depth-1 reader still ends up with the newest. kControl
-// writers keep 1 (a late joiner is handed the current episode command only) and wait for
-// acknowledgements instead (Writer::WaitForAcks).
+// gets an instance's recent history; a depth-1 reader still ends up with the newest. kLatched
+// writers keep kLatchedWriterHistoryDepth: one sample an episode per instance, and a Q-table is
+// 46 KB, so 64 of them per merged-table instance grew the coordinator by ~90 MiB at 30 agents
+// (tests/soak). kControl writers keep 1 (a late joiner is handed the current episode command
+// only) and wait for acknowledgements instead (Writer::WaitForAcks).
 #pragma once
 
 #include <dds/dds.h>
@@ -73,6 +75,7 @@ class Qos {
 Qos MakeQos(QosProfile profile, const QosOptions& options = {});
 
 inline constexpr std::int32_t kWriterHistoryDepth = 64;
+inline constexpr std::int32_t kLatchedWriterHistoryDepth = 8;
 // 'options' for a writer of 'profile' (see the table above).
 QosOptions WriterOptions(QosProfile profile, QosOptions options);
 

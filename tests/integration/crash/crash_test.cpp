@@ -344,7 +344,7 @@ TEST(Crash, TrackerKilledAgentsStopActingUntilItsPosesReturn) {
   std::printf("tracker restarted: all 3 agents acted again %.2f s later\n",
               Seconds(dds::Clock::now() - restarted));
   EXPECT_EQ(Count(nodes.Log(), "rejected"), 0u) << nodes.Log();
-  EXPECT_EQ(second.Stop(dds::In(20s)), 128 + SIGTERM) << second.Log();
+  EXPECT_EQ(second.Stop(dds::In(20s)), 0) << second.Log();  // the tracker stops cleanly
   EXPECT_EQ(nodes.Stop(dds::In(20s)), 128 + SIGTERM) << nodes.Log();
 }
 
