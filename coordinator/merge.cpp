@@ -56,7 +56,8 @@ class NoSharing final : public MergeStrategy {
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     std::vector<MergedTable> out;
-    for (const Contribution& c : in) out.push_back({c.agent_id, c.table->values(), {c.agent_id}, {1.0}});
+    for (const Contribution& c : in)
+      out.push_back({c.agent_id, c.table->values(), {c.agent_id}, {1.0}});
     return out;
   }
 };
@@ -64,6 +65,7 @@ class NoSharing final : public MergeStrategy {
 class EqualSharing final : public MergeStrategy {
  public:
   std::string name() const override { return "equal"; }
+  bool SameForAll() const override { return true; }
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     return Shared(in, std::vector<double>(in.size(), 1.0 / static_cast<double>(in.size())));
@@ -73,6 +75,7 @@ class EqualSharing final : public MergeStrategy {
 class ScoreWeighted final : public MergeStrategy {
  public:
   std::string name() const override { return "score_weighted"; }
+  bool SameForAll() const override { return true; }
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     double total = 0.0;
@@ -80,7 +83,8 @@ class ScoreWeighted final : public MergeStrategy {
     std::vector<double> w;
     for (const Contribution& c : in) {
       // All scores zero: no one is more expert than anyone else -> equal weights.
-      w.push_back(total > 0 ? std::max(0.0, c.score) / total : 1.0 / static_cast<double>(in.size()));
+      w.push_back(total > 0 ? std::max(0.0, c.score) / total
+                            : 1.0 / static_cast<double>(in.size()));
     }
     return Shared(in, w);
   }
@@ -111,6 +115,7 @@ class WeightedStrategySharing final : public MergeStrategy {
 class VisitWeighted final : public MergeStrategy {
  public:
   std::string name() const override { return "visit_weighted"; }
+  bool SameForAll() const override { return true; }
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     const auto rows = in.front().table->states();

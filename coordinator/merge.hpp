@@ -43,6 +43,9 @@ class MergeStrategy {
   // (throws std::invalid_argument naming the agent otherwise).
   [[nodiscard]] virtual std::vector<MergedTable> Merge(
       const std::vector<Contribution>& in) const = 0;
+  // True if Merge gives every learner the same table (values, source ids and weights), so a
+  // node may publish it once for all of them.
+  [[nodiscard]] virtual bool SameForAll() const { return false; }
 };
 
 // The strategy called 'name'. Throws std::invalid_argument listing the known names.

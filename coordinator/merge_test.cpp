@@ -125,8 +125,30 @@ TEST(Merge, VisitWeightedAveragesByVisitsAndFallsBackToTheMean) {
   f.q2.SetVisits(n2);
   const auto out = MakeMergeStrategy("visit_weighted", Defaults())->Merge(f.in());
   EXPECT_DOUBLE_EQ(out[0].values(0, 0), (3 * 1.0 + 1 * 0.0) / 4);
-  EXPECT_DOUBLE_EQ(out[0].values(1, 1), -4.0);             // only learner 2 visited
+  EXPECT_DOUBLE_EQ(out[0].values(1, 1), -4.0);               // only learner 2 visited
   EXPECT_DOUBLE_EQ(out[0].values(0, 1), (2.0 + 0 + 4) / 3);  // nobody visited: mean
+}
+
+// SameForAll is a promise the coordinator node relies on (it publishes one table for all):
+// every strategy that makes it gives identical tables, sources and weights to every learner.
+TEST(Merge, SameForAllStrategiesGiveEveryLearnerTheSameTable) {
+  Fixture f;
+  for (const auto& name : KnownStrategies()) {
+    const auto strategy = MakeMergeStrategy(name, Defaults());
+    const auto out = strategy->Merge(f.in());
+    ASSERT_EQ(out.size(), 3u) << name;
+    bool same = true;
+    for (const auto& m : out) {
+      same &= m.values == out.front().values && m.source_ids == out.front().source_ids &&
+              m.weights == out.front().weights;
+    }
+    if (strategy->SameForAll()) {
+      EXPECT_TRUE(same) << name;
+    }
+    EXPECT_EQ(strategy->SameForAll(),
+              name == "equal" || name == "score_weighted" || name == "visit_weighted")
+        << name;
+  }
 }
 
 TEST(Merge, WrongShapeNamesTheAgent) {

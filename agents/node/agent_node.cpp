@@ -122,7 +122,7 @@ void AgentNode::HandleControl() {
 
 void AgentNode::HandleMerged() {
   for (auto& s : merged_.Take()) {
-    if (!s.info.valid || s.data.target_agent_id != id_) continue;
+    if (!s.info.valid || !wire::IsMergedTableOf(s.data, id_)) continue;
     if (!merged_table_ || s.data.episode > merged_table_->episode) merged_table_ = s.data;
   }
 }

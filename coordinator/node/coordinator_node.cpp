@@ -275,9 +275,13 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
 }
 
 void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged) {
+  // Every agent's reader receives every instance of the topic: N equal copies would move N^2
+  // tables per episode (30 agents: 41 MB) and stall the writer on acknowledgements.
+  const bool shared = coordinator_.strategy().SameForAll();
   for (const MergedTable& m : merged) {
     wire::MergedQTable w;
-    w.target_agent_id = static_cast<std::int32_t>(m.target_agent_id);
+    w.target_agent_id =
+        shared ? wire::kSharedMergeTarget : static_cast<std::int32_t>(m.target_agent_id);
     w.episode = r.episode;
     w.strategy = r.strategy;
     for (auto id : m.source_ids) w.source_ids.push_back(static_cast<std::int32_t>(id));
@@ -286,6 +290,7 @@ void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTa
     w.n_actions = static_cast<std::uint32_t>(m.values.cols());
     w.values.assign(m.values.data(), m.values.data() + m.values.size());
     merged_.Write(w);
+    if (shared) break;  // the first is everyone's
   }
   wire::EpisodeRecord rec;
   rec.episode = r.episode;

@@ -2,8 +2,9 @@
 // then for each episode n publishes START n with its seed, waits for the episode's final
 // brids/frame (its outcome) and every agent's brids/qtable and brids/episode_stats, scores and
 // merges through EpisodeCoordinator (the in-process runner's code), publishes each learner's
-// brids/qtable_merged and the brids/episode_record. After the last episode it writes END,
-// prints the per-episode table, writes the CSV (--out) and exits 0.
+// brids/qtable_merged (one shared sample, target wire::kSharedMergeTarget, when the strategy
+// gives everyone the same table) and the brids/episode_record. After the last episode it
+// writes END, prints the per-episode table, writes the CSV (--out) and exits 0.
 //
 // LOCKSTEP (runtime.mode): episode n+1 starts as soon as episode n is recorded.
 // Crashes: an agent whose statistics writer is gone (LiveWriters: liveliness lost, or

@@ -97,7 +97,7 @@ std::vector<std::filesystem::path> PlotLog(const std::filesystem::path& file,
   std::optional<wire::QTable> own;
   for (const auto& s : log.samples) {
     if (const auto* m = std::get_if<wire::MergedQTable>(&s.value);
-        m != nullptr && m->target_agent_id == options.policy_agent &&
+        m != nullptr && wire::IsMergedTableOf(*m, options.policy_agent) &&
         (!merged || m->episode >= merged->episode)) {
       merged = *m;
     }

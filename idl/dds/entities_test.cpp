@@ -368,5 +368,19 @@ TEST(Shape, QTableShapeErrorsNameTheProblem) {
   EXPECT_NE(wire::ShapeError(m).find("weights"), std::string::npos);
 }
 
+TEST(MergedTable, TheSharedTargetIsTheTableOfEachSource) {
+  wire::MergedQTable own;
+  own.target_agent_id = 2;
+  own.source_ids = {1, 2, 3};
+  EXPECT_TRUE(wire::IsMergedTableOf(own, 2));
+  EXPECT_FALSE(wire::IsMergedTableOf(own, 1));
+  wire::MergedQTable shared = own;
+  shared.target_agent_id = wire::kSharedMergeTarget;
+  shared.source_ids = {1, 3};
+  EXPECT_TRUE(wire::IsMergedTableOf(shared, 1));
+  EXPECT_TRUE(wire::IsMergedTableOf(shared, 3));
+  EXPECT_FALSE(wire::IsMergedTableOf(shared, 2));  // absent from that episode
+}
+
 }  // namespace
 }  // namespace brids::dds

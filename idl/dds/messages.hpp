@@ -16,7 +16,7 @@
 
 namespace brids::wire {
 
-inline constexpr std::uint32_t kWireSchemaVersion = 3;  // = WIRE_SCHEMA_VERSION in the IDL
+inline constexpr std::uint32_t kWireSchemaVersion = 4;  // = WIRE_SCHEMA_VERSION in the IDL
 inline constexpr std::int32_t kInsectEntityId = 100;    // robots are 1..N
 inline constexpr std::size_t kProximitySensors = 8;
 
@@ -146,6 +146,13 @@ struct MergedQTable {
   std::vector<double> values;
   friend bool operator==(const MergedQTable&, const MergedQTable&) = default;
 };
+
+// MergedQTable::target_agent_id of a table shared by every learner in its source_ids (the
+// strategies that give every learner the same merge: one sample instead of one per learner).
+inline constexpr std::int32_t kSharedMergeTarget = 0;
+// True if 'table' is the merged table of learner 'agent_id': its own (target 'agent_id') or
+// the shared one (target kSharedMergeTarget) of an episode it contributed to.
+bool IsMergedTableOf(const MergedQTable& table, std::int32_t agent_id);
 
 struct AgentScore {
   std::int32_t agent_id = 0;

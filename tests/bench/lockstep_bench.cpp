@@ -7,10 +7,12 @@
 //                        [--set dotted.path=value ...]
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
-// frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of its
-// last brids/qtable_merged. Memory: the peak resident set (VmHWM) of every node process (the
-// launcher's children), sampled every 100 ms while the run lasts. Prints one line of key=value
-// figures (medians over episodes; memory in KiB, the largest agent and each other node).
+// frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
+// brids/qtable_merged sample that completes every agent's merged table (the one shared
+// sample, or the last of the per-agent ones). Memory: the peak resident set (VmHWM) of every
+// node process (the launcher's children), sampled every 100 ms while the run lasts. Prints one
+// line of key=value figures (medians over episodes; memory in KiB, the largest agent and each
+// other node).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -125,7 +127,7 @@ int main(int argc, char** argv) {
   const auto deadline = brids::dds::In(600s);
   auto done = [&] {
     const auto it = times.find(episodes);
-    return it != times.end() && it->second.merged == agents;
+    return it != times.end() && it->second.merged >= agents;
   };
   std::optional<Clock::time_point> exited;
   std::map<pid_t, std::pair<std::string, long>> peak;  // per node process: name, max VmHWM
@@ -165,7 +167,10 @@ int main(int argc, char** argv) {
     for (const auto& s : merged.Take()) {
       if (!s.info.valid) continue;
       auto& t = times[s.data.episode];
-      if (++t.merged == agents) t.last_merged = now;
+      // The shared table (one sample for all) is the merged table of each of its sources.
+      const bool shared = s.data.target_agent_id == brids::wire::kSharedMergeTarget;
+      t.merged += shared ? static_cast<std::uint32_t>(s.data.source_ids.size()) : 1;
+      if (t.merged >= agents && !t.last_merged) t.last_merged = now;
     }
   }
   if (!done()) {

@@ -110,6 +110,14 @@ std::filesystem::path TestDir(const std::string& name) {
   return dir;
 }
 
+void Collected::Add(const wire::MergedQTable& table) {
+  if (table.target_agent_id != wire::kSharedMergeTarget) {
+    merged[{table.target_agent_id, table.episode}] = table;
+    return;
+  }
+  for (std::int32_t id : table.source_ids) merged[{id, table.episode}] = table;
+}
+
 bool Collected::Complete(std::uint32_t episodes, std::uint32_t agents) const {
   for (std::uint32_t e = 1; e <= episodes; ++e) {
     if (records.count(e) == 0) return false;
@@ -210,7 +218,7 @@ Collected Deserialize(const std::string& text) {
       const auto n = Int<std::size_t>(in);
       m.values.reserve(n);
       for (std::size_t i = 0; i < n; ++i) m.values.push_back(Num(in));
-      c.merged[{m.target_agent_id, m.episode}] = m;
+      c.Add(m);
     }
   }
   return c;
@@ -233,7 +241,7 @@ void Collector::Poll() {
     if (s.info.valid) collected_.records[s.data.episode] = s.data;
   }
   for (auto& s : merged_.Take()) {
-    if (s.info.valid) collected_.merged[{s.data.target_agent_id, s.data.episode}] = s.data;
+    if (s.info.valid) collected_.Add(s.data);
   }
 }
 

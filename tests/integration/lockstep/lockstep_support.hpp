@@ -62,10 +62,13 @@ std::size_t Count(const std::string& log, const std::string& text);
 // A fresh directory for one test's files under BRIDS_BINARY_DIR/test-out/lockstep.
 std::filesystem::path TestDir(const std::string& name);
 
-// What a run published: every episode record, and every merged table by (target, episode).
+// What a run published: every episode record, and every merged table by (learner, episode).
 struct Collected {
   std::map<std::uint32_t, wire::EpisodeRecord> records;
   std::map<std::pair<std::int32_t, std::uint32_t>, wire::MergedQTable> merged;
+  // Files 'table' under every learner it is for: its target, or each of its sources when it
+  // is the shared table (wire::kSharedMergeTarget).
+  void Add(const wire::MergedQTable& table);
   // Episodes 1..episodes recorded, and the merged table of the last one for every agent.
   [[nodiscard]] bool Complete(std::uint32_t episodes, std::uint32_t agents) const;
 };

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <csignal>
 #include <limits>
+#include <set>
 
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
@@ -128,25 +129,27 @@ TEST(Lockstep, LateJoiningAgentAndLateReader) {
   {
     dds::Participant late_participant(obs.domain, "late-reader");
     dds::Reader<wire::MergedQTable> merged(late_participant, dds::kMergedQTableTopic);
-    std::map<std::int32_t, wire::MergedQTable> got;
+    Collected got;  // by learner: the shared table counts for each of its sources
     ASSERT_TRUE(dds::internal::PollUntil(
         [&] {
           for (auto& s : merged.Take()) {
-            if (s.info.valid) got[s.data.target_agent_id] = s.data;
+            if (s.info.valid) got.Add(s.data);
           }
-          return got.size() == 3;
+          std::set<std::int32_t> learners;
+          for (const auto& [key, m] : got.merged) learners.insert(key.first);
+          return learners.size() == 3;
         },
         dds::In(20s), 5ms));
-    for (const auto& [target, m] : got) {
+    for (const auto& [key, m] : got.merged) {
       EXPECT_GE(m.episode, 1u);
       ASSERT_TRUE(dds::internal::PollUntil(
           [&] {
             obs.collector.Poll();
-            return obs.collector.collected().merged.count({target, m.episode}) != 0;
+            return obs.collector.collected().merged.count(key) != 0;
           },
           dds::In(20s), 5ms));
-      EXPECT_EQ(m, obs.collector.collected().merged.at({target, m.episode}))
-          << "agent " << target << " episode " << m.episode;
+      EXPECT_EQ(m, obs.collector.collected().merged.at(key))
+          << "agent " << key.first << " episode " << m.episode;
     }
   }
   ASSERT_TRUE(obs.collector.WaitComplete(5, 3, dds::In(90s))) << first.Log();
