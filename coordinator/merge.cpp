@@ -1,5 +1,7 @@
 #include "coordinator/merge.hpp"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -160,6 +162,8 @@ std::unique_ptr<MergeStrategy> MakeMergeStrategy(const std::string& name,
   for (const auto& k : KnownStrategies()) known += (known.empty() ? "" : ", ") + k;
   throw std::invalid_argument("unknown sharing strategy '" + name + "' (known: " + known + ")");
 }
+
+void KeepFreedHeap() { mallopt(M_TRIM_THRESHOLD, 256 << 20); }
 
 double Expertness(config::Sharing::Expertness measure, const Contribution& c, double temperature) {
   switch (measure) {

@@ -53,6 +53,13 @@ std::unique_ptr<MergeStrategy> MakeMergeStrategy(const std::string& name,
                                                  const config::Sharing& sharing);
 const std::vector<std::string>& KnownStrategies();
 
+// For a process that merges after every episode (the coordinator node, a study; call once from
+// main): keep freed heap memory instead of returning it to the kernel. A merge allocates and
+// frees one table per learner (30 x 640x9: 1.4 MB); with glibc's default 128 KiB trim
+// threshold the heap top was given back and faulted in again every time (3.7 ms of a 0.1 ms
+// merge; ~30 % of a study's CPU time in the kernel). Peak memory is unchanged.
+void KeepFreedHeap();
+
 // Expertness e_i of table 2.1 for WSS.
 double Expertness(config::Sharing::Expertness measure, const Contribution& c, double temperature);
 

@@ -1,7 +1,5 @@
 #include "deploy/experiment/study.hpp"
 
-#include <malloc.h>
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -410,7 +408,5 @@ std::vector<std::uint64_t> SeedRange(std::uint64_t first, std::uint64_t count) {
   for (std::uint64_t i = 0; i < count; ++i) s.push_back(first + i);
   return s;
 }
-
-void KeepFreedHeap() { mallopt(M_TRIM_THRESHOLD, 256 << 20); }
 
 }  // namespace brids::deploy

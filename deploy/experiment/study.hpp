@@ -121,10 +121,4 @@ PairedComparison Compare(const ArmRuns& a, const ArmRuns& b, std::uint32_t episo
 // The seed list "first..first+count-1".
 std::vector<std::uint64_t> SeedRange(std::uint64_t first, std::uint64_t count);
 
-// For a study process (call once from main): keep freed heap memory instead of returning it to
-// the kernel. Every run and every merge frees a few hundred KiB of Q-tables; with glibc's
-// default 128 KiB trim threshold the heap top was given back and faulted in again each time
-// (~30 % of a study's CPU time in the kernel). Peak memory is unchanged.
-void KeepFreedHeap();
-
 }  // namespace brids::deploy

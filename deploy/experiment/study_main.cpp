@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "agents/fuzzy/fuzzy_system.hpp"
+#include "coordinator/merge.hpp"
 #include "deploy/experiment/study.hpp"
 #include "deploy/experiment/study_report.hpp"
 #include "deploy/experiment/sweep.hpp"
@@ -131,7 +132,7 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  brids::deploy::KeepFreedHeap();
+  brids::coordinator::KeepFreedHeap();
   try {
     return Run(argc, argv);
   } catch (const brids::config::ConfigError& e) {

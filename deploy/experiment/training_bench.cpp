@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "coordinator/merge.hpp"
 #include "deploy/experiment/study.hpp"
 
 namespace {
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
   app.add_option("--baseline-seeds", baseline_seeds, "run seeds of the fuzzylite run");
   app.add_option("--repeats", repeats, "repeats of the compiled run (median)");
   CLI11_PARSE(app, argc, argv);
-  deploy::KeepFreedHeap();  // as brids_study does
+  coordinator::KeepFreedHeap();  // as brids_study does
   try {
     const config::LoadedConfig compiled =
         config::LoadConfig(config_file, {"learning.reward.engine=COMPILED"});
