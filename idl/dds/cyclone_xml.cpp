@@ -64,7 +64,7 @@ std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded
 }
 
 std::string CycloneXml(const config::Network& network,
-                       const std::optional<SecurityFiles>& security) {
+                       const std::optional<SecurityFiles>& security, bool batch_writes) {
   const bool loopback = network.profile() == config::Network::LOOPBACK;
   std::ostringstream xml;
   xml << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>";
@@ -92,6 +92,7 @@ std::string CycloneXml(const config::Network& network,
   }
   const auto lease_ms = static_cast<long long>(std::llround(network.lease_duration_s() * 1000.0));
   xml << "</Peers><LeaseDuration>" << lease_ms << "ms</LeaseDuration></Discovery>";
+  if (batch_writes) xml << "<Internal><WriteBatch>true</WriteBatch></Internal>";
   if (security) AppendSecurity(xml, *security);
   xml << "</Domain></CycloneDDS>";
   return xml.str();

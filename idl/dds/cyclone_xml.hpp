@@ -37,8 +37,10 @@ std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded
 
 // Returns the <CycloneDDS> XML document for 'network' (and 'security' when given). Throws
 // std::invalid_argument naming the field for values that would make invalid XML (e.g. '<' in
-// an address).
+// an address). 'batch_writes' (Internal/WriteBatch, for the whole process): a write is queued
+// until Writer::Flush, so what a node writes together leaves as one packet per reader.
 std::string CycloneXml(const config::Network& network,
-                       const std::optional<SecurityFiles>& security = std::nullopt);
+                       const std::optional<SecurityFiles>& security = std::nullopt,
+                       bool batch_writes = false);
 
 }  // namespace brids::dds

@@ -85,6 +85,14 @@ TEST(CycloneXml, CycloneAcceptsBothProfiles) {
   EXPECT_NO_THROW({ Domain d(226, CycloneXml(multi)); });
 }
 
+TEST(CycloneXml, WriteBatchingOnlyWhenAskedForAndAccepted) {
+  config::Network network;
+  EXPECT_FALSE(Has(CycloneXml(network), "WriteBatch"));
+  const std::string xml = CycloneXml(network, std::nullopt, true);
+  EXPECT_TRUE(Has(xml, "<Internal><WriteBatch>true</WriteBatch></Internal>")) << xml;
+  EXPECT_NO_THROW({ Domain d(227, xml); });
+}
+
 TEST(CycloneXml, SecurityOffAddsNothingAndOnNamesThisNodesIdentity) {
   config::LoadedConfig loaded;
   EXPECT_FALSE(SecurityFilesFor(loaded, "agent-1").has_value());

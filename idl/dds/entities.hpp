@@ -189,6 +189,9 @@ class Writer {
     WireTraits<T>::ToC(value, c);
     CheckCall(dds_write(writer_.handle(), &c), "dds_write", name_);
   }
+  // Sends the samples queued by batched writes (a process whose Cyclone XML batches writes,
+  // see CycloneXml); without batching every Write has already sent its sample.
+  void Flush() { dds_write_flush(writer_.handle()); }
   // Disposes the instance whose key fields are those of 'key'.
   void Dispose(const T& key) {
     typename WireTraits<T>::CType c{};

@@ -38,12 +38,13 @@ std::chrono::nanoseconds Seconds(double s) {
 }  // namespace
 
 NodeContext::NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id,
-                         std::string node_name, std::shared_ptr<spdlog::logger> log)
+                         std::string node_name, std::shared_ptr<spdlog::logger> log,
+                         bool batch_writes)
     : loaded_(std::move(loaded)),
       node_name_(std::move(node_name)),
       log_(std::move(log)),
       domain_(domain_id, CycloneXml(loaded_.config.runtime().network(),
-                                    SecurityFilesFor(loaded_, node_name_))),
+                                    SecurityFilesFor(loaded_, node_name_), batch_writes)),
       participant_(MakeParticipant(domain_, node_name_, loaded_)),
       stop_guard_(participant_) {}
 
@@ -193,7 +194,7 @@ int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
   const std::uint32_t domain = flags.domain >= 0 ? static_cast<std::uint32_t>(flags.domain)
                                                  : loaded.config.runtime().domain_id();
   try {
-    NodeContext context(std::move(loaded), domain, name, log);
+    NodeContext context(std::move(loaded), domain, name, log, hooks.batch_writes);
     signals.Bind(&context);
     log->info("up: domain {}, config {}", domain,
               flags.config_file.empty() ? "<defaults>" : flags.config_file);

@@ -19,6 +19,8 @@
 //   static constexpr std::string_view kKind = "simulator";
 //   static constexpr std::string_view kExamples =          (optional: one command a line;
 //       "brids_simulator --config deploy/config/sim_local.pbtxt\n";   default: --config F)
+//   static constexpr bool kBatchWrites = true;               (optional, default false: the
+//       process batches its writes, which it sends with Writer::Flush; see CycloneXml)
 //   struct Flags { ... };                                    (optional)
 //   static void AddFlags(CLI::App& app, Flags& flags);       (optional, with Flags)
 //   N(NodeContext& context, const Flags& flags);   or   N(NodeContext& context);
@@ -57,10 +59,11 @@ struct CommonFlags {
 
 class NodeContext {
  public:
-  // Builds the domain (XML from loaded.config().runtime().network()) and the participant.
-  // 'domain_id' overrides the config's. Throws DdsError / std::invalid_argument.
+  // Builds the domain (XML from loaded.config().runtime().network(); 'batch_writes' as in
+  // CycloneXml) and the participant. 'domain_id' overrides the config's. Throws DdsError /
+  // std::invalid_argument.
   NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id, std::string node_name,
-              std::shared_ptr<spdlog::logger> log);
+              std::shared_ptr<spdlog::logger> log, bool batch_writes = false);
   NodeContext(const NodeContext&) = delete;
   NodeContext& operator=(const NodeContext&) = delete;
 
@@ -133,6 +136,7 @@ struct NodeHooks {
   std::string_view examples;  // "" = a generic one
   std::function<void(CLI::App&)> add_flags;
   std::function<int(NodeContext&)> run;  // constructs the node and runs it
+  bool batch_writes = false;
 };
 int NodeMain(int argc, char** argv, const NodeHooks& hooks);
 
@@ -148,6 +152,14 @@ constexpr std::string_view ExamplesOf() {
     return {};
   }
 }
+template <typename N>
+constexpr bool BatchWritesOf() {
+  if constexpr (requires { N::kBatchWrites; }) {
+    return N::kBatchWrites;
+  } else {
+    return false;
+  }
+}
 }  // namespace internal
 
 template <typename N>
@@ -160,14 +172,16 @@ int RunNode(int argc, char** argv) {
          [flags](NodeContext& context) {
            N node(context, static_cast<const typename N::Flags&>(*flags));
            return node.Run();
-         }});
+         },
+         internal::BatchWritesOf<N>()});
   } else {
     return internal::NodeMain(argc, argv,
                               {N::kKind, internal::ExamplesOf<N>(), [](CLI::App&) {},
                                [](NodeContext& context) {
                                  N node(context);
                                  return node.Run();
-                               }});
+                               },
+                               internal::BatchWritesOf<N>()});
   }
 }
 

@@ -183,6 +183,7 @@ void SimulatorNode::PublishFrame() {
   insect.frame = frame_;
   insect.stamp_ns = stamp;
   poses_.Write(insect);
+  poses_.Flush();            // before the frame: an agent acts when it has the frame's poses
   if (in_the_loop_) return;  // the tracker writes the frame
 
   const FrameOutcome outcome = tally_.Outcome();
@@ -196,6 +197,7 @@ void SimulatorNode::PublishFrame() {
   f.arrival_frame = outcome.arrival_frame;
   f.mean_insect_goal_distance_mm = outcome.mean_insect_goal_distance_mm;
   frames_->Write(f);
+  frames_->Flush();
   if (f.terminated || f.truncated) {
     running_ = false;
     final_frame_ = f;
@@ -347,6 +349,7 @@ int SimulatorNode::RunLockstep() {
     if (!running_) {
       if (final_frame_ && frames_ && std::chrono::steady_clock::now() - last_publish > 1s) {
         frames_->Write(*final_frame_);  // for a coordinator that restarted
+        frames_->Flush();
         last_publish = std::chrono::steady_clock::now();
       }
       continue;

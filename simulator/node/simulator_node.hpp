@@ -53,6 +53,9 @@ namespace brids::sim {
 class SimulatorNode {
  public:
   static constexpr std::string_view kKind = "simulator";
+  // A frame's N+1 poses leave as one packet per reader, then the Frame (PublishFrame flushes):
+  // unbatched, each pose was its own send and wake-up of every reader.
+  static constexpr bool kBatchWrites = true;
   explicit SimulatorNode(dds::NodeContext& ctx);
   int Run();
 
