@@ -360,6 +360,7 @@ int CoordinatorNode::Run() {
     const Collected got = CollectEpisode(n);
     if (got == Collected::kStopped) break;
     if (got == Collected::kAborted) continue;  // episode n again
+    const auto collected = std::chrono::steady_clock::now();
     std::vector<Contribution> contributions;
     for (auto& [id, table] : episode_tables_) {
       if (episode_stats_.count(id) == 0) continue;  // died between its table and its stats
@@ -389,6 +390,7 @@ int CoordinatorNode::Run() {
                       n, ids, r.agents.size());
     }
     records_done_.push_back(r);
+    const auto merged = std::chrono::steady_clock::now();
     if (!checkpoint_file_.empty()) {
       try {
         AppendCheckpoint(checkpoint_file_, run_, {r, out.merged});
@@ -396,13 +398,17 @@ int CoordinatorNode::Run() {
         ctx_.log().error("{} (episode {} is not checkpointed)", e.what(), n);
       }
     }
+    const auto checkpointed = std::chrono::steady_clock::now();
     Publish(r, out.merged);
-    const double s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const auto published = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(published - start).count();
+    auto ms = [](auto d) { return std::chrono::duration<double, std::milli>(d).count(); };
     ctx_.log().info(
-        "episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left)", n,
-        episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
-        r.mean_goal_distance_mm, s, s / (n - first + 1) * (episodes - n));
+        "episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left; "
+        "score and merge {:.2f} ms, checkpoint {:.2f} ms, publish {:.2f} ms)",
+        n, episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
+        r.mean_goal_distance_mm, s, s / (n - first + 1) * (episodes - n), ms(merged - collected),
+        ms(checkpointed - merged), ms(published - checkpointed));
     ++n;
   }
   if (records_done_.size() != episodes) return ctx_.StopRequested() ? 0 : 1;
