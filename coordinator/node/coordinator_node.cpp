@@ -368,6 +368,8 @@ int CoordinatorNode::Run() {
     }
     EpisodeCoordinator::Outcome out;
     if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
+    // Everyone's table, once: what is checkpointed (46 KB, not N copies to fsync) and published.
+    if (coordinator_.strategy().SameForAll() && out.merged.size() > 1) out.merged.resize(1);
     EpisodeRecord r;
     r.episode = n;
     r.seed = coordinator_.EpisodeSeed(n);
