@@ -63,8 +63,8 @@ std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded
   return files;
 }
 
-std::string CycloneXml(const config::Network& network,
-                       const std::optional<SecurityFiles>& security, bool batch_writes) {
+std::string CycloneXml(const config::Network& network, const std::optional<SecurityFiles>& security,
+                       bool batch_writes) {
   const bool loopback = network.profile() == config::Network::LOOPBACK;
   std::ostringstream xml;
   xml << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>";
@@ -78,8 +78,14 @@ std::string CycloneXml(const config::Network& network,
     xml << "<NetworkInterface autodetermine=\"true\"/>";
   }
   xml << "</Interfaces><AllowMulticast>"
-      << ((!loopback && network.multicast()) ? "default" : "false") << "</AllowMulticast>"
-      << "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+      << ((!loopback && network.multicast()) ? "default" : "false") << "</AllowMulticast>";
+  if (loopback) {
+    // lo's MTU is 64 KiB: a 640x9 Q-table (46 KB) goes out as one datagram per reader instead
+    // of 35 fragments of 1344 B packed into four 14.7 KB messages (Cyclone's defaults, sized
+    // for Ethernet).
+    xml << "<MaxMessageSize>65500B</MaxMessageSize><FragmentSize>65000B</FragmentSize>";
+  }
+  xml << "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
       << "<MaxAutoParticipantIndex>" << (network.max_participants() - 1)
       << "</MaxAutoParticipantIndex><Peers>";
   if (loopback) {

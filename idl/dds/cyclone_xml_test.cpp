@@ -27,6 +27,7 @@ TEST(CycloneXml, LoopbackIsLoopbackOnlyUnicastWithManyParticipants) {
       << xml;
   EXPECT_GE(network.max_participants(), 30u);
   EXPECT_TRUE(Has(xml, "<LeaseDuration>2000ms</LeaseDuration>")) << xml;
+  EXPECT_TRUE(Has(xml, "<MaxMessageSize>65500B</MaxMessageSize>")) << xml;
 }
 
 TEST(CycloneXml, LoopbackIgnoresMultiMachineFields) {
@@ -55,6 +56,7 @@ TEST(CycloneXml, MultiMachineUsesInterfaceAndPeers) {
   EXPECT_TRUE(Has(xml, "<MaxAutoParticipantIndex>39<")) << xml;
   EXPECT_TRUE(Has(xml, "<LeaseDuration>500ms</LeaseDuration>")) << xml;
   EXPECT_FALSE(Has(xml, "127.0.0.1")) << xml;
+  EXPECT_FALSE(Has(xml, "MaxMessageSize")) << xml;  // Cyclone's defaults, sized for Ethernet
 
   network.set_interface("10.1.2.3");
   EXPECT_TRUE(Has(CycloneXml(network), "<NetworkInterface address=\"10.1.2.3\"/>"));
