@@ -9,6 +9,7 @@
 // through unchanged (check with the Is*Known helpers before switching on it).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -152,7 +153,12 @@ struct MergedQTable {
 inline constexpr std::int32_t kSharedMergeTarget = 0;
 // True if 'table' is the merged table of learner 'agent_id': its own (target 'agent_id') or
 // the shared one (target kSharedMergeTarget) of an episode it contributed to.
-bool IsMergedTableOf(const MergedQTable& table, std::int32_t agent_id);
+inline bool IsMergedTableOf(const MergedQTable& table, std::int32_t agent_id) {
+  return table.target_agent_id == agent_id ||
+         (table.target_agent_id == kSharedMergeTarget &&
+          std::find(table.source_ids.begin(), table.source_ids.end(), agent_id) !=
+              table.source_ids.end());
+}
 
 struct AgentScore {
   std::int32_t agent_id = 0;

@@ -1,6 +1,5 @@
 #include "idl/dds/wire_traits.hpp"
 
-#include <algorithm>
 #include <cstring>
 
 namespace brids::dds {
@@ -279,13 +278,6 @@ std::string ShapeError(const MergedQTable& table) {
            std::to_string(table.weights.size());
   }
   return "";
-}
-
-bool IsMergedTableOf(const MergedQTable& table, std::int32_t agent_id) {
-  if (table.target_agent_id == agent_id) return true;
-  return table.target_agent_id == kSharedMergeTarget &&
-         std::find(table.source_ids.begin(), table.source_ids.end(), agent_id) !=
-             table.source_ids.end();
 }
 
 }  // namespace brids::wire
