@@ -1,5 +1,7 @@
 #include "coordinator/merge.hpp"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -56,7 +58,8 @@ class NoSharing final : public MergeStrategy {
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     std::vector<MergedTable> out;
-    for (const Contribution& c : in) out.push_back({c.agent_id, c.table->values(), {c.agent_id}, {1.0}});
+    for (const Contribution& c : in)
+      out.push_back({c.agent_id, c.table->values(), {c.agent_id}, {1.0}});
     return out;
   }
 };
@@ -64,6 +67,7 @@ class NoSharing final : public MergeStrategy {
 class EqualSharing final : public MergeStrategy {
  public:
   std::string name() const override { return "equal"; }
+  bool SameForAll() const override { return true; }
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     return Shared(in, std::vector<double>(in.size(), 1.0 / static_cast<double>(in.size())));
@@ -73,6 +77,7 @@ class EqualSharing final : public MergeStrategy {
 class ScoreWeighted final : public MergeStrategy {
  public:
   std::string name() const override { return "score_weighted"; }
+  bool SameForAll() const override { return true; }
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     double total = 0.0;
@@ -80,7 +85,8 @@ class ScoreWeighted final : public MergeStrategy {
     std::vector<double> w;
     for (const Contribution& c : in) {
       // All scores zero: no one is more expert than anyone else -> equal weights.
-      w.push_back(total > 0 ? std::max(0.0, c.score) / total : 1.0 / static_cast<double>(in.size()));
+      w.push_back(total > 0 ? std::max(0.0, c.score) / total
+                            : 1.0 / static_cast<double>(in.size()));
     }
     return Shared(in, w);
   }
@@ -111,6 +117,7 @@ class WeightedStrategySharing final : public MergeStrategy {
 class VisitWeighted final : public MergeStrategy {
  public:
   std::string name() const override { return "visit_weighted"; }
+  bool SameForAll() const override { return true; }
   std::vector<MergedTable> Merge(const std::vector<Contribution>& in) const override {
     CheckShapes(in);
     const auto rows = in.front().table->states();
@@ -155,6 +162,8 @@ std::unique_ptr<MergeStrategy> MakeMergeStrategy(const std::string& name,
   for (const auto& k : KnownStrategies()) known += (known.empty() ? "" : ", ") + k;
   throw std::invalid_argument("unknown sharing strategy '" + name + "' (known: " + known + ")");
 }
+
+void KeepFreedHeap() { mallopt(M_TRIM_THRESHOLD, 256 << 20); }
 
 double Expertness(config::Sharing::Expertness measure, const Contribution& c, double temperature) {
   switch (measure) {

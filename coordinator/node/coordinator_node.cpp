@@ -294,9 +294,13 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
 }
 
 void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged) {
+  // Every agent's reader receives every instance of the topic: N equal copies would move N^2
+  // tables per episode (30 agents: 41 MB) and stall the writer on acknowledgements.
+  const bool shared = coordinator_.strategy().SameForAll();
   for (const MergedTable& m : merged) {
     wire::MergedQTable w;
-    w.target_agent_id = static_cast<std::int32_t>(m.target_agent_id);
+    w.target_agent_id =
+        shared ? wire::kSharedMergeTarget : static_cast<std::int32_t>(m.target_agent_id);
     w.episode = r.episode;
     w.strategy = r.strategy;
     for (auto id : m.source_ids) w.source_ids.push_back(static_cast<std::int32_t>(id));
@@ -305,6 +309,7 @@ void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTa
     w.n_actions = static_cast<std::uint32_t>(m.values.cols());
     w.values.assign(m.values.data(), m.values.data() + m.values.size());
     merged_.Write(w);
+    if (shared) break;  // the first is everyone's
   }
   wire::EpisodeRecord rec;
   rec.episode = r.episode;
@@ -374,6 +379,7 @@ int CoordinatorNode::Run() {
     const Collected got = CollectEpisode(n);
     if (got == Collected::kStopped) break;
     if (got == Collected::kAborted) continue;  // episode n again
+    const auto collected = std::chrono::steady_clock::now();
     std::vector<Contribution> contributions;
     for (auto& [id, table] : episode_tables_) {
       if (episode_stats_.count(id) == 0) continue;  // died between its table and its stats
@@ -381,6 +387,8 @@ int CoordinatorNode::Run() {
     }
     EpisodeCoordinator::Outcome out;
     if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
+    // Everyone's table, once: what is checkpointed (46 KB, not N copies to fsync) and published.
+    if (coordinator_.strategy().SameForAll() && out.merged.size() > 1) out.merged.resize(1);
     EpisodeRecord r;
     r.episode = n;
     r.seed = coordinator_.EpisodeSeed(n);
@@ -403,6 +411,7 @@ int CoordinatorNode::Run() {
                       n, ids, r.agents.size());
     }
     records_done_.push_back(r);
+    const auto merged = std::chrono::steady_clock::now();
     if (!checkpoint_file_.empty()) {
       try {
         AppendCheckpoint(checkpoint_file_, run_, {r, out.merged});
@@ -410,13 +419,17 @@ int CoordinatorNode::Run() {
         ctx_.log().error("{} (episode {} is not checkpointed)", e.what(), n);
       }
     }
+    const auto checkpointed = std::chrono::steady_clock::now();
     Publish(r, out.merged);
-    const double s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const auto published = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(published - start).count();
+    auto ms = [](auto d) { return std::chrono::duration<double, std::milli>(d).count(); };
     ctx_.log().info(
-        "episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left)", n,
-        episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
-        r.mean_goal_distance_mm, s, s / (n - first + 1) * (episodes - n));
+        "episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left; "
+        "score and merge {:.2f} ms, checkpoint {:.2f} ms, publish {:.2f} ms)",
+        n, episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
+        r.mean_goal_distance_mm, s, s / (n - first + 1) * (episodes - n), ms(merged - collected),
+        ms(checkpointed - merged), ms(published - checkpointed));
     ++n;
   }
   if (records_done_.size() != episodes) return ctx_.StopRequested() ? 0 : 1;
