@@ -30,7 +30,7 @@ enum class OperatorCommandKind : std::uint32_t {
 };
 enum class LinkState : std::uint32_t { kDown = 0, kConnecting = 1, kUp = 2, kDegraded = 3 };
 
-// brids/pose and brids/truth. Key: entity_id.
+// brids/pose, brids/truth and brids/robot_truth. Key: entity_id.
 struct Pose {
   std::int32_t entity_id = 0;
   EntityKind kind = EntityKind::kRobot;

@@ -7,7 +7,7 @@
 //  profile     reliability  history           durability       other
 //  kPose       reliable     keep-last 1       volatile         deadline if options.deadline > 0
 //  kFrame      reliable     keep-last 1       volatile
-//  kTruth      reliable     keep-last 1       volatile
+//  kTruth      reliable     keep-last 1       volatile         (brids/truth, brids/robot_truth)
 //  kAction     reliable     keep-last 1       volatile         EXCLUSIVE ownership, strength
 //  kControl    reliable     keep-last 1       transient-local  (estop, episode control)
 //  kCommand    reliable     keep-last 16      volatile         (operator commands: events)

@@ -21,6 +21,9 @@ struct TopicDef {
 inline constexpr TopicDef<wire::Pose> kPoseTopic{"brids/pose", QosProfile::kPose};
 inline constexpr TopicDef<wire::Frame> kFrameTopic{"brids/frame", QosProfile::kFrame};
 inline constexpr TopicDef<wire::Pose> kTruthTopic{"brids/truth", QosProfile::kTruth};
+// The true pose of each emulated e-puck (brids_epuck_emulator), for the world-only simulator of
+// the "emulated real" deployment; not frame-ordered (episode and frame 0).
+inline constexpr TopicDef<wire::Pose> kRobotTruthTopic{"brids/robot_truth", QosProfile::kTruth};
 inline constexpr TopicDef<wire::Action> kActionTopic{"brids/action", QosProfile::kAction};
 inline constexpr TopicDef<wire::EStop> kEStopTopic{"brids/estop", QosProfile::kControl};
 inline constexpr TopicDef<wire::EpisodeControl> kEpisodeTopic{"brids/episode",
@@ -38,9 +41,11 @@ inline constexpr TopicDef<wire::Telemetry> kTelemetryTopic{"brids/telemetry",
                                                            QosProfile::kTelemetry};
 
 // Every topic name, for tools (recorder, independent readers, tests).
-inline constexpr std::array<std::string_view, 12> kAllTopicNames{
-    kPoseTopic.name,   kFrameTopic.name,        kTruthTopic.name,         kActionTopic.name,
-    kEStopTopic.name,  kEpisodeTopic.name,      kOperatorTopic.name,      kEpisodeStatsTopic.name,
-    kQTableTopic.name, kMergedQTableTopic.name, kEpisodeRecordTopic.name, kTelemetryTopic.name};
+inline constexpr std::array<std::string_view, 13> kAllTopicNames{
+    kPoseTopic.name,         kFrameTopic.name,         kTruthTopic.name,
+    kActionTopic.name,       kEStopTopic.name,         kEpisodeTopic.name,
+    kOperatorTopic.name,     kEpisodeStatsTopic.name,  kQTableTopic.name,
+    kMergedQTableTopic.name, kEpisodeRecordTopic.name, kTelemetryTopic.name,
+    kRobotTruthTopic.name};
 
 }  // namespace brids::dds
