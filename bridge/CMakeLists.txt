@@ -16,8 +16,11 @@ brids_library(brids_epuck_emulation
   SOURCES emulator/emulated_epuck.cpp emulator/emulator_server.cpp
   DEPS brids_bridge_protocol brids_kinematics Threads::Threads)
 
+# The emulator process is a node (it writes brids/robot_truth for the world-only simulator).
+brids_library(brids_epuck_emulator_node SOURCES emulator/emulator_node.cpp
+  DEPS brids_epuck_emulation brids_dds)
 brids_executable(brids_epuck_emulator SOURCES emulator/emulator_main.cpp
-  DEPS brids_epuck_emulation CLI11::CLI11)
+  DEPS brids_epuck_emulator_node)
 
 brids_test(brids_bridge_unit_tests
   SOURCES protocol/protocol_test.cpp control/control_test.cpp
