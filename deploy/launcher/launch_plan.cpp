@@ -31,6 +31,16 @@ bool Selected(const std::vector<std::string>& selectors, const std::string& kind
   return hit;
 }
 
+// 'arg' with every "{id}" replaced by 'id'.
+std::string WithId(std::string arg, std::uint32_t id) {
+  const std::string key = "{id}";
+  const std::string value = std::to_string(id);
+  for (auto at = arg.find(key); at != std::string::npos; at = arg.find(key, at + value.size())) {
+    arg.replace(at, key.size(), value);
+  }
+  return arg;
+}
+
 }  // namespace
 
 std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs& inputs) {
@@ -47,11 +57,7 @@ std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs&
     for (std::uint32_t i = 0; i < count; ++i) {
       const std::uint32_t id = node.first_id() + i;
       std::string label = node.kind();
-      if (agent) {
-        label += ":" + std::to_string(id);
-      } else if (count > 1) {
-        label += ":" + std::to_string(i + 1);
-      }
+      if (agent || count > 1 || node.has_first_id()) label += ":" + std::to_string(id);
       if (!labels.insert(label).second) {
         throw PlanError("runtime.launch.node[" + std::to_string(n) + "]: duplicate node " + label);
       }
@@ -79,7 +85,7 @@ std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs&
           child.argv.push_back(std::to_string(id));
         }
       }
-      for (const auto& a : node.args()) child.argv.push_back(a);
+      for (const auto& a : node.args()) child.argv.push_back(WithId(a, id));
       child.restart = node.restart();
       child.essential = node.essential();
       child.exit_ends_run = node.exit_ends_run();

@@ -34,9 +34,11 @@ class PlanError : public std::runtime_error {
 
 // Builds the children of 'config' (its runtime.launch list). A node of kind K runs
 // <bin_dir>/brids_K --config FILE [--set X]... --node-name <label> [--agent-id N] <args...>;
-// agents get ids first_id .. first_id+count-1 (count 0 = episode.agents) and labels
-// "agent:N"; other kinds with count > 1 are labelled "K:1", "K:2", ...; a node with
-// 'program' runs program <args...> only. Throws PlanError.
+// every entry's processes get ids first_id .. first_id+count-1 (agents: count 0 =
+// episode.agents, and the id as --agent-id) and "{id}" in an argument becomes that id; agents
+// are labelled "agent:N", other kinds "K:N" when count > 1 or first_id is set (one emulator per
+// robot: "epuck_emulator:2"), else "K"; a node with 'program' runs program <args...> only.
+// Throws PlanError (also for two processes with one label).
 std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs& inputs);
 
 }  // namespace brids::launcher

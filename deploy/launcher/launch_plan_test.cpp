@@ -82,6 +82,28 @@ TEST(BuildPlan, ProgramNodesRunTheirArgsOnly) {
   EXPECT_EQ(plan[0].argv, (std::vector<std::string>{"sh", "-c", "exit 0"}));
 }
 
+TEST(BuildPlan, EntriesWithFirstIdAreLabelledByIdAndArgsGetTheirId) {
+  const auto loaded = config::ParseConfig(R"(runtime { launch {
+    node { kind: "epuck_emulator" first_id: 1 args: "--robot-id={id}" args: "--x" args: "300" }
+    node { kind: "epuck_emulator" first_id: 2 args: "--robot-id={id}" args: "--x" args: "600" }
+    node { kind: "viewer" count: 2 first_id: 7 args: "--snapshots" args: "shots{id}/{id}" }
+  } })",
+                                          "t.pbtxt");
+  const auto plan = BuildPlan(loaded.config, {"c.pbtxt", {}, "/bin", {}});
+  EXPECT_EQ(Labels(plan), (std::vector<std::string>{"epuck_emulator:1", "epuck_emulator:2",
+                                                    "viewer:7", "viewer:8"}));
+  EXPECT_EQ(plan[1].argv[0], "/bin/brids_epuck_emulator");
+  EXPECT_TRUE(Contains(plan[1].argv, "--node-name", "epuck_emulator-2"));
+  EXPECT_TRUE(Contains(plan[1].argv, "--robot-id=2", "--x"));
+  EXPECT_FALSE(Contains(plan[1].argv, "--agent-id", "2"));
+  EXPECT_TRUE(Contains(plan[3].argv, "--snapshots", "shots8/8"));
+  // Two entries of one kind without ids would share a label.
+  const auto twice = config::ParseConfig(
+      R"(runtime { launch { node { kind: "epuck_emulator" } node { kind: "epuck_emulator" } } })",
+      "t.pbtxt");
+  EXPECT_THROW(BuildPlan(twice.config, {"c.pbtxt", {}, "/bin", {}}), PlanError);
+}
+
 TEST(BuildPlan, EmptyLaunchListIsAnError) {
   const auto loaded = config::ParseConfig("", "t.pbtxt");
   EXPECT_THROW(BuildPlan(loaded.config, {"c.pbtxt", {}, "/bin", {}}), PlanError);
