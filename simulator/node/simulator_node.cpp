@@ -26,9 +26,27 @@ config::World WorldOf(const config::Config& c) {
 std::chrono::nanoseconds Seconds(double s) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
 }
+
+// "" for an emulated robot pose the world can take, else why not.
+std::string EmulatedPoseError(const config::Arena& arena, const wire::Pose& p) {
+  if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm) || !std::isfinite(p.theta_rad)) {
+    return "non-finite pose";
+  }
+  if (p.x_mm < 0 || p.x_mm > arena.width_mm() || p.y_mm < 0 || p.y_mm > arena.height_mm()) {
+    return fmt::format("({:.1f}, {:.1f}) mm is outside the arena [0, {}] x [0, {}] mm", p.x_mm,
+                       p.y_mm, arena.width_mm(), arena.height_mm());
+  }
+  return "";
+}
 }  // namespace
 
-SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
+void SimulatorNode::AddFlags(CLI::App& app, Flags& flags) {
+  app.add_flag("--world-only", flags.world_only,
+               "REAL_TIME: take every robot's pose from its emulator (brids/robot_truth) and "
+               "simulate the beetle only (the emulated real deployment)");
+}
+
+SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
     : ctx_(ctx),
       real_time_(RealTime(ctx.config())),
       sim_(WorldOf(ctx.config()), ctx.config().episode().agents()),
@@ -40,6 +58,8 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
       actions_(ctx.MakeReader(dds::kActionTopic)),
       in_the_loop_(ctx.config().perception().in_the_loop()),
       poses_(ctx.MakeWriter(in_the_loop_ ? dds::kTruthTopic : dds::kPoseTopic)),
+      world_only_(flags.world_only),
+      emulated_(agents_),
       waitset_(ctx.MakeWaitSet()),
       tally_(ctx.config().world(), iterations_, end_on_arrival_),
       commands_(agents_),
@@ -60,6 +80,66 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx)
   } else {
     frames_.emplace(ctx.MakeWriter(dds::kFrameTopic));
   }
+  if (world_only_) {
+    if (!real_time_) {
+      throw config::ConfigError(
+          "--world-only: needs runtime.mode REAL_TIME (the emulated robots move on their own "
+          "clock)");
+    }
+    robot_truth_.emplace(ctx.MakeReader(dds::kRobotTruthTopic));
+  }
+}
+
+void SimulatorNode::TakeRobotTruth() {
+  if (!robot_truth_) return;
+  for (auto& s : robot_truth_->Take()) {
+    const wire::Pose& p = s.data;
+    const bool known = p.entity_id >= 1 && p.entity_id <= static_cast<std::int32_t>(agents_);
+    if (!s.info.valid) {
+      if (known && emulated_[static_cast<std::size_t>(p.entity_id - 1)]) {
+        ctx_.log().warn("robot {}: its emulator left brids/robot_truth; its last pose stays",
+                        p.entity_id);
+      }
+      continue;
+    }
+    std::string why = known
+                          ? EmulatedPoseError(ctx_.config().world().arena(), p)
+                          : "robot id not in this deployment (1.." + std::to_string(agents_) + ")";
+    if (!why.empty()) {
+      ++rejected_truth_;
+      ctx_.log().warn("rejected emulated pose of robot {} on brids/robot_truth: {} [{} rejected]",
+                      p.entity_id, why, rejected_truth_);
+      continue;
+    }
+    emulated_[static_cast<std::size_t>(p.entity_id - 1)] = Pose2{{p.x_mm, p.y_mm}, p.theta_rad};
+  }
+}
+
+void SimulatorNode::ApplyRobotTruth() {
+  if (!world_only_) return;
+  TakeRobotTruth();
+  for (std::size_t i = 0; i < agents_; ++i) {
+    if (emulated_[i]) sim_.SetRobotPose(i, *emulated_[i]);
+  }
+}
+
+bool SimulatorNode::AwaitRobotTruth() {
+  auto next_report = dds::Clock::now() + 5s;
+  while (!ctx_.StopRequested()) {
+    TakeRobotTruth();
+    std::string missing;
+    for (std::size_t i = 0; i < agents_; ++i) {
+      if (!emulated_[i]) missing += (missing.empty() ? "" : ", ") + std::to_string(i + 1);
+    }
+    if (missing.empty()) return true;
+    if (dds::Clock::now() >= next_report) {
+      ctx_.log().warn("world-only: still waiting for the emulated poses of robots {} on {}",
+                      missing, dds::kRobotTruthTopic.name);
+      next_report = dds::Clock::now() + 5s;
+    }
+    robot_truth_->WaitForData(dds::In(100ms));
+  }
+  return false;
 }
 
 void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
@@ -79,6 +159,7 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
   if (!out.empty())
     ctx_.log().warn("episode {}: without agents {} (not taking part)", episode, out);
   sim_.Reset(seed);
+  ApplyRobotTruth();  // world-only: the robots are where their emulators are
   running_ = true;
   own_episode_ = own;
   aborted_ = false;
@@ -291,6 +372,11 @@ void SimulatorNode::StepFrame() {
   for (std::size_t i = 0; i < agents_; ++i) {
     if (!acted_[i]) commands_[i] = {.hold = true};  // out of the episode: holds still
   }
+  if (world_only_) {
+    // The emulators moved the robots (the bridge drives them): the beetle steps around them.
+    ApplyRobotTruth();
+    for (RobotCommand& c : commands_) c.hold = true;
+  }
   sim_.Step(commands_);
   ++frame_;
   tally_.Record(frame_, sim_.state().insect.position);
@@ -303,9 +389,15 @@ int SimulatorNode::Run() { return real_time_ ? RunFree() : RunLockstep(); }
 int SimulatorNode::RunFree() {
   const auto period = Seconds(ctx_.config().runtime().frame_period_s());
   const double timeout_s = ctx_.config().runtime().episode_timeout_s();
+  if (world_only_) {
+    ctx_.log().info("world-only: robots 1..{} from their emulators on {}", agents_,
+                    dds::kRobotTruthTopic.name);
+    if (!AwaitRobotTruth()) return 0;
+  }
   ctx_.log().info(
-      "simulator ready (free run, a frame every {:.3f} s): {} robots, at most {} iterations{}",
-      ctx_.config().runtime().frame_period_s(), agents_, iterations_,
+      "simulator ready (free run, a frame every {:.3f} s): {} robots{}, at most {} iterations{}",
+      ctx_.config().runtime().frame_period_s(), agents_, world_only_ ? " (emulated)" : "",
+      iterations_,
       timeout_s > 0 ? fmt::format(" or {:.1f} s per episode", timeout_s) : std::string());
   // With auto_start, give a coordinator a moment to be discovered before starting alone.
   if (ctx_.config().runtime().auto_start()) control_.WaitForWriters(1, dds::In(1s));

@@ -38,6 +38,16 @@
 // brids/frame is written; the tracker node renders and tracks each truth frame and writes
 // brids/pose and brids/frame. The episode then ends on the tracker's final frame (its
 // terminated/truncated), so the simulator, the agents and the coordinator agree on it.
+//
+// World-only (--world-only, REAL_TIME only; the "emulated real" deployment): the robots are
+// not simulated. Each robot's pose is the latest its brids_epuck_emulator wrote on
+// brids/robot_truth (the bridge drives the emulators from brids/action); the simulator only
+// steps the beetle (its insect model, odor from the actions' pumps, walls and contacts with
+// the robots where they are) and publishes every frame as usual — on brids/truth with
+// perception in the loop, so the tracker renders and tracks it, else on brids/pose. It starts
+// once every robot 1..episode.agents has reported a pose. An emulated pose that is non-finite,
+// outside the arena or of an unknown robot is rejected with a log line naming the robot,
+// counted, never applied (the robot keeps its last good pose).
 #pragma once
 
 #include <optional>
@@ -53,7 +63,15 @@ namespace brids::sim {
 class SimulatorNode {
  public:
   static constexpr std::string_view kKind = "simulator";
-  explicit SimulatorNode(dds::NodeContext& ctx);
+  static constexpr std::string_view kExamples =
+      "brids_simulator --config deploy/config/sim_local.pbtxt\n"
+      "brids_simulator --config deploy/config/emulated_real.pbtxt --world-only\n";
+  struct Flags {
+    bool world_only = false;  // robots' poses from brids/robot_truth (emulators)
+  };
+  static void AddFlags(CLI::App& app, Flags& flags);
+  // Throws config::ConfigError for --world-only outside REAL_TIME.
+  SimulatorNode(dds::NodeContext& ctx, const Flags& flags);
   int Run();
 
  private:
@@ -74,6 +92,11 @@ class SimulatorNode {
   bool AllActed() const;
   void StepFrame();
   void CheckTrackerEnd();  // in the loop: the tracker's final frame ends the episode
+  // World-only: takes the emulators' poses (rejecting bad ones), applies the latest to the world.
+  void TakeRobotTruth();
+  void ApplyRobotTruth();
+  // World-only: waits until every robot has reported a pose (or a stop). False on a stop.
+  bool AwaitRobotTruth();
 
   dds::NodeContext& ctx_;
   bool real_time_;
@@ -89,6 +112,10 @@ class SimulatorNode {
   dds::Writer<wire::Pose> poses_;                   // brids/pose, or brids/truth in the loop
   std::optional<dds::Writer<wire::Frame>> frames_;  // not in the loop
   std::optional<dds::Reader<wire::Frame>> tracker_frames_;  // in the loop
+  bool world_only_;
+  std::optional<dds::Reader<wire::Pose>> robot_truth_;  // world-only
+  std::vector<std::optional<Pose2>> emulated_;          // world-only: each robot's last good pose
+  std::uint64_t rejected_truth_ = 0;
   dds::WaitSet waitset_;
 
   std::uint32_t episode_ = 0;
