@@ -21,6 +21,32 @@ TEST(ShippedConfigs, EveryConfigLoadsAndBuilds) {
   EXPECT_GE(count, 1);
 }
 
+// The config without its backend section (runtime.launch, bridge, perception) and base.
+config::Config WithoutBackend(const std::string& name) {
+  const auto dir = std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
+  config::Config c = config::LoadConfig(dir / name).config;
+  c.mutable_runtime()->clear_launch();
+  c.clear_bridge();
+  c.clear_perception();
+  c.clear_base();
+  return c;
+}
+
+TEST(ShippedConfigs, RealAndEmulatedRealDifferFromSimRealtimeOnlyInTheBackend) {
+  const std::string sim = WithoutBackend("sim_realtime.pbtxt").DebugString();
+  EXPECT_EQ(WithoutBackend("real.pbtxt").DebugString(), sim);
+  EXPECT_EQ(WithoutBackend("emulated_real.pbtxt").DebugString(), sim);
+  const auto dir = std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
+  const config::Config real = config::LoadConfig(dir / "real.pbtxt").config;
+  const config::Config emulated = config::LoadConfig(dir / "emulated_real.pbtxt").config;
+  EXPECT_EQ(real.runtime().mode(), config::Runtime::REAL_TIME);
+  EXPECT_EQ(real.bridge().robot_size(), static_cast<int>(real.episode().agents()));
+  EXPECT_EQ(emulated.bridge().robot_size(), static_cast<int>(emulated.episode().agents()));
+  EXPECT_EQ(real.perception().source().kind(), config::CameraSource::V4L2);
+  EXPECT_FALSE(real.perception().in_the_loop());
+  EXPECT_TRUE(emulated.perception().in_the_loop());
+}
+
 TEST(ShippedConfigs, BadInputGivesErrorsThatNameThePlace) {
   const std::string cfg = std::string(BRIDS_SOURCE_DIR) + "/deploy/config/sim_local.pbtxt";
   EXPECT_THROW(config::LoadConfig(cfg, {"world.insect.speed_mm=nan"}), config::ConfigError);
