@@ -1,0 +1,288 @@
+// The "emulated real" deployment over real processes on one machine without robots:
+// brids_launch runs deploy/config/emulated_real.pbtxt (one brids_epuck_emulator per robot on a
+// pty, the bridge driving them byte for byte, the world-only simulator, the tracker in the
+// loop, 3 agents, the coordinator) for one short real-time episode, and this process watches
+// the bus as an independent DDS participant. Then the world-only simulator alone against
+// emulated poses written from here: good ones applied as given, bad ones rejected by robot.
+// Domain ids 154..156.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "tests/integration/lockstep/mode_test_support.hpp"
+
+namespace brids::lockstep {
+namespace {
+
+using namespace std::chrono_literals;
+
+const std::filesystem::path kConfig = kModeConfigs / "emulated_real.pbtxt";
+constexpr std::uint32_t kAgents = 3;
+
+using Key = std::tuple<std::int32_t, std::uint32_t, std::uint32_t>;  // entity, episode, frame
+
+dds::QosOptions Deep() {
+  dds::QosOptions o;
+  o.history_depth = 100000;
+  return o;
+}
+
+// bridge.robot of the shipped config with every device moved into 'dir' (the emulators and
+// the bridge read the same entries), as one --set override.
+std::string RobotsIn(const std::filesystem::path& dir) {
+  const config::Config shipped = config::LoadConfig(kConfig).config;
+  std::string items;
+  for (const config::RobotLink& r : shipped.bridge().robot()) {
+    items += (items.empty() ? "" : ",") + std::string("{robot_id: ") +
+             std::to_string(r.robot_id()) + " device: \"" +
+             (dir / ("epuck" + std::to_string(r.robot_id()))).string() +
+             "\" protocol: " + config::RobotLink::Protocol_Name(r.protocol()) + "}";
+  }
+  return "bridge.robot=" + items;
+}
+
+// Everything the run writes that this test checks, with deep histories.
+struct Bus {
+  explicit Bus(const dds::Participant& p)
+      : poses(p, dds::kPoseTopic, Deep()),
+        truth(p, dds::kTruthTopic, Deep()),
+        robot_truth(p, dds::kRobotTruthTopic, Deep()),
+        frames(p, dds::kFrameTopic, Deep()),
+        actions(p, dds::kActionTopic, Deep()),
+        telemetry(p, dds::kTelemetryTopic, Deep()),
+        stats(p, dds::kEpisodeStatsTopic, Deep()),
+        collector(p) {}
+  void Poll() {
+    for (auto& s : poses.Take()) {
+      if (s.info.valid) pose_of[{s.data.entity_id, s.data.episode, s.data.frame}] = s.data;
+    }
+    for (auto& s : truth.Take()) {
+      if (s.info.valid) truth_of[{s.data.entity_id, s.data.episode, s.data.frame}] = s.data;
+    }
+    for (auto& s : robot_truth.Take()) {
+      if (s.info.valid) emulated[s.data.entity_id].push_back(s.data);
+    }
+    for (auto& s : frames.Take()) {
+      if (s.info.valid) frame_log.push_back(s.data);
+    }
+    for (auto& s : actions.Take()) {
+      if (s.info.valid && s.data.episode > 0) ++actions_of[s.data.agent_id];
+    }
+    for (auto& s : telemetry.Take()) {
+      if (s.info.valid) steps_of[s.data.robot_id].insert({s.data.left_steps, s.data.right_steps});
+    }
+    for (auto& s : stats.Take()) {
+      if (s.info.valid && s.data.episode > 0) stats_of[s.data.agent_id] = s.data;
+    }
+    collector.Poll();
+  }
+  dds::Reader<wire::Pose> poses, truth, robot_truth;
+  dds::Reader<wire::Frame> frames;
+  dds::Reader<wire::Action> actions;
+  dds::Reader<wire::Telemetry> telemetry;
+  dds::Reader<wire::EpisodeStats> stats;
+  Collector collector;
+  std::map<Key, wire::Pose> pose_of, truth_of;
+  std::map<std::int32_t, std::vector<wire::Pose>> emulated;  // by robot, in order
+  std::vector<wire::Frame> frame_log;
+  std::map<std::int32_t, std::size_t> actions_of;
+  std::map<std::int32_t, std::set<std::pair<std::int32_t, std::int32_t>>> steps_of;
+  std::map<std::int32_t, wire::EpisodeStats> stats_of;
+};
+
+bool PollUntil(Bus& bus, const std::function<bool()>& done, std::chrono::seconds timeout) {
+  return dds::internal::PollUntil(
+      [&] {
+        bus.Poll();
+        return done();
+      },
+      dds::In(timeout), 2ms);
+}
+
+double Distance(const wire::Pose& a, const wire::Pose& b) {
+  return std::hypot(a.x_mm - b.x_mm, a.y_mm - b.y_mm);
+}
+
+TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
+  const auto dir = TestDir("emulated_real");
+  constexpr std::uint32_t kIterations = 40;  // 4 s of 0.1 s frames
+  const std::vector<std::string> overrides{"runtime.domain_id=154",
+                                           "episode.episodes=1",
+                                           "episode.iterations=" + std::to_string(kIterations),
+                                           "runtime.auto_start=true",
+                                           "runtime.episode_timeout_s=0",
+                                           "run.out_dir=out/er",
+                                           RobotsIn(dir)};
+  ModeObserver obs(kConfig, overrides);
+  Bus bus(obs.participant);
+  const auto started = dds::Clock::now();
+  Process launch(NodeArgv("brids_launch", kConfig, overrides), dir / "launch.log", dir);
+  ASSERT_TRUE(PollUntil(
+      bus, [&] { return bus.collector.collected().records.count(1) != 0; }, 90s))
+      << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  const double seconds = std::chrono::duration<double>(dds::Clock::now() - started).count();
+  bus.Poll();
+  const std::string log = launch.Log();
+
+  // The coordinator recorded the episode with every agent, to the iteration cap.
+  const wire::EpisodeRecord& record = bus.collector.collected().records.at(1);
+  EXPECT_EQ(record.iterations, kIterations);
+  EXPECT_EQ(record.live_agent_ids, (std::vector<std::int32_t>{1, 2, 3}));
+  EXPECT_TRUE(record.absent_agent_ids.empty());
+  EXPECT_EQ(record.scores.size(), kAgents);
+
+  for (std::int32_t id = 1; id <= static_cast<std::int32_t>(kAgents); ++id) {
+    SCOPED_TRACE("robot " + std::to_string(id));
+    // Every agent acted and learned (its statistics cover its scored decisions).
+    EXPECT_GE(bus.actions_of[id], 3u);
+    ASSERT_EQ(bus.stats_of.count(id), 1u);
+    EXPECT_GE(bus.stats_of.at(id).iterations, 3u);
+    // ... through the bridge: the emulator's wheels turned (its step counters changed, as the
+    // bridge read them back) and its true pose moved.
+    EXPECT_GE(bus.steps_of[id].size(), 2u);
+    const auto& path = bus.emulated[id];
+    ASSERT_GE(path.size(), 10u);
+    double moved = 0;
+    for (const auto& p : path) moved = std::max(moved, Distance(p, path.front()));
+    EXPECT_GT(moved, 20.0) << "the emulated robot hardly moved";
+    EXPECT_NE(log.find("robot " + std::to_string(id) + ": driving"), std::string::npos) << log;
+  }
+
+  // The world-only simulator's truth for robot i in frame k is exactly a pose robot i's
+  // emulator wrote; the tracker's pose of frame k agrees with it.
+  std::size_t compared = 0;
+  double worst = 0, sum_sq = 0;
+  for (const auto& [key, tracked] : bus.pose_of) {
+    const auto [entity, episode, frame] = key;
+    EXPECT_EQ(tracked.source, wire::PoseSource::kTracker) << "entity " << entity;
+    if (entity < 1 || entity > static_cast<std::int32_t>(kAgents) || episode != 1) continue;
+    const auto truth = bus.truth_of.find(key);
+    if (truth == bus.truth_of.end()) continue;
+    const auto& path = bus.emulated[entity];
+    const bool emulated = std::any_of(path.begin(), path.end(), [&](const wire::Pose& p) {
+      return p.x_mm == truth->second.x_mm && p.y_mm == truth->second.y_mm;
+    });
+    EXPECT_TRUE(emulated) << "robot " << entity << " frame " << frame
+                          << ": the simulator's truth is no pose of its emulator";
+    const double e = Distance(tracked, truth->second);
+    worst = std::max(worst, e);
+    sum_sq += e * e;
+    ++compared;
+  }
+  ASSERT_GE(compared, 3u * 5u) << "too few tracked frames";
+  EXPECT_LE(worst, 10.0) << "tracked vs emulated, worst of " << compared << " poses";
+  EXPECT_LE(std::sqrt(sum_sq / static_cast<double>(compared)), 2.0);
+
+  // The learners saw what they see on any backend: frames from the frame writer (here the
+  // tracker), ordered, the last one truncated at the cap; no pose from the simulator.
+  ASSERT_FALSE(bus.frame_log.empty());
+  for (std::size_t k = 1; k < bus.frame_log.size(); ++k) {
+    EXPECT_GE(bus.frame_log[k].number, bus.frame_log[k - 1].number);
+  }
+  EXPECT_TRUE(bus.frame_log.back().truncated);
+  EXPECT_GE(bus.frame_log.back().number, kIterations);
+  EXPECT_EQ(Count(log, "rejected"), 0u) << log;
+  std::printf("emulated real: %.1f s, %zu tracked robot poses compared, worst %.2f mm\n", seconds,
+              compared, worst);
+}
+
+// The world-only simulator alone (emulated poses from this process, not in the loop: it
+// publishes brids/pose itself, the "emulators' poses" variant).
+TEST(EmulatedReal, WorldOnlySimulatorAppliesEmulatedPosesAndRejectsBadOnesByRobot) {
+  const auto dir = TestDir("world_only");
+  const std::vector<std::string> overrides{"runtime.domain_id=155", "runtime.auto_start=true",
+                                           "perception.in_the_loop=false",
+                                           "episode.iterations=100000"};
+  ModeObserver obs(kConfig, overrides);
+  dds::Writer<wire::Pose> emulators(obs.participant, dds::kRobotTruthTopic);
+  dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, Deep());
+  std::map<std::int32_t, wire::Pose> latest;
+  auto poll = [&] {
+    for (auto& s : poses.Take()) {
+      if (s.info.valid) latest[s.data.entity_id] = s.data;
+    }
+  };
+  auto robot = [](std::int32_t id, double x, double y) {
+    return wire::Pose{.entity_id = id, .x_mm = x, .y_mm = y, .theta_rad = 0.5};
+  };
+  Process sim(NodeArgv("brids_simulator", kConfig, overrides, {"--world-only"}),
+              dir / "simulator.log", dir);
+  ASSERT_TRUE(sim.WaitForLog("world-only: robots 1..3", dds::In(30s))) << sim.Log();
+  ASSERT_TRUE(emulators.WaitForReaders(1, dds::In(30s))) << sim.Log();
+  // Until every robot has a pose, no frame.
+  emulators.Write(robot(1, 300, 550));
+  emulators.Write(robot(2, 600, 723.2));
+  ASSERT_TRUE(sim.WaitForLog("still waiting for the emulated poses of robots 3", dds::In(30s)))
+      << sim.Log();
+  poll();
+  EXPECT_TRUE(latest.empty());
+  emulators.Write(robot(3, 600, 376.8));
+  ASSERT_TRUE(sim.WaitForLog("simulator ready", dds::In(30s))) << sim.Log();
+  const auto at = [&](std::int32_t id, double x, double y) {
+    return dds::internal::PollUntil(
+        [&] {
+          poll();
+          const auto it = latest.find(id);
+          return it != latest.end() && it->second.x_mm == x && it->second.y_mm == y;
+        },
+        dds::In(20s), 2ms);
+  };
+  ASSERT_TRUE(at(3, 600, 376.8)) << sim.Log();
+  EXPECT_TRUE(at(1, 300, 550));
+  EXPECT_EQ(latest.at(2).source, wire::PoseSource::kSim);
+  EXPECT_EQ(latest.at(wire::kInsectEntityId).kind, wire::EntityKind::kInsect);
+
+  // Bad poses: rejected, naming the robot, and not applied (the last good pose stays).
+  emulators.Write(robot(2, std::numeric_limits<double>::quiet_NaN(), 700));
+  emulators.Write(robot(3, 5000, 376.8));
+  emulators.Write(robot(9, 1000, 1000));
+  ASSERT_TRUE(sim.WaitForLog("rejected emulated pose of robot 2 on brids/robot_truth: non-finite",
+                             dds::In(20s)))
+      << sim.Log();
+  ASSERT_TRUE(
+      sim.WaitForLog("rejected emulated pose of robot 3 on brids/robot_truth: (5000.0, "
+                     "376.8) mm is outside the arena",
+                     dds::In(20s)))
+      << sim.Log();
+  ASSERT_TRUE(
+      sim.WaitForLog("rejected emulated pose of robot 9 on brids/robot_truth: robot id "
+                     "not in this deployment (1..3)",
+                     dds::In(20s)))
+      << sim.Log();
+  EXPECT_NE(sim.Log().find("[3 rejected]"), std::string::npos) << sim.Log();
+  poll();
+  const std::uint32_t after = latest.at(2).frame;
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        poll();
+        return latest.at(2).frame > after + 2;
+      },
+      dds::In(20s), 2ms));
+  EXPECT_EQ(latest.at(2).x_mm, 600);
+  EXPECT_EQ(latest.at(2).y_mm, 723.2);
+  EXPECT_EQ(latest.at(3).x_mm, 600);
+  EXPECT_EQ(latest.count(9), 0u);
+  // A good pose after them is applied as given.
+  emulators.Write(robot(2, 800, 900));
+  EXPECT_TRUE(at(2, 800, 900)) << sim.Log();
+  EXPECT_EQ(sim.Stop(dds::In(20s)), 0) << sim.Log();
+}
+
+TEST(EmulatedReal, WorldOnlyOutsideRealTimeIsAConfigurationError) {
+  const auto dir = TestDir("world_only_lockstep");
+  Process sim(NodeArgv("brids_simulator", kConfig,
+                       {"runtime.domain_id=156", "runtime.mode=LOCKSTEP"}, {"--world-only"}),
+              dir / "simulator.log", dir);
+  EXPECT_EQ(ExitCode(sim.Wait(dds::In(30s))), 2) << sim.Log();
+  EXPECT_NE(sim.Log().find("--world-only: needs runtime.mode REAL_TIME"), std::string::npos)
+      << sim.Log();
+}
+
+}  // namespace
+}  // namespace brids::lockstep
