@@ -26,12 +26,6 @@ constexpr std::uint32_t kAgents = 3;
 
 using Key = std::tuple<std::int32_t, std::uint32_t, std::uint32_t>;  // entity, episode, frame
 
-dds::QosOptions Deep() {
-  dds::QosOptions o;
-  o.history_depth = 100000;
-  return o;
-}
-
 // bridge.robot of the shipped config with every device moved into 'dir' (the emulators and
 // the bridge read the same entries), as one --set override.
 std::string RobotsIn(const std::filesystem::path& dir) {
@@ -49,13 +43,13 @@ std::string RobotsIn(const std::filesystem::path& dir) {
 // Everything the run writes that this test checks, with deep histories.
 struct Bus {
   explicit Bus(const dds::Participant& p)
-      : poses(p, dds::kPoseTopic, Deep()),
-        truth(p, dds::kTruthTopic, Deep()),
-        robot_truth(p, dds::kRobotTruthTopic, Deep()),
-        frames(p, dds::kFrameTopic, Deep()),
-        actions(p, dds::kActionTopic, Deep()),
-        telemetry(p, dds::kTelemetryTopic, Deep()),
-        stats(p, dds::kEpisodeStatsTopic, Deep()),
+      : poses(p, dds::kPoseTopic, DeepHistory()),
+        truth(p, dds::kTruthTopic, DeepHistory()),
+        robot_truth(p, dds::kRobotTruthTopic, DeepHistory()),
+        frames(p, dds::kFrameTopic, DeepHistory()),
+        actions(p, dds::kActionTopic, DeepHistory()),
+        telemetry(p, dds::kTelemetryTopic, DeepHistory()),
+        stats(p, dds::kEpisodeStatsTopic, DeepHistory()),
         collector(p) {}
   void Poll() {
     for (auto& s : poses.Take()) {
@@ -94,15 +88,6 @@ struct Bus {
   std::map<std::int32_t, std::set<std::pair<std::int32_t, std::int32_t>>> steps_of;
   std::map<std::int32_t, wire::EpisodeStats> stats_of;
 };
-
-bool PollUntil(Bus& bus, const std::function<bool()>& done, std::chrono::seconds timeout) {
-  return dds::internal::PollUntil(
-      [&] {
-        bus.Poll();
-        return done();
-      },
-      dds::In(timeout), 2ms);
-}
 
 double Distance(const wire::Pose& a, const wire::Pose& b) {
   return std::hypot(a.x_mm - b.x_mm, a.y_mm - b.y_mm);
@@ -201,7 +186,7 @@ TEST(EmulatedReal, WorldOnlySimulatorAppliesEmulatedPosesAndRejectsBadOnesByRobo
                                            "episode.iterations=100000"};
   ModeObserver obs(kConfig, overrides);
   dds::Writer<wire::Pose> emulators(obs.participant, dds::kRobotTruthTopic);
-  dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, Deep());
+  dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, DeepHistory());
   std::map<std::int32_t, wire::Pose> latest;
   auto poll = [&] {
     for (auto& s : poses.Take()) {

@@ -30,12 +30,6 @@ std::vector<std::string> Overrides(int domain, const std::string& out,
   return more;
 }
 
-dds::QosOptions Deep() {
-  dds::QosOptions o;
-  o.history_depth = 100000;
-  return o;
-}
-
 // Everything an evaluation run shows on the bus.
 struct EvalRun {
   std::map<std::uint32_t, wire::EpisodeRecord> records;
@@ -48,9 +42,9 @@ struct EvalRun {
 EvalRun RunDeployment(const fs::path& dir, const std::vector<std::string>& overrides) {
   ModeObserver obs(kConfig, overrides);
   Collector collector(obs.participant);
-  dds::Reader<wire::QTable> tables(obs.participant, dds::kQTableTopic, Deep());
-  dds::Reader<wire::Action> actions(obs.participant, dds::kActionTopic, Deep());
-  dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, Deep());
+  dds::Reader<wire::QTable> tables(obs.participant, dds::kQTableTopic, DeepHistory());
+  dds::Reader<wire::Action> actions(obs.participant, dds::kActionTopic, DeepHistory());
+  dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, DeepHistory());
   EvalRun run;
   auto poll = [&] {
     collector.Poll();

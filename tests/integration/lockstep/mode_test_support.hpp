@@ -3,7 +3,9 @@
 // on the run's domain with the Cyclone XML the nodes generate.
 #pragma once
 
+#include <chrono>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -29,6 +31,25 @@ struct ModeObserver {
   dds::Domain domain;
   dds::Participant participant;
 };
+
+// Reader options keeping 'depth' samples per instance: nothing a run publishes is replaced
+// before the test takes it.
+inline dds::QosOptions DeepHistory(std::int32_t depth = 100000) {
+  dds::QosOptions o;
+  o.history_depth = depth;
+  return o;
+}
+
+// Polls 'bus' (anything with Poll()) until 'done' holds; false after 'timeout'.
+template <typename B>
+bool PollUntil(B& bus, const std::function<bool()>& done, std::chrono::seconds timeout) {
+  return dds::internal::PollUntil(
+      [&] {
+        bus.Poll();
+        return done();
+      },
+      dds::In(timeout), std::chrono::milliseconds(2));
+}
 
 // The latest pose of every entity, with every frame's poses kept by (episode, frame).
 struct PoseLog {

@@ -65,15 +65,6 @@ struct Bus {
   std::map<std::pair<std::int32_t, std::uint32_t>, wire::QTable> tables_of;
 };
 
-bool PollUntil(Bus& bus, const std::function<bool()>& done, std::chrono::seconds timeout) {
-  return dds::internal::PollUntil(
-      [&] {
-        bus.Poll();
-        return done();
-      },
-      dds::In(timeout), 2ms);
-}
-
 TEST(RealTime, OperatorStartsAndAbortsEpisodesOnTheClock) {
   const auto dir = TestDir("real_time");
   const auto config = kModeConfigs / "sim_realtime.pbtxt";
