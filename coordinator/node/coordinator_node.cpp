@@ -96,7 +96,11 @@ bool CoordinatorNode::WaitForAgents() {
     }
     ctx_.log().info("waiting for the deployment: {} of {} agents, {} simulator", agents_up, agents_,
                     sim_up);
-    stats_.WaitForWriters(agents_, dds::In(2s));
+    if (agents_up >= agents_) {
+      frames_.WaitForWriters(1, dds::In(2s));  // the agents are up: wait for the frame writer
+    } else {
+      stats_.WaitForWriters(agents_, dds::In(2s));
+    }
   }
   return false;
 }

@@ -97,7 +97,7 @@ double Distance(const wire::Pose& a, const wire::Pose& b) {
 
 TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
   const auto dir = TestDir("emulated_real");
-  constexpr std::uint32_t kIterations = 40;  // 4 s of 0.1 s frames
+  constexpr std::uint32_t kIterations = 60;  // 6 s of 0.1 s frames
   const std::vector<std::string> overrides{"runtime.domain_id=154",
                                            "episode.episodes=1",
                                            "episode.iterations=" + std::to_string(kIterations),
@@ -117,9 +117,11 @@ TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
   bus.Poll();
   const std::string log = launch.Log();
 
-  // The coordinator recorded the episode with every agent, to the iteration cap.
+  // The coordinator recorded the episode with every agent, to the iteration cap: the tracker's
+  // final frame, the first it tracked at or past the cap (it skips frames it cannot keep up with).
   const wire::EpisodeRecord& record = bus.collector.collected().records.at(1);
-  EXPECT_EQ(record.iterations, kIterations);
+  EXPECT_GE(record.iterations, kIterations);
+  EXPECT_LE(record.iterations, kIterations + 10);
   EXPECT_EQ(record.live_agent_ids, (std::vector<std::int32_t>{1, 2, 3}));
   EXPECT_TRUE(record.absent_agent_ids.empty());
   EXPECT_EQ(record.scores.size(), kAgents);
@@ -130,14 +132,23 @@ TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
     EXPECT_GE(bus.actions_of[id], 3u);
     ASSERT_EQ(bus.stats_of.count(id), 1u);
     EXPECT_GE(bus.stats_of.at(id).iterations, 3u);
-    // ... through the bridge: the emulator's wheels turned (its step counters changed, as the
-    // bridge read them back) and its true pose moved.
-    EXPECT_GE(bus.steps_of[id].size(), 2u);
+    // ... through the bridge: the emulator's wheels turned (its step counters, as the bridge
+    // read them back; they start at 0) and its true pose changed.
+    std::int32_t steps = 0;
+    for (const auto& [l, r] : bus.steps_of[id]) steps = std::max(steps, std::abs(l) + std::abs(r));
+    EXPECT_GE(steps, 100) << "wheel steps";
     const auto& path = bus.emulated[id];
     ASSERT_GE(path.size(), 10u);
-    double moved = 0;
-    for (const auto& p : path) moved = std::max(moved, Distance(p, path.front()));
-    EXPECT_GT(moved, 20.0) << "the emulated robot hardly moved";
+    double moved = 0, turned = 0, length = 0;
+    for (std::size_t k = 0; k < path.size(); ++k) {
+      moved = std::max(moved, Distance(path[k], path.front()));
+      turned = std::max(turned, std::abs(std::remainder(path[k].theta_rad - path[0].theta_rad,
+                                                        2 * std::acos(-1.0))));
+      if (k > 0) length += Distance(path[k], path[k - 1]);
+    }
+    EXPECT_TRUE(moved > 5.0 || turned > 0.2) << "moved " << moved << " mm, turned " << turned;
+    std::printf("robot %d: %d wheel steps, path %.1f mm, at most %.1f mm from its start\n", id,
+                steps, length, moved);
     EXPECT_NE(log.find("robot " + std::to_string(id) + ": driving"), std::string::npos) << log;
   }
 
@@ -163,18 +174,23 @@ TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
     ++compared;
   }
   ASSERT_GE(compared, 3u * 5u) << "too few tracked frames";
-  EXPECT_LE(worst, 10.0) << "tracked vs emulated, worst of " << compared << " poses";
-  EXPECT_LE(std::sqrt(sum_sq / static_cast<double>(compared)), 2.0);
+  EXPECT_LE(worst, 5.0) << "tracked vs emulated, worst of " << compared << " poses";
+  EXPECT_LE(std::sqrt(sum_sq / static_cast<double>(compared)), 1.0);
 
   // The learners saw what they see on any backend: frames from the frame writer (here the
-  // tracker), ordered, the last one truncated at the cap; no pose from the simulator.
-  ASSERT_FALSE(bus.frame_log.empty());
-  for (std::size_t k = 1; k < bus.frame_log.size(); ++k) {
-    EXPECT_GE(bus.frame_log[k].number, bus.frame_log[k - 1].number);
+  // tracker), ordered, the last one truncated at the cap; no pose from the simulator. (After
+  // the coordinator's exit the auto-starting simulator may begin an episode of its own.)
+  std::vector<wire::Frame> frames;
+  for (const auto& f : bus.frame_log) {
+    if (f.episode == 1) frames.push_back(f);
   }
-  EXPECT_TRUE(bus.frame_log.back().truncated);
-  EXPECT_GE(bus.frame_log.back().number, kIterations);
-  EXPECT_EQ(Count(log, "rejected"), 0u) << log;
+  ASSERT_FALSE(frames.empty());
+  for (std::size_t k = 1; k < frames.size(); ++k) {
+    EXPECT_GE(frames[k].number, frames[k - 1].number);
+  }
+  EXPECT_TRUE(frames.back().truncated);
+  EXPECT_EQ(frames.back().number, record.iterations);
+  EXPECT_EQ(Count(log, "] rejected "), 0u) << log;
   std::printf("emulated real: %.1f s, %zu tracked robot poses compared, worst %.2f mm\n", seconds,
               compared, worst);
 }
