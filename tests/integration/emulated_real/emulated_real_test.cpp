@@ -188,8 +188,13 @@ TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
   for (std::size_t k = 1; k < frames.size(); ++k) {
     EXPECT_GE(frames[k].number, frames[k - 1].number);
   }
-  EXPECT_TRUE(frames.back().truncated);
-  EXPECT_EQ(frames.back().number, record.iterations);
+  // The first final frame is the recorded one (the free-running simulator may have stepped
+  // once or twice more before it saw it, and the tracker marks those final too).
+  const auto last = std::find_if(frames.begin(), frames.end(),
+                                 [](const wire::Frame& f) { return f.truncated || f.terminated; });
+  ASSERT_NE(last, frames.end());
+  EXPECT_TRUE(last->truncated);
+  EXPECT_EQ(last->number, record.iterations);
   EXPECT_EQ(Count(log, "] rejected "), 0u) << log;
   std::printf("emulated real: %.1f s, %zu tracked robot poses compared, worst %.2f mm\n", seconds,
               compared, worst);
