@@ -54,7 +54,7 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       tally_(ctx.config().world(), iterations_, end_on_arrival_),
       commands_(agents_),
       acted_(agents_, false),
-      last_action_(agents_),
+      has_action_(agents_, false),
       taking_part_(agents_, true),
       gone_(agents_, false),
       action_writer_(agents_, 0) {
@@ -158,7 +158,7 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
   episode_start_ = dds::Clock::now();
   tally_.Reset();
   std::fill(acted_.begin(), acted_.end(), false);
-  std::fill(last_action_.begin(), last_action_.end(), std::nullopt);
+  std::fill(has_action_.begin(), has_action_.end(), false);
   for (RobotCommand& c : commands_) c = {.hold = true};  // no action yet: hold still
   ctx_.log().info("episode {} starts (seed {}{})", episode_, seed,
                   own ? ", started by the simulator: no coordinator" : "");
@@ -336,7 +336,7 @@ void SimulatorNode::CollectActions() {
     commands_[i] = {Vec2(a.target_x_mm, a.target_y_mm), false,
                     a.actuators.odor_pump_1 || a.actuators.odor_pump_2};
     acted_[i] = true;
-    last_action_[i] = dds::Clock::now();
+    has_action_[i] = true;
   }
 }
 
@@ -365,13 +365,11 @@ bool SimulatorNode::AllActed() const {
 
 void SimulatorNode::StepFrame() {
   // Lockstep: a robot without an action this frame is out of the episode and holds still.
-  // Real time: a robot goes on to its last target until its action is older than the bridge's
-  // watchdog (bridge.timeouts.watchdog_s), then stops, as a real e-puck's motors do.
-  const auto now = dds::Clock::now();
-  const auto watchdog = Seconds(ctx_.config().bridge().timeouts().watchdog_s());
+  // Real time: the last action of this episode applies until the robot arrives; a robot
+  // without one holds still. (The bridge's watchdog, which stops a real robot that gets no
+  // fresh command, is not modelled here.)
   for (std::size_t i = 0; i < agents_; ++i) {
-    const bool driven =
-        acted_[i] || (real_time_ && last_action_[i] && now - *last_action_[i] <= watchdog);
+    const bool driven = acted_[i] || (real_time_ && has_action_[i]);
     if (!driven) commands_[i] = {.hold = true};
   }
   if (world_only_) {

@@ -131,7 +131,7 @@ class SimulatorNode {
   EpisodeTally tally_;
   std::vector<RobotCommand> commands_;
   std::vector<bool> acted_;
-  std::vector<std::optional<dds::Clock::time_point>> last_action_;  // this episode's, per robot
+  std::vector<bool> has_action_;   // the robot has an action of this episode (real time)
   std::vector<bool> taking_part_;  // listed in this episode's START
   std::vector<bool> gone_;         // taking part, but its writer died during the episode
   std::vector<dds_instance_handle_t> action_writer_;  // of each agent's last valid action

@@ -47,6 +47,7 @@
 #include <string>
 #include <vector>
 
+#include "idl/config/command_line.hpp"
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/topics.hpp"
@@ -343,7 +344,14 @@ int main(int argc, char** argv) {
   app.add_option("--bin-dir", bin_dir, "where brids_launch is (default: this program's dir)");
   app.add_option("--work-dir", work_dir, "working directory of the run (log, out/)");
   app.add_option("--set", extra, "more config overrides (dotted.path=value)");
-  CLI11_PARSE(app, argc, argv);
+  brids::config::SetHelpFooter(
+      app,
+      "brids_soak --config deploy/config/sim_realtime.pbtxt --seconds 600 --agents 30\n"
+      "brids_soak --config deploy/config/sim_realtime.pbtxt --seconds 20 --agents 3 --domain 230",
+      "0 the run completed and the report is printed; 1 the run failed (no frames, launcher "
+      "exited early); 2 bad command line or config.",
+      "./brids soak builds the programs and runs this with the shipped real-time config.");
+  if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
   if (decision_hz <= 0) decision_hz = rate;
   warmup = std::clamp(warmup, 0.0, seconds / 4);
