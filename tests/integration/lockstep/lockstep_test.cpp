@@ -242,8 +242,10 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   auto dup_argv = NodeArgv("brids_agent", config, overrides);
   dup_argv.insert(dup_argv.end(), {"--agent-id", "2", "--node-name", "agent-2-dup"});
   Process dup(dup_argv, dir / "dup.log", dir);
-  Process agents(LaunchArgv(config, overrides, "agent"), dir / "agents.log", dir);
+  // It has announced its id once it says ready; only then start the deployment's agents (a
+  // loaded machine may otherwise bring the launcher's agent 2 up first).
   ASSERT_TRUE(dup.WaitForLog("agent 2 ready", dds::In(30s))) << dup.Log();
+  Process agents(LaunchArgv(config, overrides, "agent"), dir / "agents.log", dir);
   ASSERT_TRUE(agents.WaitForLog("agent:2: given up", dds::In(60s))) << agents.Log();
   for (int id : {1, 3}) {  // agent 2 may stop before it says ready
     ASSERT_TRUE(agents.WaitForLog("agent " + std::to_string(id) + " ready", dds::In(30s)))
