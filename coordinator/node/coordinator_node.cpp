@@ -1,5 +1,7 @@
 #include "coordinator/node/coordinator_node.hpp"
 
+#include <spdlog/fmt/fmt.h>
+
 #include <algorithm>
 #include <chrono>
 #include <iostream>
@@ -164,17 +166,12 @@ std::vector<std::int32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
     }
     return out;
   };
-  auto names = [](const std::vector<std::int32_t>& ids) {
-    std::string out;
-    for (auto id : ids) out += (out.empty() ? "" : ", ") + std::to_string(id);
-    return out;
-  };
   TrackAgents(stats_.Read());
   std::vector<std::int32_t> gone = missing();
   if (!gone.empty()) {
     const double wait_s = ctx_.config().runtime().rejoin_wait_s();
     ctx_.log().info("episode {}: waiting up to {:.1f} s for agents {} to come back", episode,
-                    wait_s, names(gone));
+                    wait_s, fmt::join(gone, ", "));
     const auto until = dds::In(std::chrono::duration_cast<std::chrono::nanoseconds>(
         std::chrono::duration<double>(wait_s)));
     while (!gone.empty() && !ctx_.StopRequested() && dds::Clock::now() < until) {
@@ -183,7 +180,8 @@ std::vector<std::int32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
       gone = missing();
     }
     if (!gone.empty()) {
-      ctx_.log().warn("episode {}: starting without agents {} (not back)", episode, names(gone));
+      ctx_.log().warn("episode {}: starting without agents {} (not back)", episode,
+                      fmt::join(gone, ", "));
     }
   }
   std::vector<std::int32_t> out;
@@ -409,10 +407,8 @@ int CoordinatorNode::Run() {
       }
     }
     if (!r.absent_agent_ids.empty()) {
-      std::string ids;
-      for (auto id : r.absent_agent_ids) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
       ctx_.log().warn("episode {}: completed without agents {} (absent); merged over the other {}",
-                      n, ids, r.agents.size());
+                      n, fmt::join(r.absent_agent_ids, ", "), r.agents.size());
     }
     records_done_.push_back(r);
     const auto merged = std::chrono::steady_clock::now();
