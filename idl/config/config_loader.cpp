@@ -265,6 +265,51 @@ LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& d
   return ParseWithOverrides(text, display_name, overrides);
 }
 
+namespace {
+
+// One step of an override path: "name" or "name[index]".
+struct PathStep {
+  std::string name;
+  std::optional<std::size_t> index;
+};
+
+PathStep ParseStep(const std::string& where, const std::string& step) {
+  const auto open = step.find('[');
+  if (open == std::string::npos) {
+    if (step.find(']') != std::string::npos)
+      throw ConfigError(where + ": stray ']' in '" + step + "'");
+    return {step, std::nullopt};
+  }
+  const std::string digits = step.substr(open + 1, step.size() - open - 2);
+  if (step.back() != ']' || open == 0 || digits.empty() ||
+      digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) {
+    throw ConfigError(where + ": '" + step + "': expected name[index] with a non-negative index");
+  }
+  return {step.substr(0, open), static_cast<std::size_t>(std::stoul(digits))};
+}
+
+// Replaces the whole list 'f' of 'msg' with the text-format items (a,b,c).
+void SetList(pb::Message* msg, const pb::FieldDescriptor* f, const std::vector<std::string>& items,
+             const std::string& where, const std::string& path, const std::string& value) {
+  msg->GetReflection()->ClearField(msg, f);
+  std::string text;
+  for (const auto& item : items) text += f->name() + ": " + item + "\n";
+  pb::TextFormat::Parser parser;
+  if (!parser.MergeFromString(text, msg)) {
+    throw ConfigError(where + ": cannot parse '" + value + "' as a list for " + path);
+  }
+}
+
+std::string OutOfRange(const std::string& where, const std::string& at, std::size_t index,
+                       int size) {
+  return where + ": " + at + ": index " + std::to_string(index) +
+         " is out of range (the list has " + std::to_string(size) +
+         (size == 1 ? " entry" : " entries") + ", indexed from 0; index " + std::to_string(size) +
+         " appends one)";
+}
+
+}  // namespace
+
 void ApplyOverride(Config& config, const std::string& assignment) {
   const std::string where = "override '" + assignment + "'";
   const auto eq = assignment.find('=');
@@ -277,38 +322,88 @@ void ApplyOverride(Config& config, const std::string& assignment) {
   std::size_t start = 0;
   while (true) {
     const auto dot = path.find('.', start);
-    const std::string name = path.substr(start, dot == std::string::npos ? dot : dot - start);
+    const PathStep step =
+        ParseStep(where, path.substr(start, dot == std::string::npos ? dot : dot - start));
+    const std::string& name = step.name;
+    // The path up to and including this step, for error messages ("world.agent[1]").
+    const std::string at = path.substr(0, dot == std::string::npos ? path.size() : dot);
     const pb::FieldDescriptor* f = msg->GetDescriptor()->FindFieldByName(name);
     if (f == nullptr) {
       throw ConfigError(where + ": " + msg->GetDescriptor()->full_name() + " has no field '" +
                         name + "'");
     }
+    if (step.index && !f->is_repeated()) {
+      throw ConfigError(where + ": " + at + ": '" + name + "' is not a list and cannot be indexed");
+    }
+    const pb::Reflection* refl = msg->GetReflection();
+    const bool is_message = f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE;
     if (dot == std::string::npos) {
-      if (f->is_repeated()) {
-        // "a.b=1,2,3" replaces the whole list.
-        msg->GetReflection()->ClearField(msg, f);
-        std::stringstream items(value);
-        std::string item;
-        std::string text;
-        while (std::getline(items, item, ',')) text += name + ": " + item + "\n";
-        pb::TextFormat::Parser parser;
-        if (!parser.MergeFromString(text, msg)) {
-          throw ConfigError(where + ": cannot parse '" + value + "' as a list for " + path);
+      if (is_message && step.index) {
+        throw ConfigError(where + ": " + at + " is a section: set one of its fields (" + at +
+                          ".field=value)");
+      }
+      if (f->is_repeated() && step.index) {
+        // "a.b[i]=v" replaces (or, at i == size, appends) one element of a list of values.
+        const int size = refl->FieldSize(*msg, f);
+        if (*step.index > static_cast<std::size_t>(size)) {
+          throw ConfigError(OutOfRange(where, at, *step.index, size));
         }
+        std::vector<std::string> items;
+        for (int j = 0; j < size; ++j) {
+          std::string item;
+          pb::TextFormat::PrintFieldValueToString(*msg, f, j, &item);
+          items.push_back(std::move(item));
+        }
+        const bool bare_string =
+            f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING &&
+            !(value.size() >= 2 && value.front() == '"' && value.back() == '"');
+        std::string item = value;
+        if (bare_string) {
+          item = "\"";
+          for (const char c : value)
+            item += (c == '"' || c == '\\') ? std::string{'\\', c} : std::string{c};
+          item += "\"";
+        }
+        if (*step.index == static_cast<std::size_t>(size)) {
+          items.push_back(item);
+        } else {
+          items[*step.index] = item;
+        }
+        SetList(msg, f, items, where, path, value);
+      } else if (f->is_repeated()) {
+        // "a.b=1,2,3" replaces the whole list.
+        std::vector<std::string> items;
+        std::stringstream list(value);
+        std::string item;
+        while (std::getline(list, item, ',')) items.push_back(item);
+        SetList(msg, f, items, where, path, value);
       } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING) {
         // Strings may be given bare (sharing.strategy=equal) or quoted.
         const bool quoted = value.size() >= 2 && value.front() == '"' && value.back() == '"';
-        msg->GetReflection()->SetString(msg, f, quoted ? value.substr(1, value.size() - 2) : value);
+        refl->SetString(msg, f, quoted ? value.substr(1, value.size() - 2) : value);
       } else if (!pb::TextFormat::ParseFieldValueFromString(value, f, msg)) {
         throw ConfigError(where + ": cannot parse '" + value + "' as " + f->type_name() + " for " +
                           path);
       }
       return;
     }
-    if (f->cpp_type() != pb::FieldDescriptor::CPPTYPE_MESSAGE || f->is_repeated()) {
-      throw ConfigError(where + ": '" + name + "' is not a section");
+    if (!is_message) throw ConfigError(where + ": '" + name + "' is not a section");
+    if (f->is_repeated()) {
+      // A list of sections is entered by index; index == size appends a new entry.
+      if (!step.index) {
+        throw ConfigError(where + ": " + at + " is a list of sections: index it (" + at + "[0]." +
+                          path.substr(dot + 1) + ")");
+      }
+      const int size = refl->FieldSize(*msg, f);
+      if (*step.index > static_cast<std::size_t>(size)) {
+        throw ConfigError(OutOfRange(where, at, *step.index, size));
+      }
+      msg = *step.index == static_cast<std::size_t>(size)
+                ? refl->AddMessage(msg, f)
+                : refl->MutableRepeatedMessage(msg, f, static_cast<int>(*step.index));
+    } else {
+      msg = refl->MutableMessage(msg, f);
     }
-    msg = msg->GetReflection()->MutableMessage(msg, f);
     start = dot + 1;
   }
 }

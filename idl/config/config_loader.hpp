@@ -38,7 +38,10 @@ LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& d
                          const std::vector<std::string>& overrides = {});
 
 // Sets one field from "dotted.path=value" (text-format value syntax; enums by name).
-// Throws ConfigError naming the override.
+// "a.list=1,2,3" replaces a whole list of values. A list entry is addressed by a 0-based index:
+// "world.agent[1].speed_factor=0.5" (a list of sections), "learning.state.distance_edges_mm[0]=70"
+// (one value of a list); index == the list's size appends a new entry, a larger one is an error
+// naming the path, the index and the size. Throws ConfigError naming the override.
 void ApplyOverride(Config& config, const std::string& assignment);
 
 // Checks ranges and cross-field rules of an already-built config; 'where' prefixes errors.

@@ -93,6 +93,66 @@ TEST(ConfigLoader, OverridesApplyAndAreChecked) {
   EXPECT_NE(ErrorOf("", {"noequals"}).find("override 'noequals'"), std::string::npos);
 }
 
+TEST(ConfigLoader, OverridesIndexListEntries) {
+  const std::string two_agents = "world { agent { id: 1 } agent { id: 2 pose_noise_mm: 5 } }";
+  const LoadedConfig c = ParseConfig(
+      two_agents, "t.pbtxt",
+      {"world.agent[1].speed_factor=0.5", "world.agent[0].pose_bias_x_mm=50",
+       "learning.state.distance_edges_mm=10,30,60,100", "learning.state.distance_edges_mm[2]=75"});
+  ASSERT_EQ(c.config.world().agent_size(), 2);
+  EXPECT_EQ(c.config.world().agent(1).id(), 2u);
+  EXPECT_DOUBLE_EQ(c.config.world().agent(1).speed_factor(), 0.5);
+  EXPECT_DOUBLE_EQ(c.config.world().agent(1).pose_noise_mm(), 5);  // the rest of the entry stays
+  EXPECT_DOUBLE_EQ(c.config.world().agent(0).speed_factor(), 1.0);
+  EXPECT_DOUBLE_EQ(c.config.world().agent(0).pose_bias_x_mm(), 50);
+  ASSERT_EQ(c.config.learning().state().distance_edges_mm_size(), 4);
+  EXPECT_EQ(c.config.learning().state().distance_edges_mm(1), 30);
+  EXPECT_EQ(c.config.learning().state().distance_edges_mm(2), 75);
+  EXPECT_EQ(c.config.learning().state().distance_edges_mm(3), 100);
+
+  // Index == size appends an entry (then checked like any other: the id is required).
+  const LoadedConfig grown =
+      ParseConfig(two_agents, "t.pbtxt",
+                  {"episode.agents=3", "world.agent[2].id=3", "world.agent[2].speed_factor=0.25"});
+  ASSERT_EQ(grown.config.world().agent_size(), 3);
+  EXPECT_EQ(grown.config.world().agent(2).id(), 3u);
+  EXPECT_DOUBLE_EQ(grown.config.world().agent(2).speed_factor(), 0.25);
+  const LoadedConfig edges = ParseConfig(
+      "", "t.pbtxt",
+      {"learning.state.distance_edges_mm=10", "learning.state.distance_edges_mm[1]=20"});
+  ASSERT_EQ(edges.config.learning().state().distance_edges_mm_size(), 2);
+  EXPECT_EQ(edges.config.learning().state().distance_edges_mm(1), 20);
+  // A string list entry may be given bare.
+  Config r;
+  ApplyOverride(r, "runtime.network.peers[0]=host\"a");
+  ASSERT_EQ(r.runtime().network().peers_size(), 1);
+  EXPECT_EQ(r.runtime().network().peers(0), "host\"a");
+}
+
+TEST(ConfigLoader, OverrideIndexErrorsNameThePathAndTheIndex) {
+  const std::string two_agents = "world { agent { id: 1 } agent { id: 2 } }";
+  const std::string range = ErrorOf(two_agents, {"world.agent[3].speed_factor=0.5"});
+  EXPECT_NE(range.find("world.agent[3]"), std::string::npos) << range;
+  EXPECT_NE(range.find("index 3 is out of range"), std::string::npos) << range;
+  EXPECT_NE(range.find("2 entries"), std::string::npos) << range;
+  const std::string values = ErrorOf("", {"learning.state.distance_edges_mm[5]=1"});
+  EXPECT_NE(values.find("learning.state.distance_edges_mm[5]: index 5"), std::string::npos)
+      << values;
+  EXPECT_NE(values.find("0 entries"), std::string::npos) << values;
+  EXPECT_NE(ErrorOf(two_agents, {"world.agent.speed_factor=0.5"}).find("index it"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("", {"learning.q[0].alpha=0.5"}).find("not a list"), std::string::npos);
+  EXPECT_NE(ErrorOf("", {"learning.q.alpha[0]=0.5"}).find("not a list"), std::string::npos);
+  EXPECT_NE(ErrorOf(two_agents, {"world.agent[0]=1"}).find("is a section"), std::string::npos);
+  for (const char* bad : {"world.agent[].id=1", "world.agent[-1].id=1", "world.agent[x].id=1",
+                          "world.agent[0.id=1", "world.agent]0[.id=1"}) {
+    EXPECT_NE(ErrorOf(two_agents, {bad}).find("index"), std::string::npos) << bad;
+  }
+  // The indexed entry is checked like the file's own: speed_factor has a minimum.
+  EXPECT_NE(ErrorOf(two_agents, {"world.agent[1].speed_factor=0"}).find("world.agent"),
+            std::string::npos);
+}
+
 TEST(ConfigLoader, MissingFileIsAClearError) {
   try {
     LoadConfig("definitely/not/here.pbtxt");
