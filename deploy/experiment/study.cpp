@@ -297,6 +297,11 @@ StudyResult RunStudy(const config::LoadedConfig& base, const std::vector<Arm>& a
       o.mean_goal_distance_mm = e.mean_goal_distance_mm;
       start.Reset(e.seed);
       o.start_goal_distance_mm = start.InsectGoalDistance();
+      o.shared = e.shared;
+      for (const auto& g : e.agents) {
+        o.agents.push_back({g.agent_id, g.score, g.weight, g.stats.average_reward(),
+                            g.stats.positive_fraction(), g.stats.abs_average_reward()});
+      }
       outcomes[t].push_back(o);
     }
   });

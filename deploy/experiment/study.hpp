@@ -33,11 +33,25 @@ struct Arm {
 // reward (names suffixed "/normal"; the fuzzy ones "/fuzzy").
 std::vector<Arm> DefaultArms();
 
+// One agent's part in one episode of a learned run: its fuzzy expertise score (table 3.2), its
+// weight in the merge after the episode (the coordinator's; wss: the learner's own weight) and
+// the reward statistics the score is computed from (eqs. 3.1-3.3).
+struct AgentEpisode {
+  std::uint32_t agent_id = 0;
+  double score = 0.0;
+  double weight = 0.0;
+  double average_reward = 0.0;
+  double positive_fraction = 0.0;
+  double abs_average_reward = 0.0;
+};
+
 // The outcome of one episode of one run.
 struct EpisodeOutcome {
   std::optional<std::uint32_t> arrival;  // first iteration within the arrival radius
   double mean_goal_distance_mm = 0.0;    // over the trajectory (table 3.5)
   double start_goal_distance_mm = 0.0;   // insect-goal distance at the episode start
+  bool shared = false;                   // learned runs: tables were merged after it
+  std::vector<AgentEpisode> agents;      // learned runs: in agent-id order; empty for references
 };
 
 // Per-iteration insect-goal distance of every episode of one run: [episode][iteration-1].

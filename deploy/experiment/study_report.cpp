@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <numbers>
 #include <sstream>
 
@@ -165,6 +166,60 @@ void WriteStudyCsvs(const std::filesystem::path& dir, const StudyResult& r,
               << (o.arrival ? std::to_string(*o.arrival) : "") << ","
               << ArrivalOrCap(o, r.iterations) << "," << o.mean_goal_distance_mm << ","
               << o.start_goal_distance_mm << "\n";
+        }
+      }
+    }
+    Check(out, f);
+  }
+  {
+    const auto f = dir / "agents.csv";
+    auto out =
+        OpenCsv(f, p,
+                "each agent's fuzzy expertise score (table 3.2) and merge weight per learned "
+                "arm, seed and episode (weight: its table's weight in the merge after the "
+                "episode; wss: its weight on its own table; 1 when nothing is shared)");
+    out << "arm,seed_index,seed,episode,agent_id,score,weight,shared,average_reward,"
+           "positive_fraction,abs_average_reward\n";
+    for (const auto& a : r.arms) {
+      for (std::size_t s = 0; s < a.runs.size(); ++s) {
+        const std::string seed = s < p.seeds.size() ? std::to_string(p.seeds[s]) : "";
+        for (std::size_t e = 0; e < a.runs[s].size(); ++e) {
+          for (const auto& g : a.runs[s][e].agents) {
+            out << a.arm.name << "," << s << "," << seed << "," << e + 1 << "," << g.agent_id << ","
+                << g.score << "," << g.weight << "," << (a.runs[s][e].shared ? 1 : 0) << ","
+                << g.average_reward << "," << g.positive_fraction << "," << g.abs_average_reward
+                << "\n";
+          }
+        }
+      }
+    }
+    Check(out, f);
+  }
+  {
+    const auto f = dir / "agent_scores.csv";
+    auto out = OpenCsv(f, p,
+                       "mean +- 95 % CI over seeds of each agent's expertise score and merge "
+                       "weight per learned arm and episode");
+    out << "arm,arm_index,episode,agent_id,score_mean,score_lo,score_hi,weight_mean,weight_lo,"
+           "weight_hi,n\n";
+    for (std::size_t ai = 0; ai < r.arms.size(); ++ai) {
+      const auto& a = r.arms[ai];
+      const std::size_t episodes = a.runs.empty() ? 0 : a.runs.front().size();
+      for (std::size_t e = 0; e < episodes; ++e) {
+        std::map<std::uint32_t, std::pair<std::vector<double>, std::vector<double>>> by_agent;
+        for (const auto& run : a.runs) {
+          if (e >= run.size()) continue;
+          for (const auto& g : run[e].agents) {
+            by_agent[g.agent_id].first.push_back(g.score);
+            by_agent[g.agent_id].second.push_back(g.weight);
+          }
+        }
+        for (const auto& [id, v] : by_agent) {
+          const Interval sc = MeanInterval(v.first);
+          const Interval w = MeanInterval(v.second);
+          out << a.arm.name << "," << ai << "," << e + 1 << "," << id << "," << sc.mean << ","
+              << sc.lo() << "," << sc.hi() << "," << w.mean << "," << w.lo() << "," << w.hi() << ","
+              << sc.n << "\n";
         }
       }
     }

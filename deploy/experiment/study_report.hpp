@@ -37,7 +37,9 @@ std::vector<std::pair<std::size_t, std::size_t>> ComparisonPairs(const StudyResu
 // comparisons of the thesis ordering.
 void PrintStudy(std::ostream& out, const StudyResult& r, const StudyProvenance& p);
 
-// Writes runs.csv (every arm, seed, episode), arrival.csv (table 3.4), distance.csv
+// Writes runs.csv (every arm, seed, episode), agents.csv (every learned arm, seed, episode and
+// agent: expertise score, merge weight, reward statistics), agent_scores.csv (their means with
+// intervals per arm, episode and agent), arrival.csv (table 3.4), distance.csv
 // (table 3.5), paired.csv (every comparison pair and episode), per_iteration.csv (mean
 // distance per iteration over seeds) into 'dir'. Throws std::runtime_error naming the file.
 void WriteStudyCsvs(const std::filesystem::path& dir, const StudyResult& r,

@@ -145,6 +145,45 @@ TEST(RunStudy, OdorAndHeterogeneousScenariosAreDeterministicForASeedList) {
   }
 }
 
+// Each learned episode carries every agent's expertise score and merge weight, the numbers the
+// coordinator computed: equal sharing weights every table 1/3, score-weighted by the scores.
+TEST(RunStudy, EpisodesCarryEachAgentsScoreAndMergeWeight) {
+  const auto cfg =
+      config::LoadConfig(std::string(BRIDS_SOURCE_DIR) + "/deploy/config/study_hetero_bias.pbtxt",
+                         {"episode.iterations=150", "episode.episodes=2"});
+  StudyOptions o;
+  o.seeds = {4, 5};
+  o.with_references = false;
+  const auto r = RunStudy(cfg, {ArmNamed("equal/fuzzy"), ArmNamed("score_weighted/fuzzy")}, o);
+  bool scores_differ = false;
+  for (const auto& arm : r.arms) {
+    for (const auto& run : arm.runs) {
+      for (const auto& e : run) {
+        ASSERT_EQ(e.agents.size(), 3u);
+        EXPECT_TRUE(e.shared);
+        double score_sum = 0.0, weight_sum = 0.0;
+        for (std::size_t i = 0; i < 3; ++i) {
+          EXPECT_EQ(e.agents[i].agent_id, i + 1);
+          EXPECT_GE(e.agents[i].score, 0.0);
+          EXPECT_LE(e.agents[i].score, 1.0);
+          score_sum += e.agents[i].score;
+          weight_sum += e.agents[i].weight;
+        }
+        EXPECT_NEAR(weight_sum, 1.0, 1e-9);
+        scores_differ = scores_differ || e.agents[0].score != e.agents[1].score;
+        for (const auto& a : e.agents) {
+          if (arm.arm.name == "equal/fuzzy") {
+            EXPECT_NEAR(a.weight, 1.0 / 3.0, 1e-12);
+          } else if (score_sum > 0.0) {
+            EXPECT_NEAR(a.weight, a.score / score_sum, 1e-9);
+          }
+        }
+      }
+    }
+  }
+  EXPECT_TRUE(scores_differ);  // per-agent credit: the scores are not all equal
+}
+
 TEST(ReferencePolicies, TheOdorModelsReferenceIsTheLeaderAndItLeads) {
   const auto cfg =
       config::LoadConfig(std::string(BRIDS_SOURCE_DIR) + "/deploy/config/study_odor.pbtxt");
@@ -245,8 +284,8 @@ TEST(Outputs, CsvsCarryProvenanceAndPlotsDrawThem) {
   EXPECT_EQ(traced[0].frames.size(), 120u);
   WriteTrajectoryCsv(dir / "trajectory.csv", traced, prov);
   WritePolicyCsv(dir / "policy.csv", traced[0], cfg, prov);
-  for (const char* f : {"runs.csv", "arrival.csv", "distance.csv", "paired.csv",
-                        "per_iteration.csv", "trajectory.csv", "policy.csv"}) {
+  for (const char* f : {"runs.csv", "agents.csv", "agent_scores.csv", "arrival.csv", "distance.csv",
+                        "paired.csv", "per_iteration.csv", "trajectory.csv", "policy.csv"}) {
     const std::string label = plots::ProvenanceLabel(dir / f);
     EXPECT_NE(label.find("config=study_thesis.pbtxt"), std::string::npos) << f;
     EXPECT_NE(label.find("seeds=1-2"), std::string::npos) << f;
