@@ -138,6 +138,7 @@ int Run(int argc, char** argv) {
   std::string tune_grid;
   std::string freeze_file;
   double herder_factor = 1.1;
+  double success_aim = 0.97;
   app.add_option("--config", config_file, "base config (protobuf text)")->required();
   app.add_option("--seeds", seeds, "number of run seeds (default 100; sweep: 50)");
   app.add_option("--first-seed", first_seed,
@@ -157,6 +158,8 @@ int Run(int argc, char** argv) {
   app.add_option("--herder-factor", herder_factor,
                  "learned arrival is compared with this times the hand-coded reference's "
                  "(default 1.1, the issue's aim)");
+  app.add_option("--success-aim", success_aim,
+                 "report the first episode whose success rate reaches this (default 0.97)");
   app.add_flag("--quiet", quiet, "no tables on stdout");
   if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   if (sweep || !tune_grid.empty()) {
@@ -214,7 +217,7 @@ int Run(int argc, char** argv) {
                               herder_factor, prov);
   if (!quiet) {
     deploy::PrintStudy(std::cout, result, prov);
-    deploy::PrintHerderMatch(std::cout, match, herder_factor);
+    deploy::PrintHerderMatch(std::cout, match, herder_factor, success_aim);
   }
   std::cout << "\nstudy: " << result.arms.size() << " arms x " << seeds << " seeds in "
             << std::fixed << std::setprecision(2) << study_s << " s wall time (--jobs " << jobs

@@ -317,10 +317,12 @@ std::vector<HerderMatch> MatchHerder(const StudyResult& r, const std::string& he
   return out;
 }
 
-FirstMatch FirstHerderMatch(const std::vector<HerderMatch>& rows, const std::string& arm) {
+FirstMatch FirstHerderMatch(const std::vector<HerderMatch>& rows, const std::string& arm,
+                            double success) {
   FirstMatch f;
   for (const auto& m : rows) {
     if (m.arm != arm) continue;
+    if (f.success_reached == 0 && m.success_rate >= success) f.success_reached = m.episode;
     if (f.mean_within == 0 && m.excess.mean <= 0.0) f.mean_within = m.episode;
     if (f.interval_within == 0 && m.excess.hi() <= 0.0) f.interval_within = m.episode;
   }
@@ -346,7 +348,8 @@ void WriteHerderMatchCsv(const std::filesystem::path& file, const std::vector<He
   if (!out) throw std::runtime_error(file.string() + ": write failed");
 }
 
-void PrintHerderMatch(std::ostream& out, const std::vector<HerderMatch>& rows, double factor) {
+void PrintHerderMatch(std::ostream& out, const std::vector<HerderMatch>& rows, double factor,
+                      double success) {
   out << "\nAgainst the hand-coded reference (same seeds): first episode whose mean arrival is "
          "within "
       << factor << "x the reference's, and where the 95 % interval of learned - " << factor
@@ -356,11 +359,11 @@ void PrintHerderMatch(std::ostream& out, const std::vector<HerderMatch>& rows, d
     if (arms.empty() || arms.back() != m.arm) arms.push_back(m.arm);
   }
   out << std::left << std::setw(24) << "arm" << std::right << std::setw(14) << "mean within"
-      << std::setw(18) << "interval within" << std::setw(12) << "last ratio" << std::setw(24)
-      << "last excess" << std::setw(10) << "success"
+      << std::setw(18) << "interval within" << std::setw(14) << "success aim" << std::setw(12)
+      << "last ratio" << std::setw(24) << "last excess" << std::setw(10) << "success"
       << "\n";
   for (const auto& arm : arms) {
-    const FirstMatch f = FirstHerderMatch(rows, arm);
+    const FirstMatch f = FirstHerderMatch(rows, arm, success);
     const HerderMatch* last = nullptr;
     for (const auto& m : rows) {
       if (m.arm == arm) last = &m;
@@ -369,12 +372,13 @@ void PrintHerderMatch(std::ostream& out, const std::vector<HerderMatch>& rows, d
     std::ostringstream excess;
     excess << std::fixed << std::setprecision(1) << last->excess.mean << " +- "
            << last->excess.half_width;
-    std::ostringstream ratio, success;
+    std::ostringstream ratio, rate;
     ratio << std::fixed << std::setprecision(3) << last->ratio;
-    success << std::fixed << std::setprecision(0) << 100.0 * last->success_rate << "%";
+    rate << std::fixed << std::setprecision(0) << 100.0 * last->success_rate << "%";
     out << std::left << std::setw(24) << arm << std::right << std::setw(14) << ep(f.mean_within)
-        << std::setw(18) << ep(f.interval_within) << std::setw(12) << ratio.str() << std::setw(24)
-        << excess.str() << std::setw(10) << success.str() << "\n";
+        << std::setw(18) << ep(f.interval_within) << std::setw(14) << ep(f.success_reached)
+        << std::setw(12) << ratio.str() << std::setw(24) << excess.str() << std::setw(10)
+        << rate.str() << "\n";
   }
 }
 

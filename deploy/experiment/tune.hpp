@@ -105,17 +105,21 @@ struct HerderMatch {
 std::vector<HerderMatch> MatchHerder(const StudyResult& r, const std::string& herder,
                                      double factor);
 
-// The first episode whose learned mean is within factor x the herder's (excess.mean <= 0), and
-// the first where the whole interval is (excess.hi() <= 0); 0 when none.
+// The first episode whose learned mean is within factor x the herder's (excess.mean <= 0), the
+// first where the whole interval is (excess.hi() <= 0), and the first whose success rate is at
+// least 'success'; 0 when none.
 struct FirstMatch {
   std::uint32_t mean_within = 0;
   std::uint32_t interval_within = 0;
+  std::uint32_t success_reached = 0;
 };
-FirstMatch FirstHerderMatch(const std::vector<HerderMatch>& rows, const std::string& arm);
+FirstMatch FirstHerderMatch(const std::vector<HerderMatch>& rows, const std::string& arm,
+                            double success = 0.97);
 
 // herder_match.csv: every arm and episode, with the provenance lines.
 void WriteHerderMatchCsv(const std::filesystem::path& file, const std::vector<HerderMatch>& rows,
                          double factor, const StudyProvenance& p);
-void PrintHerderMatch(std::ostream& out, const std::vector<HerderMatch>& rows, double factor);
+void PrintHerderMatch(std::ostream& out, const std::vector<HerderMatch>& rows, double factor,
+                      double success = 0.97);
 
 }  // namespace brids::deploy

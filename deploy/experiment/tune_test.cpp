@@ -193,6 +193,8 @@ TEST(MatchHerder, KnownRatiosExcessAndFirstMatch) {
   const FirstMatch f = FirstHerderMatch(rows, "a");
   EXPECT_EQ(f.mean_within, 3u);
   EXPECT_EQ(f.interval_within, 0u);
+  EXPECT_EQ(f.success_reached, 2u);  // every seed arrives from episode 2 on
+  EXPECT_EQ(FirstHerderMatch(rows, "a", 1.01).success_reached, 0u);
   EXPECT_THROW(MatchHerder(r, "leader", 1.1), std::invalid_argument);
   r.arms.push_back(Arrivals("short", {{100, 100, 100}}));
   EXPECT_THROW(MatchHerder(r, "herder", 1.1), std::invalid_argument);

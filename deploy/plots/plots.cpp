@@ -273,6 +273,52 @@ void PlotPolicy(const std::filesystem::path& policy_csv, const std::filesystem::
   RunGnuplot(s.str(), png);
 }
 
+void PlotAgentScores(const std::filesystem::path& agent_scores_csv,
+                     const std::vector<std::string>& arms, const std::filesystem::path& png) {
+  RequireFile(agent_scores_csv, png);
+  // Columns: 1 arm, 3 episode, 4 agent_id, 5-7 score mean/lo/hi, 8-10 weight mean/lo/hi.
+  std::uint32_t agents = 0;
+  {
+    std::ifstream in(agent_scores_csv);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::stringstream ls(line);
+      std::string field;
+      for (int c = 0; c < 4 && std::getline(ls, field, ','); ++c) {
+      }
+      try {
+        agents = std::max<std::uint32_t>(agents, static_cast<std::uint32_t>(std::stoul(field)));
+      } catch (const std::exception&) {
+        // the header line
+      }
+    }
+  }
+  const std::size_t cols = std::min<std::size_t>(3, std::max<std::size_t>(1, arms.size()));
+  const std::size_t rows = (arms.size() + cols - 1) / std::max<std::size_t>(1, cols);
+  std::ostringstream s;
+  s << Header(png, 420 * static_cast<int>(cols),
+              340 * static_cast<int>(std::max<std::size_t>(1, rows)), agent_scores_csv);
+  s << "set multiplot layout " << std::max<std::size_t>(1, rows) << "," << cols
+    << " title 'expertise score (solid, mean and 95 % CI over seeds) and merge weight (dashed) "
+       "per agent' font ',10'\n"
+    << "set xlabel 'episode'\nset xtics 1\nset yrange [0:1.05]\nset key top left font ',8'\n"
+    << "set xrange [0.5:" << EpisodesOf(agent_scores_csv) << ".5]\n";
+  for (const auto& arm : arms) {
+    s << "set title " << Quote(arm) << " noenhanced\nplot ";
+    for (std::uint32_t g = 1; g <= agents; ++g) {
+      const std::string when = "(" + ArmIs(arm) + " && $4 == " + std::to_string(g) + ")";
+      s << (g > 1 ? ", " : "") << QuotePath(agent_scores_csv) << " using (" << when
+        << " ? $3 : NaN):5:6:7 with yerrorlines lw 1.5 pt 7 ps 0.5 lc rgb '" << Colour(g - 1)
+        << "' title 'agent " << g << "', " << QuotePath(agent_scores_csv) << " using (" << when
+        << " ? $3 : NaN):8 with lines dt 2 lw 1.2 lc rgb '" << Colour(g - 1) << "' notitle";
+    }
+    s << "\n";
+  }
+  s << "unset multiplot\n";
+  RunGnuplot(s.str(), png);
+}
+
 std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_dir,
                                              const std::filesystem::path& out_dir) {
   std::vector<std::filesystem::path> written;
@@ -321,6 +367,10 @@ std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_di
     PlotEpisodeIntervals(arrival, distance, n, add("episode_intervals_normal.png"));
   }
   PlotPolicy(policy, add("policy.png"));
+  const auto agent_scores = csv_dir / "agent_scores.csv";
+  if (std::filesystem::exists(agent_scores) && !fuzzy.empty()) {
+    PlotAgentScores(agent_scores, fuzzy, add("agent_scores_fuzzy.png"));
+  }
   return written;
 }
 

@@ -44,6 +44,10 @@ void PlotEpisodesPerArm(const std::filesystem::path& per_iteration_csv,
 void PlotEpisodeIntervals(const std::filesystem::path& arrival_csv,
                           const std::filesystem::path& distance_csv,
                           const std::vector<std::string>& arms, const std::filesystem::path& png);
+// Each agent's expertise score (mean and 95 % CI over seeds) and merge weight per episode, a
+// panel per arm (agent_scores.csv of the study): where heterogeneous agents are told apart.
+void PlotAgentScores(const std::filesystem::path& agent_scores_csv,
+                     const std::vector<std::string>& arms, const std::filesystem::path& png);
 // The learned greedy policy over states (policy.csv of the study).
 void PlotPolicy(const std::filesystem::path& policy_csv, const std::filesystem::path& png);
 
@@ -52,7 +56,7 @@ void PlotPolicy(const std::filesystem::path& policy_csv, const std::filesystem::
 void PlotRunEpisodes(const std::filesystem::path& episodes_csv, const std::filesystem::path& png);
 
 // All figures of a study output directory ('csv_dir' as written by brids_study) into
-// 'out_dir'; returns the PNGs written.
+// 'out_dir' (agent_scores_fuzzy.png when agent_scores.csv is there); returns the PNGs written.
 std::vector<std::filesystem::path> PlotStudy(const std::filesystem::path& csv_dir,
                                              const std::filesystem::path& out_dir);
 
