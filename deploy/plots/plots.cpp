@@ -80,25 +80,29 @@ int ColumnCount(const std::filesystem::path& csv) {
   return 0;
 }
 
-// The largest value of the third column (episode) of a table CSV; 1 when there is none.
-std::uint32_t EpisodesOf(const std::filesystem::path& csv) {
-  std::uint32_t episodes = 1;
+// The largest integer in 1-based column 'column' of a CSV's data lines (0 when none).
+std::uint32_t MaxOfColumn(const std::filesystem::path& csv, int column) {
+  std::uint32_t most = 0;
   std::ifstream in(csv);
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;
     std::stringstream ls(line);
-    std::string arm, index, episode;
-    std::getline(ls, arm, ',');
-    std::getline(ls, index, ',');
-    std::getline(ls, episode, ',');
+    std::string field;
+    for (int c = 0; c < column && std::getline(ls, field, ','); ++c) {
+    }
     try {
-      episodes = std::max<std::uint32_t>(episodes, static_cast<std::uint32_t>(std::stoul(episode)));
+      most = std::max<std::uint32_t>(most, static_cast<std::uint32_t>(std::stoul(field)));
     } catch (const std::exception&) {
       // the header line
     }
   }
-  return episodes;
+  return most;
+}
+
+// The episodes of a CSV whose third column is the episode (at least 1).
+std::uint32_t EpisodesOf(const std::filesystem::path& csv) {
+  return std::max<std::uint32_t>(1, MaxOfColumn(csv, 3));
 }
 
 }  // namespace
@@ -277,23 +281,7 @@ void PlotAgentScores(const std::filesystem::path& agent_scores_csv,
                      const std::vector<std::string>& arms, const std::filesystem::path& png) {
   RequireFile(agent_scores_csv, png);
   // Columns: 1 arm, 3 episode, 4 agent_id, 5-7 score mean/lo/hi, 8-10 weight mean/lo/hi.
-  std::uint32_t agents = 0;
-  {
-    std::ifstream in(agent_scores_csv);
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::stringstream ls(line);
-      std::string field;
-      for (int c = 0; c < 4 && std::getline(ls, field, ','); ++c) {
-      }
-      try {
-        agents = std::max<std::uint32_t>(agents, static_cast<std::uint32_t>(std::stoul(field)));
-      } catch (const std::exception&) {
-        // the header line
-      }
-    }
-  }
+  const std::uint32_t agents = MaxOfColumn(agent_scores_csv, 4);
   const std::size_t cols = std::min<std::size_t>(3, std::max<std::size_t>(1, arms.size()));
   const std::size_t rows = (arms.size() + cols - 1) / std::max<std::size_t>(1, cols);
   std::ostringstream s;
