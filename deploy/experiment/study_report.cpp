@@ -202,25 +202,30 @@ void WriteStudyCsvs(const std::filesystem::path& dir, const StudyResult& r,
                        "weight per learned arm and episode");
     out << "arm,arm_index,episode,agent_id,score_mean,score_lo,score_hi,weight_mean,weight_lo,"
            "weight_hi,n\n";
+    // Rows run arm, agent, episode: one agent's episodes are contiguous (a plotted line).
     for (std::size_t ai = 0; ai < r.arms.size(); ++ai) {
       const auto& a = r.arms[ai];
-      const std::size_t episodes = a.runs.empty() ? 0 : a.runs.front().size();
-      for (std::size_t e = 0; e < episodes; ++e) {
-        std::map<std::uint32_t, std::pair<std::vector<double>, std::vector<double>>> by_agent;
-        for (const auto& run : a.runs) {
-          if (e >= run.size()) continue;
+      // [agent id][episode index] -> (scores, weights) over seeds
+      std::map<std::uint32_t,
+               std::map<std::size_t, std::pair<std::vector<double>, std::vector<double>>>>
+          by_agent;
+      for (const auto& run : a.runs) {
+        for (std::size_t e = 0; e < run.size(); ++e) {
           for (const auto& g : run[e].agents) {
-            by_agent[g.agent_id].first.push_back(g.score);
-            by_agent[g.agent_id].second.push_back(g.weight);
+            by_agent[g.agent_id][e].first.push_back(g.score);
+            by_agent[g.agent_id][e].second.push_back(g.weight);
           }
         }
-        for (const auto& [id, v] : by_agent) {
+      }
+      for (const auto& [id, episodes] : by_agent) {
+        for (const auto& [e, v] : episodes) {
           const Interval sc = MeanInterval(v.first);
           const Interval w = MeanInterval(v.second);
           out << a.arm.name << "," << ai << "," << e + 1 << "," << id << "," << sc.mean << ","
               << sc.lo() << "," << sc.hi() << "," << w.mean << "," << w.lo() << "," << w.hi() << ","
               << sc.n << "\n";
         }
+        out << "\n";  // a blank line ends a gnuplot line segment
       }
     }
     Check(out, f);

@@ -290,16 +290,19 @@ void PlotAgentScores(const std::filesystem::path& agent_scores_csv,
   s << "set multiplot layout " << std::max<std::size_t>(1, rows) << "," << cols
     << " title 'expertise score (solid, mean and 95 % CI over seeds) and merge weight (dashed) "
        "per agent' font ',10'\n"
-    << "set xlabel 'episode'\nset xtics 1\nset yrange [0:1.05]\nset key top left font ',8'\n"
+    << "set xlabel 'episode'\nset xtics 1\nset yrange [0:1.05]\nset key bottom right font ',8'\n"
     << "set xrange [0.5:" << EpisodesOf(agent_scores_csv) << ".5]\n";
   for (const auto& arm : arms) {
     s << "set title " << Quote(arm) << " noenhanced\nplot ";
     for (std::uint32_t g = 1; g <= agents; ++g) {
       const std::string when = "(" + ArmIs(arm) + " && $4 == " + std::to_string(g) + ")";
-      s << (g > 1 ? ", " : "") << QuotePath(agent_scores_csv) << " using (" << when
-        << " ? $3 : NaN):5:6:7 with yerrorlines lw 1.5 pt 7 ps 0.5 lc rgb '" << Colour(g - 1)
+      // Agents side by side around each episode, so their bars do not hide each other.
+      const double off = agents > 1 ? -0.15 + 0.3 * (g - 1) / (agents - 1) : 0.0;
+      s << (g > 1 ? ", " : "") << QuotePath(agent_scores_csv) << " using (" << when << " ? $3+("
+        << off << ") : NaN):5:6:7 with yerrorlines lw 1.5 pt 7 ps 0.5 lc rgb '" << Colour(g - 1)
         << "' title 'agent " << g << "', " << QuotePath(agent_scores_csv) << " using (" << when
-        << " ? $3 : NaN):8 with lines dt 2 lw 1.2 lc rgb '" << Colour(g - 1) << "' notitle";
+        << " ? $3+(" << off << ") : NaN):8 with lines dt 2 lw 1.2 lc rgb '" << Colour(g - 1)
+        << "' notitle";
     }
     s << "\n";
   }
