@@ -156,6 +156,20 @@ TEST(FrozenConfig, TheWrittenFileLoadsWithTheChosenValues) {
   EXPECT_DOUBLE_EQ(c.world().insect().speed_mm(), base.world().insect().speed_mm());
 }
 
+// The frozen study models change learning choices only: the world (insect model, robots, goal,
+// start layout) and with it the herder are the thesis reconstruction's.
+TEST(FrozenConfig, ShippedFrozenModelsKeepTheWorldOfTheBase) {
+  const auto base = config::LoadConfig(kConfig).config;
+  for (const char* name : {"study_frozen.pbtxt", "study_frozen_team.pbtxt"}) {
+    const auto frozen =
+        config::LoadConfig(std::string(BRIDS_SOURCE_DIR) + "/deploy/config/" + name).config;
+    EXPECT_EQ(frozen.world().DebugString(), base.world().DebugString()) << name;
+    EXPECT_EQ(frozen.episode().episodes(), base.episode().episodes()) << name;
+    EXPECT_EQ(frozen.episode().iterations(), base.episode().iterations()) << name;
+    EXPECT_NE(frozen.learning().DebugString(), base.learning().DebugString()) << name;
+  }
+}
+
 ArmRuns Arrivals(const std::string& name, const std::vector<std::vector<std::uint32_t>>& runs,
                  bool reference = false) {
   ArmRuns a;
