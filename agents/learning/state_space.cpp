@@ -1,6 +1,9 @@
 #include "agents/learning/state_space.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -23,10 +26,33 @@ StateSpace::StateSpace(const config::StateSpace& cfg, double robot_radius_mm,
   if (!std::is_sorted(edges_.begin(), edges_.end()) || theta_bins_ == 0 || phi_bins_ == 0) {
     throw std::invalid_argument("state space: distance edges must ascend and bin counts be > 0");
   }
+  if (frame_ == config::StateSpace::INSECT_GOAL) {
+    std::vector<double> deg(cfg.behind_edges_deg().begin(), cfg.behind_edges_deg().end());
+    if (deg.empty()) deg = {10.0, 25.0, 45.0, 90.0, 135.0};
+    for (std::size_t i = 0; i < deg.size(); ++i) {
+      if (!(deg[i] > 0.0 && deg[i] < 180.0) || (i > 0 && !(deg[i] > deg[i - 1]))) {
+        throw std::invalid_argument(
+            "learning.state.behind_edges_deg: edges must ascend strictly within (0, 180) deg");
+      }
+      behind_edges_.push_back(deg[i] * std::numbers::pi / 180.0);
+    }
+    theta_bins_ = 1;
+    phi_bins_ = 2 * static_cast<std::uint32_t>(behind_edges_.size()) + 1;
+  }
 }
 
 double StateSpace::ReferenceAngle(const Observation& o) const {
-  return frame_ == config::StateSpace::GOAL_RELATIVE ? Bearing(o.insect, o.goal) : 0.0;
+  return frame_ == config::StateSpace::WORLD ? 0.0 : Bearing(o.insect, o.goal);
+}
+
+std::uint32_t StateSpace::BehindBin(double angle_from_behind) const {
+  // angle_from_behind in [-pi, pi): centre bin n for |a| below the first edge, n + k (left,
+  // a > 0) or n - k (right) for |a| in [edge k-1, edge k).
+  const auto n = static_cast<std::uint32_t>(behind_edges_.size());
+  const auto k = static_cast<std::uint32_t>(
+      std::upper_bound(behind_edges_.begin(), behind_edges_.end(), std::abs(angle_from_behind)) -
+      behind_edges_.begin());
+  return angle_from_behind >= 0.0 ? n + k : n - k;
 }
 
 std::uint32_t StateSpace::DistanceBin(double distance_mm) const {
@@ -37,9 +63,13 @@ std::uint32_t StateSpace::DistanceBin(double distance_mm) const {
 
 StateSpace::Encoded StateSpace::EncodeFull(const Observation& o) const {
   const double goal_bearing = Bearing(o.insect, o.goal);
-  const double ref = frame_ == config::StateSpace::GOAL_RELATIVE ? goal_bearing : 0.0;
+  const double ref = frame_ == config::StateSpace::WORLD ? 0.0 : goal_bearing;
   const double distance = std::max(0.0, (o.robot - o.insect).norm() - surface_offset_mm_);
   const std::uint32_t d = DistanceBin(distance);
+  if (frame_ == config::StateSpace::INSECT_GOAL) {
+    const double from_behind = WrapPi(Bearing(o.insect, o.robot) - ref - std::numbers::pi);
+    return {d * phi_bins_ + BehindBin(from_behind), ref, goal_bearing};
+  }
   const std::uint32_t theta = AngleBin(goal_bearing - ref, theta_bins_);
   const std::uint32_t phi = AngleBin(Bearing(o.insect, o.robot) - ref, phi_bins_);
   return {(d * theta_bins_ + theta) * phi_bins_ + phi, ref, goal_bearing};
@@ -50,8 +80,31 @@ StateSpace::Parts StateSpace::Decode(std::uint32_t state) const {
   return {state / (theta_bins_ * phi_bins_), (state / phi_bins_) % theta_bins_, state % phi_bins_};
 }
 
+double StateSpace::PhiCentre(std::uint32_t phi) const {
+  if (phi >= phi_bins_) throw std::out_of_range("phi bin " + std::to_string(phi) + " out of range");
+  if (frame_ != config::StateSpace::INSECT_GOAL) return kTwoPi * phi / phi_bins_;
+  const auto n = static_cast<std::int64_t>(behind_edges_.size());
+  const std::int64_t k = static_cast<std::int64_t>(phi) - n;  // signed edges from behind
+  if (k == 0) return std::numbers::pi;
+  const auto m = static_cast<std::size_t>(std::abs(k));
+  const double lo = behind_edges_[m - 1];
+  const double hi = m < behind_edges_.size() ? behind_edges_[m] : std::numbers::pi;
+  return std::numbers::pi + (k > 0 ? 0.5 : -0.5) * (lo + hi);
+}
+
 ActionSet::ActionSet(const config::ActionSet& cfg)
     : step_mm_(cfg.step_mm()), include_stay_(cfg.include_stay()) {}
+
+void ActionSet::CheckReachable(double max_move_mm) const {
+  if (step_mm_ <= max_move_mm) return;
+  std::ostringstream m;
+  m << "learning.actions.step_mm: " << step_mm_
+    << " mm is longer than the longest move a robot makes in one iteration, " << max_move_mm
+    << " mm (world.robot's max wheel speed x world.iteration_period_s); the move would be "
+       "clipped to that, so the step taken would not be the step configured. Use a step_mm <= "
+    << max_move_mm << ", or a higher wheel speed or a longer iteration";
+  throw std::invalid_argument(m.str());
+}
 
 Vec2 ActionSet::Target(const Vec2& robot, std::uint32_t action, double reference) const {
   if (action >= size()) {

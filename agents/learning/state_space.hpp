@@ -6,6 +6,15 @@
 // everything by theta, so the goal direction is always theta-bin 0, phi is measured from the
 // goal direction and action k moves the robot in direction theta + k * 45 deg.
 // Angle bins are centred: bin 0 of n covers [-pi/n, pi/n).
+//
+// INSECT_GOAL (R, beyond the thesis): the robot's position relative to the insect in the
+// insect->goal frame, the frame a herder works in (it stands behind the insect on the goal
+// line). The state is distance bin x angle bin, where the angle is the robot's bearing from the
+// insect measured from "behind" (the goal->insect direction), positive counter-clockwise; its
+// bins are mirrored left/right at behind_edges_deg (2n + 1 bins for n edges: bin n is centred
+// behind the insect, bins n + k / n - k lie k edges to its left / right, so a position and its
+// mirror image across the goal line map to phi and phi_bins - 1 - phi). There is no goal-bearing
+// dimension (theta_bins() == 1); actions are rotated as in GOAL_RELATIVE.
 #pragma once
 
 #include <cstdint>
@@ -59,8 +68,16 @@ class StateSpace {
   };
   [[nodiscard]] Parts Decode(std::uint32_t state) const;
 
+  // The centre of robot-bearing bin 'phi' as an angle from the reference direction (radians;
+  // GOAL_RELATIVE and INSECT_GOAL: from the insect's direction to the goal), for drawing a
+  // policy. Throws std::out_of_range for phi >= phi_bins().
+  [[nodiscard]] double PhiCentre(std::uint32_t phi) const;
+
  private:
+  [[nodiscard]] std::uint32_t BehindBin(double angle_from_behind) const;
+
   std::vector<double> edges_;
+  std::vector<double> behind_edges_;  // INSECT_GOAL: radians, ascending, in (0, pi)
   std::uint32_t theta_bins_;
   std::uint32_t phi_bins_;
   config::StateSpace::BearingFrame frame_;
@@ -78,6 +95,12 @@ class ActionSet {
   // Throws std::out_of_range for an action index >= size().
   [[nodiscard]] Vec2 Target(const Vec2& robot, std::uint32_t action, double reference) const;
   [[nodiscard]] double step_mm() const { return step_mm_; }
+
+  // A compass step longer than the longest move a robot can make in one iteration
+  // ('max_move_mm' = max wheel speed x iteration period) would be clipped to that move by the
+  // simulator (and by a real robot's wheel limit), so the configured step would not be the step
+  // taken. Throws std::invalid_argument naming learning.actions.step_mm, the step and the limit.
+  void CheckReachable(double max_move_mm) const;
 
  private:
   double step_mm_;

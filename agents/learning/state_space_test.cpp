@@ -116,6 +116,134 @@ TEST(StateSpace, SurfaceDistanceSubtractsBodyRadii) {
   EXPECT_EQ(s.Decode(s.Encode({{1090, 500}, {1000, 500}, {0, 0}})).distance, 2u);  // 33
 }
 
+// INSECT_GOAL: the robot's position relative to the insect in the insect->goal frame.
+config::StateSpace InsectGoal(std::initializer_list<double> behind_edges_deg = {}) {
+  config::StateSpace c = Cfg(config::StateSpace::INSECT_GOAL);
+  for (const double e : behind_edges_deg) c.add_behind_edges_deg(e);
+  return c;
+}
+
+// A robot at 'distance' from the insect, at 'from_behind' degrees counter-clockwise from the
+// point behind the insect on the goal line; the goal at 'goal_dir' degrees from the insect.
+Observation AroundInsect(double distance, double from_behind, double goal_dir = 0.0) {
+  const Vec2 insect{1000, 800};
+  const Vec2 goal = insect + 600.0 * UnitVector(goal_dir * kDeg);
+  const Vec2 robot = insect + distance * UnitVector((goal_dir + 180.0 + from_behind) * kDeg);
+  return {robot, insect, goal};
+}
+
+TEST(StateSpace, InsectGoalShapeHasNoGoalBearingDimension) {
+  const StateSpace s(InsectGoal());  // default edges 10 25 45 90 135 deg: 11 angle bins
+  EXPECT_EQ(s.theta_bins(), 1u);
+  EXPECT_EQ(s.phi_bins(), 11u);
+  EXPECT_EQ(s.size(), 5u * 11u);
+  const StateSpace three(InsectGoal({20, 60, 120}));
+  EXPECT_EQ(three.phi_bins(), 7u);
+  for (std::uint32_t i = 0; i < three.size(); ++i) {
+    const auto p = three.Decode(i);
+    EXPECT_EQ(p.theta, 0u);
+    EXPECT_EQ(p.distance * 7 + p.phi, i);
+  }
+}
+
+TEST(StateSpace, InsectGoalRobotBehindOnTheGoalLineIsTheCentreBin) {
+  const StateSpace s(InsectGoal({10, 25, 45, 90, 135}));
+  for (const double goal_dir : {0.0, 37.0, 90.0, 200.0, 315.0}) {
+    const auto p = s.Decode(s.Encode(AroundInsect(80, 0, goal_dir)));
+    EXPECT_EQ(p.phi, 5u) << "behind the insect, goal at " << goal_dir << " deg";
+    EXPECT_EQ(p.distance, 3u) << "80 mm: the 60-100 mm bin";
+  }
+  // Just inside and just outside the first edge, on either side.
+  EXPECT_EQ(s.Decode(s.Encode(AroundInsect(80, 9.9))).phi, 5u);
+  EXPECT_EQ(s.Decode(s.Encode(AroundInsect(80, -9.9))).phi, 5u);
+  EXPECT_EQ(s.Decode(s.Encode(AroundInsect(80, 10.1))).phi, 6u);   // left of behind
+  EXPECT_EQ(s.Decode(s.Encode(AroundInsect(80, -10.1))).phi, 4u);  // right of behind
+  EXPECT_EQ(s.Decode(s.Encode(AroundInsect(80, 100))).phi, 9u);
+  // In front of the insect, between it and the goal: the outermost bins.
+  EXPECT_EQ(s.Decode(s.Encode(AroundInsect(80, 179))).phi, 10u);
+  EXPECT_EQ(s.Decode(s.Encode(AroundInsect(80, -179))).phi, 0u);
+}
+
+TEST(StateSpace, InsectGoalMirrorImagesMapToMirroredBins) {
+  const StateSpace s(InsectGoal());
+  const std::uint32_t last = s.phi_bins() - 1;
+  for (double a = 0.5; a < 180.0; a += 7.0) {
+    for (const double goal_dir : {0.0, 123.0}) {
+      const auto left = s.Decode(s.Encode(AroundInsect(120, a, goal_dir)));
+      const auto right = s.Decode(s.Encode(AroundInsect(120, -a, goal_dir)));
+      EXPECT_EQ(left.phi + right.phi, last) << a << " deg from behind";
+      EXPECT_GE(left.phi, last / 2) << "counter-clockwise from behind is the upper half";
+      EXPECT_EQ(left.distance, right.distance);
+    }
+  }
+}
+
+TEST(StateSpace, InsectGoalWithUniformEdgesIsTheGoalRelativePartition) {
+  // Edges at 22.5, 67.5, 112.5, 157.5 deg give 45-degree sectors, the 8 goal-relative phi
+  // bins (bin 4 = behind); every position lands in corresponding bins of the two frames.
+  const StateSpace ig(InsectGoal({22.5, 67.5, 112.5, 157.5}));
+  const StateSpace rel(Cfg(config::StateSpace::GOAL_RELATIVE));
+  ASSERT_EQ(ig.phi_bins(), 9u);
+  for (double a = -178.0; a < 180.0; a += 5.0) {
+    const Observation o = AroundInsect(70, a, 20.0);
+    const std::uint32_t rel_phi = rel.Decode(rel.Encode(o)).phi;
+    const std::uint32_t ig_phi = ig.Decode(ig.Encode(o)).phi;
+    // Goal-relative bin b is centred at b * 45 deg from the goal, so behind (180 deg) is bin 4
+    // in both; INSECT_GOAL splits the front sector in two (bins 0 and 8), both goal-relative 0.
+    EXPECT_EQ(ig_phi == 8 ? 0u : ig_phi, rel_phi) << a << " deg from behind";
+  }
+}
+
+TEST(StateSpace, InsectGoalKeepsActionsGoalRelative) {
+  const StateSpace ig(InsectGoal());
+  const StateSpace rel(Cfg(config::StateSpace::GOAL_RELATIVE));
+  const Observation o = AroundInsect(90, 30, 64.0);
+  EXPECT_NEAR(ig.ReferenceAngle(o), rel.ReferenceAngle(o), 1e-12);
+  EXPECT_NEAR(ig.ReferenceAngle(o), 64.0 * kDeg, 1e-9);
+}
+
+TEST(StateSpace, PhiCentreIsTheMiddleOfEachBin) {
+  const StateSpace rel(Cfg(config::StateSpace::GOAL_RELATIVE));
+  EXPECT_NEAR(rel.PhiCentre(2), 90 * kDeg, 1e-12);
+  const StateSpace ig(InsectGoal({10, 30}));        // bins: [-180,-30) [-30,-10) [-10,10) ...
+  EXPECT_NEAR(ig.PhiCentre(2), 180 * kDeg, 1e-12);  // behind
+  EXPECT_NEAR(ig.PhiCentre(3), 200 * kDeg, 1e-12);  // 10..30 deg left of behind
+  EXPECT_NEAR(ig.PhiCentre(1), 160 * kDeg, 1e-12);
+  EXPECT_NEAR(ig.PhiCentre(4), 285 * kDeg, 1e-12);  // 30..180 deg left
+  for (std::uint32_t j = 0; j < ig.phi_bins(); ++j) {
+    // The centre encodes back into its own bin.
+    const Observation o = AroundInsect(80, ig.PhiCentre(j) / kDeg - 180.0);
+    EXPECT_EQ(ig.Decode(ig.Encode(o)).phi, j);
+  }
+  EXPECT_THROW((void)ig.PhiCentre(5), std::out_of_range);
+}
+
+TEST(StateSpace, InsectGoalRejectsBadEdges) {
+  EXPECT_THROW(StateSpace(InsectGoal({30, 20})), std::invalid_argument);
+  EXPECT_THROW(StateSpace(InsectGoal({10, 10})), std::invalid_argument);
+  EXPECT_THROW(StateSpace(InsectGoal({0})), std::invalid_argument);
+  EXPECT_THROW(StateSpace(InsectGoal({180})), std::invalid_argument);
+  EXPECT_NO_THROW(StateSpace(InsectGoal({179.9})));
+}
+
+TEST(ActionSet, StepLongerThanTheLongestMoveIsRefused) {
+  config::ActionSet c;
+  c.set_step_mm(32.2);
+  EXPECT_NO_THROW(ActionSet(c).CheckReachable(32.2013));
+  EXPECT_NO_THROW(ActionSet(c).CheckReachable(32.2));
+  c.set_step_mm(60);
+  std::string what;
+  try {
+    ActionSet(c).CheckReachable(32.2013);
+  } catch (const std::invalid_argument& e) {
+    what = e.what();
+  }
+  ASSERT_FALSE(what.empty()) << "a 60 mm step with a 32.2 mm longest move was accepted";
+  for (const char* part : {"learning.actions.step_mm", "60", "32.2"}) {
+    EXPECT_NE(what.find(part), std::string::npos) << part << " not in: " << what;
+  }
+}
+
 TEST(ActionSet, CompassMovesFromTheReference) {
   config::ActionSet c;
   c.set_step_mm(30);

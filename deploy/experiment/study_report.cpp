@@ -333,7 +333,8 @@ void WritePolicyCsv(const std::filesystem::path& file, const TracedRun& run,
                     const config::LoadedConfig& base, const StudyProvenance& p) {
   auto out = OpenCsv(file, p,
                      "greedy policy of agent 1 after the last episode, goal bearing bin 0 (goal "
-                     "to the right); ring = distance bin, angle = robot bearing from the insect");
+                     "to the right); ring = distance bin, angle = centre of the robot-bearing "
+                     "bin from the insect");
   out << "# arm=" << run.arm << "\n# seed=" << run.seed << "\n";
   out << "distance_bin,phi_bin,action,visits,x,y,dx,dy\n";
   if (run.final_tables.empty()) return;
@@ -347,7 +348,7 @@ void WritePolicyCsv(const std::filesystem::path& file, const TracedRun& run,
       std::uint64_t visits = 0;
       for (std::uint32_t a = 0; a < n_actions; ++a) visits += q.visits(s, a);
       const std::uint32_t a = q.GreedyFirst(s);
-      const double phi = 2.0 * std::numbers::pi * j / states.phi_bins();
+      const double phi = states.PhiCentre(j);
       const double ring = d + 1.0;
       const bool stay = a >= 8;
       const double dir = 2.0 * std::numbers::pi * a / 8.0;

@@ -225,6 +225,43 @@ TEST(RunStudy, BadArmOverrideNamesTheArm) {
   }
 }
 
+// The e-puck moves at most 1000 steps/s x 0.1288 mm/step x 0.25 s = 32.2 mm per iteration: a
+// longer compass step would be clipped to that, so the study refuses it and says why.
+TEST(RunStudy, StepLongerThanTheWheelLimitIsRefusedWithTheLimit) {
+  const auto cfg = config::LoadConfig(kConfig, {"episode.iterations=10", "episode.episodes=1"});
+  StudyOptions o;
+  o.seeds = {1};
+  o.with_references = false;
+  try {
+    RunStudy(cfg, {Arm{"long", {"learning.actions.step_mm=60"}, false}}, o);
+    FAIL() << "a 60 mm step was accepted";
+  } catch (const config::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("long"), std::string::npos) << what;
+    EXPECT_NE(what.find("learning.actions.step_mm"), std::string::npos) << what;
+    EXPECT_NE(what.find("32.2"), std::string::npos) << what;
+  }
+  // The limit follows the kinematics: a longer iteration allows the longer step.
+  EXPECT_NO_THROW(RunStudy(
+      cfg, {Arm{"long", {"learning.actions.step_mm=60", "world.iteration_period_s=0.5"}, false}},
+      o));
+  EXPECT_NO_THROW(RunStudy(cfg, {Arm{"max", {"learning.actions.step_mm=32.2"}, false}}, o));
+}
+
+TEST(RunStudy, EveryShippedStudyConfigPassesTheStudysChecks) {
+  StudyOptions o;
+  o.seeds = {1};
+  o.with_references = false;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(BRIDS_SOURCE_DIR) + "/deploy/config")) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("study_", 0) != 0 || entry.path().extension() != ".pbtxt") continue;
+    const auto cfg =
+        config::LoadConfig(entry.path(), {"episode.iterations=5", "episode.episodes=1"});
+    EXPECT_NO_THROW(RunStudy(cfg, {ArmNamed("equal/fuzzy")}, o)) << name;
+  }
+}
+
 TEST(RunStudy, CompiledRewardGivesTheSameEpisodesAsFuzzylite) {
   const std::vector<Arm> arms = {ArmNamed("score_weighted/fuzzy")};
   StudyOptions o;
