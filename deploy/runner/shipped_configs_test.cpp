@@ -47,6 +47,18 @@ TEST(ShippedConfigs, RealAndEmulatedRealDifferFromSimRealtimeOnlyInTheBackend) {
   EXPECT_TRUE(emulated.perception().in_the_loop());
 }
 
+TEST(ShippedConfigs, FormationThroughTheBridgeDiffersFromTheSimulatedOneOnlyInTheBackend) {
+  EXPECT_EQ(WithoutBackend("formation_emulated.pbtxt").DebugString(),
+            WithoutBackend("formation_sim.pbtxt").DebugString());
+  const auto dir = std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
+  const config::Config c = config::LoadConfig(dir / "formation_emulated.pbtxt").config;
+  EXPECT_EQ(c.bridge().robot_size(), static_cast<int>(c.episode().agents()));
+  EXPECT_FALSE(c.perception().in_the_loop());  // the world-only simulator publishes the poses
+  int emulators = 0;
+  for (const auto& node : c.runtime().launch().node()) emulators += node.kind() == "epuck_emulator";
+  EXPECT_EQ(emulators, static_cast<int>(c.episode().agents()));
+}
+
 TEST(ShippedConfigs, BadInputGivesErrorsThatNameThePlace) {
   const std::string cfg = std::string(BRIDS_SOURCE_DIR) + "/deploy/config/sim_local.pbtxt";
   EXPECT_THROW(config::LoadConfig(cfg, {"world.insect.speed_mm=nan"}), config::ConfigError);

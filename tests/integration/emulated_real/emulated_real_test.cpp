@@ -28,20 +28,6 @@ constexpr std::uint32_t kAgents = 3;
 
 using Key = std::tuple<std::int32_t, std::uint32_t, std::uint32_t>;  // entity, episode, frame
 
-// bridge.robot of the shipped config with every device moved into 'dir' (the emulators and
-// the bridge read the same entries), as one --set override.
-std::string RobotsIn(const std::filesystem::path& dir) {
-  const config::Config shipped = config::LoadConfig(kConfig).config;
-  std::string items;
-  for (const config::RobotLink& r : shipped.bridge().robot()) {
-    items += (items.empty() ? "" : ",") + std::string("{robot_id: ") +
-             std::to_string(r.robot_id()) + " device: \"" +
-             (dir / ("epuck" + std::to_string(r.robot_id()))).string() +
-             "\" protocol: " + config::RobotLink::Protocol_Name(r.protocol()) + "}";
-  }
-  return "bridge.robot=" + items;
-}
-
 // Everything the run writes that this test checks, with deep histories.
 struct Bus {
   explicit Bus(const dds::Participant& p)
@@ -104,7 +90,7 @@ TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
                                            "runtime.auto_start=true",
                                            "runtime.episode_timeout_s=0",
                                            "run.out_dir=out/er",
-                                           RobotsIn(dir)};
+                                           RobotsIn(kConfig, dir)};
   ModeObserver obs(kConfig, overrides);
   Bus bus(obs.participant);
   const auto started = dds::Clock::now();

@@ -32,6 +32,21 @@ struct ModeObserver {
   dds::Participant participant;
 };
 
+// bridge.robot of 'config' with every device moved into 'dir' (dir/epuck<id>; the emulators
+// and the bridge read the same entries), as one --set override: parallel runs of a shipped
+// emulated config do not share pty symlinks.
+inline std::string RobotsIn(const std::filesystem::path& config, const std::filesystem::path& dir) {
+  const config::Config shipped = config::LoadConfig(config).config;
+  std::string items;
+  for (const config::RobotLink& r : shipped.bridge().robot()) {
+    items += (items.empty() ? "" : ",") + std::string("{robot_id: ") +
+             std::to_string(r.robot_id()) + " device: \"" +
+             (dir / ("epuck" + std::to_string(r.robot_id()))).string() +
+             "\" protocol: " + config::RobotLink::Protocol_Name(r.protocol()) + "}";
+  }
+  return "bridge.robot=" + items;
+}
+
 // Reader options keeping 'depth' samples per instance: nothing a run publishes is replaced
 // before the test takes it.
 inline dds::QosOptions DeepHistory(std::int32_t depth = 100000) {

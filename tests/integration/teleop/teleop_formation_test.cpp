@@ -1,11 +1,14 @@
 // The formation demo and teleop on the free-running simulator (runtime.mode REAL_TIME), as
 // real processes on loopback, observed from this process as a DDS participant. Domain ids
-// 20..23.
+// 20..24.
 //
 //  - Formation: brids_simulator + brids_formation (10 robots, deploy/config/formation_sim.pbtxt,
 //    one cycle). From brids/pose alone, this test checks that every letter G, I, S, T is formed
 //    in turn (each point of the letter has its own robot within the tolerance at some frame)
 //    and that no two robots are ever closer than the clearance in any observed frame.
+//  - Formation through the bridge (deploy/config/formation_emulated.pbtxt): 10 emulated
+//    e-pucks driven by brids_bridge over real ptys form every letter, with the clearance
+//    kept in every frame and between frames (the emulators' true poses).
 //  - Teleop: brids_teleop on a real pseudo-terminal (openpty; this test types the keys into
 //    the master side) with the simulator and three learners running. Robot 2, selected, moves
 //    the way the arrow says while its learner keeps publishing (ownership: the learner's
@@ -24,6 +27,7 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
+#include <regex>
 #include <thread>
 
 #include "agents/formation/letters.hpp"
@@ -60,36 +64,22 @@ bool Formed(const std::vector<Vec2>& robots, const std::vector<Vec2>& points, do
   return true;
 }
 
-TEST(FormationDemo, TenRobotsFormGistKeepingTheClearance) {
-  const auto dir = TestDir("formation_demo");
-  const auto config = kModeConfigs / "formation_sim.pbtxt";
-  const std::vector<std::string> overrides{"runtime.domain_id=20"};
-  constexpr double kTolerance = 10;   // brids_formation's default --tolerance-mm
-  constexpr double kClearance = 100;  // its default --clearance-mm
-  ModeObserver obs(config, overrides);
-  const config::World& world = obs.cfg.config.world();
-  const std::size_t n = obs.cfg.config.episode().agents();
-  ASSERT_EQ(n, 10u);
-  const formation::LetterBox box =
-      formation::BoxInArena(world.arena().width_mm(), world.arena().height_mm(), 2.0 / 3.0,
-                            2 * world.robot().body_radius_mm());
-  const std::vector<formation::Letter> letters{formation::Letter::kG, formation::Letter::kI,
-                                               formation::Letter::kS, formation::Letter::kT};
-  dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, Deep());
-  Process sim(NodeArgv("brids_simulator", config, overrides), dir / "sim.log", dir);
-  auto argv = NodeArgv("brids_formation", config, overrides);
-  argv.insert(argv.end(), {"--cycles", "1"});
-  Process form(argv, dir / "formation.log", dir);
+constexpr double kTolerance = 10;   // brids_formation's default --tolerance-mm
+constexpr double kClearance = 100;  // its default --clearance-mm
 
-  // Frames in the order they complete: (episode, frame) -> robot id -> position.
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<std::int32_t, Vec2>> open;
-  std::size_t next_letter = 0;
-  std::vector<std::uint32_t> formed_at;
-  std::size_t frames = 0;
-  double min_distance = std::numeric_limits<double>::infinity();
-  std::uint32_t min_frame = 0;
-  std::optional<double> start_gap;
-  const auto take = [&] {
+// What the formation tests see on brids/pose: every frame with all robots' poses (in the order
+// frames complete), the letters formed in turn (each point of the next letter has its own
+// robot within the tolerance), the closest two robots over all frames.
+struct FormationWatch {
+  FormationWatch(const ModeObserver& obs, std::vector<formation::Letter> order)
+      : poses(obs.participant, dds::kPoseTopic, Deep()),
+        n(obs.cfg.config.episode().agents()),
+        letters(std::move(order)) {
+    const config::World& world = obs.cfg.config.world();
+    box = formation::BoxInArena(world.arena().width_mm(), world.arena().height_mm(), 2.0 / 3.0,
+                                2 * world.robot().body_radius_mm());
+  }
+  void Poll() {
     for (auto& s : poses.Take()) {
       if (!s.info.valid || s.data.kind != wire::EntityKind::kRobot) continue;
       auto& f = open[{s.data.episode, s.data.frame}];
@@ -111,31 +101,150 @@ TEST(FormationDemo, TenRobotsFormGistKeepingTheClearance) {
       }
       open.erase({s.data.episode, s.data.frame});
     }
-  };
-  std::optional<int> status;
-  const auto deadline = dds::In(170s);
-  while (!status && dds::Clock::now() < deadline) {
-    poses.WaitForData(dds::In(100ms));
-    take();
-    status = form.Wait(dds::In(0s));
   }
-  take();
+  // Polls until 'process' exits or 'deadline'; its wait status (none at the deadline).
+  std::optional<int> UntilExit(Process& process, dds::Deadline deadline) {
+    std::optional<int> status;
+    while (!status && dds::Clock::now() < deadline) {
+      poses.WaitForData(dds::In(100ms));
+      Poll();
+      status = process.Wait(dds::In(0s));
+    }
+    Poll();
+    return status;
+  }
+  void Print(const char* what) const {
+    std::printf("%s: %zu frames observed, letters formed at frames", what, frames);
+    for (auto f : formed_at) std::printf(" %u", f);
+    std::printf(", closest two robots %.1f mm (clearance %.0f)\n", min_distance, kClearance);
+  }
+
+  dds::Reader<wire::Pose> poses;
+  std::size_t n;
+  std::vector<formation::Letter> letters;
+  formation::LetterBox box;
+  // Frames not yet complete: (episode, frame) -> robot id -> position.
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<std::int32_t, Vec2>> open;
+  std::size_t next_letter = 0;
+  std::vector<std::uint32_t> formed_at;
+  std::size_t frames = 0;
+  double min_distance = std::numeric_limits<double>::infinity();
+  std::uint32_t min_frame = 0;
+  std::optional<double> start_gap;
+};
+
+TEST(FormationDemo, TenRobotsFormGistKeepingTheClearance) {
+  const auto dir = TestDir("formation_demo");
+  const auto config = kModeConfigs / "formation_sim.pbtxt";
+  const std::vector<std::string> overrides{"runtime.domain_id=20"};
+  ModeObserver obs(config, overrides);
+  ASSERT_EQ(obs.cfg.config.episode().agents(), 10u);
+  const std::vector<formation::Letter> letters{formation::Letter::kG, formation::Letter::kI,
+                                               formation::Letter::kS, formation::Letter::kT};
+  FormationWatch watch(obs, letters);
+  Process sim(NodeArgv("brids_simulator", config, overrides), dir / "sim.log", dir);
+  auto argv = NodeArgv("brids_formation", config, overrides);
+  argv.insert(argv.end(), {"--cycles", "1"});
+  Process form(argv, dir / "formation.log", dir);
+
+  const std::optional<int> status = watch.UntilExit(form, dds::In(170s));
   ASSERT_TRUE(status) << "the formation did not finish in time\n" << form.Log();
   EXPECT_EQ(ExitCode(status), 0) << form.Log();
-  ASSERT_TRUE(start_gap);
+  ASSERT_TRUE(watch.start_gap);
   // A precondition of the shipped seed, not of the controller.
-  ASSERT_GE(*start_gap, kClearance) << "the start layout already breaks the clearance";
-  EXPECT_EQ(next_letter, letters.size()) << "letters formed: " << next_letter << "\n" << form.Log();
-  EXPECT_GE(min_distance, kClearance) << "at frame " << min_frame;
-  EXPECT_GT(frames, 100u);
+  ASSERT_GE(*watch.start_gap, kClearance) << "the start layout already breaks the clearance";
+  EXPECT_EQ(watch.next_letter, letters.size()) << "letters formed: " << watch.next_letter << "\n"
+                                               << form.Log();
+  EXPECT_GE(watch.min_distance, kClearance) << "at frame " << watch.min_frame;
+  EXPECT_GT(watch.frames, 100u);
   const std::string log = form.Log();
   EXPECT_EQ(Count(log, "formed in"), 4u) << log;
   EXPECT_EQ(Count(log, "timed out"), 0u) << log;
-  std::printf("formation: %zu frames observed, letters formed at frames", frames);
-  for (auto f : formed_at) std::printf(" %u", f);
-  std::printf(", closest two robots %.1f mm (clearance %.0f)\n", min_distance, kClearance);
+  watch.Print("formation");
   EXPECT_EQ(sim.Stop(dds::In(20s)), 0) << sim.Log();
   EXPECT_EQ(Count(sim.Log(), "rejected"), 0u) << sim.Log();
+}
+
+// The same demo through the bridge (deploy/config/formation_emulated.pbtxt): brids_launch runs
+// 10 brids_epuck_emulator processes on real ptys, brids_bridge driving them byte for byte and
+// the world-only simulator publishing the emulators' poses; brids_formation forms G, I, S, T
+// once. Checked from brids/pose: every letter formed in turn (every robot within the tolerance
+// of a point of its own) and no two robots ever closer than the clearance in any frame; and from
+// the emulators' own true poses (brids/robot_truth, every 20 ms, between the frames): no two
+// robots closer than the clearance at any sampled time either, and every robot driven.
+// Domain 24.
+TEST(FormationDemo, TenEmulatedRobotsFormGistThroughTheBridge) {
+  const auto dir = TestDir("formation_bridge");
+  const auto config = kModeConfigs / "formation_emulated.pbtxt";
+  const std::vector<std::string> overrides{"runtime.domain_id=24", RobotsIn(config, dir)};
+  ModeObserver obs(config, overrides);
+  const std::size_t n = obs.cfg.config.episode().agents();
+  ASSERT_EQ(n, 10u);
+  FormationWatch watch(obs, {formation::Letter::kG, formation::Letter::kI, formation::Letter::kS,
+                             formation::Letter::kT});
+  dds::Reader<wire::Pose> truth(obs.participant, dds::kRobotTruthTopic, Deep());
+  std::map<std::int32_t, Vec2> latest, first;
+  double truth_min = std::numeric_limits<double>::infinity();
+  std::size_t truth_samples = 0;
+  const auto take_truth = [&] {
+    for (auto& s : truth.Take()) {
+      if (!s.info.valid) continue;
+      latest[s.data.entity_id] = At(s.data);
+      first.emplace(s.data.entity_id, At(s.data));
+      if (latest.size() < n) continue;
+      std::vector<Vec2> robots;
+      for (auto& [id, p] : latest) robots.push_back(p);
+      truth_min = std::min(truth_min, formation::MinPairwiseDistance(robots));
+      ++truth_samples;
+    }
+  };
+  Process nodes(
+      NodeArgv("brids_launch", config, overrides, {"--only", "epuck_emulator,simulator,bridge"}),
+      dir / "nodes.log", dir);
+  auto argv = NodeArgv("brids_formation", config, overrides);
+  argv.insert(argv.end(), {"--letters", "GIST", "--cycles", "1"});
+  Process form(argv, dir / "formation.log", dir);
+
+  std::optional<int> status;
+  const auto deadline = dds::In(170s);
+  while (!status && dds::Clock::now() < deadline) {
+    status = watch.UntilExit(form, dds::In(100ms));
+    take_truth();
+  }
+  take_truth();
+  ASSERT_TRUE(status) << "the formation did not finish in time\n" << form.Log() << nodes.Log();
+  EXPECT_EQ(ExitCode(status), 0) << form.Log();
+  ASSERT_TRUE(watch.start_gap) << nodes.Log();
+  ASSERT_GE(*watch.start_gap, kClearance) << "the start layout already breaks the clearance";
+  EXPECT_EQ(watch.next_letter, watch.letters.size())
+      << "letters formed: " << watch.next_letter << "\n"
+      << form.Log();
+  EXPECT_GE(watch.min_distance, kClearance) << "at frame " << watch.min_frame;
+  EXPECT_GT(watch.frames, 20u);
+  EXPECT_GT(truth_samples, 10 * watch.frames) << "too few emulator poses sampled";
+  EXPECT_GE(truth_min, kClearance) << "between frames, by the emulators' true poses";
+  const std::string log = form.Log();
+  EXPECT_EQ(Count(log, "formed in"), 4u) << log;
+  EXPECT_EQ(Count(log, "timed out"), 0u) << log;
+  // Through the bridge: every robot drove (its emulator's true pose moved, the bridge says so).
+  const std::string nodes_log = nodes.Log();
+  for (std::int32_t id = 1; id <= static_cast<std::int32_t>(n); ++id) {
+    ASSERT_EQ(latest.count(id), 1u) << "robot " << id;
+    EXPECT_GT((latest.at(id) - first.at(id)).norm(), 10.0) << "robot " << id;
+    EXPECT_NE(nodes_log.find("robot " + std::to_string(id) + ": driving"), std::string::npos)
+        << nodes_log;
+  }
+  watch.Print("formation through the bridge");
+  const std::regex formed("letter (.) \\(cycle 1\\) formed in ([0-9.]+) s");
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), formed); it != std::sregex_iterator();
+       ++it) {
+    std::printf("formation through the bridge: letter %s formed in %s s\n", (*it)[1].str().c_str(),
+                (*it)[2].str().c_str());
+  }
+  std::printf("formation through the bridge: %zu emulator pose samples, closest two %.1f mm\n",
+              truth_samples, truth_min);
+  EXPECT_EQ(Count(nodes_log, "rejected"), 0u) << nodes_log;
+  EXPECT_EQ(nodes.Stop(dds::In(30s)), 128 + SIGTERM) << nodes_log;
 }
 
 // ------------------------------------------------------------------ teleop on a pty
