@@ -36,6 +36,12 @@ using Deadline = Clock::time_point;
 // A deadline 'timeout' from now.
 inline Deadline In(std::chrono::nanoseconds timeout) { return Clock::now() + timeout; }
 
+// The steady clock in seconds (of an arbitrary epoch): node time handed to the plain
+// libraries that take time as an argument.
+inline double ClockSeconds() {
+  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+}
+
 // The wall clock in ns since the Unix epoch: the stamp_ns of every sample (for logs and
 // viewers; frame numbers, not stamps, order a run).
 inline std::int64_t StampNowNs() {

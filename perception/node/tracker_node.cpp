@@ -58,8 +58,7 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
       frames_(ctx.MakeWriter(dds::kFrameTopic)),
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       waitset_(ctx.MakeWaitSet()),
-      tally_(ctx.config().world(), ctx.config().episode().iterations(),
-             ctx.config().episode().end_on_arrival()),
+      tally_(sim::EpisodeTally::FromConfig(ctx.config())),
       markers_(RobotMarkers(config_)) {
   waitset_.AttachData(control_);
   const auto& cal = config_.calibration();
@@ -171,7 +170,7 @@ void TrackerNode::BeginEpisode(std::uint32_t episode) {
   episode_ = episode;
   episode_running_ = true;
   tracker_ = std::make_unique<Tracker>(config_, *geometry_);
-  tally_.Reset();
+  tally_.Reset(dds::ClockSeconds());
   last_insect_.reset();
   accuracy_ = {};
 }
@@ -201,7 +200,9 @@ void TrackerNode::Publish(const FrameResult& result, std::uint32_t episode, std:
   }
   last_frame_.reset();
   if (!with_frame) return;
-  // A lost insect keeps its last known position in the tally (counted above).
+  // A lost insect keeps its last known position in the tally (counted above). In REAL_TIME
+  // the episode also ends runtime.episode_timeout_s after it began, as the simulator's does.
+  tally_.Tick(dds::ClockSeconds());
   if (frame > 0 && last_insect_) tally_.Record(frame, *last_insect_);
   const sim::FrameOutcome outcome = tally_.Outcome();
   wire::Frame f;
@@ -341,7 +342,7 @@ int TrackerNode::RunCamera() {
   if (flags_.episode > 0) {
     episode_ = flags_.episode;
     episode_running_ = true;
-    tally_.Reset();
+    tally_.Reset(dds::ClockSeconds());
   }
   const bool paced = src.kind() != config::CameraSource::V4L2;  // files play at source.fps
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -357,7 +358,7 @@ int TrackerNode::RunCamera() {
         episode_ = s.data.episode;
         episode_running_ = true;
         frame_in_episode = 0;
-        tally_.Reset();
+        tally_.Reset(dds::ClockSeconds());
         ctx_.log().info("episode {} starts", episode_);
       } else if (s.data.phase != wire::EpisodePhase::kStart && s.data.episode == episode_) {
         episode_running_ = false;

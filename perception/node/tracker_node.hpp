@@ -4,7 +4,11 @@
 // it tracked), then the frame marker on brids/frame with the episode outcome tallied from the
 // tracked insect (sim::EpisodeTally: arrival from the configured goal, mean insect-goal
 // distance, terminated/truncated) — what the simulator writes when perception is not in the
-// loop. A LOST entity is not published as a fresh position: its instance is disposed once.
+// loop. In REAL_TIME an episode is also truncated runtime.episode_timeout_s after it began on
+// this node's clock (its START on brids/episode, the first truth frame of the episode in the
+// loop, the first frame with --episode), by the same EpisodeTally rule the free-running
+// simulator applies. A LOST entity is not published as a fresh position: its instance is disposed
+// once.
 //
 // Sources (perception.source.kind):
 //   SIMULATED (perception in the loop, perception.in_the_loop): brids/truth from the

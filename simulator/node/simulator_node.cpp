@@ -51,7 +51,7 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       world_only_(flags.world_only),
       emulated_(agents_),
       waitset_(ctx.MakeWaitSet()),
-      tally_(ctx.config().world(), iterations_, end_on_arrival_),
+      tally_(EpisodeTally::FromConfig(ctx.config())),
       commands_(agents_),
       acted_(agents_, false),
       has_action_(agents_, false),
@@ -155,8 +155,7 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
   own_episode_ = own;
   aborted_ = false;
   frame_ = 0;
-  episode_start_ = dds::Clock::now();
-  tally_.Reset();
+  tally_.Reset(dds::ClockSeconds());
   std::fill(acted_.begin(), acted_.end(), false);
   std::fill(has_action_.begin(), has_action_.end(), false);
   for (RobotCommand& c : commands_) c = {.hold = true};  // no action yet: hold still
@@ -413,7 +412,7 @@ int SimulatorNode::RunFree() {
     if (!running_) continue;
     const auto now = dds::Clock::now();
     if (now < next) continue;
-    if (timeout_s > 0 && now - episode_start_ >= Seconds(timeout_s)) tally_.Truncate();
+    tally_.Tick(dds::ClockSeconds());  // runtime.episode_timeout_s
     StepFrame();
     next += period;
     if (next < now) {  // fell behind by more than a frame: keep the period, skip the backlog

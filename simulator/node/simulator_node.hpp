@@ -127,7 +127,6 @@ class SimulatorNode {
   bool own_episode_ = false;  // started by this node (no coordinator)
   bool aborted_ = false;      // episode_ was aborted: the coordinator may start it again
   std::uint32_t frame_ = 0;
-  dds::Deadline episode_start_{};
   EpisodeTally tally_;
   std::vector<RobotCommand> commands_;
   std::vector<bool> acted_;

@@ -11,14 +11,28 @@ bool InGoal(const config::World& world, const Vec2& point) {
 }
 
 EpisodeTally::EpisodeTally(const config::World& world, std::uint32_t iterations,
-                           bool end_on_arrival)
-    : world_(world), iterations_(iterations), end_on_arrival_(end_on_arrival) {}
+                           bool end_on_arrival, double timeout_s)
+    : world_(world),
+      iterations_(iterations),
+      end_on_arrival_(end_on_arrival),
+      timeout_s_(timeout_s) {}
 
-void EpisodeTally::Reset() {
+EpisodeTally EpisodeTally::FromConfig(const config::Config& c) {
+  const bool real_time = c.runtime().mode() == config::Runtime::REAL_TIME;
+  return {c.world(), c.episode().iterations(), c.episode().end_on_arrival(),
+          real_time ? c.runtime().episode_timeout_s() : 0.0};
+}
+
+void EpisodeTally::Reset(double start_s) {
+  start_s_ = start_s;
   frame_ = 0;
   distance_sum_ = 0.0;
   arrival_ = 0;
   cut_ = false;
+}
+
+void EpisodeTally::Tick(double now_s) {
+  if (timeout_s_ > 0 && now_s - start_s_ >= timeout_s_) cut_ = true;
 }
 
 void EpisodeTally::Record(std::uint32_t frame, const Vec2& insect) {

@@ -3,11 +3,16 @@
 // insect-goal distance over frames 1..k, and whether frame k ends the episode (terminated =
 // arrival when episode.end_on_arrival, truncated = the iteration cap). One place for this
 // bookkeeping: the simulator node tallies the simulated insect, the tracker node (perception
-// in the loop, real camera) the tracked one. A plain library: no DDS, no clock.
+// in the loop, real camera) the tracked one. A real-time episode (runtime.episode_timeout_s)
+// also ends on the frame writer's clock: the tally keeps the episode's start time and
+// truncates once a frame is written that long after it, so the simulator and the tracker
+// apply one rule. A plain library: no DDS, no clock (times are passed in, seconds of any
+// monotonic clock).
 #pragma once
 
 #include <cstdint>
 
+#include "idl/config/brids_config.pb.h"
 #include "idl/config/world.pb.h"
 #include "idl/core/geometry.hpp"
 
@@ -27,11 +32,19 @@ struct FrameOutcome {
 
 class EpisodeTally {
  public:
-  // 'iterations' is the cap (episode.iterations); 'end_on_arrival' as in episode.end_on_arrival.
-  EpisodeTally(const config::World& world, std::uint32_t iterations, bool end_on_arrival);
+  // 'iterations' is the cap (episode.iterations); 'end_on_arrival' as in episode.end_on_arrival;
+  // 'timeout_s' > 0 truncates an episode after that many seconds of the caller's clock.
+  EpisodeTally(const config::World& world, std::uint32_t iterations, bool end_on_arrival,
+               double timeout_s = 0);
+  // The deployment's frame writer's tally: the iteration cap and arrival rule of 'episode',
+  // and in REAL_TIME runtime.episode_timeout_s (lockstep episodes have no clock).
+  static EpisodeTally FromConfig(const config::Config& c);
 
-  // A new episode: frame 0, nothing recorded.
-  void Reset();
+  // A new episode starting at 'start_s': frame 0, nothing recorded.
+  void Reset(double start_s = 0);
+  // The frame writer's clock before it writes a frame: at or past the timeout after the
+  // episode's start it truncates the episode (as Truncate()). No timeout: nothing happens.
+  void Tick(double now_s);
   // Records frame 'frame' (>= 1: frame 0 is the start layout and not tallied) with the insect
   // at 'insect'. A frame at or before the last recorded one is ignored (republished frames).
   void Record(std::uint32_t frame, const Vec2& insect);
@@ -46,6 +59,8 @@ class EpisodeTally {
   config::World world_;
   std::uint32_t iterations_;
   bool end_on_arrival_;
+  double timeout_s_;
+  double start_s_ = 0;
   std::uint32_t frame_ = 0;
   double distance_sum_ = 0.0;
   std::uint32_t arrival_ = 0;

@@ -568,5 +568,41 @@ TEST(EpisodeTally, TruncateEndsTheEpisodeAtTheLastFrameUntilReset) {
   EXPECT_FALSE(tally.Outcome().truncated);
 }
 
+// runtime.episode_timeout_s: the episode is truncated by the first frame written at or past the
+// timeout after its start, on the caller's clock; only in REAL_TIME.
+TEST(EpisodeTally, TimeoutTruncatesOnTheFrameWritersClockInRealTimeOnly) {
+  config::Config c;
+  c.mutable_episode()->set_iterations(500);
+  c.mutable_runtime()->set_episode_timeout_s(2.0);
+  c.mutable_runtime()->set_mode(config::Runtime::REAL_TIME);
+  EpisodeTally tally = EpisodeTally::FromConfig(c);
+  tally.Reset(10.0);
+  tally.Tick(11.99);
+  tally.Record(1, {0, 0});
+  EXPECT_FALSE(tally.Outcome().truncated);
+  tally.Tick(12.0);
+  tally.Record(2, {0, 0});
+  EXPECT_TRUE(tally.Outcome().truncated);
+  EXPECT_EQ(tally.frame(), 2u);
+  tally.Reset(20.0);  // the next episode has its own start
+  tally.Tick(21.0);
+  EXPECT_FALSE(tally.Outcome().truncated);
+  tally.Tick(22.5);
+  EXPECT_TRUE(tally.Outcome().truncated);
+
+  c.mutable_runtime()->set_mode(config::Runtime::LOCKSTEP);  // frames, not clocks
+  EpisodeTally lockstep = EpisodeTally::FromConfig(c);
+  lockstep.Reset(0.0);
+  lockstep.Tick(1e6);
+  lockstep.Record(1, {0, 0});
+  EXPECT_FALSE(lockstep.Outcome().truncated);
+  c.mutable_runtime()->set_mode(config::Runtime::REAL_TIME);
+  c.mutable_runtime()->set_episode_timeout_s(0);  // 0 = only the iteration cap
+  EpisodeTally no_timeout = EpisodeTally::FromConfig(c);
+  no_timeout.Reset(0.0);
+  no_timeout.Tick(1e6);
+  EXPECT_FALSE(no_timeout.Outcome().truncated);
+}
+
 }  // namespace
 }  // namespace brids::sim

@@ -5,8 +5,8 @@
 // brids/frame on loopback; this process subscribes as an independent participant
 // (runtime.observers = 1, so the tracker waits for it) and checks the poses against the ground
 // truth, the frame markers after their poses, and the annotated snapshots. Bad inputs: one
-// line naming the problem, exit status 2, no crash. Domain ids 171 (video), 172 (sequence),
-// 173 (bad inputs).
+// line naming the problem, exit status 2, no crash. A live-camera episode ends at the real-time
+// timeout. Domain ids 171 (video), 172 (sequence), 173 (bad inputs), 25 (timeout).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -104,13 +104,17 @@ struct Received {
   std::vector<std::string> errors;  // ordering and content problems found while receiving
   int exit_code = -1;
   std::string log;
+  std::int64_t start_ns = 0;  // when RunTracker's 'start' was written (0: none)
 };
 
 // Starts brids_tracker with 'overrides' + 'extra' and takes everything it publishes on
-// 'domain' until it exits (deep histories: nothing is replaced before it is taken).
+// 'domain' until it exits (deep histories: nothing is replaced before it is taken). 'start',
+// if given, is written on brids/episode once the first poses have come (a coordinator starting
+// an episode while the camera runs); Received::start_ns is when (the wall clock of stamp_ns).
 Received RunTracker(std::uint32_t domain, const fs::path& dir,
                     const std::vector<std::string>& overrides,
-                    const std::vector<std::string>& extra) {
+                    const std::vector<std::string>& extra,
+                    const std::optional<wire::EpisodeControl>& start = std::nullopt) {
   Received r;
   const auto cfg = config::LoadConfig(kConfig, overrides);
   dds::Domain dom(domain, dds::CycloneXml(cfg.config.runtime().network()));
@@ -119,6 +123,7 @@ Received RunTracker(std::uint32_t domain, const fs::path& dir,
   deep.history_depth = 100000;
   dds::Reader<wire::Pose> poses(participant, dds::kPoseTopic, deep);
   dds::Reader<wire::Frame> frames(participant, dds::kFrameTopic, deep);
+  dds::Writer<wire::EpisodeControl> control(participant, dds::kEpisodeTopic);
   ::unsetenv("DISPLAY");  // headless, whatever the machine
   Process tracker(NodeArgv("brids_tracker", kConfig, overrides, extra), dir / "tracker.log", dir);
   std::optional<int> status;
@@ -128,6 +133,10 @@ Received RunTracker(std::uint32_t domain, const fs::path& dir,
     }
     for (auto& p : poses.Take()) {
       if (p.info.valid) r.poses[{p.data.frame, p.data.entity_id}] = p;
+    }
+    if (start && r.start_ns == 0 && !r.poses.empty()) {
+      r.start_ns = dds::StampNowNs();
+      control.Write(*start);
     }
   };
   const auto deadline = dds::In(90s);
@@ -326,6 +335,71 @@ TEST(TrackerNodeSource, ImageSequenceWithACorruptImageRejectsThatFrameOnly) {
   auto good_truth = truth;
   std::erase_if(good_truth, [&](const PoseRow& p) { return p.frame == kCorrupt; });
   ExpectIssueFigures(good_truth, measured, cfg.perception().source().fps());
+}
+
+// A live camera's episode in REAL_TIME (episode started on brids/episode, as the coordinator
+// starts it) ends runtime.episode_timeout_s after its START on the tracker's clock, as the
+// free-running simulator's does: one final frame, marked truncated, the first written at or
+// past the timeout; no frame marker after it, while the poses go on. Played from a video file
+// paced at 50 fps (3 s); the START comes while it plays; the timeout is 1 s. Domain 25.
+TEST(TrackerNodeSource, CameraEpisodeIsTruncatedAfterTheRealTimeTimeout) {
+  const fs::path dir = lockstep::TestDir("tracker_timeout");
+  Calibrate(dir);
+  if (HasFatalFailure()) return;
+  constexpr std::uint32_t kFrames = 150;
+  constexpr double kTimeout = 1.0;
+  ASSERT_EQ(RunTool("brids_render",
+                    {"--set", "perception.renderer.supersampling=2", "clip", "--frames",
+                     std::to_string(kFrames), "--seed", "13", "--out", (dir / "clip.mkv").string(),
+                     "--truth", (dir / "truth.csv").string()},
+                    dir, "clip.log"),
+            0)
+      << lockstep::ReadFile(dir / "clip.log");
+  auto overrides = Overrides(25, dir, "VIDEO_FILE", (dir / "clip.mkv").string());
+  overrides.insert(overrides.end(), {"runtime.mode=REAL_TIME",
+                                     "runtime.episode_timeout_s=" + std::to_string(kTimeout),
+                                     "episode.end_on_arrival=false"});
+  const double fps = config::LoadConfig(kConfig, overrides).config.perception().source().fps();
+  ASSERT_EQ(fps, 50);
+  wire::EpisodeControl start;  // episode 1 START, as the coordinator writes it
+  start.episode = 1;
+  start.phase = wire::EpisodePhase::kStart;
+  const Received r = RunTracker(25, dir, overrides, {}, start);
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  // (r.errors is not for this run: the poses outside the episode carry frame number 0 too.)
+  std::vector<wire::Frame> markers;
+  for (const auto& f : r.frames) {
+    if (f.data.episode == 1) markers.push_back(f.data);
+  }
+  ASSERT_GE(markers.size(), 2u) << r.log;
+  ASSERT_GT(r.start_ns, 0);
+  const auto seconds = [&](const wire::Frame& f) {  // since the START was written
+    return static_cast<double>(f.stamp_ns - r.start_ns) * 1e-9;
+  };
+  // The last marker, and only it, ends the episode, truncated (not by the iteration cap).
+  const wire::Frame& last = markers.back();
+  EXPECT_TRUE(last.truncated) << "frame " << last.number << " at " << seconds(last) << " s";
+  EXPECT_FALSE(last.terminated);
+  for (std::size_t k = 0; k + 1 < markers.size(); ++k) {
+    EXPECT_FALSE(markers[k].truncated || markers[k].terminated) << "frame " << markers[k].number;
+    EXPECT_EQ(markers[k].number, k);
+  }
+  // At the timeout: the frame before it was written earlier, the final one at or after it (the
+  // tracker took the START after it was written, within a frame or two), not much later.
+  EXPECT_LT(seconds(markers[markers.size() - 2]), kTimeout + 3.0 / fps);
+  EXPECT_GE(seconds(last), kTimeout);
+  EXPECT_LE(seconds(last), kTimeout + 0.3);
+  EXPECT_LT(last.number, kFrames - 1) << "the episode lasted as long as the file";
+  // The camera runs on: poses after the episode's end (frame number 0, no marker).
+  const std::size_t after = std::count_if(r.poses.begin(), r.poses.end(), [&](const auto& kv) {
+    return kv.second.data.stamp_ns > last.stamp_ns;
+  });
+  EXPECT_GT(after, 0u);
+  EXPECT_NE(r.log.find("episode 1 ends at tracked frame " + std::to_string(last.number)),
+            std::string::npos)
+      << r.log;
+  std::printf("camera episode truncated at frame %u, %.3f s after its START (timeout %.1f s)\n",
+              last.number, seconds(last), kTimeout);
 }
 
 // A bad input: exit status 2 and the one line 'message' (exactly once), no crash.
