@@ -1,6 +1,6 @@
 # The "emulated real" deployment (deploy/config/emulated_real.pbtxt) over real processes
 # (brids_launch, the emulators, the bridge, the world-only simulator, the tracker, the agents,
-# the coordinator), loopback-only, domain ids 154..159.
+# the coordinator), loopback-only, domain ids 154..157.
 brids_test(brids_emulated_real_tests SOURCES emulated_real_test.cpp
   DEPS brids_lockstep_support LABEL integration TIMEOUT 200)
 add_dependencies(brids_emulated_real_tests brids_launch brids_agent brids_simulator

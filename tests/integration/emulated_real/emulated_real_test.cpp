@@ -4,16 +4,22 @@
 // loop, 3 agents, the coordinator) for one short real-time episode, and this process watches
 // the bus as an independent DDS participant. Then the world-only simulator alone against
 // emulated poses written from here: good ones applied as given, bad ones rejected by robot.
-// Domain ids 154..156.
+// And the tracker killed with SIGKILL and restarted: the bridge's watchdog stops the emulated
+// robots, everything resumes when the poses return. Domain ids 154..157.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include "tests/integration/lockstep/mode_test_support.hpp"
@@ -84,13 +90,7 @@ double Distance(const wire::Pose& a, const wire::Pose& b) {
 TEST(EmulatedReal, OneRealTimeEpisodeThroughTheBridgeEmulatorsAndTheTracker) {
   const auto dir = TestDir("emulated_real");
   constexpr std::uint32_t kIterations = 60;  // 6 s of 0.1 s frames
-  const std::vector<std::string> overrides{"runtime.domain_id=154",
-                                           "episode.episodes=1",
-                                           "episode.iterations=" + std::to_string(kIterations),
-                                           "runtime.auto_start=true",
-                                           "runtime.episode_timeout_s=0",
-                                           "run.out_dir=out/er",
-                                           RobotsIn(kConfig, dir)};
+  const auto overrides = OneEmulatedEpisode(kConfig, 154, kIterations, dir);
   ModeObserver obs(kConfig, overrides);
   Bus bus(obs.participant);
   const auto started = dds::Clock::now();
@@ -266,6 +266,207 @@ TEST(EmulatedReal, WorldOnlySimulatorAppliesEmulatedPosesAndRejectsBadOnesByRobo
   emulators.Write(robot(2, 800, 900));
   EXPECT_TRUE(at(2, 800, 900)) << sim.Log();
   EXPECT_EQ(sim.Stop(dds::In(20s)), 0) << sim.Log();
+}
+
+// The "truth <id> <x> <y> <theta> <left> <right>" lines an emulator prints on stdout (its wheel
+// speeds as the firmware applies them), read from its log as they come, each stamped with the
+// time this process read it (the emulator prints every 5 ms; the file is polled every 2 ms).
+class WheelLog {
+ public:
+  struct Sample {
+    dds::Clock::time_point at;
+    int left, right;
+    [[nodiscard]] bool moving() const { return left != 0 || right != 0; }
+  };
+  explicit WheelLog(std::filesystem::path file) : file_(std::move(file)) {}
+  void Poll() {
+    std::ifstream in(file_);
+    in.seekg(static_cast<std::streamoff>(offset_));
+    std::string chunk((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto now = dds::Clock::now();
+    const auto end = chunk.rfind('\n');
+    if (end == std::string::npos) return;
+    offset_ += end + 1;
+    std::istringstream lines(chunk.substr(0, end + 1));
+    for (std::string line; std::getline(lines, line);) {
+      int id = 0, left = 0, right = 0;
+      double x = 0, y = 0, theta = 0;
+      if (std::sscanf(line.c_str(), "truth %d %lf %lf %lf %d %d", &id, &x, &y, &theta, &left,
+                      &right) == 6) {
+        samples_.push_back({now, left, right});
+      }
+    }
+  }
+  [[nodiscard]] const std::vector<Sample>& samples() const { return samples_; }
+  [[nodiscard]] bool moving() const { return !samples_.empty() && samples_.back().moving(); }
+  // The time of the first sample at or after 'from' from which on every sample read is
+  // stopped; none while the wheels turn in the last sample read.
+  [[nodiscard]] std::optional<dds::Clock::time_point> StoppedFrom(
+      dds::Clock::time_point from) const {
+    std::optional<dds::Clock::time_point> stopped;
+    for (const Sample& s : samples_) {
+      if (s.at < from) continue;
+      if (s.moving()) {
+        stopped.reset();
+      } else if (!stopped) {
+        stopped = s.at;
+      }
+    }
+    return stopped;
+  }
+  // The time the last sample was read (the emulator still reports).
+  [[nodiscard]] dds::Clock::time_point last() const {
+    return samples_.empty() ? dds::Clock::time_point{} : samples_.back().at;
+  }
+
+ private:
+  std::filesystem::path file_;
+  std::size_t offset_ = 0;
+  std::vector<Sample> samples_;
+};
+
+// The tracker (the pose source of the emulated real deployment) killed with SIGKILL while the
+// agents drive the emulated robots through the bridge: within the bridge's watchdog time
+// (bridge.timeouts.watchdog_s, 1 s in this config) + 100 ms every robot's wheels are stopped,
+// as its emulator reports them, and stay stopped while the poses are gone (the agents' last
+// targets are 200 mm away, ~2 s of driving: only the watchdog stops them this early); a new
+// tracker process brings the poses back, every robot drives again, the agents act again and
+// the coordinator completes the episode with all of them. The emulators and the tracker run as
+// processes of this test (the emulators print their wheel speeds every 5 ms), the rest under
+// brids_launch. Domain 157.
+TEST(EmulatedReal, TrackerKilledTheBridgeWatchdogStopsTheRobotsAndAllResumeWhenPosesReturn) {
+  const auto dir = TestDir("emulated_real_watchdog");
+  constexpr std::uint32_t kIterations = 300;  // 30 s of 0.1 s frames: long enough for the outage
+  const auto overrides =
+      OneEmulatedEpisode(kConfig, 157, kIterations, dir,
+                         {"episode.end_on_arrival=false", "learning.actions.step_mm=200"});
+  ModeObserver obs(kConfig, overrides);
+  Bus bus(obs.participant);
+  const double watchdog_s = obs.cfg.config.bridge().timeouts().watchdog_s();
+  const auto budget = std::chrono::duration_cast<dds::Clock::duration>(
+      std::chrono::duration<double>(watchdog_s + 0.1));
+
+  // The emulators as the launcher would start them (the config's arguments), printing their
+  // wheel speeds every 5 ms.
+  std::vector<std::unique_ptr<Process>> emulators;
+  std::map<std::int32_t, WheelLog> wheels;
+  for (const auto& node : obs.cfg.config.runtime().launch().node()) {
+    if (node.kind() != "epuck_emulator") continue;
+    const auto id = static_cast<std::int32_t>(node.first_id());
+    std::vector<std::string> extra{"--node-name", "epuck_emulator-" + std::to_string(id)};
+    for (const std::string& a : node.args()) {
+      if (a.rfind("--truth-period-ms", 0) == 0) continue;
+      extra.push_back(a == "--robot-id={id}" ? "--robot-id=" + std::to_string(id) : a);
+    }
+    extra.push_back("--truth-period-ms=5");
+    const auto log = dir / ("emulator" + std::to_string(id) + ".log");
+    emulators.push_back(std::make_unique<Process>(
+        NodeArgv("brids_epuck_emulator", kConfig, overrides, extra), log, dir));
+    wheels.emplace(id, WheelLog(log));
+  }
+  ASSERT_EQ(wheels.size(), kAgents);
+  const auto poll = [&] {
+    bus.Poll();
+    for (auto& [id, w] : wheels) w.Poll();
+  };
+  Process nodes(NodeArgv("brids_launch", kConfig, overrides,
+                         {"--only", "simulator,bridge,agent,coordinator"}),
+                dir / "nodes.log", dir);
+  const auto tracker_argv = NodeArgv("brids_tracker", kConfig, overrides);
+  auto tracker = std::make_unique<Process>(tracker_argv, dir / "tracker1.log", dir);
+  const auto logs = [&] {
+    std::string all = nodes.Log() + tracker->Log();
+    for (auto& e : emulators) all += e->Log();
+    return all;
+  };
+  const auto all_moving = [&] {
+    return std::all_of(wheels.begin(), wheels.end(),
+                       [](const auto& w) { return w.second.moving(); });
+  };
+
+  // Every agent acts through the bridge; then the tracker is killed while every robot drives.
+  ASSERT_TRUE(PollUntil(
+      bus,
+      [&] {
+        poll();
+        return bus.actions_of.size() == kAgents && all_moving();
+      },
+      120s))
+      << logs();
+  const std::size_t at_kill = nodes.Log().size();
+  const auto killed = dds::Clock::now();
+  ASSERT_EQ(::kill(tracker->pid(), SIGKILL), 0);
+  EXPECT_EQ(ExitCode(tracker->Wait(dds::In(10s))), 128 + SIGKILL);
+  // Watched for the budget and 1.5 s more (until every emulator has reported past that):
+  // every robot stopped within the budget, and stayed stopped.
+  const auto watched = killed + budget + 1500ms;
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        poll();
+        return std::all_of(wheels.begin(), wheels.end(),
+                           [&](const auto& w) { return w.second.last() >= watched; });
+      },
+      watched + 5s, 2ms))
+      << "an emulator stopped reporting\n"
+      << logs();
+  double worst_stop_s = 0;
+  for (const auto& [id, w] : wheels) {
+    SCOPED_TRACE("robot " + std::to_string(id));
+    const auto stopped = w.StoppedFrom(killed);
+    ASSERT_TRUE(stopped) << "the wheels still turn " << watchdog_s + 1.6 << " s after the kill\n"
+                         << logs();
+    const double s = std::chrono::duration<double>(*stopped - killed).count();
+    worst_stop_s = std::max(worst_stop_s, s);
+    EXPECT_LE(*stopped, killed + budget) << "stopped " << s << " s after the kill";
+    const std::string after = nodes.Log().substr(at_kill);
+    EXPECT_NE(after.find("robot " + std::to_string(id) + ": motors stopped (no fresh"),
+              std::string::npos)
+        << after;
+  }
+  std::printf("tracker killed: every robot's wheels stopped within %.3f s (watchdog %.1f s)\n",
+              worst_stop_s, watchdog_s);
+
+  // A new tracker: the poses return, every robot drives again and every agent acts again.
+  const std::size_t at_restart = nodes.Log().size();
+  const auto restarted = dds::Clock::now();
+  bus.actions_of.clear();
+  tracker = std::make_unique<Process>(tracker_argv, dir / "tracker2.log", dir);
+  std::map<std::int32_t, double> moved_after;
+  ASSERT_TRUE(PollUntil(
+      bus,
+      [&] {
+        poll();
+        for (const auto& [id, w] : wheels) {
+          if (w.moving() && moved_after.count(id) == 0)
+            moved_after[id] = std::chrono::duration<double>(dds::Clock::now() - restarted).count();
+        }
+        return moved_after.size() == kAgents && bus.actions_of.size() == kAgents;
+      },
+      90s))
+      << logs();
+  const std::string resumed = nodes.Log().substr(at_restart);
+  for (std::int32_t id = 1; id <= static_cast<std::int32_t>(kAgents); ++id) {
+    const std::string n = std::to_string(id);
+    EXPECT_NE(resumed.find("[agent-" + n + "] episode 1: poses again after"), std::string::npos)
+        << resumed;
+    EXPECT_NE(resumed.find("robot " + n + ": driving"), std::string::npos) << resumed;
+  }
+  double slowest = 0;
+  for (const auto& [id, s] : moved_after) slowest = std::max(slowest, s);
+  std::printf("tracker restarted: every robot drove again within %.2f s\n", slowest);
+
+  // The episode goes on to its end and is recorded with every agent.
+  ASSERT_TRUE(PollUntil(
+      bus, [&] { return bus.collector.collected().records.count(1) != 0; }, 90s))
+      << logs();
+  const wire::EpisodeRecord& record = bus.collector.collected().records.at(1);
+  EXPECT_GE(record.iterations, kIterations);
+  EXPECT_EQ(record.live_agent_ids, (std::vector<std::int32_t>{1, 2, 3}));
+  EXPECT_TRUE(record.absent_agent_ids.empty());
+  EXPECT_EQ(ExitCode(nodes.Wait(dds::In(30s))), 0) << nodes.Log();
+  EXPECT_EQ(Count(logs(), "] rejected "), 0u) << logs();
+  EXPECT_EQ(tracker->Stop(dds::In(20s)), 0) << tracker->Log();
+  for (auto& e : emulators) EXPECT_EQ(e->Stop(dds::In(20s)), 0) << e->Log();
 }
 
 TEST(EmulatedReal, WorldOnlyOutsideRealTimeIsAConfigurationError) {

@@ -47,6 +47,24 @@ inline std::string RobotsIn(const std::filesystem::path& config, const std::file
   return "bridge.robot=" + items;
 }
 
+// The overrides of one auto-started real-time episode of 'iterations' frames (no wall-clock
+// timeout) on 'domain' of an emulated config, its files in 'dir' (run.out_dir = dir/out, the
+// robots' ptys as RobotsIn), then 'extra'.
+inline std::vector<std::string> OneEmulatedEpisode(const std::filesystem::path& config, int domain,
+                                                   std::uint32_t iterations,
+                                                   const std::filesystem::path& dir,
+                                                   const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> o{"runtime.domain_id=" + std::to_string(domain),
+                             "episode.episodes=1",
+                             "episode.iterations=" + std::to_string(iterations),
+                             "runtime.auto_start=true",
+                             "runtime.episode_timeout_s=0",
+                             "run.out_dir=\"" + (dir / "out").string() + "\"",
+                             RobotsIn(config, dir)};
+  o.insert(o.end(), extra.begin(), extra.end());
+  return o;
+}
+
 // Reader options keeping 'depth' samples per instance: nothing a run publishes is replaced
 // before the test takes it.
 inline dds::QosOptions DeepHistory(std::int32_t depth = 100000) {
