@@ -7,7 +7,9 @@
 #   DIR/ca.cert.pem, DIR/ca.key.pem     the deployment's CA (identity and permissions CA);
 #                                       keep ca.key.pem off the robots' machines
 #   DIR/identities/<node>.{cert,key}.pem  one identity per node: every kind in the access
-#                                       file, agents as agent-1 .. agent-N (default N 30)
+#                                       file; agents and emulated e-pucks one per robot id,
+#                                       agent-1 .. agent-N and epuck_emulator-1 ..
+#                                       epuck_emulator-N (default N 30)
 #   DIR/governance.xml, .p7s            authentication required, discovery, liveliness and
 #                                       every topic encrypted, read and write access control
 #   DIR/permissions.xml, .p7s           one grant per identity from the access file
@@ -26,7 +28,7 @@ DOMAINS="0-230"  # Cyclone's access control accepts domain ids 0..230
 DAYS=3650
 ACCESS="$HERE/access.txt"
 ORG="BRIDS"
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) OUT="$2"; shift 2 ;;
@@ -81,13 +83,14 @@ parse_access() {
 }
 ACCESS_LINES="$(parse_access)"
 
+# Kinds with one process per robot id (the launcher names them <kind>-<id>).
+PER_ROBOT_KINDS="agent epuck_emulator"
 identities() {
   while IFS=$'\t' read -r kind _ _; do
-    if [ "$kind" = agent ]; then
-      for i in $(seq 1 "$AGENTS"); do echo "agent-$i agent"; done
-    else
-      echo "$kind $kind"
-    fi
+    case " $PER_ROBOT_KINDS " in
+      *" $kind "*) for i in $(seq 1 "$AGENTS"); do echo "$kind-$i $kind"; done ;;
+      *) echo "$kind $kind" ;;
+    esac
   done <<<"$ACCESS_LINES"
 }
 

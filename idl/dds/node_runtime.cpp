@@ -125,10 +125,14 @@ class SignalWatcher {
   NodeContext* context_ = nullptr;
 };
 
+// "<kind>-<id>" for a node of one agent or robot (--agent-id, --robot-id), as the launcher
+// names it, so a node started by hand finds the same DDS Security identity.
 std::string DefaultNodeName(std::string_view kind, CLI::App& app) {
   std::string name(kind);
-  const CLI::Option* id = app.get_option_no_throw("--agent-id");
-  if (id != nullptr && id->count() > 0) name += "-" + id->as<std::string>();
+  for (const char* flag : {"--agent-id", "--robot-id"}) {
+    const CLI::Option* id = app.get_option_no_throw(flag);
+    if (id != nullptr && id->count() > 0) return name + "-" + id->as<std::string>();
+  }
   return name;
 }
 

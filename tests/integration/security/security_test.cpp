@@ -1,11 +1,13 @@
 // DDS Security over real processes: the deployment's files come from
 // deploy/security/make_certs.sh, the nodes from brids_launch with security on (domain ids
-// 145..147, loopback only). Checked: an authenticated run completes and gives exactly the
+// 145..148 and 159, loopback only). Checked: an authenticated run completes and gives exactly the
 // in-process run's numbers while intruders — a participant without credentials and one whose
 // certificate comes from another CA — publish episode control, merged tables and actions that
 // outrank the learners; neither intruder receives anything of the deployment's; tampered
 // permissions and a node without an identity are refused at start-up with one line naming the
-// file; through a secured bridge, the intruders' actions never move an emulated e-puck.
+// file; through a secured bridge, the intruders' actions never move an emulated e-puck; the
+// whole "emulated real" deployment (emulators, world-only simulator, tracker, bridge, agents,
+// coordinator) runs secured while the intruders try to stop, end and steer it.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -16,7 +18,7 @@
 #include "bridge/emulator/emulator_server.hpp"
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
-#include "tests/integration/lockstep/lockstep_support.hpp"
+#include "tests/integration/lockstep/mode_test_support.hpp"
 
 namespace brids::lockstep {
 namespace {
@@ -27,10 +29,10 @@ namespace fs = std::filesystem;
 const fs::path kSource = fs::path(BRIDS_SOURCE_DIR);
 const fs::path kConfig = kSource / "deploy" / "config" / "sim_local.pbtxt";
 
-// Runs make_certs.sh into 'out'; its exit code.
-int MakeCerts(const fs::path& out, const fs::path& dir, const std::string& org) {
+// Runs make_certs.sh into 'out' for robots (agents, emulators) 1..agents; its exit code.
+int MakeCerts(const fs::path& out, const fs::path& dir, const std::string& org, int agents = 2) {
   Process p({(kSource / "deploy" / "security" / "make_certs.sh").string(), "--out", out.string(),
-             "--agents", "2", "--org", org},
+             "--agents", std::to_string(agents), "--org", org},
             dir / ("make_certs_" + org + ".log"), dir);
   return ExitCode(p.Wait(dds::In(120s)));
 }
@@ -44,33 +46,58 @@ std::vector<std::string> Secured(int domain, const fs::path& keys) {
           "security.dir=\"" + keys.string() + "\""};
 }
 
+// The two intruders: brids_dds_probe processes without credentials ('unsecured': security
+// off) and with another CA's identity ('foreign': the files in 'other'), each writing every
+// topic every 5 ms for 'linger_s' — episode 1 END, an operator ABORT, an engaged e-stop, a
+// terminated frame, merged tables, and actions for robot 1 at an ownership strength (100000)
+// far above everyone's.
+struct Intruders {
+  Intruders(const fs::path& config, const std::vector<std::string>& sets, const fs::path& other,
+            const fs::path& dir, int linger_s)
+      : unsecured(With(sets, "security.enabled=false")),
+        foreign(With(sets, "security.dir=\"" + other.string() + "\"")),
+        probe_a(Probe(config, unsecured, linger_s), dir / "probe_unsecured.log", dir),
+        probe_b(Probe(config, foreign, linger_s), dir / "probe_foreign.log", dir) {}
+  // True once both have published everything (else their logs are in 'why').
+  bool Up(std::string& why) const {
+    const bool up = probe_a.WaitForLog("published every topic", dds::In(30s)) &&
+                    probe_b.WaitForLog("published every topic", dds::In(30s));
+    if (!up) why = probe_a.Log() + probe_b.Log();
+    return up;
+  }
+  static std::vector<std::string> With(std::vector<std::string> sets, const std::string& extra) {
+    sets.push_back(extra);
+    return sets;
+  }
+  static std::vector<std::string> Probe(const fs::path& config,
+                                        const std::vector<std::string>& sets, int linger_s) {
+    return NodeArgv("brids_dds_probe", config, sets,
+                    {"--publish-all", "1", "--repeat-ms", "5", "--action-strength", "100000",
+                     "--linger", std::to_string(linger_s)});
+  }
+  std::vector<std::string> unsecured, foreign;  // the intruders' overrides
+  Process probe_a, probe_b;
+};
+
 TEST(Security, AuthenticatedRunIsExactAndIntrudersGetNothingAndChangeNothing) {
   const fs::path dir = TestDir("security_run");
   ASSERT_EQ(MakeCerts(dir / "keys", dir, "BRIDS"), 0);
   ASSERT_EQ(MakeCerts(dir / "other", dir, "Elsewhere"), 0);
   const auto sets = Secured(145, dir / "keys");
 
-  // Intruders, up before the run: without credentials, and with another CA's identity. Each
-  // writes every topic every 5 ms — episode 1 END, merged tables and actions for agent 1 with
-  // an ownership strength far above the learners' — and collects what it can.
-  auto unsecured = sets;
-  unsecured.push_back("security.enabled=false");
-  auto foreign = sets;
-  foreign.push_back("security.dir=\"" + (dir / "other").string() + "\"");
-  const std::vector<std::string> intrude{"--publish-all",     "1",     "--repeat-ms", "5",
-                                         "--action-strength", "100000"};
-  Process probe_a(NodeArgv("brids_dds_probe", kConfig, unsecured, intrude),
-                  dir / "probe_unsecured.log", dir);
-  Process probe_b(NodeArgv("brids_dds_probe", kConfig, foreign, intrude), dir / "probe_foreign.log",
-                  dir);
+  // Intruders, up before the run, and two spies with the same credentials collecting what
+  // they can.
+  const Intruders intruders(kConfig, sets, dir / "other", dir, 3600);
+  const auto& unsecured = intruders.unsecured;
+  const auto& foreign = intruders.foreign;
   Process spy_a(NodeArgv("brids_lockstep_collector", kConfig, unsecured,
                          {"--out", (dir / "spy_unsecured.txt").string(), "--timeout-s", "100"}),
                 dir / "spy_unsecured.log", dir);
   Process spy_b(NodeArgv("brids_lockstep_collector", kConfig, foreign,
                          {"--out", (dir / "spy_foreign.txt").string(), "--timeout-s", "100"}),
                 dir / "spy_foreign.log", dir);
-  ASSERT_TRUE(probe_a.WaitForLog("published every topic", dds::In(30s))) << probe_a.Log();
-  ASSERT_TRUE(probe_b.WaitForLog("published every topic", dds::In(30s))) << probe_b.Log();
+  std::string why;
+  ASSERT_TRUE(intruders.Up(why)) << why;
 
   const fs::path result = dir / "collected.txt";
   Process collector(NodeArgv("brids_lockstep_collector", kConfig, sets,
@@ -167,16 +194,9 @@ TEST(Security, IntrudersNeverMoveARobotThroughTheBridgeWhileTheOperatorDoes) {
   ASSERT_TRUE(poses.WaitForReaders(1, dds::In(30s))) << bridge.Log();
   ASSERT_TRUE(actions.WaitForReaders(1, dds::In(10s))) << bridge.Log();
 
-  auto unsecured = sets;
-  unsecured.push_back("security.enabled=false");
-  auto foreign = sets;
-  foreign.push_back("security.dir=\"" + (dir / "other").string() + "\"");
-  const std::vector<std::string> intrude{"--publish-all",     "1",      "--repeat-ms", "5",
-                                         "--action-strength", "100000", "--linger",    "60"};
-  Process probe_a(NodeArgv("brids_dds_probe", cfg, unsecured, intrude), dir / "probe_a.log", dir);
-  Process probe_b(NodeArgv("brids_dds_probe", cfg, foreign, intrude), dir / "probe_b.log", dir);
-  ASSERT_TRUE(probe_a.WaitForLog("published every topic", dds::In(30s))) << probe_a.Log();
-  ASSERT_TRUE(probe_b.WaitForLog("published every topic", dds::In(30s))) << probe_b.Log();
+  const Intruders intruders(cfg, sets, dir / "other", dir, 60);
+  std::string why;
+  ASSERT_TRUE(intruders.Up(why)) << why;
 
   const auto publish_pose = [&] {
     const Pose2 p = robot.true_pose();
@@ -223,6 +243,88 @@ TEST(Security, IntrudersNeverMoveARobotThroughTheBridgeWhileTheOperatorDoes) {
       dds::In(30s), 20ms);
   EXPECT_TRUE(arrived) << (robot.true_pose().position - target).norm() << "\n" << bridge.Log();
   EXPECT_EQ(bridge.Stop(dds::In(15s)), 0) << bridge.Log();
+}
+
+// The secured "emulated real" deployment (deploy/config/emulated_real.pbtxt, security on, every
+// node with its own identity: epuck_emulator-1..3, simulator, tracker, bridge, agent-1..3,
+// coordinator) runs one real-time episode under brids_launch while the two intruders publish
+// every topic every 5 ms: an engaged e-stop, episode 1 END, an operator ABORT, a terminated
+// frame 2 of episode 1, and actions for robot 1 (target (1.5, 3) mm) at strength 100000. The
+// episode runs to its iteration cap with all three agents (no END, ABORT or final frame of
+// theirs reached the coordinator, the simulator or the tracker), the bridge never latched an
+// e-stop, each robot drove under its own agent's actions (the emulators' true poses moved; on
+// the bus only the agents' actions, never the intruders' target). Domain 159.
+TEST(Security, SecuredEmulatedRealRunsAndIntrudersNeitherStopNorSteerItsRobots) {
+  constexpr int kDomain = 159;
+  constexpr std::uint32_t kIterations = 40;
+  const fs::path dir = TestDir("security_emulated_real");
+  ASSERT_EQ(MakeCerts(dir / "keys", dir, "BRIDS", 3), 0);
+  ASSERT_EQ(MakeCerts(dir / "other", dir, "Elsewhere", 3), 0);
+  const fs::path config = kModeConfigs / "emulated_real.pbtxt";
+  const auto sets = OneEmulatedEpisode(
+      config, kDomain, kIterations, dir,
+      {"security.enabled=true", "security.dir=\"" + (dir / "keys").string() + "\""});
+  const Intruders intruders(config, sets, dir / "other", dir, 150);
+  std::string why;
+  ASSERT_TRUE(intruders.Up(why)) << why;
+
+  // This process watches as the deployment's "probe" identity (it may read every topic).
+  const auto loaded = config::LoadConfig(config, sets);
+  dds::Domain domain(kDomain, dds::CycloneXml(loaded.config.runtime().network(),
+                                              dds::SecurityFilesFor(loaded, "probe")));
+  dds::Participant participant(domain, "probe");
+  Collector collector(participant);
+  dds::Reader<wire::Pose> robot_truth(participant, dds::kRobotTruthTopic, DeepHistory());
+  dds::Reader<wire::Action> actions(participant, dds::kActionTopic, DeepHistory());
+  std::map<std::int32_t, std::vector<Vec2>> paths;
+  std::map<std::int32_t, std::size_t> agent_actions;
+  std::size_t foreign_actions = 0;
+  const auto poll = [&] {
+    collector.Poll();
+    for (const auto& t : robot_truth.Take()) {
+      if (t.info.valid) paths[t.data.entity_id].emplace_back(t.data.x_mm, t.data.y_mm);
+    }
+    for (const auto& a : actions.Take()) {
+      if (!a.info.valid) continue;
+      if (a.data.target_x_mm == 1.5 && a.data.target_y_mm == 3.0) {
+        ++foreign_actions;
+      } else if (a.data.episode == 1) {
+        ++agent_actions[a.data.agent_id];
+      }
+    }
+  };
+  Process launch(NodeArgv("brids_launch", config, sets), dir / "launch.log", dir);
+  std::optional<int> ended;  // the launcher ends the run early if a node cannot start
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        poll();
+        ended = launch.Wait(dds::In(0s));
+        return collector.collected().records.count(1) != 0 || ended;
+      },
+      dds::In(150s), 5ms))
+      << launch.Log();
+  ASSERT_EQ(collector.collected().records.count(1), 1u) << launch.Log();
+  EXPECT_EQ(ExitCode(ended ? ended : launch.Wait(dds::In(30s))), 0) << launch.Log();
+  poll();
+  const std::string log = launch.Log();
+  const wire::EpisodeRecord& record = collector.collected().records.at(1);
+  EXPECT_GE(record.iterations, kIterations);  // not ended by the intruders' frame, END or ABORT
+  EXPECT_EQ(record.live_agent_ids, (std::vector<std::int32_t>{1, 2, 3}));
+  EXPECT_NE(record.strategy, "brids-1");  // the intruders' record never arrived
+  EXPECT_EQ(log.find("E-STOP"), std::string::npos) << log;
+  EXPECT_EQ(log.find("aborted"), std::string::npos) << log;
+  EXPECT_EQ(foreign_actions, 0u);
+  for (std::int32_t id = 1; id <= 3; ++id) {
+    SCOPED_TRACE("robot " + std::to_string(id));
+    EXPECT_GE(agent_actions[id], 3u);
+    const auto& path = paths[id];
+    ASSERT_GE(path.size(), 10u);
+    double moved = 0;
+    for (const Vec2& p : path) moved = std::max(moved, (p - path.front()).norm());
+    EXPECT_GT(moved, 5.0);
+    EXPECT_NE(log.find("robot " + std::to_string(id) + ": driving"), std::string::npos) << log;
+  }
+  EXPECT_EQ(Count(log, "] rejected "), 0u) << log;
 }
 
 }  // namespace
