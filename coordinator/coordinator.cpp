@@ -20,16 +20,17 @@ std::unique_ptr<MergeStrategy> StrategyFrom(const config::LoadedConfig& cfg) {
 EpisodeCoordinator::EpisodeCoordinator(const config::LoadedConfig& cfg)
     : run_seed_(cfg.config.run().seed()),
       period_(cfg.config.sharing().period_episodes()),
-      scorer_(cfg.Resolve(cfg.config.sharing().expertise_fis_file())),
+      scorer_(cfg.Resolve(cfg.config.sharing().expertise_fis_file()),
+              cfg.config.sharing().expertise_engine() == config::Reward::COMPILED
+                  ? ExpertiseScorer::Engine::kCompiled
+                  : ExpertiseScorer::Engine::kFuzzylite),
       strategy_(StrategyFrom(cfg)) {}
 
 std::uint64_t EpisodeCoordinator::EpisodeSeed(std::uint32_t episode) const {
   return brids::EpisodeSeed(run_seed_, episode);
 }
 
-bool EpisodeCoordinator::SharesAfter(std::uint32_t episode) const {
-  return episode % period_ == 0;
-}
+bool EpisodeCoordinator::SharesAfter(std::uint32_t episode) const { return episode % period_ == 0; }
 
 EpisodeCoordinator::Outcome EpisodeCoordinator::FinishEpisode(
     std::uint32_t episode, std::vector<Contribution> contributions) const {

@@ -3,16 +3,23 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
 
 namespace brids::coordinator {
 
-ExpertiseScorer::ExpertiseScorer(const std::filesystem::path& fis_file)
-    : fis_(fuzzy::FuzzySystem::Load(fis_file)) {
-  if (fis_.input_count() != 3) {
+ExpertiseScorer::ExpertiseScorer(const std::filesystem::path& fis_file, Engine engine)
+    : file_(fis_file) {
+  fuzzy::SharedFis fis = fuzzy::LoadShared(fis_file, engine == Engine::kCompiled);
+  if (fis.system->input_count() != 3) {
     throw fuzzy::FuzzyError(fis_file.string() +
                             ": the expertise system needs 3 inputs (avg_reward, "
                             "positive_fraction, abs_avg_reward), found " +
-                            std::to_string(fis_.input_count()));
+                            std::to_string(fis.system->input_count()));
+  }
+  if (engine == Engine::kCompiled) {
+    compiled_ = std::move(fis.compiled);
+  } else {
+    fuzzylite_.emplace(*fis.system);
   }
 }
 
@@ -23,9 +30,9 @@ double ExpertiseScorer::Score(const agents::EpisodeStats& stats) const {
 double ExpertiseScorer::Score(double avg_reward, double positive_fraction,
                               double abs_avg_reward) const {
   const std::array<double, 3> x{avg_reward, positive_fraction, abs_avg_reward};
-  const double s = fis_.Evaluate(x);
+  const double s = compiled_ ? compiled_->Evaluate(x) : fuzzylite_->Evaluate(x);
   if (!std::isfinite(s)) {
-    throw fuzzy::FuzzyError(fis_.file().string() + ": expertise score is not finite");
+    throw fuzzy::FuzzyError(file_.string() + ": expertise score is not finite");
   }
   return std::clamp(s, 0.0, 1.0);
 }

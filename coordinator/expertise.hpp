@@ -3,24 +3,32 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
+#include <optional>
 
-#include "agents/fuzzy/fuzzy_system.hpp"
+#include "agents/fuzzy/fis_cache.hpp"
 #include "agents/learning/learner.hpp"
 
 namespace brids::coordinator {
 
 class ExpertiseScorer {
  public:
-  // Loads the FIS; throws fuzzy::FuzzyError naming the file (it must have the 3 inputs
-  // avg_reward, positive_fraction, abs_avg_reward).
-  explicit ExpertiseScorer(const std::filesystem::path& fis_file);
+  enum class Engine { kFuzzylite, kCompiled };
+  // Loads the FIS (once per process and file content: fuzzy::LoadShared); throws
+  // fuzzy::FuzzyError naming the file (it must have the 3 inputs avg_reward, positive_fraction,
+  // abs_avg_reward). kFuzzylite evaluates an own copy of the fuzzylite engine, kCompiled the
+  // shared compiled evaluator of the same file.
+  explicit ExpertiseScorer(const std::filesystem::path& fis_file,
+                           Engine engine = Engine::kFuzzylite);
   // A finite score in [0, 1]. Throws fuzzy::FuzzyError for non-finite inputs.
   [[nodiscard]] double Score(const agents::EpisodeStats& stats) const;
   [[nodiscard]] double Score(double avg_reward, double positive_fraction,
                              double abs_avg_reward) const;
 
  private:
-  fuzzy::FuzzySystem fis_;
+  std::filesystem::path file_;
+  std::optional<fuzzy::FuzzySystem> fuzzylite_;         // kFuzzylite: an own (non-re-entrant) copy
+  std::shared_ptr<const fuzzy::CompiledFis> compiled_;  // kCompiled
 };
 
 }  // namespace brids::coordinator

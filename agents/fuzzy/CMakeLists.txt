@@ -1,7 +1,7 @@
 # agents/fuzzy/: fuzzy inference systems loaded from .fis data files (fuzzylite), and the
 # compiled evaluator that gives the same answers on the hot path.
 brids_library(brids_fuzzy
-  SOURCES fuzzy_system.cpp compiled_fis.cpp
+  SOURCES fuzzy_system.cpp compiled_fis.cpp fis_cache.cpp
   DEPS fuzzylite::fuzzylite)
 
 brids_test(brids_fuzzy_unit_tests

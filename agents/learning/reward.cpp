@@ -3,14 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fstream>
-#include <map>
-#include <mutex>
 #include <numbers>
-#include <sstream>
 #include <type_traits>
 
-#include "agents/fuzzy/compiled_fis.hpp"
+#include "agents/fuzzy/fis_cache.hpp"
 
 namespace brids::agents {
 namespace {
@@ -52,42 +48,16 @@ class FuzzyReward final : public RewardFunction {
   std::shared_ptr<const Engine> engine_;
 };
 
-// The reward system of one file, loaded, checked and compiled once per file content: a study
-// builds thousands of learners from one file, and parsing it with fuzzylite took ~40 % of the
-// training time. Keyed by path and content, so an edited file is loaded again.
-struct LoadedReward {
-  std::shared_ptr<const fuzzy::FuzzySystem> system;
-  std::shared_ptr<const fuzzy::CompiledFis> compiled;  // on first use
-};
-
-std::string FileContent(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream content;
-  content << in.rdbuf();
-  return content.str();
-}
-
-LoadedReward LoadReward(const std::filesystem::path& file, bool compiled) {
-  static std::mutex mutex;
-  static std::map<std::pair<std::filesystem::path, std::string>, LoadedReward> cache;
-  auto key = std::make_pair(file, FileContent(file));
-  std::lock_guard<std::mutex> lock(mutex);
-  auto it = cache.find(key);
-  if (it == cache.end()) {
-    auto fis = std::make_shared<const fuzzy::FuzzySystem>(fuzzy::FuzzySystem::Load(file));
-    if (fis->input_count() != 3) {
-      throw fuzzy::FuzzyError(fis->file().string() +
-                              ": the reward system needs 3 inputs "
-                              "(delta_distance, angle, distance), found " +
-                              std::to_string(fis->input_count()));
-    }
-    it = cache.emplace(std::move(key), LoadedReward{std::move(fis), nullptr}).first;
+// The reward system of one file, loaded once per process (fis_cache.hpp), with its check.
+fuzzy::SharedFis LoadReward(const std::filesystem::path& file, bool compiled) {
+  fuzzy::SharedFis fis = fuzzy::LoadShared(file, compiled);
+  if (fis.system->input_count() != 3) {
+    throw fuzzy::FuzzyError(fis.system->file().string() +
+                            ": the reward system needs 3 inputs "
+                            "(delta_distance, angle, distance), found " +
+                            std::to_string(fis.system->input_count()));
   }
-  if (compiled && !it->second.compiled) {
-    it->second.compiled =
-        std::make_shared<const fuzzy::CompiledFis>(fuzzy::CompiledFis::Compile(*it->second.system));
-  }
-  return it->second;
+  return fis;
 }
 
 }  // namespace
@@ -113,7 +83,7 @@ std::unique_ptr<RewardFunction> MakeRewardFunction(const config::LoadedConfig& c
   const config::Reward& r = cfg.config.learning().reward();
   if (r.kind() == config::Reward::NORMAL) return std::make_unique<NormalReward>(r.normal_vmax_mm());
   const bool compiled = r.engine() == config::Reward::COMPILED;
-  const LoadedReward loaded = LoadReward(cfg.Resolve(r.fis_file()), compiled);
+  const fuzzy::SharedFis loaded = LoadReward(cfg.Resolve(r.fis_file()), compiled);
   if (compiled) return std::make_unique<FuzzyReward<fuzzy::CompiledFis>>(loaded.compiled);
   return std::make_unique<FuzzyReward<fuzzy::FuzzySystem>>(
       std::make_shared<const fuzzy::FuzzySystem>(*loaded.system));

@@ -1,8 +1,9 @@
 // brids_training_bench: training throughput of the whole in-process thesis experiment —
 // 3 strategies (none, equal, score_weighted; fuzzy reward) x 5 episodes x 500 iterations x 3
-// agents over N seeds (default 100), on one thread, with the compiled reward evaluator
-// (learning.reward.engine=COMPILED) against the same run with fuzzylite as the reward engine
-// (FUZZYLITE), in the same process. Not a test: tests/bench/run_all.sh runs it.
+// agents over N seeds (default 100), on one thread, with the compiled evaluators of the reward
+// and expertise systems (learning.reward.engine=COMPILED, sharing.expertise_engine=COMPILED)
+// against the same run with fuzzylite as both engines (FUZZYLITE), in the same process. Not a test:
+// tests/bench/run_all.sh runs it.
 //
 //   brids_training_bench --config deploy/config/study_thesis.pbtxt [--seeds 100]
 //                        [--repeats 3] [--baseline-seeds 100]
@@ -77,10 +78,10 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   coordinator::KeepFreedHeap();  // as brids_study does
   try {
-    const config::LoadedConfig compiled =
-        config::LoadConfig(config_file, {"learning.reward.engine=COMPILED"});
-    const config::LoadedConfig fuzzylite =
-        config::LoadConfig(config_file, {"learning.reward.engine=FUZZYLITE"});
+    const config::LoadedConfig compiled = config::LoadConfig(
+        config_file, {"learning.reward.engine=COMPILED", "sharing.expertise_engine=COMPILED"});
+    const config::LoadedConfig fuzzylite = config::LoadConfig(
+        config_file, {"learning.reward.engine=FUZZYLITE", "sharing.expertise_engine=FUZZYLITE"});
     const std::vector<deploy::Arm> arms = ThesisArms();
     const config::Episode& ep = compiled.config.episode();
     const double steps_per_seed =
