@@ -117,6 +117,15 @@ TEST_F(OfflineClip, BadInputsGiveClearErrorsNotCrashes) {
       1);
   EXPECT_NE(Slurp(d / "missing.log").find("nope.mkv: video file does not exist"), std::string::npos)
       << Slurp(d / "missing.log");
+  // A bad config: exit 2 (as every BRIDS tool), naming the field.
+  EXPECT_EQ(RunTool("brids_track_offline",
+                    "--set perception.source.fps=-5 --input " + (d / "arena.png").string() + calib +
+                        " --out " + (d / "x.csv").string(),
+                    d / "config.log"),
+            2)
+      << Slurp(d / "config.log");
+  EXPECT_NE(Slurp(d / "config.log").find("perception.source.fps"), std::string::npos)
+      << Slurp(d / "config.log");
   // Calibration files swapped: the homography file has no intrinsics (checked before the
   // input is opened).
   EXPECT_EQ(RunTool("brids_track_offline",

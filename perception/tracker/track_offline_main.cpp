@@ -45,8 +45,8 @@ int main(int argc, char** argv) {
                                "--homography homography.yaml --out poses.csv\n"
                                "brids_track_offline --config deploy/config/sim_tracker.pbtxt "
                                "--input frames/f%05d.png --out poses.csv",
-                               "0 tracked at least one frame; 1 no frame tracked, an unreadable "
-                               "input or calibration, or a bad config; 2 bad command line.");
+                               "0 tracked at least one frame; 1 no frame tracked, or an unreadable "
+                               "input or calibration; 2 bad command line or config.");
   if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   try {
     const auto loaded = config_file.empty()
@@ -100,6 +100,10 @@ int main(int argc, char** argv) {
                 << ")\nissue 5 targets: " << (missed.empty() ? "met" : "missed: " + missed) << "\n";
     }
     return s.frames > 0 ? 0 : 1;
+  } catch (const brids::config::ConfigError& e) {
+    // A bad config or option: exit 2, as every BRIDS tool does for bad input it was given.
+    std::cerr << "brids_track_offline: " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "brids_track_offline: " << e.what() << "\n";
     return 1;
