@@ -48,6 +48,7 @@ record::CoordinatorCheckpoint ToProto(const RunIdentity& run, const Checkpointed
     q.set_weight(a.weight);
   }
   for (auto id : r.absent_agent_ids) p.add_absent_agent_ids(id);
+  p.set_interrupted_attempts(r.interrupted_attempts);
   for (const MergedTable& m : e.merged) {
     record::CheckpointMerged& q = *p.add_merged();
     q.set_target_agent_id(m.target_agent_id);
@@ -87,6 +88,7 @@ std::string FromProto(const record::CoordinatorCheckpoint& p, CheckpointedEpisod
     r.agents.push_back(a);
   }
   r.absent_agent_ids.assign(p.absent_agent_ids().begin(), p.absent_agent_ids().end());
+  r.interrupted_attempts = p.interrupted_attempts();
   for (const record::CheckpointMerged& q : p.merged()) {
     const auto cells = static_cast<std::size_t>(q.n_states()) * q.n_actions();
     if (static_cast<std::size_t>(q.values_size()) != cells ||

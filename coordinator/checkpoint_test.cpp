@@ -44,6 +44,7 @@ CheckpointedEpisode Episode(std::uint32_t n) {
     e.record.agents.push_back(a);
   }
   e.record.absent_agent_ids = {2};
+  e.record.interrupted_attempts = 1;
   for (std::uint32_t target : {1u, 3u}) {
     MergedTable m;
     m.target_agent_id = target;
@@ -67,6 +68,7 @@ void ExpectSame(const CheckpointedEpisode& a, const CheckpointedEpisode& b) {
   EXPECT_EQ(a.record.mean_goal_distance_mm, b.record.mean_goal_distance_mm);
   EXPECT_EQ(a.record.shared, b.record.shared);
   EXPECT_EQ(a.record.absent_agent_ids, b.record.absent_agent_ids);
+  EXPECT_EQ(a.record.interrupted_attempts, b.record.interrupted_attempts);
   ASSERT_EQ(a.record.agents.size(), b.record.agents.size());
   for (std::size_t i = 0; i < a.record.agents.size(); ++i) {
     const AgentOutcome& x = a.record.agents[i];

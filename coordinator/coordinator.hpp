@@ -32,6 +32,9 @@ struct EpisodeRecord {
   bool shared = false;                             // tables were merged after this episode
   std::vector<AgentOutcome> agents;                // the learners that completed it
   std::vector<std::uint32_t> absent_agent_ids;     // learners that did not (dead, restarted)
+  // LOCKSTEP attempts cut off by the loss of the simulator and run again from the episode's
+  // start; every other field is of the last, complete attempt.
+  std::uint32_t interrupted_attempts = 0;
 };
 
 class EpisodeCoordinator {

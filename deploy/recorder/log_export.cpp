@@ -185,6 +185,7 @@ std::vector<Row> RowsOf(const WireValue& value, const std::function<void(Row&)>&
             r.Field("strategy", v.strategy);
             r.Field("live_agent_ids", Joined(v.live_agent_ids));
             r.Field("absent_agent_ids", Joined(v.absent_agent_ids));
+            r.Field("interrupted_attempts", v.interrupted_attempts);
             r.Field("agent_id", s.agent_id);
             r.Field("score", s.score);
             r.Field("weight", s.weight);

@@ -196,6 +196,7 @@ void ToProto(const wire::EpisodeRecord& v, EpisodeRecord& p) {
   p.set_strategy(v.strategy);
   p.set_seed(v.seed);
   Put(v.absent_agent_ids, p.mutable_absent_agent_ids());
+  p.set_interrupted_attempts(v.interrupted_attempts);
 }
 wire::EpisodeRecord FromProto(const EpisodeRecord& p) {
   wire::EpisodeRecord r{p.episode(),
@@ -207,7 +208,8 @@ wire::EpisodeRecord FromProto(const EpisodeRecord& p) {
                         {},
                         p.strategy(),
                         p.seed(),
-                        Get<std::int32_t>(p.absent_agent_ids())};
+                        Get<std::int32_t>(p.absent_agent_ids()),
+                        p.interrupted_attempts()};
   for (const AgentScore& a : p.scores()) r.scores.push_back({a.agent_id(), a.score(), a.weight()});
   return r;
 }

@@ -67,7 +67,8 @@ std::vector<WireValue> EveryType(std::uint32_t k) {
                               {{1, 0.9, 0.4}, {2, 0.5, 0.6}},
                               "score_weighted",
                               1234,
-                              {3}},
+                              {3},
+                              2},
           t};
 }
 

@@ -78,7 +78,7 @@ wire::MergedQTable MakeSample() {
 template <>
 wire::EpisodeRecord MakeSample() {
   return {6,       true, 213, 500, 310.5, {1, 2, 3}, {{1, 0.9, 0.5}, {2, 0.1, 0.2}, {3, 0.5, 0.3}},
-          "equal", 42,   {4}};
+          "equal", 42,   {4}, 1};
 }
 template <>
 wire::Telemetry MakeSample() {

@@ -17,7 +17,7 @@
 
 namespace brids::wire {
 
-inline constexpr std::uint32_t kWireSchemaVersion = 4;  // = WIRE_SCHEMA_VERSION in the IDL
+inline constexpr std::uint32_t kWireSchemaVersion = 5;  // = WIRE_SCHEMA_VERSION in the IDL
 inline constexpr std::int32_t kInsectEntityId = 100;    // robots are 1..N
 inline constexpr std::size_t kProximitySensors = 8;
 
@@ -179,6 +179,7 @@ struct EpisodeRecord {
   std::string strategy;
   std::uint64_t seed = 0;
   std::vector<std::int32_t> absent_agent_ids;  // did not complete the episode
+  std::uint32_t interrupted_attempts = 0;      // cut off by a lost simulator, run again
   friend bool operator==(const EpisodeRecord&, const EpisodeRecord&) = default;
 };
 

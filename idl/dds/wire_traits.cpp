@@ -204,6 +204,7 @@ void WireTraits<wire::EpisodeRecord>::ToC(const wire::EpisodeRecord& v, CType& c
   c.strategy = Borrow(v.strategy);
   c.seed = v.seed;
   Borrow(v.absent_agent_ids, c.absent_agent_ids);
+  c.interrupted_attempts = v.interrupted_attempts;
 }
 wire::EpisodeRecord WireTraits<wire::EpisodeRecord>::FromC(const CType& c) {
   wire::EpisodeRecord v;
@@ -222,6 +223,7 @@ wire::EpisodeRecord WireTraits<wire::EpisodeRecord>::FromC(const CType& c) {
   v.strategy = Copy(c.strategy);
   v.seed = c.seed;
   v.absent_agent_ids = Copy<std::int32_t>(c.absent_agent_ids);
+  v.interrupted_attempts = c.interrupted_attempts;
   return v;
 }
 
