@@ -4,7 +4,7 @@ brids_library(brids_coordination
   DEPS brids_learning brids_fuzzy brids_config brids_core brids_record_proto brids_durable_file)
 
 brids_test(brids_coordination_unit_tests
-  SOURCES merge_test.cpp expertise_test.cpp checkpoint_test.cpp
+  SOURCES merge_test.cpp expertise_test.cpp checkpoint_test.cpp episode_report_test.cpp
   DEPS brids_coordination LABEL unit)
 
 add_subdirectory(node)

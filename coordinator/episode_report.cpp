@@ -51,6 +51,24 @@ void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& epis
     out << "\n";
   }
   out.unsetf(std::ios::fixed);
+  // What the columns do not say: who was absent, and which episodes ran again.
+  for (const auto& e : episodes) {
+    if (e.absent_agent_ids.empty() && e.interrupted_attempts == 0) continue;
+    out << "episode " << e.episode << ":";
+    if (!e.absent_agent_ids.empty()) {
+      out << " absent agents";
+      for (std::size_t k = 0; k < e.absent_agent_ids.size(); ++k) {
+        out << (k ? ", " : " ") << e.absent_agent_ids[k];
+      }
+      if (e.interrupted_attempts > 0) out << ";";
+    }
+    if (e.interrupted_attempts > 0) {
+      out << " interrupted " << e.interrupted_attempts
+          << (e.interrupted_attempts == 1 ? " time" : " times")
+          << " (simulator lost) and run again from its start";
+    }
+    out << "\n";
+  }
 }
 
 void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
@@ -62,7 +80,8 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
       << "\n# seed=" << p.seed << "\n";
   for (const auto& o : p.overrides) out << "# override=" << o << "\n";
   out << "episode,episode_seed,strategy,arrived,arrival_iteration,iterations,mean_goal_distance_mm,"
-         "shared,agent_id,avg_reward,positive_fraction,abs_avg_reward,score,weight\n";
+         "shared,agent_id,avg_reward,positive_fraction,abs_avg_reward,score,weight,"
+         "interrupted_attempts\n";
   out << std::setprecision(10);
   for (const auto& e : episodes) {
     for (const auto& a : e.agents) {
@@ -70,7 +89,8 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
           << "," << (e.arrival_iteration ? std::to_string(*e.arrival_iteration) : "") << ","
           << e.iterations << "," << e.mean_goal_distance_mm << "," << (e.shared ? 1 : 0) << ","
           << a.agent_id << "," << a.stats.average_reward() << "," << a.stats.positive_fraction()
-          << "," << a.stats.abs_average_reward() << "," << a.score << "," << a.weight << "\n";
+          << "," << a.stats.abs_average_reward() << "," << a.score << "," << a.weight << ","
+          << e.interrupted_attempts << "\n";
     }
   }
   if (!out) throw std::runtime_error(file.string() + ": write failed");
@@ -93,7 +113,7 @@ std::string EpisodesJson(const Provenance& p, const std::vector<EpisodeRecord>& 
     for (std::size_t k = 0; k < e.absent_agent_ids.size(); ++k) {
       j << (k ? "," : "") << e.absent_agent_ids[k];
     }
-    j << "]}";
+    j << "],\"interrupted_attempts\":" << e.interrupted_attempts << "}";
   }
   j << "]}";
   return j.str();

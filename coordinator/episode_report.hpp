@@ -19,6 +19,8 @@ struct Provenance {
                        const std::vector<std::string>& overrides);
 };
 
+// A row per episode (arrival, mean distance, each agent's score / weight or "absent"), then a
+// line for each episode with absent agents or interrupted attempts, naming them.
 void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& episodes,
                        std::uint32_t iterations_cap);
 // One row per episode and agent; '#' comment lines carry the provenance. Throws
