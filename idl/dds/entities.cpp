@@ -81,8 +81,28 @@ void LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
   }
   internal::SubscriptionMatched(reader, topic);  // resets the matched status flag
   const auto matched = internal::MatchedPublications(reader, topic);
+  for (dds_instance_handle_t h : matched) {
+    if (matched_.count(h) != 0) continue;  // known
+    if (dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader, h)) {
+      void* data = nullptr;
+      std::size_t size = 0;
+      if (dds_qget_userdata(e->qos, &data, &size) && size > 0) {
+        labels_[h] = std::string(static_cast<const char*>(data), size);
+      }
+      dds_free(data);
+      dds_builtintopic_free_endpoint(e);
+    }
+  }
   matched_ = std::set<dds_instance_handle_t>(matched.begin(), matched.end());
   std::erase_if(not_alive_, [&](dds_instance_handle_t h) { return matched_.count(h) == 0; });
+}
+
+std::vector<dds_instance_handle_t> LiveWriters::Labelled(std::string_view label) const {
+  std::vector<dds_instance_handle_t> out;
+  for (const auto& [h, l] : labels_) {
+    if (l == label) out.push_back(h);
+  }
+  return out;
 }
 
 void WaitSet::AttachStatusOf(dds_entity_t reader) {

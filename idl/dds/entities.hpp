@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -347,11 +348,17 @@ class LiveWriters {
   [[nodiscard]] bool Alive(dds_instance_handle_t publication) const {
     return matched_.count(publication) != 0 && not_alive_.count(publication) == 0;
   }
+  // How many writers are alive.
+  [[nodiscard]] std::size_t alive_count() const { return matched_.size() - not_alive_.size(); }
+  // Every writer matched at some Update whose user data (QosOptions::user_data) is 'label',
+  // alive or not.
+  [[nodiscard]] std::vector<dds_instance_handle_t> Labelled(std::string_view label) const;
 
  private:
   void Update(dds_entity_t reader, std::string_view topic);
   std::set<dds_instance_handle_t> matched_;
   std::set<dds_instance_handle_t> not_alive_;
+  std::map<dds_instance_handle_t, std::string> labels_;  // of every writer matched, with one
 };
 
 // A condition a thread can trigger to wake a WaitSet (e.g. on shutdown).

@@ -83,9 +83,11 @@ class NodeContext {
   }
   // 'ownership_strength' matters for brids/action only.
   template <WireType T>
-  Writer<T> MakeWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0) const {
+  Writer<T> MakeWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0,
+                       std::string user_data = {}) const {
     QosOptions options = qos_options();
     options.ownership_strength = ownership_strength;
+    options.user_data = std::move(user_data);
     return Writer<T>(participant_, topic, options);
   }
   // Before a node's first write of a run: waits until 'writer' is matched by 'deployment'

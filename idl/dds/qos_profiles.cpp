@@ -65,6 +65,9 @@ Qos MakeQos(QosProfile profile, const QosOptions& options) {
                                 DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   }
   dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, options.liveliness_lease.count());
+  if (!options.user_data.empty()) {
+    dds_qset_userdata(q, options.user_data.data(), options.user_data.size());
+  }
   if (profile == QosProfile::kPose && options.deadline.count() > 0) {
     dds_qset_deadline(q, options.deadline.count());
   }

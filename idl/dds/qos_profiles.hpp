@@ -30,6 +30,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 namespace brids::dds {
@@ -53,7 +54,13 @@ struct QosOptions {
   std::int32_t ownership_strength = 0;
   // kCommand only (and keep-last depth of a reader wanting more history): keep-last depth.
   std::int32_t history_depth = 0;  // 0 = the profile's default
+  // Writers: who writes, as the writer's user data (readers see it: LiveWriters::Seen), e.g.
+  // AgentLabel(id) on an agent's brids/action writer; "" = none.
+  std::string user_data;
 };
+
+// The label of the writers of agent 'agent_id' (QosOptions::user_data).
+inline std::string AgentLabel(std::int32_t agent_id) { return "agent " + std::to_string(agent_id); }
 
 // RAII owner of a dds_qos_t.
 class Qos {
