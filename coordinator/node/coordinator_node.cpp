@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <utility>
 
 #include "agents/learning/state_space.hpp"
 #include "agents/node/learning_wire.hpp"
@@ -45,6 +46,8 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
   if (ctx.config().runtime().mode() == config::Runtime::REAL_TIME) {
     operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
     waitset_.AttachData(*operator_);
+  } else {
+    waitset_.AttachStatus(frames_);  // the simulator's frame writer dying wakes it
   }
 }
 
@@ -211,12 +214,24 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
   final_frame_.reset();
   episode_stats_.clear();
   episode_tables_.clear();
+  frame_writers_.clear();
+  last_frame_ = 0;
   auto last_log = std::chrono::steady_clock::now();
   while (!ctx_.StopRequested()) {
     for (auto& s : frames_.Take()) {
-      if (s.info.valid && s.data.episode == episode && (s.data.truncated || s.data.terminated)) {
-        final_frame_ = s.data;
-      }
+      if (!s.info.valid || s.data.episode != episode) continue;
+      frame_writers_.insert(s.info.publication);
+      last_frame_ = std::max(last_frame_, s.data.number);
+      if (s.data.truncated || s.data.terminated) final_frame_ = s.data;
+    }
+    if (!operator_ && !final_frame_ && SimulatorGone()) {
+      ctx_.log().warn(
+          "episode {}: the simulator is gone (its frame writer lost liveliness) after frame {}: "
+          "the attempt is discarded (ABORT); the episode runs again from its start when a "
+          "simulator is back",
+          episode, last_frame_);
+      WriteControl(episode, wire::EpisodePhase::kAbort);
+      return Collected::kInterrupted;
     }
     if (operator_) {
       for (auto& s : operator_->Take()) {
@@ -295,6 +310,39 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
   return Collected::kStopped;
 }
 
+bool CoordinatorNode::SimulatorGone() {
+  live_frames_.Update(frames_);
+  return live_frames_.alive_count() == 0 ||
+         std::any_of(frame_writers_.begin(), frame_writers_.end(),
+                     [&](dds_instance_handle_t h) { return !live_frames_.Alive(h); });
+}
+
+bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
+  const auto since = std::chrono::steady_clock::now();
+  auto next_log = since + 10s;
+  while (!ctx_.StopRequested()) {
+    // What the partial attempt left: its frames, and contributions (none should come: the
+    // agents publish theirs on the final frame only); the agents' announcements are noted.
+    frames_.Take();
+    tables_.Take();
+    TrackAgents(stats_.Take());
+    live_frames_.Update(frames_);
+    if (live_frames_.alive_count() > 0) {
+      ctx_.log().info(
+          "episode {}: a simulator is back after {:.1f} s: episode {} runs again", episode,
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count(), episode);
+      return true;
+    }
+    if (std::chrono::steady_clock::now() >= next_log) {
+      ctx_.log().info("episode {}: still waiting for a simulator (no live writer of {})", episode,
+                      dds::kFrameTopic.name);
+      next_log += 10s;
+    }
+    waitset_.Wait(dds::In(1s));
+  }
+  return false;
+}
+
 void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged) {
   // Every agent's reader receives every instance of the topic: N equal copies would move N^2
   // tables per episode (30 agents: 41 MB) and stall the writer on acknowledgements.
@@ -326,6 +374,7 @@ void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTa
   for (auto id : r.absent_agent_ids) rec.absent_agent_ids.push_back(static_cast<std::int32_t>(id));
   rec.strategy = r.strategy;
   rec.seed = r.seed;
+  rec.interrupted_attempts = r.interrupted_attempts;
   records_.Write(rec);
 }
 
@@ -373,6 +422,7 @@ int CoordinatorNode::Run() {
   const std::uint32_t episodes = ctx_.config().episode().episodes();
   const std::uint32_t first = ResumeOrStart();
   const auto start = std::chrono::steady_clock::now();
+  std::uint32_t interrupted = 0;  // attempts of episode n cut off by a lost simulator
   for (std::uint32_t n = first; n <= episodes && !ctx_.StopRequested();) {
     if (operator_ && !WaitForOperatorStart(n)) break;
     taking_part_ = AgentsFor(n);
@@ -381,6 +431,11 @@ int CoordinatorNode::Run() {
     const Collected got = CollectEpisode(n);
     if (got == Collected::kStopped) break;
     if (got == Collected::kAborted) continue;  // episode n again
+    if (got == Collected::kInterrupted) {
+      ++interrupted;
+      if (!WaitForSimulator(n)) break;
+      continue;  // episode n again, from its start
+    }
     const auto collected = std::chrono::steady_clock::now();
     std::vector<Contribution> contributions;
     for (auto& [id, table] : episode_tables_) {
@@ -400,6 +455,7 @@ int CoordinatorNode::Run() {
     r.mean_goal_distance_mm = final_frame_->mean_insect_goal_distance_mm;
     r.shared = !out.merged.empty();
     r.agents = out.agents;
+    r.interrupted_attempts = std::exchange(interrupted, 0);
     for (std::uint32_t id = 1; id <= agents_; ++id) {
       const auto k = static_cast<std::int32_t>(id);
       if (episode_stats_.count(k) == 0 || episode_tables_.count(k) == 0) {
@@ -425,11 +481,15 @@ int CoordinatorNode::Run() {
     const double s = std::chrono::duration<double>(published - start).count();
     auto ms = [](auto d) { return std::chrono::duration<double, std::milli>(d).count(); };
     ctx_.log().info(
-        "episode {} of {}: arrival {}, mean distance {:.1f} mm ({:.1f} s, ~{:.1f} s left; "
+        "episode {} of {}: arrival {}, mean distance {:.1f} mm{} ({:.1f} s, ~{:.1f} s left; "
         "score and merge {:.2f} ms, checkpoint {:.2f} ms, publish {:.2f} ms)",
         n, episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
-        r.mean_goal_distance_mm, s, s / (n - first + 1) * (episodes - n), ms(merged - collected),
-        ms(checkpointed - merged), ms(published - checkpointed));
+        r.mean_goal_distance_mm,
+        r.interrupted_attempts > 0
+            ? fmt::format(", run again after {} interrupted attempt(s)", r.interrupted_attempts)
+            : std::string(),
+        s, s / (n - first + 1) * (episodes - n), ms(merged - collected), ms(checkpointed - merged),
+        ms(published - checkpointed));
     ++n;
   }
   if (records_done_.size() != episodes) return ctx_.StopRequested() ? 0 : 1;

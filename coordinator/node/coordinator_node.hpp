@@ -13,6 +13,13 @@
 // absent agents, and the run goes on. Before each later episode the coordinator waits up to
 // runtime.rejoin_wait_s for agents that are down to come back (a restarted process announces
 // itself), and START lists the agents taking part (EpisodeControl.agent_ids).
+// The simulator lost (LOCKSTEP): when a writer of episode n's frames loses liveliness (or no
+// frame writer is alive) before n's final frame, the coordinator logs it, writes ABORT n (the
+// agents put their learners back to n's start, the simulator, if one is up, stops), waits for
+// a live frame writer (the launcher's restart policy, or a simulator started by hand), drops
+// whatever the partial attempt left on the bus and starts n again (same seed, from frame 0).
+// The record counts the attempts cut off (EpisodeRecord.interrupted_attempts); nothing of
+// them is scored, merged or recorded.
 // Checkpoint (run.out_dir/coordinator.ckpt, coordinator/checkpoint.hpp): every completed
 // episode is appended durably before it is published. A coordinator restarted with the same
 // config while the deployment is mid-run (an agent's statistics are past episode 0) resumes
@@ -58,12 +65,18 @@ class CoordinatorNode {
   // REAL_TIME: waits for the operator's START (or returns at once with auto_start); false
   // if stopped first.
   bool WaitForOperatorStart(std::uint32_t episode);
-  enum class Collected { kDone, kAborted, kStopped };
+  enum class Collected { kDone, kAborted, kInterrupted, kStopped };
   // Collects the episode's outcome and contributions (REAL_TIME: or the operator's abort).
   // True for a sample of 'episode'; a later one is rejected (logged, counted), an earlier one
   // (past episode 0, the agents' announcements) logged as stale; neither is used.
   bool OfEpisode(const char* what, std::int32_t agent, std::uint32_t of, std::uint32_t episode);
   Collected CollectEpisode(std::uint32_t episode);
+  // LOCKSTEP, before the episode's final frame: true when a writer of its frames lost
+  // liveliness or no frame writer is alive (the simulator is gone).
+  bool SimulatorGone();
+  // After an interrupted attempt: waits for a live frame writer, dropping what arrives meanwhile
+  // (the partial attempt's frames and contributions); false if stopped first.
+  bool WaitForSimulator(std::uint32_t episode);
   void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
   void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);
   // Resumes from the checkpoint when it belongs to this run and the deployment is mid-run
@@ -101,6 +114,9 @@ class CoordinatorNode {
   std::filesystem::path checkpoint_file_;  // "" = no checkpoint (no out dir)
   RunIdentity run_;
   dds::LiveWriters live_stats_;
+  dds::LiveWriters live_frames_;
+  std::set<dds_instance_handle_t> frame_writers_;  // of the collected episode's frames
+  std::uint32_t last_frame_ = 0;                   // the newest frame number of it seen
   std::map<std::int32_t, std::vector<dds_instance_handle_t>> writers_;  // in order seen
   std::vector<std::int32_t> taking_part_;                               // this episode's
   std::map<std::int32_t, dds_instance_handle_t> part_writer_;           // of each taking part
