@@ -46,7 +46,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
       frames_(ctx.MakeReader(dds::kFrameTopic)),
       poses_(ctx.MakeReader(dds::kPoseTopic)),
       merged_(ctx.MakeReader(dds::kMergedQTableTopic)),
-      actions_(ctx.MakeWriter(dds::kActionTopic, dds::kLearnerStrength)),
+      actions_(ctx.MakeWriter(dds::kActionTopic, dds::kLearnerStrength, dds::AgentLabel(id_))),
       stats_(ctx.MakeWriter(dds::kEpisodeStatsTopic)),
       tables_(ctx.MakeWriter(dds::kQTableTopic)),
       all_stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
@@ -58,6 +58,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
   // N+2 wake-ups and O(N^2) sample copies per frame (in real time at 30 agents and 50 Hz the
   // simulator managed 5 frames/s instead of 50; tests/soak). Lockstep: a frame whose poses are
   // not all in yet waits on the pose reader in Run(); real time: decisions take the newest.
+  waitset_.AttachStatus(frames_);  // a frame writer (the simulator) dying wakes it
   waitset_.AttachData(merged_);
   waitset_.AttachData(all_stats_);
   const std::string policy =
@@ -108,6 +109,15 @@ void AgentNode::HandleControl() {
     const wire::EpisodeControl& c = s.data;
     if (c.phase == wire::EpisodePhase::kStart &&
         (c.episode > episode_ || (c.episode == episode_ && aborted_))) {
+      if (!real_time_ && c.episode > episode_ && !episode_done_ && episode_ > 0) {
+        // Lockstep: the coordinator went on, so episode_ is over without this agent (it began
+        // it from the START on the bus after its last frame, or it was counted gone).
+        ctx_.log().warn("episode {} went on without this agent (START {} is here): it joins there",
+                        episode_, c.episode);
+        episode_done_ = true;
+        adopted_ = episode_;  // no merged table of an episode it sat out
+        pending_frame_.reset();
+      }
       start_ = c;
     } else if (c.phase == wire::EpisodePhase::kAbort) {
       if (start_ && start_->episode == c.episode) {
@@ -116,6 +126,7 @@ void AgentNode::HandleControl() {
         learner_.mutable_table() = episode_start_table_;
         episode_done_ = true;
         aborted_ = true;
+        DropAttempt();
         ctx_.log().info("episode {} aborted: table back to its start, nothing published", episode_);
       }
     }
@@ -187,8 +198,10 @@ void AgentNode::BeginPending() {
       !evaluating_ && prev >= 1 && prev % period == 0 && prev == episode_ && !aborted_;
   if (needs_merge && adopted_ < prev) return;
   // A rerun of an aborted episode: the poses of the aborted attempt carry the same episode
-  // number; drop them so the first decision waits for the rerun's own poses.
-  if (aborted_ && start_->episode == episode_) poses_.Take();
+  // number; the ABORT dropped them (DropAttempt), and in real time those written while the
+  // ABORT was on its way are dropped here, so the first decision waits for the rerun's own
+  // poses. (In lockstep the rerun's frame 0 may already be in: nothing is written between.)
+  if (real_time_ && aborted_ && start_->episode == episode_) DropAttempt();
   if (!begun_ && !evaluating_ && !real_time_) ResumeFromCheckpoint(start_->episode);
   begun_ = true;
   episode_ = start_->episode;
@@ -337,6 +350,47 @@ bool AgentNode::PosesStale(dds::Clock::time_point now) {
   return false;
 }
 
+void AgentNode::DropAttempt() {
+  poses_.Take();
+  frames_.Take();
+  robot_pose_.reset();
+  insect_pose_.reset();
+  pending_frame_.reset();
+}
+
+void AgentNode::TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& frames) {
+  live_frames_.Update(frames_);
+  auto seconds = [](dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); };
+  for (const auto& s : frames) {
+    if (!s.info.valid || !frame_writers_.insert(s.info.publication).second) continue;
+    if (frames_lost_since_) {
+      ctx_.log().info("episode {}: frames again (a new frame writer, {:#x}) after {:.2f} s",
+                      episode_, s.info.publication,
+                      seconds(dds::Clock::now() - *frames_lost_since_));
+      frames_lost_since_.reset();
+    }
+  }
+  std::optional<dds_instance_handle_t> lost;
+  for (auto it = frame_writers_.begin(); it != frame_writers_.end();) {
+    if (live_frames_.Alive(*it)) {
+      ++it;
+    } else {
+      lost = *it;
+      it = frame_writers_.erase(it);
+    }
+  }
+  if (!lost || frames_lost_since_) return;
+  // A restarted simulator may be up (and writing) before the old one's lease ran out.
+  const bool replaced = !frame_writers_.empty();
+  if (!replaced) frames_lost_since_ = dds::Clock::now();
+  ctx_.log().warn(
+      "episode {} frame {}: the frame writer {:#x} lost liveliness (the simulator or tracker is "
+      "gone): {}",
+      episode_, last_frame_, *lost,
+      replaced ? "a new frame writer is already up"
+               : "no frames, so no actions, until frames come again");
+}
+
 int AgentNode::Run() {
   // Announce this id (statistics of episode 0, which no episode collects), after taking what
   // is already there: of two processes with one id, the later one finds the other and stops.
@@ -352,7 +406,9 @@ int AgentNode::Run() {
     if (CheckDuplicateId()) return 1;
     AdoptMerged();
     BeginPending();
-    for (auto& s : frames_.Take()) {
+    auto frames = frames_.Take();
+    TrackFrameWriters(frames);
+    for (auto& s : frames) {
       if (s.info.valid) pending_frame_ = s.data;
     }
     if (!real_time_ && !wrote_action_ && !episode_done_ && pending_frame_ &&

@@ -21,10 +21,15 @@
 // when the episode does not share) the agent writes it to run.out_dir/policy_agent<N>.pb,
 // atomically: that file is also its checkpoint.
 // Crashes (LOCKSTEP): a process that finds an episode already past frame 0 when it starts
-// (an agent restarted after a crash) sits that episode out and joins at the next START. If
+// (an agent restarted after a crash) sits that episode out and joins at the next START; so
+// does one that began an episode whose frames it never gets (it came up as it ended). If
 // that START is past episode 1 and its checkpoint belongs to this run (policy_file SameRun)
 // and to an earlier episode, it resumes from it — its table as of its last completed
 // episode — and publishes that table on brids/qtable under the checkpoint's episode.
+// The simulator lost (LOCKSTEP): with no frames the agent does not act; when a writer of the
+// frames it received loses liveliness it says so once, and once more when frames come again.
+// The coordinator then aborts the episode (the ABORT above: the learner back to the episode's
+// start, the attempt's poses and frames dropped) and starts it again.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -65,6 +70,11 @@ class AgentNode {
   // Real time: true while this robot's or the insect's newest pose is older than
   // runtime.pose_stale_s (the simulator or tracker is gone); says so once per outage.
   bool PosesStale(dds::Clock::time_point now);
+  // Notes the writer of every frame taken; logs (once) a frame writer losing liveliness and
+  // (once) frames coming again from a new one.
+  void TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& frames);
+  // ABORT: forgets the aborted attempt's poses and frames.
+  void DropAttempt();
   void Decide(const Observation& obs, std::uint32_t frame);
   void FinishEpisode(const Observation& obs, bool terminated);
   void SavePolicyFile();
@@ -106,6 +116,9 @@ class AgentNode {
   dds::Clock::time_point robot_seen_{}, insect_seen_{};
   std::optional<dds::Clock::time_point> stale_since_;  // poses too old: not acting since
   std::uint64_t outages_ = 0;
+  dds::LiveWriters live_frames_;
+  std::set<dds_instance_handle_t> frame_writers_;            // alive, frames received
+  std::optional<dds::Clock::time_point> frames_lost_since_;  // a frame writer lost since
   std::uint32_t last_frame_ = 0;
   bool acted_in_episode_ = false;
   bool wrote_action_ = false;  // the run's first action waits for its readers (AwaitReaders)
