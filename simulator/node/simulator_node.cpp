@@ -57,7 +57,8 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       has_action_(agents_, false),
       taking_part_(agents_, true),
       gone_(agents_, false),
-      action_writer_(agents_, 0) {
+      action_writer_(agents_, 0),
+      dead_at_start_(agents_) {
   waitset_.AttachData(control_);
   waitset_.AttachData(actions_);
   if (!real_time_) waitset_.AttachStatus(actions_);  // a dead agent's writer wakes it
@@ -137,6 +138,7 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
                                  const std::vector<std::int32_t>& agent_ids) {
   episode_ = episode;
   final_frame_.reset();
+  live_actions_.Update(actions_);
   std::string out;
   for (std::size_t i = 0; i < agents_; ++i) {
     const auto id = static_cast<std::int32_t>(i + 1);
@@ -145,6 +147,10 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
     gone_[i] = false;
     // A listed agent whose last writer died comes back as a new process (a new writer).
     if (action_writer_[i] != 0 && !live_actions_.Alive(action_writer_[i])) action_writer_[i] = 0;
+    dead_at_start_[i].clear();
+    for (dds_instance_handle_t h : WritersOf(i)) {
+      if (!live_actions_.Alive(h)) dead_at_start_[i].insert(h);
+    }
     if (!taking_part_[i]) out += (out.empty() ? "" : ", ") + std::to_string(id);
   }
   if (!out.empty())
@@ -344,16 +350,32 @@ void SimulatorNode::CheckGone() {
   live_actions_.Update(actions_);
   if (!running_) return;
   for (std::size_t i = 0; i < agents_; ++i) {
-    if (!taking_part_[i] || gone_[i] || action_writer_[i] == 0 ||
-        live_actions_.Alive(action_writer_[i])) {
-      continue;
-    }
+    if (!taking_part_[i] || gone_[i]) continue;
+    const bool never = action_writer_[i] == 0;
+    if (never ? !DiedBeforeActing(i) : live_actions_.Alive(action_writer_[i])) continue;
     gone_[i] = true;
     ctx_.log().warn(
-        "episode {} frame {}: agent {} is gone (its action writer lost liveliness): stepping "
-        "without it, its robot holds still",
-        episode_, frame_, i + 1);
+        "episode {} frame {}: agent {} is gone ({}): stepping without it, its robot holds still",
+        episode_, frame_, i + 1,
+        never ? "its action writer lost liveliness before it acted"
+              : "its action writer lost liveliness");
   }
+}
+
+std::vector<dds_instance_handle_t> SimulatorNode::WritersOf(std::size_t i) const {
+  return live_actions_.Labelled(dds::AgentLabel(static_cast<std::int32_t>(i + 1)));
+}
+
+bool SimulatorNode::DiedBeforeActing(std::size_t i) const {
+  // Its writers (by their label, dds::AgentLabel: the agent node's brids/action writer carries
+  // it) but those already dead when the episode started (a restarted agent's old process).
+  bool any = false;
+  for (dds_instance_handle_t h : WritersOf(i)) {
+    if (dead_at_start_[i].count(h) != 0) continue;
+    if (live_actions_.Alive(h)) return false;
+    any = true;
+  }
+  return any;  // none matched yet (a late joiner): waited for
 }
 
 bool SimulatorNode::AllActed() const {

@@ -25,10 +25,13 @@
 // Crashes (LOCKSTEP): an episode's START lists the agents taking part (EpisodeControl
 // .agent_ids; empty = all). The simulator waits only for those, and stops waiting for one
 // whose action writer is gone (LiveWriters: liveliness lost, or unmatched): it logs it, its
-// robot holds still, and the lockstep goes on with the survivors. An agent the coordinator
-// lists again (restarted) takes part from that episode's frame 0. While idle after an
-// episode it writes the final frame again every second, so a coordinator that restarted
-// gets the outcome.
+// robot holds still, and the lockstep goes on with the survivors; likewise for one that dies
+// before its first action (its writer is known by its label, dds::AgentLabel; one not on the
+// bus yet, a late joiner, is waited for). An agent the coordinator lists again (restarted) takes
+// part from that episode's frame 0. While idle after an episode it writes the final frame again
+// every second, so a coordinator that restarted gets the outcome. A simulator restarted mid-episode
+// takes the newest brids/episode sample: the coordinator's ABORT of the interrupted episode
+// (nothing to do), then its START again, run from frame 0.
 //
 // Bad actions (unknown agents, an out-of-range index, non-finite targets, a frame or episode
 // not yet published) are rejected with a logged reason naming the sender and counted, never
@@ -51,6 +54,7 @@
 #pragma once
 
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "idl/dds/node_runtime.hpp"
@@ -92,6 +96,11 @@ class SimulatorNode {
   void CollectActions();
   // LOCKSTEP: marks agents whose action writer is gone as out of this episode.
   void CheckGone();
+  // Agent i's brids/action writers, known by their label whether or not it acted.
+  [[nodiscard]] std::vector<dds_instance_handle_t> WritersOf(std::size_t i) const;
+  // Agent i has not acted in this process, and its writers are all dead (not counting those
+  // already dead when the episode started); false while none is known (a late joiner).
+  [[nodiscard]] bool DiedBeforeActing(std::size_t i) const;
   bool AllActed() const;
   void StepFrame();
   void CheckTrackerEnd();  // in the loop: the tracker's final frame ends the episode
@@ -136,6 +145,7 @@ class SimulatorNode {
   std::vector<bool> gone_;         // taking part, but its writer died during the episode
   std::vector<dds_instance_handle_t> action_writer_;  // of each agent's last valid action
   dds::LiveWriters live_actions_;
+  std::vector<std::set<dds_instance_handle_t>> dead_at_start_;  // of WritersOf(i), per agent
   std::optional<wire::Frame> final_frame_;  // the last episode's, written again while idle
   std::uint64_t rejected_ = 0;
 };
