@@ -1,8 +1,10 @@
 // Crash tolerance over real processes: an agent killed with SIGKILL mid-episode (the lockstep
 // goes on with the survivors, the restarted agent rejoins at the next episode from its
-// checkpoint), and the coordinator killed with SIGKILL and restarted (it resumes from its
-// checkpoint; every episode is accounted exactly once), and the tracker killed in a real-time
-// run (the agents stop acting until its poses return). Domain ids 90..99.
+// checkpoint), or dead before its first action (stepped around all the same), the coordinator
+// killed with SIGKILL and restarted (it resumes from its checkpoint; every episode is accounted
+// exactly once), the tracker killed in a real-time run (the agents stop acting until its poses
+// return), and the simulator killed mid-episode in lockstep (the episode runs again from its
+// start when a simulator is back). Domain ids 90..99.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -75,6 +77,96 @@ std::map<std::pair<int, int>, int> CsvRows(const fs::path& csv) {
 
 double Seconds(dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+// A lockstep run of sim_local on 'domain': 'iterations' x 'episodes', run.out_dir 'out'.
+std::vector<std::string> RunOverrides(int domain, int iterations, int episodes, const fs::path& out,
+                                      const std::vector<std::string>& more = {}) {
+  std::vector<std::string> o{"runtime.domain_id=" + std::to_string(domain),
+                             "episode.iterations=" + std::to_string(iterations),
+                             "episode.episodes=" + std::to_string(episodes),
+                             "run.out_dir=\"" + out.string() + "\""};
+  o.insert(o.end(), more.begin(), more.end());
+  return o;
+}
+
+// A reader keeping 64 samples (nothing a fast run writes is replaced before it is taken).
+template <typename T>
+dds::Reader<T> DeepReader(const Observer& obs, const dds::TopicDef<T>& topic) {
+  return dds::Reader<T>(obs.participant, topic, ObserverQos(64));
+}
+
+// Waits until 'frames' has a frame of 'episode' numbered 'number' or later.
+bool WaitForFrame(dds::Reader<wire::Frame>& frames, std::uint32_t episode, std::uint32_t number,
+                  dds::Deadline deadline) {
+  return dds::internal::PollUntil(
+      [&] {
+        for (const auto& f : frames.Take()) {
+          if (f.info.valid && f.data.episode == episode && f.data.number >= number) return true;
+        }
+        return false;
+      },
+      deadline, 1ms);
+}
+
+// How many actions 'actions' gets over 'window' (an observation window: nothing should come).
+std::size_t ActionsWithin(dds::Reader<wire::Action>& actions, std::chrono::milliseconds window) {
+  actions.Take();
+  std::size_t written = 0;
+  dds::internal::PollUntil(
+      [&] {
+        for (const auto& a : actions.Take()) written += a.info.valid ? 1 : 0;
+        return false;
+      },
+      dds::In(window), 10ms);
+  return written;
+}
+
+// Every (episode, agent) of a run once, as CsvRows counts them.
+std::map<std::pair<int, int>, int> EachOnce(int episodes, int agents) {
+  std::map<std::pair<int, int>, int> want;
+  for (int e = 1; e <= episodes; ++e) {
+    for (int a = 1; a <= agents; ++a) want[{e, a}] = 1;
+  }
+  return want;
+}
+
+// 'records' hold episodes 1..episodes, each with every agent but for 'without': agent 2 absent
+// (named), agents 1 and 3 live.
+void ExpectAgent2AbsentOnlyFrom(const std::map<std::uint32_t, wire::EpisodeRecord>& records,
+                                std::size_t episodes, std::uint32_t without) {
+  ASSERT_EQ(records.size(), episodes);
+  for (const auto& [episode, r] : records) {
+    const bool absent = episode == without;
+    EXPECT_EQ(r.absent_agent_ids,
+              absent ? std::vector<std::int32_t>{2} : std::vector<std::int32_t>{})
+        << "episode " << episode;
+    EXPECT_EQ(r.live_agent_ids,
+              absent ? (std::vector<std::int32_t>{1, 3}) : (std::vector<std::int32_t>{1, 2, 3}))
+        << "episode " << episode;
+  }
+}
+
+// Lines of 'log' (from 'offset' on) with both 'node' (a log name, "[agent-1]") and 'text'.
+std::size_t LinesWith(const std::string& log, const std::string& node, const std::string& text,
+                      std::size_t offset = 0) {
+  std::istringstream in(offset < log.size() ? log.substr(offset) : std::string());
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) {
+    n += line.find(node) != std::string::npos && line.find(text) != std::string::npos ? 1 : 0;
+  }
+  return n;
+}
+
+// The seeds in a simulator's "episode N starts (seed S" lines, in order.
+std::vector<std::string> StartSeeds(const std::string& log, std::uint32_t episode) {
+  const std::regex line("episode " + std::to_string(episode) + " starts \\(seed ([0-9]+)");
+  std::vector<std::string> seeds;
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator();
+       ++it) {
+    seeds.push_back((*it)[1].str());
+  }
+  return seeds;
+}
+
 // Waits for 'text' in the process's log; the time it took from 'since' (-1 s if it never came).
 double SecondsUntilLog(const Process& p, const std::string& text, dds::Deadline since) {
   if (!p.WaitForLog(text, dds::In(30s))) return -1;
@@ -89,14 +181,10 @@ double SecondsUntilLog(const Process& p, const std::string& text, dds::Deadline 
 TEST(Crash, AgentKilledMidEpisodeRejoinsFromItsCheckpoint) {
   const auto dir = TestDir("crash_agent");
   const fs::path out = dir / "out";
-  const std::vector<std::string> overrides{"runtime.domain_id=90", "episode.iterations=200",
-                                           "episode.episodes=4",
-                                           "run.out_dir=\"" + out.string() + "\""};
+  const auto overrides = RunOverrides(90, 200, 4, out);
   Observer obs(overrides);
-  dds::QosOptions deep;
-  deep.history_depth = 64;
-  dds::Reader<wire::Action> actions(obs.participant, dds::kActionTopic, deep);
-  dds::Reader<wire::QTable> tables(obs.participant, dds::kQTableTopic, deep);
+  auto actions = DeepReader(obs, dds::kActionTopic);
+  auto tables = DeepReader(obs, dds::kQTableTopic);
   std::vector<dds::Sample<wire::QTable>> agent2_tables;
   auto take_tables = [&] {
     for (auto& s : tables.Take()) {
@@ -148,15 +236,8 @@ TEST(Crash, AgentKilledMidEpisodeRejoinsFromItsCheckpoint) {
 
   // The exact outcome: every episode recorded; agent 2 absent from episode 2 only.
   const auto& records = obs.collector.collected().records;
-  ASSERT_EQ(records.size(), 4u);
+  ExpectAgent2AbsentOnlyFrom(records, 4, 2);
   for (const auto& [episode, r] : records) {
-    const bool crashed = episode == 2;
-    EXPECT_EQ(r.absent_agent_ids,
-              crashed ? std::vector<std::int32_t>{2} : std::vector<std::int32_t>{})
-        << "episode " << episode;
-    EXPECT_EQ(r.live_agent_ids,
-              crashed ? (std::vector<std::int32_t>{1, 3}) : (std::vector<std::int32_t>{1, 2, 3}))
-        << "episode " << episode;
     // score_weighted: w_i = s_i / sum of the live agents' scores.
     double total = 0, weights = 0;
     for (const auto& s : r.scores) total += s.score;
@@ -208,24 +289,14 @@ TEST(Crash, AgentKilledMidEpisodeRejoinsFromItsCheckpoint) {
 TEST(Crash, CoordinatorKilledAndRestartedResumesFromItsCheckpoint) {
   const auto dir = TestDir("crash_coordinator");
   const fs::path out = dir / "out";
-  const std::vector<std::string> overrides{"runtime.domain_id=91", "episode.iterations=200",
-                                           "episode.episodes=5",
-                                           "run.out_dir=\"" + out.string() + "\""};
+  const auto overrides = RunOverrides(91, 200, 5, out);
   Observer obs(overrides);
   dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
   auto nodes_argv = NodeArgv("brids_launch", kConfig, overrides, {"--only", "simulator,agent"});
   Process nodes(nodes_argv, dir / "nodes.log", dir);
   const auto coordinator_argv = NodeArgv("brids_coordinator", kConfig, overrides);
   auto first = std::make_unique<Process>(coordinator_argv, dir / "coordinator1.log", dir);
-  ASSERT_TRUE(dds::internal::PollUntil(
-      [&] {
-        for (const auto& f : frames.Take()) {
-          if (f.info.valid && f.data.episode == 3 && f.data.number >= 50) return true;
-        }
-        return false;
-      },
-      dds::In(120s), 1ms))
-      << first->Log() << nodes.Log();
+  ASSERT_TRUE(WaitForFrame(frames, 3, 50, dds::In(120s))) << first->Log() << nodes.Log();
   ASSERT_EQ(::kill(first->pid(), SIGKILL), 0);
   EXPECT_EQ(ExitCode(first->Wait(dds::In(10s))), 128 + SIGKILL);
   const std::string first_log = first->Log();
@@ -243,11 +314,7 @@ TEST(Crash, CoordinatorKilledAndRestartedResumesFromItsCheckpoint) {
   for (int e = 1; e <= 5; ++e) {
     EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 5:"), e >= 3 ? 1u : 0u) << log;
   }
-  std::map<std::pair<int, int>, int> want;
-  for (int e = 1; e <= 5; ++e) {
-    for (int a = 1; a <= 3; ++a) want[{e, a}] = 1;
-  }
-  EXPECT_EQ(CsvRows(out / "episodes.csv"), want);
+  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(5, 3));
   const coordinator::Checkpoint c =
       coordinator::LoadCheckpoint(out / "coordinator.ckpt", coordinator::RunIdentity::Of(obs.cfg));
   EXPECT_EQ(c.episodes.size(), 5u);
@@ -323,15 +390,7 @@ TEST(Crash, TrackerKilledAgentsStopActingUntilItsPosesReturn) {
               Seconds(dds::Clock::now() - killed));
   // From now on (every agent has said it stopped) no action is written while the poses are
   // gone: an observation window of 2 s, 10 decision periods.
-  actions.Take();
-  std::size_t written = 0;
-  dds::internal::PollUntil(
-      [&] {
-        for (const auto& a : actions.Take()) written += a.info.valid ? 1 : 0;
-        return false;
-      },
-      dds::In(2s), 10ms);
-  EXPECT_EQ(written, 0u) << nodes.Log();
+  EXPECT_EQ(ActionsWithin(actions, 2s), 0u) << nodes.Log();
 
   const std::size_t at_restart = nodes.Log().size();
   const auto restarted = dds::Clock::now();
@@ -346,6 +405,204 @@ TEST(Crash, TrackerKilledAgentsStopActingUntilItsPosesReturn) {
   EXPECT_EQ(Count(nodes.Log(), "rejected"), 0u) << nodes.Log();
   EXPECT_EQ(second.Stop(dds::In(20s)), 0) << second.Log();  // the tracker stops cleanly
   EXPECT_EQ(nodes.Stop(dds::In(20s)), 128 + SIGTERM) << nodes.Log();
+}
+
+// Lockstep: the simulator is killed with SIGKILL at frame 100 of episode 2 (of 4). The
+// coordinator and every agent notice through liveliness and each agent says so once; the
+// coordinator aborts the attempt (every agent puts its learner back to the episode's start).
+// A simulator back brings the frames back: episode 2 runs again from frame 0 with the same
+// seed, its record says interrupted_attempts 1, each episode is completed and counted once, and
+// the run's numbers and the agents' final tables are exactly those of the uninterrupted
+// in-process run.
+enum class SimulatorBack {
+  kByHand,      // a new process started by hand once the coordinator has aborted the attempt
+  kByLauncher,  // the launcher's restart policy, 0.5 s after the kill: before the old
+                // process's liveliness lease ran out, so it may start the episode from the START
+                // it finds on the bus and be stopped by the ABORT
+};
+void SimulatorKilledMidEpisode(const std::string& name, int domain, SimulatorBack back) {
+  const bool by_hand = back == SimulatorBack::kByHand;
+  const auto dir = TestDir(name);
+  const fs::path out = dir / "out";
+  // By the launcher: sim_local's nodes, the simulator with a restart policy.
+  const auto overrides = RunOverrides(
+      domain, 300, 4, out,
+      by_hand ? std::vector<std::string>{}
+              : std::vector<std::string>{
+                    "runtime.launch.node={kind: \"simulator\" essential: true restart { mode: "
+                    "ON_FAILURE }},{kind: \"agent\"},{kind: \"coordinator\" essential: true "
+                    "exit_ends_run: true}"});
+  Observer obs(overrides);
+  auto frames = DeepReader(obs, dds::kFrameTopic);
+  auto actions = DeepReader(obs, dds::kActionTopic);
+  Process nodes(NodeArgv("brids_launch", kConfig, overrides,
+                         by_hand ? std::vector<std::string>{"--only", "agent,coordinator"}
+                                 : std::vector<std::string>{}),
+                dir / "nodes.log", dir);
+  const auto simulator_argv = NodeArgv("brids_simulator", kConfig, overrides);
+  std::unique_ptr<Process> first, second;  // by hand
+  if (by_hand) first = std::make_unique<Process>(simulator_argv, dir / "simulator1.log", dir);
+  auto simulator_log = [&] {
+    return by_hand ? first->Log() + (second ? second->Log() : "") : nodes.Log();
+  };
+  ASSERT_TRUE(WaitForFrame(frames, 2, 100, dds::In(120s))) << simulator_log() << nodes.Log();
+  const pid_t pid = by_hand ? first->pid() : StartedPid(nodes.Log(), "simulator", 1);
+  ASSERT_GT(pid, 0) << nodes.Log();
+  const std::size_t at_kill = nodes.Log().size();
+  const auto killed = dds::Clock::now();
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  if (by_hand) {
+    EXPECT_EQ(ExitCode(first->Wait(dds::In(10s))), 128 + SIGKILL);
+  } else {
+    ASSERT_TRUE(nodes.WaitForLog("simulator: killed by signal", dds::In(10s))) << nodes.Log();
+  }
+  frames.Take();  // the killed process's
+
+  // Noticed through liveliness: the coordinator aborts the attempt, every agent says it.
+  const double coord_s = SecondsUntilLog(
+      nodes, "episode 2: the simulator is gone (its frame writer lost liveliness)", killed);
+  const std::string gone = "lost liveliness (the simulator or tracker is gone)";
+  const std::string aborted = "episode 2 aborted: table back to its start";
+  auto agents_say = [&](const std::string& text, std::size_t offset) {
+    const std::string log = nodes.Log();
+    for (int a = 1; a <= 3; ++a) {
+      if (LinesWith(log, "[agent-" + std::to_string(a) + "]", text, offset) == 0) return false;
+    }
+    return true;
+  };
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] { return agents_say(gone, at_kill) && agents_say(aborted, at_kill); }, dds::In(20s),
+      10ms))
+      << nodes.Log();
+  std::printf(
+      "simulator killed: the coordinator noticed after %.2f s, all 3 agents within %.2f s\n",
+      coord_s, Seconds(dds::Clock::now() - killed));
+  EXPECT_GE(coord_s, 0) << nodes.Log();
+  EXPECT_LE(coord_s, 2.0) << nodes.Log();
+
+  const std::size_t at_restart = nodes.Log().size();
+  auto restarted = killed;
+  if (by_hand) {
+    // No agent acts without frames: none writes an action in a 1 s window.
+    EXPECT_EQ(ActionsWithin(actions, 1s), 0u) << nodes.Log();
+    restarted = dds::Clock::now();
+    second = std::make_unique<Process>(simulator_argv, dir / "simulator2.log", dir);
+  }
+  // Resumed: every agent acted on the rerun's frame 0 and the new simulator stepped.
+  ASSERT_TRUE(WaitForFrame(frames, 2, 1, dds::In(60s))) << simulator_log() << nodes.Log();
+  std::printf("simulator %s: episode 2 ran again (frame 1) %.2f s later\n",
+              by_hand ? "started again by hand" : "killed, restarted by the launcher",
+              Seconds(dds::Clock::now() - restarted));
+
+  ASSERT_TRUE(obs.collector.WaitComplete(4, 3, dds::In(180s))) << simulator_log() << nodes.Log();
+  EXPECT_EQ(ExitCode(nodes.Wait(dds::In(30s))), 0) << nodes.Log();
+  if (by_hand) {
+    EXPECT_EQ(second->Stop(dds::In(20s)), 0) << second->Log();
+  }
+  const std::string log = nodes.Log();
+  if (!by_hand) {
+    EXPECT_GT(StartedPid(log, "simulator", 2), 0) << log;
+    EXPECT_EQ(StartedPid(log, "simulator", 3), 0) << log;
+  }
+
+  // Each agent said "gone" and "aborted" once; by hand (no simulator for a while) also
+  // "frames again" once.
+  for (int a = 1; a <= 3; ++a) {
+    const std::string node = "[agent-" + std::to_string(a) + "]";
+    EXPECT_EQ(LinesWith(log, node, gone), 1u) << node << "\n" << log;
+    EXPECT_EQ(LinesWith(log, node, aborted), 1u) << node << "\n" << log;
+    if (by_hand) {
+      EXPECT_EQ(LinesWith(log, node, "frames again", at_restart), 1u) << node << "\n" << log;
+    }
+  }
+  // The same episode seed: episode 2 started again (by the new process) with the seed it had.
+  const auto seeds = StartSeeds(simulator_log(), 2);
+  EXPECT_GE(seeds.size(), 2u) << simulator_log();
+  EXPECT_EQ(std::set<std::string>(seeds.begin(), seeds.end()).size(), 1u) << simulator_log();
+
+  // The record names the rerun; nobody absent; each episode completed and counted once.
+  const auto& records = obs.collector.collected().records;
+  ASSERT_EQ(records.size(), 4u);
+  for (const auto& [episode, r] : records) {
+    EXPECT_EQ(r.interrupted_attempts, episode == 2 ? 1u : 0u) << "episode " << episode;
+    EXPECT_EQ(r.absent_agent_ids, std::vector<std::int32_t>{}) << "episode " << episode;
+  }
+  for (int e = 1; e <= 4; ++e) {
+    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 4:"), 1u) << log;
+  }
+  EXPECT_EQ(Count(log, "run again after 1 interrupted attempt(s)"), 1u) << log;
+  EXPECT_EQ(Count(log, "episode 2: interrupted 1 time (simulator lost)"), 1u) << log;
+  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(4, 3));
+  const coordinator::Checkpoint c =
+      coordinator::LoadCheckpoint(out / "coordinator.ckpt", coordinator::RunIdentity::Of(obs.cfg));
+  ASSERT_EQ(c.episodes.size(), 4u);
+  EXPECT_EQ(c.episodes[1].record.interrupted_attempts, 1u);
+
+  // Nothing of the partial attempt leaked: exactly the uninterrupted in-process run's numbers,
+  // and every agent's final table (its policy file) is the last merged table.
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), kConfig, overrides), "");
+  const auto& merged = obs.collector.collected().merged;
+  for (std::int32_t id = 1; id <= 3; ++id) {
+    agents::PolicyProvenance saved;
+    const agents::QTable table =
+        agents::LoadPolicy(out / ("policy_agent" + std::to_string(id) + ".pb"), 640, 8, &saved);
+    EXPECT_EQ(saved.episode, 4u) << "agent " << id;
+    ASSERT_EQ(merged.count({id, 4}), 1u) << "agent " << id;
+    EXPECT_EQ(
+        std::vector<double>(table.values().data(), table.values().data() + table.values().size()),
+        merged.at({id, 4}).values)
+        << "agent " << id;
+  }
+  EXPECT_EQ(Count(log, "rejected"), 0u) << log;
+  EXPECT_EQ(Count(simulator_log(), "rejected"), 0u) << simulator_log();
+}
+
+TEST(Crash, SimulatorKilledMidEpisodeAndStartedByHandRunsTheEpisodeAgain) {
+  SimulatorKilledMidEpisode("crash_simulator", 93, SimulatorBack::kByHand);
+}
+
+TEST(Crash, SimulatorKilledMidEpisodeAndRestartedByTheLauncherRunsTheEpisodeAgain) {
+  SimulatorKilledMidEpisode("crash_simulator_launcher", 95, SimulatorBack::kByLauncher);
+}
+
+// An agent dead before its first action: with runtime.observers 1 and no pose or frame reader
+// in this process, the simulator holds frame 0 of episode 1 back for 20 s (10 s for each);
+// once it has matched every agent's action writer (its pose-reader warning) agent 2 is frozen
+// with SIGSTOP — to DDS as dead as a killed process, and the launcher does not restart it.
+// The simulator knows its writer by its label and counts it gone as it would an agent that
+// died later, instead of waiting for it for ever; the coordinator completes episode 1 with
+// agents 1 and 3 and names agent 2 absent, in the record and in the printed table.
+TEST(Crash, AgentDeadBeforeItsFirstActionIsSteppedAround) {
+  const auto dir = TestDir("crash_agent_before_acting");
+  const auto overrides = RunOverrides(94, 100, 1, dir / "out", {"runtime.observers=1"});
+  Observer obs(overrides);
+  auto actions = DeepReader(obs, dds::kActionTopic);  // the agents' observer
+  Process nodes(NodeArgv("brids_launch", kConfig, overrides), dir / "nodes.log", dir);
+  ASSERT_TRUE(nodes.WaitForLog("brids/pose: 3 of 4 readers matched", dds::In(60s))) << nodes.Log();
+  const pid_t agent2 = StartedPid(nodes.Log(), "agent:2", 1);
+  ASSERT_GT(agent2, 0) << nodes.Log();
+  ASSERT_EQ(::kill(agent2, SIGSTOP), 0);
+  ASSERT_TRUE(nodes.WaitForLog(
+      "agent 2 is gone (its action writer lost liveliness before it acted)", dds::In(60s)))
+      << nodes.Log();
+  ASSERT_TRUE(dds::internal::PollUntil(  // no merged table for agent 2: not WaitComplete
+      [&] {
+        obs.collector.Poll();
+        return obs.collector.collected().records.count(1) != 0;
+      },
+      dds::In(60s), 10ms))
+      << nodes.Log();
+  ASSERT_EQ(::kill(agent2, SIGKILL), 0);
+  EXPECT_EQ(ExitCode(nodes.Wait(dds::In(30s))), 0) << nodes.Log();
+  const std::string log = nodes.Log();
+  ExpectAgent2AbsentOnlyFrom(obs.collector.collected().records, 1, 1);
+  for (const auto& a : actions.Take()) {
+    EXPECT_NE(a.data.agent_id, 2) << "agent 2 acted at frame " << a.data.frame;
+  }
+  EXPECT_EQ(Count(log, "agent 2 is gone (its action writer"), 1u) << log;
+  EXPECT_EQ(Count(log, "agent 2 is gone (its statistics writer lost liveliness)"), 1u) << log;
+  EXPECT_EQ(Count(log, "episode 1: absent agents 2"), 1u) << log;  // the printed table
+  EXPECT_EQ(Count(log, "rejected"), 0u) << log;
 }
 
 }  // namespace

@@ -230,17 +230,16 @@ Collected Deserialize(const std::string& text) {
   return c;
 }
 
-namespace {
-dds::QosOptions Deep() {
+dds::QosOptions ObserverQos(std::int32_t history_depth) {
   dds::QosOptions o;
-  o.history_depth = 1000;
+  o.history_depth = history_depth;
+  o.liveliness_lease = std::chrono::seconds(3600);  // runtime.liveliness_lease_s's maximum
   return o;
 }
-}  // namespace
 
 Collector::Collector(const dds::Participant& participant)
-    : records_(participant, dds::kEpisodeRecordTopic, Deep()),
-      merged_(participant, dds::kMergedQTableTopic, Deep()) {}
+    : records_(participant, dds::kEpisodeRecordTopic, ObserverQos(1000)),
+      merged_(participant, dds::kMergedQTableTopic, ObserverQos(1000)) {}
 
 void Collector::Poll() {
   for (auto& s : records_.Take()) {

@@ -81,6 +81,11 @@ struct Collected {
 std::string Serialize(const Collected& c);
 Collected Deserialize(const std::string& text);
 
+// A test's reader options: keep-last 'history_depth', and the longest liveliness lease a
+// deployment may offer (a reader matches writers whose lease is at most its own), so it reads
+// a run whatever its runtime.liveliness_lease_s; it does not watch liveliness.
+dds::QosOptions ObserverQos(std::int32_t history_depth);
+
 // A participant reading brids/episode_record and brids/qtable_merged with a deep history
 // (nothing a fast run publishes is replaced before it is taken).
 class Collector {
