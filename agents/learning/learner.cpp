@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+
+#include "simulator/kinematics/diff_drive.hpp"
 
 namespace brids::agents {
 
@@ -24,6 +27,17 @@ double EpisodeStats::abs_average_reward() const {
   return iterations == 0 ? 0.0 : sum_abs_reward / iterations;
 }
 
+void CheckStepReachable(const config::LoadedConfig& cfg) {
+  const config::World& w = cfg.config.world();
+  const double max_move =
+      sim::DiffDriveParams::FromConfig(w.robot()).max_speed_mm_s() * w.iteration_period_s();
+  try {
+    ActionSet(cfg.config.learning().actions()).CheckReachable(max_move);
+  } catch (const std::invalid_argument& e) {
+    throw config::ConfigError(cfg.file.string() + ": " + e.what());
+  }
+}
+
 Learner::Learner(const config::LoadedConfig& cfg, std::uint32_t agent_id)
     : cfg_(cfg.config),
       id_(agent_id),
@@ -32,6 +46,7 @@ Learner::Learner(const config::LoadedConfig& cfg, std::uint32_t agent_id)
       actions_(cfg.config.learning().actions()),
       q_(states_.size(), actions_.size(), cfg.config.learning().q().initial_q()),
       reward_(MakeRewardFunction(cfg)) {
+  if (cfg.config.runtime().mode() == config::Runtime::LOCKSTEP) CheckStepReachable(cfg);
   for (const config::AgentProfile& a : cfg.config.world().agent()) {
     if (a.id() != agent_id) continue;
     pose_bias_ = Vec2(a.pose_bias_x_mm(), a.pose_bias_y_mm());

@@ -48,6 +48,15 @@ struct Decision {
   bool hold;    // the "stay" action
 };
 
+// In lockstep (and in-process) runs a robot moves at most its max wheel speed x
+// world.iteration_period_s per iteration, so a compass step longer than that would be clipped
+// to it and the step taken would not be the step configured: refused, with a ConfigError
+// naming the file, learning.actions.step_mm, the step and the limit (32.2 mm for the e-puck at
+// 0.25 s). Per-robot handicaps (world.agent speed_factor) clip by design and are not checked.
+// REAL_TIME actions are targets driven to over several frames, so the Learner checks only in
+// LOCKSTEP.
+void CheckStepReachable(const config::LoadedConfig& cfg);
+
 class Learner {
  public:
   Learner(const config::LoadedConfig& cfg, std::uint32_t agent_id);

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
+
+#include "simulator/kinematics/diff_drive.hpp"
 
 namespace brids::agents {
 namespace {
@@ -27,6 +30,27 @@ TEST(EpisodeStats, Equations31To33) {
   EXPECT_DOUBLE_EQ(s.sum_positive, 1.5);
   EXPECT_DOUBLE_EQ(s.sum_negative, 0.25);
   EXPECT_EQ(EpisodeStats{}.average_reward(), 0.0);
+}
+
+TEST(Learner, LockstepRefusesAStepLongerThanOneIterationsMove) {
+  config::LoadedConfig cfg = NormalRewardConfig();
+  cfg.file = "lab.pbtxt";
+  const sim::DiffDriveParams robot = sim::DiffDriveParams::FromConfig(cfg.config.world().robot());
+  const double max_move = robot.max_speed_mm_s() * cfg.config.world().iteration_period_s();
+  cfg.config.mutable_learning()->mutable_actions()->set_step_mm(max_move);
+  EXPECT_NO_THROW(Learner(cfg, 1));
+  cfg.config.mutable_learning()->mutable_actions()->set_step_mm(max_move + 0.5);
+  try {
+    Learner l(cfg, 1);
+    FAIL() << "a step the wheels cannot make in one iteration was accepted";
+  } catch (const config::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lab.pbtxt"), std::string::npos) << what;
+    EXPECT_NE(what.find("learning.actions.step_mm"), std::string::npos) << what;
+  }
+  // In REAL_TIME an action is a target driven to over several frames: no limit per iteration.
+  cfg.config.mutable_runtime()->set_mode(config::Runtime::REAL_TIME);
+  EXPECT_NO_THROW(Learner(cfg, 1));
 }
 
 TEST(Learner, UpdatesThePreviousStateActionWithTheRewardOfTheInsectsMove) {

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <thread>
 
+#include "agents/learning/learner.hpp"
 #include "agents/learning/state_space.hpp"
 #include "deploy/runner/episode_runner.hpp"
 #include "idl/core/random_stream.hpp"
@@ -49,27 +50,12 @@ void ParallelFor(std::size_t n, unsigned jobs, const Work& work) {
   }
 }
 
-// A compass step the kinematics cannot deliver is refused rather than clipped silently: the
-// simulator (and a real e-puck) moves at most max wheel speed x iteration period per iteration
-// (32.2 mm for the e-puck at 0.25 s), so a longer step would be that move under another name.
-// Per-robot handicaps (world.agent speed_factor) clip by design and are not checked here.
-void CheckStepReachable(const config::LoadedConfig& cfg) {
-  const config::World& w = cfg.config.world();
-  const double max_move =
-      sim::DiffDriveParams::FromConfig(w.robot()).max_speed_mm_s() * w.iteration_period_s();
-  try {
-    agents::ActionSet(cfg.config.learning().actions()).CheckReachable(max_move);
-  } catch (const std::invalid_argument& e) {
-    throw config::ConfigError(cfg.file.string() + ": " + e.what());
-  }
-}
-
 config::LoadedConfig WithOverrides(const config::LoadedConfig& base, const Arm& arm) {
   config::LoadedConfig cfg = base;
   try {
     for (const auto& o : arm.overrides) config::ApplyOverride(cfg.config, o);
     config::CheckConfig(cfg.config, cfg.file.string());
-    CheckStepReachable(cfg);
+    agents::CheckStepReachable(cfg);  // refused before any run, not in every learner
   } catch (const config::ConfigError& e) {
     throw config::ConfigError("arm '" + arm.name + "': " + e.what());
   }
