@@ -134,7 +134,8 @@ bool SimulatorNode::AwaitRobotTruth() {
 }
 
 void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
-                                 const std::vector<std::int32_t>& agent_ids) {
+                                 const std::vector<std::int32_t>& agent_ids,
+                                 std::int64_t start_stamp_ns) {
   episode_ = episode;
   final_frame_.reset();
   std::string out;
@@ -155,7 +156,7 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
   own_episode_ = own;
   aborted_ = false;
   frame_ = 0;
-  tally_.Reset(dds::ClockSeconds());
+  tally_.Reset(EpisodeStartS(dds::ClockSeconds(), dds::StampNowNs(), start_stamp_ns, started_ns_));
   std::fill(acted_.begin(), acted_.end(), false);
   std::fill(has_action_.begin(), has_action_.end(), false);
   for (RobotCommand& c : commands_) c = {.hold = true};  // no action yet: hold still
@@ -193,7 +194,7 @@ bool SimulatorNode::HandleControl() {
     const wire::EpisodeControl& c = s.data;
     if (c.phase == wire::EpisodePhase::kStart &&
         (c.episode > episode_ || own_episode_ || (c.episode == episode_ && aborted_))) {
-      StartEpisode(c.episode, c.seed, false, c.agent_ids);
+      StartEpisode(c.episode, c.seed, false, c.agent_ids, c.stamp_ns);
       started = true;
     } else if (c.phase == wire::EpisodePhase::kAbort && c.episode == episode_ && running_) {
       StopEpisode("brids/episode ABORT");

@@ -84,8 +84,11 @@ class SimulatorNode {
   bool HandleControl();
   // brids/operator, only when no coordinator is on the bus (free run). True if one started.
   bool HandleOperator();
+  // 'start_stamp_ns': the START's stamp (0 for an episode of its own); a simulator started
+  // after it (restarted mid-episode) times runtime.episode_timeout_s from it (EpisodeStartS).
   void StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
-                    const std::vector<std::int32_t>& agent_ids = {});
+                    const std::vector<std::int32_t>& agent_ids = {},
+                    std::int64_t start_stamp_ns = 0);
   void StopEpisode(const char* why);
   void WaitForAgentReaders();
   void PublishFrame();
@@ -124,8 +127,9 @@ class SimulatorNode {
   std::uint32_t episode_ = 0;
   bool awaited_readers_ = false;  // the run's first frame waited for its readers
   bool running_ = false;
-  bool own_episode_ = false;  // started by this node (no coordinator)
-  bool aborted_ = false;      // episode_ was aborted: the coordinator may start it again
+  bool own_episode_ = false;                     // started by this node (no coordinator)
+  std::int64_t started_ns_ = dds::StampNowNs();  // this process's start (wall clock)
+  bool aborted_ = false;  // episode_ was aborted: the coordinator may start it again
   std::uint32_t frame_ = 0;
   EpisodeTally tally_;
   std::vector<RobotCommand> commands_;

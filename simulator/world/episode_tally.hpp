@@ -30,6 +30,18 @@ struct FrameOutcome {
   double mean_insect_goal_distance_mm = 0.0;
 };
 
+// When an episode began on the frame writer's clock ('now_s', seconds of its monotonic clock),
+// for EpisodeTally::Reset, from the wall-clock stamp of the episode's START on brids/episode
+// ('start_stamp_ns'; 'now_ns' the wall clock now). A node that joins an episode already running
+// — one started after the START was stamped ('node_start_ns' > 'start_stamp_ns': a restarted
+// tracker or simulator taking the latched START) — counts runtime.episode_timeout_s from the
+// episode's START, not from its own start: now_s less the stamp's age. A node that was running
+// when the START was stamped, and a START without a stamp (0), start the episode at now_s (its
+// arrival). The age is never negative (a stamp ahead of this host's clock counts as now), and
+// across hosts it is as good as their clocks (NTP).
+double EpisodeStartS(double now_s, std::int64_t now_ns, std::int64_t start_stamp_ns,
+                     std::int64_t node_start_ns);
+
 class EpisodeTally {
  public:
   // 'iterations' is the cap (episode.iterations); 'end_on_arrival' as in episode.end_on_arrival;
@@ -47,6 +59,8 @@ class EpisodeTally {
   void Tick(double now_s);
   // Records frame 'frame' (>= 1: frame 0 is the start layout and not tallied) with the insect
   // at 'insect'. A frame at or before the last recorded one is ignored (republished frames).
+  // Frames may be skipped (a tracker publishes nothing from a rejected camera frame): the mean
+  // distance is over the frames recorded.
   void Record(std::uint32_t frame, const Vec2& insect);
   // Ends the episode at the last recorded frame (a real-time timeout, decided by the frame
   // writer): from now on Outcome().truncated is true unless the frame is terminated.
@@ -62,6 +76,7 @@ class EpisodeTally {
   double timeout_s_;
   double start_s_ = 0;
   std::uint32_t frame_ = 0;
+  std::uint32_t recorded_ = 0;  // frames recorded (a tracker skips the ones it rejected)
   double distance_sum_ = 0.0;
   std::uint32_t arrival_ = 0;
   bool cut_ = false;

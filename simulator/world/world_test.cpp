@@ -604,5 +604,53 @@ TEST(EpisodeTally, TimeoutTruncatesOnTheFrameWritersClockInRealTimeOnly) {
   EXPECT_FALSE(no_timeout.Outcome().truncated);
 }
 
+// A frame writer that skips frames (the tracker publishes nothing from a rejected camera frame)
+// gets the mean insect-goal distance over the frames it recorded, not over the frame numbers.
+TEST(EpisodeTally, MeanDistanceIsOverTheRecordedFramesWhenSomeAreSkipped) {
+  config::World w;
+  EpisodeTally tally(w, 500, /*end_on_arrival=*/false);
+  const Vec2 goal = GoalOf(w);
+  tally.Record(1, goal + Vec2(100, 0));
+  tally.Record(4, goal + Vec2(0, 300));  // frames 2 and 3 skipped
+  EXPECT_EQ(tally.frame(), 4u);
+  EXPECT_DOUBLE_EQ(tally.Outcome().mean_insect_goal_distance_mm, 200.0);
+}
+
+// A node that joins an episode already running (started after its START was stamped: a
+// restarted tracker or simulator) times runtime.episode_timeout_s from the START's stamp, not
+// from its own start; a node that was running when the START was stamped, or a START without a
+// stamp, from the START's arrival. Wall clock in ns, the tally's clock in s (another epoch).
+TEST(EpisodeTally, AJoinerTimesTheEpisodeFromItsStartStamp) {
+  constexpr std::int64_t kS = 1'000'000'000;
+  constexpr std::int64_t stamp = 1'700'000'000 * kS;    // START written at this wall time
+  const std::int64_t now_ns = stamp + 3 * kS + kS / 2;  // 3.5 s later
+  constexpr double now_s = 500.0;                       // the joiner's monotonic clock now
+  // Started 1 s after the START: the episode began 3.5 s ago on its clock.
+  EXPECT_DOUBLE_EQ(EpisodeStartS(now_s, now_ns, stamp, stamp + kS), 496.5);
+  // Running before the START (it arrived now), no stamp, a stamp ahead of this clock: now.
+  EXPECT_DOUBLE_EQ(EpisodeStartS(now_s, now_ns, stamp, stamp - kS), now_s);
+  EXPECT_DOUBLE_EQ(EpisodeStartS(now_s, now_ns, 0, stamp + kS), now_s);
+  EXPECT_DOUBLE_EQ(EpisodeStartS(now_s, stamp - kS, stamp, stamp + kS), now_s);
+
+  // With a 5 s timeout the joiner truncates at 501.5 s on its clock (1.5 s after it joined),
+  // not at 505 s.
+  config::Config c;
+  c.mutable_runtime()->set_mode(config::Runtime::REAL_TIME);
+  c.mutable_runtime()->set_episode_timeout_s(5.0);
+  EpisodeTally tally = EpisodeTally::FromConfig(c);
+  tally.Reset(EpisodeStartS(now_s, now_ns, stamp, stamp + kS));
+  for (const double t : {now_s, 501.49}) {
+    tally.Tick(t);
+    EXPECT_FALSE(tally.Outcome().truncated) << t;
+  }
+  tally.Tick(501.5);
+  EXPECT_TRUE(tally.Outcome().truncated);
+  // Joined after the timeout had passed: the first frame it writes ends the episode.
+  tally.Reset(EpisodeStartS(now_s, stamp + 6 * kS, stamp, stamp + kS));
+  tally.Tick(now_s);
+  tally.Record(1, {0, 0});
+  EXPECT_TRUE(tally.Outcome().truncated);
+}
+
 }  // namespace
 }  // namespace brids::sim
