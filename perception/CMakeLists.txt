@@ -16,7 +16,7 @@ target_compile_options(brids_perception_render PRIVATE -O2)
 
 brids_library(brids_perception_tracker
   SOURCES tracker/tracker.cpp tracker/tracked_pose.cpp tracker/frame_source.cpp tracker/pose_score.cpp
-          tracker/annotate.cpp
+          tracker/annotate.cpp tracker/bad_frames.cpp
   DEPS brids_perception_camera brids_perception_aruco brids_config_proto brids_core)
 
 brids_executable(brids_calibrate SOURCES camera/calibrate_main.cpp

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -17,8 +18,9 @@ class CaptureSource : public FrameSource {
   ReadStatus Read(cv::Mat& frame) override {
     try {
       if (!capture_.read(frame) || frame.empty()) return ReadStatus::kEnd;
-    } catch (const cv::Exception&) {
+    } catch (const cv::Exception& e) {
       frame.release();
+      problem_ = {"decoder error", e.what()};
       return ReadStatus::kCorrupt;
     }
     return ReadStatus::kFrame;
@@ -35,13 +37,40 @@ class SequenceSource : public FrameSource {
   explicit SequenceSource(std::string pattern) : pattern_(std::move(pattern)) {}
   ReadStatus Read(cv::Mat& frame) override {
     const std::string file = Name(index_++);
-    if (!std::filesystem::exists(file)) return ReadStatus::kEnd;
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return ReadStatus::kEnd;
+    frame.release();
+    const auto bytes = std::filesystem::file_size(file, ec);
+    if (ec) {
+      problem_ = {"unreadable file", file + ": " + ec.message()};
+      return ReadStatus::kCorrupt;
+    }
+    if (bytes == 0) {
+      problem_ = {"empty file", file + ": empty file (0 bytes)"};
+      return ReadStatus::kCorrupt;
+    }
+    if (!std::ifstream(file, std::ios::binary)) {
+      problem_ = {"unreadable file", file + ": cannot open for reading"};
+      return ReadStatus::kCorrupt;
+    }
+    const std::string size = " (" + std::to_string(bytes) + " bytes)";
     try {
+      if (!cv::haveImageReader(file)) {
+        problem_ = {"not an image", file + ": not an image file OpenCV can read" + size};
+        return ReadStatus::kCorrupt;
+      }
       frame = cv::imread(file, cv::IMREAD_UNCHANGED);
     } catch (const cv::Exception&) {
       frame.release();
     }
-    return frame.empty() ? ReadStatus::kCorrupt : ReadStatus::kFrame;
+    if (frame.empty()) {
+      problem_ = {"undecodable image", file +
+                                           ": image data cannot be decoded (truncated or "
+                                           "corrupt)" +
+                                           size};
+      return ReadStatus::kCorrupt;
+    }
+    return ReadStatus::kFrame;
   }
   [[nodiscard]] std::string Describe() const override { return "image sequence " + pattern_; }
   [[nodiscard]] std::string Name(int i) const {

@@ -20,6 +20,14 @@ class SourceError : public std::runtime_error {
 
 enum class ReadStatus { kFrame, kCorrupt, kEnd };
 
+// Why the source could not give the last frame (after kCorrupt): 'cause' is a short label
+// that groups rejected frames ("empty file", "not an image", "undecodable image", "unreadable
+// file", "decoder error"), 'detail' names the file or the error for the log.
+struct FrameProblem {
+  std::string cause;
+  std::string detail;
+};
+
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
@@ -27,6 +35,11 @@ class FrameSource {
   // is empty) but the stream goes on; kEnd: no more frames.
   virtual ReadStatus Read(cv::Mat& frame) = 0;
   [[nodiscard]] virtual std::string Describe() const = 0;
+  // Why the last Read returned kCorrupt (unspecified after kFrame or kEnd).
+  [[nodiscard]] const FrameProblem& Problem() const { return problem_; }
+
+ protected:
+  FrameProblem problem_;
 };
 
 // Opens the source of 'config' ('path' already resolved by the caller). Throws SourceError

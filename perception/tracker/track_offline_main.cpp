@@ -15,6 +15,7 @@
 
 #include "idl/config/command_line.hpp"
 #include "idl/config/config_loader.hpp"
+#include "perception/tracker/bad_frames.hpp"
 #include "perception/tracker/frame_source.hpp"
 #include "perception/tracker/pose_score.hpp"
 #include "perception/tracker/tracker.hpp"
@@ -76,7 +77,7 @@ int main(int argc, char** argv) {
       const bp::ReadStatus st = source->Read(frame);
       if (st == bp::ReadStatus::kEnd) break;
       if (st == bp::ReadStatus::kCorrupt) frame.release();
-      const bp::FrameResult r = tracker.Track(frame, index);
+      const bp::FrameResult r = bp::TrackRead(tracker, st, frame, *source, index);
       if (r.rejected) std::cerr << source->Describe() << ": " << r.rejection << "\n";
       bp::WritePoseRows(csv, index, r.poses);
     }

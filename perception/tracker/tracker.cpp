@@ -161,15 +161,20 @@ FrameResult Tracker::Track(const cv::Mat& frame, std::int64_t frame_index) {
   const cv::Size expected = geometry_.camera.intrinsics().image_size;
   std::string why;
   if (last_frame_ && frame_index <= *last_frame_) {
+    result.cause = "frame index not increasing";
     why = "frame index does not increase (previous " + std::to_string(*last_frame_) + ")";
   } else if (frame.empty()) {
+    result.cause = "empty frame";
     why = "empty or corrupt frame";
   } else if (frame.size() != expected) {
+    result.cause = "wrong size";
     why = "frame is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
           ", calibration expects " + std::to_string(expected.width) + "x" +
           std::to_string(expected.height);
   } else if (frame.depth() != CV_8U || (frame.channels() != 1 && frame.channels() != 3)) {
-    why = "frame must be 8-bit grey or BGR";
+    result.cause = "wrong type";
+    why = "frame must be 8-bit grey or BGR, is " + std::to_string(8 * frame.elemSize1()) +
+          "-bit with " + std::to_string(frame.channels()) + " channels";
   }
   if (!why.empty()) {
     ++stats_.rejected_frames;

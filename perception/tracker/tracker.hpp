@@ -44,9 +44,10 @@ struct TrackerStats {
 
 struct FrameResult {
   std::int64_t frame_index = 0;
-  std::vector<TrackedPose> poses;    // robots by id, then the insect
-  bool rejected = false;             // the frame was unusable; poses are predictions
-  std::string rejection;             // why, naming the frame
+  std::vector<TrackedPose> poses;  // robots by id, then the insect
+  bool rejected = false;           // the frame was unusable; poses are predictions
+  std::string rejection;           // why, naming the frame
+  std::string cause;  // a short label grouping rejections ("wrong size", "empty frame", ...)
   std::vector<int> unknown_markers;  // detected marker ids not in the config (counted, ignored)
 };
 

@@ -10,6 +10,7 @@
 #include "perception/render/scripted_motion.hpp"
 #include "perception/testing/default_scene.hpp"
 #include "perception/tracker/annotate.hpp"
+#include "perception/tracker/bad_frames.hpp"
 #include "perception/tracker/frame_source.hpp"
 
 namespace brids::perception {
@@ -263,6 +264,107 @@ TEST(FrameSource, CorruptImageInASequenceIsOneBadFrame) {
   EXPECT_EQ(s->Read(f), ReadStatus::kFrame);
   EXPECT_EQ(f.at<std::uint8_t>(0, 0), 2);
   EXPECT_EQ(s->Read(f), ReadStatus::kEnd);
+}
+
+// Each kind of unusable image file is a bad frame whose cause and detail name it, and the
+// stream goes on; a truncated PNG (a known format whose data ends early) is not "not an image".
+TEST(FrameSource, SequenceNamesWhyAnImageIsUnusable) {
+  const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test_tmp" / "perception_seq_bad";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  cv::Mat noise(64, 64, CV_8UC3);
+  cv::randu(noise, 0, 255);
+  cv::imwrite((dir / "f_000.png").string(), noise);
+  { std::ofstream(dir / "f_001.png"); }  // 0 bytes
+  { std::ofstream(dir / "f_002.png") << "not a PNG at all"; }
+  {
+    std::ifstream in(dir / "f_000.png", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(dir / "f_003.png", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  }
+  cv::imwrite((dir / "f_004.png").string(), noise);
+  config::CameraSource src;
+  src.set_kind(config::CameraSource::IMAGE_SEQUENCE);
+  auto s = OpenFrameSource(src, (dir / "f_%03d.png").string());
+  cv::Mat f;
+  EXPECT_EQ(s->Read(f), ReadStatus::kFrame);
+  const std::vector<std::pair<std::string, std::string>> expected{
+      {"empty file", "f_001.png: empty file (0 bytes)"},
+      {"not an image", "f_002.png: not an image file OpenCV can read (16 bytes)"},
+      {"undecodable image", "f_003.png: image data cannot be decoded (truncated or corrupt)"}};
+  for (const auto& [cause, detail] : expected) {
+    EXPECT_EQ(s->Read(f), ReadStatus::kCorrupt) << cause;
+    EXPECT_TRUE(f.empty()) << cause;
+    EXPECT_EQ(s->Problem().cause, cause);
+    EXPECT_NE(s->Problem().detail.find(detail), std::string::npos) << s->Problem().detail;
+  }
+  EXPECT_EQ(s->Read(f), ReadStatus::kFrame);
+  EXPECT_EQ(s->Read(f), ReadStatus::kEnd);
+}
+
+// What the source could not decode is rejected by the tracker with the source's reason.
+TEST_F(TrackerTest, TrackReadRejectsWhatTheSourceCouldNotDecodeWithItsReason) {
+  const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test_tmp" / "perception_track_read";
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir / "f_0.png"); }
+  config::CameraSource src;
+  src.set_kind(config::CameraSource::IMAGE_SEQUENCE);
+  auto s = OpenFrameSource(src, (dir / "f_%d.png").string());
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  cv::Mat f;
+  const ReadStatus st = s->Read(f);
+  ASSERT_EQ(st, ReadStatus::kCorrupt);
+  const FrameResult r = TrackRead(tracker, st, f, *s, 7);
+  EXPECT_TRUE(r.rejected);
+  EXPECT_EQ(r.cause, "empty file");
+  EXPECT_NE(r.rejection.find("frame 7: "), std::string::npos) << r.rejection;
+  EXPECT_NE(r.rejection.find("f_0.png: empty file (0 bytes)"), std::string::npos);
+  EXPECT_EQ(tracker.stats().rejected_frames, 1);
+  const FrameResult small = TrackRead(tracker, ReadStatus::kFrame, cv::Mat(48, 64, CV_8U), *s, 8);
+  EXPECT_EQ(small.cause, "wrong size");
+  const FrameResult deep =
+      TrackRead(tracker, ReadStatus::kFrame, cv::Mat(768, 1024, CV_16U), *s, 9);
+  EXPECT_EQ(deep.cause, "wrong type");
+  EXPECT_NE(deep.rejection.find("is 16-bit with 1 channels"), std::string::npos) << deep.rejection;
+}
+
+// A camera gone bad at 50 fps: every rejected frame counted by cause, the first of each cause
+// one line, the rest in one summary at most every period, only when there is something new.
+TEST(BadFrameLog, FirstOfEachCauseThenPeriodicSummaries) {
+  BadFrameLog log(10.0);
+  auto bad = [](std::int64_t frame, const std::string& cause) {
+    FrameResult r;
+    r.frame_index = frame;
+    r.rejected = true;
+    r.cause = cause;
+    r.rejection = "frame " + std::to_string(frame) + ": " + cause + " detail";
+    return r;
+  };
+  const std::string first = log.Rejected(bad(3, "wrong size"), 100.0);
+  EXPECT_NE(first.find("frame 3: wrong size detail: rejected, no poses published"),
+            std::string::npos)
+      << first;
+  EXPECT_NE(first.find("[1 rejected frames]"), std::string::npos) << first;
+  EXPECT_EQ(log.Summary(100.0), "");  // nothing beyond the line just logged
+  for (std::int64_t k = 4; k < 50; ++k) EXPECT_EQ(log.Rejected(bad(k, "wrong size"), 100.5), "");
+  EXPECT_NE(log.Rejected(bad(50, "empty file"), 101.0), "");  // a new cause: its own line
+  EXPECT_EQ(log.Rejected(bad(51, "empty file"), 101.0), "");
+  EXPECT_EQ(log.Summary(110.9), "");  // not 10 s after the last line yet
+  const std::string summary = log.Summary(111.0);
+  EXPECT_EQ(summary,
+            "47 more rejected frames in the last 10.0 s (frames 4-51: empty file 1, wrong size "
+            "46), no poses published from them; 49 rejected frames (empty file 2, wrong size 47) "
+            "since the start")
+      << summary;
+  EXPECT_EQ(log.Summary(200.0), "");  // nothing new
+  EXPECT_EQ(log.Rejected(bad(60, "wrong size"), 205.0), "");
+  EXPECT_NE(log.Summary(205.0).find("1 more rejected frames in the last 94.0 s (frame 60: wrong "
+                                    "size 1)"),
+            std::string::npos);
+  EXPECT_EQ(log.total(), 50);
+  EXPECT_EQ(log.by_cause().at("wrong size"), 48);
+  EXPECT_EQ(log.Totals(), "50 rejected frames (empty file 2, wrong size 48)");
+  EXPECT_EQ(BadFrameLog(1.0).Totals(), "0 rejected frames");
 }
 
 }  // namespace
