@@ -42,6 +42,10 @@ void TrackerNode::AddFlags(CLI::App& app, Flags& f) {
                  "the file's k-th frame, frame markers from the first frame; brids/episode is "
                  "ignored)")
       ->check(CLI::Range(1, 1000000000));
+  app.add_option("--rejected-summary-s", f.rejected_summary_s,
+                 "rejected frames: the first of each cause is logged, the next ones in one "
+                 "summary line at most this often")
+      ->check(CLI::Range(0.01, 86400.0));
   app.footer(
       "Status 0 also at the end of a file; 2 also for a source that cannot be opened (no such "
       "video file or first image, not a video, no such /dev/videoN) and for calibration files "
@@ -59,6 +63,7 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       waitset_(ctx.MakeWaitSet()),
       tally_(sim::EpisodeTally::FromConfig(ctx.config())),
+      bad_frames_(flags.rejected_summary_s),
       markers_(RobotMarkers(config_)) {
   waitset_.AttachData(control_);
   const auto& cal = config_.calibration();
@@ -86,6 +91,17 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
     renderer_ = std::make_unique<Renderer>(config_.renderer(), config_.aruco(), arena.width_mm(),
                                            arena.height_mm());
     if (!geometry_) geometry_ = renderer_->TrueGeometry();
+    const cv::Size calibrated = geometry_->camera.intrinsics().image_size;
+    const cv::Size rendered(static_cast<int>(config_.renderer().width_px()),
+                            static_cast<int>(config_.renderer().height_px()));
+    if (calibrated != rendered) {
+      // Every rendered frame would be rejected: nothing would ever be tracked.
+      throw config::ConfigError(
+          "perception.renderer: renders " + std::to_string(rendered.width) + "x" +
+          std::to_string(rendered.height) + " frames but perception.calibration." +
+          "intrinsics_file " + cal.intrinsics_file() + " is for " +
+          std::to_string(calibrated.width) + "x" + std::to_string(calibrated.height));
+    }
     truth_.emplace(ctx.MakeReader(dds::kTruthTopic));
     waitset_.AttachData(*truth_);
   } else if (!geometry_) {
@@ -170,9 +186,40 @@ void TrackerNode::BeginEpisode(std::uint32_t episode) {
   episode_ = episode;
   episode_running_ = true;
   tracker_ = std::make_unique<Tracker>(config_, *geometry_);
-  tally_.Reset(dds::ClockSeconds());
+  // The simulator's START of this episode, if taken (none when it runs episodes of its own).
+  tally_.Reset(EpisodeStart(
+      episode, last_start_ && last_start_->episode == episode ? last_start_->stamp_ns : 0));
   last_insect_.reset();
   accuracy_ = {};
+}
+
+double TrackerNode::EpisodeStart(std::uint32_t episode, std::int64_t start_stamp_ns) const {
+  const double now = dds::ClockSeconds();
+  const double start = sim::EpisodeStartS(now, dds::StampNowNs(), start_stamp_ns, started_ns_);
+  const auto& runtime = ctx_.config().runtime();
+  if (start < now && runtime.mode() == config::Runtime::REAL_TIME &&
+      runtime.episode_timeout_s() > 0) {
+    ctx_.log().info(
+        "episode {} began {:.1f} s before this tracker joined it: runtime.episode_timeout_s "
+        "counts from its START",
+        episode, now - start);
+  }
+  return start;
+}
+
+void TrackerNode::Rejected(const FrameResult& result, const std::string& where, bool marker,
+                           std::uint32_t frame) {
+  const std::string line = bad_frames_.Rejected(result, dds::ClockSeconds());
+  if (!line.empty()) ctx_.log().warn("{}: {}", where, line);
+  if (!marker) return;
+  tally_.Tick(dds::ClockSeconds());
+  if (tally_.Outcome().truncated) {
+    ctx_.log().warn(
+        "{}: frame {}: the episode's real-time timeout falls on a rejected frame: "
+        "its final frame marker goes out with no poses",
+        where, result.frame_index);
+    Publish(FrameResult{}, episode_, frame, /*with_frame=*/true);
+  }
 }
 
 void TrackerNode::Publish(const FrameResult& result, std::uint32_t episode, std::uint32_t frame,
@@ -244,10 +291,10 @@ void TrackerNode::LogAccuracy() const {
   if (a.robot_n == 0) return;
   ctx_.log().info(
       "episode {} tracked vs truth: robots {:.2f} mm rms (max {:.2f}, {} poses), insect {:.2f} "
-      "mm rms (max {:.2f}, {} poses); {} lost poses, {} rejected frames so far",
+      "mm rms (max {:.2f}, {} poses); {} lost poses, {} so far",
       episode_, std::sqrt(a.robot_sq / static_cast<double>(a.robot_n)), a.robot_max, a.robot_n,
       a.insect_n == 0 ? 0.0 : std::sqrt(a.insect_sq / static_cast<double>(a.insect_n)),
-      a.insect_max, a.insect_n, lost_poses_, tracker_ ? tracker_->stats().rejected_frames : 0);
+      a.insect_max, a.insect_n, lost_poses_, bad_frames_.Totals());
 }
 
 void TrackerNode::TakeTruth(bool& repeat) {
@@ -271,8 +318,13 @@ void TrackerNode::TrackTruthFrame(std::uint32_t episode, std::uint32_t frame,
   if (!tracker_ || episode != episode_) BeginEpisode(episode);
   const cv::Mat image = renderer_->Render(scene, frame);
   const FrameResult result = tracker_->Track(image, frame);
-  if (result.rejected) ctx_.log().warn("{}", result.rejection);
-  LogUnknownMarkers(result, "episode " + std::to_string(episode));
+  const std::string where = "episode " + std::to_string(episode);
+  if (result.rejected) {  // not after the start-up size check; never published
+    Rejected(result, where, /*marker=*/false, frame);
+    done_ = std::pair(episode, frame);
+    return;
+  }
+  LogUnknownMarkers(result, where);
   ++frames_tracked_;
   // Tracked vs truth (logged per episode; the tracker never sees the truth).
   for (const TrackedPose& tp : result.poses) {
@@ -303,7 +355,13 @@ int TrackerNode::RunSimulated() {
                   insect_id_);
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
-    control_.Take();  // episodes are known from the truth samples' numbers
+    // Episodes are known from the truth samples' numbers; a START only gives the stamp.
+    for (auto& s : control_.Take()) {
+      if (s.info.valid && s.data.phase == wire::EpisodePhase::kStart &&
+          (!last_start_ || s.data.episode >= last_start_->episode)) {
+        last_start_ = s.data;
+      }
+    }
     bool repeat = false;
     TakeTruth(repeat);
     if (truth_latest_.empty()) continue;
@@ -327,8 +385,8 @@ int TrackerNode::RunSimulated() {
     }
     if (repeat) Republish();
   }
-  ctx_.log().info("tracker stops: {} frames tracked, {} lost poses, {} rejected truth samples",
-                  frames_tracked_, lost_poses_, rejected_truth_);
+  ctx_.log().info("tracker stops: {} frames tracked, {} lost poses, {} rejected truth samples, {}",
+                  frames_tracked_, lost_poses_, rejected_truth_, bad_frames_.Totals());
   return 0;
 }
 
@@ -358,8 +416,8 @@ int TrackerNode::RunCamera() {
         episode_ = s.data.episode;
         episode_running_ = true;
         frame_in_episode = 0;
-        tally_.Reset(dds::ClockSeconds());
         ctx_.log().info("episode {} starts", episode_);
+        tally_.Reset(EpisodeStart(episode_, s.data.stamp_ns));
       } else if (s.data.phase != wire::EpisodePhase::kStart && s.data.episode == episode_) {
         episode_running_ = false;
       }
@@ -368,16 +426,19 @@ int TrackerNode::RunCamera() {
     if (status == ReadStatus::kEnd) break;
     if (status == ReadStatus::kCorrupt) image.release();  // rejected and counted by Track
     const std::int64_t this_index = index++;
-    const FrameResult result = tracker_->Track(image, this_index);
-    if (result.rejected) {
-      ctx_.log().warn("{}: {} [{} rejected]", source_->Describe(), result.rejection,
-                      tracker_->stats().rejected_frames);
-    }
-    LogUnknownMarkers(result, source_->Describe());
-    ++frames_tracked_;
+    const FrameResult result = TrackRead(*tracker_, status, image, *source_, this_index);
+    // A rejected frame keeps its number (a gap in the stream), as it does with --episode.
     const bool marker = episode_running_;
-    Publish(result, episode_, marker ? frame_in_episode : 0, marker);
-    if (marker) ++frame_in_episode;
+    const std::uint32_t number = marker ? frame_in_episode++ : 0;
+    if (result.rejected) {
+      Rejected(result, source_->Describe(), marker, number);
+    } else {
+      LogUnknownMarkers(result, source_->Describe());
+      ++frames_tracked_;
+      Publish(result, episode_, number, marker);
+    }
+    const std::string summary = bad_frames_.Summary(dds::ClockSeconds());
+    if (!summary.empty()) ctx_.log().warn("{}: {}", source_->Describe(), summary);
     if (window_ || !flags_.snapshots.empty()) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%06lld", static_cast<long long>(this_index));
@@ -390,9 +451,10 @@ int TrackerNode::RunCamera() {
   }
   const auto& st = tracker_->stats();
   ctx_.log().info(
-      "tracker stops: {} frames tracked, {} lost poses, {} rejected frames, {} unknown-marker "
+      "tracker stops: {} frames read, {} frames tracked, {} lost poses, {}, {} unknown-marker "
       "detections, {} snapshots",
-      frames_tracked_, lost_poses_, st.rejected_frames, st.unknown_marker_detections, snapshots_);
+      index, frames_tracked_, lost_poses_, bad_frames_.Totals(), st.unknown_marker_detections,
+      snapshots_);
   return 0;
 }
 

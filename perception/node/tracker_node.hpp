@@ -7,8 +7,9 @@
 // loop. In REAL_TIME an episode is also truncated runtime.episode_timeout_s after it began on
 // this node's clock (its START on brids/episode, the first truth frame of the episode in the
 // loop, the first frame with --episode), by the same EpisodeTally rule the free-running
-// simulator applies. A LOST entity is not published as a fresh position: its instance is disposed
-// once.
+// simulator applies; a tracker started after the START was stamped (restarted mid-episode)
+// counts from the START's stamp instead (sim::EpisodeStartS). A LOST entity is not published as a
+// fresh position: its instance is disposed once.
 //
 // Sources (perception.source.kind):
 //   SIMULATED (perception in the loop, perception.in_the_loop): brids/truth from the
@@ -24,8 +25,16 @@
 //     replay). The first frame waits (up to 10 s) for runtime.observers readers of brids/pose
 //     and brids/frame. The run ends with the stream (exit 0).
 // Bad truth samples (non-finite, unknown entity) are logged and counted, never rendered. A
-// corrupt frame (an undecodable image of a sequence, a frame of the wrong size or type) is one
-// line naming the source and frame, counted; its poses are the filter's predictions.
+// rejected frame (an empty, unreadable, undecodable or truncated image file, a decoder error, a
+// frame of the wrong size or type) is counted by cause; the first of each cause is one line
+// naming the source, the frame and why, the next ones are summarised at most every
+// --rejected-summary-s (10 s), and the stop line gives the totals by cause. Nothing is
+// published from a rejected frame: no poses, no frame marker (its frame number is skipped), so
+// readers keep the last good frame's poses and see a gap; the tracker's filter bridges it and
+// tracks again from the next good frame (an entity unseen for filter.lost_timeout_s that this
+// frame does not find is LOST, and disposed). Only a real-time episode's timeout that falls on a
+// rejected frame writes that frame's marker, truncated, with no poses, so the episode still ends on
+// time. In the loop a rendered frame has the calibration's size (checked at start-up).
 //
 // Annotated view (issue 5 item 7): --show opens a live window with every frame's detections
 // drawn (perception/tracker/annotate.hpp); without a display it says so in one line and runs
@@ -50,6 +59,7 @@
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 #include "perception/render/renderer.hpp"
+#include "perception/tracker/bad_frames.hpp"
 #include "perception/tracker/frame_source.hpp"
 #include "perception/tracker/tracker.hpp"
 #include "simulator/world/episode_tally.hpp"
@@ -71,6 +81,7 @@ class TrackerNode {
     std::string snapshots;      // annotated PNGs in this directory
     int snapshot_every = 1;     // every n-th frame
     std::uint32_t episode = 0;  // files: the recording is this episode (0: from brids/episode)
+    double rejected_summary_s = 10.0;  // rejected frames: one summary line at most this often
   };
   static void AddFlags(CLI::App& app, Flags& flags);
   // Throws config::ConfigError for an unusable configuration (SIMULATED without in_the_loop,
@@ -91,6 +102,13 @@ class TrackerNode {
   void TakeTruth(bool& repeat);
   void TrackTruthFrame(std::uint32_t episode, std::uint32_t frame, const WorldState& scene);
   void BeginEpisode(std::uint32_t episode);
+  // When 'episode' began on this node's clock: its START's stamp if this node started after it.
+  [[nodiscard]] double EpisodeStart(std::uint32_t episode, std::int64_t start_stamp_ns) const;
+  // Counts and (first of its cause) logs the rejected frame 'result' of 'where'; publishes
+  // nothing from it but, in a running episode past its real-time timeout, the final marker
+  // 'frame' with no poses.
+  void Rejected(const FrameResult& result, const std::string& where, bool marker,
+                std::uint32_t frame);
   // Publishes 'result' as frame 'frame' of 'episode'; 'with_frame' adds the brids/frame marker.
   void Publish(const FrameResult& result, std::uint32_t episode, std::uint32_t frame,
                bool with_frame);
@@ -119,6 +137,9 @@ class TrackerNode {
   std::uint64_t annotated_ = 0;
   std::uint64_t snapshots_ = 0;
   sim::EpisodeTally tally_;
+  BadFrameLog bad_frames_;
+  std::int64_t started_ns_ = dds::StampNowNs();     // this process's start (wall clock)
+  std::optional<wire::EpisodeControl> last_start_;  // the newest START taken (in the loop)
   std::map<std::uint32_t, std::uint32_t> markers_;  // robot id -> marker id
 
   std::map<std::int32_t, wire::Pose> truth_latest_;              // by entity id

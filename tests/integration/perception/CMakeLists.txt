@@ -9,8 +9,8 @@ add_dependencies(brids_perception_loop_tests
 
 # The tracker node on recorded footage (video file, image sequence) and bad inputs: real
 # processes (brids_render, brids_calibrate, brids_tracker) and this test as a DDS subscriber.
-# Domain ids 171 (video), 172 (image sequence), 173 (bad inputs), 25 (real-time timeout), one
-# per case.
+# Domain ids 171 (video), 173 (bad inputs), 174 (bad frames in an image sequence), 175 (a
+# tracker joining an episode under way), 25 (real-time timeout), one per case.
 brids_test(brids_tracker_source_tests SOURCES tracker_source_test.cpp
   DEPS brids_lockstep_support brids_perception_tracker LABEL integration TIMEOUT 300)
 add_dependencies(brids_tracker_source_tests brids_tracker brids_render brids_calibrate)

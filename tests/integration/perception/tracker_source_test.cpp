@@ -6,7 +6,8 @@
 // (runtime.observers = 1, so the tracker waits for it) and checks the poses against the ground
 // truth, the frame markers after their poses, and the annotated snapshots. Bad inputs: one
 // line naming the problem, exit status 2, no crash. A live-camera episode ends at the real-time
-// timeout. Domain ids 171 (video), 172 (sequence), 173 (bad inputs), 25 (timeout).
+// timeout, also for a tracker that joins the episode after its START. Domain ids 171 (video),
+// 173 (bad inputs), 174 (bad frames), 175 (joining an episode), 25 (timeout).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -20,6 +21,7 @@
 #include <map>
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <tuple>
 
@@ -110,11 +112,14 @@ struct Received {
 // Starts brids_tracker with 'overrides' + 'extra' and takes everything it publishes on
 // 'domain' until it exits (deep histories: nothing is replaced before it is taken). 'start',
 // if given, is written on brids/episode once the first poses have come (a coordinator starting
-// an episode while the camera runs); Received::start_ns is when (the wall clock of stamp_ns).
+// an episode while the camera runs), or with 'start_before_tracker' before the tracker starts
+// (an episode already running when it joins); Received::start_ns is when (the wall clock of
+// stamp_ns; 'start''s own stamp when written first).
 Received RunTracker(std::uint32_t domain, const fs::path& dir,
                     const std::vector<std::string>& overrides,
                     const std::vector<std::string>& extra,
-                    const std::optional<wire::EpisodeControl>& start = std::nullopt) {
+                    const std::optional<wire::EpisodeControl>& start = std::nullopt,
+                    bool start_before_tracker = false) {
   Received r;
   const auto cfg = config::LoadConfig(kConfig, overrides);
   dds::Domain dom(domain, dds::CycloneXml(cfg.config.runtime().network()));
@@ -124,7 +129,11 @@ Received RunTracker(std::uint32_t domain, const fs::path& dir,
   dds::Reader<wire::Pose> poses(participant, dds::kPoseTopic, deep);
   dds::Reader<wire::Frame> frames(participant, dds::kFrameTopic, deep);
   dds::Writer<wire::EpisodeControl> control(participant, dds::kEpisodeTopic);
-  ::unsetenv("DISPLAY");  // headless, whatever the machine
+  ::unsetenv("DISPLAY");                // headless, whatever the machine
+  if (start && start_before_tracker) {  // latched: the tracker joins an episode under way
+    r.start_ns = start->stamp_ns;
+    control.Write(*start);
+  }
   Process tracker(NodeArgv("brids_tracker", kConfig, overrides, extra), dir / "tracker.log", dir);
   std::optional<int> status;
   auto take = [&] {
@@ -291,12 +300,21 @@ TEST(TrackerNodeSource, VideoFileGivesPosesMatchingTheGroundTruth) {
   EXPECT_EQ(files, static_cast<std::size_t>(snapshots));
 }
 
-TEST(TrackerNodeSource, ImageSequenceWithACorruptImageRejectsThatFrameOnly) {
-  const fs::path dir = lockstep::TestDir("tracker_sequence");
+// An image sequence that mixes good frames with every kind of bad one, as a camera or a
+// recording gone wrong delivers them: frames of the wrong size, an empty file, a file that is
+// not an image, a truncated PNG, a 16-bit image, and a stretch of 30 wrong-size frames (0.6 s,
+// longer than filter.lost_timeout_s) after which every entity must be found again. Over DDS:
+// poses and frame markers for exactly the good frames (a rejected frame publishes nothing, its
+// number is a gap), every robot and the beetle in every good frame near the truth, also right
+// after the long stretch; the last marker's mean insect-goal distance over the published
+// frames. The log: the first frame of each cause one line naming the source, the frame and
+// why; no line per frame after it, periodic summaries during the long stretch, the totals by
+// cause at the end. Domain 174.
+TEST(TrackerNodeSource, ImageSequenceWithBadFramesPublishesExactlyTheGoodOnes) {
+  const fs::path dir = lockstep::TestDir("tracker_bad_frames");
   Calibrate(dir);
   if (HasFatalFailure()) return;
-  constexpr std::uint32_t kFrames = 60;
-  constexpr std::uint32_t kCorrupt = 30;
+  constexpr std::uint32_t kFrames = 100;
   fs::create_directories(dir / "seq");
   const std::string pattern = (dir / "seq" / "f_%05d.png").string();
   ASSERT_EQ(RunTool("brids_render",
@@ -306,35 +324,140 @@ TEST(TrackerNodeSource, ImageSequenceWithACorruptImageRejectsThatFrameOnly) {
                     dir, "clip.log"),
             0)
       << lockstep::ReadFile(dir / "clip.log");
-  { std::ofstream(dir / "seq" / "f_00030.png", std::ios::trunc) << "\x89PNG garbage"; }
-  const auto overrides = Overrides(172, dir, "IMAGE_SEQUENCE", pattern);
+  const auto file = [&](std::uint32_t k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "f_%05u.png", k);
+    return dir / "seq" / name;
+  };
+  const auto overwrite = [&](std::uint32_t k, const std::string& bytes) {
+    std::ofstream(file(k), std::ios::binary | std::ios::trunc) << bytes;
+  };
+  const auto shrink = [&](std::uint32_t k) {  // the same picture at 640x480
+    cv::Mat small;
+    cv::resize(cv::imread(file(k).string(), cv::IMREAD_UNCHANGED), small, cv::Size(640, 480));
+    ASSERT_TRUE(cv::imwrite(file(k).string(), small));
+  };
+  std::set<std::uint32_t> bad;
+  for (std::uint32_t k : {20u, 21u, 22u}) shrink(k);
+  overwrite(23, "");                                // empty file
+  overwrite(24, "these bytes are not an image\n");  // not an image
+  {                                                 // a truncated PNG: the first half
+    const std::string png = lockstep::ReadFile(file(25));
+    ASSERT_GT(png.size(), 1000u);
+    overwrite(25, png.substr(0, png.size() / 2));
+  }
+  {  // 16-bit grey, the right size
+    cv::Mat grey, deep;
+    cv::cvtColor(cv::imread(file(26).string(), cv::IMREAD_COLOR), grey, cv::COLOR_BGR2GRAY);
+    grey.convertTo(deep, CV_16U, 256.0);
+    ASSERT_TRUE(cv::imwrite(file(26).string(), deep));
+  }
+  for (std::uint32_t k = 40; k < 70; ++k) shrink(k);
+  if (HasFatalFailure()) return;
+  for (std::uint32_t k = 20; k <= 26; ++k) bad.insert(k);
+  for (std::uint32_t k = 40; k < 70; ++k) bad.insert(k);
+  std::vector<std::uint32_t> good;
+  for (std::uint32_t k = 0; k < kFrames; ++k) {
+    if (bad.count(k) == 0) good.push_back(k);
+  }
+
+  const auto overrides = Overrides(174, dir, "IMAGE_SEQUENCE", pattern);
   const auto cfg = config::LoadConfig(kConfig, overrides).config;
-  const Received r = RunTracker(172, dir, overrides, {"--episode", "2"});
+  ASSERT_LT(cfg.perception().filter().lost_timeout_s() * cfg.perception().source().fps(), 30);
+  const Received r =
+      RunTracker(174, dir, overrides, {"--episode", "2", "--rejected-summary-s", "0.2"});
   ASSERT_EQ(r.exit_code, 0) << r.log;
-  // One line naming the source and the frame, and the count at the end.
-  EXPECT_EQ(lockstep::Count(r.log, "frame 30: empty or corrupt frame"), 1u) << r.log;
-  EXPECT_NE(r.log.find("image sequence " + pattern + ": frame 30: empty or corrupt frame"),
+  for (const auto& e : r.errors) ADD_FAILURE() << e;
+
+  // Frame markers: exactly the good frames, in order, episode 2, none ending it.
+  std::vector<std::uint32_t> marked;
+  for (const auto& f : r.frames) {
+    marked.push_back(f.data.number);
+    EXPECT_EQ(f.data.episode, 2u);
+    EXPECT_FALSE(f.data.terminated || f.data.truncated) << "frame " << f.data.number;
+  }
+  EXPECT_EQ(marked, good);
+  // Poses: none from a rejected frame; every robot and the beetle in every good frame near the
+  // truth, also in frame 70, the first after the stretch that left them all LOST.
+  std::set<std::uint32_t> posed;
+  for (const auto& [key, s] : r.poses) posed.insert(key.first);
+  EXPECT_EQ(std::vector<std::uint32_t>(posed.begin(), posed.end()), good);
+  const auto truth = ReadPoseCsv(dir / "truth.csv");
+  std::size_t checked = 0;
+  for (const auto& t : truth) {
+    const auto k = static_cast<std::uint32_t>(t.frame);
+    if (bad.count(k) != 0) continue;
+    const auto id = static_cast<std::int32_t>(t.pose.entity_id);
+    const auto it = r.poses.find({k, id});
+    ASSERT_NE(it, r.poses.end()) << "frame " << k << " entity " << id;
+    const double e = std::hypot(it->second.data.x_mm - t.pose.pose.position.x(),
+                                it->second.data.y_mm - t.pose.pose.position.y());
+    EXPECT_LT(e, t.pose.kind == EntityKind::kInsect ? 10.0 : 3.0)
+        << "frame " << k << " entity " << id;
+    ++checked;
+  }
+  EXPECT_EQ(checked, good.size() * (kRobots + 1));
+  // The episode's mean insect-goal distance: over the published frames 1.. only.
+  double sum = 0;
+  int n = 0;
+  for (const std::uint32_t k : good) {
+    if (k == 0) continue;
+    const auto& p = r.poses.at({k, kInsect}).data;
+    sum += std::hypot(p.x_mm - cfg.world().goal().x_mm(), p.y_mm - cfg.world().goal().y_mm());
+    ++n;
+  }
+  ASSERT_FALSE(r.frames.empty());
+  EXPECT_NEAR(r.frames.back().data.mean_insect_goal_distance_mm, sum / n, 1e-6);
+
+  // The log: the first of each cause once, naming the source, the frame and why.
+  const std::string src = "image sequence " + pattern + ": ";
+  const std::vector<std::string> firsts{
+      src + "frame 20: frame is 640x480, calibration expects 1024x768: rejected",
+      src + "frame 23: " + file(23).string() + ": empty file (0 bytes): rejected",
+      src + "frame 24: " + file(24).string() +
+          ": not an image file OpenCV can read (29 bytes): rejected",
+      src + "frame 25: " + file(25).string() +
+          ": image data cannot be decoded (truncated or corrupt)",
+      src + "frame 26: frame must be 8-bit grey or BGR, is 16-bit with 1 channels: rejected"};
+  for (const auto& line : firsts)
+    EXPECT_EQ(lockstep::Count(r.log, line), 1u) << line << "\n" << r.log;
+  EXPECT_EQ(lockstep::Count(r.log, "rejected, no poses published (the first"), firsts.size())
+      << r.log;
+  for (std::uint32_t k = 41; k < 70; ++k) {  // no line of its own for a later frame of a cause
+    EXPECT_EQ(r.log.find("frame " + std::to_string(k) + ": frame is 640x480"), std::string::npos)
+        << r.log;
+  }
+  // The 30-frame stretch (0.6 s, paced at 50 fps) gets summaries, 0.2 s apart at the most.
+  const std::size_t summaries = lockstep::Count(r.log, "more rejected frames in the last");
+  EXPECT_GE(summaries, 1u) << r.log;
+  EXPECT_LE(summaries, 30u) << r.log;
+  EXPECT_NE(r.log.find("tracker stops: 100 frames read, 63 frames tracked, "), std::string::npos)
+      << r.log;
+  EXPECT_NE(r.log.find("37 rejected frames (empty file 1, not an image 1, undecodable image 1, "
+                       "wrong size 33, wrong type 1)"),
             std::string::npos)
       << r.log;
-  EXPECT_NE(r.log.find(", 1 rejected frames"), std::string::npos) << r.log;
-  ExpectFrameMarkers(r, 2, kFrames, cfg);
-  // The corrupt frame still has every robot's pose: the filter's prediction, close to the truth.
-  const auto truth = ReadPoseCsv(dir / "truth.csv");
-  for (const auto& t : truth) {
-    if (t.frame != kCorrupt) continue;
-    const auto it = r.poses.find({kCorrupt, static_cast<std::int32_t>(t.pose.entity_id)});
-    ASSERT_NE(it, r.poses.end()) << "entity " << t.pose.entity_id;
-    EXPECT_LT(it->second.data.quality, 1.0);
-    EXPECT_LT(std::hypot(it->second.data.x_mm - t.pose.pose.position.x(),
-                         it->second.data.y_mm - t.pose.pose.position.y()),
-              5.0)
-        << "entity " << t.pose.entity_id;
-  }
-  auto measured = AsRows(r);
-  std::erase_if(measured, [&](const PoseRow& p) { return p.frame == kCorrupt; });
-  auto good_truth = truth;
-  std::erase_if(good_truth, [&](const PoseRow& p) { return p.frame == kCorrupt; });
-  ExpectIssueFigures(good_truth, measured, cfg.perception().source().fps());
+  EXPECT_EQ(r.log.find("fatal"), std::string::npos) << r.log;
+}
+
+constexpr std::uint32_t kTimeoutClipFrames = 150;
+
+// A 150-frame video clip (seed 'seed') in 'dir' and the overrides that play it as a camera in
+// REAL_TIME with runtime.episode_timeout_s 'timeout_s' on 'domain' (no end on arrival).
+std::vector<std::string> TimeoutClip(std::uint32_t domain, const fs::path& dir, int seed,
+                                     double timeout_s) {
+  EXPECT_EQ(RunTool("brids_render",
+                    {"--set", "perception.renderer.supersampling=2", "clip", "--frames",
+                     std::to_string(kTimeoutClipFrames), "--seed", std::to_string(seed), "--out",
+                     (dir / "clip.mkv").string(), "--truth", (dir / "truth.csv").string()},
+                    dir, "clip.log"),
+            0)
+      << lockstep::ReadFile(dir / "clip.log");
+  auto overrides = Overrides(domain, dir, "VIDEO_FILE", (dir / "clip.mkv").string());
+  overrides.insert(overrides.end(), {"runtime.mode=REAL_TIME",
+                                     "runtime.episode_timeout_s=" + std::to_string(timeout_s),
+                                     "episode.end_on_arrival=false"});
+  return overrides;
 }
 
 // A live camera's episode in REAL_TIME (episode started on brids/episode, as the coordinator
@@ -346,19 +469,10 @@ TEST(TrackerNodeSource, CameraEpisodeIsTruncatedAfterTheRealTimeTimeout) {
   const fs::path dir = lockstep::TestDir("tracker_timeout");
   Calibrate(dir);
   if (HasFatalFailure()) return;
-  constexpr std::uint32_t kFrames = 150;
+  constexpr std::uint32_t kFrames = kTimeoutClipFrames;
   constexpr double kTimeout = 1.0;
-  ASSERT_EQ(RunTool("brids_render",
-                    {"--set", "perception.renderer.supersampling=2", "clip", "--frames",
-                     std::to_string(kFrames), "--seed", "13", "--out", (dir / "clip.mkv").string(),
-                     "--truth", (dir / "truth.csv").string()},
-                    dir, "clip.log"),
-            0)
-      << lockstep::ReadFile(dir / "clip.log");
-  auto overrides = Overrides(25, dir, "VIDEO_FILE", (dir / "clip.mkv").string());
-  overrides.insert(overrides.end(), {"runtime.mode=REAL_TIME",
-                                     "runtime.episode_timeout_s=" + std::to_string(kTimeout),
-                                     "episode.end_on_arrival=false"});
+  const auto overrides = TimeoutClip(25, dir, 13, kTimeout);
+  if (HasFailure()) return;
   const double fps = config::LoadConfig(kConfig, overrides).config.perception().source().fps();
   ASSERT_EQ(fps, 50);
   wire::EpisodeControl start;  // episode 1 START, as the coordinator writes it
@@ -400,6 +514,50 @@ TEST(TrackerNodeSource, CameraEpisodeIsTruncatedAfterTheRealTimeTimeout) {
       << r.log;
   std::printf("camera episode truncated at frame %u, %.3f s after its START (timeout %.1f s)\n",
               last.number, seconds(last), kTimeout);
+}
+
+// A tracker that joins an episode already under way (its START latched on brids/episode,
+// stamped 1 s before the tracker was started, as a tracker restarted mid-episode finds it)
+// ends the episode runtime.episode_timeout_s (6 s) after that START, not after its own start:
+// the final marker, truncated, is written at the timeout after the START's stamp, so the
+// episode lasts less than the timeout on this tracker. Domain 175.
+TEST(TrackerNodeSource, ATrackerJoiningAnEpisodeTimesItFromItsStart) {
+  const fs::path dir = lockstep::TestDir("tracker_join");
+  Calibrate(dir);
+  if (HasFatalFailure()) return;
+  constexpr double kTimeout = 6.0;  // leaves the tracker 5 s to start up on a loaded machine
+  constexpr double kAge = 1.0;      // the START's age when the tracker starts
+  auto overrides = TimeoutClip(175, dir, 15, kTimeout);
+  if (HasFailure()) return;
+  overrides.push_back("perception.source.fps=20");  // the 150 frames last 7.5 s: past the timeout
+  wire::EpisodeControl start;
+  start.episode = 4;
+  start.phase = wire::EpisodePhase::kStart;
+  start.stamp_ns = dds::StampNowNs() - static_cast<std::int64_t>(kAge * 1e9);
+  const Received r = RunTracker(175, dir, overrides, {}, start, /*start_before_tracker=*/true);
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  std::vector<wire::Frame> markers;
+  for (const auto& f : r.frames) {
+    if (f.data.episode == 4) markers.push_back(f.data);
+  }
+  ASSERT_GE(markers.size(), 2u) << r.log;
+  const auto since_start = [&](const wire::Frame& f) {
+    return static_cast<double>(f.stamp_ns - start.stamp_ns) * 1e-9;
+  };
+  const wire::Frame& last = markers.back();
+  EXPECT_TRUE(last.truncated) << r.log;
+  for (std::size_t k = 0; k + 1 < markers.size(); ++k) EXPECT_FALSE(markers[k].truncated);
+  EXPECT_GE(since_start(markers.front()), kAge);  // it joined late
+  EXPECT_GE(since_start(last), kTimeout);
+  EXPECT_LE(since_start(last), kTimeout + 0.3) << "timed from the tracker's own start?";
+  EXPECT_LT(since_start(last) - since_start(markers.front()), kTimeout - kAge + 0.3);
+  EXPECT_EQ(lockstep::Count(r.log,
+                            "before this tracker joined it: runtime.episode_timeout_s "
+                            "counts from its START"),
+            1u)
+      << r.log;
+  std::printf("joined %.2f s after the START; truncated at frame %u, %.3f s after it\n",
+              since_start(markers.front()), last.number, since_start(last));
 }
 
 // A bad input: exit status 2 and the one line 'message' (exactly once), no crash.
