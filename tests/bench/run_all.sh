@@ -97,7 +97,9 @@ done < <(grep -E '^BENCH merge .*strategy=score_weighted' "$out/merge.txt")
 domain=40
 for n in 3 10 30; do
   it=$iters ep=$eps
-  if [[ $n == 30 && $quick != 1 ]]; then it=100 ep=2; fi  # bounded: 30 agents are slow
+  # Bounded: 30 agents are slow, so shorter episodes; 6 of them, so the merge median is over 5
+  # merges (with 2 it was the first merge alone, which pays for warm-up: 42 ms against 4-7 ms).
+  if [[ $n == 30 && $quick != 1 ]]; then it=100 ep=6; fi
   log "lockstep, $n agents ($it iterations x $ep episodes, domain $domain)"
   line=$(timeout 420 "$bin/brids_lockstep_bench" --config deploy/config/sim_local.pbtxt \
     --agents "$n" --iterations "$it" --episodes "$ep" --domain "$domain" \
