@@ -21,9 +21,7 @@ EpisodeCoordinator::EpisodeCoordinator(const config::LoadedConfig& cfg)
     : run_seed_(cfg.config.run().seed()),
       period_(cfg.config.sharing().period_episodes()),
       scorer_(cfg.Resolve(cfg.config.sharing().expertise_fis_file()),
-              cfg.config.sharing().expertise_engine() == config::Reward::COMPILED
-                  ? ExpertiseScorer::Engine::kCompiled
-                  : ExpertiseScorer::Engine::kFuzzylite),
+              cfg.config.sharing().expertise_engine()),
       strategy_(StrategyFrom(cfg)) {}
 
 std::uint64_t EpisodeCoordinator::EpisodeSeed(std::uint32_t episode) const {

@@ -13,22 +13,21 @@ namespace brids::coordinator {
 
 class ExpertiseScorer {
  public:
-  enum class Engine { kFuzzylite, kCompiled };
   // Loads the FIS (once per process and file content: fuzzy::LoadShared); throws
   // fuzzy::FuzzyError naming the file (it must have the 3 inputs avg_reward, positive_fraction,
-  // abs_avg_reward). kFuzzylite evaluates an own copy of the fuzzylite engine, kCompiled the
-  // shared compiled evaluator of the same file.
+  // abs_avg_reward). FUZZYLITE evaluates an own copy of the fuzzylite engine, COMPILED the
+  // shared compiled evaluator of the same file (sharing.expertise_engine).
   explicit ExpertiseScorer(const std::filesystem::path& fis_file,
-                           Engine engine = Engine::kFuzzylite);
+                           config::Reward::Engine engine = config::Reward::FUZZYLITE);
   // A finite score in [0, 1]. Throws fuzzy::FuzzyError for non-finite inputs.
   [[nodiscard]] double Score(const agents::EpisodeStats& stats) const;
   [[nodiscard]] double Score(double avg_reward, double positive_fraction,
                              double abs_avg_reward) const;
 
  private:
-  std::filesystem::path file_;
-  std::optional<fuzzy::FuzzySystem> fuzzylite_;         // kFuzzylite: an own (non-re-entrant) copy
-  std::shared_ptr<const fuzzy::CompiledFis> compiled_;  // kCompiled
+  std::shared_ptr<const fuzzy::FuzzySystem> system_;    // the shared load (names the file)
+  std::optional<fuzzy::FuzzySystem> fuzzylite_;         // FUZZYLITE: an own (non-re-entrant) copy
+  std::shared_ptr<const fuzzy::CompiledFis> compiled_;  // COMPILED
 };
 
 }  // namespace brids::coordinator

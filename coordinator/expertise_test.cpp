@@ -47,8 +47,8 @@ std::vector<std::array<double, 3>> SampleInputs(std::size_t n) {
 }
 
 TEST(Expertise, CompiledEngineGivesFuzzylitesScores) {
-  const ExpertiseScorer lite(kFis, ExpertiseScorer::Engine::kFuzzylite);
-  const ExpertiseScorer compiled(kFis, ExpertiseScorer::Engine::kCompiled);
+  const ExpertiseScorer lite(kFis, config::Reward::FUZZYLITE);
+  const ExpertiseScorer compiled(kFis, config::Reward::COMPILED);
   double max_diff = 0.0;
   for (const auto& x : SampleInputs(2000)) {
     const double c = compiled.Score(x[0], x[1], x[2]);
@@ -66,8 +66,8 @@ TEST(Coordinator, ExpertiseEngineFromConfigIsTheOneScoring) {
   cfg.file = std::string(BRIDS_SOURCE_DIR) + "/deploy/config/sim_local.pbtxt";
   cfg.config.mutable_sharing()->set_expertise_engine(config::Reward::COMPILED);
   const EpisodeCoordinator c(cfg);
-  const ExpertiseScorer compiled(kFis, ExpertiseScorer::Engine::kCompiled);
-  const ExpertiseScorer lite(kFis, ExpertiseScorer::Engine::kFuzzylite);
+  const ExpertiseScorer compiled(kFis, config::Reward::COMPILED);
+  const ExpertiseScorer lite(kFis, config::Reward::FUZZYLITE);
   std::size_t differs_from_fuzzylite = 0;
   for (const auto& x : SampleInputs(200)) {
     const double s = c.scorer().Score(x[0], x[1], x[2]);

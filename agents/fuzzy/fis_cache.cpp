@@ -33,9 +33,7 @@ SharedFis LoadShared(const std::filesystem::path& fis_file, bool compiled) {
     it->second.compiled =
         std::make_shared<const CompiledFis>(CompiledFis::Compile(*it->second.system));
   }
-  SharedFis out = it->second;
-  if (!compiled) out.compiled = nullptr;
-  return out;
+  return it->second;
 }
 
 }  // namespace brids::fuzzy

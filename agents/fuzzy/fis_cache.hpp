@@ -16,7 +16,8 @@ struct SharedFis {
   // The loaded system. fuzzylite engines are not re-entrant: copy it to evaluate
   // (FuzzySystem's copy is deep), never call Evaluate on the shared one.
   std::shared_ptr<const FuzzySystem> system;
-  // Its compiled evaluator (const and thread-safe); null unless 'compiled' was asked for.
+  // Its compiled evaluator (const and thread-safe); set when 'compiled' was asked for (this
+  // call or an earlier one), else null.
   std::shared_ptr<const CompiledFis> compiled;
 };
 

@@ -55,7 +55,7 @@ config::LoadedConfig WithOverrides(const config::LoadedConfig& base, const Arm& 
   try {
     for (const auto& o : arm.overrides) config::ApplyOverride(cfg.config, o);
     config::CheckConfig(cfg.config, cfg.file.string());
-    agents::CheckStepReachable(cfg);  // refused before any run, not in every learner
+    agents::CheckStepReachable(cfg);  // before any run, so the error names the arm
   } catch (const config::ConfigError& e) {
     throw config::ConfigError("arm '" + arm.name + "': " + e.what());
   }
