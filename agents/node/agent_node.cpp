@@ -34,6 +34,7 @@ std::int32_t CheckedId(const dds::NodeContext& ctx, int id) {
 std::chrono::nanoseconds Seconds(double s) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
 }
+double SecondsOf(dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 }  // namespace
 
 AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
@@ -329,7 +330,6 @@ bool AgentNode::PosesStale(dds::Clock::time_point now) {
   const double limit_s = ctx_.config().runtime().pose_stale_s();
   if (limit_s <= 0) return false;
   const auto oldest = std::min(robot_seen_, insect_seen_);
-  auto seconds = [](dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); };
   if (now - oldest > Seconds(limit_s)) {
     if (!stale_since_) {
       stale_since_ = now;
@@ -338,13 +338,13 @@ bool AgentNode::PosesStale(dds::Clock::time_point now) {
           "episode {}: no new pose of {} for {:.2f} s (runtime.pose_stale_s {:.2f}): not "
           "acting until poses return [outage {}]",
           episode_, robot_seen_ <= insect_seen_ ? "robot " + std::to_string(id_) : "the insect",
-          seconds(now - oldest), limit_s, outages_);
+          SecondsOf(now - oldest), limit_s, outages_);
     }
     return true;
   }
   if (stale_since_) {
     ctx_.log().info("episode {}: poses again after {:.2f} s without: acting", episode_,
-                    seconds(now - *stale_since_));
+                    SecondsOf(now - *stale_since_));
     stale_since_.reset();
   }
   return false;
@@ -360,13 +360,12 @@ void AgentNode::DropAttempt() {
 
 void AgentNode::TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& frames) {
   live_frames_.Update(frames_);
-  auto seconds = [](dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); };
   for (const auto& s : frames) {
     if (!s.info.valid || !frame_writers_.insert(s.info.publication).second) continue;
     if (frames_lost_since_) {
       ctx_.log().info("episode {}: frames again (a new frame writer, {:#x}) after {:.2f} s",
                       episode_, s.info.publication,
-                      seconds(dds::Clock::now() - *frames_lost_since_));
+                      SecondsOf(dds::Clock::now() - *frames_lost_since_));
       frames_lost_since_.reset();
     }
   }

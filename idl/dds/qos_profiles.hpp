@@ -54,7 +54,7 @@ struct QosOptions {
   std::int32_t ownership_strength = 0;
   // kCommand only (and keep-last depth of a reader wanting more history): keep-last depth.
   std::int32_t history_depth = 0;  // 0 = the profile's default
-  // Writers: who writes, as the writer's user data (readers see it: LiveWriters::Seen), e.g.
+  // Writers: who writes, as the writer's user data (readers see it: LiveWriters::Labelled), e.g.
   // AgentLabel(id) on an agent's brids/action writer; "" = none.
   std::string user_data;
 };

@@ -424,7 +424,6 @@ int TrackerNode::RunCamera() {
     }
     const ReadStatus status = source_->Read(image);
     if (status == ReadStatus::kEnd) break;
-    if (status == ReadStatus::kCorrupt) image.release();  // rejected and counted by Track
     const std::int64_t this_index = index++;
     const FrameResult result = TrackRead(*tracker_, status, image, *source_, this_index);
     // A rejected frame keeps its number (a gap in the stream), as it does with --episode.

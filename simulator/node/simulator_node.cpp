@@ -42,7 +42,6 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       sim_(WorldOf(ctx.config()), ctx.config().episode().agents()),
       agents_(ctx.config().episode().agents()),
       iterations_(ctx.config().episode().iterations()),
-      end_on_arrival_(ctx.config().episode().end_on_arrival()),
       action_count_(ctx.config().learning().actions().include_stay() ? 9 : 8),
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       actions_(ctx.MakeReader(dds::kActionTopic)),

@@ -118,7 +118,6 @@ class SimulatorNode {
   Simulator sim_;
   std::uint32_t agents_;
   std::uint32_t iterations_;
-  bool end_on_arrival_;
   std::uint32_t action_count_;  // valid action indices are 0..action_count_-1
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Action> actions_;
