@@ -229,6 +229,14 @@ TEST(EmulatedReal, WorldOnlySimulatorAppliesEmulatedPosesAndRejectsBadOnesByRobo
   };
   ASSERT_TRUE(at(3, 600, 376.8)) << sim.Log();
   EXPECT_TRUE(at(1, 300, 550));
+  // A frame's poses are written one by one, robots first: wait for the insect's too.
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        poll();
+        return latest.count(2) != 0 && latest.count(wire::kInsectEntityId) != 0;
+      },
+      dds::In(20s), 2ms))
+      << sim.Log();
   EXPECT_EQ(latest.at(2).source, wire::PoseSource::kSim);
   EXPECT_EQ(latest.at(wire::kInsectEntityId).kind, wire::EntityKind::kInsect);
 
