@@ -21,21 +21,6 @@ TEST(Watchdog, StopsExactlyAfterTheTimeoutForCommandsAndPoses) {
   EXPECT_EQ(w.Check(310 * kMs + 1), StopReason::kNoPose);
 }
 
-TEST(EStopLatch, LatchesUntilClearedByTheOperator) {
-  EStopLatch l;
-  EXPECT_FALSE(l.engaged());
-  l.Engage(7, "teleop key");
-  l.Engage(8, "second");
-  EXPECT_TRUE(l.engaged());
-  EXPECT_NE(l.reason().find("source 7"), std::string::npos);  // first reason kept
-  l.IgnoredRelease();
-  EXPECT_TRUE(l.engaged());
-  EXPECT_EQ(l.ignored_releases(), 1U);
-  EXPECT_TRUE(l.Clear());
-  EXPECT_FALSE(l.engaged());
-  EXPECT_FALSE(l.Clear());
-}
-
 MotionParams Params() {
   config::RobotBody body;
   config::BridgeControl c;

@@ -25,16 +25,4 @@ StopReason Watchdog::Check(std::int64_t now_ns) const {
   return StopReason::kNone;
 }
 
-void EStopLatch::Engage(std::int32_t source_id, const std::string& reason) {
-  if (!engaged_) reason_ = "e-stop from source " + std::to_string(source_id) + ": " + reason;
-  engaged_ = true;
-}
-
-bool EStopLatch::Clear() {
-  const bool was = engaged_;
-  engaged_ = false;
-  reason_.clear();
-  return was;
-}
-
 }  // namespace brids::bridge

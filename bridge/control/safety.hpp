@@ -3,7 +3,6 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
 
 namespace brids::bridge {
 
@@ -11,7 +10,7 @@ enum class StopReason {
   kNone,
   kNoCommand,  // never got a command, or the last one is older than the timeout
   kNoPose,     // never got a pose, or the last one is older than the timeout
-  kEStop,      // the e-stop latch is engaged
+  kEStop,      // the e-stop latch is engaged (dds::EStopWatch)
   kLinkDown,   // the robot's link is down
 };
 const char* ToString(StopReason r);
@@ -30,25 +29,6 @@ class Watchdog {
   std::int64_t timeout_ns_;
   std::int64_t last_command_ns_ = -1;
   std::int64_t last_pose_ns_ = -1;
-};
-
-// The e-stop latch: any engage request latches it; only an operator CLEAR_ESTOP releases it.
-// A brids/estop sample with engaged=false does not release it (it is counted as ignored).
-class EStopLatch {
- public:
-  void Engage(std::int32_t source_id, const std::string& reason);
-  // Returns true if the latch was engaged.
-  bool Clear();
-  // An EStop sample with engaged=false: ignored, counted.
-  void IgnoredRelease() { ++ignored_releases_; }
-  [[nodiscard]] bool engaged() const { return engaged_; }
-  [[nodiscard]] const std::string& reason() const { return reason_; }
-  [[nodiscard]] std::uint64_t ignored_releases() const { return ignored_releases_; }
-
- private:
-  bool engaged_ = false;
-  std::string reason_;
-  std::uint64_t ignored_releases_ = 0;
 };
 
 }  // namespace brids::bridge

@@ -18,8 +18,7 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
       start_(Clock::now()),
       actions_(ctx.MakeReader(dds::kActionTopic)),
       poses_(ctx.MakeReader(dds::kPoseTopic)),
-      estops_(ctx.MakeReader(dds::kEStopTopic)),
-      operator_(ctx.MakeReader(dds::kOperatorTopic)),
+      estop_(ctx, "all motors"),
       telemetry_(ctx.MakeWriter(dds::kTelemetryTopic)),
       waitset_(ctx.MakeWaitSet()) {
   const config::Bridge& b = ctx.config().bridge();
@@ -51,8 +50,7 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
     pose_ids_ = std::max(pose_ids_, static_cast<std::uint32_t>(id));
   waitset_.AttachData(actions_);
   waitset_.AttachData(poses_);
-  waitset_.AttachData(estops_);
-  waitset_.AttachData(operator_);
+  estop_.AttachTo(waitset_);
 }
 
 std::int64_t BridgeNode::NowNs() const {
@@ -60,26 +58,7 @@ std::int64_t BridgeNode::NowNs() const {
 }
 
 void BridgeNode::TakeInputs(std::int64_t now) {
-  for (auto& s : estops_.Take()) {
-    if (!s.info.valid) continue;
-    if (s.data.engaged) {
-      if (!estop_.engaged()) {
-        ctx_.log().warn("E-STOP from source {}: {} — all motors stopped until CLEAR_ESTOP",
-                        s.data.source_id, s.data.reason);
-      }
-      estop_.Engage(s.data.source_id, s.data.reason);
-    } else {
-      estop_.IgnoredRelease();
-      ctx_.log().warn("estop release from source {} ignored: only an operator CLEAR_ESTOP clears",
-                      s.data.source_id);
-    }
-  }
-  for (auto& s : operator_.Take()) {
-    if (s.info.valid && s.data.command == wire::OperatorCommandKind::kClearEstop) {
-      if (estop_.Clear())
-        ctx_.log().info("e-stop cleared by operator (source {})", s.data.source_id);
-    }
-  }
+  estop_.Update();
   for (auto& s : poses_.Take()) {
     if (!s.info.valid) continue;
     const wire::Pose& p = s.data;

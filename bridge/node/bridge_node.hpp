@@ -17,6 +17,7 @@
 #include "bridge/control/motion.hpp"
 #include "bridge/control/safety.hpp"
 #include "bridge/link/robot_worker.hpp"
+#include "idl/dds/estop.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/sample_checks.hpp"
 
@@ -48,14 +49,12 @@ class BridgeNode {
   std::map<std::int32_t, Robot> robots_;
   std::optional<Vec2> beetle_;
   std::int64_t beetle_ns_ = -1;
-  EStopLatch estop_;
   std::uint64_t rejected_ = 0;
   std::uint32_t pose_ids_ = 0;  // poses of robots 1..pose_ids_ (and the insect) are taken
   std::chrono::steady_clock::time_point start_;
   dds::Reader<wire::Action> actions_;
   dds::Reader<wire::Pose> poses_;
-  dds::Reader<wire::EStop> estops_;
-  dds::Reader<wire::OperatorCommand> operator_;
+  dds::EStopWatch estop_;  // brids/estop, brids/operator CLEAR_ESTOP
   dds::Writer<wire::Telemetry> telemetry_;
   dds::WaitSet waitset_;
 };

@@ -45,6 +45,10 @@ struct Child {
   Stream out, err;
   std::uint32_t restarts = 0;
   std::optional<Clock::time_point> restart_at;
+  Clock::time_point started;
+  std::uint32_t race_restarts = 0;  // kHandshakeRace restarts
+  bool race_stop = false;           // stopped for one: start it again when it exits
+  bool race_reported = false;
   bool done = false;  // exited and will not be restarted
 };
 
@@ -113,6 +117,7 @@ struct Supervisor::Impl {
     c.out = {out[0], ""};
     c.err = {err[0], ""};
     c.restart_at.reset();
+    c.started = Clock::now();
     Log(c.spec.label + ": started (pid " + std::to_string(pid) + ")");
   }
 
@@ -131,11 +136,30 @@ struct Supervisor::Impl {
     s.partial.append(buffer, static_cast<std::size_t>(n));
     std::size_t start = 0, nl;
     while ((nl = s.partial.find('\n', start)) != std::string::npos) {
-      Emit("[" + c.spec.label + "] " + s.partial.substr(start, nl - start), is_stderr);
+      const std::string line = s.partial.substr(start, nl - start);
+      Emit("[" + c.spec.label + "] " + line, is_stderr);
+      if (line.find(kHandshakeRace) != std::string::npos) OnHandshakeRace(c);
       start = nl + 1;
     }
     s.partial.erase(0, start);
     return true;
+  }
+
+  void OnHandshakeRace(Child& c) {
+    if (stopping || c.race_stop || c.pid <= 0) return;
+    const bool joining = Clock::now() - c.started <= kHandshakeRaceStartup;
+    if (joining && c.race_restarts < kHandshakeRaceRestarts) {
+      Log(c.spec.label +
+          ": DDS Security handshake with a peer rejected (the Cyclone DDS 0.10 handshake race, "
+          "eclipse-cyclonedds#1895): starting it again with a new participant");
+      c.race_stop = true;
+      kill(c.pid, SIGTERM);
+    } else if (!c.race_reported) {
+      c.race_reported = true;
+      Log(c.spec.label +
+          ": DDS Security handshake with a peer rejected (the Cyclone DDS 0.10 handshake race, "
+          "eclipse-cyclonedds#1895); if it and a peer never talk, restart one of them");
+    }
   }
 
   void BeginStop(int code, const std::string& why) {
@@ -164,6 +188,12 @@ struct Supervisor::Impl {
     Log(c.spec.label + ": " + Describe(status));
     if (stopping) {
       c.done = true;
+      return;
+    }
+    if (c.race_stop) {
+      c.race_stop = false;
+      ++c.race_restarts;
+      c.restart_at = Clock::now();
       return;
     }
     if (ok) {
@@ -259,8 +289,7 @@ struct Supervisor::Impl {
 
 Supervisor::Supervisor(std::vector<ChildSpec> plan, SupervisorOptions options)
     : impl_(std::make_unique<Impl>()) {
-  for (auto& spec : plan)
-    impl_->children.push_back(Child{std::move(spec), -1, {}, {}, 0, {}, false});
+  for (auto& spec : plan) impl_->children.push_back(Child{.spec = std::move(spec)});
   impl_->options = std::move(options);
   if (pipe2(impl_->wake, O_CLOEXEC | O_NONBLOCK) != 0) {
     throw std::runtime_error(std::string("brids_launch: pipe: ") + std::strerror(errno));

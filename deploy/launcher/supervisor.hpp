@@ -13,6 +13,18 @@
 
 namespace brids::launcher {
 
+// A Cyclone DDS 0.10 race in the DDS Security handshake (eclipse-cyclonedds#1895): when two
+// participants discover each other at the same moment on a loaded machine, the initiator's
+// request can carry another challenge than the one its peer announced; the peer rejects it
+// ("... does not match future_challenge") and the initiator resends the same request until the
+// handshake times out (100 s): the two never talk. A new participant gets a new handshake with
+// everyone, so a child that reports it within kHandshakeRaceStartup of its start (still
+// joining: nothing of the run is lost) is stopped and started again at once, at most
+// kHandshakeRaceRestarts times, outside its restart policy; later it is only reported.
+inline constexpr std::string_view kHandshakeRace = "does not match future_challenge";
+inline constexpr std::chrono::seconds kHandshakeRaceStartup{30};
+inline constexpr std::uint32_t kHandshakeRaceRestarts = 3;
+
 // Exit codes of Supervisor::Run (and of brids_launch):
 inline constexpr int kExitOk = 0;               // an exit_ends_run node exited 0, or all exited 0
 inline constexpr int kExitEssentialFailed = 1;  // an essential node failed for good

@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <mutex>
 #include <thread>
 
@@ -77,6 +79,39 @@ TEST(Supervisor, ExitEndsRunNodeFinishingStopsEveryoneWithZero) {
                cap.Options());
   EXPECT_EQ(s.Run(), kExitOk);
   EXPECT_LT(std::chrono::steady_clock::now() - start, 10s);
+}
+
+// A child that reports the Cyclone handshake race while joining is started again at once
+// (its restart policy is NEVER) and goes on; the other children are left alone.
+TEST(Supervisor, ChildReportingTheHandshakeRaceWhileJoiningIsStartedAgain) {
+  Captured cap;
+  const std::string flag = testing::TempDir() + "/brids_race_" + std::to_string(getpid());
+  std::remove(flag.c_str());
+  std::remove((flag + ".joined").c_str());
+  auto agent =
+      Sh("agent:1", "if [ ! -e " + flag + " ]; then touch " + flag +
+                        "; echo 'fsm: Begin handshake reply failed: begin_handshake_reply: "
+                        "HandshakeMessageToken property challenge1 does not match "
+                        "future_challenge(code: 200)' >&2; exec sleep 30; fi; echo joined; touch " +
+                        flag + ".joined");
+  // Ends the run once the second agent:1 has joined (polled for at most 10 s).
+  auto coordinator = Sh("coordinator", "echo waiting; i=0; while [ ! -e " + flag +
+                                           ".joined ] && [ $i -lt 200 ]; do sleep 0.05; "
+                                           "i=$((i+1)); done; exit 0");
+  coordinator.exit_ends_run = true;
+  const auto start = std::chrono::steady_clock::now();
+  Supervisor s({agent, coordinator}, cap.Options());
+  EXPECT_EQ(s.Run(), kExitOk);
+  std::remove(flag.c_str());
+  std::remove((flag + ".joined").c_str());
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 10s) << "the first agent:1 was stopped";
+  EXPECT_EQ(cap.Count(cap.out, "[agent:1] joined"), 1);
+  EXPECT_EQ(cap.Count(cap.out, "[coordinator] waiting"), 1) << "the coordinator kept running";
+  EXPECT_EQ(cap.Count(cap.err,
+                      "[launch] agent:1: DDS Security handshake with a peer rejected "
+                      "(the Cyclone DDS 0.10 handshake race, eclipse-cyclonedds#1895): "
+                      "starting it again with a new participant"),
+            1);
 }
 
 TEST(Supervisor, StopRequestTerminatesChildrenAndKillsStragglersAfterGrace) {

@@ -49,6 +49,7 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       poses_(ctx.MakeWriter(in_the_loop_ ? dds::kTruthTopic : dds::kPoseTopic)),
       world_only_(flags.world_only),
       emulated_(agents_),
+      estop_(ctx, "every simulated robot"),
       waitset_(ctx.MakeWaitSet()),
       tally_(EpisodeTally::FromConfig(ctx.config())),
       commands_(agents_),
@@ -60,6 +61,7 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       dead_at_start_(agents_) {
   waitset_.AttachData(control_);
   waitset_.AttachData(actions_);
+  estop_.AttachTo(waitset_);
   if (!real_time_) waitset_.AttachStatus(actions_);  // a dead agent's writer wakes it
   if (real_time_) {
     operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
@@ -398,7 +400,12 @@ void SimulatorNode::StepFrame() {
     ApplyRobotTruth();
     for (RobotCommand& c : commands_) c.hold = true;
   }
-  sim_.Step(commands_);
+  if (estop_.engaged()) {
+    // Motors and pumps off, as the bridge does; the actions stay for when it is cleared.
+    sim_.Step(std::vector<RobotCommand>(commands_.size(), RobotCommand{.hold = true}));
+  } else {
+    sim_.Step(commands_);
+  }
   ++frame_;
   tally_.Record(frame_, sim_.state().insect.position);
   std::fill(acted_.begin(), acted_.end(), false);
@@ -426,6 +433,7 @@ int SimulatorNode::RunFree() {
   std::uint64_t overruns = 0;
   while (!ctx_.StopRequested()) {
     waitset_.Wait(running_ ? next : dds::In(1s));
+    estop_.Update();
     bool started = HandleControl();
     started |= HandleOperator();
     CollectActions();
@@ -453,6 +461,7 @@ int SimulatorNode::RunLockstep() {
   auto last_publish = last_progress;
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
+    estop_.Update();
     if (HandleControl()) last_progress = last_publish = std::chrono::steady_clock::now();
     CollectActions();  // between episodes too: bad samples are reported as they arrive
     CheckTrackerEnd();

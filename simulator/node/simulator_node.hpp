@@ -33,6 +33,11 @@
 // takes the newest brids/episode sample: the coordinator's ABORT of the interrupted episode
 // (nothing to do), then its START again, run from frame 0.
 //
+// E-stop (dds::EStopWatch, as the bridge keeps it): while brids/estop is engaged, every
+// simulated robot holds still whatever its actions say, until an operator CLEAR_ESTOP; the
+// beetle walks on and the frames go on (a real robot stopped by the bridge behaves the same).
+// World-only: the bridge stops the emulated robots itself.
+//
 // Bad actions (unknown agents, an out-of-range index, non-finite targets, a frame or episode
 // not yet published) are rejected with a logged reason naming the sender and counted, never
 // applied.
@@ -57,6 +62,7 @@
 #include <set>
 #include <vector>
 
+#include "idl/dds/estop.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 #include "simulator/world/episode_tally.hpp"
@@ -130,6 +136,7 @@ class SimulatorNode {
   std::optional<dds::Reader<wire::Pose>> robot_truth_;  // world-only
   std::vector<std::optional<Pose2>> emulated_;          // world-only: each robot's last good pose
   std::uint64_t rejected_truth_ = 0;
+  dds::EStopWatch estop_;
   dds::WaitSet waitset_;
 
   std::uint32_t episode_ = 0;

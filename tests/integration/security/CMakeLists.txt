@@ -1,7 +1,8 @@
 # DDS Security scenarios over real processes (deploy/security/make_certs.sh, brids_launch),
 # loopback only, domain ids 145..148 and 159.
 brids_test(brids_security_integration_tests SOURCES security_test.cpp
-  DEPS brids_lockstep_support brids_epuck_emulation LABEL integration TIMEOUT 300)
+  DEPS brids_lockstep_support brids_epuck_emulation brids_launcher LABEL integration
+  TIMEOUT 300)
 add_dependencies(brids_security_integration_tests brids_launch brids_agent brids_simulator
   brids_coordinator brids_lockstep_collector brids_dds_probe brids_bridge brids_tracker
   brids_epuck_emulator)

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "bridge/emulator/emulator_server.hpp"
+#include "deploy/launcher/supervisor.hpp"
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
 #include "tests/integration/lockstep/mode_test_support.hpp"
@@ -83,10 +84,15 @@ TEST(Security, AuthenticatedRunIsExactAndIntrudersGetNothingAndChangeNothing) {
   const fs::path dir = TestDir("security_run");
   ASSERT_EQ(MakeCerts(dir / "keys", dir, "BRIDS"), 0);
   ASSERT_EQ(MakeCerts(dir / "other", dir, "Elsewhere"), 0);
-  const auto sets = Secured(145, dir / "keys");
+  // The collector sees the run from its first sample: the nodes wait for it (an extra reader,
+  // runtime.observers) before their first write. A run of 2 x 80 lockstep frames lasts about
+  // a second, less than a secured handshake can take on a loaded machine (a lost handshake
+  // message is resent after 1 s), so without the wait the collector could match after the end.
+  auto sets = Secured(145, dir / "keys");
+  sets.push_back("runtime.observers=1");
 
   // Intruders, up before the run, and two spies with the same credentials collecting what
-  // they can.
+  // they can (never matched by the deployment: no observer of its).
   const Intruders intruders(kConfig, sets, dir / "other", dir, 3600);
   const auto& unsecured = intruders.unsecured;
   const auto& foreign = intruders.foreign;
@@ -100,12 +106,34 @@ TEST(Security, AuthenticatedRunIsExactAndIntrudersGetNothingAndChangeNothing) {
   ASSERT_TRUE(intruders.Up(why)) << why;
 
   const fs::path result = dir / "collected.txt";
-  Process collector(NodeArgv("brids_lockstep_collector", kConfig, sets,
-                             {"--out", result.string(), "--timeout-s", "100"}),
-                    dir / "collector.log", dir);
-  ASSERT_TRUE(collector.WaitForLog("up: domain", dds::In(30s))) << collector.Log();
+  const auto start_collector = [&](int n) {
+    auto p = std::make_unique<Process>(NodeArgv("brids_lockstep_collector", kConfig, sets,
+                                                {"--out", result.string(), "--timeout-s", "100"}),
+                                       dir / ("collector" + std::to_string(n) + ".log"), dir);
+    EXPECT_TRUE(p->WaitForLog("up: domain", dds::In(30s))) << p->Log();
+    return p;
+  };
+  auto collector = start_collector(1);
   Process launch(NodeArgv("brids_launch", kConfig, sets), dir / "launch.log", dir);
-  ASSERT_EQ(ExitCode(collector.Wait(dds::In(110s))), 0) << collector.Log() << launch.Log();
+  // The launcher starts a node again that reports the Cyclone handshake race while joining
+  // (launcher::kHandshakeRace); this process does the same for its collector, which the nodes
+  // wait for (runtime.observers) before their first write.
+  std::optional<int> collected;
+  for (int n = 2; n <= 4 && !collected; ++n) {
+    ASSERT_TRUE(dds::internal::PollUntil(
+        [&] {
+          collected = collector->Wait(dds::In(0s));
+          return collected || collector->Log().find(launcher::kHandshakeRace) != std::string::npos;
+        },
+        dds::In(110s), 20ms))
+        << collector->Log() << launch.Log();
+    if (!collected) {
+      std::printf("collector: the Cyclone DDS handshake race; starting collector %d\n", n);
+      collector->Stop(dds::In(10s));
+      collector = start_collector(n);
+    }
+  }
+  ASSERT_EQ(ExitCode(collected), 0) << collector->Log() << launch.Log();
   EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
 
   // Exactly the in-process numbers: no intruder sample was applied anywhere.

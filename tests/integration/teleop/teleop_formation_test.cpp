@@ -467,6 +467,56 @@ TEST(Teleop, KeysOnAPtyDriveARobotOverItsLearnerAndTheTerminalIsRestored) {
                              dds::In(10s)))
       << tty.Screen();
   ASSERT_TRUE(tty.WaitForScreen("E-STOP engaged", dds::In(10s))) << tty.Screen();
+  // The simulator holds every robot while the e-stop is latched: the learners' robots 1 and 3
+  // too, whose actions keep coming. Watched for 'frames' more frames from the first after its
+  // log line: no learner's robot moves.
+  ASSERT_TRUE(sim.WaitForLog("E-STOP from source 200", dds::In(10s))) << sim.Log();
+  const auto learners_held = [&](std::uint32_t frames) {
+    poses.Poll();
+    const std::uint32_t first = poses.latest.at(1).frame + 1;
+    std::map<std::int32_t, wire::Pose> held;
+    double moved = 0;
+    const bool watched = dds::internal::PollUntil(
+        [&] {
+          poses.Poll();
+          for (std::int32_t id : {1, 3}) {
+            const wire::Pose& p = poses.latest.at(id);
+            if (p.frame < first) continue;
+            const auto [it, added] = held.emplace(id, p);
+            moved = std::max(moved, std::hypot(p.x_mm - it->second.x_mm, p.y_mm - it->second.y_mm));
+          }
+          return poses.latest.at(1).frame >= first + frames &&
+                 poses.latest.at(3).frame >= first + frames;
+        },
+        dds::In(20s), 2ms);
+    return watched && held.size() == 2 && moved == 0.0;
+  };
+  EXPECT_TRUE(learners_held(15)) << sim.Log();
+  // A release on brids/estop does not clear it; only the operator's CLEAR_ESTOP does.
+  dds::Writer<wire::EStop> other_console(obs.participant, dds::kEStopTopic);
+  // (Written until the simulator has it: a sample written before its reader matched this new
+  // writer would be lost.)
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        other_console.Write({.source_id = 201, .engaged = false, .reason = "released elsewhere"});
+        return sim.Log().find("estop release from source 201 ignored") != std::string::npos;
+      },
+      dds::In(10s), 200ms))
+      << sim.Log();
+  EXPECT_TRUE(learners_held(10)) << sim.Log();
+  tty.Type("c");
+  ASSERT_TRUE(sim.WaitForLog("e-stop cleared by operator (source 200)", dds::In(10s))) << sim.Log();
+  poses.Poll();
+  const wire::Pose before1 = poses.latest.at(1), before3 = poses.latest.at(3);
+  EXPECT_TRUE(dds::internal::PollUntil(
+      [&] {
+        poses.Poll();
+        return (At(poses.latest.at(1)) - At(before1)).norm() > 1.0 ||
+               (At(poses.latest.at(3)) - At(before3)).norm() > 1.0;
+      },
+      dds::In(20s), 5ms))
+      << "no learner's robot moved after CLEAR_ESTOP\n"
+      << sim.Log();
   // Live poses on the screen: robot 2, selected, with its position.
   EXPECT_NE(tty.Screen().find("*2 ("), std::string::npos) << tty.Screen();
   EXPECT_NE(tty.Screen().find("beetle: ("), std::string::npos) << tty.Screen();

@@ -1,0 +1,68 @@
+// The e-stop latch, and the latch fed from a real participant on a private domain (228).
+#include "idl/dds/estop.hpp"
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include <sstream>
+
+namespace brids::dds {
+namespace {
+
+TEST(EStopLatch, LatchesUntilClearedByTheOperator) {
+  EStopLatch l;
+  EXPECT_FALSE(l.engaged());
+  l.Engage(7, "teleop key");
+  l.Engage(8, "second");
+  EXPECT_TRUE(l.engaged());
+  EXPECT_NE(l.reason().find("source 7"), std::string::npos);  // first reason kept
+  l.IgnoredRelease();
+  EXPECT_TRUE(l.engaged());
+  EXPECT_EQ(l.ignored_releases(), 1U);
+  EXPECT_TRUE(l.Clear());
+  EXPECT_FALSE(l.engaged());
+  EXPECT_FALSE(l.Clear());
+}
+
+// Engaged by one source, not released by an EStop release sample nor by another operator
+// command, released by CLEAR_ESTOP; each step logged with its source.
+TEST(EStopWatch, EngagedFromTheBusAndClearedOnlyByTheOperator) {
+  std::ostringstream out;
+  auto log = std::make_shared<spdlog::logger>(
+      "estop-test", std::make_shared<spdlog::sinks::ostream_sink_mt>(out));
+  NodeContext ctx(config::LoadedConfig{}, 228, "estop-test", log);
+  EStopWatch watch(ctx, "every test robot");
+  WaitSet waitset = ctx.MakeWaitSet();
+  watch.AttachTo(waitset);
+  Writer<wire::EStop> estop = ctx.MakeWriter(kEStopTopic);
+  Writer<wire::OperatorCommand> op = ctx.MakeWriter(kOperatorTopic);
+  ASSERT_TRUE(estop.WaitForReaders(1, In(std::chrono::seconds(10))));
+  ASSERT_TRUE(op.WaitForReaders(1, In(std::chrono::seconds(10))));
+  const auto until = [&](const std::function<bool()>& done) {
+    const Deadline end = In(std::chrono::seconds(10));
+    while (Clock::now() < end) {
+      waitset.Wait(In(std::chrono::milliseconds(50)));
+      watch.Update();
+      if (done()) return true;
+    }
+    return false;
+  };
+  const auto logged = [&](const std::string& s) { return out.str().find(s) != std::string::npos; };
+
+  EXPECT_FALSE(watch.Update());
+  estop.Write({.source_id = 3, .engaged = true, .reason = "key e"});
+  ASSERT_TRUE(until([&] { return watch.engaged(); }));
+  EXPECT_TRUE(logged("E-STOP from source 3: key e — every test robot stopped until CLEAR_ESTOP"))
+      << out.str();
+  estop.Write({.source_id = 3, .engaged = false, .reason = "released"});
+  op.Write({.command = wire::OperatorCommandKind::kStartEpisode, .source_id = 4});
+  ASSERT_TRUE(until([&] { return watch.latch().ignored_releases() == 1; }));
+  EXPECT_TRUE(watch.engaged());
+  EXPECT_TRUE(logged("estop release from source 3 ignored")) << out.str();
+  op.Write({.command = wire::OperatorCommandKind::kClearEstop, .source_id = 4});
+  ASSERT_TRUE(until([&] { return !watch.engaged(); }));
+  EXPECT_TRUE(logged("e-stop cleared by operator (source 4)")) << out.str();
+}
+
+}  // namespace
+}  // namespace brids::dds
