@@ -289,7 +289,11 @@ struct Supervisor::Impl {
 
 Supervisor::Supervisor(std::vector<ChildSpec> plan, SupervisorOptions options)
     : impl_(std::make_unique<Impl>()) {
-  for (auto& spec : plan) impl_->children.push_back(Child{.spec = std::move(spec)});
+  for (auto& spec : plan) {
+    Child child;
+    child.spec = std::move(spec);
+    impl_->children.push_back(std::move(child));
+  }
   impl_->options = std::move(options);
   if (pipe2(impl_->wake, O_CLOEXEC | O_NONBLOCK) != 0) {
     throw std::runtime_error(std::string("brids_launch: pipe: ") + std::strerror(errno));

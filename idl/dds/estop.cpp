@@ -25,7 +25,7 @@ void EStopWatch::AttachTo(WaitSet& waitset) const {
   waitset.AttachData(operator_);
 }
 
-bool EStopWatch::Update() {
+std::vector<wire::OperatorCommand> EStopWatch::Update() {
   for (auto& s : estops_.Take()) {
     if (!s.info.valid) continue;
     if (s.data.engaged) {
@@ -40,13 +40,15 @@ bool EStopWatch::Update() {
                       s.data.source_id);
     }
   }
+  std::vector<wire::OperatorCommand> commands;
   for (auto& s : operator_.Take()) {
-    if (s.info.valid && s.data.command == wire::OperatorCommandKind::kClearEstop &&
-        latch_.Clear()) {
+    if (!s.info.valid) continue;
+    if (s.data.command == wire::OperatorCommandKind::kClearEstop && latch_.Clear()) {
       ctx_.log().info("e-stop cleared by operator (source {})", s.data.source_id);
     }
+    commands.push_back(s.data);
   }
-  return latch_.engaged();
+  return commands;
 }
 
 }  // namespace brids::dds

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
@@ -32,16 +33,17 @@ class EStopLatch {
   std::uint64_t ignored_releases_ = 0;
 };
 
-// The latch fed from the bus: its own brids/estop and brids/operator readers (a node's other
-// brids/operator reader, if it has one, still sees every command). 'stopped_what' names what
-// stops in the log line ("all motors", "every simulated robot").
+// The latch fed from the bus: the node's brids/estop and brids/operator readers (one per
+// participant: a console counts who reads its commands). 'stopped_what' names what stops in
+// the log line ("all motors", "every simulated robot").
 class EStopWatch {
  public:
   EStopWatch(const NodeContext& ctx, std::string stopped_what);
   // Wakes 'waitset' when an e-stop or operator command arrives.
   void AttachTo(WaitSet& waitset) const;
-  // Takes what arrived; true while the latch is engaged.
-  bool Update();
+  // Takes what arrived and applies it; returns the operator commands taken (valid ones, in
+  // order, CLEAR_ESTOP included) for a node that acts on the others.
+  std::vector<wire::OperatorCommand> Update();
   [[nodiscard]] bool engaged() const { return latch_.engaged(); }
   [[nodiscard]] const EStopLatch& latch() const { return latch_; }
 

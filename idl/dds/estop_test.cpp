@@ -49,7 +49,8 @@ TEST(EStopWatch, EngagedFromTheBusAndClearedOnlyByTheOperator) {
   };
   const auto logged = [&](const std::string& s) { return out.str().find(s) != std::string::npos; };
 
-  EXPECT_FALSE(watch.Update());
+  EXPECT_TRUE(watch.Update().empty());
+  EXPECT_FALSE(watch.engaged());
   estop.Write({.source_id = 3, .engaged = true, .reason = "key e"});
   ASSERT_TRUE(until([&] { return watch.engaged(); }));
   EXPECT_TRUE(logged("E-STOP from source 3: key e — every test robot stopped until CLEAR_ESTOP"))

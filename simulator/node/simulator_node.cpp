@@ -63,10 +63,6 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
   waitset_.AttachData(actions_);
   estop_.AttachTo(waitset_);
   if (!real_time_) waitset_.AttachStatus(actions_);  // a dead agent's writer wakes it
-  if (real_time_) {
-    operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
-    waitset_.AttachData(*operator_);
-  }
   if (in_the_loop_) {
     tracker_frames_.emplace(ctx.MakeReader(dds::kFrameTopic));
     waitset_.AttachData(*tracker_frames_);
@@ -210,13 +206,10 @@ bool SimulatorNode::HandleControl() {
   return started;
 }
 
-bool SimulatorNode::HandleOperator() {
-  if (!operator_) return false;
+bool SimulatorNode::HandleOperator(const std::vector<wire::OperatorCommand>& commands) {
   const bool coordinator = control_.Matched().current > 0;
   bool started = false;
-  for (auto& s : operator_->Take()) {
-    if (!s.info.valid) continue;
-    const wire::OperatorCommand& c = s.data;
+  for (const wire::OperatorCommand& c : commands) {
     if (coordinator) continue;  // the coordinator runs the episodes
     if (c.command == wire::OperatorCommandKind::kStartEpisode) {
       if (running_) {
@@ -433,9 +426,9 @@ int SimulatorNode::RunFree() {
   std::uint64_t overruns = 0;
   while (!ctx_.StopRequested()) {
     waitset_.Wait(running_ ? next : dds::In(1s));
-    estop_.Update();
+    const auto commands = estop_.Update();
     bool started = HandleControl();
-    started |= HandleOperator();
+    started |= HandleOperator(commands);
     CollectActions();
     CheckTrackerEnd();
     if (started) next = dds::Clock::now() + period;
@@ -461,7 +454,7 @@ int SimulatorNode::RunLockstep() {
   auto last_publish = last_progress;
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
-    estop_.Update();
+    estop_.Update();  // (operator commands start no episode in lockstep: the coordinator does)
     if (HandleControl()) last_progress = last_publish = std::chrono::steady_clock::now();
     CollectActions();  // between episodes too: bad samples are reported as they arrive
     CheckTrackerEnd();

@@ -92,8 +92,9 @@ class SimulatorNode {
   int RunFree();
   // brids/episode: START (begins an episode), ABORT (stops it). True if an episode started.
   bool HandleControl();
-  // brids/operator, only when no coordinator is on the bus (free run). True if one started.
-  bool HandleOperator();
+  // brids/operator (taken by the e-stop watch), only when no coordinator is on the bus (free
+  // run). True if an episode started.
+  bool HandleOperator(const std::vector<wire::OperatorCommand>& commands);
   // 'start_stamp_ns': the START's stamp (0 for an episode of its own); a simulator started
   // after it (restarted mid-episode) times runtime.episode_timeout_s from it (EpisodeStartS).
   void StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
@@ -127,7 +128,6 @@ class SimulatorNode {
   std::uint32_t action_count_;  // valid action indices are 0..action_count_-1
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Action> actions_;
-  std::optional<dds::Reader<wire::OperatorCommand>> operator_;  // free run
   bool in_the_loop_;
   dds::Writer<wire::Pose> poses_;                   // brids/pose, or brids/truth in the loop
   std::optional<dds::Writer<wire::Frame>> frames_;  // not in the loop
@@ -136,7 +136,7 @@ class SimulatorNode {
   std::optional<dds::Reader<wire::Pose>> robot_truth_;  // world-only
   std::vector<std::optional<Pose2>> emulated_;          // world-only: each robot's last good pose
   std::uint64_t rejected_truth_ = 0;
-  dds::EStopWatch estop_;
+  dds::EStopWatch estop_;  // brids/estop and brids/operator
   dds::WaitSet waitset_;
 
   std::uint32_t episode_ = 0;

@@ -2,13 +2,17 @@
 // node) that collects a lockstep run's episode records and merged tables and writes them
 // exactly (hex floats) to --out once every episode of the config is in (or, at --timeout-s,
 // whatever did arrive). For scenarios where
-// the test process cannot itself join the domain (another network namespace).
+// the test process cannot itself join the domain (another network namespace), or must join it
+// as a node with its own identity (DDS Security). It also reads every topic the nodes wait for
+// runtime.observers on (brids/episode, pose, frame, action; what arrives there is dropped), so
+// a run with runtime.observers=1 starts once the collector is matched.
 // Exit status: 0 complete, 1 not complete within --timeout-s, 0 as well when stopped.
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 
 #include "idl/dds/node_runtime.hpp"
+#include "idl/dds/topics.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
 namespace {
@@ -25,13 +29,20 @@ class CollectorNode {
     app.add_option("--timeout-s", f.timeout_s, "give up after this long");
   }
   CollectorNode(brids::dds::NodeContext& ctx, const Flags& flags)
-      : ctx_(ctx), flags_(flags), collector_(ctx.participant()) {}
+      : ctx_(ctx),
+        flags_(flags),
+        collector_(ctx.participant()),
+        episodes_(ctx.MakeReader(brids::dds::kEpisodeTopic)),
+        poses_(ctx.MakeReader(brids::dds::kPoseTopic)),
+        frames_(ctx.MakeReader(brids::dds::kFrameTopic)),
+        actions_(ctx.MakeReader(brids::dds::kActionTopic)) {}
 
   int Run() {
     const auto& episode = ctx_.config().episode();
     const auto deadline = brids::dds::In(
         std::chrono::milliseconds(static_cast<long long>(flags_.timeout_s * 1000.0)));
     while (!ctx_.StopRequested() && brids::dds::Clock::now() < deadline) {
+      Drop();
       if (collector_.WaitComplete(episode.episodes(), episode.agents(),
                                   brids::dds::In(std::chrono::milliseconds(200)))) {
         Write();
@@ -43,6 +54,12 @@ class CollectorNode {
   }
 
  private:
+  void Drop() {
+    (void)episodes_.Take();
+    (void)poses_.Take();
+    (void)frames_.Take();
+    (void)actions_.Take();
+  }
   void Write() {
     const std::string tmp = flags_.out + ".tmp";
     std::ofstream(tmp) << brids::lockstep::Serialize(collector_.collected());
@@ -54,6 +71,10 @@ class CollectorNode {
   brids::dds::NodeContext& ctx_;
   Flags flags_;
   brids::lockstep::Collector collector_;
+  brids::dds::Reader<brids::wire::EpisodeControl> episodes_;
+  brids::dds::Reader<brids::wire::Pose> poses_;
+  brids::dds::Reader<brids::wire::Frame> frames_;
+  brids::dds::Reader<brids::wire::Action> actions_;
 };
 
 }  // namespace
