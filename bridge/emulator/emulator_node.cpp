@@ -106,8 +106,10 @@ void EmulatorNode::PublishTruth() {
 void EmulatorNode::PrintTruth() {
   const Pose2 pose = server_.true_pose();
   const auto [l, r] = server_.wheel_speeds();
-  std::printf("truth %d %.2f %.2f %.4f %d %d\n", options_.robot_id, pose.position.x(),
-              pose.position.y(), pose.theta, l, r);
+  const auto t = std::chrono::steady_clock::now().time_since_epoch();
+  std::printf("truth %d %.2f %.2f %.4f %d %d %lld\n", options_.robot_id, pose.position.x(),
+              pose.position.y(), pose.theta, l, r,
+              static_cast<long long>(std::chrono::nanoseconds(t).count()));
   std::fflush(stdout);
 }
 

@@ -13,8 +13,8 @@
 // Prints on stdout, one line each, flushed:
 //   "pty <robot id> <slave path> <symlink>"   "board <robot id> <slave path> <symlink>"
 //   "tcp <robot id> <port>"
-//   "truth <robot id> <x mm> <y mm> <theta rad> <wheel left> <wheel right>" every
-//   --truth-period-ms (0 = never)
+//   "truth <robot id> <x mm> <y mm> <theta rad> <wheel left> <wheel right> <t ns>" every
+//   --truth-period-ms (0 = never; t: std::chrono::steady_clock, CLOCK_MONOTONIC, at the read)
 // and writes brids/robot_truth every --publish-period-ms (0 = never). Runs until SIGINT /
 // SIGTERM (status 0); 2 for bad flags or a link the config cannot give.
 #pragma once

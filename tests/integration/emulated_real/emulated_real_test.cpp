@@ -276,9 +276,10 @@ TEST(EmulatedReal, WorldOnlySimulatorAppliesEmulatedPosesAndRejectsBadOnesByRobo
   EXPECT_EQ(sim.Stop(dds::In(20s)), 0) << sim.Log();
 }
 
-// The "truth <id> <x> <y> <theta> <left> <right>" lines an emulator prints on stdout (its wheel
-// speeds as the firmware applies them), read from its log as they come, each stamped with the
-// time this process read it (the emulator prints every 5 ms; the file is polled every 2 ms).
+// The "truth <id> <x> <y> <theta> <left> <right> <t ns>" lines an emulator prints on stdout (its
+// wheel speeds as the firmware applies them, every 5 ms), read from its log as they come, each
+// at the emulator's own steady-clock time t (the same clock as this process's dds::Clock), so
+// how late this process reads the file does not count.
 class WheelLog {
  public:
   struct Sample {
@@ -291,7 +292,6 @@ class WheelLog {
     std::ifstream in(file_);
     in.seekg(static_cast<std::streamoff>(offset_));
     std::string chunk((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const auto now = dds::Clock::now();
     const auto end = chunk.rfind('\n');
     if (end == std::string::npos) return;
     offset_ += end + 1;
@@ -299,9 +299,10 @@ class WheelLog {
     for (std::string line; std::getline(lines, line);) {
       int id = 0, left = 0, right = 0;
       double x = 0, y = 0, theta = 0;
-      if (std::sscanf(line.c_str(), "truth %d %lf %lf %lf %d %d", &id, &x, &y, &theta, &left,
-                      &right) == 6) {
-        samples_.push_back({now, left, right});
+      long long t_ns = 0;
+      if (std::sscanf(line.c_str(), "truth %d %lf %lf %lf %d %d %lld", &id, &x, &y, &theta, &left,
+                      &right, &t_ns) == 7) {
+        samples_.push_back({dds::Clock::time_point(std::chrono::nanoseconds(t_ns)), left, right});
       }
     }
   }
@@ -322,7 +323,7 @@ class WheelLog {
     }
     return stopped;
   }
-  // The time the last sample was read (the emulator still reports).
+  // The emulator's time of the last sample read (it still reports).
   [[nodiscard]] dds::Clock::time_point last() const {
     return samples_.empty() ? dds::Clock::time_point{} : samples_.back().at;
   }
