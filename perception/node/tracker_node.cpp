@@ -47,7 +47,10 @@ void TrackerNode::AddFlags(CLI::App& app, Flags& f) {
                  "summary line at most this often")
       ->check(CLI::Range(0.01, 86400.0));
   app.footer(
-      "Status 0 also at the end of a file; 2 also for a source that cannot be opened (no such "
+      "Status 0 also at the end of a file; 1 when a live camera is gone (no frame in " +
+      std::to_string(kLiveReadFailures) +
+      " reads in a row: unplugged, driver error; a launcher restart policy reopens it); 2 also for "
+      "a source that cannot be opened (no such "
       "video file or first image, not a video, no such /dev/videoN) and for calibration files "
       "that are missing or of the wrong shape.");
 }
@@ -424,6 +427,11 @@ int TrackerNode::RunCamera() {
     }
     const ReadStatus status = source_->Read(image);
     if (status == ReadStatus::kEnd) break;
+    if (status == ReadStatus::kFailed) {
+      ctx_.log().error("{} after {} frames read: stopping (status 1)", source_->Problem().detail,
+                       index);
+      return 1;
+    }
     const std::int64_t this_index = index++;
     const FrameResult result = TrackRead(*tracker_, status, image, *source_, this_index);
     // A rejected frame keeps its number (a gap in the stream), as it does with --episode.

@@ -1,5 +1,6 @@
 #include "perception/tracker/frame_source.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <cstdio>
@@ -11,25 +12,42 @@
 namespace brids::perception {
 namespace {
 
+// A video file (failure_limit 0: a failed read is its end) or a live camera.
 class CaptureSource : public FrameSource {
  public:
-  CaptureSource(cv::VideoCapture capture, std::string name)
-      : capture_(std::move(capture)), name_(std::move(name)) {}
+  CaptureSource(cv::VideoCapture capture, std::string name, int failure_limit)
+      : capture_(std::move(capture)), name_(std::move(name)), failure_limit_(failure_limit) {}
   ReadStatus Read(cv::Mat& frame) override {
     try {
-      if (!capture_.read(frame) || frame.empty()) return ReadStatus::kEnd;
+      if (capture_.read(frame) && !frame.empty()) {
+        failures_ = 0;
+        return ReadStatus::kFrame;
+      }
     } catch (const cv::Exception& e) {
       frame.release();
       problem_ = {"decoder error", e.what()};
       return ReadStatus::kCorrupt;
     }
-    return ReadStatus::kFrame;
+    if (failure_limit_ == 0) return ReadStatus::kEnd;
+    frame.release();
+    ++failures_;
+    const std::string n = std::to_string(failures_) + " failed read" + (failures_ > 1 ? "s" : "");
+    if (failures_ >= failure_limit_) {
+      problem_ = {"camera gone", name_ + ": no frame in " + n +
+                                     " in a row (unplugged, or a "
+                                     "driver error?)"};
+      return ReadStatus::kFailed;
+    }
+    problem_ = {"camera read failed", name_ + ": no frame (" + n + " in a row)"};
+    return ReadStatus::kCorrupt;
   }
   [[nodiscard]] std::string Describe() const override { return name_; }
 
  private:
   cv::VideoCapture capture_;
   std::string name_;
+  int failure_limit_;
+  int failures_ = 0;
 };
 
 class SequenceSource : public FrameSource {
@@ -107,6 +125,12 @@ bool OneIntegerField(const std::string& pattern) {
 
 }  // namespace
 
+std::unique_ptr<FrameSource> LiveCaptureSource(cv::VideoCapture capture, std::string name,
+                                               int failure_limit) {
+  return std::make_unique<CaptureSource>(std::move(capture), std::move(name),
+                                         std::max(failure_limit, 1));
+}
+
 std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
                                              const std::string& path) {
   switch (config.kind()) {
@@ -131,7 +155,7 @@ std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
       cap.set(cv::CAP_PROP_FRAME_WIDTH, config.width_px());
       cap.set(cv::CAP_PROP_FRAME_HEIGHT, config.height_px());
       cap.set(cv::CAP_PROP_FPS, config.fps());
-      return std::make_unique<CaptureSource>(std::move(cap), name);
+      return LiveCaptureSource(std::move(cap), name);
     }
     case config::CameraSource::VIDEO_FILE: {
       if (path.empty()) throw SourceError("perception.source.path: no video file configured");
@@ -140,7 +164,7 @@ std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
       }
       cv::VideoCapture cap;
       if (!cap.open(path, cv::CAP_FFMPEG)) throw SourceError(path + ": cannot open as a video");
-      return std::make_unique<CaptureSource>(std::move(cap), path);
+      return std::make_unique<CaptureSource>(std::move(cap), path, 0);
     }
     case config::CameraSource::IMAGE_SEQUENCE: {
       if (!OneIntegerField(path)) {

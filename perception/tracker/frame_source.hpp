@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
 #include <stdexcept>
 #include <string>
 
@@ -18,7 +19,9 @@ class SourceError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class ReadStatus { kFrame, kCorrupt, kEnd };
+// kFailed: a live camera gave no frame in kLiveReadFailures reads in a row (unplugged, driver
+// error): the source is gone, which is not the end of a stream.
+enum class ReadStatus { kFrame, kCorrupt, kEnd, kFailed };
 
 // Why the source could not give the last frame (after kCorrupt): 'cause' is a short label
 // that groups rejected frames ("empty file", "not an image", "undecodable image", "unreadable
@@ -32,7 +35,8 @@ class FrameSource {
  public:
   virtual ~FrameSource() = default;
   // Reads the next frame into 'frame'. kCorrupt: this frame could not be decoded ('frame'
-  // is empty) but the stream goes on; kEnd: no more frames.
+  // is empty) but the stream goes on; kEnd: no more frames (files); kFailed: the live camera
+  // is gone (Problem() says why).
   virtual ReadStatus Read(cv::Mat& frame) = 0;
   [[nodiscard]] virtual std::string Describe() const = 0;
   // Why the last Read returned kCorrupt (unspecified after kFrame or kEnd).
@@ -41,6 +45,12 @@ class FrameSource {
  protected:
   FrameProblem problem_;
 };
+
+// A live camera's reads (V4L2): a failed read is a bad frame (cause "camera read failed"), not
+// the end of the stream; after 'failure_limit' failed reads in a row, kFailed.
+inline constexpr int kLiveReadFailures = 25;
+std::unique_ptr<FrameSource> LiveCaptureSource(cv::VideoCapture capture, std::string name,
+                                               int failure_limit = kLiveReadFailures);
 
 // Opens the source of 'config' ('path' already resolved by the caller). Throws SourceError
 // naming the device or file when it cannot be opened; SIMULATED is fed by the renderer and

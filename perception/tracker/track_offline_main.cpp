@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
     for (;; ++index) {
       const bp::ReadStatus st = source->Read(frame);
       if (st == bp::ReadStatus::kEnd) break;
+      if (st == bp::ReadStatus::kFailed) throw std::runtime_error(source->Problem().detail);
       const bp::FrameResult r = bp::TrackRead(tracker, st, frame, *source, index);
       if (r.rejected) std::cerr << source->Describe() << ": " << r.rejection << "\n";
       bp::WritePoseRows(csv, index, r.poses);

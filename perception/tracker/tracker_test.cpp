@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "perception/render/scripted_motion.hpp"
 #include "perception/testing/default_scene.hpp"
@@ -264,6 +265,45 @@ TEST(FrameSource, CorruptImageInASequenceIsOneBadFrame) {
   EXPECT_EQ(s->Read(f), ReadStatus::kFrame);
   EXPECT_EQ(f.at<std::uint8_t>(0, 0), 2);
   EXPECT_EQ(s->Read(f), ReadStatus::kEnd);
+}
+
+// A live camera that stops giving frames (here OpenCV's capture of a 2-frame video, read as a
+// live source: past its end every read fails, as an unplugged camera's do) gives bad frames
+// "camera read failed", then kFailed after the limit — never kEnd; a video file ends.
+TEST(FrameSource, LiveCameraThatStopsGivingFramesFailsAfterTheLimitInsteadOfEnding) {
+  const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test_tmp" / "perception_live";
+  std::filesystem::create_directories(dir);
+  const std::string video = (dir / "two.avi").string();
+  {
+    cv::VideoWriter w(video, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
+                      cv::Size(64, 48));
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 2; ++i) w.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * i, 0, 0)));
+  }
+  cv::VideoCapture cap(video, cv::CAP_FFMPEG);
+  ASSERT_TRUE(cap.isOpened());
+  auto live = LiveCaptureSource(std::move(cap), "/dev/video7", 3);
+  cv::Mat f;
+  EXPECT_EQ(live->Read(f), ReadStatus::kFrame);
+  EXPECT_EQ(live->Read(f), ReadStatus::kFrame);
+  for (int failed = 1; failed <= 2; ++failed) {
+    EXPECT_EQ(live->Read(f), ReadStatus::kCorrupt);
+    EXPECT_TRUE(f.empty());
+    EXPECT_EQ(live->Problem().cause, "camera read failed");
+    EXPECT_NE(live->Problem().detail.find("/dev/video7: no frame (" + std::to_string(failed)),
+              std::string::npos)
+        << live->Problem().detail;
+  }
+  EXPECT_EQ(live->Read(f), ReadStatus::kFailed);
+  EXPECT_EQ(live->Problem().detail,
+            "/dev/video7: no frame in 3 failed reads in a row (unplugged, or a driver error?)");
+
+  config::CameraSource src;
+  src.set_kind(config::CameraSource::VIDEO_FILE);
+  auto file = OpenFrameSource(src, video);
+  EXPECT_EQ(file->Read(f), ReadStatus::kFrame);
+  EXPECT_EQ(file->Read(f), ReadStatus::kFrame);
+  EXPECT_EQ(file->Read(f), ReadStatus::kEnd);
 }
 
 // Each kind of unusable image file is a bad frame whose cause and detail name it, and the
