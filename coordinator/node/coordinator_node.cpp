@@ -48,6 +48,10 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
     waitset_.AttachData(*operator_);
   } else {
     waitset_.AttachStatus(frames_);  // the simulator's frame writer dying wakes it
+    if (ctx.config().perception().in_the_loop()) {
+      truth_.emplace(ctx.MakeReader(dds::kTruthTopic));
+      waitset_.AttachStatus(*truth_);  // its truth writer dying, in the loop
+    }
   }
 }
 
@@ -214,22 +218,30 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
   final_frame_.reset();
   episode_stats_.clear();
   episode_tables_.clear();
-  frame_writers_.clear();
+  frame_writers_.seen.clear();
+  truth_writers_.seen.clear();
   last_frame_ = 0;
   auto last_log = std::chrono::steady_clock::now();
   while (!ctx_.StopRequested()) {
     for (auto& s : frames_.Take()) {
       if (!s.info.valid || s.data.episode != episode) continue;
-      frame_writers_.insert(s.info.publication);
+      frame_writers_.seen.insert(s.info.publication);
       last_frame_ = std::max(last_frame_, s.data.number);
       if (s.data.truncated || s.data.terminated) final_frame_ = s.data;
     }
-    if (!operator_ && !final_frame_ && SimulatorGone()) {
+    if (truth_) {
+      for (auto& s : truth_->Take()) {  // only who writes it matters here
+        if (s.info.valid && s.data.episode == episode)
+          truth_writers_.seen.insert(s.info.publication);
+      }
+    }
+    std::string lost;  // which of the simulator's writers
+    if (!operator_ && !final_frame_ && SimulatorGone(lost)) {
       ctx_.log().warn(
-          "episode {}: the simulator is gone (its frame writer lost liveliness) after frame {}: "
+          "episode {}: the simulator is gone (its {} writer lost liveliness) after frame {}: "
           "the attempt is discarded (ABORT); the episode runs again from its start when a "
           "simulator is back",
-          episode, last_frame_);
+          episode, lost, last_frame_);
       WriteControl(episode, wire::EpisodePhase::kAbort);
       return Collected::kInterrupted;
     }
@@ -310,11 +322,15 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
   return Collected::kStopped;
 }
 
-bool CoordinatorNode::SimulatorGone() {
-  live_frames_.Update(frames_);
-  return live_frames_.alive_count() == 0 ||
-         std::any_of(frame_writers_.begin(), frame_writers_.end(),
-                     [&](dds_instance_handle_t h) { return !live_frames_.Alive(h); });
+bool CoordinatorNode::SimulatorGone(std::string& what) {
+  if (frame_writers_.Gone(frames_)) {
+    what = "frame";
+  } else if (truth_ && truth_writers_.Gone(*truth_)) {
+    what = "truth";
+  } else {
+    return false;
+  }
+  return true;
 }
 
 bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
@@ -324,10 +340,13 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
     // What the partial attempt left: its frames, and contributions (none should come: the
     // agents publish theirs on the final frame only); the agents' announcements are noted.
     frames_.Take();
+    if (truth_) truth_->Take();
     tables_.Take();
     TrackAgents(stats_.Take());
-    live_frames_.Update(frames_);
-    if (live_frames_.alive_count() > 0) {
+    frame_writers_.live.Update(frames_);
+    if (truth_) truth_writers_.live.Update(*truth_);
+    if (frame_writers_.live.alive_count() > 0 &&
+        (!truth_ || truth_writers_.live.alive_count() > 0)) {
       ctx_.log().info(
           "episode {}: a simulator is back after {:.1f} s: episode {} runs again", episode,
           std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count(), episode);
@@ -335,7 +354,8 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
     }
     if (std::chrono::steady_clock::now() >= next_log) {
       ctx_.log().info("episode {}: still waiting for a simulator (no live writer of {})", episode,
-                      dds::kFrameTopic.name);
+                      truth_ && truth_writers_.live.alive_count() == 0 ? dds::kTruthTopic.name
+                                                                       : dds::kFrameTopic.name);
       next_log += 10s;
     }
     waitset_.Wait(dds::In(1s));

@@ -18,6 +18,8 @@
 // agents put their learners back to n's start, the simulator, if one is up, stops), waits for
 // a live frame writer (the launcher's restart policy, or a simulator started by hand), drops
 // whatever the partial attempt left on the bus and starts n again (same seed, from frame 0).
+// With perception in the loop the frames are the tracker's: the simulator's writer of
+// brids/truth is watched the same way (a lost tracker is a lost frame writer).
 // The record counts the attempts cut off (EpisodeRecord.interrupted_attempts); nothing of
 // them is scored, merged or recorded.
 // Checkpoint (run.out_dir/coordinator.ckpt, coordinator/checkpoint.hpp): every completed
@@ -36,6 +38,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -72,10 +75,12 @@ class CoordinatorNode {
   bool OfEpisode(const char* what, std::int32_t agent, std::uint32_t of, std::uint32_t episode);
   Collected CollectEpisode(std::uint32_t episode);
   // LOCKSTEP, before the episode's final frame: true when a writer of its frames lost
-  // liveliness or no frame writer is alive (the simulator is gone).
-  bool SimulatorGone();
-  // After an interrupted attempt: waits for a live frame writer, dropping what arrives meanwhile
-  // (the partial attempt's frames and contributions); false if stopped first.
+  // liveliness or no frame writer is alive (the simulator is gone) — with perception in the
+  // loop likewise for its truth (the frames are the tracker's); which of the two in 'what'.
+  bool SimulatorGone(std::string& what);
+  // After an interrupted attempt: waits for a live frame writer (and truth writer, in the
+  // loop), dropping what arrives meanwhile (the partial attempt's frames and contributions);
+  // false if stopped first.
   bool WaitForSimulator(std::uint32_t episode);
   void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
   void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);
@@ -101,6 +106,7 @@ class CoordinatorNode {
   dds::Writer<wire::MergedQTable> merged_;
   dds::Writer<wire::EpisodeRecord> records_;
   dds::Reader<wire::Frame> frames_;
+  std::optional<dds::Reader<wire::Pose>> truth_;  // LOCKSTEP with perception in the loop
   dds::Reader<wire::EpisodeStats> stats_;
   dds::Reader<wire::QTable> tables_;
   std::optional<dds::Reader<wire::OperatorCommand>> operator_;  // REAL_TIME
@@ -114,9 +120,21 @@ class CoordinatorNode {
   std::filesystem::path checkpoint_file_;  // "" = no checkpoint (no out dir)
   RunIdentity run_;
   dds::LiveWriters live_stats_;
-  dds::LiveWriters live_frames_;
-  std::set<dds_instance_handle_t> frame_writers_;  // of the collected episode's frames
-  std::uint32_t last_frame_ = 0;                   // the newest frame number of it seen
+  // The writers of a topic the episode needs: which wrote samples of the collected episode,
+  // and whether one of them, or every writer, is gone.
+  struct WorldWriters {
+    dds::LiveWriters live;
+    std::set<dds_instance_handle_t> seen;
+    template <typename R>
+    bool Gone(const R& reader) {
+      live.Update(reader);
+      return live.alive_count() == 0 ||
+             std::any_of(seen.begin(), seen.end(), [&](auto h) { return !live.Alive(h); });
+    }
+  };
+  WorldWriters frame_writers_;
+  WorldWriters truth_writers_;
+  std::uint32_t last_frame_ = 0;  // the newest frame number of it seen
   std::map<std::int32_t, std::vector<dds_instance_handle_t>> writers_;  // in order seen
   std::vector<std::int32_t> taking_part_;                               // this episode's
   std::map<std::int32_t, dds_instance_handle_t> part_writer_;           // of each taking part

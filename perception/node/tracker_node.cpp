@@ -300,10 +300,22 @@ void TrackerNode::LogAccuracy() const {
       a.insect_max, a.insect_n, lost_poses_, bad_frames_.Totals());
 }
 
+void TrackerNode::ForgetAborted(const wire::EpisodeControl& abort) {
+  // The attempt is discarded (the simulator was lost): its run again starts from frame 0.
+  ctx_.log().info("episode {} aborted after frame {}: tracking it again from its start",
+                  abort.episode, done_->second);
+  done_.reset();
+  tracker_.reset();  // a new tracker and tally for the run again (BeginEpisode)
+  std::erase_if(truth_latest_, [&](const auto& e) { return e.second.episode == abort.episode; });
+  aborted_ = abort;
+}
+
 void TrackerNode::TakeTruth(bool& repeat) {
   for (auto& s : truth_->Take()) {
     if (!s.info.valid) continue;
     const wire::Pose& p = s.data;
+    // Late samples of an aborted attempt (written before its ABORT) are not its run again.
+    if (aborted_ && p.episode == aborted_->episode && p.stamp_ns < aborted_->stamp_ns) continue;
     const std::string why = dds::PoseProblem(p, ctx_.config().world(), agents_, insect_id_);
     if (!why.empty()) {
       ++rejected_truth_;
@@ -360,9 +372,13 @@ int TrackerNode::RunSimulated() {
     waitset_.Wait(dds::In(1s));
     // Episodes are known from the truth samples' numbers; a START only gives the stamp.
     for (auto& s : control_.Take()) {
-      if (s.info.valid && s.data.phase == wire::EpisodePhase::kStart &&
+      if (!s.info.valid) continue;
+      if (s.data.phase == wire::EpisodePhase::kStart &&
           (!last_start_ || s.data.episode >= last_start_->episode)) {
         last_start_ = s.data;
+      } else if (s.data.phase == wire::EpisodePhase::kAbort && done_ &&
+                 done_->first == s.data.episode) {
+        ForgetAborted(s.data);
       }
     }
     bool repeat = false;

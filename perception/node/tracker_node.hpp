@@ -100,6 +100,9 @@ class TrackerNode {
   int RunSimulated();
   int RunCamera();
   void TakeTruth(bool& repeat);
+  // In the loop: the coordinator's ABORT of the episode being tracked (the simulator was
+  // lost): forgets its frames, so its run again is tracked from frame 0.
+  void ForgetAborted(const wire::EpisodeControl& abort);
   void TrackTruthFrame(std::uint32_t episode, std::uint32_t frame, const WorldState& scene);
   void BeginEpisode(std::uint32_t episode);
   // When 'episode' began on this node's clock: its START's stamp if this node started after it.
@@ -142,7 +145,8 @@ class TrackerNode {
   std::optional<wire::EpisodeControl> last_start_;  // the newest START taken (in the loop)
   std::map<std::uint32_t, std::uint32_t> markers_;  // robot id -> marker id
 
-  std::map<std::int32_t, wire::Pose> truth_latest_;              // by entity id
+  std::map<std::int32_t, wire::Pose> truth_latest_;  // by entity id
+  std::optional<wire::EpisodeControl> aborted_;      // the newest ABORT of a tracked episode
   std::optional<std::pair<std::uint32_t, std::uint32_t>> done_;  // last (episode, frame) tracked
   std::uint32_t episode_ = 0;
   bool episode_running_ = false;

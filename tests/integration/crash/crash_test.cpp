@@ -4,7 +4,7 @@
 // killed with SIGKILL and restarted (it resumes from its checkpoint; every episode is accounted
 // exactly once), the tracker killed in a real-time run (the agents stop acting until its poses
 // return), and the simulator killed mid-episode in lockstep (the episode runs again from its
-// start when a simulator is back). Domain ids 90..99.
+// start when a simulator is back; also with the tracker in the loop). Domain ids 90..99.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -32,8 +32,8 @@ const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim
 
 // This process on the run's domain, with the Cyclone XML the nodes generate.
 struct Observer {
-  explicit Observer(const std::vector<std::string>& overrides)
-      : cfg(config::LoadConfig(kConfig, overrides)),
+  explicit Observer(const std::vector<std::string>& overrides, const fs::path& config = kConfig)
+      : cfg(config::LoadConfig(config, overrides)),
         domain(cfg.config.runtime().domain_id(), dds::CycloneXml(cfg.config.runtime().network())),
         participant(domain, "crash-test"),
         collector(participant) {}
@@ -563,6 +563,69 @@ TEST(Crash, SimulatorKilledMidEpisodeAndStartedByHandRunsTheEpisodeAgain) {
 
 TEST(Crash, SimulatorKilledMidEpisodeAndRestartedByTheLauncherRunsTheEpisodeAgain) {
   SimulatorKilledMidEpisode("crash_simulator_launcher", 95, SimulatorBack::kByLauncher);
+}
+
+// Lockstep with the tracker in the loop (deploy/config/sim_tracker.pbtxt): the frames are the
+// tracker's, so the coordinator watches the simulator's brids/truth writer too. The simulator
+// is killed with SIGKILL at frame 15 of episode 2 (of 3): the coordinator notices within 2 s
+// and aborts the attempt, the tracker forgets it, a simulator started by hand runs episode 2
+// again from frame 0 with the same seed, the tracker tracks the run again, and the run
+// completes with each episode counted once, episode 2's record naming 1 interrupted attempt.
+// (Before, the coordinator saw the tracker's frame writer alive and waited for ever.) Domain 96.
+TEST(Crash, SimulatorKilledWithTheTrackerInTheLoopRunsTheEpisodeAgain) {
+  const auto dir = TestDir("crash_simulator_in_the_loop");
+  const fs::path out = dir / "out";
+  const fs::path config = kConfig.parent_path() / "sim_tracker.pbtxt";
+  const auto overrides = RunOverrides(96, 30, 3, out);
+  Observer obs(overrides, config);
+  auto frames = DeepReader(obs, dds::kFrameTopic);
+  Process nodes(
+      NodeArgv("brids_launch", config, overrides, {"--only", "tracker,agent,coordinator"}),
+      dir / "nodes.log", dir);
+  const auto simulator_argv = NodeArgv("brids_simulator", config, overrides);
+  auto first = std::make_unique<Process>(simulator_argv, dir / "simulator1.log", dir);
+  ASSERT_TRUE(WaitForFrame(frames, 2, 15, dds::In(180s))) << first->Log() << nodes.Log();
+  const std::size_t at_kill = nodes.Log().size();
+  const auto killed = dds::Clock::now();
+  ASSERT_EQ(::kill(first->pid(), SIGKILL), 0);
+  EXPECT_EQ(ExitCode(first->Wait(dds::In(10s))), 128 + SIGKILL);
+  const double coord_s = SecondsUntilLog(
+      nodes, "episode 2: the simulator is gone (its truth writer lost liveliness)", killed);
+  std::printf("simulator killed (tracker in the loop): the coordinator noticed after %.2f s\n",
+              coord_s);
+  EXPECT_GE(coord_s, 0) << nodes.Log();
+  EXPECT_LE(coord_s, 2.0) << nodes.Log();
+  ASSERT_TRUE(nodes.WaitForLog("episode 2 aborted after frame", dds::In(20s))) << nodes.Log();
+  const std::size_t at_restart = nodes.Log().size();
+  auto second = std::make_unique<Process>(simulator_argv, dir / "simulator2.log", dir);
+  ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(240s)))
+      << first->Log() << second->Log() << nodes.Log();
+  EXPECT_EQ(ExitCode(nodes.Wait(dds::In(30s))), 0) << nodes.Log();
+  EXPECT_EQ(second->Stop(dds::In(20s)), 0) << second->Log();
+
+  const std::string log = nodes.Log();
+  EXPECT_EQ(LinesWith(log, "[tracker]", "episode 2 aborted after frame", at_kill), 1u) << log;
+  for (int a = 1; a <= 3; ++a) {
+    EXPECT_EQ(LinesWith(log, "[agent-" + std::to_string(a) + "]",
+                        "episode 2 aborted: table back to its start", at_kill),
+              1u)
+        << log;
+  }
+  EXPECT_EQ(LinesWith(log, "[coordinator]", "a simulator is back", at_restart), 1u) << log;
+  const auto seeds = StartSeeds(first->Log() + second->Log(), 2);
+  ASSERT_EQ(seeds.size(), 2u) << first->Log() << second->Log();
+  EXPECT_EQ(seeds[0], seeds[1]);
+  const auto& records = obs.collector.collected().records;
+  ASSERT_EQ(records.size(), 3u);
+  for (const auto& [episode, r] : records) {
+    EXPECT_EQ(r.interrupted_attempts, episode == 2 ? 1u : 0u) << "episode " << episode;
+    EXPECT_EQ(r.absent_agent_ids, std::vector<std::int32_t>{}) << "episode " << episode;
+  }
+  for (int e = 1; e <= 3; ++e) {
+    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 3:"), 1u) << log;
+  }
+  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(3, 3));
+  EXPECT_EQ(Count(log, "] rejected "), 0u) << log;  // (the summaries say "0 rejected frames")
 }
 
 // An agent dead before its first action: with runtime.observers 1 and no pose or frame reader
