@@ -92,6 +92,24 @@ bool CoordinatorNode::WaitForOperatorStart(std::uint32_t episode) {
   return false;
 }
 
+bool CoordinatorNode::UnderWay(std::uint32_t episode) {
+  bool running = false;
+  dds::internal::PollUntil(
+      [&] {
+        for (const auto& s : frames_.Read()) {  // read, not taken: CollectEpisode takes them
+          running |=
+              s.info.valid && s.data.episode == episode && !s.data.truncated && !s.data.terminated;
+        }
+        return running;
+      },
+      dds::In(2s), 20ms);
+  if (running) {
+    ctx_.log().info("episode {} is under way (started before this coordinator): collecting it",
+                    episode);
+  }
+  return running;
+}
+
 bool CoordinatorNode::WaitForAgents() {
   // Every agent writes its statistics; the simulator writes frames.
   while (!ctx_.StopRequested()) {
@@ -444,7 +462,8 @@ int CoordinatorNode::Run() {
   const auto start = std::chrono::steady_clock::now();
   std::uint32_t interrupted = 0;  // attempts of episode n cut off by a lost simulator
   for (std::uint32_t n = first; n <= episodes && !ctx_.StopRequested();) {
-    if (operator_ && !WaitForOperatorStart(n)) break;
+    const bool resumed_mid_episode = operator_ && n == first && first > 1 && UnderWay(n);
+    if (operator_ && !resumed_mid_episode && !WaitForOperatorStart(n)) break;
     taking_part_ = AgentsFor(n);
     ChooseWriters();
     WriteControl(n, wire::EpisodePhase::kStart);

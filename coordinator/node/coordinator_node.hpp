@@ -27,7 +27,9 @@
 // config while the deployment is mid-run (an agent's statistics are past episode 0) resumes
 // after the last checkpointed episode: it publishes that episode's merged tables and record
 // again and collects the next one (whose outcome and contributions the simulator and agents
-// still hold); otherwise it starts a new run and a new checkpoint.
+// still hold); otherwise it starts a new run and a new checkpoint. In REAL_TIME, when that
+// next episode is under way (its frames arrive), it is collected without waiting for the
+// operator's START_EPISODE, which was given to the coordinator that died.
 //
 // REAL_TIME: episode n starts on an OperatorCommand START_EPISODE on brids/operator (any
 // source: teleop, CLI), or at once with runtime.auto_start. It ends on the frame writer's
@@ -68,6 +70,10 @@ class CoordinatorNode {
   // REAL_TIME: waits for the operator's START (or returns at once with auto_start); false
   // if stopped first.
   bool WaitForOperatorStart(std::uint32_t episode);
+  // REAL_TIME, resumed from the checkpoint: true when frames of 'episode' (not its final one)
+  // arrive within 2 s — it is under way (the operator started it before this process did), so
+  // it is collected without waiting for another START_EPISODE.
+  bool UnderWay(std::uint32_t episode);
   enum class Collected { kDone, kAborted, kInterrupted, kStopped };
   // Collects the episode's outcome and contributions (REAL_TIME: or the operator's abort).
   // True for a sample of 'episode'; a later one is rejected (logged, counted), an earlier one

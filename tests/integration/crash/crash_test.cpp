@@ -325,6 +325,71 @@ TEST(Crash, CoordinatorKilledAndRestartedResumesFromItsCheckpoint) {
   EXPECT_EQ(Count(nodes.Log(), "rejected"), 0u) << nodes.Log();
 }
 
+// Real time (deploy/config/sim_realtime.pbtxt, each episode started by the operator): the
+// coordinator is killed with SIGKILL during episode 2 (of 3) and started again by hand. It
+// resumes from its checkpoint after episode 1, sees episode 2 under way and collects it without
+// another START_EPISODE; episode 3 waits for the operator again; each episode is recorded once.
+// (Before, the restarted coordinator waited for a START while episode 2 ran to its end
+// unrecorded.) Domain 97.
+TEST(Crash, RealTimeCoordinatorRestartedMidEpisodeCollectsTheEpisodeUnderWay) {
+  const auto dir = TestDir("crash_coordinator_realtime");
+  const fs::path out = dir / "out";
+  const fs::path config = kConfig.parent_path() / "sim_realtime.pbtxt";
+  const auto overrides =
+      RunOverrides(97, 40, 3, out, {"episode.end_on_arrival=false", "runtime.episode_timeout_s=0"});
+  Observer obs(overrides, config);
+  auto frames = DeepReader(obs, dds::kFrameTopic);
+  dds::Writer<wire::OperatorCommand> console(obs.participant, dds::kOperatorTopic);
+  Process nodes(NodeArgv("brids_launch", config, overrides, {"--only", "simulator,agent"}),
+                dir / "nodes.log", dir);
+  const auto coordinator_argv = NodeArgv("brids_coordinator", config, overrides);
+  auto first = std::make_unique<Process>(coordinator_argv, dir / "coordinator1.log", dir);
+  // The operator starts episode n once the coordinator waits for it (written again each
+  // second until it says so: a command written before its reader matched would be lost).
+  const auto operator_starts = [&](Process& coordinator, int n) {
+    const std::string waiting = "episode " + std::to_string(n) + ": waiting for the operator";
+    const std::string started = "episode " + std::to_string(n) + ": started by operator 300";
+    return coordinator.WaitForLog(waiting, dds::In(60s)) &&
+           dds::internal::PollUntil(
+               [&] {
+                 if (coordinator.Log().find(started) != std::string::npos) return true;
+                 console.Write(
+                     {.command = wire::OperatorCommandKind::kStartEpisode, .source_id = 300});
+                 return false;
+               },
+               dds::In(20s), 1s);
+  };
+  ASSERT_TRUE(operator_starts(*first, 1)) << first->Log() << nodes.Log();
+  ASSERT_TRUE(operator_starts(*first, 2)) << first->Log() << nodes.Log();
+  ASSERT_TRUE(WaitForFrame(frames, 2, 10, dds::In(60s))) << first->Log() << nodes.Log();
+  ASSERT_EQ(::kill(first->pid(), SIGKILL), 0);
+  EXPECT_EQ(ExitCode(first->Wait(dds::In(10s))), 128 + SIGKILL);
+  const std::string first_log = first->Log();
+  EXPECT_EQ(Count(first_log, "episode 1 of 3:"), 1u) << first_log;
+  EXPECT_EQ(Count(first_log, "episode 2 of 3:"), 0u) << first_log;
+
+  Process second(coordinator_argv, dir / "coordinator2.log", dir);
+  ASSERT_TRUE(
+      second.WaitForLog("episode 2 is under way (started before this coordinator)", dds::In(60s)))
+      << second.Log() << nodes.Log();
+  ASSERT_TRUE(operator_starts(second, 3)) << second.Log() << nodes.Log();
+  ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(60s))) << second.Log() << nodes.Log();
+  EXPECT_EQ(ExitCode(second.Wait(dds::In(30s))), 0) << second.Log();
+  const std::string log = second.Log();
+  EXPECT_EQ(Count(log, "resuming from checkpoint " + (out / "coordinator.ckpt").string() +
+                           " after episode 1 of 3"),
+            1u)
+      << log;
+  for (int e = 1; e <= 3; ++e) {
+    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 3:"), e >= 2 ? 1u : 0u) << log;
+  }
+  EXPECT_EQ(Count(log, "episode 2: waiting for the operator"), 0u) << log;
+  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(3, 3));
+  EXPECT_EQ(obs.collector.collected().records.size(), 3u);
+  EXPECT_EQ(nodes.Stop(dds::In(20s)), 128 + SIGTERM) << nodes.Log();
+  EXPECT_EQ(Count(nodes.Log() + log, "] rejected "), 0u) << nodes.Log() << log;
+}
+
 // Real time with the tracker in the loop (deploy/config/sim_tracker.pbtxt): the tracker is
 // killed with SIGKILL while the agents act. With no new pose for runtime.pose_stale_s (1 s) each
 // agent says so and stops acting (on the real arena the bridge's watchdog then stops its
