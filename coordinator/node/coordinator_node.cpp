@@ -33,8 +33,10 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       merged_(ctx.MakeWriter(dds::kMergedQTableTopic)),
       records_(ctx.MakeWriter(dds::kEpisodeRecordTopic)),
       frames_(ctx.MakeReader(dds::kFrameTopic)),
-      stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
-      tables_(ctx.MakeReader(dds::kQTableTopic)),
+      // A few samples per agent: a bad or stale one (another writer's, for the agent's id)
+      // arriving after the agent's own must not replace it before it is taken.
+      stats_(ctx.MakeReader(dds::kEpisodeStatsTopic, kContributionDepth)),
+      tables_(ctx.MakeReader(dds::kQTableTopic, kContributionDepth)),
       waitset_(ctx.MakeWaitSet()),
       checkpoint_file_(out_dir_.empty() ? std::filesystem::path()
                                         : std::filesystem::path(out_dir_) / "coordinator.ckpt"),
@@ -114,7 +116,9 @@ bool CoordinatorNode::WaitForAgents() {
   // Every agent writes its statistics; the simulator writes frames.
   while (!ctx_.StopRequested()) {
     const auto agents_up = stats_.Matched().current;
-    const auto sim_up = frames_.Matched().current;
+    // In the loop the frames are the tracker's: the simulator is its truth writer.
+    const auto sim_up = truth_ ? std::min(frames_.Matched().current, truth_->Matched().current)
+                               : frames_.Matched().current;
     if (agents_up >= agents_ && sim_up >= 1) {
       // Episode control is kept for late joiners, but only the newest: the first START must
       // reach the agents, the simulator and runtime.observers before the next replaces it.
@@ -125,6 +129,7 @@ bool CoordinatorNode::WaitForAgents() {
                     sim_up);
     if (agents_up >= agents_) {
       frames_.WaitForWriters(1, dds::In(2s));  // the agents are up: wait for the frame writer
+      if (truth_) truth_->WaitForWriters(1, dds::In(2s));
     } else {
       stats_.WaitForWriters(agents_, dds::In(2s));
     }
@@ -256,9 +261,8 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
     std::string lost;  // which of the simulator's writers
     if (!operator_ && !final_frame_ && SimulatorGone(lost)) {
       ctx_.log().warn(
-          "episode {}: the simulator is gone (its {} writer lost liveliness) after frame {}: "
-          "the attempt is discarded (ABORT); the episode runs again from its start when a "
-          "simulator is back",
+          "episode {}: the {} writer lost liveliness) after frame {}: the attempt is discarded "
+          "(ABORT); the episode runs again from its start when a simulator is back",
           episode, lost, last_frame_);
       WriteControl(episode, wire::EpisodePhase::kAbort);
       return Collected::kInterrupted;
@@ -342,9 +346,9 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
 
 bool CoordinatorNode::SimulatorGone(std::string& what) {
   if (frame_writers_.Gone(frames_)) {
-    what = "frame";
+    what = truth_ ? "tracker is gone (its frame" : "simulator is gone (its frame";
   } else if (truth_ && truth_writers_.Gone(*truth_)) {
-    what = "truth";
+    what = "simulator is gone (its truth";
   } else {
     return false;
   }

@@ -82,7 +82,8 @@ class CoordinatorNode {
   Collected CollectEpisode(std::uint32_t episode);
   // LOCKSTEP, before the episode's final frame: true when a writer of its frames lost
   // liveliness or no frame writer is alive (the simulator is gone) — with perception in the
-  // loop likewise for its truth (the frames are the tracker's); which of the two in 'what'.
+  // loop likewise for its truth (the frames are the tracker's); 'what' says which node and
+  // writer ("simulator is gone (its frame", ..., for the log line).
   bool SimulatorGone(std::string& what);
   // After an interrupted attempt: waits for a live frame writer (and truth writer, in the
   // loop), dropping what arrives meanwhile (the partial attempt's frames and contributions);
@@ -100,6 +101,8 @@ class CoordinatorNode {
   // taking part in episode n.
   std::vector<std::int32_t> AgentsFor(std::uint32_t episode);
   void ChooseWriters();  // the writer of each taking-part agent for this episode
+
+  static constexpr std::int32_t kContributionDepth = 4;  // per agent, statistics and tables
 
   dds::NodeContext& ctx_;
   Flags flags_;

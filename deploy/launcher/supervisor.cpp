@@ -46,8 +46,9 @@ struct Child {
   std::uint32_t restarts = 0;
   std::optional<Clock::time_point> restart_at;
   Clock::time_point started;
-  std::uint32_t race_restarts = 0;  // kHandshakeRace restarts
-  bool race_stop = false;           // stopped for one: start it again when it exits
+  std::uint32_t race_restarts = 0;                // kHandshakeRace restarts
+  bool race_stop = false;                         // stopped for one: start it again when it exits
+  std::optional<Clock::time_point> race_kill_at;  // SIGKILL then, if still running
   bool race_reported = false;
   bool done = false;  // exited and will not be restarted
 };
@@ -147,18 +148,18 @@ struct Supervisor::Impl {
 
   void OnHandshakeRace(Child& c) {
     if (stopping || c.race_stop || c.pid <= 0) return;
+    const std::string what =
+        ": DDS Security handshake with a peer rejected (the Cyclone DDS 0.10 handshake race, "
+        "eclipse-cyclonedds#1895)";
     const bool joining = Clock::now() - c.started <= kHandshakeRaceStartup;
     if (joining && c.race_restarts < kHandshakeRaceRestarts) {
-      Log(c.spec.label +
-          ": DDS Security handshake with a peer rejected (the Cyclone DDS 0.10 handshake race, "
-          "eclipse-cyclonedds#1895): starting it again with a new participant");
+      Log(c.spec.label + what + ": starting it again with a new participant");
       c.race_stop = true;
+      c.race_kill_at = Clock::now() + options.grace;
       kill(c.pid, SIGTERM);
     } else if (!c.race_reported) {
       c.race_reported = true;
-      Log(c.spec.label +
-          ": DDS Security handshake with a peer rejected (the Cyclone DDS 0.10 handshake race, "
-          "eclipse-cyclonedds#1895); if it and a peer never talk, restart one of them");
+      Log(c.spec.label + what + "; if it and a peer never talk, restart one of them");
     }
   }
 
@@ -178,12 +179,12 @@ struct Supervisor::Impl {
   }
 
   void OnExit(Child& c, int status) {
+    c.pid = -1;  // reaped: its pid may be another process's by now (no signal to it)
     // Forward whatever is still in the pipes.
     while (c.out.fd >= 0 && Drain(c, c.out, false)) {
     }
     while (c.err.fd >= 0 && Drain(c, c.err, true)) {
     }
-    c.pid = -1;
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
     Log(c.spec.label + ": " + Describe(status));
     if (stopping) {
@@ -192,6 +193,7 @@ struct Supervisor::Impl {
     }
     if (c.race_stop) {
       c.race_stop = false;
+      c.race_kill_at.reset();
       ++c.race_restarts;
       c.restart_at = Clock::now();
       return;
@@ -241,6 +243,11 @@ struct Supervisor::Impl {
       const auto now = Clock::now();
       for (auto& c : children) {
         if (!stopping && c.restart_at && *c.restart_at <= now) Spawn(c);
+        if (c.race_kill_at && *c.race_kill_at <= now && c.pid > 0) {
+          Log(c.spec.label + ": still running after the grace period, SIGKILL");
+          kill(c.pid, SIGKILL);
+          c.race_kill_at.reset();
+        }
       }
       if (stopping && kill_at && now >= *kill_at) {
         for (auto& c : children) {

@@ -18,9 +18,12 @@ namespace brids::launcher {
 // request can carry another challenge than the one its peer announced; the peer rejects it
 // ("... does not match future_challenge") and the initiator resends the same request until the
 // handshake times out (100 s): the two never talk. A new participant gets a new handshake with
-// everyone, so a child that reports it within kHandshakeRaceStartup of its start (still
-// joining: nothing of the run is lost) is stopped and started again at once, at most
-// kHandshakeRaceRestarts times, outside its restart policy; later it is only reported.
+// everyone, so a child that reports it within kHandshakeRaceStartup of its start (usually
+// still joining) is stopped (SIGTERM, SIGKILL after the grace period) and started again at
+// once, at most kHandshakeRaceRestarts times, outside its restart policy; later it is only
+// reported. A node restarted this way mid-run recovers as after a crash (an agent rejoins at
+// the next episode, the coordinator resumes from its checkpoint, the simulator's episode runs
+// again): the race is rare, a pair that never talks stalls the run.
 inline constexpr std::string_view kHandshakeRace = "does not match future_challenge";
 inline constexpr std::chrono::seconds kHandshakeRaceStartup{30};
 inline constexpr std::uint32_t kHandshakeRaceRestarts = 3;

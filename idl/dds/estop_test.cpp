@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 
+#include <algorithm>
 #include <sstream>
+#include <vector>
 
 namespace brids::dds {
 namespace {
@@ -25,7 +27,8 @@ TEST(EStopLatch, LatchesUntilClearedByTheOperator) {
 }
 
 // Engaged by one source, not released by an EStop release sample nor by another operator
-// command, released by CLEAR_ESTOP; each step logged with its source.
+// command, released by CLEAR_ESTOP; each step logged with its source; every operator command
+// taken is handed back to the node (the simulator acts on START and ABORT), CLEAR_ESTOP too.
 TEST(EStopWatch, EngagedFromTheBusAndClearedOnlyByTheOperator) {
   std::ostringstream out;
   auto log = std::make_shared<spdlog::logger>(
@@ -38,14 +41,18 @@ TEST(EStopWatch, EngagedFromTheBusAndClearedOnlyByTheOperator) {
   Writer<wire::OperatorCommand> op = ctx.MakeWriter(kOperatorTopic);
   ASSERT_TRUE(estop.WaitForReaders(1, In(std::chrono::seconds(10))));
   ASSERT_TRUE(op.WaitForReaders(1, In(std::chrono::seconds(10))));
+  std::vector<wire::OperatorCommandKind> handed;  // what Update returned, in order
   const auto until = [&](const std::function<bool()>& done) {
     const Deadline end = In(std::chrono::seconds(10));
     while (Clock::now() < end) {
       waitset.Wait(In(std::chrono::milliseconds(50)));
-      watch.Update();
+      for (const wire::OperatorCommand& c : watch.Update()) handed.push_back(c.command);
       if (done()) return true;
     }
     return false;
+  };
+  const auto handed_back = [&](wire::OperatorCommandKind k) {
+    return std::find(handed.begin(), handed.end(), k) != handed.end();
   };
   const auto logged = [&](const std::string& s) { return out.str().find(s) != std::string::npos; };
 
@@ -57,12 +64,18 @@ TEST(EStopWatch, EngagedFromTheBusAndClearedOnlyByTheOperator) {
       << out.str();
   estop.Write({.source_id = 3, .engaged = false, .reason = "released"});
   op.Write({.command = wire::OperatorCommandKind::kStartEpisode, .source_id = 4});
-  ASSERT_TRUE(until([&] { return watch.latch().ignored_releases() == 1; }));
-  EXPECT_TRUE(watch.engaged());
+  ASSERT_TRUE(until([&] {
+    return watch.latch().ignored_releases() == 1 &&
+           handed_back(wire::OperatorCommandKind::kStartEpisode);
+  }));
+  EXPECT_TRUE(watch.engaged()) << "neither the release nor START_EPISODE cleared it";
   EXPECT_TRUE(logged("estop release from source 3 ignored")) << out.str();
   op.Write({.command = wire::OperatorCommandKind::kClearEstop, .source_id = 4});
   ASSERT_TRUE(until([&] { return !watch.engaged(); }));
   EXPECT_TRUE(logged("e-stop cleared by operator (source 4)")) << out.str();
+  EXPECT_EQ(handed,
+            (std::vector<wire::OperatorCommandKind>{wire::OperatorCommandKind::kStartEpisode,
+                                                    wire::OperatorCommandKind::kClearEstop}));
 }
 
 }  // namespace

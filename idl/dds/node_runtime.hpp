@@ -77,9 +77,13 @@ class NodeContext {
   // QoS options from runtime: liveliness lease, pose deadline.
   [[nodiscard]] QosOptions qos_options() const;
 
+  // 'history_depth': samples kept per instance (0 = the profile's), e.g. so that a bad sample
+  // of an instance does not replace a good one not yet taken.
   template <WireType T>
-  Reader<T> MakeReader(const TopicDef<T>& topic) const {
-    return Reader<T>(participant_, topic, qos_options());
+  Reader<T> MakeReader(const TopicDef<T>& topic, std::int32_t history_depth = 0) const {
+    QosOptions options = qos_options();
+    options.history_depth = history_depth;
+    return Reader<T>(participant_, topic, options);
   }
   // 'ownership_strength' matters for brids/action only.
   template <WireType T>

@@ -301,21 +301,34 @@ void TrackerNode::LogAccuracy() const {
 }
 
 void TrackerNode::ForgetAborted(const wire::EpisodeControl& abort) {
-  // The attempt is discarded (the simulator was lost): its run again starts from frame 0.
+  // The attempt is discarded (the simulator was lost, or an operator's ABORT in real time):
+  // its run again starts from frame 0.
   ctx_.log().info("episode {} aborted after frame {}: tracking it again from its start",
                   abort.episode, done_->second);
   done_.reset();
   tracker_.reset();  // a new tracker and tally for the run again (BeginEpisode)
   std::erase_if(truth_latest_, [&](const auto& e) { return e.second.episode == abort.episode; });
-  aborted_ = abort;
+  aborted_episode_ = abort.episode;
+  stale_writers_ = truth_writers_;  // until each starts the episode again (frame 0)
 }
 
 void TrackerNode::TakeTruth(bool& repeat) {
   for (auto& s : truth_->Take()) {
     if (!s.info.valid) continue;
     const wire::Pose& p = s.data;
-    // Late samples of an aborted attempt (written before its ABORT) are not its run again.
-    if (aborted_ && p.episode == aborted_->episode && p.stamp_ns < aborted_->stamp_ns) continue;
+    // Late samples of an aborted attempt are not its run again: a writer of the attempt (a
+    // dead simulator's in flight, or the same simulator's before the rerun, which its frame 0
+    // starts: one writer's samples arrive in order) is skipped until it writes frame 0.
+    if (aborted_episode_ && p.episode == *aborted_episode_ &&
+        stale_writers_.count(s.info.publication) != 0) {
+      if (p.frame != 0) continue;
+      stale_writers_.erase(s.info.publication);
+    }
+    if (truth_episode_ != p.episode) {
+      truth_episode_ = p.episode;
+      truth_writers_.clear();
+    }
+    truth_writers_.insert(s.info.publication);
     const std::string why = dds::PoseProblem(p, ctx_.config().world(), agents_, insect_id_);
     if (!why.empty()) {
       ++rejected_truth_;
@@ -426,6 +439,7 @@ int TrackerNode::RunCamera() {
       std::chrono::duration<double>(1.0 / src.fps()));
   auto next = std::chrono::steady_clock::now();
   std::int64_t index = 0;
+  bool failed = false;  // the live camera is gone
   std::uint32_t frame_in_episode = 0;
   cv::Mat image;
   while (!ctx_.StopRequested()) {
@@ -446,7 +460,8 @@ int TrackerNode::RunCamera() {
     if (status == ReadStatus::kFailed) {
       ctx_.log().error("{} after {} frames read: stopping (status 1)", source_->Problem().detail,
                        index);
-      return 1;
+      failed = true;
+      break;
     }
     const std::int64_t this_index = index++;
     const FrameResult result = TrackRead(*tracker_, status, image, *source_, this_index);
@@ -478,7 +493,7 @@ int TrackerNode::RunCamera() {
       "detections, {} snapshots",
       index, frames_tracked_, lost_poses_, bad_frames_.Totals(), st.unknown_marker_detections,
       snapshots_);
-  return 0;
+  return failed ? 1 : 0;
 }
 
 int TrackerNode::Run() { return Simulated(config_) ? RunSimulated() : RunCamera(); }

@@ -101,7 +101,9 @@ class TrackerNode {
   int RunCamera();
   void TakeTruth(bool& repeat);
   // In the loop: the coordinator's ABORT of the episode being tracked (the simulator was
-  // lost): forgets its frames, so its run again is tracked from frame 0.
+  // lost, or an operator's abort): forgets its frames, so its run again is tracked from frame
+  // 0. (brids/episode keeps one sample: an ABORT replaced by the next START before this node
+  // took it is not seen; the coordinator waits for a simulator between the two.)
   void ForgetAborted(const wire::EpisodeControl& abort);
   void TrackTruthFrame(std::uint32_t episode, std::uint32_t frame, const WorldState& scene);
   void BeginEpisode(std::uint32_t episode);
@@ -146,7 +148,12 @@ class TrackerNode {
   std::map<std::uint32_t, std::uint32_t> markers_;  // robot id -> marker id
 
   std::map<std::int32_t, wire::Pose> truth_latest_;  // by entity id
-  std::optional<wire::EpisodeControl> aborted_;      // the newest ABORT of a tracked episode
+  // In the loop: the writers of the newest episode's truth samples; after an ABORT of it,
+  // those whose samples are the aborted attempt's until they write frame 0 again.
+  std::uint32_t truth_episode_ = 0;
+  std::set<dds_instance_handle_t> truth_writers_;
+  std::optional<std::uint32_t> aborted_episode_;
+  std::set<dds_instance_handle_t> stale_writers_;
   std::optional<std::pair<std::uint32_t, std::uint32_t>> done_;  // last (episode, frame) tracked
   std::uint32_t episode_ = 0;
   bool episode_running_ = false;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <thread>
 
 namespace brids::perception {
 namespace {
@@ -15,8 +16,12 @@ namespace {
 // A video file (failure_limit 0: a failed read is its end) or a live camera.
 class CaptureSource : public FrameSource {
  public:
-  CaptureSource(cv::VideoCapture capture, std::string name, int failure_limit)
-      : capture_(std::move(capture)), name_(std::move(name)), failure_limit_(failure_limit) {}
+  CaptureSource(cv::VideoCapture capture, std::string name, int failure_limit,
+                std::chrono::nanoseconds retry = {})
+      : capture_(std::move(capture)),
+        name_(std::move(name)),
+        failure_limit_(failure_limit),
+        retry_(retry) {}
   ReadStatus Read(cv::Mat& frame) override {
     try {
       if (capture_.read(frame) && !frame.empty()) {
@@ -31,6 +36,7 @@ class CaptureSource : public FrameSource {
     if (failure_limit_ == 0) return ReadStatus::kEnd;
     frame.release();
     ++failures_;
+    std::this_thread::sleep_for(retry_);  // a frame period (not a wait for something)
     const std::string n = std::to_string(failures_) + " failed read" + (failures_ > 1 ? "s" : "");
     if (failures_ >= failure_limit_) {
       problem_ = {"camera gone", name_ + ": no frame in " + n +
@@ -47,6 +53,7 @@ class CaptureSource : public FrameSource {
   cv::VideoCapture capture_;
   std::string name_;
   int failure_limit_;
+  std::chrono::nanoseconds retry_;
   int failures_ = 0;
 };
 
@@ -126,9 +133,9 @@ bool OneIntegerField(const std::string& pattern) {
 }  // namespace
 
 std::unique_ptr<FrameSource> LiveCaptureSource(cv::VideoCapture capture, std::string name,
-                                               int failure_limit) {
+                                               std::chrono::nanoseconds retry, int failure_limit) {
   return std::make_unique<CaptureSource>(std::move(capture), std::move(name),
-                                         std::max(failure_limit, 1));
+                                         std::max(failure_limit, 1), retry);
 }
 
 std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
@@ -155,7 +162,10 @@ std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
       cap.set(cv::CAP_PROP_FRAME_WIDTH, config.width_px());
       cap.set(cv::CAP_PROP_FRAME_HEIGHT, config.height_px());
       cap.set(cv::CAP_PROP_FPS, config.fps());
-      return LiveCaptureSource(std::move(cap), name);
+      return LiveCaptureSource(
+          std::move(cap), name,
+          std::chrono::duration_cast<std::chrono::nanoseconds>(
+              std::chrono::duration<double>(1.0 / std::max(config.fps(), 1.0))));
     }
     case config::CameraSource::VIDEO_FILE: {
       if (path.empty()) throw SourceError("perception.source.path: no video file configured");

@@ -3,6 +3,7 @@
 // frame, not the end of the stream).
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -47,9 +48,12 @@ class FrameSource {
 };
 
 // A live camera's reads (V4L2): a failed read is a bad frame (cause "camera read failed"), not
-// the end of the stream; after 'failure_limit' failed reads in a row, kFailed.
+// the end of the stream, and the next read comes 'retry' later (a frame period: a failing
+// device answers at once, and a failed read stands for one frame of the stream); after
+// 'failure_limit' failed reads in a row (25 frame periods: 0.5 s at 50 fps), kFailed.
 inline constexpr int kLiveReadFailures = 25;
 std::unique_ptr<FrameSource> LiveCaptureSource(cv::VideoCapture capture, std::string name,
+                                               std::chrono::nanoseconds retry,
                                                int failure_limit = kLiveReadFailures);
 
 // Opens the source of 'config' ('path' already resolved by the caller). Throws SourceError

@@ -282,7 +282,8 @@ TEST(FrameSource, LiveCameraThatStopsGivingFramesFailsAfterTheLimitInsteadOfEndi
   }
   cv::VideoCapture cap(video, cv::CAP_FFMPEG);
   ASSERT_TRUE(cap.isOpened());
-  auto live = LiveCaptureSource(std::move(cap), "/dev/video7", 3);
+  auto live = LiveCaptureSource(std::move(cap), "/dev/video7", std::chrono::milliseconds(20), 3);
+  const auto t0 = std::chrono::steady_clock::now();
   cv::Mat f;
   EXPECT_EQ(live->Read(f), ReadStatus::kFrame);
   EXPECT_EQ(live->Read(f), ReadStatus::kFrame);
@@ -295,6 +296,8 @@ TEST(FrameSource, LiveCameraThatStopsGivingFramesFailsAfterTheLimitInsteadOfEndi
         << live->Problem().detail;
   }
   EXPECT_EQ(live->Read(f), ReadStatus::kFailed);
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(60))
+      << "a failed read waits a frame period before the next";
   EXPECT_EQ(live->Problem().detail,
             "/dev/video7: no frame in 3 failed reads in a row (unplugged, or a driver error?)");
 

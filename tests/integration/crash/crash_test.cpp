@@ -328,15 +328,18 @@ TEST(Crash, CoordinatorKilledAndRestartedResumesFromItsCheckpoint) {
 // Real time (deploy/config/sim_realtime.pbtxt, each episode started by the operator): the
 // coordinator is killed with SIGKILL during episode 2 (of 3) and started again by hand. It
 // resumes from its checkpoint after episode 1, sees episode 2 under way and collects it without
-// another START_EPISODE; episode 3 waits for the operator again; each episode is recorded once.
+// another START_EPISODE; episode 3 waits for the operator again; each episode is recorded once
+// (3 x 10 s).
 // (Before, the restarted coordinator waited for a START while episode 2 ran to its end
 // unrecorded.) Domain 97.
 TEST(Crash, RealTimeCoordinatorRestartedMidEpisodeCollectsTheEpisodeUnderWay) {
   const auto dir = TestDir("crash_coordinator_realtime");
   const fs::path out = dir / "out";
   const fs::path config = kConfig.parent_path() / "sim_realtime.pbtxt";
-  const auto overrides =
-      RunOverrides(97, 40, 3, out, {"episode.end_on_arrival=false", "runtime.episode_timeout_s=0"});
+  // 100 frames of 0.1 s: after the kill at frame 10 of episode 2, 9 s for the new coordinator
+  // to start, resume (up to 2 s) and see the episode's frames before it ends.
+  const auto overrides = RunOverrides(
+      97, 100, 3, out, {"episode.end_on_arrival=false", "runtime.episode_timeout_s=0"});
   Observer obs(overrides, config);
   auto frames = DeepReader(obs, dds::kFrameTopic);
   dds::Writer<wire::OperatorCommand> console(obs.participant, dds::kOperatorTopic);
@@ -479,6 +482,28 @@ TEST(Crash, TrackerKilledAgentsStopActingUntilItsPosesReturn) {
 // seed, its record says interrupted_attempts 1, each episode is completed and counted once, and
 // the run's numbers and the agents' final tables are exactly those of the uninterrupted
 // in-process run.
+// After episode 2 of 'episodes' was cut off once (the simulator lost) and run again: it started
+// again with the seed it had ('simulator_log': every simulator process's log); its record names
+// the one interrupted attempt, nobody is absent, each episode was completed and counted once
+// (in the coordinator's 'log' and in 'out'/episodes.csv).
+void ExpectEpisode2RunAgain(const Collected& got, std::uint32_t episodes,
+                            const std::string& simulator_log, const std::string& log,
+                            const fs::path& out) {
+  const auto seeds = StartSeeds(simulator_log, 2);
+  EXPECT_GE(seeds.size(), 2u) << simulator_log;
+  EXPECT_EQ(std::set<std::string>(seeds.begin(), seeds.end()).size(), 1u) << simulator_log;
+  ASSERT_EQ(got.records.size(), episodes);
+  for (const auto& [episode, r] : got.records) {
+    EXPECT_EQ(r.interrupted_attempts, episode == 2 ? 1u : 0u) << "episode " << episode;
+    EXPECT_EQ(r.absent_agent_ids, std::vector<std::int32_t>{}) << "episode " << episode;
+  }
+  const std::string of = " of " + std::to_string(episodes) + ":";
+  for (std::uint32_t e = 1; e <= episodes; ++e) {
+    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + of), 1u) << log;
+  }
+  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(static_cast<int>(episodes), 3));
+}
+
 enum class SimulatorBack {
   kByHand,      // a new process started by hand once the coordinator has aborted the attempt
   kByLauncher,  // the launcher's restart policy, 0.5 s after the kill: before the old
@@ -580,24 +605,9 @@ void SimulatorKilledMidEpisode(const std::string& name, int domain, SimulatorBac
       EXPECT_EQ(LinesWith(log, node, "frames again", at_restart), 1u) << node << "\n" << log;
     }
   }
-  // The same episode seed: episode 2 started again (by the new process) with the seed it had.
-  const auto seeds = StartSeeds(simulator_log(), 2);
-  EXPECT_GE(seeds.size(), 2u) << simulator_log();
-  EXPECT_EQ(std::set<std::string>(seeds.begin(), seeds.end()).size(), 1u) << simulator_log();
-
-  // The record names the rerun; nobody absent; each episode completed and counted once.
-  const auto& records = obs.collector.collected().records;
-  ASSERT_EQ(records.size(), 4u);
-  for (const auto& [episode, r] : records) {
-    EXPECT_EQ(r.interrupted_attempts, episode == 2 ? 1u : 0u) << "episode " << episode;
-    EXPECT_EQ(r.absent_agent_ids, std::vector<std::int32_t>{}) << "episode " << episode;
-  }
-  for (int e = 1; e <= 4; ++e) {
-    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 4:"), 1u) << log;
-  }
+  ExpectEpisode2RunAgain(obs.collector.collected(), 4, simulator_log(), log, out);
   EXPECT_EQ(Count(log, "run again after 1 interrupted attempt(s)"), 1u) << log;
   EXPECT_EQ(Count(log, "episode 2: interrupted 1 time (simulator lost)"), 1u) << log;
-  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(4, 3));
   const coordinator::Checkpoint c =
       coordinator::LoadCheckpoint(out / "coordinator.ckpt", coordinator::RunIdentity::Of(obs.cfg));
   ASSERT_EQ(c.episodes.size(), 4u);
@@ -677,19 +687,7 @@ TEST(Crash, SimulatorKilledWithTheTrackerInTheLoopRunsTheEpisodeAgain) {
         << log;
   }
   EXPECT_EQ(LinesWith(log, "[coordinator]", "a simulator is back", at_restart), 1u) << log;
-  const auto seeds = StartSeeds(first->Log() + second->Log(), 2);
-  ASSERT_EQ(seeds.size(), 2u) << first->Log() << second->Log();
-  EXPECT_EQ(seeds[0], seeds[1]);
-  const auto& records = obs.collector.collected().records;
-  ASSERT_EQ(records.size(), 3u);
-  for (const auto& [episode, r] : records) {
-    EXPECT_EQ(r.interrupted_attempts, episode == 2 ? 1u : 0u) << "episode " << episode;
-    EXPECT_EQ(r.absent_agent_ids, std::vector<std::int32_t>{}) << "episode " << episode;
-  }
-  for (int e = 1; e <= 3; ++e) {
-    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 3:"), 1u) << log;
-  }
-  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(3, 3));
+  ExpectEpisode2RunAgain(obs.collector.collected(), 3, first->Log() + second->Log(), log, out);
   EXPECT_EQ(Count(log, "] rejected "), 0u) << log;  // (the summaries say "0 rejected frames")
 }
 

@@ -3,13 +3,14 @@
 // exactly (hex floats) to --out once every episode of the config is in (or, at --timeout-s,
 // whatever did arrive). For scenarios where
 // the test process cannot itself join the domain (another network namespace), or must join it
-// as a node with its own identity (DDS Security). It also reads every topic the nodes wait for
-// runtime.observers on (brids/episode, pose, frame, action; what arrives there is dropped), so
-// a run with runtime.observers=1 starts once the collector is matched.
+// as a node with its own identity (DDS Security). With --observe it also reads every topic the
+// nodes wait for runtime.observers on (brids/episode, pose, frame, action; what arrives there
+// is dropped), so a run with runtime.observers=1 starts once the collector is matched.
 // Exit status: 0 complete, 1 not complete within --timeout-s, 0 as well when stopped.
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
@@ -23,19 +24,24 @@ class CollectorNode {
   struct Flags {
     std::string out;
     double timeout_s = 120;
+    bool observe = false;
   };
   static void AddFlags(CLI::App& app, Flags& f) {
     app.add_option("--out", f.out, "file for the collected results")->required();
     app.add_option("--timeout-s", f.timeout_s, "give up after this long");
+    app.add_flag("--observe", f.observe,
+                 "also read brids/episode, pose, frame and action: count as one of "
+                 "runtime.observers");
   }
   CollectorNode(brids::dds::NodeContext& ctx, const Flags& flags)
-      : ctx_(ctx),
-        flags_(flags),
-        collector_(ctx.participant()),
-        episodes_(ctx.MakeReader(brids::dds::kEpisodeTopic)),
-        poses_(ctx.MakeReader(brids::dds::kPoseTopic)),
-        frames_(ctx.MakeReader(brids::dds::kFrameTopic)),
-        actions_(ctx.MakeReader(brids::dds::kActionTopic)) {}
+      : ctx_(ctx), flags_(flags), collector_(ctx.participant()) {
+    if (flags.observe) {
+      episodes_.emplace(ctx.MakeReader(brids::dds::kEpisodeTopic));
+      poses_.emplace(ctx.MakeReader(brids::dds::kPoseTopic));
+      frames_.emplace(ctx.MakeReader(brids::dds::kFrameTopic));
+      actions_.emplace(ctx.MakeReader(brids::dds::kActionTopic));
+    }
+  }
 
   int Run() {
     const auto& episode = ctx_.config().episode();
@@ -55,10 +61,11 @@ class CollectorNode {
 
  private:
   void Drop() {
-    (void)episodes_.Take();
-    (void)poses_.Take();
-    (void)frames_.Take();
-    (void)actions_.Take();
+    if (!flags_.observe) return;
+    (void)episodes_->Take();
+    (void)poses_->Take();
+    (void)frames_->Take();
+    (void)actions_->Take();
   }
   void Write() {
     const std::string tmp = flags_.out + ".tmp";
@@ -71,10 +78,10 @@ class CollectorNode {
   brids::dds::NodeContext& ctx_;
   Flags flags_;
   brids::lockstep::Collector collector_;
-  brids::dds::Reader<brids::wire::EpisodeControl> episodes_;
-  brids::dds::Reader<brids::wire::Pose> poses_;
-  brids::dds::Reader<brids::wire::Frame> frames_;
-  brids::dds::Reader<brids::wire::Action> actions_;
+  std::optional<brids::dds::Reader<brids::wire::EpisodeControl>> episodes_;  // --observe
+  std::optional<brids::dds::Reader<brids::wire::Pose>> poses_;
+  std::optional<brids::dds::Reader<brids::wire::Frame>> frames_;
+  std::optional<brids::dds::Reader<brids::wire::Action>> actions_;
 };
 
 }  // namespace

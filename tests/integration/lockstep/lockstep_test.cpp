@@ -219,7 +219,6 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   dds::Writer<wire::Action> actions(obs.participant, dds::kActionTopic);
   dds::Writer<wire::QTable> tables(obs.participant, dds::kQTableTopic);
   dds::Writer<wire::Pose> poses(obs.participant, dds::kPoseTopic);
-  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
 
   // The simulator alone first: the bad actions reach it before any agent owns an instance.
   Process sim(LaunchArgv(config, overrides, "simulator"), dir / "sim.log", dir);
@@ -254,13 +253,12 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   EXPECT_GE(Count(agents.Log(), "duplicate agent id 2: another process"), 4u) << agents.Log();
   EXPECT_GE(Count(agents.Log(), "it was first, this process stops"), 4u) << agents.Log();
   ASSERT_TRUE(poses.WaitForReaders(3, dds::In(30s)));
-  Process coordinator(LaunchArgv(config, overrides, "coordinator"), dir / "coordinator.log", dir);
 
-  // During episode 1: a NaN pose of an entity nobody else writes (for frame 10 of episode 2),
-  // a Q-table of the wrong shape for the current episode and one for an episode not begun.
-  ASSERT_TRUE(frames.WaitFor([](const wire::Frame& f) { return f.episode == 1 && f.number >= 5; },
-                             dds::In(60s)))
-      << coordinator.Log();
+  // Before the coordinator starts: a NaN pose of an entity nobody else writes (for frame 10 of
+  // episode 2), a Q-table of the wrong shape for episode 1 and one for an episode not begun.
+  // Q-tables are latched: the coordinator gets them on matching this process's writer, and
+  // takes them while it collects episode 1, before any agent's table of it (a lockstep
+  // episode of 200 frames is over in ~0.1 s: written during it, they could land in episode 2).
   poses.Write({.entity_id = 42, .x_mm = nan, .y_mm = 1.0, .episode = 2, .frame = 10});
   wire::QTable bad;
   bad.agent_id = 1;
@@ -274,6 +272,7 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   future.agent_id = 3;
   future.episode = 99;
   tables.Write(future);
+  Process coordinator(LaunchArgv(config, overrides, "coordinator"), dir / "coordinator.log", dir);
 
   ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(90s))) << coordinator.Log();
   EXPECT_EQ(ExitCode(coordinator.Wait(dds::In(30s))), 0) << coordinator.Log();

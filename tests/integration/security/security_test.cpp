@@ -107,9 +107,10 @@ TEST(Security, AuthenticatedRunIsExactAndIntrudersGetNothingAndChangeNothing) {
 
   const fs::path result = dir / "collected.txt";
   const auto start_collector = [&](int n) {
-    auto p = std::make_unique<Process>(NodeArgv("brids_lockstep_collector", kConfig, sets,
-                                                {"--out", result.string(), "--timeout-s", "100"}),
-                                       dir / ("collector" + std::to_string(n) + ".log"), dir);
+    auto p = std::make_unique<Process>(
+        NodeArgv("brids_lockstep_collector", kConfig, sets,
+                 {"--out", result.string(), "--timeout-s", "100", "--observe"}),
+        dir / ("collector" + std::to_string(n) + ".log"), dir);
     EXPECT_TRUE(p->WaitForLog("up: domain", dds::In(30s))) << p->Log();
     return p;
   };
@@ -119,18 +120,20 @@ TEST(Security, AuthenticatedRunIsExactAndIntrudersGetNothingAndChangeNothing) {
   // (launcher::kHandshakeRace); this process does the same for its collector, which the nodes
   // wait for (runtime.observers) before their first write.
   std::optional<int> collected;
-  for (int n = 2; n <= 4 && !collected; ++n) {
+  for (int n = 1; !collected; ++n) {
+    const bool last = n == 3;  // the last one is waited for whatever its log says
     ASSERT_TRUE(dds::internal::PollUntil(
         [&] {
           collected = collector->Wait(dds::In(0s));
-          return collected || collector->Log().find(launcher::kHandshakeRace) != std::string::npos;
+          return collected ||
+                 (!last && collector->Log().find(launcher::kHandshakeRace) != std::string::npos);
         },
         dds::In(110s), 20ms))
         << collector->Log() << launch.Log();
     if (!collected) {
-      std::printf("collector: the Cyclone DDS handshake race; starting collector %d\n", n);
+      std::printf("collector: the Cyclone DDS handshake race; starting collector %d\n", n + 1);
       collector->Stop(dds::In(10s));
-      collector = start_collector(n);
+      collector = start_collector(n + 1);
     }
   }
   ASSERT_EQ(ExitCode(collected), 0) << collector->Log() << launch.Log();
