@@ -55,13 +55,14 @@ function(brids_executable name)
 endfunction()
 
 # brids_test(<name> SOURCES <files...> [DEPS <...>] LABEL unit|integration [TIMEOUT s]
-#            [RESOURCE_LOCK name])
+#            [RESOURCE_LOCK name] [RUN_SERIAL])
 # GoogleTest cases become individual CTest tests carrying the label, so
 # `ctest -L unit` / `ctest -L integration` select by kind. Each case runs as its own process
 # and `ctest -j` runs cases in parallel: cases that share a scenario (a DDS domain, a scratch
-# directory) set RESOURCE_LOCK so CTest never runs two of them at once.
+# directory) set RESOURCE_LOCK so CTest never runs two of them at once. RUN_SERIAL: no other
+# test runs beside any of its cases (many processes with real-time budgets).
 function(brids_test name)
-  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL" "LABEL;TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS" ${ARGN})
   if(NOT ARG_LABEL)
     message(FATAL_ERROR "brids_test(${name}): LABEL unit|integration is required")
   endif()
@@ -77,6 +78,9 @@ function(brids_test name)
   set(lock)
   if(ARG_RESOURCE_LOCK)
     set(lock RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
+  endif()
+  if(ARG_RUN_SERIAL)
+    list(APPEND lock RUN_SERIAL TRUE)
   endif()
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
