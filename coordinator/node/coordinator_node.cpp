@@ -258,8 +258,8 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
           truth_writers_.seen.insert(s.info.publication);
       }
     }
-    std::string lost;  // which of the simulator's writers
-    if (!operator_ && !final_frame_ && SimulatorGone(lost)) {
+    const char* lost = operator_ || final_frame_ ? nullptr : SimulatorGone();
+    if (lost != nullptr) {
       ctx_.log().warn(
           "episode {}: the {} writer lost liveliness) after frame {}: the attempt is discarded "
           "(ABORT); the episode runs again from its start when a simulator is back",
@@ -344,15 +344,12 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
   return Collected::kStopped;
 }
 
-bool CoordinatorNode::SimulatorGone(std::string& what) {
+const char* CoordinatorNode::SimulatorGone() {
   if (frame_writers_.Gone(frames_)) {
-    what = truth_ ? "tracker is gone (its frame" : "simulator is gone (its frame";
-  } else if (truth_ && truth_writers_.Gone(*truth_)) {
-    what = "simulator is gone (its truth";
-  } else {
-    return false;
+    return truth_ ? "tracker is gone (its frame" : "simulator is gone (its frame";
   }
-  return true;
+  if (truth_ && truth_writers_.Gone(*truth_)) return "simulator is gone (its truth";
+  return nullptr;
 }
 
 bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
@@ -365,10 +362,8 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
     if (truth_) truth_->Take();
     tables_.Take();
     TrackAgents(stats_.Take());
-    frame_writers_.live.Update(frames_);
-    if (truth_) truth_writers_.live.Update(*truth_);
-    if (frame_writers_.live.alive_count() > 0 &&
-        (!truth_ || truth_writers_.live.alive_count() > 0)) {
+    const bool truth_up = !truth_ || truth_writers_.AnyAlive(*truth_);
+    if (frame_writers_.AnyAlive(frames_) && truth_up) {
       ctx_.log().info(
           "episode {}: a simulator is back after {:.1f} s: episode {} runs again", episode,
           std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count(), episode);
@@ -376,8 +371,7 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
     }
     if (std::chrono::steady_clock::now() >= next_log) {
       ctx_.log().info("episode {}: still waiting for a simulator (no live writer of {})", episode,
-                      truth_ && truth_writers_.live.alive_count() == 0 ? dds::kTruthTopic.name
-                                                                       : dds::kFrameTopic.name);
+                      truth_up ? dds::kFrameTopic.name : dds::kTruthTopic.name);
       next_log += 10s;
     }
     waitset_.Wait(dds::In(1s));

@@ -82,9 +82,9 @@ class CoordinatorNode {
   Collected CollectEpisode(std::uint32_t episode);
   // LOCKSTEP, before the episode's final frame: true when a writer of its frames lost
   // liveliness or no frame writer is alive (the simulator is gone) — with perception in the
-  // loop likewise for its truth (the frames are the tracker's); 'what' says which node and
-  // writer ("simulator is gone (its frame", ..., for the log line).
-  bool SimulatorGone(std::string& what);
+  // loop likewise for its truth (the frames are the tracker's). Which node and writer, for
+  // the log line ("simulator is gone (its frame", ...); nullptr while both are there.
+  const char* SimulatorGone();
   // After an interrupted attempt: waits for a live frame writer (and truth writer, in the
   // loop), dropping what arrives meanwhile (the partial attempt's frames and contributions);
   // false if stopped first.
@@ -136,9 +136,13 @@ class CoordinatorNode {
     std::set<dds_instance_handle_t> seen;
     template <typename R>
     bool Gone(const R& reader) {
-      live.Update(reader);
-      return live.alive_count() == 0 ||
+      return !AnyAlive(reader) ||
              std::any_of(seen.begin(), seen.end(), [&](auto h) { return !live.Alive(h); });
+    }
+    template <typename R>
+    bool AnyAlive(const R& reader) {
+      live.Update(reader);
+      return live.alive_count() > 0;
     }
   };
   WorldWriters frame_writers_;

@@ -308,27 +308,20 @@ void TrackerNode::ForgetAborted(const wire::EpisodeControl& abort) {
   done_.reset();
   tracker_.reset();  // a new tracker and tally for the run again (BeginEpisode)
   std::erase_if(truth_latest_, [&](const auto& e) { return e.second.episode == abort.episode; });
-  aborted_episode_ = abort.episode;
-  stale_writers_ = truth_writers_;  // until each starts the episode again (frame 0)
+  aborted_episode_ = abort.episode;  // until its run again starts (frame 0)
 }
 
 void TrackerNode::TakeTruth(bool& repeat) {
   for (auto& s : truth_->Take()) {
     if (!s.info.valid) continue;
     const wire::Pose& p = s.data;
-    // Late samples of an aborted attempt are not its run again: a writer of the attempt (a
-    // dead simulator's in flight, or the same simulator's before the rerun, which its frame 0
-    // starts: one writer's samples arrive in order) is skipped until it writes frame 0.
-    if (aborted_episode_ && p.episode == *aborted_episode_ &&
-        stale_writers_.count(s.info.publication) != 0) {
+    // Late samples of an aborted attempt are not its run again, which starts at frame 0: the
+    // same simulator's arrive in order before it, a dead one's were written a liveliness lease
+    // before the ABORT (none is still in flight).
+    if (aborted_episode_ && p.episode == *aborted_episode_) {
       if (p.frame != 0) continue;
-      stale_writers_.erase(s.info.publication);
+      aborted_episode_.reset();
     }
-    if (truth_episode_ != p.episode) {
-      truth_episode_ = p.episode;
-      truth_writers_.clear();
-    }
-    truth_writers_.insert(s.info.publication);
     const std::string why = dds::PoseProblem(p, ctx_.config().world(), agents_, insect_id_);
     if (!why.empty()) {
       ++rejected_truth_;

@@ -148,12 +148,9 @@ class TrackerNode {
   std::map<std::uint32_t, std::uint32_t> markers_;  // robot id -> marker id
 
   std::map<std::int32_t, wire::Pose> truth_latest_;  // by entity id
-  // In the loop: the writers of the newest episode's truth samples; after an ABORT of it,
-  // those whose samples are the aborted attempt's until they write frame 0 again.
-  std::uint32_t truth_episode_ = 0;
-  std::set<dds_instance_handle_t> truth_writers_;
+  // In the loop: an episode aborted while tracked, until the first truth sample of its run
+  // again (frame 0); its other samples are the aborted attempt's.
   std::optional<std::uint32_t> aborted_episode_;
-  std::set<dds_instance_handle_t> stale_writers_;
   std::optional<std::pair<std::uint32_t, std::uint32_t>> done_;  // last (episode, frame) tracked
   std::uint32_t episode_ = 0;
   bool episode_running_ = false;

@@ -173,6 +173,21 @@ double SecondsUntilLog(const Process& p, const std::string& text, dds::Deadline 
   return Seconds(dds::Clock::now() - since);
 }
 
+// A coordinator restarted after episode 'done' of 'episodes' ('log': its log): it resumed from
+// the checkpoint in 'out' and completed episodes done+1.. once each and none before; the run's
+// episodes.csv has each (episode, agent) of the 3 agents once.
+void ExpectResumedAfter(const std::string& log, const fs::path& out, int done, int episodes) {
+  const std::string of = " of " + std::to_string(episodes);
+  EXPECT_EQ(Count(log, "resuming from checkpoint " + (out / "coordinator.ckpt").string() +
+                           " after episode " + std::to_string(done) + of),
+            1u)
+      << log;
+  for (int e = 1; e <= episodes; ++e) {
+    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + of + ":"), e > done ? 1u : 0u) << log;
+  }
+  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(episodes, 3));
+}
+
 // Agent 2 is killed with SIGKILL at frame 50 of episode 2 (of 4). The simulator and the
 // coordinator notice through liveliness, episode 2 completes with agents 1 and 3 (named
 // absent: agent 2; weights renormalised over 1 and 3), the launcher restarts agent 2, it sits
@@ -306,15 +321,7 @@ TEST(Crash, CoordinatorKilledAndRestartedResumesFromItsCheckpoint) {
   ASSERT_TRUE(obs.collector.WaitComplete(5, 3, dds::In(120s))) << second.Log() << nodes.Log();
   EXPECT_EQ(ExitCode(second.Wait(dds::In(30s))), 0) << second.Log();
   const std::string log = second.Log();
-  EXPECT_EQ(Count(log, "resuming from checkpoint " + (out / "coordinator.ckpt").string() +
-                           " after episode 2 of 5"),
-            1u)
-      << log;
-  // Episodes 3..5 completed by the second coordinator, each once; none again.
-  for (int e = 1; e <= 5; ++e) {
-    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 5:"), e >= 3 ? 1u : 0u) << log;
-  }
-  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(5, 3));
+  ExpectResumedAfter(log, out, 2, 5);
   const coordinator::Checkpoint c =
       coordinator::LoadCheckpoint(out / "coordinator.ckpt", coordinator::RunIdentity::Of(obs.cfg));
   EXPECT_EQ(c.episodes.size(), 5u);
@@ -379,15 +386,8 @@ TEST(Crash, RealTimeCoordinatorRestartedMidEpisodeCollectsTheEpisodeUnderWay) {
   ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(60s))) << second.Log() << nodes.Log();
   EXPECT_EQ(ExitCode(second.Wait(dds::In(30s))), 0) << second.Log();
   const std::string log = second.Log();
-  EXPECT_EQ(Count(log, "resuming from checkpoint " + (out / "coordinator.ckpt").string() +
-                           " after episode 1 of 3"),
-            1u)
-      << log;
-  for (int e = 1; e <= 3; ++e) {
-    EXPECT_EQ(Count(log, "episode " + std::to_string(e) + " of 3:"), e >= 2 ? 1u : 0u) << log;
-  }
+  ExpectResumedAfter(log, out, 1, 3);
   EXPECT_EQ(Count(log, "episode 2: waiting for the operator"), 0u) << log;
-  EXPECT_EQ(CsvRows(out / "episodes.csv"), EachOnce(3, 3));
   EXPECT_EQ(obs.collector.collected().records.size(), 3u);
   EXPECT_EQ(nodes.Stop(dds::In(20s)), 128 + SIGTERM) << nodes.Log();
   EXPECT_EQ(Count(nodes.Log() + log, "] rejected "), 0u) << nodes.Log() << log;
@@ -595,11 +595,13 @@ void SimulatorKilledMidEpisode(const std::string& name, int domain, SimulatorBac
     EXPECT_EQ(StartedPid(log, "simulator", 3), 0) << log;
   }
 
-  // Each agent said "gone" and "aborted" once; by hand (no simulator for a while) also
-  // "frames again" once.
+  // Each agent said "gone" and "aborted" once during the run (when the launcher stops every
+  // node at the end, its simulator may exit before an agent does, which that agent logs too);
+  // by hand (no simulator for a while) also "frames again" once.
+  const std::string run_log = log.substr(0, log.find("[launch] stopping:"));
   for (int a = 1; a <= 3; ++a) {
     const std::string node = "[agent-" + std::to_string(a) + "]";
-    EXPECT_EQ(LinesWith(log, node, gone), 1u) << node << "\n" << log;
+    EXPECT_EQ(LinesWith(run_log, node, gone), 1u) << node << "\n" << log;
     EXPECT_EQ(LinesWith(log, node, aborted), 1u) << node << "\n" << log;
     if (by_hand) {
       EXPECT_EQ(LinesWith(log, node, "frames again", at_restart), 1u) << node << "\n" << log;
