@@ -241,8 +241,6 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
   final_frame_.reset();
   episode_stats_.clear();
   episode_tables_.clear();
-  frame_writers_.seen.clear();
-  truth_writers_.seen.clear();
   last_frame_ = 0;
   auto last_log = std::chrono::steady_clock::now();
   while (!ctx_.StopRequested()) {
@@ -464,6 +462,8 @@ int CoordinatorNode::Run() {
     if (operator_ && !resumed_mid_episode && !WaitForOperatorStart(n)) break;
     taking_part_ = AgentsFor(n);
     ChooseWriters();
+    frame_writers_.Start(frames_);
+    if (truth_) truth_writers_.Start(*truth_);
     WriteControl(n, wire::EpisodePhase::kStart);
     const Collected got = CollectEpisode(n);
     if (got == Collected::kStopped) break;

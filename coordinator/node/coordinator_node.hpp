@@ -129,11 +129,17 @@ class CoordinatorNode {
   std::filesystem::path checkpoint_file_;  // "" = no checkpoint (no out dir)
   RunIdentity run_;
   dds::LiveWriters live_stats_;
-  // The writers of a topic the episode needs: which wrote samples of the collected episode,
-  // and whether one of them, or every writer, is gone.
+  // The writers of a topic the episode needs: those alive when it started (the START's wait
+  // for acknowledgements may outlast a dead writer's samples in a depth-1 reader) and those
+  // that wrote samples of it; and whether one of them, or every writer, is gone.
   struct WorldWriters {
     dds::LiveWriters live;
     std::set<dds_instance_handle_t> seen;
+    template <typename R>
+    void Start(const R& reader) {
+      live.Update(reader);
+      seen = live.alive();
+    }
     template <typename R>
     bool Gone(const R& reader) {
       return !AnyAlive(reader) ||

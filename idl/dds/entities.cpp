@@ -1,5 +1,6 @@
 #include "idl/dds/entities.hpp"
 
+#include <iterator>
 #include <thread>
 
 namespace brids::dds {
@@ -95,6 +96,13 @@ void LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
   }
   matched_ = std::set<dds_instance_handle_t>(matched.begin(), matched.end());
   std::erase_if(not_alive_, [&](dds_instance_handle_t h) { return matched_.count(h) == 0; });
+}
+
+std::set<dds_instance_handle_t> LiveWriters::alive() const {
+  std::set<dds_instance_handle_t> a;
+  std::set_difference(matched_.begin(), matched_.end(), not_alive_.begin(), not_alive_.end(),
+                      std::inserter(a, a.end()));
+  return a;
 }
 
 std::vector<dds_instance_handle_t> LiveWriters::Labelled(std::string_view label) const {

@@ -354,8 +354,9 @@ class LiveWriters {
   [[nodiscard]] bool Alive(dds_instance_handle_t publication) const {
     return matched_.count(publication) != 0 && not_alive_.count(publication) == 0;
   }
-  // How many writers are alive.
+  // How many writers are alive, and which.
   [[nodiscard]] std::size_t alive_count() const { return matched_.size() - not_alive_.size(); }
+  [[nodiscard]] std::set<dds_instance_handle_t> alive() const;
   // Every writer matched at some Update whose user data (QosOptions::user_data) is 'label',
   // alive or not.
   [[nodiscard]] std::vector<dds_instance_handle_t> Labelled(std::string_view label) const;
