@@ -285,6 +285,7 @@ void AgentNode::Decide(const Observation& obs, std::uint32_t frame) {
     wrote_action_ = true;
   }
   actions_.Write(a);
+  last_action_ = a;
 }
 
 bool AgentNode::HandleFrame(const wire::Frame& f) {
@@ -433,6 +434,18 @@ int AgentNode::Run() {
         handled = HandleFrame(*pending_frame_);
       }
       if (handled) pending_frame_.reset();
+    } else if (pending_frame_ && !episode_done_ && acted_in_episode_ && last_action_ &&
+               pending_frame_->episode == episode_ && pending_frame_->number == last_frame_ &&
+               last_action_->episode == episode_ && last_action_->frame == last_frame_) {
+      // The frame this agent acted on, published again: the simulator has no action from it
+      // yet (it publishes a frame again only after a second without every action). The action
+      // went out before the simulator's reader matched this writer (the run's first
+      // AwaitReaders may be met by an observer's reader) or was lost: the same action again,
+      // not a second learning step on the same frame.
+      ctx_.log().info("episode {} frame {} published again: its action written again", episode_,
+                      last_frame_);
+      actions_.Write(*last_action_);
+      pending_frame_.reset();
     }
   }
   // The last episode's merged table may have come in just before the stop: keep it.

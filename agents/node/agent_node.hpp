@@ -121,6 +121,7 @@ class AgentNode {
   std::optional<dds::Clock::time_point> frames_lost_since_;  // a frame writer lost since
   std::uint32_t last_frame_ = 0;
   bool acted_in_episode_ = false;
+  std::optional<wire::Action> last_action_;  // written again if its frame is published again
   bool wrote_action_ = false;  // the run's first action waits for its readers (AwaitReaders)
   bool episode_done_ = true;
   bool begun_ = false;          // this process has begun an episode (or sat one out)

@@ -3,10 +3,13 @@
 // the in-process run of the same configuration and seed. Domain ids 100..109.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <limits>
+#include <numeric>
+#include <optional>
 #include <set>
 
 #include "idl/config/config_loader.hpp"
@@ -184,6 +187,92 @@ TEST(Lockstep, AgentJoiningAfterFrameZeroGetsItAgain) {
   ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(90s))) << first.Log() << late.Log();
   EXPECT_EQ(ExitCode(first.Wait(dds::In(30s))), 0) << first.Log();
   EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+}
+
+// The other side of a frame published again: an agent whose action never reached the
+// simulator (written before the simulator's reader matched its writer: the agent's wait for
+// one action reader can be met by an observer's) writes the same action again when the frame
+// comes again, without a second learning step. This process plays the simulator's part.
+TEST(Lockstep, AgentWritesItsActionAgainWhenItsFrameIsPublishedAgain) {
+  const auto dir = TestDir("action_again");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(107, {"episode.iterations=200"});
+  Observer obs(config, overrides);
+  dds::Writer<wire::EpisodeControl> control(obs.participant, dds::kEpisodeTopic);
+  dds::Writer<wire::Pose> poses(obs.participant, dds::kPoseTopic);
+  dds::Writer<wire::Frame> frames(obs.participant, dds::kFrameTopic);
+  dds::QosOptions deep;
+  deep.history_depth = 1000;
+  dds::Reader<wire::Action> actions(obs.participant, dds::kActionTopic, deep);
+  dds::Reader<wire::QTable> tables(obs.participant, dds::kQTableTopic, deep);
+  auto argv = NodeArgv("brids_agent", config, overrides);
+  argv.insert(argv.end(), {"--agent-id", "1"});
+  Process agent(argv, dir / "agent.log", dir);
+  ASSERT_TRUE(agent.WaitForLog("agent 1 ready", dds::In(30s))) << agent.Log();
+  ASSERT_TRUE(poses.WaitForReaders(1, dds::In(30s))) << agent.Log();
+  ASSERT_TRUE(frames.WaitForReaders(1, dds::In(30s))) << agent.Log();
+  ASSERT_TRUE(actions.WaitForWriters(1, dds::In(30s))) << agent.Log();
+  ASSERT_TRUE(control.WaitForReaders(1, dds::In(30s))) << agent.Log();
+  wire::EpisodeControl start;
+  start.episode = 1;
+  start.seed = 7;
+  start.agent_ids = {1};
+  control.Write(start);
+
+  // Frame n of episode 1: the robot at 'robot', the insect still at (1000, 900).
+  const auto publish = [&](std::uint32_t n, double x, double y, bool last = false) {
+    poses.Write({.entity_id = 1, .x_mm = x, .y_mm = y, .episode = 1, .frame = n});
+    poses.Write({.entity_id = wire::kInsectEntityId,
+                 .kind = wire::EntityKind::kInsect,
+                 .x_mm = 1000,
+                 .y_mm = 900,
+                 .episode = 1,
+                 .frame = n});
+    frames.Write({.episode = 1, .number = n, .entity_count = 2, .truncated = last});
+  };
+  std::vector<wire::Action> seen;
+  const auto actions_of = [&](std::uint32_t frame, std::size_t count) {
+    return dds::internal::PollUntil(
+        [&] {
+          for (const auto& s : actions.Take()) {
+            if (s.info.valid) seen.push_back(s.data);
+          }
+          return std::count_if(seen.begin(), seen.end(), [&](const wire::Action& a) {
+                   return a.frame == frame;
+                 }) >= static_cast<std::ptrdiff_t>(count);
+        },
+        dds::In(20s), 2ms);
+  };
+  // (A frame that comes before the START waits for it in the agent.)
+  publish(0, 500, 500);
+  ASSERT_TRUE(actions_of(0, 1)) << agent.Log();
+  publish(0, 500, 500);  // again, as the simulator does a second after no action came
+  ASSERT_TRUE(actions_of(0, 2)) << agent.Log();
+  const wire::Action& a = seen.front();
+  for (const wire::Action& again : seen) {
+    EXPECT_EQ(again, a) << "the frame's action written again must be the same action";
+  }
+  EXPECT_NE(agent.Log().find("episode 1 frame 0 published again: its action written again"),
+            std::string::npos)
+      << agent.Log();
+
+  // The episode goes on: frame 1 (the robot at its target), then the last frame. Its table
+  // holds two learning steps (frame 0's action, frame 1's), not three.
+  publish(1, a.target_x_mm, a.target_y_mm);
+  ASSERT_TRUE(actions_of(1, 1)) << agent.Log();
+  publish(2, a.target_x_mm, a.target_y_mm, true);
+  std::optional<wire::QTable> table;
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        for (const auto& s : tables.Take()) {
+          if (s.info.valid && s.data.agent_id == 1 && s.data.episode == 1) table = s.data;
+        }
+        return table.has_value();
+      },
+      dds::In(20s), 2ms))
+      << agent.Log();
+  EXPECT_EQ(std::accumulate(table->visits.begin(), table->visits.end(), 0u), 2u) << agent.Log();
+  EXPECT_EQ(agent.Stop(dds::In(10s)), 0) << agent.Log();
 }
 
 // The shipped two-machine config, as two launcher invocations on this machine with loopback
