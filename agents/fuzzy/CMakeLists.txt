@@ -2,7 +2,7 @@
 # compiled evaluator that gives the same answers on the hot path.
 brids_library(brids_fuzzy
   SOURCES fuzzy_system.cpp compiled_fis.cpp fis_cache.cpp
-  DEPS fuzzylite::fuzzylite)
+  DEPS fuzzylite::fuzzylite PRIVATE_DEPS brids_core)
 
 brids_test(brids_fuzzy_unit_tests
   SOURCES fuzzy_system_test.cpp compiled_fis_test.cpp

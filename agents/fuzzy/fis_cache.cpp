@@ -1,28 +1,19 @@
 #include "agents/fuzzy/fis_cache.hpp"
 
-#include <fstream>
 #include <map>
 #include <mutex>
-#include <sstream>
 #include <string>
 #include <utility>
 
+#include "idl/core/file_bytes.hpp"
+
 namespace brids::fuzzy {
-namespace {
-
-std::string FileContent(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream content;
-  content << in.rdbuf();
-  return content.str();
-}
-
-}  // namespace
 
 SharedFis LoadShared(const std::filesystem::path& fis_file, bool compiled) {
   static std::mutex mutex;
   static std::map<std::pair<std::filesystem::path, std::string>, SharedFis> cache;
-  auto key = std::make_pair(fis_file, FileContent(fis_file));
+  // Keyed by content too: a file changed on disk is loaded again. (Unreadable: Load says so.)
+  auto key = std::make_pair(fis_file, ReadFileBytes(fis_file).value_or(""));
   std::lock_guard<std::mutex> lock(mutex);
   auto it = cache.find(key);
   if (it == cache.end()) {

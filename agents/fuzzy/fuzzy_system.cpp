@@ -4,9 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <utility>
+
+#include "idl/core/file_bytes.hpp"
 
 namespace brids::fuzzy {
 namespace {
@@ -98,11 +99,9 @@ FuzzySystem& FuzzySystem::operator=(const FuzzySystem& other) {
 
 FuzzySystem FuzzySystem::Load(const std::filesystem::path& fis_file) {
   const std::string where = fis_file.string();
-  std::ifstream in(fis_file, std::ios::binary);
-  if (!in) throw FuzzyError(where + ": cannot open the fuzzy system file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  const std::optional<std::string> read = ReadFileBytes(fis_file);
+  if (!read) throw FuzzyError(where + ": cannot open the fuzzy system file");
+  const std::string& text = *read;
   const std::vector<std::string> lines = SplitLines(text);
 
   FuzzySystem system;

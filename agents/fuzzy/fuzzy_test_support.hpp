@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "agents/fuzzy/fuzzy_system.hpp"
+#include "idl/core/file_bytes.hpp"
 
 namespace brids::fuzzy::testing {
 
@@ -19,10 +20,7 @@ inline std::filesystem::path ShippedFis(const std::string& name) {
 }
 
 inline std::string ReadText(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return ReadFileBytes(path).value_or("");
 }
 
 // A file in the temp directory holding 'text', removed when the object goes away.

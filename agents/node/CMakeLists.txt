@@ -2,7 +2,7 @@
 # the coordinator node shares, and saved policies (evaluation mode, end-of-run tables).
 brids_library(brids_learning_wire SOURCES learning_wire.cpp DEPS brids_learning brids_dds)
 brids_library(brids_policy_file SOURCES policy_file.cpp
-  DEPS brids_learning brids_record_proto brids_durable_file)
+  DEPS brids_learning brids_record_proto brids_durable_file brids_core)
 brids_library(brids_agent_node SOURCES agent_node.cpp
   DEPS brids_learning_wire brids_policy_file brids_dds)
 brids_executable(brids_agent SOURCES agent_main.cpp DEPS brids_agent_node)

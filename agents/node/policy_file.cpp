@@ -3,11 +3,10 @@
 #include <google/protobuf/text_format.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "idl/config/learning.pb.h"
+#include "idl/core/file_bytes.hpp"
 #include "idl/record/durable_file.hpp"
 #include "idl/record/policy.pb.h"
 
@@ -59,11 +58,9 @@ QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::
   auto fail = [&](const std::string& why) {
     return config::ConfigError(path.string() + ": policy: " + why);
   };
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw fail("cannot open the file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string bytes = buffer.str();
+  const std::optional<std::string> read = ReadFileBytes(path);
+  if (!read) throw fail("cannot open the file");
+  const std::string& bytes = *read;
   record::Policy policy;
   if (!policy.ParseFromString(bytes) &&
       !google::protobuf::TextFormat::ParseFromString(bytes, &policy)) {

@@ -3,7 +3,7 @@ brids_library(brids_statistics SOURCES statistics.cpp)
 brids_test(brids_statistics_unit_tests SOURCES statistics_test.cpp DEPS brids_statistics LABEL unit)
 
 brids_library(brids_experiment SOURCES study.cpp study_report.cpp sweep.cpp tune.cpp
-  DEPS brids_statistics brids_episode_runner brids_world brids_learning brids_config)
+  DEPS brids_statistics brids_episode_runner brids_world brids_learning brids_config brids_core)
 
 brids_executable(brids_study SOURCES study_main.cpp
   DEPS brids_experiment brids_plots CLI11::CLI11)

@@ -8,6 +8,8 @@
 #include <set>
 #include <sstream>
 
+#include "idl/core/file_bytes.hpp"
+
 namespace brids::deploy {
 namespace {
 
@@ -105,11 +107,9 @@ TuneGrid ParseTuneGrid(const std::string& text, const std::string& where) {
 }
 
 TuneGrid LoadTuneGrid(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw config::ConfigError(file.string() + ": cannot open the tuning grid");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseTuneGrid(text.str(), file.string());
+  const std::optional<std::string> text = ReadFileBytes(file);
+  if (!text) throw config::ConfigError(file.string() + ": cannot open the tuning grid");
+  return ParseTuneGrid(*text, file.string());
 }
 
 std::vector<std::string> ChoiceOverrides(const TuneGrid& grid, const TuneChoice& choice) {

@@ -1,7 +1,7 @@
 # deploy/recorder/: the session log (format library without DDS), the recorder and replay
 # nodes, and the CSV export.
 brids_library(brids_record_log SOURCES log_format.cpp log_export.cpp
-  DEPS brids_record_proto brids_durable_file brids_config_proto)
+  DEPS brids_record_proto brids_durable_file brids_config_proto brids_core)
 brids_test(brids_record_log_unit_tests SOURCES log_format_test.cpp
   DEPS brids_record_log LABEL unit)
 

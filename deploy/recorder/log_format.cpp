@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
-#include <sstream>
+
+#include "idl/core/file_bytes.hpp"
 
 namespace brids::record {
 namespace {
@@ -333,11 +334,9 @@ void LogWriter::Flush() {
 
 LogReader::LogReader(const std::filesystem::path& file, WarningSink warn)
     : file_(file), warn_(std::move(warn)) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw LogError(file.string() + ": cannot open");
-  std::ostringstream s;
-  s << in.rdbuf();
-  data_ = s.str();
+  std::optional<std::string> bytes = ReadFileBytes(file);
+  if (!bytes) throw LogError(file.string() + ": cannot open");
+  data_ = std::move(*bytes);
   if (data_.size() < sizeof kFileMagic ||
       std::memcmp(data_.data(), kFileMagic, sizeof kFileMagic) != 0) {
     throw LogError(file.string() + ": offset 0: not a BRIDS log (no BRIDSLOG magic)");

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "deploy/recorder/log_export.hpp"
+#include "idl/core/file_bytes.hpp"
 
 namespace brids::record {
 namespace {
@@ -96,10 +97,7 @@ void ExpectSame(const LoggedSample& got, const LoggedSample& want) {
   EXPECT_TRUE(got.value == want.value) << "payload " << PayloadName(want.value);
 }
 
-std::string Bytes(const fs::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+std::string Bytes(const fs::path& f) { return ReadFileBytes(f).value_or(""); }
 void Put(const fs::path& f, const std::string& bytes) {
   std::ofstream(f, std::ios::binary | std::ios::trunc) << bytes;
 }

@@ -5,13 +5,13 @@
 #include <google/protobuf/text_format.h>
 
 #include <cmath>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <vector>
 
 #include "idl/config/options.pb.h"
+#include "idl/core/file_bytes.hpp"
 
 namespace brids::config {
 namespace {
@@ -240,14 +240,12 @@ std::filesystem::path LoadedConfig::Resolve(const std::string& relative) const {
 
 namespace {
 std::string ReadConfigFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::optional<std::string> text = ReadFileBytes(path);
+  if (!text) {
     throw ConfigError(path.string() + ": cannot open configuration file (" +
                       (std::filesystem::exists(path) ? "not readable" : "no such file") + ")");
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return std::move(*text);
 }
 
 LoadedConfig LoadFile(const std::filesystem::path& path, int depth) {

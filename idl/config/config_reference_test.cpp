@@ -2,8 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
+#include <filesystem>
+
+#include "idl/core/file_bytes.hpp"
 
 namespace brids::config {
 namespace {
@@ -20,11 +21,9 @@ TEST(ConfigReference, NamesEverySectionFieldDefaultAndRange) {
 // docs/CONFIG.md is the generated text: regenerate it with
 //   ./brids exec brids_config_reference > docs/CONFIG.md
 TEST(ConfigReference, CommittedFileIsInStepWithTheSchema) {
-  std::ifstream in(std::string(BRIDS_SOURCE_DIR) + "/docs/CONFIG.md");
-  ASSERT_TRUE(in.good()) << "docs/CONFIG.md missing";
-  std::stringstream text;
-  text << in.rdbuf();
-  EXPECT_TRUE(text.str() == ConfigReferenceMarkdown())
+  const auto text = ReadFileBytes(std::filesystem::path(BRIDS_SOURCE_DIR) / "docs" / "CONFIG.md");
+  ASSERT_TRUE(text.has_value()) << "docs/CONFIG.md missing";
+  EXPECT_TRUE(*text == ConfigReferenceMarkdown())
       << "docs/CONFIG.md is stale: run ./brids exec brids_config_reference > docs/CONFIG.md";
 }
 

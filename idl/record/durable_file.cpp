@@ -6,9 +6,9 @@
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
+
+#include "idl/core/file_bytes.hpp"
 
 namespace brids::record {
 namespace {
@@ -130,11 +130,9 @@ std::uint64_t ResyncFrame(std::string_view data, std::uint64_t from) {
 }
 
 std::string ReadWholeFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::optional<std::string> bytes = ReadFileBytes(path);
+  if (!bytes) throw std::runtime_error(path.string() + ": cannot read");
+  return std::move(*bytes);
 }
 
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes) {

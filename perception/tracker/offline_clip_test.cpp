@@ -7,10 +7,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
 
+#include "idl/core/file_bytes.hpp"
 #include "idl/core/geometry.hpp"
 #include "perception/tracker/pose_score.hpp"
 #include "perception/tracker/tracked_pose.hpp"
@@ -37,12 +36,7 @@ int RunTool(const std::string& tool, const std::string& args, const fs::path& lo
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-std::string Slurp(const fs::path& f) {
-  std::ifstream in(f);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string Slurp(const fs::path& f) { return ReadFileBytes(f).value_or(""); }
 
 class OfflineClip : public ::testing::Test {
  protected:

@@ -119,13 +119,10 @@ TEST(Evaluation, SavedPolicyIsPlayedGreedilyAndReproducibly) {
   inproc_argv.push_back("--quiet");
   Process inproc(inproc_argv, dir / "inproc.log", dir);
   ASSERT_EQ(ExitCode(inproc.Wait(dds::In(60s))), 0) << inproc.Log();
-  auto bytes = [](const fs::path& f) {
-    std::ifstream in(f, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
   for (int id = 1; id <= 3; ++id) {
     const std::string name = "policy_agent" + std::to_string(id) + ".pb";
-    EXPECT_EQ(bytes(dir / "out" / "inproc" / name), bytes(dir / "out" / "train" / name)) << name;
+    EXPECT_EQ(ReadFile(dir / "out" / "inproc" / name), ReadFile(dir / "out" / "train" / name))
+        << name;
   }
 
   const std::string pattern = (dir / "out" / "train" / "policy_agent{agent}.pb").string();

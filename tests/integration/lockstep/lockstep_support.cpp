@@ -7,12 +7,12 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
 
 #include "deploy/runner/episode_runner.hpp"
+#include "idl/core/file_bytes.hpp"
 #include "idl/dds/topics.hpp"
 
 extern char** environ;
@@ -82,12 +82,7 @@ std::vector<std::string> NodeArgv(const std::string& program, const std::filesys
                      extra);
 }
 
-std::string ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string ReadFile(const std::filesystem::path& path) { return ReadFileBytes(path).value_or(""); }
 
 bool Process::WaitForLog(const std::string& text, dds::Deadline deadline) const {
   return dds::internal::PollUntil([&] { return Log().find(text) != std::string::npos; }, deadline,

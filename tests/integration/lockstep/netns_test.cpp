@@ -8,7 +8,6 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
@@ -131,11 +130,8 @@ TEST(AcrossNamespaces, TwoMachinesOverAVethPairMatchTheInProcessRun) {
   std::printf("machine B received %lld bytes over %s\n", received, "the veth pair");
   EXPECT_GT(received, 100000);
 
-  std::ifstream in(result);
-  std::stringstream text;
-  text << in.rdbuf();
   std::vector<std::string> overrides = common;
-  EXPECT_EQ(CompareWithInProcess(Deserialize(text.str()), kConfig, overrides), "");
+  EXPECT_EQ(CompareWithInProcess(Deserialize(ReadFile(result)), kConfig, overrides), "");
 }
 
 }  // namespace
