@@ -395,6 +395,7 @@ void SimulatorNode::StepFrame() {
   }
   if (estop_.engaged()) {
     // Motors and pumps off, as the bridge does; the actions stay for when it is cleared.
+    // (Real time only: lockstep does not step a frame while it is latched.)
     sim_.Step(std::vector<RobotCommand>(commands_.size(), RobotCommand{.hold = true}));
   } else {
     sim_.Step(commands_);
@@ -455,7 +456,10 @@ int SimulatorNode::RunLockstep() {
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
     estop_.Update();  // (operator commands start no episode in lockstep: the coordinator does)
-    if (HandleControl()) last_progress = last_publish = std::chrono::steady_clock::now();
+    if (HandleControl()) {
+      last_progress = last_publish = std::chrono::steady_clock::now();
+      paused_ = false;  // a new episode (still latched: it pauses at its frame 0, said again)
+    }
     CollectActions();  // between episodes too: bad samples are reported as they arrive
     CheckTrackerEnd();
     CheckGone();
@@ -467,7 +471,18 @@ int SimulatorNode::RunLockstep() {
       }
       continue;
     }
-    if (AllActed()) {
+    if (AllActed() && estop_.engaged()) {
+      // Lockstep pauses under the e-stop: the frame is not stepped, so no learner learns from
+      // a frame in which its robot was held. Its actions are kept for the clear.
+      if (!paused_) {
+        ctx_.log().warn("e-stop latched: episode {} paused at frame {}", episode_, frame_);
+        paused_ = true;
+      }
+    } else if (AllActed()) {
+      if (paused_) {
+        ctx_.log().info("e-stop cleared: episode {} resumes at frame {}", episode_, frame_);
+        paused_ = false;
+      }
       StepFrame();
       last_progress = std::chrono::steady_clock::now();
       last_publish = last_progress;

@@ -137,6 +137,7 @@ class SimulatorNode {
   std::vector<std::optional<Pose2>> emulated_;          // world-only: each robot's last good pose
   std::uint64_t rejected_truth_ = 0;
   dds::EStopWatch estop_;  // brids/estop and brids/operator
+  bool paused_ = false;    // lockstep: the e-stop holds the frame that every agent acted on
   dds::WaitSet waitset_;
 
   std::uint32_t episode_ = 0;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -273,6 +274,64 @@ TEST(Lockstep, AgentWritesItsActionAgainWhenItsFrameIsPublishedAgain) {
       << agent.Log();
   EXPECT_EQ(std::accumulate(table->visits.begin(), table->visits.end(), 0u), 2u) << agent.Log();
   EXPECT_EQ(agent.Stop(dds::In(10s)), 0) << agent.Log();
+}
+
+// An e-stop pauses the lockstep: the simulator steps no frame while it is latched (no learner
+// learns from a frame in which its robot was held), and an operator's CLEAR_ESTOP resumes it
+// where it stopped. Frame numbers, not clocks, order the run: it is still the in-process run.
+TEST(Lockstep, EStopPausesTheLockstepAndClearingResumesIt) {
+  const auto dir = TestDir("estop_pause");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(108, {"episode.iterations=200"});
+  Observer obs(config, overrides);
+  dds::QosOptions deep;
+  deep.history_depth = 1000;
+  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic, deep);
+  dds::Writer<wire::EStop> estop(obs.participant, dds::kEStopTopic);
+  dds::Writer<wire::OperatorCommand> operator_commands(obs.participant, dds::kOperatorTopic);
+  Process launch(LaunchArgv(config, overrides), dir / "launch.log", dir);
+  using FrameId = std::pair<std::uint32_t, std::uint32_t>;  // (episode, number)
+  FrameId latest{0, 0};
+  const auto frames_past = [&](FrameId id) {
+    for (const auto& s : frames.Take()) {
+      if (s.info.valid) latest = std::max(latest, FrameId{s.data.episode, s.data.number});
+    }
+    return latest > id;
+  };
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        return frames_past({1, 20});
+      },
+      dds::In(60s), 2ms))
+      << launch.Log();
+  ASSERT_TRUE(estop.WaitForReaders(1, dds::In(10s))) << "the simulator's e-stop reader";
+  estop.Write({.source_id = 300, .reason = "lockstep pause test", .stamp_ns = dds::StampNowNs()});
+  ASSERT_TRUE(launch.WaitForLog("paused at frame", dds::In(20s))) << launch.Log();
+  const std::string log = launch.Log();
+  FrameId paused{0, 0};
+  ASSERT_EQ(
+      std::sscanf(log.c_str() + log.find("e-stop latched: episode "),
+                  "e-stop latched: episode %u paused at frame %u", &paused.first, &paused.second),
+      2)
+      << log;
+  // Latched: no frame after the paused one, watched for 2 s (the simulator publishes a frame
+  // again after 1 s without progress; that must not step it).
+  EXPECT_FALSE(dds::internal::PollUntil([&] { return frames_past(paused); }, dds::In(2s), 5ms))
+      << "frame " << latest.second << " of episode " << latest.first << " came while latched";
+
+  ASSERT_TRUE(operator_commands.WaitForReaders(1, dds::In(10s))) << "the simulator's reader";
+  operator_commands.Write({.command = wire::OperatorCommandKind::kClearEstop,
+                           .source_id = 300,
+                           .stamp_ns = dds::StampNowNs()});
+  ASSERT_TRUE(dds::internal::PollUntil([&] { return frames_past(paused); }, dds::In(20s), 2ms))
+      << launch.Log();
+  EXPECT_NE(launch.Log().find("e-stop cleared: episode " + std::to_string(paused.first) +
+                              " resumes at frame " + std::to_string(paused.second)),
+            std::string::npos)
+      << launch.Log();
+  ASSERT_TRUE(obs.collector.WaitComplete(5, 3, dds::In(90s))) << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
 }
 
 // The shipped two-machine config, as two launcher invocations on this machine with loopback
