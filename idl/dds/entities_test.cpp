@@ -214,6 +214,34 @@ TEST(Durability, LateJoinerGetsLatchedMergedTable) {
             first.target_agent_id + second.target_agent_id);
 }
 
+// brids/episode has one instance: a reader keeps an ABORT and the START written right after
+// it (both taken, in order: a node that takes them late still sees the abort), while a late
+// joiner is handed only the current command.
+TEST(Durability, ControlReaderKeepsCommandsInOrderLateJoinerGetsTheCurrentOne) {
+  Bus bus(220);
+  Writer<wire::EpisodeControl> writer(bus.participant(), kEpisodeTopic);
+  Reader<wire::EpisodeControl> reader(bus.participant(), kEpisodeTopic);
+  ASSERT_TRUE(writer.WaitForReaders(1, In(10s)));
+  const auto command = [](wire::EpisodePhase phase) {
+    wire::EpisodeControl c;
+    c.episode = 4;
+    c.phase = phase;
+    return c;
+  };
+  writer.Write(command(wire::EpisodePhase::kAbort));
+  writer.Write(command(wire::EpisodePhase::kStart));
+  ASSERT_TRUE(writer.WaitForAcks(In(10s)));
+  const auto got = reader.Take();
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].data.phase, wire::EpisodePhase::kAbort);
+  EXPECT_EQ(got[1].data.phase, wire::EpisodePhase::kStart);
+  Reader<wire::EpisodeControl> late(bus.participant(), kEpisodeTopic);
+  ASSERT_TRUE(internal::PollUntil([&] { return !late.Read().empty(); }, In(5s), 5ms));
+  const auto handed = late.Take();
+  ASSERT_EQ(handed.size(), 1u);
+  EXPECT_EQ(handed[0].data.phase, wire::EpisodePhase::kStart);
+}
+
 TEST(Ownership, StrongestActionWriterWins) {
   Bus bus(216);
   Reader<wire::Action> reader(bus.participant(), kActionTopic);
@@ -299,8 +327,8 @@ TEST(QosProfiles, MatchTheTable) {
        DDS_OWNERSHIP_SHARED},
       {QosProfile::kAction, DDS_RELIABILITY_RELIABLE, 1, DDS_DURABILITY_VOLATILE,
        DDS_OWNERSHIP_EXCLUSIVE},
-      {QosProfile::kControl, DDS_RELIABILITY_RELIABLE, 1, DDS_DURABILITY_TRANSIENT_LOCAL,
-       DDS_OWNERSHIP_SHARED},
+      {QosProfile::kControl, DDS_RELIABILITY_RELIABLE, kControlReaderDepth,
+       DDS_DURABILITY_TRANSIENT_LOCAL, DDS_OWNERSHIP_SHARED},
       {QosProfile::kCommand, DDS_RELIABILITY_RELIABLE, 16, DDS_DURABILITY_VOLATILE,
        DDS_OWNERSHIP_SHARED},
       {QosProfile::kLatched, DDS_RELIABILITY_RELIABLE, 1, DDS_DURABILITY_TRANSIENT_LOCAL,
@@ -372,7 +400,7 @@ TEST(WriterOptions, DepthPerProfile) {
   EXPECT_EQ(WriterOptions(QosProfile::kPose, {}).history_depth, kWriterHistoryDepth);
   EXPECT_EQ(WriterOptions(QosProfile::kAction, {}).history_depth, kWriterHistoryDepth);
   EXPECT_EQ(WriterOptions(QosProfile::kLatched, {}).history_depth, kLatchedWriterHistoryDepth);
-  EXPECT_EQ(WriterOptions(QosProfile::kControl, {}).history_depth, 0);  // the profile's 1
+  EXPECT_EQ(WriterOptions(QosProfile::kControl, {}).history_depth, 1);  // readers keep 16
   QosOptions asked;
   asked.history_depth = 3;
   EXPECT_EQ(WriterOptions(QosProfile::kLatched, asked).history_depth, 3);

@@ -1,10 +1,11 @@
-// The e-stop latch, and the latch fed from a real participant on a private domain (228).
+// The e-stop latch, and the latch fed from a real participant on private domains (228, 229).
 #include "idl/dds/estop.hpp"
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 
 #include <algorithm>
+#include <iostream>
 #include <sstream>
 #include <vector>
 
@@ -76,6 +77,25 @@ TEST(EStopWatch, EngagedFromTheBusAndClearedOnlyByTheOperator) {
   EXPECT_EQ(handed,
             (std::vector<wire::OperatorCommandKind>{wire::OperatorCommandKind::kStartEpisode,
                                                     wire::OperatorCommandKind::kClearEstop}));
+}
+
+// An e-stop and, before the node takes it, a release from the same source (one instance):
+// the reader keeps both (kControlReaderDepth), so the release cannot replace the e-stop in
+// its history. It latches, and the release is counted as ignored.
+TEST(EStopWatch, AnEStopReleasedAtOnceStillLatches) {
+  auto log = std::make_shared<spdlog::logger>(
+      "estop-test", std::make_shared<spdlog::sinks::ostream_sink_mt>(std::cerr));
+  NodeContext ctx(config::LoadedConfig{}, 229, "estop-test", log);
+  EStopWatch watch(ctx, "every test robot");
+  Writer<wire::EStop> estop = ctx.MakeWriter(kEStopTopic);
+  ASSERT_TRUE(estop.WaitForReaders(1, In(std::chrono::seconds(10))));
+  estop.Write({.source_id = 5, .engaged = true, .reason = "console 5"});
+  estop.Write({.source_id = 5, .engaged = false, .reason = "console 5 released"});
+  ASSERT_TRUE(estop.WaitForAcks(In(std::chrono::seconds(10))));  // both in the reader's history
+  watch.Update();                                                // takes them in order
+  EXPECT_TRUE(watch.engaged());
+  EXPECT_NE(watch.latch().reason().find("source 5"), std::string::npos) << watch.latch().reason();
+  EXPECT_EQ(watch.latch().ignored_releases(), 1U);
 }
 
 }  // namespace

@@ -40,6 +40,9 @@ std::string_view ProfileName(QosProfile profile) {
 }
 
 QosOptions WriterOptions(QosProfile profile, QosOptions options) {
+  if (profile == QosProfile::kControl && options.history_depth == 0) {
+    options.history_depth = 1;  // what a late joiner is handed: the current command only
+  }
   const bool deep = profile != QosProfile::kControl && profile != QosProfile::kTelemetry;
   if (deep && options.history_depth == 0) {
     options.history_depth =
@@ -54,7 +57,9 @@ Qos MakeQos(QosProfile profile, const QosOptions& options) {
   const bool best_effort = profile == QosProfile::kTelemetry;
   dds_qset_reliability(q, best_effort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
                        DDS_SECS(1));
-  int32_t depth = profile == QosProfile::kCommand ? 16 : 1;
+  int32_t depth = profile == QosProfile::kCommand   ? 16
+                  : profile == QosProfile::kControl ? kControlReaderDepth
+                                                    : 1;
   if (options.history_depth > 0) depth = options.history_depth;
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
   const bool latched = profile == QosProfile::kControl || profile == QosProfile::kLatched;

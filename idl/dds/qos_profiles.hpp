@@ -9,7 +9,7 @@
 //  kFrame      reliable     keep-last 1       volatile
 //  kTruth      reliable     keep-last 1       volatile         (brids/truth, brids/robot_truth)
 //  kAction     reliable     keep-last 1       volatile         EXCLUSIVE ownership, strength
-//  kControl    reliable     keep-last 1       transient-local  (estop, episode control)
+//  kControl    reliable     keep-last 16      transient-local  (estop, episode control)
 //  kCommand    reliable     keep-last 16      volatile         (operator commands: events)
 //  kLatched    reliable     keep-last 1       transient-local  (stats, q-tables, merged tables,
 //                                                               episode records: per instance)
@@ -23,7 +23,10 @@
 // writers keep kLatchedWriterHistoryDepth: one sample an episode per instance, and a Q-table is
 // 46 KB, so 64 of them per merged-table instance grew the coordinator by ~90 MiB at 30 agents
 // (tests/soak). kControl writers keep 1 (a late joiner is handed the current episode command
-// only) and wait for acknowledgements instead (Writer::WaitForAcks).
+// or e-stop only) and wait for acknowledgements instead (Writer::WaitForAcks); kControl readers
+// keep kControlReaderDepth, so commands written in quick succession are all taken, in order: an
+// ABORT is not replaced by the START after it, nor an engaged e-stop by the same console's
+// release, before the node takes them.
 #pragma once
 
 #include <dds/dds.h>
@@ -83,6 +86,7 @@ Qos MakeQos(QosProfile profile, const QosOptions& options = {});
 
 inline constexpr std::int32_t kWriterHistoryDepth = 64;
 inline constexpr std::int32_t kLatchedWriterHistoryDepth = 8;
+inline constexpr std::int32_t kControlReaderDepth = 16;
 // 'options' for a writer of 'profile' (see the table above).
 QosOptions WriterOptions(QosProfile profile, QosOptions options);
 
