@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 namespace brids::bridge {
 
@@ -53,13 +54,37 @@ WheelCommand ComputeWheels(const Pose2& robot, const Vec2& target,
 PoseTracker::PoseTracker(const sim::DiffDriveParams& params, std::int64_t gap_ns)
     : odometry_(params, Pose2{}), gap_ns_(gap_ns) {}
 
-void PoseTracker::Tracked(const Pose2& p, std::int64_t now_ns) {
+void PoseTracker::Tracked(const Pose2& p, std::int64_t captured_ns) {
   odometry_.Reset(p);
-  last_tracked_ns_ = now_ns;
+  last_tracked_ns_ = captured_ns;
   odometry_steps_ = 0;
+  // The counters at the capture: interpolated between the samples around it (the last one
+  // before it when none is later); none before it: the next sample is the reference.
+  auto after = std::upper_bound(history_.begin(), history_.end(), captured_ns,
+                                [](std::int64_t t, const StepSample& s) { return t < s.ns; });
+  if (after == history_.begin()) return;
+  const StepSample& before = *std::prev(after);
+  std::uint16_t left = before.left, right = before.right;
+  if (after != history_.end()) {
+    const double f =
+        static_cast<double>(captured_ns - before.ns) / static_cast<double>(after->ns - before.ns);
+    const auto at = [f](std::uint16_t a, std::uint16_t b) {
+      const auto moved = static_cast<std::int16_t>(static_cast<std::uint16_t>(b - a));
+      return static_cast<std::uint16_t>(a + std::lround(f * moved));
+    };
+    left = at(before.left, after->left);
+    right = at(before.right, after->right);
+  }
+  odometry_.Update(left, right);
+  for (; after != history_.end(); ++after) {
+    odometry_.Update(after->left, after->right);
+    ++odometry_steps_;
+  }
 }
 
-void PoseTracker::Steps(std::uint16_t left, std::uint16_t right) {
+void PoseTracker::Steps(std::uint16_t left, std::uint16_t right, std::int64_t sampled_ns) {
+  history_.push_back({sampled_ns, left, right});
+  while (history_.size() > 1 && history_.front().ns < sampled_ns - gap_ns_) history_.pop_front();
   if (last_tracked_ns_ < 0) return;
   odometry_.Update(left, right);
   ++odometry_steps_;

@@ -15,6 +15,7 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
     : ctx_(ctx),
       motion_(
           MotionParams::FromConfig(ctx.config().world().robot(), ctx.config().bridge().control())),
+      odometry_gap_ns_(SecondsToNs(ctx.config().bridge().timeouts().odometry_gap_s())),
       start_(Clock::now()),
       actions_(ctx.MakeReader(dds::kActionTopic)),
       poses_(ctx.MakeReader(dds::kPoseTopic)),
@@ -38,11 +39,10 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
     if (robots_.count(id) != 0) {
       throw std::invalid_argument("bridge.robot: robot id " + std::to_string(id) + " listed twice");
     }
-    robots_.emplace(id,
-                    Robot{std::make_unique<RobotWorker>(resolved, b),
-                          Watchdog(SecondsToNs(b.timeouts().watchdog_s())),
-                          PoseTracker(motion_.drive, SecondsToNs(b.timeouts().odometry_gap_s())),
-                          std::nullopt, board::State{}, StopReason::kNoCommand, 0});
+    robots_.emplace(id, Robot{std::make_unique<RobotWorker>(resolved, b),
+                              Watchdog(SecondsToNs(b.timeouts().watchdog_s())),
+                              PoseTracker(motion_.drive, odometry_gap_ns_), std::nullopt,
+                              board::State{}, StopReason::kNoCommand, 0});
   }
   // Poses of the deployment's robots (episode.agents) and of any robot listed here.
   pose_ids_ = ctx.config().episode().agents();
@@ -55,6 +55,27 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
 
 std::int64_t BridgeNode::NowNs() const {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start_).count();
+}
+
+std::int64_t BridgeNode::CaptureNs(const wire::Pose& p, std::int64_t now) {
+  if (odometry_gap_ns_ == 0) return now;  // no odometry: nothing to carry a pose forward with
+  const std::int64_t age = dds::StampNowNs() - p.stamp_ns;
+  if (p.stamp_ns > 0 && std::abs(age) <= odometry_gap_ns_) {
+    return now - std::max<std::int64_t>(age, 0);  // a little ahead: clocks a little apart
+  }
+  if (unaged_poses_++ % 1000 != 0) return now;
+  if (p.stamp_ns <= 0) {
+    ctx_.log().warn(
+        "pose of robot {} carries no stamp_ns: taken as captured when it arrived [{} such poses]",
+        p.entity_id, unaged_poses_);
+  } else {
+    ctx_.log().warn(
+        "pose of robot {} is stamped {:.0f} ms {} this host's clock, beyond the odometry gap (are "
+        "the hosts' clocks synchronised?): taken as captured when it arrived [{} such poses]",
+        p.entity_id, static_cast<double>(std::abs(age)) / 1e6, age > 0 ? "behind" : "ahead of",
+        unaged_poses_);
+  }
+  return now;
 }
 
 void BridgeNode::TakeInputs(std::int64_t now) {
@@ -76,7 +97,7 @@ void BridgeNode::TakeInputs(std::int64_t now) {
     }
     auto it = robots_.find(p.entity_id);
     if (it == robots_.end()) continue;  // a robot another bridge drives
-    it->second.tracker.Tracked(Pose2{{p.x_mm, p.y_mm}, p.theta_rad}, now);
+    it->second.tracker.Tracked(Pose2{{p.x_mm, p.y_mm}, p.theta_rad}, CaptureNs(p, now));
     it->second.watchdog.PoseReceived(now);
   }
   for (auto& s : actions_.Take()) {
@@ -105,7 +126,9 @@ void BridgeNode::Control(std::int64_t now) {
   for (auto& [id, r] : robots_) {
     const RobotStatus st = r.worker->status();
     if (st.sensors && st.sensors->steps && st.cycles_ok != r.last_cycles) {
-      r.tracker.Steps((*st.sensors->steps)[0], (*st.sensors->steps)[1]);
+      r.tracker.Steps(
+          (*st.sensors->steps)[0], (*st.sensors->steps)[1],
+          std::chrono::duration_cast<std::chrono::nanoseconds>(st.sensors_time - start_).count());
       r.last_cycles = st.cycles_ok;
     }
     StopReason why = estop_.engaged() ? StopReason::kEStop : r.watchdog.Check(now);

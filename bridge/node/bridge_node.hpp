@@ -40,6 +40,10 @@ class BridgeNode {
     std::uint64_t last_cycles = 0;
   };
   std::int64_t NowNs() const;
+  // When 'p' was captured, in NowNs() time, from its stamp (the writer's wall clock): it
+  // arrived at 'now'. A stamp further from this host's clock than the odometry gap is not
+  // trusted (warned): the pose counts as captured at its arrival.
+  std::int64_t CaptureNs(const wire::Pose& p, std::int64_t now);
   void TakeInputs(std::int64_t now);
   void Control(std::int64_t now);
   void PublishTelemetry();
@@ -51,6 +55,8 @@ class BridgeNode {
   std::int64_t beetle_ns_ = -1;
   std::uint64_t rejected_ = 0;
   std::uint32_t pose_ids_ = 0;  // poses of robots 1..pose_ids_ (and the insect) are taken
+  std::int64_t odometry_gap_ns_;
+  std::uint64_t unaged_poses_ = 0;  // poses whose stamp was not trusted
   std::chrono::steady_clock::time_point start_;
   dds::Reader<wire::Action> actions_;
   dds::Reader<wire::Pose> poses_;

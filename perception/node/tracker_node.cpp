@@ -221,13 +221,12 @@ void TrackerNode::Rejected(const FrameResult& result, const std::string& where, 
         "{}: frame {}: the episode's real-time timeout falls on a rejected frame: "
         "its final frame marker goes out with no poses",
         where, result.frame_index);
-    Publish(FrameResult{}, episode_, frame, /*with_frame=*/true);
+    Publish(FrameResult{}, episode_, frame, /*with_frame=*/true, dds::StampNowNs());
   }
 }
 
 void TrackerNode::Publish(const FrameResult& result, std::uint32_t episode, std::uint32_t frame,
-                          bool with_frame) {
-  const std::int64_t stamp = dds::StampNowNs();
+                          bool with_frame, std::int64_t stamp) {
   last_poses_.clear();
   for (const TrackedPose& tp : result.poses) {
     const auto id = static_cast<std::int32_t>(tp.entity_id);
@@ -363,7 +362,10 @@ void TrackerNode::TrackTruthFrame(std::uint32_t episode, std::uint32_t frame,
       ++accuracy_.robot_n;
     }
   }
-  Publish(result, episode, frame, /*with_frame=*/true);
+  // The simulated camera captured the world the truth describes, when the simulator wrote it.
+  const auto truth = truth_latest_.find(1);
+  Publish(result, episode, frame, /*with_frame=*/true,
+          truth != truth_latest_.end() ? truth->second.stamp_ns : dds::StampNowNs());
   done_ = std::pair(episode, frame);
   if (window_ || !flags_.snapshots.empty()) {
     Annotated(image, result, "e" + std::to_string(episode) + "_f" + std::to_string(frame));
@@ -449,6 +451,7 @@ int TrackerNode::RunCamera() {
       }
     }
     const ReadStatus status = source_->Read(image);
+    const std::int64_t captured = dds::StampNowNs();  // the poses' stamp: when the frame came
     if (status == ReadStatus::kEnd) break;
     if (status == ReadStatus::kFailed) {
       ctx_.log().error("{} after {} frames read: stopping (status 1)", source_->Problem().detail,
@@ -466,7 +469,7 @@ int TrackerNode::RunCamera() {
     } else {
       LogUnknownMarkers(result, source_->Describe());
       ++frames_tracked_;
-      Publish(result, episode_, number, marker);
+      Publish(result, episode_, number, marker, captured);
     }
     const std::string summary = bad_frames_.Summary(dds::ClockSeconds());
     if (!summary.empty()) ctx_.log().warn("{}: {}", source_->Describe(), summary);

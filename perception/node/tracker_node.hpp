@@ -114,9 +114,10 @@ class TrackerNode {
   // 'frame' with no poses.
   void Rejected(const FrameResult& result, const std::string& where, bool marker,
                 std::uint32_t frame);
-  // Publishes 'result' as frame 'frame' of 'episode'; 'with_frame' adds the brids/frame marker.
+  // Publishes 'result' as frame 'frame' of 'episode', stamped 'stamp' (when the image was
+  // captured, so a consumer can tell the poses' age); 'with_frame' adds the brids/frame marker.
   void Publish(const FrameResult& result, std::uint32_t episode, std::uint32_t frame,
-               bool with_frame);
+               bool with_frame, std::int64_t stamp);
   void Republish();
   // One warning per marker id not in the config ('where': the source or episode).
   void LogUnknownMarkers(const FrameResult& result, const std::string& where);

@@ -10,9 +10,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <thread>
 
 #include "bridge/emulator/emulator_server.hpp"
@@ -256,29 +259,59 @@ class BridgeProcess {
   pid_t pid_ = -1;
 };
 
-TEST(BridgeNode, DrivesToTargetAndStopsOnWatchdogEStopAndShutdown) {
-  constexpr int kDomain = 150;
-  TempDir dir;
+emulator::EmulatorOptions OneRobotAt100(const TempDir& dir) {
   emulator::EmulatorOptions o;
   o.pty_link = dir.File("epuck1");
   o.start = Pose2{{100, 100}, 0};
-  emulator::EmulatorServer emu(o);
+  return o;
+}
+
+std::string OneRobotConfig(const TempDir& dir) {
   const std::string cfg = dir.File("bridge.pbtxt");
   std::ofstream(cfg) << "bridge { robot { robot_id: 1 device: \"epuck1\" protocol: EPUCK1_ASCII }\n"
                         "  timeouts { reconnect_backoff_s: 0.05 } }\n";
-  dds::Domain domain(kDomain, dds::CycloneXml(config::Network()));
-  dds::Participant participant(domain, "bridge-test");
-  dds::QosOptions qos;
-  dds::Writer<wire::Pose> poses(participant, dds::kPoseTopic, qos);
-  qos.ownership_strength = 10;
-  dds::Writer<wire::Action> actions(participant, dds::kActionTopic, qos);
-  qos.ownership_strength = 0;
-  dds::Writer<wire::EStop> estops(participant, dds::kEStopTopic, qos);
-  dds::Writer<wire::OperatorCommand> ops(participant, dds::kOperatorTopic, qos);
-  BridgeProcess bridge(cfg, kDomain);
-  ASSERT_GT(bridge.pid(), 0);
-  ASSERT_TRUE(actions.WaitForReaders(1, dds::In(10s)));
-  ASSERT_TRUE(poses.WaitForReaders(1, dds::In(5s)));
+  return cfg;
+}
+
+dds::QosOptions Strength(std::int32_t s) {
+  dds::QosOptions q;
+  q.ownership_strength = s;
+  return q;
+}
+
+// One emulated e-puck (BTcom ASCII on a pty, at (100, 100) facing +x), the brids_bridge process
+// driving it on 'domain', and this process's pose and action writers.
+struct OneRobotBridge {
+  explicit OneRobotBridge(int domain_id)
+      : emu(OneRobotAt100(dir)),
+        domain(domain_id, dds::CycloneXml(config::Network())),
+        participant(domain, "bridge-test"),
+        poses(participant, dds::kPoseTopic, dds::QosOptions{}),
+        actions(participant, dds::kActionTopic, Strength(10)),
+        bridge(OneRobotConfig(dir), domain_id) {}
+  // The bridge runs and reads this process's poses and actions.
+  [[nodiscard]] bool Matched() {
+    return bridge.pid() > 0 && actions.WaitForReaders(1, dds::In(10s)) &&
+           poses.WaitForReaders(1, dds::In(5s));
+  }
+  TempDir dir;
+  emulator::EmulatorServer emu;
+  dds::Domain domain;
+  dds::Participant participant;
+  dds::Writer<wire::Pose> poses;
+  dds::Writer<wire::Action> actions;
+  BridgeProcess bridge;
+};
+
+TEST(BridgeNode, DrivesToTargetAndStopsOnWatchdogEStopAndShutdown) {
+  OneRobotBridge rig(150);
+  ASSERT_TRUE(rig.Matched());
+  auto& emu = rig.emu;
+  auto& poses = rig.poses;
+  auto& actions = rig.actions;
+  auto& bridge = rig.bridge;
+  dds::Writer<wire::EStop> estops(rig.participant, dds::kEStopTopic, dds::QosOptions{});
+  dds::Writer<wire::OperatorCommand> ops(rig.participant, dds::kOperatorTopic, dds::QosOptions{});
   ASSERT_TRUE(estops.WaitForReaders(1, dds::In(5s)));
   ASSERT_TRUE(ops.WaitForReaders(1, dds::In(5s)));
 
@@ -290,8 +323,11 @@ TEST(BridgeNode, DrivesToTargetAndStopsOnWatchdogEStopAndShutdown) {
     while (Clock::now() < deadline) {
       if (send_poses) {
         const Pose2 p = emu.true_pose();
-        poses.Write(
-            {.entity_id = 1, .x_mm = p.position.x(), .y_mm = p.position.y(), .theta_rad = p.theta});
+        poses.Write({.entity_id = 1,
+                     .x_mm = p.position.x(),
+                     .y_mm = p.position.y(),
+                     .theta_rad = p.theta,
+                     .stamp_ns = dds::StampNowNs()});
       }
       if (send_actions && Clock::now() >= next_action) {
         actions.Write({.agent_id = 1, .action_index = -1, .target_x_mm = tx, .target_y_mm = ty});
@@ -340,6 +376,66 @@ TEST(BridgeNode, DrivesToTargetAndStopsOnWatchdogEStopAndShutdown) {
   // SIGTERM stops the motors and exits 0.
   EXPECT_EQ(bridge.Terminate(), 0);
   EXPECT_TRUE(WaitUntil(stopped, 300ms));
+}
+
+// Poses that arrive 200 ms after their capture (a slow camera or tracker, a loaded machine),
+// stamped with the capture: the bridge carries each forward by the wheel steps since its
+// stamp, so the robot stops at its target instead of driving on by the latency's travel
+// (~20 mm at the wheel limit) while its pose says it is not there yet.
+TEST(BridgeNode, LatePosesStillStopTheRobotAtItsTarget) {
+  constexpr auto kLatency = 200ms;
+  OneRobotBridge rig(151);
+  ASSERT_TRUE(rig.Matched());
+
+  struct Captured {
+    Clock::time_point at;
+    std::int64_t stamp_ns;
+    Pose2 pose;
+  };
+  std::deque<Captured> camera;  // what the camera saw, delivered kLatency later
+  const Vec2 target(300, 100);
+  double farthest = 0;  // the true pose's furthest x
+  const auto deadline = Clock::now() + 20s;
+  auto next_pose = Clock::now(), next_action = Clock::now();
+  std::optional<Clock::time_point> settled;
+  while (Clock::now() < deadline && (!settled || Clock::now() - *settled < 1s)) {
+    const Pose2 now_pose = rig.emu.true_pose();
+    farthest = std::max(farthest, now_pose.position.x());
+    camera.push_back({Clock::now(), dds::StampNowNs(), now_pose});
+    if (Clock::now() >= next_pose) {
+      while (camera.size() > 1 && camera[1].at <= Clock::now() - kLatency) camera.pop_front();
+      if (camera.front().at <= Clock::now() - kLatency) {
+        const Captured& c = camera.front();
+        rig.poses.Write({.entity_id = 1,
+                         .x_mm = c.pose.position.x(),
+                         .y_mm = c.pose.position.y(),
+                         .theta_rad = c.pose.theta,
+                         .stamp_ns = c.stamp_ns});
+      }
+      next_pose += 20ms;  // 50 Hz
+    }
+    if (Clock::now() >= next_action) {
+      rig.actions.Write({.agent_id = 1,
+                         .action_index = -1,
+                         .target_x_mm = target.x(),
+                         .target_y_mm = target.y()});
+      next_action += 100ms;
+    }
+    const bool still = rig.emu.wheel_speeds() == std::pair<int, int>(0, 0) &&
+                       (now_pose.position - target).norm() < 12.0;
+    if (!still) settled.reset();
+    if (still && !settled) settled = Clock::now();
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(settled) << "the robot did not come to rest at its target: at "
+                       << rig.emu.true_pose().position.transpose();
+  const double overshoot = farthest - target.x();
+  std::printf(
+      "late poses (%lld ms): the robot stopped %.1f mm from its target, overshoot %.1f mm\n",
+      static_cast<long long>(kLatency.count()), (rig.emu.true_pose().position - target).norm(),
+      overshoot);
+  EXPECT_LE(overshoot, 8.0) << "the robot drove past its target";
+  EXPECT_EQ(rig.bridge.Terminate(), 0);
 }
 
 }  // namespace
