@@ -98,10 +98,23 @@ bool AgentNode::CheckDuplicateId() {
     }
     yield |= first;
     // Answer a later one (its announcement may have replaced ours in its keep-last-1 reader).
-    if (!first)
-      stats_.Write(last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1}));
+    if (!first) answered_.emplace(s.info.publication, dds::Clock::time_point{});
   }
-  return yield;
+  if (yield || answered_.empty()) return yield;
+  stats_writers_.Update(all_stats_);
+  const auto now = dds::Clock::now();
+  for (auto it = answered_.begin(); it != answered_.end();) {
+    if (!stats_writers_.Alive(it->first)) {  // it stopped (as it should)
+      it = answered_.erase(it);
+      continue;
+    }
+    if (now - it->second >= std::chrono::seconds(1)) {
+      stats_.Write(last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1}));
+      it->second = now;
+    }
+    ++it;
+  }
+  return false;
 }
 
 void AgentNode::HandleControl() {
