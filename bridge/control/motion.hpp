@@ -47,7 +47,8 @@ class PoseTracker {
   PoseTracker(const sim::DiffDriveParams& params, std::int64_t gap_ns);
   // A tracked pose captured at 'captured_ns' (<= the time it arrived; pass the arrival time
   // when the capture time is unknown): it replaces the estimate, odometry restarts from it at
-  // the last step sample at or before its capture and integrates the samples after it.
+  // the step counters of its capture (interpolated between the samples around it) and
+  // integrates the samples after it.
   void Tracked(const Pose2& p, std::int64_t captured_ns);
   // Raw step counters sampled at 'sampled_ns' (non-decreasing): integrated from the last
   // tracked pose, and kept for poses captured before them that arrive later.
