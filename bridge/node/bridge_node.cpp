@@ -153,6 +153,10 @@ void BridgeNode::Control(std::int64_t now) {
   }
 }
 
+// The bridge's stop reasons are numbered as the wire's RobotStopReason.
+static_assert(static_cast<int>(StopReason::kLinkDown) ==
+              static_cast<int>(wire::RobotStopReason::kLinkDown));
+
 void BridgeNode::PublishTelemetry() {
   for (auto& [id, r] : robots_) {
     const RobotStatus st = r.worker->status();
@@ -169,6 +173,11 @@ void BridgeNode::PublishTelemetry() {
       }
     }
     t.stamp_ns = dds::StampNowNs();
+    t.stop_reason = static_cast<wire::RobotStopReason>(r.stopped);
+    t.cycles_ok = st.cycles_ok;
+    t.reply_timeouts = st.timeouts;
+    t.rejected_replies = st.rejections + st.failed_replies;
+    t.reconnects = st.connects > 0 ? st.connects - 1 : 0;
     telemetry_.Write(t);
   }
 }

@@ -25,6 +25,16 @@ class Row {
       s << static_cast<std::uint32_t>(value);
     } else if constexpr (std::is_same_v<V, bool>) {
       s << (value ? 1 : 0);
+    } else if constexpr (std::is_convertible_v<V, std::string_view>) {
+      // Text is quoted when it holds a separator, a quote or a line break (RFC 4180).
+      const std::string_view text(value);
+      if (text.find_first_of(",\"\r\n") == std::string_view::npos) {
+        s << text;
+      } else {
+        s << '"';
+        for (char ch : text) s << (ch == '"' ? "\"\"" : std::string(1, ch));
+        s << '"';
+      }
     } else {
       s << value;
     }
@@ -111,6 +121,8 @@ void Fields(Row& r, const wire::EpisodeStats& s) {
   r.Field("abs_reward_sum", s.abs_reward_sum);
   r.Field("positive_reward_sum", s.positive_reward_sum);
   r.Field("negative_reward_sum", s.negative_reward_sum);
+  r.Field("unobserved_frames", s.unobserved_frames);
+  r.Field("remark", s.remark);
 }
 void Fields(Row& r, const wire::Telemetry& t) {
   r.Field("robot_id", t.robot_id);
@@ -123,6 +135,14 @@ void Fields(Row& r, const wire::Telemetry& t) {
   r.Field("left_steps", t.left_steps);
   r.Field("right_steps", t.right_steps);
   r.Field("stamp_ns", t.stamp_ns);
+  r.Field("stop_reason", t.stop_reason);
+  r.Field("stop_detail", t.stop_detail);
+  r.Field("cycles_ok", t.cycles_ok);
+  r.Field("reply_timeouts", t.reply_timeouts);
+  r.Field("rejected_replies", t.rejected_replies);
+  r.Field("reconnects", t.reconnects);
+  r.Field("targets_clamped", t.targets_clamped);
+  r.Field("tracking_error_mm", t.tracking_error_mm);
 }
 
 // A row per state and action of a table; 'visits' may be empty.
@@ -186,6 +206,11 @@ std::vector<Row> RowsOf(const WireValue& value, const std::function<void(Row&)>&
             r.Field("live_agent_ids", Joined(v.live_agent_ids));
             r.Field("absent_agent_ids", Joined(v.absent_agent_ids));
             r.Field("interrupted_attempts", v.interrupted_attempts);
+            std::string reasons;
+            for (std::size_t i = 0; i < v.absent_reasons.size(); ++i) {
+              reasons += (i ? ";" : "") + v.absent_reasons[i];
+            }
+            r.Field("absent_reasons", reasons);
             r.Field("agent_id", s.agent_id);
             r.Field("score", s.score);
             r.Field("weight", s.weight);

@@ -141,12 +141,14 @@ void ToProto(const wire::EpisodeStats& v, EpisodeStats& p) {
   p.set_abs_reward_sum(v.abs_reward_sum);
   p.set_positive_reward_sum(v.positive_reward_sum);
   p.set_negative_reward_sum(v.negative_reward_sum);
+  p.set_unobserved_frames(v.unobserved_frames);
+  p.set_remark(v.remark);
 }
 wire::EpisodeStats FromProto(const EpisodeStats& p) {
   return {p.agent_id(),           p.episode(),           p.iterations(),
           p.avg_reward(),         p.positive_fraction(), p.abs_avg_reward(),
           p.reward_sum(),         p.abs_reward_sum(),    p.positive_reward_sum(),
-          p.negative_reward_sum()};
+          p.negative_reward_sum(), p.unobserved_frames(),  p.remark()};
 }
 
 void ToProto(const wire::QTable& v, QTable& p) {
@@ -198,6 +200,7 @@ void ToProto(const wire::EpisodeRecord& v, EpisodeRecord& p) {
   p.set_seed(v.seed);
   Put(v.absent_agent_ids, p.mutable_absent_agent_ids());
   p.set_interrupted_attempts(v.interrupted_attempts);
+  for (const std::string& reason : v.absent_reasons) p.add_absent_reasons(reason);
 }
 wire::EpisodeRecord FromProto(const EpisodeRecord& p) {
   wire::EpisodeRecord r{p.episode(),
@@ -210,7 +213,8 @@ wire::EpisodeRecord FromProto(const EpisodeRecord& p) {
                         p.strategy(),
                         p.seed(),
                         Get<std::int32_t>(p.absent_agent_ids()),
-                        p.interrupted_attempts()};
+                        p.interrupted_attempts(),
+                        {p.absent_reasons().begin(), p.absent_reasons().end()}};
   for (const AgentScore& a : p.scores()) r.scores.push_back({a.agent_id(), a.score(), a.weight()});
   return r;
 }
@@ -224,6 +228,14 @@ void ToProto(const wire::Telemetry& v, Telemetry& p) {
   p.set_left_steps(v.left_steps);
   p.set_right_steps(v.right_steps);
   p.set_stamp_ns(v.stamp_ns);
+  p.set_stop_reason(ValueOf(v.stop_reason));
+  p.set_stop_detail(v.stop_detail);
+  p.set_cycles_ok(v.cycles_ok);
+  p.set_reply_timeouts(v.reply_timeouts);
+  p.set_rejected_replies(v.rejected_replies);
+  p.set_reconnects(v.reconnects);
+  p.set_targets_clamped(v.targets_clamped);
+  p.set_tracking_error_mm(v.tracking_error_mm);
 }
 wire::Telemetry FromProto(const Telemetry& p) {
   wire::Telemetry t;
@@ -237,6 +249,14 @@ wire::Telemetry FromProto(const Telemetry& p) {
   t.left_steps = p.left_steps();
   t.right_steps = p.right_steps();
   t.stamp_ns = p.stamp_ns();
+  t.stop_reason = EnumOf<wire::RobotStopReason>(p.stop_reason());
+  t.stop_detail = p.stop_detail();
+  t.cycles_ok = p.cycles_ok();
+  t.reply_timeouts = p.reply_timeouts();
+  t.rejected_replies = p.rejected_replies();
+  t.reconnects = p.reconnects();
+  t.targets_clamped = p.targets_clamped();
+  t.tracking_error_mm = p.tracking_error_mm();
   return t;
 }
 

@@ -17,7 +17,7 @@
 
 namespace brids::wire {
 
-inline constexpr std::uint32_t kWireSchemaVersion = 5;  // = WIRE_SCHEMA_VERSION in the IDL
+inline constexpr std::uint32_t kWireSchemaVersion = 6;  // = WIRE_SCHEMA_VERSION in the IDL
 inline constexpr std::int32_t kInsectEntityId = 100;    // robots are 1..N
 inline constexpr std::size_t kProximitySensors = 8;
 
@@ -30,6 +30,15 @@ enum class OperatorCommandKind : std::uint32_t {
   kClearEstop = 2
 };
 enum class LinkState : std::uint32_t { kDown = 0, kConnecting = 1, kUp = 2, kDegraded = 3 };
+enum class RobotStopReason : std::uint32_t {
+  kNone = 0,
+  kNoCommand = 1,
+  kNoPose = 2,
+  kEStop = 3,
+  kLinkDown = 4,
+  kTrackingDisagrees = 5,
+  kOutsideFence = 6
+};
 
 // brids/pose, brids/truth and brids/robot_truth. Key: entity_id.
 struct Pose {
@@ -121,6 +130,8 @@ struct EpisodeStats {
   double abs_reward_sum = 0;
   double positive_reward_sum = 0;
   double negative_reward_sum = 0;
+  std::uint32_t unobserved_frames = 0;  // frames without a fresh observation (not acted on)
+  std::string remark;                   // why the statistics are incomplete; "" = they are not
   friend bool operator==(const EpisodeStats&, const EpisodeStats&) = default;
 };
 
@@ -180,6 +191,7 @@ struct EpisodeRecord {
   std::uint64_t seed = 0;
   std::vector<std::int32_t> absent_agent_ids;  // did not complete the episode
   std::uint32_t interrupted_attempts = 0;      // cut off by a lost simulator, run again
+  std::vector<std::string> absent_reasons;     // absent_reasons[i]: why absent_agent_ids[i]
   friend bool operator==(const EpisodeRecord&, const EpisodeRecord&) = default;
 };
 
@@ -193,6 +205,14 @@ struct Telemetry {
   std::int32_t left_steps = 0;
   std::int32_t right_steps = 0;
   std::int64_t stamp_ns = 0;
+  RobotStopReason stop_reason = RobotStopReason::kNone;
+  std::string stop_detail;  // one sentence; "" when driven
+  std::uint64_t cycles_ok = 0;
+  std::uint64_t reply_timeouts = 0;
+  std::uint64_t rejected_replies = 0;
+  std::uint64_t reconnects = 0;
+  std::uint64_t targets_clamped = 0;
+  double tracking_error_mm = 0;  // tracked pose vs odometry
   friend bool operator==(const Telemetry&, const Telemetry&) = default;
 };
 

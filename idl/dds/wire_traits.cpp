@@ -22,6 +22,25 @@ std::vector<Elem> Copy(const Seq& in) {
 }
 std::string Copy(const char* in) { return in == nullptr ? std::string() : std::string(in); }
 
+// A sequence<string> borrows an array of pointers into the strings: it lives in a per-thread
+// buffer, valid until the next borrow on the same thread (Writer::Write calls ToC and then
+// dds_write at once, so one buffer per thread is enough).
+void Borrow(const std::vector<std::string>& in, dds_sequence_string& out) {
+  thread_local std::vector<char*> pointers;
+  pointers.clear();
+  for (const std::string& s : in) pointers.push_back(Borrow(s));
+  out._maximum = static_cast<uint32_t>(pointers.size());
+  out._length = static_cast<uint32_t>(pointers.size());
+  out._buffer = pointers.data();
+  out._release = false;
+}
+std::vector<std::string> Copy(const dds_sequence_string& in) {
+  std::vector<std::string> out;
+  if (in._buffer == nullptr) return out;
+  for (uint32_t i = 0; i < in._length; ++i) out.push_back(Copy(in._buffer[i]));
+  return out;
+}
+
 template <typename E, typename CEnum>
 E Enum(CEnum value) {
   return static_cast<E>(static_cast<std::uint32_t>(value));
@@ -144,12 +163,14 @@ void WireTraits<wire::EpisodeStats>::ToC(const wire::EpisodeStats& v, CType& c) 
   c.abs_reward_sum = v.abs_reward_sum;
   c.positive_reward_sum = v.positive_reward_sum;
   c.negative_reward_sum = v.negative_reward_sum;
+  c.unobserved_frames = v.unobserved_frames;
+  c.remark = Borrow(v.remark);
 }
 wire::EpisodeStats WireTraits<wire::EpisodeStats>::FromC(const CType& c) {
   return {c.agent_id,           c.episode,           c.iterations,
           c.avg_reward,         c.positive_fraction, c.abs_avg_reward,
           c.reward_sum,         c.abs_reward_sum,    c.positive_reward_sum,
-          c.negative_reward_sum};
+          c.negative_reward_sum, c.unobserved_frames, Copy(c.remark)};
 }
 
 void WireTraits<wire::QTable>::ToC(const wire::QTable& v, CType& c) {
@@ -205,6 +226,7 @@ void WireTraits<wire::EpisodeRecord>::ToC(const wire::EpisodeRecord& v, CType& c
   c.seed = v.seed;
   Borrow(v.absent_agent_ids, c.absent_agent_ids);
   c.interrupted_attempts = v.interrupted_attempts;
+  Borrow(v.absent_reasons, c.absent_reasons);
 }
 wire::EpisodeRecord WireTraits<wire::EpisodeRecord>::FromC(const CType& c) {
   wire::EpisodeRecord v;
@@ -224,6 +246,7 @@ wire::EpisodeRecord WireTraits<wire::EpisodeRecord>::FromC(const CType& c) {
   v.seed = c.seed;
   v.absent_agent_ids = Copy<std::int32_t>(c.absent_agent_ids);
   v.interrupted_attempts = c.interrupted_attempts;
+  v.absent_reasons = Copy(c.absent_reasons);
   return v;
 }
 
@@ -237,6 +260,14 @@ void WireTraits<wire::Telemetry>::ToC(const wire::Telemetry& v, CType& c) {
   c.left_steps = v.left_steps;
   c.right_steps = v.right_steps;
   c.stamp_ns = v.stamp_ns;
+  c.stop_reason = CEnumOf<brids_wire_RobotStopReason>(v.stop_reason);
+  c.stop_detail = Borrow(v.stop_detail);
+  c.cycles_ok = v.cycles_ok;
+  c.reply_timeouts = v.reply_timeouts;
+  c.rejected_replies = v.rejected_replies;
+  c.reconnects = v.reconnects;
+  c.targets_clamped = v.targets_clamped;
+  c.tracking_error_mm = v.tracking_error_mm;
 }
 wire::Telemetry WireTraits<wire::Telemetry>::FromC(const CType& c) {
   wire::Telemetry v;
@@ -248,6 +279,14 @@ wire::Telemetry WireTraits<wire::Telemetry>::FromC(const CType& c) {
   v.left_steps = c.left_steps;
   v.right_steps = c.right_steps;
   v.stamp_ns = c.stamp_ns;
+  v.stop_reason = Enum<wire::RobotStopReason>(c.stop_reason);
+  v.stop_detail = Copy(c.stop_detail);
+  v.cycles_ok = c.cycles_ok;
+  v.reply_timeouts = c.reply_timeouts;
+  v.rejected_replies = c.rejected_replies;
+  v.reconnects = c.reconnects;
+  v.targets_clamped = c.targets_clamped;
+  v.tracking_error_mm = c.tracking_error_mm;
   return v;
 }
 
