@@ -1,4 +1,4 @@
-// The agent node: one learner as its own DDS participant (DESIGN.md). It has no branch on
+// The agent node: one learner as its own DDS participant (docs/DESIGN.md). It has no branch on
 // which backend (simulator, or bridge + tracker) writes the poses and frames.
 //
 // On brids/episode START n it adopts its merged table of episode n-1 (when that episode

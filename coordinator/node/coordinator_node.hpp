@@ -1,4 +1,4 @@
-// The coordinator node (DESIGN.md): waits until every agent of the deployment is on the bus,
+// The coordinator node (docs/DESIGN.md): waits until every agent of the deployment is on the bus,
 // then for each episode n publishes START n with its seed, waits for the episode's final
 // brids/frame (its outcome) and every agent's brids/qtable and brids/episode_stats, scores and
 // merges through EpisodeCoordinator (the in-process runner's code), publishes each learner's

@@ -1,4 +1,4 @@
-// The simulator node: the world as its own DDS participant (DESIGN.md).
+// The simulator node: the world as its own DDS participant (docs/DESIGN.md).
 //
 // LOCKSTEP (runtime.mode, default; training): on brids/episode START n it resets the world
 // with the episode seed and publishes frame 0 (every pose on brids/pose, then brids/frame).
