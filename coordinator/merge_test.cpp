@@ -41,6 +41,7 @@ TEST(Merge, NoneKeepsEachTable) {
 TEST(Merge, EqualIsEquation35) {
   Fixture f;
   const auto out = MakeMergeStrategy("equal", Defaults())->Merge(f.in());
+  ASSERT_EQ(out.size(), 3u);  // one merged table per learner, all equal
   // (1+0+2)/3, (2+0+4)/3, (3+6+0)/3, (4-4+3)/3
   const Values expected = (Values(2, 2) << 1.0, 2.0, 3.0, 1.0).finished();
   for (const auto& m : out) EXPECT_TRUE(m.values.isApprox(expected, 1e-12)) << m.values;
@@ -49,6 +50,7 @@ TEST(Merge, EqualIsEquation35) {
 TEST(Merge, ScoreWeightedIsEquation34) {
   Fixture f;
   const auto out = MakeMergeStrategy("score_weighted", Defaults())->Merge(f.in());
+  ASSERT_EQ(out.size(), 3u);
   // weights 0.2, 0.5, 0.3 (sum 1): Q(0,0) = 0.2*1 + 0 + 0.3*2 = 0.8; Q(0,1) = 0.4 + 1.2 = 1.6;
   // Q(1,0) = 0.6 + 3.0 + 0 = 3.6; Q(1,1) = 0.8 - 2.0 + 0.9 = -0.3
   const Values expected = (Values(2, 2) << 0.8, 1.6, 3.6, -0.3).finished();

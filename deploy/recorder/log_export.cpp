@@ -7,6 +7,8 @@
 #include <memory>
 #include <sstream>
 
+#include "deploy/recorder/wire_reflection.hpp"
+
 namespace brids::record {
 namespace {
 
@@ -55,94 +57,31 @@ std::string Joined(const std::vector<T>& v) {
   return s.str();
 }
 
-void Fields(Row& r, const wire::Pose& p) {
-  r.Field("entity_id", p.entity_id);
-  r.Field("kind", p.kind);
-  r.Field("x_mm", p.x_mm);
-  r.Field("y_mm", p.y_mm);
-  r.Field("theta_rad", p.theta_rad);
-  r.Field("episode", p.episode);
-  r.Field("frame", p.frame);
-  r.Field("stamp_ns", p.stamp_ns);
-  r.Field("source", p.source);
-  r.Field("quality", p.quality);
-}
-void Fields(Row& r, const wire::Frame& f) {
-  r.Field("episode", f.episode);
-  r.Field("frame", f.number);
-  r.Field("stamp_ns", f.stamp_ns);
-  r.Field("entity_count", f.entity_count);
-  r.Field("terminated", f.terminated);
-  r.Field("truncated", f.truncated);
-  r.Field("arrival_frame", f.arrival_frame);
-  r.Field("mean_insect_goal_distance_mm", f.mean_insect_goal_distance_mm);
-}
-void Fields(Row& r, const wire::Action& a) {
-  r.Field("agent_id", a.agent_id);
-  r.Field("episode", a.episode);
-  r.Field("frame", a.frame);
-  r.Field("action_index", a.action_index);
-  r.Field("target_x_mm", a.target_x_mm);
-  r.Field("target_y_mm", a.target_y_mm);
-  r.Field("odor_pump_1", a.actuators.odor_pump_1);
-  r.Field("odor_pump_2", a.actuators.odor_pump_2);
-  r.Field("fan_1", a.actuators.fan_1);
-  r.Field("fan_2", a.actuators.fan_2);
-  r.Field("vibration", a.actuators.vibration);
-  r.Field("stamp_ns", a.stamp_ns);
-}
-void Fields(Row& r, const wire::EStop& e) {
-  r.Field("source_id", e.source_id);
-  r.Field("engaged", e.engaged);
-  r.Field("reason", '"' + e.reason + '"');
-  r.Field("stamp_ns", e.stamp_ns);
-}
-void Fields(Row& r, const wire::EpisodeControl& e) {
-  r.Field("episode", e.episode);
-  r.Field("phase", e.phase);
-  r.Field("seed", e.seed);
-  r.Field("strategy", e.strategy);
-  r.Field("stamp_ns", e.stamp_ns);
-  r.Field("agent_ids", Joined(e.agent_ids));
-}
-void Fields(Row& r, const wire::OperatorCommand& c) {
-  r.Field("command", c.command);
-  r.Field("source_id", c.source_id);
-  r.Field("stamp_ns", c.stamp_ns);
-}
-void Fields(Row& r, const wire::EpisodeStats& s) {
-  r.Field("agent_id", s.agent_id);
-  r.Field("episode", s.episode);
-  r.Field("iterations", s.iterations);
-  r.Field("avg_reward", s.avg_reward);
-  r.Field("positive_fraction", s.positive_fraction);
-  r.Field("abs_avg_reward", s.abs_avg_reward);
-  r.Field("reward_sum", s.reward_sum);
-  r.Field("abs_reward_sum", s.abs_reward_sum);
-  r.Field("positive_reward_sum", s.positive_reward_sum);
-  r.Field("negative_reward_sum", s.negative_reward_sum);
-  r.Field("unobserved_frames", s.unobserved_frames);
-  r.Field("remark", s.remark);
-}
-void Fields(Row& r, const wire::Telemetry& t) {
-  r.Field("robot_id", t.robot_id);
-  r.Field("link_state", t.link_state);
-  r.Field("reply_latency_ms", t.reply_latency_ms);
-  r.Field("battery_v", t.battery_v);
-  for (std::size_t i = 0; i < t.proximity.size(); ++i) {
-    r.Field("proximity_" + std::to_string(i), t.proximity[i]);
+// The columns of a sample come from its IDL members (wire::ForEachMember), in IDL order: a
+// scalar, enum (its number) or text is one column; a fixed array one column per element
+// (name_0 ..); a sequence of scalars or text one column, elements joined by ';'; a nested
+// struct its members as name.member. A sequence of structs (EpisodeRecord.scores) is not a
+// column: RowsOf gives it one row per element.
+template <typename T>
+void Fields(Row& r, const T& value, const std::string& prefix = "");
+
+template <typename M>
+void Cell(Row& r, const std::string& name, const M& m) {
+  if constexpr (WireStruct<M>) {
+    Fields(r, m, name + ".");
+  } else if constexpr (IsArray<M>::value) {
+    for (std::size_t i = 0; i < m.size(); ++i) r.Field(name + "_" + std::to_string(i), m[i]);
+  } else if constexpr (IsVector<M>::value) {
+    if constexpr (!WireStruct<typename M::value_type>) r.Field(name, Joined(m));
+  } else {
+    r.Field(name, m);
   }
-  r.Field("left_steps", t.left_steps);
-  r.Field("right_steps", t.right_steps);
-  r.Field("stamp_ns", t.stamp_ns);
-  r.Field("stop_reason", t.stop_reason);
-  r.Field("stop_detail", t.stop_detail);
-  r.Field("cycles_ok", t.cycles_ok);
-  r.Field("reply_timeouts", t.reply_timeouts);
-  r.Field("rejected_replies", t.rejected_replies);
-  r.Field("reconnects", t.reconnects);
-  r.Field("targets_clamped", t.targets_clamped);
-  r.Field("tracking_error_mm", t.tracking_error_mm);
+}
+
+template <typename T>
+void Fields(Row& r, const T& value, const std::string& prefix) {
+  wire::ForEachMember(
+      value, [&](std::string_view name, const auto& m) { Cell(r, prefix + std::string(name), m); });
 }
 
 // A row per state and action of a table; 'visits' may be empty.
@@ -193,27 +132,11 @@ std::vector<Row> RowsOf(const WireValue& value, const std::function<void(Row&)>&
               },
               v.n_actions, v.values, nullptr, rows);
         } else if constexpr (std::is_same_v<T, wire::EpisodeRecord>) {
-          for (const wire::AgentScore& s : v.scores) {
+          for (const wire::AgentScore& score : v.scores) {  // one row per agent's score
             Row r;
             time(r);
-            r.Field("episode", v.episode);
-            r.Field("arrived", v.arrived);
-            r.Field("arrival_frame", v.arrival_frame);
-            r.Field("iterations", v.iterations);
-            r.Field("mean_insect_goal_distance_mm", v.mean_insect_goal_distance_mm);
-            r.Field("seed", v.seed);
-            r.Field("strategy", v.strategy);
-            r.Field("live_agent_ids", Joined(v.live_agent_ids));
-            r.Field("absent_agent_ids", Joined(v.absent_agent_ids));
-            r.Field("interrupted_attempts", v.interrupted_attempts);
-            std::string reasons;
-            for (std::size_t i = 0; i < v.absent_reasons.size(); ++i) {
-              reasons += (i ? ";" : "") + v.absent_reasons[i];
-            }
-            r.Field("absent_reasons", reasons);
-            r.Field("agent_id", s.agent_id);
-            r.Field("score", s.score);
-            r.Field("weight", s.weight);
+            Fields(r, v);
+            Fields(r, score, "scores.");
             rows.push_back(std::move(r));
           }
         } else {

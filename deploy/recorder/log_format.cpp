@@ -1,9 +1,13 @@
 #include "deploy/recorder/log_format.hpp"
 
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/message.h>
+
 #include <algorithm>
 #include <array>
 #include <cstring>
 
+#include "deploy/recorder/wire_reflection.hpp"
 #include "idl/core/file_bytes.hpp"
 
 namespace brids::record {
@@ -13,251 +17,182 @@ constexpr std::array<std::string_view, std::variant_size_v<WireValue>> kPayloadN
     "pose",          "frame",  "action",        "estop",          "episode",  "operator_command",
     "episode_stats", "qtable", "qtable_merged", "episode_record", "telemetry"};
 
-template <typename E>
-E EnumOf(std::uint32_t v) {
-  return static_cast<E>(v);
-}
-template <typename E>
-std::uint32_t ValueOf(E e) {
-  return static_cast<std::uint32_t>(e);
-}
-template <typename Field, typename T>
-void Put(const std::vector<T>& in, Field* out) {
-  out->Reserve(static_cast<int>(in.size()));
-  for (const T& v : in) out->Add(v);
-}
-template <typename T, typename Field>
-std::vector<T> Get(const Field& in) {
-  return std::vector<T>(in.begin(), in.end());
-}
+// The log's messages (idl/record/log.proto) have a field for every IDL member, of the same
+// name (log_format_test checks it, and the numbers: member index + 1). Values go through
+// protobuf reflection, member by member (wire::ForEachMember), so no type is written out here.
+namespace pb = google::protobuf;
 
-void ToProto(const wire::Pose& v, Pose& p) {
-  p.set_entity_id(v.entity_id);
-  p.set_kind(ValueOf(v.kind));
-  p.set_x_mm(v.x_mm);
-  p.set_y_mm(v.y_mm);
-  p.set_theta_rad(v.theta_rad);
-  p.set_episode(v.episode);
-  p.set_frame(v.frame);
-  p.set_stamp_ns(v.stamp_ns);
-  p.set_source(ValueOf(v.source));
-  p.set_quality(v.quality);
-}
-wire::Pose FromProto(const Pose& p) {
-  return {p.entity_id(),
-          EnumOf<wire::EntityKind>(p.kind()),
-          p.x_mm(),
-          p.y_mm(),
-          p.theta_rad(),
-          p.episode(),
-          p.frame(),
-          p.stamp_ns(),
-          EnumOf<wire::PoseSource>(p.source()),
-          p.quality()};
-}
+template <typename T>
+void ToMessage(const T& value, pb::Message& m);
+template <typename T>
+void FromMessage(const pb::Message& m, T& value);
 
-void ToProto(const wire::Frame& v, Frame& p) {
-  p.set_episode(v.episode);
-  p.set_number(v.number);
-  p.set_stamp_ns(v.stamp_ns);
-  p.set_entity_count(v.entity_count);
-  p.set_terminated(v.terminated);
-  p.set_truncated(v.truncated);
-  p.set_arrival_frame(v.arrival_frame);
-  p.set_mean_insect_goal_distance_mm(v.mean_insect_goal_distance_mm);
-}
-wire::Frame FromProto(const Frame& p) {
-  return {p.episode(),    p.number(),    p.stamp_ns(),      p.entity_count(),
-          p.terminated(), p.truncated(), p.arrival_frame(), p.mean_insect_goal_distance_mm()};
-}
-
-void ToProto(const wire::Action& v, Action& p) {
-  p.set_agent_id(v.agent_id);
-  p.set_episode(v.episode);
-  p.set_frame(v.frame);
-  p.set_action_index(v.action_index);
-  p.set_target_x_mm(v.target_x_mm);
-  p.set_target_y_mm(v.target_y_mm);
-  Actuators& a = *p.mutable_actuators();
-  a.set_odor_pump_1(v.actuators.odor_pump_1);
-  a.set_odor_pump_2(v.actuators.odor_pump_2);
-  a.set_fan_1(v.actuators.fan_1);
-  a.set_fan_2(v.actuators.fan_2);
-  a.set_vibration(v.actuators.vibration);
-  p.set_stamp_ns(v.stamp_ns);
-}
-wire::Action FromProto(const Action& p) {
-  const Actuators& a = p.actuators();
-  return {p.agent_id(),
-          p.episode(),
-          p.frame(),
-          p.action_index(),
-          p.target_x_mm(),
-          p.target_y_mm(),
-          {a.odor_pump_1(), a.odor_pump_2(), a.fan_1(), a.fan_2(), a.vibration()},
-          p.stamp_ns()};
-}
-
-void ToProto(const wire::EStop& v, EStop& p) {
-  p.set_source_id(v.source_id);
-  p.set_engaged(v.engaged);
-  p.set_reason(v.reason);
-  p.set_stamp_ns(v.stamp_ns);
-}
-wire::EStop FromProto(const EStop& p) {
-  return {p.source_id(), p.engaged(), p.reason(), p.stamp_ns()};
-}
-
-void ToProto(const wire::EpisodeControl& v, EpisodeControl& p) {
-  p.set_episode(v.episode);
-  p.set_phase(ValueOf(v.phase));
-  p.set_seed(v.seed);
-  p.set_strategy(v.strategy);
-  p.set_stamp_ns(v.stamp_ns);
-  Put(v.agent_ids, p.mutable_agent_ids());
-}
-wire::EpisodeControl FromProto(const EpisodeControl& p) {
-  return {p.episode(),  EnumOf<wire::EpisodePhase>(p.phase()), p.seed(), p.strategy(),
-          p.stamp_ns(), Get<std::int32_t>(p.agent_ids())};
-}
-
-void ToProto(const wire::OperatorCommand& v, OperatorCommand& p) {
-  p.set_command(ValueOf(v.command));
-  p.set_source_id(v.source_id);
-  p.set_stamp_ns(v.stamp_ns);
-}
-wire::OperatorCommand FromProto(const OperatorCommand& p) {
-  return {EnumOf<wire::OperatorCommandKind>(p.command()), p.source_id(), p.stamp_ns()};
-}
-
-void ToProto(const wire::EpisodeStats& v, EpisodeStats& p) {
-  p.set_agent_id(v.agent_id);
-  p.set_episode(v.episode);
-  p.set_iterations(v.iterations);
-  p.set_avg_reward(v.avg_reward);
-  p.set_positive_fraction(v.positive_fraction);
-  p.set_abs_avg_reward(v.abs_avg_reward);
-  p.set_reward_sum(v.reward_sum);
-  p.set_abs_reward_sum(v.abs_reward_sum);
-  p.set_positive_reward_sum(v.positive_reward_sum);
-  p.set_negative_reward_sum(v.negative_reward_sum);
-  p.set_unobserved_frames(v.unobserved_frames);
-  p.set_remark(v.remark);
-}
-wire::EpisodeStats FromProto(const EpisodeStats& p) {
-  return {p.agent_id(),           p.episode(),           p.iterations(),
-          p.avg_reward(),         p.positive_fraction(), p.abs_avg_reward(),
-          p.reward_sum(),         p.abs_reward_sum(),    p.positive_reward_sum(),
-          p.negative_reward_sum(), p.unobserved_frames(),  p.remark()};
-}
-
-void ToProto(const wire::QTable& v, QTable& p) {
-  p.set_agent_id(v.agent_id);
-  p.set_episode(v.episode);
-  p.set_n_states(v.n_states);
-  p.set_n_actions(v.n_actions);
-  Put(v.values, p.mutable_values());
-  Put(v.visits, p.mutable_visits());
-}
-wire::QTable FromProto(const QTable& p) {
-  return {p.agent_id(),
-          p.episode(),
-          p.n_states(),
-          p.n_actions(),
-          Get<double>(p.values()),
-          Get<std::uint32_t>(p.visits())};
-}
-
-void ToProto(const wire::MergedQTable& v, MergedQTable& p) {
-  p.set_target_agent_id(v.target_agent_id);
-  p.set_episode(v.episode);
-  p.set_strategy(v.strategy);
-  Put(v.source_ids, p.mutable_source_ids());
-  Put(v.weights, p.mutable_weights());
-  p.set_n_states(v.n_states);
-  p.set_n_actions(v.n_actions);
-  Put(v.values, p.mutable_values());
-}
-wire::MergedQTable FromProto(const MergedQTable& p) {
-  return {p.target_agent_id(),      p.episode(),  p.strategy(),  Get<std::int32_t>(p.source_ids()),
-          Get<double>(p.weights()), p.n_states(), p.n_actions(), Get<double>(p.values())};
-}
-
-void ToProto(const wire::EpisodeRecord& v, EpisodeRecord& p) {
-  p.set_episode(v.episode);
-  p.set_arrived(v.arrived);
-  p.set_arrival_frame(v.arrival_frame);
-  p.set_iterations(v.iterations);
-  p.set_mean_insect_goal_distance_mm(v.mean_insect_goal_distance_mm);
-  Put(v.live_agent_ids, p.mutable_live_agent_ids());
-  for (const wire::AgentScore& s : v.scores) {
-    AgentScore& a = *p.add_scores();
-    a.set_agent_id(s.agent_id);
-    a.set_score(s.score);
-    a.set_weight(s.weight);
+const pb::FieldDescriptor& FieldOf(const pb::Message& m, std::string_view member) {
+  const pb::FieldDescriptor* f = m.GetDescriptor()->FindFieldByName(std::string(member));
+  if (f == nullptr) {
+    throw LogError("idl/record/log.proto: message " + m.GetDescriptor()->name() +
+                   " has no field '" + std::string(member) + "' (the IDL member)");
   }
-  p.set_strategy(v.strategy);
-  p.set_seed(v.seed);
-  Put(v.absent_agent_ids, p.mutable_absent_agent_ids());
-  p.set_interrupted_attempts(v.interrupted_attempts);
-  for (const std::string& reason : v.absent_reasons) p.add_absent_reasons(reason);
-}
-wire::EpisodeRecord FromProto(const EpisodeRecord& p) {
-  wire::EpisodeRecord r{p.episode(),
-                        p.arrived(),
-                        p.arrival_frame(),
-                        p.iterations(),
-                        p.mean_insect_goal_distance_mm(),
-                        Get<std::int32_t>(p.live_agent_ids()),
-                        {},
-                        p.strategy(),
-                        p.seed(),
-                        Get<std::int32_t>(p.absent_agent_ids()),
-                        p.interrupted_attempts(),
-                        {p.absent_reasons().begin(), p.absent_reasons().end()}};
-  for (const AgentScore& a : p.scores()) r.scores.push_back({a.agent_id(), a.score(), a.weight()});
-  return r;
+  return *f;
 }
 
-void ToProto(const wire::Telemetry& v, Telemetry& p) {
-  p.set_robot_id(v.robot_id);
-  p.set_link_state(ValueOf(v.link_state));
-  p.set_reply_latency_ms(v.reply_latency_ms);
-  p.set_battery_v(v.battery_v);
-  for (std::uint16_t x : v.proximity) p.add_proximity(x);
-  p.set_left_steps(v.left_steps);
-  p.set_right_steps(v.right_steps);
-  p.set_stamp_ns(v.stamp_ns);
-  p.set_stop_reason(ValueOf(v.stop_reason));
-  p.set_stop_detail(v.stop_detail);
-  p.set_cycles_ok(v.cycles_ok);
-  p.set_reply_timeouts(v.reply_timeouts);
-  p.set_rejected_replies(v.rejected_replies);
-  p.set_reconnects(v.reconnects);
-  p.set_targets_clamped(v.targets_clamped);
-  p.set_tracking_error_mm(v.tracking_error_mm);
-}
-wire::Telemetry FromProto(const Telemetry& p) {
-  wire::Telemetry t;
-  t.robot_id = p.robot_id();
-  t.link_state = EnumOf<wire::LinkState>(p.link_state());
-  t.reply_latency_ms = p.reply_latency_ms();
-  t.battery_v = p.battery_v();
-  for (int i = 0; i < p.proximity_size() && i < static_cast<int>(t.proximity.size()); ++i) {
-    t.proximity[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(p.proximity(i));
+// One scalar (or enum, or text) into field f: element 'index' of a repeated field, or the field.
+template <typename S>
+void PutScalar(pb::Message& m, const pb::FieldDescriptor& f, const S& x) {
+  const pb::Reflection& r = *m.GetReflection();
+  const bool rep = f.is_repeated();
+  if constexpr (std::is_same_v<S, std::string>) {
+    rep ? r.AddString(&m, &f, x) : r.SetString(&m, &f, x);
+  } else {
+    using N = std::conditional_t<std::is_enum_v<S>, std::uint32_t, S>;
+    const N n = static_cast<N>(x);
+    switch (f.cpp_type()) {
+      case pb::FieldDescriptor::CPPTYPE_BOOL:
+        rep ? r.AddBool(&m, &f, n != N{}) : r.SetBool(&m, &f, n != N{});
+        break;
+      case pb::FieldDescriptor::CPPTYPE_INT32:
+        rep ? r.AddInt32(&m, &f, static_cast<std::int32_t>(n))
+            : r.SetInt32(&m, &f, static_cast<std::int32_t>(n));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_UINT32:
+        rep ? r.AddUInt32(&m, &f, static_cast<std::uint32_t>(n))
+            : r.SetUInt32(&m, &f, static_cast<std::uint32_t>(n));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_INT64:
+        rep ? r.AddInt64(&m, &f, static_cast<std::int64_t>(n))
+            : r.SetInt64(&m, &f, static_cast<std::int64_t>(n));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_UINT64:
+        rep ? r.AddUInt64(&m, &f, static_cast<std::uint64_t>(n))
+            : r.SetUInt64(&m, &f, static_cast<std::uint64_t>(n));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+        rep ? r.AddDouble(&m, &f, static_cast<double>(n))
+            : r.SetDouble(&m, &f, static_cast<double>(n));
+        break;
+      default:
+        throw LogError("idl/record/log.proto: field " + f.full_name() +
+                       " has a type the IDL member cannot take");
+    }
   }
-  t.left_steps = p.left_steps();
-  t.right_steps = p.right_steps();
-  t.stamp_ns = p.stamp_ns();
-  t.stop_reason = EnumOf<wire::RobotStopReason>(p.stop_reason());
-  t.stop_detail = p.stop_detail();
-  t.cycles_ok = p.cycles_ok();
-  t.reply_timeouts = p.reply_timeouts();
-  t.rejected_replies = p.rejected_replies();
-  t.reconnects = p.reconnects();
-  t.targets_clamped = p.targets_clamped();
-  t.tracking_error_mm = p.tracking_error_mm();
-  return t;
+}
+
+template <typename S>
+S GetScalar(const pb::Message& m, const pb::FieldDescriptor& f, int index) {
+  const pb::Reflection& r = *m.GetReflection();
+  const bool rep = f.is_repeated();
+  if constexpr (std::is_same_v<S, std::string>) {
+    return rep ? r.GetRepeatedString(m, &f, index) : r.GetString(m, &f);
+  } else {
+    using N = std::conditional_t<std::is_enum_v<S>, std::uint32_t, S>;
+    N n{};
+    switch (f.cpp_type()) {
+      case pb::FieldDescriptor::CPPTYPE_BOOL:
+        n = static_cast<N>(rep ? r.GetRepeatedBool(m, &f, index) : r.GetBool(m, &f));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_INT32:
+        n = static_cast<N>(rep ? r.GetRepeatedInt32(m, &f, index) : r.GetInt32(m, &f));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_UINT32:
+        n = static_cast<N>(rep ? r.GetRepeatedUInt32(m, &f, index) : r.GetUInt32(m, &f));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_INT64:
+        n = static_cast<N>(rep ? r.GetRepeatedInt64(m, &f, index) : r.GetInt64(m, &f));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_UINT64:
+        n = static_cast<N>(rep ? r.GetRepeatedUInt64(m, &f, index) : r.GetUInt64(m, &f));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+        n = static_cast<N>(rep ? r.GetRepeatedDouble(m, &f, index) : r.GetDouble(m, &f));
+        break;
+      default:
+        throw LogError("idl/record/log.proto: field " + f.full_name() +
+                       " has a type the IDL member cannot take");
+    }
+    return static_cast<S>(n);
+  }
+}
+
+template <typename M>
+void PutMember(pb::Message& m, const pb::FieldDescriptor& f, const M& x) {
+  const pb::Reflection& r = *m.GetReflection();
+  if constexpr (WireStruct<M>) {
+    ToMessage(x, *r.MutableMessage(&m, &f));
+  } else if constexpr (IsVector<M>::value || IsArray<M>::value) {
+    for (const auto& e : x) {
+      if constexpr (WireStruct<std::decay_t<decltype(e)>>) {
+        ToMessage(e, *r.AddMessage(&m, &f));
+      } else {
+        PutScalar(m, f, e);
+      }
+    }
+  } else {
+    PutScalar(m, f, x);
+  }
+}
+
+template <typename M>
+void GetMember(const pb::Message& m, const pb::FieldDescriptor& f, M& x) {
+  const pb::Reflection& r = *m.GetReflection();
+  if constexpr (WireStruct<M>) {
+    FromMessage(r.GetMessage(m, &f), x);
+  } else if constexpr (IsVector<M>::value) {
+    using E = typename M::value_type;
+    x.clear();
+    for (int i = 0; i < r.FieldSize(m, &f); ++i) {
+      if constexpr (WireStruct<E>) {
+        FromMessage(r.GetRepeatedMessage(m, &f, i), x.emplace_back());
+      } else {
+        x.push_back(GetScalar<E>(m, f, i));
+      }
+    }
+  } else if constexpr (IsArray<M>::value) {
+    const int n = std::min(r.FieldSize(m, &f), static_cast<int>(x.size()));
+    for (int i = 0; i < n; ++i) {
+      x[static_cast<std::size_t>(i)] = GetScalar<typename M::value_type>(m, f, i);
+    }
+  } else {
+    x = GetScalar<M>(m, f, 0);
+  }
+}
+
+template <typename T>
+void ToMessage(const T& value, pb::Message& m) {
+  wire::ForEachMember(
+      value, [&](std::string_view name, const auto& x) { PutMember(m, FieldOf(m, name), x); });
+}
+
+template <typename T>
+void FromMessage(const pb::Message& m, T& value) {
+  wire::ForEachMember(value, [&](std::string_view name, auto& x) {
+    const pb::FieldDescriptor& f = FieldOf(m, name);
+    // A field an older recorder did not write keeps the member's IDL default.
+    if (f.is_repeated() || m.GetReflection()->HasField(m, &f)) GetMember(m, f, x);
+  });
+}
+
+const pb::FieldDescriptor& PayloadField(std::size_t index) {
+  const pb::FieldDescriptor* f =
+      LogRecord::descriptor()->FindFieldByName(std::string(kPayloadNames[index]));
+  if (f == nullptr)
+    throw LogError("idl/record/log.proto: LogRecord has no payload field " +
+                   std::string(kPayloadNames[index]));
+  return *f;
+}
+
+// The WireValue alternative 'index' read from 'm'.
+template <std::size_t... I>
+WireValue FromPayload(std::size_t index, const pb::Message& m, std::index_sequence<I...>) {
+  WireValue out;
+  ((index == I ? (void)(out =
+                            [&] {
+                              std::variant_alternative_t<I, WireValue> v;
+                              FromMessage(m, v);
+                              return WireValue(std::move(v));
+                            }())
+               : void()),
+   ...);
+  return out;
 }
 
 }  // namespace
@@ -265,55 +200,20 @@ wire::Telemetry FromProto(const Telemetry& p) {
 std::string_view PayloadName(const WireValue& value) { return kPayloadNames[value.index()]; }
 
 void SetPayload(const WireValue& value, LogRecord& record) {
+  const pb::FieldDescriptor& f = PayloadField(value.index());
   std::visit(
-      [&record](const auto& v) {
-        using T = std::decay_t<decltype(v)>;
-        if constexpr (std::is_same_v<T, wire::Pose>) ToProto(v, *record.mutable_pose());
-        if constexpr (std::is_same_v<T, wire::Frame>) ToProto(v, *record.mutable_frame());
-        if constexpr (std::is_same_v<T, wire::Action>) ToProto(v, *record.mutable_action());
-        if constexpr (std::is_same_v<T, wire::EStop>) ToProto(v, *record.mutable_estop());
-        if constexpr (std::is_same_v<T, wire::EpisodeControl>)
-          ToProto(v, *record.mutable_episode());
-        if constexpr (std::is_same_v<T, wire::OperatorCommand>)
-          ToProto(v, *record.mutable_operator_command());
-        if constexpr (std::is_same_v<T, wire::EpisodeStats>)
-          ToProto(v, *record.mutable_episode_stats());
-        if constexpr (std::is_same_v<T, wire::QTable>) ToProto(v, *record.mutable_qtable());
-        if constexpr (std::is_same_v<T, wire::MergedQTable>)
-          ToProto(v, *record.mutable_qtable_merged());
-        if constexpr (std::is_same_v<T, wire::EpisodeRecord>)
-          ToProto(v, *record.mutable_episode_record());
-        if constexpr (std::is_same_v<T, wire::Telemetry>) ToProto(v, *record.mutable_telemetry());
-      },
+      [&](const auto& v) { ToMessage(v, *record.GetReflection()->MutableMessage(&record, &f)); },
       value);
 }
 
 std::optional<WireValue> GetPayload(const LogRecord& r) {
-  switch (r.payload_case()) {
-    case LogRecord::kPose:
-      return FromProto(r.pose());
-    case LogRecord::kFrame:
-      return FromProto(r.frame());
-    case LogRecord::kAction:
-      return FromProto(r.action());
-    case LogRecord::kEstop:
-      return FromProto(r.estop());
-    case LogRecord::kEpisode:
-      return FromProto(r.episode());
-    case LogRecord::kOperatorCommand:
-      return FromProto(r.operator_command());
-    case LogRecord::kEpisodeStats:
-      return FromProto(r.episode_stats());
-    case LogRecord::kQtable:
-      return FromProto(r.qtable());
-    case LogRecord::kQtableMerged:
-      return FromProto(r.qtable_merged());
-    case LogRecord::kEpisodeRecord:
-      return FromProto(r.episode_record());
-    case LogRecord::kTelemetry:
-      return FromProto(r.telemetry());
-    case LogRecord::PAYLOAD_NOT_SET:
-      break;
+  if (r.payload_case() == LogRecord::PAYLOAD_NOT_SET) return std::nullopt;
+  for (std::size_t i = 0; i < kPayloadNames.size(); ++i) {
+    const pb::FieldDescriptor& f = PayloadField(i);
+    if (r.GetReflection()->HasField(r, &f)) {
+      return FromPayload(i, r.GetReflection()->GetMessage(r, &f),
+                         std::make_index_sequence<std::variant_size_v<WireValue>>{});
+    }
   }
   return std::nullopt;
 }

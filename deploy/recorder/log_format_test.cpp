@@ -3,6 +3,7 @@
 // naming the file and byte offset while everything else loads.
 #include "deploy/recorder/log_format.hpp"
 
+#include <google/protobuf/descriptor.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -45,6 +46,17 @@ std::vector<WireValue> EveryType(std::uint32_t k) {
   std::mt19937 rng(k);
   std::uniform_real_distribution<double> u(-1000, 1000);
   wire::Telemetry t{7, wire::LinkState::kDegraded, u(rng), u(rng), {}, -5, 6, 77};
+  t.stop_reason = wire::RobotStopReason::kTrackingDisagrees;
+  t.stop_detail = "tracked pose did not follow odometry for 2.0 s";
+  t.cycles_ok = 1000 + k;
+  t.reply_timeouts = 3;
+  t.rejected_replies = 4;
+  t.reconnects = 5;
+  t.targets_clamped = 6;
+  t.tracking_error_mm = u(rng);
+  wire::EpisodeStats stats{2, 3, 500, u(rng), 0.5, u(rng), u(rng), u(rng), u(rng), u(rng)};
+  stats.unobserved_frames = 40 + k;
+  stats.remark = "no fresh pose of robot 2 for 40 frames";
   for (std::size_t i = 0; i < t.proximity.size(); ++i)
     t.proximity[i] = static_cast<std::uint16_t>(i * 11 + k);
   return {wire::Pose{static_cast<std::int32_t>(k % 4 + 1), wire::EntityKind::kInsect, u(rng),
@@ -54,7 +66,7 @@ std::vector<WireValue> EveryType(std::uint32_t k) {
           wire::EStop{9, true, "operator, key 'e'", 5},
           wire::EpisodeControl{4, wire::EpisodePhase::kAbort, 0xffffffffffffull, "wss", 6, {1, 3}},
           wire::OperatorCommand{wire::OperatorCommandKind::kClearEstop, 8, 7},
-          wire::EpisodeStats{2, 3, 500, u(rng), 0.5, u(rng), u(rng), u(rng), u(rng), u(rng)},
+          stats,
           wire::QTable{
               1, 3, 2, 3, {u(rng), u(rng), u(rng), u(rng), u(rng), u(rng)}, {1, 2, 3, 4, 5, 6}},
           wire::MergedQTable{
@@ -69,7 +81,8 @@ std::vector<WireValue> EveryType(std::uint32_t k) {
                               "score_weighted",
                               1234,
                               {3},
-                              2},
+                              2,
+                              {"agent 3: no statistics within the collection deadline"}},
           t};
 }
 
@@ -112,6 +125,37 @@ TEST(SessionLog, EveryWireTypeRoundTripsExactly) {
   EXPECT_EQ(c.header.start_unix_ns(), 1'700'000'000'000'000'000);
   ASSERT_EQ(c.samples.size(), written.size());
   for (std::size_t i = 0; i < written.size(); ++i) ExpectSame(c.samples[i], written[i]);
+}
+
+// log.proto mirrors the IDL: every member of every type is a field of the same name, numbered
+// member index + 1, and nothing else (the conversion goes by name; the numbers keep old logs
+// readable). Fails when a member is appended to the IDL but not to log.proto.
+template <typename T>
+void ExpectMirrors(const google::protobuf::Descriptor& d) {
+  const auto& members = wire::Describe<T>::kMembers;
+  EXPECT_EQ(static_cast<std::size_t>(d.field_count()), members.size())
+      << d.name() << " vs " << wire::Describe<T>::kName;
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    const auto* f = d.FindFieldByName(std::string(members[i]));
+    ASSERT_NE(f, nullptr) << d.name() << " has no field " << members[i];
+    EXPECT_EQ(f->number(), static_cast<int>(i + 1)) << d.name() << "." << members[i];
+  }
+}
+
+TEST(SessionLog, LogProtoMirrorsTheIdl) {
+  const auto& record = *LogRecord::descriptor();
+  std::size_t checked = 0;
+  const auto check = [&](const auto& value) {
+    using T = std::decay_t<decltype(value)>;
+    const auto* f = record.FindFieldByName(std::string(PayloadNameOf<T>()));
+    ASSERT_NE(f, nullptr) << PayloadNameOf<T>();
+    ExpectMirrors<T>(*f->message_type());
+    ++checked;
+  };
+  for (const WireValue& v : EveryType(0)) std::visit(check, v);
+  EXPECT_EQ(checked, std::variant_size_v<WireValue>);
+  ExpectMirrors<wire::Actuators>(*Actuators::descriptor());
+  ExpectMirrors<wire::AgentScore>(*AgentScore::descriptor());
 }
 
 TEST(SessionLog, TornLastFrameIsSkippedAtEveryCut) {

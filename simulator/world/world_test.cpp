@@ -122,12 +122,18 @@ TEST(Simulator, OvercrowdedRingIsReportedNamingTheRobot) {
   config::World w;
   w.mutable_start()->set_robot_ring_min_mm(100);
   w.mutable_start()->set_robot_ring_max_mm(110);  // room for ~9 robots of 70 mm
-  Simulator sim(w, 3);
+  EXPECT_NO_THROW(Simulator(w, 3));               // 3 fit
   try {
     Simulator crowded(w, 30);
     FAIL() << "placing 30 robots on a 10 mm wide ring must fail";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("robot "), std::string::npos) << e.what();
+    // The robot that does not fit is named: a later one than the three that fit alone.
+    const std::string what = e.what();
+    const auto at = what.find("cannot place robot ");
+    ASSERT_NE(at, std::string::npos) << what;
+    const int robot = std::stoi(what.substr(at + std::string("cannot place robot ").size()));
+    EXPECT_GE(robot, 4) << what;
+    EXPECT_LE(robot, 30) << what;
   }
 }
 
