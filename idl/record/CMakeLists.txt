@@ -7,3 +7,4 @@ brids_proto_library(brids_record_proto PROTOS policy.proto log.proto checkpoint.
 brids_library(brids_durable_file SOURCES durable_file.cpp PRIVATE_DEPS ZLIB::ZLIB brids_core)
 brids_test(brids_durable_file_unit_tests SOURCES durable_file_test.cpp
   DEPS brids_durable_file LABEL unit)
+add_subdirectory(mcap)
