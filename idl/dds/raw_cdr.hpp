@@ -1,0 +1,102 @@
+// Samples as their serialized CDR bytes, exactly as Cyclone DDS carries them: the recorder
+// records them and replay republishes them bit for bit, without decoding (issue 17).
+//
+// RawReader<T-free> takes samples of a topic as bytes: the 4-byte encapsulation header
+// (XCDR2 little-endian, appendable: 00 09 ..) followed by the body, plus the SampleInfo (source
+// timestamp, instance state). RawWriter publishes given bytes unchanged on a topic, with the
+// source timestamp given (or now). The type and QoS of the topic come from the TopicDef as for
+// Reader<T> / Writer<T>, so a raw and a typed endpoint of one topic match each other.
+//
+// Schemas: WireIdlText() is idl/wire/brids.idl as built (embedded at build time), and
+// WireTypeName<T>() the fully qualified IDL name of T ("brids::wire::Pose"): an MCAP schema
+// (encoding "omgidl") is exactly this pair.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "idl/dds/entities.hpp"
+
+struct ddsi_sertype;
+
+namespace brids::dds {
+
+// The text of idl/wire/brids.idl the wire types were generated from.
+std::string_view WireIdlText();
+
+// The fully qualified IDL name of a wire type, e.g. "brids::wire::Pose".
+template <WireType T>
+std::string_view WireTypeName() {
+  return WireTraits<T>::Descriptor()->m_typename;
+}
+
+struct RawSample {
+  std::vector<std::uint8_t> cdr;  // encapsulation header + body (key fields only if !valid)
+  SampleInfo info;
+};
+
+class RawReader {
+ public:
+  template <WireType T>
+  RawReader(const Participant& participant, const TopicDef<T>& topic,
+            const QosOptions& options = {})
+      : RawReader(participant, WireTraits<T>::Descriptor(), topic.name, topic.profile, options) {}
+  RawReader(const Participant& participant, const dds_topic_descriptor_t* type,
+            std::string_view topic, QosProfile profile, const QosOptions& options);
+
+  // Removes and returns every available sample (valid data and instance-state changes).
+  std::vector<RawSample> Take();
+  // Waits until an unread sample is available; false at 'deadline'.
+  bool WaitForData(Deadline deadline) const;
+  [[nodiscard]] MatchedStatus Matched() const;
+  bool WaitForWriters(std::uint32_t count, Deadline deadline) const;
+  [[nodiscard]] dds_entity_t handle() const { return reader_.handle(); }
+  [[nodiscard]] dds_entity_t data_condition() const { return unread_.handle(); }
+  [[nodiscard]] const std::string& topic_name() const { return name_; }
+  [[nodiscard]] std::string_view type_name() const { return type_->m_typename; }
+
+ private:
+  std::string name_;
+  const dds_topic_descriptor_t* type_;
+  dds_entity_t participant_;
+  internal::OwnedHandle topic_;
+  internal::OwnedHandle reader_;
+  internal::OwnedHandle unread_;
+};
+
+class RawWriter {
+ public:
+  template <WireType T>
+  RawWriter(const Participant& participant, const TopicDef<T>& topic,
+            const QosOptions& options = {})
+      : RawWriter(participant, WireTraits<T>::Descriptor(), topic.name, topic.profile, options) {}
+  RawWriter(const Participant& participant, const dds_topic_descriptor_t* type,
+            std::string_view topic, QosProfile profile, const QosOptions& options);
+  RawWriter(const RawWriter&) = delete;
+  RawWriter& operator=(const RawWriter&) = delete;
+  ~RawWriter();
+
+  // Publishes 'cdr' (encapsulation header + body, as RawSample::cdr) unchanged, stamped with
+  // 'source_timestamp_ns' (now if absent). Throws DdsError if Cyclone refuses the bytes
+  // (e.g. not a sample of this type) or the write fails.
+  void Write(std::span<const std::uint8_t> cdr,
+             std::optional<std::int64_t> source_timestamp_ns = std::nullopt);
+  [[nodiscard]] MatchedStatus Matched() const;
+  bool WaitForReaders(std::uint32_t count, Deadline deadline) const;
+  [[nodiscard]] dds_entity_t handle() const { return writer_.handle(); }
+  [[nodiscard]] const std::string& topic_name() const { return name_; }
+
+ private:
+  std::string name_;
+  internal::OwnedHandle topic_;
+  internal::OwnedHandle writer_;
+  ddsi_sertype* sertype_ = nullptr;  // the writer's own type: the bytes need no conversion
+};
+
+}  // namespace brids::dds
