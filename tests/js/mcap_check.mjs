@@ -1,0 +1,240 @@
+// The MCAP interoperability checks, with the official readers and writer (npm @mcap/core) and
+// Foxglove's own OMG IDL decoder (@foxglove/omgidl-parser + @foxglove/omgidl-serialization).
+// They share no code with idl/record/mcap. Driven by ctest (tests/integration/mcap):
+//   node mcap_check.mjs brids-file BIN DIR   BIN write makes a file from real DDS samples;
+//       both official readers accept it (every record, every CRC), every message decodes to
+//       the values written.
+//   node mcap_check.mjs torn BIN DIR         a brids_mcap writer killed mid-chunk: the stream
+//       reader reads it up to the last whole chunk, as BIN dump --recover does.
+//   node mcap_check.mjs js-file BIN DIR      a file of the official writer: BIN dump (brids_mcap)
+//       reads exactly what was written.
+// Exit 0 when every check holds, 1 otherwise (the failed check on stderr), 2 bad usage.
+import assert from "node:assert/strict";
+import { spawn, spawnSync } from "node:child_process";
+import { mkdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { join } from "node:path";
+
+import { crc32 } from "@foxglove/crc";
+import { parseIDL } from "@foxglove/omgidl-parser";
+import { MessageReader } from "@foxglove/omgidl-serialization";
+import { McapIndexedReader, McapStreamReader, McapWriter, TempBuffer } from "@mcap/core";
+
+// @foxglove/omgidl-serialization 1.0.3 (the newest) reads a sequence of structs without the
+// DHEADER that XCDR2 puts before a sequence of non-primitive elements (XTypes 1.3, 7.4.3.5.3;
+// Cyclone writes it), so it cannot decode these types. Checked to fail as described, so the
+// check notices the day a release decodes them; their bytes are still compared.
+const KNOWN_DECODER_GAPS = new Map([
+  ["brids::wire::EpisodeRecord", "sequence<AgentScore> scores"],
+]);
+
+const hex = (bytes) => Buffer.from(bytes).toString("hex");
+const text = new TextEncoder();
+
+// Decoded values in the manifest's form: 64-bit integers as strings, arrays as plain arrays.
+function normalize(v) {
+  if (typeof v === "bigint") return v.toString();
+  if (ArrayBuffer.isView(v)) return Array.from(v, normalize);
+  if (Array.isArray(v)) return v.map(normalize);
+  if (v !== null && typeof v === "object") {
+    return Object.fromEntries(Object.entries(v).map(([k, x]) => [k, normalize(x)]));
+  }
+  return v;
+}
+
+function run(bin, args) {
+  const r = spawnSync(bin, args, { encoding: "utf8", timeout: 60000 });
+  if (r.status !== 0) throw new Error(`${bin} ${args.join(" ")}: exit ${r.status}: ${r.stderr}`);
+  return r.stdout;
+}
+
+// Every record of the file through the stream reader (chunks included), with CRCs checked.
+function streamRecords(bytes) {
+  const reader = new McapStreamReader({ includeChunks: true, validateCrcs: true });
+  reader.append(bytes);
+  const records = [];
+  for (let r; (r = reader.nextRecord()); ) records.push(r);
+  return { records, done: reader.done() };
+}
+
+async function bridsFile(bin, dir) {
+  const file = join(dir, "brids.mcap");
+  const manifestPath = join(dir, "brids.json");
+  run(bin, ["write", file, manifestPath]);
+  const bytes = new Uint8Array(readFileSync(file));
+  const manifest = JSON.parse(readFileSync(manifestPath, "utf8")).messages;
+  assert.ok(manifest.length >= 15, "the writer recorded the samples");
+
+  // The stream reader: every record parses, every chunk CRC holds, the file is whole.
+  const { records, done } = streamRecords(bytes);
+  assert.ok(done, "stream reader: the file ends with a footer and magic");
+  const byType = (t) => records.filter((r) => r.type === t);
+  assert.equal(byType("Header").length, 1);
+  assert.ok(byType("Chunk").length >= 3, "several chunks");
+  assert.equal(byType("Footer").length, 1);
+  const dataEnd = byType("DataEnd");
+  assert.equal(dataEnd.length, 1);
+  const footer = byType("Footer")[0];
+  // Data section CRC: every byte before the Data End record (13 bytes before the summary).
+  const dataEndOffset = Number(footer.summaryStart) - 13;
+  assert.equal(dataEnd[0].dataSectionCrc, crc32(bytes.subarray(0, dataEndOffset)), "data section CRC");
+  assert.notEqual(footer.summaryCrc, 0, "the footer has a summary CRC");
+  const streamMessages = byType("Message");
+  assert.equal(streamMessages.length, manifest.length, "stream reader: message count");
+
+  // The indexed reader: footer, summary (CRC checked), chunk indexes, chunks (CRC checked).
+  const indexed = await McapIndexedReader.Initialize({ readable: new TempBuffer(bytes) });
+  assert.ok(indexed.chunkIndexes.length >= 3);
+  assert.equal(indexed.statistics.messageCount, BigInt(manifest.length), "statistics");
+  const meta = [];
+  for await (const m of indexed.readMetadata({ name: "brids" })) meta.push(m);
+  assert.equal(meta.length, 1);
+  assert.equal(meta[0].metadata.get("wire_schema_version"), "5");
+  const decoders = new Map();
+  for (const [id, channel] of indexed.channelsById) {
+    const schema = indexed.schemasById.get(channel.schemaId);
+    assert.ok(schema, `channel ${channel.topic} has its schema`);
+    assert.equal(schema.encoding, "omgidl");
+    assert.equal(channel.messageEncoding, "cdr");
+    decoders.set(id, { topic: channel.topic, type: schema.name,
+      reader: new MessageReader(schema.name, parseIDL(new TextDecoder().decode(schema.data))) });
+  }
+  const seen = [];
+  const gaps = new Set();
+  for await (const m of indexed.readMessages({ validateCrcs: true })) {
+    const d = decoders.get(m.channelId);
+    const want = manifest.find((x) => x.topic === d.topic && x.sequence === m.sequence);
+    assert.ok(want, `message ${d.topic} #${m.sequence} was written`);
+    assert.equal(d.type, want.type);
+    assert.equal(m.logTime.toString(), want.log_time);
+    assert.equal(m.publishTime.toString(), want.publish_time);
+    assert.equal(hex(m.data), want.cdr, `${d.topic} #${m.sequence}: the bytes Cyclone carried`);
+    if (KNOWN_DECODER_GAPS.has(d.type)) {
+      assert.throws(() => d.reader.readMessage(m.data), RangeError,
+        `${d.type}: the decoder gap (${KNOWN_DECODER_GAPS.get(d.type)}) is closed: update the list`);
+      gaps.add(d.type);
+    } else {
+      assert.deepEqual(normalize(d.reader.readMessage(m.data)), want.value,
+        `${d.topic} #${m.sequence} decodes to the values written`);
+    }
+    seen.push(`${d.topic}#${m.sequence}`);
+  }
+  assert.equal(new Set(seen).size, manifest.length, "indexed reader: every message once");
+  for (const m of streamMessages) {
+    const d = decoders.get(m.channelId);
+    const want = manifest.find((x) => x.topic === d.topic && x.sequence === m.sequence);
+    assert.equal(hex(m.data), want.cdr);
+  }
+  return `${manifest.length} messages on ${decoders.size} channels in ${indexed.chunkIndexes.length} ` +
+    `chunks; not decodable by @foxglove/omgidl-serialization: ${[...gaps].join(", ") || "none"}`;
+}
+
+async function torn(bin, dir) {
+  const file = join(dir, "torn.mcap");
+  const stallAt = 5000;  // inside the 4th chunk (1 KiB of records + its message index)
+  const child = spawn(bin, ["torn", file, String(stallAt)], { stdio: ["ignore", "pipe", "inherit"] });
+  const exited = new Promise((resolve) => child.on("exit", (code, signal) => resolve(signal ?? code)));
+  await new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error("the writer did not stall within 20 s")), 20000);
+    let out = "";
+    child.stdout.on("data", (d) => {
+      out += d;
+      if (out.includes("stalled")) { clearTimeout(timer); resolve(); }
+    });
+    child.on("exit", () => { clearTimeout(timer); reject(new Error("the writer exited: " + out)); });
+  });
+  child.kill("SIGKILL");
+  assert.equal(await exited, "SIGKILL");
+  const bytes = new Uint8Array(readFileSync(file));
+  assert.equal(bytes.length, stallAt, "the killed writer left exactly the bytes it wrote");
+
+  const { records, done } = streamRecords(bytes);
+  assert.ok(!done, "a torn file has no footer");
+  const messages = records.filter((r) => r.type === "Message");
+  assert.ok(messages.length > 0);
+  messages.forEach((m, i) => {
+    assert.equal(m.sequence, i, "a prefix of what was written, in order");
+    assert.equal(hex(m.data), hex(new Uint8Array(24).fill(i & 0xff)));
+  });
+  const chunks = records.filter((r) => r.type === "Chunk").length;
+  assert.ok(chunks >= 3, `${chunks} whole chunks`);
+  await assert.rejects(McapIndexedReader.Initialize({ readable: new TempBuffer(bytes) }),
+    "the indexed reader refuses a file without summary");
+
+  const recovered = JSON.parse(run(bin, ["dump", "--recover", file]));
+  assert.equal(recovered.complete, false);
+  assert.equal(recovered.chunk_count, chunks, "brids_mcap recovers the same whole chunks");
+  assert.deepEqual(recovered.messages.map((m) => m.data), messages.map((m) => hex(m.data)));
+  assert.equal(recovered.valid_bytes + recovered.dropped_bytes, stallAt);
+  assert.ok(recovered.dropped_bytes < 1024 + 200, "less than one chunk dropped");
+  assert.equal(bytes[recovered.valid_bytes], 0x06, "what was dropped is the torn chunk");
+  return `${messages.length} messages in ${chunks} whole chunks, ${recovered.dropped_bytes} torn bytes dropped`;
+}
+
+async function jsFile(bin, dir) {
+  const file = join(dir, "js.mcap");
+  const buffer = new TempBuffer();
+  const writer = new McapWriter({ writable: buffer, chunkSize: 300 });
+  await writer.start({ profile: "x-js", library: "mcap-js interop test" });
+  const schemas = [
+    { name: "test::A", encoding: "omgidl", data: text.encode("module test { struct A { int32 v; }; };") },
+    { name: "test::B", encoding: "omgidl", data: text.encode("module test { struct B { string s; }; };") },
+  ];
+  const schemaIds = [];
+  for (const s of schemas) schemaIds.push(await writer.registerSchema(s));
+  const channels = [
+    { schemaId: schemaIds[0], topic: "a", messageEncoding: "cdr", metadata: new Map([["k", "v"]]) },
+    { schemaId: schemaIds[1], topic: "b", messageEncoding: "cdr", metadata: new Map() },
+    { schemaId: 0, topic: "raw", messageEncoding: "x-bytes", metadata: new Map() },
+  ];
+  const channelIds = [];
+  for (const c of channels) channelIds.push(await writer.registerChannel(c));
+  const messages = [];
+  for (let i = 0; i < 60; i++) {
+    const m = { channelId: channelIds[i % 3], sequence: 1000 + i, logTime: 5000n + BigInt(i),
+      publishTime: 4000n + BigInt(i), data: new Uint8Array(3 + (i % 11)).fill((i * 7) & 0xff) };
+    await writer.addMessage(m);
+    messages.push(m);
+    if (i === 30) {
+      await writer.addMetadata({ name: "mid", metadata: new Map([["at", "30"]]) });
+      await writer.addAttachment({ name: "note.txt", logTime: 1n, createTime: 2n,
+        mediaType: "text/plain", data: text.encode("an attachment brids_mcap skips") });
+    }
+  }
+  await writer.end();
+  writeFileSync(file, buffer.get());
+
+  const want = {
+    profile: "x-js", library: "mcap-js interop test",
+    schemas: schemas.map((s, i) => ({ id: schemaIds[i], name: s.name, encoding: s.encoding, data: hex(s.data) })),
+    channels: channels.map((c, i) => ({ id: channelIds[i], schema_id: c.schemaId, topic: c.topic,
+      message_encoding: c.messageEncoding, metadata: Object.fromEntries(c.metadata) })),
+    messages: messages.map((m) => ({ channel_id: m.channelId, sequence: m.sequence,
+      log_time: m.logTime.toString(), publish_time: m.publishTime.toString(), data: hex(m.data) })),
+    metadata: [{ name: "mid", metadata: { at: "30" } }],
+  };
+  const strip = ({ chunk_count, complete, valid_bytes, dropped_bytes, problem, ...rest }) => rest;
+  const indexed = JSON.parse(run(bin, ["dump", file]));
+  assert.ok(indexed.chunk_count >= 3, "several chunks");
+  assert.deepEqual(strip(indexed), want, "brids_mcap ReadIndexed reads what @mcap/core wrote");
+  const recovered = JSON.parse(run(bin, ["dump", "--recover", file]));
+  assert.equal(recovered.complete, true, recovered.problem);
+  assert.deepEqual(strip(recovered), want, "brids_mcap Recover reads what @mcap/core wrote");
+  return `${messages.length} messages in ${indexed.chunk_count} chunks`;
+}
+
+const checks = { "brids-file": bridsFile, torn, "js-file": jsFile };
+const [name, bin, dir] = process.argv.slice(2);
+if (!checks[name] || !bin || !dir) {
+  console.error("usage: node mcap_check.mjs brids-file|torn|js-file BIN SCRATCH_DIR");
+  process.exit(2);
+}
+rmSync(dir, { recursive: true, force: true });
+mkdirSync(dir, { recursive: true });
+try {
+  console.log(`${name}: ${await checks[name](bin, dir)}`);
+  console.log("1 passed, 0 failed");
+} catch (e) {
+  console.error(`${name}: ${e.stack ?? e}`);
+  console.log("0 passed, 1 failed");
+  process.exit(1);
+}
