@@ -23,9 +23,41 @@ import { McapIndexedReader, McapStreamReader, McapWriter, TempBuffer } from "@mc
 // DHEADER that XCDR2 puts before a sequence of non-primitive elements (XTypes 1.3, 7.4.3.5.3;
 // Cyclone writes it), so it cannot decode these types. Checked to fail as described, so the
 // check notices the day a release decodes them; their bytes are still compared.
+// (EpisodeRecord is decoded by hand instead: decodeEpisodeRecordByHand.)
 const KNOWN_DECODER_GAPS = new Map([
   ["brids::wire::EpisodeRecord", "sequence<AgentScore> scores"],
 ]);
+
+// EpisodeRecord decoded by hand per XCDR2 (little endian, alignment at most 4, a DHEADER before
+// every appendable struct and before a sequence of structs), to show the bytes are per the
+// standard and carry the values written although the official decoder cannot read them.
+function decodeEpisodeRecordByHand(bytes) {
+  const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  assert.equal(view.getUint16(0, false), 0x0009, "XCDR2 little endian, delimited");
+  let at = 4;
+  const align = (n) => { at = 4 + Math.ceil((at - 4) / n) * n; };
+  const u32 = () => { align(4); const v = view.getUint32(at, true); at += 4; return v; };
+  const i32 = () => { align(4); const v = view.getInt32(at, true); at += 4; return v; };
+  const f64 = () => { align(4); const v = view.getFloat64(at, true); at += 8; return v; };
+  const u64 = () => { align(4); const v = view.getBigUint64(at, true); at += 8; return v.toString(); };
+  const bool = () => view.getUint8(at++) !== 0;
+  const seq = (f) => Array.from({ length: u32() }, f);
+  const str = () => { const n = u32(); const s = new TextDecoder().decode(bytes.subarray(at, at + n - 1)); at += n; return s; };
+  const end = u32() + at;  // the struct's DHEADER
+  const r = { episode: u32(), arrived: bool(), arrival_frame: u32(), iterations: u32(),
+    mean_insect_goal_distance_mm: f64(), live_agent_ids: seq(i32) };
+  const scoresEnd = u32() + at;  // the sequence's DHEADER
+  r.scores = seq(() => {
+    const e = u32() + at;
+    const s = { agent_id: i32(), score: f64(), weight: f64() };
+    assert.equal(at, e, "AgentScore DHEADER");
+    return s;
+  });
+  assert.equal(at, scoresEnd, "sequence<AgentScore> DHEADER");
+  Object.assign(r, { strategy: str(), seed: u64(), absent_agent_ids: seq(i32), interrupted_attempts: u32() });
+  assert.equal(at, end, "EpisodeRecord DHEADER");
+  return r;
+}
 
 const hex = (bytes) => Buffer.from(bytes).toString("hex");
 const text = new TextEncoder();
@@ -112,6 +144,8 @@ async function bridsFile(bin, dir) {
       assert.throws(() => d.reader.readMessage(m.data), RangeError,
         `${d.type}: the decoder gap (${KNOWN_DECODER_GAPS.get(d.type)}) is closed: update the list`);
       gaps.add(d.type);
+      assert.deepEqual(decodeEpisodeRecordByHand(m.data), want.value,
+        `${d.topic} #${m.sequence} decodes by hand to the values written`);
     } else {
       assert.deepEqual(normalize(d.reader.readMessage(m.data)), want.value,
         `${d.topic} #${m.sequence} decodes to the values written`);
