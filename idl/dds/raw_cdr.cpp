@@ -9,8 +9,10 @@
 
 namespace brids::dds {
 namespace {
-
 constexpr std::uint32_t kBatch = 64;
+}  // namespace
+
+namespace internal {
 
 // The sertype Cyclone uses in this participant's domain for 'type'. Cyclone interns one sertype
 // per type and domain, shared by every topic of that type; the C API has no call that returns
@@ -49,7 +51,7 @@ ddsi_sertype* DomainSertype(dds_entity_t participant, const dds_topic_descriptor
   }
 }
 
-}  // namespace
+}  // namespace internal
 
 RawReader::RawReader(const Participant& participant, const dds_topic_descriptor_t* type,
                      std::string_view topic, QosProfile profile, const QosOptions& options)
@@ -105,7 +107,7 @@ RawWriter::RawWriter(const Participant& participant, const dds_topic_descriptor_
                                       MakeQos(profile, WriterOptions(profile, options)).get(),
                                       nullptr),
                     "dds_create_writer(" + name_ + ")")),
-      sertype_(DomainSertype(participant.handle(), type)) {}
+      sertype_(internal::DomainSertype(participant.handle(), type)) {}
 
 RawWriter::~RawWriter() {
   if (sertype_ != nullptr) ddsi_sertype_unref(sertype_);

@@ -99,4 +99,10 @@ class RawWriter {
   ddsi_sertype* sertype_ = nullptr;  // the writer's own type: the bytes need no conversion
 };
 
+namespace internal {
+// The type object Cyclone uses for 'type' in the domain of 'participant', with a reference the
+// caller releases (ddsi_sertype_unref). RawWriter builds its samples with it (raw_cdr.cpp).
+ddsi_sertype* DomainSertype(dds_entity_t participant, const dds_topic_descriptor_t* type);
+}  // namespace internal
+
 }  // namespace brids::dds

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <dds/ddsi/ddsi_serdata.h>
+#include <dds/ddsi/ddsi_sertype.h>
+
 #include <cstring>
 
 #include "idl/core/file_bytes.hpp"
@@ -103,6 +106,24 @@ TEST(RawCdr, TheBytesAreXcdr2AsTheIdlSays) {
   EXPECT_EQ(s.cdr[8], 42);
   EXPECT_EQ(LeDouble(s.cdr, 16), 1500.25);
   EXPECT_EQ(LeDouble(s.cdr, 24), -7.5);
+}
+
+// No re-encoding: the type object RawWriter builds samples with is the one of the topic's own
+// samples in that domain (Cyclone converts a sample of any other type object through a decode).
+TEST(RawCdr, RawWriterUsesTheTopicsOwnTypeObject) {
+  Side a(138);
+  Writer<wire::Pose> writer(a.p, kPoseTopic);
+  Reader<wire::Pose> typed(a.p, kPoseTopic);
+  ASSERT_TRUE(writer.WaitForReaders(1, In(5s)));
+  writer.Write({});
+  ASSERT_TRUE(typed.WaitForData(In(5s)));
+  ddsi_serdata* sd = nullptr;
+  dds_sample_info_t si;
+  ASSERT_EQ(dds_takecdr(typed.handle(), &sd, 1, &si, 0), 1);
+  ddsi_sertype* probe = internal::DomainSertype(a.p.handle(), WireTraits<wire::Pose>::Descriptor());
+  EXPECT_EQ(probe, sd->type);
+  ddsi_sertype_unref(probe);
+  ddsi_serdata_unref(sd);
 }
 
 TEST(RawCdr, BytesThatAreNoSampleAreRefused) {
