@@ -96,12 +96,20 @@ Metadata ParseMetadata(const Record& r, std::string_view file) {
   return m;
 }
 
+// Records sharing an id must be identical (spec): keeps the first, refuses a different one.
+template <typename R>
+void Define(std::map<std::uint16_t, R>& by_id, R r, const char* record, std::uint64_t offset,
+            std::string_view file) {
+  const auto [it, inserted] = by_id.try_emplace(r.id, r);
+  if (!inserted && !(it->second == r)) {
+    Fail(file, offset, std::string(record) + " record: id " + std::to_string(r.id) +
+                           " redefined differently");
+  }
+}
+
 void AddSchema(Contents& out, Schema s, std::uint64_t offset, std::string_view file) {
   if (s.id == 0) return;  // invalid by the spec: ignored
-  auto [it, inserted] = out.schemas.try_emplace(s.id, s);
-  if (!inserted && !(it->second == s)) {
-    Fail(file, offset, "Schema record: id " + std::to_string(s.id) + " redefined differently");
-  }
+  Define(out.schemas, std::move(s), "Schema", offset, file);
 }
 
 void AddChannel(Contents& out, Channel ch, std::uint64_t offset, std::string_view file) {
@@ -109,10 +117,7 @@ void AddChannel(Contents& out, Channel ch, std::uint64_t offset, std::string_vie
     Fail(file, offset, "Channel record (topic " + ch.topic + "): unknown schema id " +
                            std::to_string(ch.schema_id));
   }
-  auto [it, inserted] = out.channels.try_emplace(ch.id, ch);
-  if (!inserted && !(it->second == ch)) {
-    Fail(file, offset, "Channel record: id " + std::to_string(ch.id) + " redefined differently");
-  }
+  Define(out.channels, std::move(ch), "Channel", offset, file);
 }
 
 void AddMessage(Contents& out, Message m, std::uint64_t offset, std::string_view file) {
