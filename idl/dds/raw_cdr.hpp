@@ -1,7 +1,7 @@
 // Samples as their serialized CDR bytes, exactly as Cyclone DDS carries them: the recorder
 // records them and replay republishes them bit for bit, without decoding (issue 17).
 //
-// RawReader<T-free> takes samples of a topic as bytes: the 4-byte encapsulation header
+// RawReader takes samples of a topic as bytes: the 4-byte encapsulation header
 // (XCDR2 little-endian, appendable: 00 09 ..) followed by the body, plus the SampleInfo (source
 // timestamp, instance state). RawWriter publishes given bytes unchanged on a topic, with the
 // source timestamp given (or now). The type and QoS of the topic come from the TopicDef as for
@@ -82,8 +82,8 @@ class RawWriter {
   RawWriter& operator=(const RawWriter&) = delete;
   ~RawWriter();
 
-  // Publishes 'cdr' (encapsulation header + body, as RawSample::cdr) unchanged, stamped with
-  // 'source_timestamp_ns' (now if absent). Throws DdsError if Cyclone refuses the bytes
+  // Publishes 'cdr' (encapsulation header + body of a valid sample, as RawSample::cdr)
+  // unchanged, stamped with 'source_timestamp_ns' (now if absent). Throws DdsError if Cyclone refuses the bytes
   // (e.g. not a sample of this type) or the write fails.
   void Write(std::span<const std::uint8_t> cdr,
              std::optional<std::int64_t> source_timestamp_ns = std::nullopt);
