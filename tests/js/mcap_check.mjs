@@ -17,7 +17,11 @@ import { join } from "node:path";
 import { crc32 } from "@foxglove/crc";
 import { parseIDL } from "@foxglove/omgidl-parser";
 import { MessageReader } from "@foxglove/omgidl-serialization";
+import zstd from "@foxglove/wasm-zstd";
 import { McapIndexedReader, McapStreamReader, McapWriter, TempBuffer } from "@mcap/core";
+
+await zstd.isLoaded;
+const decompressHandlers = { zstd: (data, size) => zstd.decompress(data, Number(size)) };
 
 // @foxglove/omgidl-serialization 1.0.3 (the newest) reads a sequence of structs without the
 // DHEADER that XCDR2 puts before a sequence of non-primitive elements (XTypes 1.3, 7.4.3.5.3;
@@ -81,7 +85,7 @@ function run(bin, args) {
 
 // Every record of the file through the stream reader (chunks included), with CRCs checked.
 function streamRecords(bytes) {
-  const reader = new McapStreamReader({ includeChunks: true, validateCrcs: true });
+  const reader = new McapStreamReader({ includeChunks: true, validateCrcs: true, decompressHandlers });
   reader.append(bytes);
   const records = [];
   for (let r; (r = reader.nextRecord()); ) records.push(r);
@@ -89,9 +93,13 @@ function streamRecords(bytes) {
 }
 
 async function bridsFile(bin, dir) {
-  const file = join(dir, "brids.mcap");
+  return [await bridsFileOnce(bin, dir, false), await bridsFileOnce(bin, dir, true)].join("; ");
+}
+
+async function bridsFileOnce(bin, dir, compressed) {
+  const file = join(dir, compressed ? "brids-zstd.mcap" : "brids.mcap");
   const manifestPath = join(dir, "brids.json");
-  run(bin, ["write", file, manifestPath]);
+  run(bin, ["write", ...(compressed ? ["--zstd"] : []), file, manifestPath]);
   const bytes = new Uint8Array(readFileSync(file));
   const manifest = JSON.parse(readFileSync(manifestPath, "utf8")).messages;
   assert.ok(manifest.length >= 15, "the writer recorded the samples");
@@ -102,6 +110,7 @@ async function bridsFile(bin, dir) {
   const byType = (t) => records.filter((r) => r.type === t);
   assert.equal(byType("Header").length, 1);
   assert.ok(byType("Chunk").length >= 3, "several chunks");
+  for (const c of byType("Chunk")) assert.equal(c.compression, compressed ? "zstd" : "");
   assert.equal(byType("Footer").length, 1);
   const dataEnd = byType("DataEnd");
   assert.equal(dataEnd.length, 1);
@@ -114,7 +123,7 @@ async function bridsFile(bin, dir) {
   assert.equal(streamMessages.length, manifest.length, "stream reader: message count");
 
   // The indexed reader: footer, summary (CRC checked), chunk indexes, chunks (CRC checked).
-  const indexed = await McapIndexedReader.Initialize({ readable: new TempBuffer(bytes) });
+  const indexed = await McapIndexedReader.Initialize({ readable: new TempBuffer(bytes), decompressHandlers });
   assert.ok(indexed.chunkIndexes.length >= 3);
   assert.equal(indexed.statistics.messageCount, BigInt(manifest.length), "statistics");
   const meta = [];
@@ -158,7 +167,7 @@ async function bridsFile(bin, dir) {
     const want = manifest.find((x) => x.topic === d.topic && x.sequence === m.sequence);
     assert.equal(hex(m.data), want.cdr);
   }
-  return `${manifest.length} messages on ${decoders.size} channels in ${indexed.chunkIndexes.length} ` +
+  return `${compressed ? "zstd" : "uncompressed"}: ${manifest.length} messages on ${decoders.size} channels in ${indexed.chunkIndexes.length} ` +
     `chunks; not decodable by @foxglove/omgidl-serialization: ${[...gaps].join(", ") || "none"}`;
 }
 
@@ -205,9 +214,15 @@ async function torn(bin, dir) {
 }
 
 async function jsFile(bin, dir) {
-  const file = join(dir, "js.mcap");
+  return [await jsFileOnce(bin, dir, false), await jsFileOnce(bin, dir, true)].join("; ");
+}
+
+async function jsFileOnce(bin, dir, compressed) {
+  const file = join(dir, compressed ? "js-zstd.mcap" : "js.mcap");
   const buffer = new TempBuffer();
-  const writer = new McapWriter({ writable: buffer, chunkSize: 300 });
+  const compressChunk = compressed
+    ? (data) => ({ compression: "zstd", compressedData: zstd.compress(data, 3) }) : undefined;
+  const writer = new McapWriter({ writable: buffer, chunkSize: 300, compressChunk });
   await writer.start({ profile: "x-js", library: "mcap-js interop test" });
   const schemas = [
     { name: "test::A", encoding: "omgidl", data: text.encode("module test { struct A { int32 v; }; };") },
@@ -253,7 +268,7 @@ async function jsFile(bin, dir) {
   const recovered = JSON.parse(run(bin, ["dump", "--recover", file]));
   assert.equal(recovered.complete, true, recovered.problem);
   assert.deepEqual(strip(recovered), want, "brids_mcap Recover reads what @mcap/core wrote");
-  return `${messages.length} messages in ${indexed.chunk_count} chunks`;
+  return `${compressed ? "zstd" : "uncompressed"}: ${messages.length} messages in ${indexed.chunk_count} chunks`;
 }
 
 const checks = { "brids-file": bridsFile, torn, "js-file": jsFile };

@@ -2,7 +2,7 @@
 // library is packaged for Debian 12. Plain C++20, no DDS. See idl/record/mcap/README.md.
 //
 // Writer: schemas, channels and metadata go straight into the data section; messages are
-// batched into uncompressed chunks (CRC-32 of their records) of about options.chunk_size
+// batched into chunks (uncompressed, or zstd; CRC-32 of their uncompressed records) of about options.chunk_size
 // bytes, each followed by its message indexes and flushed to the file whole, so a writer
 // killed mid-run leaves every chunk flushed before the kill readable. Close() writes Data End
 // (data-section CRC), the summary (schemas, channels, statistics, chunk indexes, metadata
@@ -101,6 +101,7 @@ struct WriterOptions {
   std::uint64_t chunk_size = 1024 * 1024;  // a chunk is closed once its records reach this
   std::string profile;                     // Header.profile ("" or e.g. "x-brids")
   std::string library = "brids_mcap";      // Header.library
+  bool zstd = false;                       // compress chunks with zstd (else none)
 };
 
 class Writer {

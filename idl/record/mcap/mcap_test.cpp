@@ -18,11 +18,11 @@ struct Sample {
   Contents expected;
 };
 
-Sample MakeFile(int n, std::uint64_t chunk_size) {
+Sample MakeFile(int n, std::uint64_t chunk_size, bool zstd = false) {
   std::ostringstream os;
   Sample s;
   {
-    Writer w(os, {.chunk_size = chunk_size, .profile = "x-test", .library = "test"});
+    Writer w(os, {.chunk_size = chunk_size, .profile = "x-test", .library = "test", .zstd = zstd});
     const auto pose = w.AddSchema("demo::Pose", "omgidl", std::string_view("struct Pose {};"));
     const auto frame = w.AddSchema("demo::Frame", "omgidl", std::string_view("struct Frame {};"));
     const auto a = w.AddChannel(pose, "brids/pose", "cdr", {{"qos", "reliable"}});
@@ -96,6 +96,45 @@ TEST(Mcap, RoundTripThroughTheSummaryAndTheScan) {
   EXPECT_EQ(scanned.dropped_bytes, 0U);
   EXPECT_EQ(scanned.valid_bytes, s.file.size());
   ExpectSameContents(scanned.contents, s.expected);
+}
+
+TEST(Mcap, ZstdChunksRoundTrip) {
+  const Sample s = MakeFile(40, 200, true);
+  const Sample plain = MakeFile(40, 200, false);
+  EXPECT_LT(s.file.size(), plain.file.size());  // repetitive payloads compress
+  EXPECT_NE(std::search(s.file.begin(), s.file.end(), std::begin("zstd"), std::end("zstd") - 1),
+            s.file.end());
+  ExpectSameContents(ReadIndexed(s.file, "z.mcap"), s.expected);
+  const Recovered r = Recover(s.file, "z.mcap");
+  EXPECT_TRUE(r.complete) << r.problem;
+  ExpectSameContents(r.contents, s.expected);
+}
+
+TEST(Mcap, TornOrCorruptZstdChunkIsDroppedWhole) {
+  const Sample s = MakeFile(30, 150, true);
+  std::size_t previous = 0;
+  for (std::size_t k = 0; k <= s.file.size(); ++k) {
+    const Recovered r = Recover(std::span<const std::uint8_t>(s.file.data(), k), "cut.mcap");
+    ASSERT_GE(r.contents.messages.size(), previous);
+    for (std::size_t i = 0; i < r.contents.messages.size(); ++i) {
+      ASSERT_EQ(r.contents.messages[i], s.expected.messages[i]);
+    }
+    previous = r.contents.messages.size();
+  }
+  EXPECT_EQ(previous, 30U);
+  std::mt19937 rng(5);
+  for (int round = 0; round < 500; ++round) {
+    Bytes f = s.file;
+    f[std::uniform_int_distribution<std::size_t>(8, f.size() - 9)(rng)] ^= 0x5A;
+    try {
+      ReadIndexed(f, "z.mcap");
+    } catch (const Error&) {
+    }
+    const Recovered r = Recover(f, "z.mcap");
+    for (std::size_t i = 0; i < r.contents.messages.size() && i < 30; ++i) {
+      EXPECT_EQ(r.contents.messages[i].sequence, s.expected.messages[i].sequence);
+    }
+  }
 }
 
 TEST(Mcap, EmptyFileIsValid) {

@@ -1,3 +1,5 @@
+#include <zstd.h>
+
 #include <algorithm>
 
 #include "idl/core/file_bytes.hpp"
@@ -138,15 +140,37 @@ void ReadChunk(const Record& r, std::string_view file, Contents& into) {
   const std::string compression = c.Str("compression");
   const std::uint64_t records_size = c.U64("records length");
   const std::uint64_t records_offset = c.offset();
-  const Span records = c.Take(records_size, "records");
+  const Span stored = c.Take(records_size, "records");
   const std::string where = "Chunk record at offset " + std::to_string(r.offset);
-  if (!compression.empty()) {
-    Fail(file, r.offset, where + ": unsupported compression '" + compression + "' (only none)");
-  }
-  if (uncompressed_size != records_size) {
+  Bytes unpacked;
+  if (compression == "zstd") {
+    // Both sizes come from the file: they must agree, and stay below a bound, before any
+    // memory is taken for them.
+    constexpr std::uint64_t kMaxChunk = std::uint64_t{1} << 30;
+    const unsigned long long frame = ZSTD_getFrameContentSize(stored.data(), stored.size());
+    if (uncompressed_size > kMaxChunk) {
+      Fail(file, r.offset, where + ": uncompressed_size " + std::to_string(uncompressed_size) +
+                               " exceeds the 1 GiB this reader takes");
+    }
+    if (frame == ZSTD_CONTENTSIZE_ERROR || frame != uncompressed_size) {
+      Fail(file, r.offset, where + ": zstd frame does not hold the " +
+                               std::to_string(uncompressed_size) + " bytes uncompressed_size says");
+    }
+    unpacked.resize(static_cast<std::size_t>(uncompressed_size));
+    const std::size_t n =
+        ZSTD_decompress(unpacked.data(), unpacked.size(), stored.data(), stored.size());
+    if (ZSTD_isError(n) != 0 || n != uncompressed_size) {
+      Fail(file, r.offset, where + ": zstd: " +
+                               (ZSTD_isError(n) != 0 ? ZSTD_getErrorName(n) : "short frame"));
+    }
+  } else if (!compression.empty()) {
+    Fail(file, r.offset, where + ": unsupported compression '" + compression + "' (none, zstd)");
+  } else if (uncompressed_size != records_size) {
     Fail(file, r.offset, where + ": uncompressed_size " + std::to_string(uncompressed_size) +
                              " differs from the records length " + std::to_string(records_size));
   }
+  // Offsets inside a compressed chunk count uncompressed bytes from its records field.
+  const Span records = compression.empty() ? stored : Span(unpacked);
   if (crc != 0) {
     const std::uint32_t actual = Crc32(records);
     if (actual != crc) {

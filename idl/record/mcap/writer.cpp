@@ -1,3 +1,5 @@
+#include <zstd.h>
+
 #include <algorithm>
 
 #include "idl/record/mcap/mcap.hpp"
@@ -152,14 +154,26 @@ void Writer::FlushChunk() {
     return;
   }
   const std::uint64_t chunk_offset = position_;
+  const char* compression = options_.zstd ? "zstd" : "";
+  Bytes packed;
+  if (options_.zstd) {
+    packed.resize(ZSTD_compressBound(chunk_.size()));
+    const std::size_t n = ZSTD_compress(packed.data(), packed.size(), chunk_.data(),
+                                        chunk_.size(), ZSTD_CLEVEL_DEFAULT);
+    if (ZSTD_isError(n) != 0) {
+      throw Error(name_ + ": zstd: " + ZSTD_getErrorName(n));
+    }
+    packed.resize(n);
+  }
+  const Bytes& records = options_.zstd ? packed : chunk_;
   Builder chunk;
   chunk.U64(chunk_start_);
   chunk.U64(chunk_end_);
   chunk.U64(chunk_.size());
   chunk.U32(Crc32(chunk_));
-  chunk.Str("");  // no compression
-  chunk.U64(chunk_.size());
-  chunk.Raw(chunk_);
+  chunk.Str(compression);
+  chunk.U64(records.size());
+  chunk.Raw(records);
   const Bytes chunk_record = Builder::Record(internal::kChunk, chunk.bytes);
 
   // The message indexes after the chunk, by channel id; written with the chunk in one go.
@@ -190,8 +204,8 @@ void Writer::FlushChunk() {
   ci.U32(static_cast<std::uint32_t>(offsets.bytes.size()));
   ci.Raw(offsets.bytes);
   ci.U64(out.size() - chunk_record.size());
-  ci.Str("");
-  ci.U64(chunk_.size());
+  ci.Str(compression);
+  ci.U64(records.size());
   ci.U64(chunk_.size());
   chunk_index_records_.push_back(std::move(ci.bytes));
   stats_.chunk_count += 1;

@@ -1,5 +1,5 @@
 // Test equipment for the MCAP interoperability tests (tests/js/mcap_check.mjs drives it):
-//   brids_mcap_interop write OUT.mcap OUT.json   Pose, EStop, QTable and EpisodeRecord samples
+//   brids_mcap_interop write [--zstd] OUT.mcap OUT.json   Pose, EStop, QTable and EpisodeRecord samples
 //       written by typed DDS writers on loopback domain 140, taken as the CDR bytes Cyclone
 //       carries (RawReader), recorded with brids_mcap (omgidl schemas from idl/wire/brids.idl);
 //       OUT.json lists each message and the values written, for an independent decoder.
@@ -166,11 +166,12 @@ struct Recording {
   }
 };
 
-int Write(const std::string& out, const std::string& json) {
+int Write(const std::string& out, const std::string& json, bool zstd) {
   brids::dds::Domain domain(140, brids::dds::CycloneXml(brids::config::Network()));
   brids::dds::Participant participant(domain, "mcap-interop");
   brids::mcap::WriterOptions options;
   options.chunk_size = 512;  // several chunks
+  options.zstd = zstd;
   brids::mcap::Writer mcap(std::filesystem::path(out), options);
   std::vector<std::string> manifest;
   Recording rec{mcap, manifest, {}};
@@ -297,7 +298,8 @@ int Dump(const std::string& file, bool recover) {
 int main(int argc, char** argv) {
   const std::vector<std::string> a(argv + 1, argv + argc);
   try {
-    if (a.size() == 3 && a[0] == "write") return Write(a[1], a[2]);
+    if (a.size() == 3 && a[0] == "write") return Write(a[1], a[2], false);
+    if (a.size() == 4 && a[0] == "write" && a[1] == "--zstd") return Write(a[2], a[3], true);
     if (a.size() == 3 && a[0] == "torn") return Torn(a[1], std::stoull(a[2]));
     if (a.size() == 2 && a[0] == "dump") return Dump(a[1], false);
     if (a.size() == 3 && a[0] == "dump" && a[1] == "--recover") return Dump(a[2], true);
@@ -305,7 +307,7 @@ int main(int argc, char** argv) {
     std::cerr << "brids_mcap_interop: " << e.what() << "\n";
     return 1;
   }
-  std::cerr << "usage: brids_mcap_interop write OUT.mcap OUT.json | torn OUT.mcap STALL_AT | "
+  std::cerr << "usage: brids_mcap_interop write [--zstd] OUT.mcap OUT.json | torn OUT.mcap STALL_AT | "
                "dump [--recover] FILE\n";
   return 2;
 }
