@@ -7,9 +7,9 @@
 // source timestamp given (or now). The type and QoS of the topic come from the TopicDef as for
 // Reader<T> / Writer<T>, so a raw and a typed endpoint of one topic match each other.
 //
-// Schemas: WireIdlText() is idl/wire/brids.idl as built (embedded at build time), and
-// WireTypeName<T>() the fully qualified IDL name of T ("brids::wire::Pose"): an MCAP schema
-// (encoding "omgidl") is exactly this pair.
+// Schemas: WireIdlText() is idl/wire/brids.idl as built (wire::kWireIdl, generated with the
+// types), and WireTypeName<T>() the fully qualified IDL name of T ("brids::wire::Pose"): an
+// MCAP schema (encoding "omgidl") is exactly this pair.
 #pragma once
 
 #include <dds/dds.h>
@@ -28,12 +28,12 @@ struct ddsi_sertype;
 namespace brids::dds {
 
 // The text of idl/wire/brids.idl the wire types were generated from.
-std::string_view WireIdlText();
+inline std::string_view WireIdlText() { return wire::kWireIdl; }
 
 // The fully qualified IDL name of a wire type, e.g. "brids::wire::Pose".
 template <WireType T>
 std::string_view WireTypeName() {
-  return WireTraits<T>::Descriptor()->m_typename;
+  return wire::Describe<T>::kName;
 }
 
 struct RawSample {

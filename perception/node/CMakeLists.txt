@@ -4,7 +4,8 @@ brids_library(brids_perception_wire SOURCES pose_wire.cpp
   DEPS brids_perception_tracker brids_perception_render brids_dds)
 
 brids_library(brids_tracker_node SOURCES tracker_node.cpp
-  DEPS brids_perception_wire brids_perception_tracker brids_perception_render brids_world brids_dds)
+  DEPS brids_perception_wire brids_perception_tracker brids_perception_render brids_episode_tally
+    brids_dds)
 brids_executable(brids_tracker SOURCES tracker_main.cpp DEPS brids_tracker_node)
 
 brids_library(brids_perception_viewer SOURCES arena_view.cpp DEPS brids_config_proto brids_core ${OpenCV_LIBS})

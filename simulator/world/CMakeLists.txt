@@ -1,7 +1,11 @@
 # simulator/world/: arena, walls and contacts, insect models, the one step function.
+# The episode tally (arrival, mean distance, end of episode) is its own library: the tracker
+# node tallies the tracked insect with it without linking the world.
+brids_library(brids_episode_tally SOURCES episode_tally.cpp DEPS brids_config_proto brids_core)
+
 brids_library(brids_world
-  SOURCES world.cpp episode_tally.cpp
-  DEPS brids_kinematics brids_config brids_core)
+  SOURCES world.cpp
+  DEPS brids_episode_tally brids_kinematics brids_config brids_core)
 
 brids_test(brids_world_unit_tests
   SOURCES world_test.cpp
