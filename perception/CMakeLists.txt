@@ -38,4 +38,11 @@ brids_test(brids_perception_offline_tests
   SOURCES tracker/offline_clip_test.cpp
   DEPS brids_perception_tracker LABEL integration TIMEOUT 300)
 add_dependencies(brids_perception_offline_tests brids_render brids_calibrate brids_track_offline)
+
+# brids_calibrate through the tools: a bad chessboard view, floor reference markers with robots at
+# 50 mm, a reference marker given wrong, bad heights, the dictionary.
+brids_test(brids_calibrate_tool_tests
+  SOURCES camera/calibrate_tool_test.cpp
+  DEPS brids_perception_tracker brids_perception_render brids_config LABEL integration TIMEOUT 300)
+add_dependencies(brids_calibrate_tool_tests brids_render brids_calibrate brids_track_offline)
 add_subdirectory(node)

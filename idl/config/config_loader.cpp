@@ -4,6 +4,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -18,13 +19,52 @@ namespace {
 
 namespace pb = google::protobuf;
 
+std::string EnumNames(const pb::EnumDescriptor* e) {
+  std::string out;
+  for (int i = 0; i < e->value_count(); ++i) out += (i ? ", " : "") + e->value(i)->name();
+  return out;
+}
+
+// The valid names of every enum field called 'field' in the schema, for a parser error
+// 'Unknown enumeration value of "X" for field "F".' (which names neither the type nor them).
+std::string ValidEnumNames(const std::string& message) {
+  const std::string key = "for field \"";
+  const auto at = message.find(key);
+  if (message.rfind("Unknown enumeration value", 0) != 0 || at == std::string::npos) return "";
+  const std::string field =
+      message.substr(at + key.size(), message.find('"', at + key.size()) - at - key.size());
+  std::vector<const pb::Descriptor*> todo{Config::descriptor()};
+  std::vector<const pb::Descriptor*> seen;
+  std::vector<const pb::EnumDescriptor*> found;
+  while (!todo.empty()) {
+    const pb::Descriptor* d = todo.back();
+    todo.pop_back();
+    if (std::find(seen.begin(), seen.end(), d) != seen.end()) continue;
+    seen.push_back(d);
+    for (int i = 0; i < d->field_count(); ++i) {
+      const pb::FieldDescriptor* f = d->field(i);
+      if (f->message_type() != nullptr) todo.push_back(f->message_type());
+      if (f->enum_type() != nullptr && f->name() == field &&
+          std::find(found.begin(), found.end(), f->enum_type()) == found.end()) {
+        found.push_back(f->enum_type());
+      }
+    }
+  }
+  std::string out;
+  for (const pb::EnumDescriptor* e : found) {
+    out += std::string(out.empty() ? " (valid: " : "; ") +
+           (found.size() > 1 ? e->full_name() + ": " : "") + EnumNames(e);
+  }
+  return out.empty() ? out : out + ")";
+}
+
 class CollectingErrors : public pb::io::ErrorCollector {
  public:
   explicit CollectingErrors(std::string file) : file_(std::move(file)) {}
   void AddError(int line, pb::io::ColumnNumber column, const std::string& message) override {
     if (first_.empty()) {
       first_ = file_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
-               message;
+               message + ValidEnumNames(message);
     }
   }
   void AddWarning(int, pb::io::ColumnNumber, const std::string&) override {}
@@ -380,8 +420,9 @@ void ApplyOverride(Config& config, const std::string& assignment) {
         const bool quoted = value.size() >= 2 && value.front() == '"' && value.back() == '"';
         refl->SetString(msg, f, quoted ? value.substr(1, value.size() - 2) : value);
       } else if (!pb::TextFormat::ParseFieldValueFromString(value, f, msg)) {
-        throw ConfigError(where + ": cannot parse '" + value + "' as " + f->type_name() + " for " +
-                          path);
+        throw ConfigError(
+            where + ": cannot parse '" + value + "' as " + f->type_name() + " for " + path +
+            (f->enum_type() != nullptr ? " (valid: " + EnumNames(f->enum_type()) + ")" : ""));
       }
       return;
     }

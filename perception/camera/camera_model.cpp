@@ -3,6 +3,7 @@
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 namespace brids::perception {
 namespace {
@@ -180,14 +181,24 @@ PlanePose PoseFromMap(const CameraModel& camera, const PlaneMap& map) {
 
 }  // namespace
 
+PlaneMap PlaneAt(const CameraModel& camera, const CameraPose& pose, double height_mm) {
+  // Ideal pixel ~ K [r1 r2 (t + z r3)] [x y 1]^T.
+  const cv::Matx33d& r = pose.rotation;
+  const cv::Vec3d t = pose.translation + height_mm * cv::Vec3d(r(0, 2), r(1, 2), r(2, 2));
+  if (!(t[2] > 0)) throw CalibrationError("plane map: plane is not in front of the camera");
+  const cv::Matx33d g(r(0, 0), r(0, 1), t[0], r(1, 0), r(1, 1), t[1], r(2, 0), r(2, 1), t[2]);
+  return PlaneMap((camera.intrinsics().camera_matrix * g).inv(), height_mm);
+}
+
+CameraPose PoseFromPlaneMap(const CameraModel& camera, const PlaneMap& map) {
+  const PlanePose plane = PoseFromMap(camera, map);
+  // Plane coordinates (x, y, z - h): world translation = t - h r3.
+  const cv::Vec3d r3(plane.rotation(0, 2), plane.rotation(1, 2), plane.rotation(2, 2));
+  return {plane.rotation, plane.translation - map.height_mm() * r3};
+}
+
 PlaneMap DerivePlaneMap(const CameraModel& camera, const PlaneMap& known, double target_height_mm) {
-  const PlanePose pose = PoseFromMap(camera, known);
-  const double dz = target_height_mm - known.height_mm();
-  const cv::Vec3d r3(pose.rotation(0, 2), pose.rotation(1, 2), pose.rotation(2, 2));
-  const cv::Vec3d t = pose.translation + dz * r3;
-  const cv::Matx33d g(pose.rotation(0, 0), pose.rotation(0, 1), t[0], pose.rotation(1, 0),
-                      pose.rotation(1, 1), t[1], pose.rotation(2, 0), pose.rotation(2, 1), t[2]);
-  return PlaneMap((camera.intrinsics().camera_matrix * g).inv(), target_height_mm);
+  return PlaneAt(camera, PoseFromPlaneMap(camera, known), target_height_mm);
 }
 
 CameraPlacement PlacementAbove(const CameraModel& camera, const PlaneMap& map) {
@@ -287,7 +298,8 @@ Intrinsics LoadIntrinsics(const std::filesystem::path& file) {
 }
 
 void SavePlaneMaps(const std::filesystem::path& file, const PlaneMap& marker_plane,
-                   const PlaneMap& floor, double fit_rms_mm) {
+                   const PlaneMap& floor, double fit_rms_mm,
+                   const std::optional<CameraPose>& pose) {
   cv::FileStorage fs(file.string(), cv::FileStorage::WRITE);
   WriteCheck(fs, file);
   fs << "marker_height_mm" << marker_plane.height_mm();
@@ -295,6 +307,10 @@ void SavePlaneMaps(const std::filesystem::path& file, const PlaneMap& marker_pla
   fs << "floor_height_mm" << floor.height_mm();
   fs << "floor_homography" << cv::Mat(floor.pixel_to_world());
   fs << "fit_rms_mm" << fit_rms_mm;
+  if (pose) {
+    fs << "camera_rotation" << cv::Mat(pose->rotation);
+    fs << "camera_translation" << cv::Mat(pose->translation);
+  }
 }
 
 PlaneMaps LoadPlaneMaps(const std::filesystem::path& file) {
@@ -308,6 +324,22 @@ PlaneMaps LoadPlaneMaps(const std::filesystem::path& file) {
     maps.marker_plane = PlaneMap(m, hm);
     maps.floor = PlaneMap(f, hf);
   });
+  if (!fs["camera_rotation"].empty() || !fs["camera_translation"].empty()) {
+    CameraPose pose;
+    pose.rotation = cv::Matx33d(ReadMatrix(fs, file, "camera_rotation", 3, 3));
+    const cv::Mat t = ReadMatrix(fs, file, "camera_translation", 3, 1);
+    pose.translation = {t.at<double>(0), t.at<double>(1), t.at<double>(2)};
+    for (int i = 0; i < 9; ++i) {
+      if (!std::isfinite(pose.rotation.val[i])) {
+        throw CalibrationError(file.string() + ": node 'camera_rotation' is not finite");
+      }
+    }
+    const cv::Matx33d orthogonality = pose.rotation.t() * pose.rotation - cv::Matx33d::eye();
+    if (cv::norm(orthogonality) > 1e-6) {
+      throw CalibrationError(file.string() + ": node 'camera_rotation' is not a rotation");
+    }
+    maps.pose = pose;
+  }
   return maps;
 }
 
@@ -316,6 +348,31 @@ ArenaGeometry LoadArenaGeometry(const std::filesystem::path& intrinsics_file,
   const Intrinsics in = LoadIntrinsics(intrinsics_file);
   const PlaneMaps maps = LoadPlaneMaps(homography_file);
   return ArenaGeometry{CameraModel(in), maps.marker_plane, maps.floor};
+}
+
+ArenaGeometry LoadArenaGeometry(const std::filesystem::path& intrinsics_file,
+                                const std::filesystem::path& homography_file,
+                                double robot_marker_height_mm) {
+  const CameraModel camera(LoadIntrinsics(intrinsics_file));
+  const PlaneMaps maps = LoadPlaneMaps(homography_file);
+  const double file_mm = maps.marker_plane.height_mm();
+  if (std::abs(file_mm - robot_marker_height_mm) > 0.5) {
+    std::ostringstream msg;
+    msg << homography_file.string() << ": its robot-marker plane is at " << file_mm
+        << " mm (marker_height_mm; brids_calibrate homography takes it from "
+           "perception.aruco.marker_height_mm), but perception.aruco.marker_height_mm is "
+        << robot_marker_height_mm
+        << " mm: calibrate again with the robots' height, or set perception.aruco.marker_height_mm="
+        << file_mm;
+    throw CalibrationError(msg.str());
+  }
+  ArenaGeometry g{camera, maps.marker_plane, maps.floor};
+  Rethrow(homography_file, [&] {
+    const CameraPose pose = maps.pose ? *maps.pose : PoseFromPlaneMap(camera, maps.marker_plane);
+    g.marker_plane = PlaneAt(camera, pose, robot_marker_height_mm);
+    g.floor = PlaneAt(camera, pose, 0.0);
+  });
+  return g;
 }
 
 }  // namespace brids::perception

@@ -12,11 +12,14 @@
 //   intrinsics:  image_width, image_height (int), camera_matrix (3x3 double),
 //                distortion_coefficients (1x5 double), rms_reprojection_px (double)
 //   homography:  marker_height_mm (double), marker_plane_homography (3x3 double, ideal
-//                pixel -> world mm), floor_homography (3x3 double), fit_rms_mm (double)
+//                pixel -> world mm), floor_height_mm, floor_homography (3x3 double),
+//                fit_rms_mm (double), and (optional) camera_rotation (3x3), camera_translation
+//                (3x1): the camera pose solved from the reference markers
 #pragma once
 
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -102,6 +105,19 @@ struct CameraPlacement {
 };
 CameraPlacement PlacementAbove(const CameraModel& camera, const PlaneMap& map);
 
+// The camera's pose in the arena: camera coordinates = rotation * world + translation (world
+// mm, z up from the floor). Every horizontal plane's map follows from it and the intrinsics.
+struct CameraPose {
+  cv::Matx33d rotation = cv::Matx33d::eye();
+  cv::Vec3d translation{0, 0, 0};
+  [[nodiscard]] cv::Vec3d Centre() const { return -(rotation.t() * translation); }
+};
+// The map of the plane z = 'height_mm' seen by 'camera' at 'pose'. Throws CalibrationError if
+// the plane is not in front of the camera.
+PlaneMap PlaneAt(const CameraModel& camera, const CameraPose& pose, double height_mm);
+// The pose fixed by the map of one horizontal plane (as DerivePlaneMap uses it).
+CameraPose PoseFromPlaneMap(const CameraModel& camera, const PlaneMap& map);
+
 // Camera + marker plane + floor: observed pixel <-> world, the tracker's whole geometry.
 struct ArenaGeometry {
   CameraModel camera;
@@ -127,14 +143,26 @@ struct ArenaGeometry {
 void SaveIntrinsics(const std::filesystem::path& file, const Intrinsics& intrinsics,
                     double rms_reprojection_px);
 Intrinsics LoadIntrinsics(const std::filesystem::path& file);
+// 'pose' (from the reference markers) is written as camera_rotation / camera_translation when
+// given; files without it are read by recovering the pose from the marker-plane map.
 void SavePlaneMaps(const std::filesystem::path& file, const PlaneMap& marker_plane,
-                   const PlaneMap& floor, double fit_rms_mm);
+                   const PlaneMap& floor, double fit_rms_mm,
+                   const std::optional<CameraPose>& pose = std::nullopt);
 struct PlaneMaps {
   PlaneMap marker_plane;
   PlaneMap floor;
+  std::optional<CameraPose> pose;  // absent in files written before the pose was stored
 };
 PlaneMaps LoadPlaneMaps(const std::filesystem::path& file);
+// The geometry as the files have it (marker plane at the file's marker_height_mm).
 ArenaGeometry LoadArenaGeometry(const std::filesystem::path& intrinsics_file,
                                 const std::filesystem::path& homography_file);
+// The tracker's geometry: the robots' marker plane at 'robot_marker_height_mm'
+// (perception.aruco.marker_height_mm) and the floor, both from the file's camera pose. Throws
+// CalibrationError naming both heights when the file's robot-marker plane lies at another
+// height (more than 0.5 mm off): it was calibrated for other robots.
+ArenaGeometry LoadArenaGeometry(const std::filesystem::path& intrinsics_file,
+                                const std::filesystem::path& homography_file,
+                                double robot_marker_height_mm);
 
 }  // namespace brids::perception

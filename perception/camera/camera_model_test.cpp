@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <utility>
 
 #include "idl/core/random_stream.hpp"
 #include "perception/testing/default_scene.hpp"
@@ -128,6 +129,53 @@ TEST(CalibrationFiles, RoundTrip) {
   const PlaneMaps maps = LoadPlaneMaps(dir / "h.yaml");
   EXPECT_DOUBLE_EQ(maps.marker_plane.height_mm(), 50);
   EXPECT_LT((maps.floor.ToWorld({10, 20}) - truth.floor.ToWorld({10, 20})).norm(), 1e-9);
+}
+
+// The tracker's geometry follows the file's camera pose at the configured robots' height; a
+// file made for robots at another height (e.g. the old single plane with floor markers,
+// marker_height_mm 0) is refused naming both heights.
+TEST(CalibrationFiles, TrackerGeometryFollowsThePoseAndRefusesAnotherRobotHeight) {
+  const auto dir = TempDir("robot_height");
+  const auto c = testing::DefaultConfig();
+  const ArenaGeometry truth = testing::DefaultGeometry(c);
+  SaveIntrinsics(dir / "i.yaml", truth.camera.intrinsics(), 0.1);
+  const PlacedCamera placed = OverheadCamera(c.perception().renderer(), 2200, 1800);
+  const CameraPose pose{placed.rotation, placed.translation};
+  SavePlaneMaps(dir / "with_pose.yaml", truth.marker_plane, truth.floor, 0.1, pose);
+  const PlaneMaps maps = LoadPlaneMaps(dir / "with_pose.yaml");
+  ASSERT_TRUE(maps.pose.has_value());
+  EXPECT_LT(cv::norm(maps.pose->translation - pose.translation), 1e-9);
+  const ArenaGeometry g = LoadArenaGeometry(dir / "i.yaml", dir / "with_pose.yaml", 50.0);
+  // An old file (no pose), planes at the floor only: robots at 50 mm are refused.
+  SavePlaneMaps(dir / "floor_only.yaml", truth.floor, truth.floor, 0.1);
+  for (const auto& [file, mm] :
+       {std::pair{dir / "with_pose.yaml", 30.0}, std::pair{dir / "floor_only.yaml", 50.0}}) {
+    try {
+      (void)LoadArenaGeometry(dir / "i.yaml", file, mm);
+      ADD_FAILURE() << file << " accepted for " << mm << " mm";
+    } catch (const CalibrationError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(file.filename().string()), std::string::npos) << what;
+      EXPECT_NE(
+          what.find("perception.aruco.marker_height_mm is " + std::to_string(static_cast<int>(mm))),
+          std::string::npos)
+          << what;
+      EXPECT_NE(what.find(mm == 30.0 ? "at 50 mm" : "at 0 mm"), std::string::npos) << what;
+    }
+  }
+  // A file without the pose (written before it was stored) still works: pose from the plane.
+  SavePlaneMaps(dir / "no_pose.yaml", truth.marker_plane, truth.floor, 0.1);
+  const ArenaGeometry old = LoadArenaGeometry(dir / "i.yaml", dir / "no_pose.yaml", 50.0);
+  for (double x = 100; x <= 2100; x += 500) {
+    for (double y = 100; y <= 1700; y += 400) {
+      const cv::Point2d px = truth.marker_plane.ToPixel({x, y});
+      EXPECT_LT((g.marker_plane.ToWorld(px) - Vec2(x, y)).norm(), 1e-6);
+      EXPECT_LT((old.marker_plane.ToWorld(px) - Vec2(x, y)).norm(), 1e-6);
+      const cv::Point2d pf = truth.floor.ToPixel({x, y});
+      EXPECT_LT((g.floor.ToWorld(pf) - Vec2(x, y)).norm(), 1e-6);
+      EXPECT_LT((old.floor.ToWorld(pf) - Vec2(x, y)).norm(), 1e-6);
+    }
+  }
 }
 
 void ExpectLoadError(const std::filesystem::path& file, const std::string& needle) {

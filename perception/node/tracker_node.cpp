@@ -79,7 +79,8 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
     }
     try {
       geometry_ = LoadArenaGeometry(ctx.loaded_config().Resolve(cal.intrinsics_file()),
-                                    ctx.loaded_config().Resolve(cal.homography_file()));
+                                    ctx.loaded_config().Resolve(cal.homography_file()),
+                                    config_.aruco().marker_height_mm());
     } catch (const CalibrationError& e) {
       throw config::ConfigError(std::string("perception.calibration: ") + e.what());
     }

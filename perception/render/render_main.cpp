@@ -1,7 +1,7 @@
 // brids_render: synthetic camera footage for tests, benchmarks and calibration.
 //   brids_render clip --out clip.mkv --truth truth.csv [--frames 150] [--seed 1] [--no-touch]
 //   brids_render chessboards --out-dir DIR [--count 12]
-//   brids_render arena-markers --out arena.png
+//   brids_render arena-markers --out arena.png [--marker ID,X,Y[,Z] ... [--marker-mm 70]]
 // Settings come from the perception.renderer / perception.aruco sections of --config
 // (defaults without one) and --set overrides ("perception.renderer.noise_sigma=2").
 // A clip --out containing '%' (e.g. frames/f_%05d.png) is written as an image sequence,
@@ -64,16 +64,30 @@ int main(int argc, char** argv) {
   int count = 12;
   boards->add_option("--out-dir", out_dir)->required();
   boards->add_option("--count", count)->check(CLI::Range(3, 200));
-  auto* arena = app.add_subcommand("arena-markers", "the default arena calibration markers");
+  auto* arena = app.add_subcommand(
+      "arena-markers", "calibration reference markers: the default ones on robots, or --marker");
   std::string arena_out;
+  std::vector<std::string> marker_specs;
+  double reference_mm = 0;
   arena->add_option("--out", arena_out)->required();
+  arena->add_option("--marker", marker_specs,
+                    "ID,X_MM,Y_MM[,Z_MM]: a flat reference marker centred there, Z (default 0) "
+                    "above the floor (repeatable); without it the default markers (ids 20..27) "
+                    "ride on robots at perception.aruco.marker_height_mm");
+  arena
+      ->add_option("--marker-mm", reference_mm,
+                   "black-square side of the --marker markers; 0: perception.aruco.marker_size_mm")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
   brids::config::SetHelpFooter(
       app,
       "brids_render clip --out clip.avi --truth truth.csv --frames 150 --seed 1\n"
       "brids_render --config deploy/config/sim_tracker.pbtxt clip --out frames/f%05d.png --truth "
       "truth.csv\n"
       "brids_render chessboards --out-dir boards --count 12\n"
-      "brids_render arena-markers --out arena.png",
+      "brids_render arena-markers --out arena.png\n"
+      "brids_render arena-markers --out floor.png --marker 40,0,0 --marker 41,2200,0 --marker "
+      "42,2200,1800 --marker 43,0,1800",
       "0 written; 1 a file could not be written or the config is bad; 2 bad command line.");
   if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
 
@@ -145,8 +159,25 @@ int main(int argc, char** argv) {
       std::cout << poses.size() << " boards (9x6 inner corners, 60 mm) -> " << out_dir << "\n";
     } else {
       bp::WorldState s;
-      for (const auto& m : bp::DefaultArenaMarkers(a.width_mm(), a.height_mm())) {
-        s.robots.push_back({static_cast<std::uint32_t>(m.id), brids::Pose2{m.world, 0.0}});
+      for (const auto& spec : marker_specs) {
+        bp::ArenaMarker m;
+        try {
+          m = bp::ParseArenaMarker(spec, 0.0);
+        } catch (const std::invalid_argument& e) {
+          std::cerr << "brids_render: --marker " << e.what() << "\n";
+          return 2;
+        }
+        bp::ReferenceMarkerState r;
+        r.marker_id = static_cast<std::uint32_t>(m.id);
+        r.centre = m.world;
+        r.height_mm = m.height_mm;
+        r.side_mm = reference_mm > 0 ? reference_mm : p.aruco().marker_size_mm();
+        s.reference_markers.push_back(r);
+      }
+      if (marker_specs.empty()) {
+        for (const auto& m : bp::DefaultArenaMarkers(a.width_mm(), a.height_mm())) {
+          s.robots.push_back({static_cast<std::uint32_t>(m.id), brids::Pose2{m.world, 0.0}});
+        }
       }
       if (!cv::imwrite(arena_out, renderer.Render(s, 0))) {
         throw std::runtime_error(arena_out + ": cannot write");

@@ -214,14 +214,8 @@ cv::Point2d Renderer::Project(const cv::Vec3d& world) const {
 
 ArenaGeometry TrueGeometry(const PlacedCamera& camera, double marker_height_mm) {
   const CameraModel model(camera.intrinsics);
-  auto plane = [&](double z) {
-    // Ideal pixel ~ K [r1 r2 (t + z r3)] [x y 1]^T.
-    const cv::Matx33d& r = camera.rotation;
-    const cv::Vec3d t = camera.translation + z * cv::Vec3d(r(0, 2), r(1, 2), r(2, 2));
-    const cv::Matx33d g(r(0, 0), r(0, 1), t[0], r(1, 0), r(1, 1), t[1], r(2, 0), r(2, 1), t[2]);
-    return PlaneMap((camera.intrinsics.camera_matrix * g).inv(), z);
-  };
-  return ArenaGeometry{model, plane(marker_height_mm), plane(0.0)};
+  const CameraPose pose{camera.rotation, camera.translation};
+  return ArenaGeometry{model, PlaneAt(model, pose, marker_height_mm), PlaneAt(model, pose, 0.0)};
 }
 
 ArenaGeometry Renderer::TrueGeometry() const {
@@ -250,7 +244,18 @@ cv::Mat Renderer::Render(const WorldState& state, std::uint64_t frame_index) con
   struct Object {
     cv::Rect box;
     const RobotState* robot = nullptr;
-    cv::Mat cells;  // 6x6 marker cells (robots)
+    cv::Mat cells;  // marker cells, black border included (robots, reference markers)
+    const ReferenceMarkerState* reference = nullptr;
+  };
+  const std::string dictionary = config::ArucoDetector::Dictionary_Name(robot_.dictionary());
+  const int cells = aruco::MarkerBits(dictionary) + 2;
+  // The marker's value at (fwd, left) from its centre along its top edge's direction and to its
+  // left, inside the black square of half side 'half': row 0 at the top edge, column 0 at the
+  // left edge.
+  auto cell_value = [cells](const cv::Mat& bits, double fwd, double left, double half) {
+    const int row = std::clamp(static_cast<int>((half - fwd) / (2 * half) * cells), 0, cells - 1);
+    const int col = std::clamp(static_cast<int>((half - left) / (2 * half) * cells), 0, cells - 1);
+    return bits.at<std::uint8_t>(row, col) > 127 ? kPlateWhite : kMarkerBlack;
   };
   std::vector<Object> objects;
   auto box_of = [&](const std::vector<cv::Vec3d>& pts) {
@@ -276,8 +281,19 @@ cv::Mat Renderer::Render(const WorldState& state, std::uint64_t frame_index) con
                          robot.pose.position.y() + reach * std::sin(a), z);
       }
     }
-    cv::Mat marker = aruco::DrawMarker(static_cast<int>(robot.marker_id), 6);
-    objects.push_back({box_of(pts), &robot, marker});
+    cv::Mat marker = aruco::DrawMarker(static_cast<int>(robot.marker_id), cells, dictionary);
+    objects.push_back({box_of(pts), &robot, marker, nullptr});
+  }
+  for (const ReferenceMarkerState& m : state.reference_markers) {
+    std::vector<cv::Vec3d> pts;
+    const double reach = 0.75 * m.side_mm * std::sqrt(2.0);
+    for (int k = 0; k < 8; ++k) {
+      const double a = k * kTwoPi / 8;
+      pts.emplace_back(m.centre.x() + reach * std::cos(a), m.centre.y() + reach * std::sin(a),
+                       m.height_mm);
+    }
+    objects.push_back({box_of(pts), nullptr,
+                       aruco::DrawMarker(static_cast<int>(m.marker_id), cells, dictionary), &m});
   }
   if (state.beetle) {
     std::vector<cv::Vec3d> pts;
@@ -287,7 +303,7 @@ cv::Mat Renderer::Render(const WorldState& state, std::uint64_t frame_index) con
       pts.emplace_back(state.beetle->position.x() + reach * std::cos(a),
                        state.beetle->position.y() + reach * std::sin(a), 0.0);
     }
-    objects.push_back({box_of(pts), nullptr, cv::Mat()});
+    objects.push_back({box_of(pts), nullptr, cv::Mat(), nullptr});
   }
 
   // Colour of one ray: the nearest surface it meets (plates, bodies, beetle, floor).
@@ -305,14 +321,24 @@ cv::Mat Renderer::Render(const WorldState& state, std::uint64_t frame_index) con
       if (std::abs(fwd) <= half_plate && std::abs(left) <= half_plate) {
         hit = true;
         if (std::abs(fwd) < half_marker && std::abs(left) < half_marker) {
-          // Marker bitmap: row 0 at the front edge, column 0 at the left edge.
-          const int row =
-              std::clamp(static_cast<int>((half_marker - fwd) / (2 * half_marker) * 6), 0, 5);
-          const int col =
-              std::clamp(static_cast<int>((half_marker - left) / (2 * half_marker) * 6), 0, 5);
-          return o->cells.at<std::uint8_t>(row, col) > 127 ? kPlateWhite : kMarkerBlack;
+          return cell_value(o->cells, fwd, left, half_marker);  // top edge at the front
         }
         return kPlateWhite;
+      }
+    }
+    for (const Object* o : here) {
+      if (o->reference == nullptr) continue;
+      const ReferenceMarkerState& m = *o->reference;
+      const cv::Vec3d at = Hit(ray.origin, ray.direction, m.height_mm);
+      const Vec2 d = Vec2(at[0], at[1]) - m.centre;
+      const double up = m.theta + kTwoPi / 4;  // the top edge faces +y at theta 0
+      const double fwd = d.dot(UnitVector(up));
+      const double left = d.dot(UnitVector(up + kTwoPi / 4));
+      const double half = m.side_mm / 2.0;
+      if (std::abs(fwd) <= 1.5 * half && std::abs(left) <= 1.5 * half) {
+        hit = true;
+        return std::abs(fwd) < half && std::abs(left) < half ? cell_value(o->cells, fwd, left, half)
+                                                             : kPlateWhite;
       }
     }
     for (const Object* o : here) {

@@ -1,8 +1,9 @@
 // Synthetic overhead-camera frames from a ground-truth world state.
 //
 // The scene: a textured floor (z = 0), robots as 70 mm cylinders whose top (z = marker
-// height) carries a white square plate with a 4x4 ArUco marker (the marker's top edge
-// points along the robot's heading), a dark beetle silhouette on the floor. The camera is a
+// height) carries a white square plate with a marker of perception.aruco.dictionary (the
+// marker's top edge points along the robot's heading), flat reference markers at their own
+// heights (WorldState::reference_markers), a dark beetle silhouette on the floor. The camera is a
 // pinhole with OpenCV distortion looking straight down at the arena centre; every sample is
 // a ray through the distorted pixel, so lens distortion and the parallax of the raised
 // markers are exact. Then vignetting, blur (+ optional defocus and motion blur) and Gaussian

@@ -6,6 +6,7 @@
 #include "perception/camera/calibration.hpp"
 #include "perception/render/scripted_motion.hpp"
 #include "perception/testing/default_scene.hpp"
+#include "perception/tracker/tracker.hpp"
 
 namespace brids::perception {
 namespace {
@@ -80,6 +81,76 @@ TEST_F(RendererTest, BeetleIsDarkOnALightFloorAtItsProjection) {
   const double floor = img.at<std::uint8_t>(static_cast<int>(away.y), static_cast<int>(away.x));
   EXPECT_LT(beetle, 70);
   EXPECT_GT(floor, 120);
+}
+
+// perception.aruco.dictionary reaches the renderer and the tracker: each dictionary a lab may
+// print renders, and the tracker finds every robot with its id; a detector of the default 4x4
+// dictionary finds none of them in the same frames (so the markers really are of the other one).
+TEST(Dictionaries, EachRendersAndTracks) {
+  for (const std::string name : {"DICT_5X5_1000", "DICT_6X6_1000", "DICT_APRILTAG_36h11"}) {
+    const auto c = testing::DefaultConfig({"perception.aruco.dictionary=" + name});
+    const Renderer r = testing::DefaultRenderer(c);
+    Tracker tracker(c.perception(), r.TrueGeometry());
+    ScriptOptions o;
+    o.frames = 3;
+    o.touching = false;
+    const auto clip = ScriptedClip(o);
+    const aruco::Detector default_dictionary(aruco::DetectorTuning{});
+    for (std::size_t k = 0; k < clip.size(); ++k) {
+      const cv::Mat frame = r.Render(clip[k], k);
+      const FrameResult result = tracker.Track(frame, static_cast<std::int64_t>(k));
+      int measured = 0;
+      for (const TrackedPose& p : result.poses) {
+        if (p.kind != EntityKind::kRobot || p.state != TrackState::kMeasured) continue;
+        ++measured;
+        ASSERT_GE(p.entity_id, 1U);
+        ASSERT_LE(p.entity_id, 10U);
+        const Pose2& truth = clip[k].robots[p.entity_id - 1].pose;
+        EXPECT_LT((p.pose.position - truth.position).norm(), 1.5)
+            << name << " robot " << p.entity_id;
+      }
+      EXPECT_EQ(measured, 10) << name << " frame " << k;
+      std::vector<std::vector<cv::Point2f>> corners;
+      std::vector<int> ids;
+      default_dictionary.Detect(frame, corners, ids);
+      for (const int id : ids) EXPECT_FALSE(id >= 1 && id <= 10) << name << ": 4x4 found " << id;
+    }
+  }
+}
+
+TEST(Dictionaries, AnUnknownNameIsRefusedWithItsLineAndTheValidNames) {
+  try {
+    (void)config::ParseConfig("perception {\n  aruco { dictionary: DICT_9X9_1000 }\n}\n",
+                              "lab.pbtxt");
+    FAIL() << "accepted";
+  } catch (const config::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lab.pbtxt:2:"), std::string::npos) << what;
+    EXPECT_NE(what.find("DICT_9X9_1000"), std::string::npos) << what;
+    for (const auto& valid : aruco::DictionaryNames()) {
+      EXPECT_NE(what.find(valid), std::string::npos) << valid << " not listed: " << what;
+    }
+  }
+  try {
+    (void)testing::DefaultConfig({"perception.aruco.dictionary=APRILTAG"});
+    FAIL() << "accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("DICT_APRILTAG_36h11"), std::string::npos) << e.what();
+  }
+  // A marker id the dictionary does not have is named when drawn.
+  const auto c = testing::DefaultConfig({"perception.aruco.dictionary=DICT_APRILTAG_36h11"});
+  const Renderer r = testing::DefaultRenderer(c);
+  WorldState s;
+  s.robots.push_back({600, {{700, 500}, 0.0}});
+  try {
+    (void)r.Render(s, 0);
+    FAIL() << "rendered marker 600";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("marker id 600 is not in DICT_APRILTAG_36h11 (ids 0..586)"),
+        std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ScriptedClip, SmoothMotionNoOverlapAndATouchingPhase) {

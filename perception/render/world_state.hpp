@@ -16,8 +16,20 @@ struct RobotState {
   Pose2 pose;                   // centre and heading of the robot (mm, rad)
 };
 
+// A flat marker lying at a fixed place (a calibration reference glued to the floor, z = 0, or
+// on a post): the black square of 'side_mm', the marker's top edge towards +y rotated by
+// 'theta' about z, on a white square one and a half times as wide.
+struct ReferenceMarkerState {
+  std::uint32_t marker_id = 0;
+  Vec2 centre{0, 0};
+  double height_mm = 0.0;
+  double side_mm = 70.0;
+  double theta = 0.0;
+};
+
 struct WorldState {
   std::vector<RobotState> robots;
+  std::vector<ReferenceMarkerState> reference_markers;
   // The beetle's silhouette centroid and head direction; empty when there is none.
   std::optional<Pose2> beetle;
 };

@@ -66,7 +66,8 @@ int main(int argc, char** argv) {
     if (ipath.empty() || hpath.empty()) {
       throw std::runtime_error("need --intrinsics and --homography (or perception.calibration)");
     }
-    bp::Tracker tracker(perception, bp::LoadArenaGeometry(ipath, hpath));
+    bp::Tracker tracker(perception,
+                        bp::LoadArenaGeometry(ipath, hpath, perception.aruco().marker_height_mm()));
     auto source = bp::OpenFrameSource(perception.source(), in_path);
     std::ofstream csv(out);
     if (!csv) throw std::runtime_error(out + ": cannot write");

@@ -82,6 +82,7 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry)
   const int thresh = a.threshold_window_px() > 0 ? OddAtLeast3(a.threshold_window_px())
                                                  : OddAtLeast3(expected_marker_px_ / 3.0);
   aruco::DetectorTuning full;
+  full.dictionary = config::ArucoDetector::Dictionary_Name(a.dictionary());
   full.threshold_window_min = thresh;
   full.threshold_window_max = thresh;
   full.threshold_window_step = 10;
