@@ -1,0 +1,7 @@
+# The bridge's link against independent test equipment (tests/equipment: an e-puck1 BTcom
+# emulator and a fault-injecting pty relay, Python 3 standard library): replies matched to
+# their command under delays and garbage, the stop after an outage, blind travel.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+brids_script_test(equipment_selftest
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/equipment/equipment_selftest.py
+  LABEL integration TIMEOUT 60)
