@@ -1,6 +1,8 @@
 #include "bridge/link/robot_worker.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 namespace brids::bridge {
 
@@ -25,7 +27,29 @@ const char* ToString(LinkState s) {
 
 namespace {
 milliseconds Ms(double seconds) { return milliseconds(static_cast<long>(seconds * 1000.0 + 0.5)); }
+
+constexpr std::size_t kMaxPendingLog = 200;  // lines kept when nobody takes them
+constexpr const char* kCauseText[] = {"replies rejected", "reply timeouts", "late replies flushed",
+                                      "links lost"};
+
+// 'c' scaled (both wheels alike, the curvature kept) so neither exceeds 'limit' (0 = none).
+WheelCommand Capped(WheelCommand c, double limit) {
+  const double m = std::max(std::abs(static_cast<double>(c.left)), std::abs(static_cast<double>(c.right)));
+  if (limit <= 0 || m <= limit) return c;
+  const double f = limit / m;
+  return {static_cast<std::int16_t>(std::trunc(c.left * f)),
+          static_cast<std::int16_t>(std::trunc(c.right * f))};
+}
 }  // namespace
+
+double BlindWheelLimit(const config::Bridge& bridge) {
+  const auto& c = bridge.control();
+  const auto& t = bridge.timeouts();
+  if (c.max_blind_travel_mm() <= 0) return 0;
+  const double resume = std::max(t.reply_timeout_s() + t.resync_settle_s(), t.reconnect_backoff_s()) +
+                        t.cycle_period_s();
+  return std::max(1.0, c.max_blind_travel_mm() / kEpuckStepMm / (c.design_outage_s() + resume));
+}
 
 RobotWorker::RobotWorker(const config::RobotLink& link, const config::Bridge& bridge)
     : link_config_(link),
@@ -36,7 +60,9 @@ RobotWorker::RobotWorker(const config::RobotLink& link, const config::Bridge& br
                   : link.device()) +
              ")"),
       codec_(MakeCodec(link.protocol())),
-      backoff_(bridge.timeouts().reconnect_backoff_s()) {}
+      backoff_(bridge.timeouts().reconnect_backoff_s()),
+      blind_limit_(BlindWheelLimit(bridge)),
+      window_start_(Clock::now()) {}
 
 RobotWorker::~RobotWorker() { Stop(); }
 
@@ -68,6 +94,41 @@ void RobotWorker::Stop() {
 RobotStatus RobotWorker::status() const {
   std::lock_guard lock(mu_);
   return status_;
+}
+
+std::vector<std::string> RobotWorker::TakeLog() {
+  std::lock_guard lock(mu_);
+  std::vector<std::string> out;
+  out.swap(log_);
+  return out;
+}
+
+void RobotWorker::Note(Cause cause, const std::string& reason) {
+  if (cause_total_[cause]++ == 0) {
+    if (log_.size() >= kMaxPendingLog) log_.erase(log_.begin());
+    log_.push_back(where_ + ": first of the " + kCauseText[cause] + ": " + reason);
+  }
+  ++cause_window_[cause];
+}
+
+void RobotWorker::Summarise(Clock::time_point now) {
+  const duration<double> period(bridge_config_.timeouts().link_log_period_s());
+  if (now - window_start_ < period) return;
+  std::string text;
+  for (int c = 0; c < kCauses; ++c) {
+    if (cause_window_[c] == 0) continue;
+    text += (text.empty() ? "" : ", ") + std::to_string(cause_window_[c]) + " " + kCauseText[c];
+  }
+  if (!text.empty()) {
+    char secs[32];
+    std::snprintf(secs, sizeof secs, "%.0f", duration<double>(now - window_start_).count());
+    if (log_.size() >= kMaxPendingLog) log_.erase(log_.begin());
+    log_.push_back(where_ + ": " + text + " in the last " + secs + " s; link " +
+                   ToString(status_.state) + ", " + std::to_string(status_.cycles_ok) +
+                   " cycles ok in all (last problem: " + status_.last_error + ")");
+  }
+  cause_window_.fill(0);
+  window_start_ = now;
 }
 
 void RobotWorker::SleepUntil(Clock::time_point t) {
@@ -105,8 +166,10 @@ void RobotWorker::Connect() {
     }
     backoff_ = duration<double>(t.reconnect_backoff_s());
     consecutive_timeouts_ = 0;
+    confirmed_ = false;  // stop bytes only, until a complete reply confirms the link
+    clean_needed_ = 0;
     std::lock_guard lock(mu_);
-    status_.state = LinkState::kUp;
+    status_.state = LinkState::kConnecting;
     ++status_.connects;
   } catch (const LinkError& e) {
     link_.reset();
@@ -127,6 +190,7 @@ void RobotWorker::Disconnect(const std::string& why) {
   std::lock_guard lock(mu_);
   status_.state = LinkState::kDown;
   status_.last_error = why;
+  Note(kReconnect, why + "; reconnecting");
 }
 
 void RobotWorker::Cycle() {
@@ -136,7 +200,9 @@ void RobotWorker::Cycle() {
     std::lock_guard lock(mu_);
     const bool fresh =
         wanted_time_ != Clock::time_point{} && Clock::now() - wanted_time_ <= Ms(t.watchdog_s());
-    command = fresh ? wanted_ : WheelCommand{};
+    // Until a complete reply confirms the link (after a (re)connect or a timeout), every cycle
+    // carries a stop: whatever comes through first after a silent outage stops the robot.
+    command = fresh && confirmed_ ? Capped(wanted_, blind_limit_) : WheelCommand{};
   }
   const std::size_t stale = link_->Drain();
   const Bytes out = codec_->EncodeCycle(command);
@@ -146,35 +212,65 @@ void RobotWorker::Cycle() {
   SensorSnapshot snap;
   FeedResult result = FeedResult::kPending;
   Bytes in;
-  while (result == FeedResult::kPending) {
-    const auto left = duration_cast<milliseconds>(deadline - Clock::now());
-    if (left.count() <= 0) break;
-    in.clear();
-    if (link_->Read(in, left) > 0) result = codec_->Feed(in, snap);
-  }
+  auto read_until = [&](Clock::time_point until, const auto& more) {
+    while (more()) {
+      const auto left = duration_cast<milliseconds>(until - Clock::now());
+      if (left.count() <= 0) break;
+      in.clear();
+      if (link_->Read(in, left) > 0) {
+        const FeedResult r = codec_->Feed(in, snap);
+        if (result == FeedResult::kPending) result = r;
+      }
+    }
+  };
+  read_until(deadline, [&] { return result == FeedResult::kPending; });
   const auto t1 = Clock::now();
+  const bool timed_out = result == FeedResult::kPending;
+  if (timed_out) codec_->Abandon();
+  // The rest of a timed-out or rejected reply may still come: drain it (a timed-out one up to
+  // resync_settle_s more) so that it is never taken for the next cycle's reply.
+  const std::uint64_t late_before = codec_->late_replies();
+  if (codec_->Draining()) {
+    read_until(timed_out ? Clock::now() + Ms(t.resync_settle_s()) : deadline,
+               [&] { return codec_->Draining(); });
+  }
   std::lock_guard lock(mu_);
   status_.sent = command;
   status_.unsolicited_bytes += stale;
   status_.rejections = codec_->rejections().count();
+  status_.late_replies = codec_->late_replies();
+  if (codec_->late_replies() != late_before) {
+    Note(kLate, "a reply came after the " + std::to_string(Ms(t.reply_timeout_s()).count()) +
+                    " ms reply timeout; discarded before the next command");
+  }
   if (result == FeedResult::kComplete) {
     consecutive_timeouts_ = 0;
+    confirmed_ = true;
     ++status_.cycles_ok;
     status_.reply_latency_ms = duration<double, std::milli>(t1 - t0).count();
     status_.sensors = snap;
     status_.sensors_time = t1;
-    status_.state = LinkState::kUp;
+    if (clean_needed_ > 0) --clean_needed_;
+    status_.state = clean_needed_ == 0 ? LinkState::kUp : LinkState::kDegraded;
   } else if (result == FeedResult::kFailed) {
+    consecutive_timeouts_ = 0;  // garbled, but the robot answered: not a dead link
     ++status_.failed_replies;
+    clean_needed_ = kCleanCyclesForUp;
     status_.state = LinkState::kDegraded;
     status_.last_error = codec_->rejections().last();
+    Note(kRejected, status_.last_error);
   } else {
-    codec_->Abandon();
     ++status_.timeouts;
     ++consecutive_timeouts_;
+    confirmed_ = false;
+    clean_needed_ = kCleanCyclesForUp;
     status_.state = LinkState::kDegraded;
-    status_.last_error = "reply timeout";
+    status_.last_error = "reply timeout (" + std::to_string(Ms(t.reply_timeout_s()).count()) +
+                         " ms)";
+    Note(kTimeout, "no complete reply within " +
+                       std::to_string(Ms(t.reply_timeout_s()).count()) + " ms");
   }
+  Summarise(Clock::now());
 }
 
 void RobotWorker::ServiceBoard(Clock::time_point now) {
@@ -229,6 +325,10 @@ void RobotWorker::Run() {
     }
     const auto now = Clock::now();
     if (!link_) {
+      {
+        std::lock_guard lock(mu_);
+        Summarise(now);
+      }
       if (now < next_attempt_) {
         SleepUntil(next_attempt_);
         continue;

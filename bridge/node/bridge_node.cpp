@@ -159,6 +159,8 @@ static_assert(static_cast<int>(StopReason::kLinkDown) ==
 
 void BridgeNode::PublishTelemetry() {
   for (auto& [id, r] : robots_) {
+    // The link's first problem of each cause, then its periodic summaries.
+    for (const std::string& line : r.worker->TakeLog()) ctx_.log().warn("{}", line);
     const RobotStatus st = r.worker->status();
     wire::Telemetry t;
     t.robot_id = id;
@@ -176,7 +178,7 @@ void BridgeNode::PublishTelemetry() {
     t.stop_reason = static_cast<wire::RobotStopReason>(r.stopped);
     t.cycles_ok = st.cycles_ok;
     t.reply_timeouts = st.timeouts;
-    t.rejected_replies = st.rejections + st.failed_replies;
+    t.rejected_replies = st.rejections + st.failed_replies + st.late_replies;
     t.reconnects = st.connects > 0 ? st.connects - 1 : 0;
     telemetry_.Write(t);
   }

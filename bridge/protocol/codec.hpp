@@ -72,12 +72,26 @@ class RobotCodec {
   // and counted; bytes after a completed reply are rejected as unsolicited.
   virtual FeedResult Feed(std::span<const std::uint8_t> bytes, SensorSnapshot& out) = 0;
   // The current cycle timed out: drop partial state (counted as a rejection "truncated").
+  // The rest of its reply may still come, late: see Draining().
   virtual void Abandon() = 0;
+  // After a cycle ended without its reply (Abandon() on a timeout, or a reply rejected with
+  // kFailed before its end), the rest of that reply may still arrive. While Draining(), Feed()
+  // takes bytes as that rest and discards them (returning kPending), until the codec has seen
+  // where that reply ends; so a late reply is never taken for the next cycle's. The next
+  // EncodeCycle() ends draining in any case. Protocols without this knowledge: never draining.
+  [[nodiscard]] virtual bool Draining() const { return false; }
+  // Replies of given-up (timed-out) cycles seen to their end while draining, and discarded.
+  [[nodiscard]] std::uint64_t late_replies() const { return late_replies_; }
   [[nodiscard]] const Rejections& rejections() const { return rejections_; }
 
  protected:
   Rejections rejections_;
+  std::uint64_t late_replies_ = 0;
 };
+
+// Both e-puck generations: 41 mm wheels, 1000 motor steps per wheel turn (GCtronic e-puck
+// datasheet), so one step of a WheelCommand is this far along the floor.
+inline constexpr double kEpuckStepMm = 3.14159265358979 * 41.0 / 1000.0;
 
 // The codec of 'protocol'.
 std::unique_ptr<RobotCodec> MakeCodec(config::RobotLink::Protocol protocol);

@@ -174,6 +174,7 @@ Bytes BinaryChain::Build() const {
 Bytes AsciiCodec::EncodeCycle(WheelCommand command) {
   if (active_ && !expected_.empty()) Abandon();
   splitter_.Clear();
+  draining_ = Drain::kNone;
   expected_ = {'d', 'q', 'n'};
   partial_ = {};
   active_ = true;
@@ -190,38 +191,59 @@ Bytes AsciiCodec::EncodeStop() const {
 void AsciiCodec::Abandon() {
   if (active_ && !expected_.empty()) {
     rejections_.Add(std::string("reply truncated: '") + expected_.front() + "' never arrived");
+    draining_ = Drain::kLate;  // the rest may still come, up to its 'n' line
   }
   expected_.clear();
-  splitter_.Clear();
   active_ = false;
+}
+
+FeedResult AsciiCodec::Reject(std::string reason, const std::string& line) {
+  rejections_.Add(std::move(reason));
+  // The reply ended if this line was its last one (expected or recognisably 'n').
+  const bool ended = expected_.size() <= 1 || (!line.empty() && line[0] == 'n');
+  draining_ = ended ? Drain::kNone : Drain::kRejected;
+  expected_.clear();
+  active_ = false;
+  return FeedResult::kFailed;
 }
 
 FeedResult AsciiCodec::Feed(std::span<const std::uint8_t> bytes, SensorSnapshot& out) {
   std::vector<std::string> lines;
+  const std::uint64_t splitter_rejections = rejections_.count();
   splitter_.Feed(bytes, lines, rejections_);
   FeedResult result = FeedResult::kPending;
+  if (active_ && rejections_.count() != splitter_rejections) {
+    result = Reject(rejections_.last(), "");  // an overlong line: this reply is garbled
+  }
   for (const std::string& line : lines) {
+    if (draining_ != Drain::kNone) {
+      // The rest of a rejected or late reply: discarded up to its last line.
+      if (line[0] == 'n' && std::holds_alternative<AsciiReply>(ParseAsciiReply(line))) {
+        if (draining_ == Drain::kLate) ++late_replies_;
+        draining_ = Drain::kNone;
+      }
+      continue;
+    }
     if (!active_ || expected_.empty()) {
       rejections_.Add("unsolicited line '" + line.substr(0, 32) + "'");
       continue;
     }
     auto parsed = ParseAsciiReply(line);
     if (auto* why = std::get_if<std::string>(&parsed)) {
-      rejections_.Add(*why);  // garbage line: skip it, keep waiting (resynchronise)
+      result = Reject(*why, line);  // garbled: the cycle fails now, not at the timeout
       continue;
     }
     const AsciiReply& r = std::get<AsciiReply>(parsed);
     if (r.letter == 'z') {
-      rejections_.Add(std::string("robot answered 'z,") + r.text + "' where '" + expected_.front() +
-                      "' was expected");
-      expected_.clear();
-      active_ = false;
-      result = FeedResult::kFailed;
+      result = Reject(std::string("robot answered 'z,") + r.text + "' where '" +
+                          expected_.front() + "' was expected",
+                      line);
       continue;
     }
     if (r.letter != expected_.front()) {
-      rejections_.Add(std::string("expected reply '") + expected_.front() + "', got '" +
-                      line.substr(0, 32) + "'");
+      result = Reject(std::string("expected reply '") + expected_.front() + "', got '" +
+                          line.substr(0, 32) + "'",
+                      line);
       continue;
     }
     expected_.erase(expected_.begin());
@@ -249,6 +271,7 @@ FeedResult AsciiCodec::Feed(std::span<const std::uint8_t> bytes, SensorSnapshot&
 Bytes BinaryCodec::EncodeCycle(WheelCommand command) {
   if (active_) Abandon();
   buffer_.clear();
+  drain_left_ = 0;
   active_ = true;
   return BinaryChain().SetSpeed(command.left, command.right).Get('Q').Get('N').Build();
 }
@@ -259,12 +282,20 @@ void BinaryCodec::Abandon() {
   if (active_) {
     rejections_.Add("binary reply truncated: " + std::to_string(buffer_.size()) + " of " +
                     std::to_string(kReplySize) + " bytes");
+    drain_left_ = kReplySize - buffer_.size();  // the rest may still come, late
   }
   buffer_.clear();
   active_ = false;
 }
 
 FeedResult BinaryCodec::Feed(std::span<const std::uint8_t> bytes, SensorSnapshot& out) {
+  if (drain_left_ > 0) {
+    const std::size_t n = std::min(drain_left_, bytes.size());
+    drain_left_ -= n;
+    if (drain_left_ == 0) ++late_replies_;
+    bytes = bytes.subspan(n);
+    if (bytes.empty()) return FeedResult::kPending;
+  }
   if (!active_) {
     if (!bytes.empty()) {
       rejections_.Add(std::to_string(bytes.size()) + " unsolicited bytes outside a cycle");

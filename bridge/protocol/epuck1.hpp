@@ -87,7 +87,9 @@ class BinaryChain {
 // ---- codecs ------------------------------------------------------------------------------
 
 // Cycle: "D,l,r\rQ\rN\r" (pipelined; the firmware's UART buffer holds the next commands);
-// expects 'd', 'q,l,r', 'n,p0..p7' in that order.
+// expects 'd', 'q,l,r', 'n,p0..p7' in that order. A line that is not the expected reply
+// (garbled, wrong letter, 'z', or an overlong line) fails the cycle at once (kFailed); the
+// rest of that reply is then drained up to its last line ('n'), as is a timed-out reply.
 class AsciiCodec final : public RobotCodec {
  public:
   [[nodiscard]] std::string_view name() const override { return "EPUCK1_ASCII"; }
@@ -95,16 +97,22 @@ class AsciiCodec final : public RobotCodec {
   [[nodiscard]] Bytes EncodeStop() const override;
   FeedResult Feed(std::span<const std::uint8_t> bytes, SensorSnapshot& out) override;
   void Abandon() override;
+  [[nodiscard]] bool Draining() const override { return draining_ != Drain::kNone; }
 
  private:
+  enum class Drain { kNone, kRejected, kLate };  // why the rest of a reply is being drained
+  // A rejected line ends the cycle: the rest of the reply is drained unless 'line' ended it.
+  FeedResult Reject(std::string reason, const std::string& line);
   LineSplitter splitter_;
   std::vector<char> expected_;  // reply letters still expected, in order
   SensorSnapshot partial_;
   bool active_ = false;
+  Drain draining_ = Drain::kNone;
 };
 
 // Cycle: -'D' l r, -'Q', -'N', 0x00; expects 4 + 16 bytes (steps, proximity). Proximity
-// values above 4095 (12-bit ADC) mark a misaligned reply, which is rejected.
+// values above 4095 (12-bit ADC) mark a misaligned reply, which is rejected. After a timeout
+// the missing bytes of that reply are drained when they come late.
 class BinaryCodec final : public RobotCodec {
  public:
   static constexpr std::size_t kReplySize = 20;
@@ -113,10 +121,12 @@ class BinaryCodec final : public RobotCodec {
   [[nodiscard]] Bytes EncodeStop() const override;
   FeedResult Feed(std::span<const std::uint8_t> bytes, SensorSnapshot& out) override;
   void Abandon() override;
+  [[nodiscard]] bool Draining() const override { return drain_left_ > 0; }
 
  private:
   Bytes buffer_;
   bool active_ = false;
+  std::size_t drain_left_ = 0;  // bytes of a timed-out reply still to come
 };
 
 }  // namespace brids::bridge::epuck1

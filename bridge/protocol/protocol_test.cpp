@@ -73,15 +73,44 @@ TEST(Epuck1Ascii, CodecCycleSendsCarriageReturnsOnlyAndParses) {
   EXPECT_EQ(codec.rejections().count(), 0U);
 }
 
-TEST(Epuck1Ascii, GarbageAndOverlongLinesAreSkippedWithReasons) {
+TEST(Epuck1Ascii, AGarbledLineFailsTheCycleAtOnceAndTheRestOfItsReplyIsDrained) {
   epuck1::AsciiCodec codec;
-  codec.EncodeCycle({0, 0});
   SensorSnapshot snap;
-  const std::string noisy =
-      "\x01\x7f@@\r\nd\r\n" + std::string(300, 'x') + "\r\nq,1\r\nq,5,6\r\nn,1,2,3,4,5,6,7,8\r\n";
-  EXPECT_EQ(codec.Feed(B(noisy), snap), FeedResult::kComplete);
+  codec.EncodeCycle({0, 0});
+  // Garbage where 'd' belongs: the cycle fails now (no waiting for the reply timeout), and the
+  // rest of this reply ('q', 'n') is discarded, not taken for the next cycle's.
+  EXPECT_EQ(codec.Feed(B("\x01\x7f@@\r\n"), snap), FeedResult::kFailed);
+  EXPECT_TRUE(codec.Draining());
+  EXPECT_EQ(codec.Feed(B("q,5,6\r\nn,1,2,3,4,5,6,7,8\r\n"), snap), FeedResult::kPending);
+  EXPECT_FALSE(codec.Draining());
+  EXPECT_EQ(codec.rejections().count(), 1U);
+  // An overlong line and a short 'q' fail their cycles too, each with a reason.
+  codec.EncodeCycle({0, 0});
+  EXPECT_EQ(codec.Feed(B("d\r\n" + std::string(300, 'x') + "\r\n"), snap), FeedResult::kFailed);
+  EXPECT_NE(codec.rejections().last().find("longer than"), std::string::npos);
+  codec.EncodeCycle({0, 0});
+  EXPECT_EQ(codec.Feed(B("d\r\nq,1\r\n"), snap), FeedResult::kFailed);
+  EXPECT_NE(codec.rejections().last().find("has 1 values"), std::string::npos);
+  // A garbled last line ends the reply: nothing to drain; the next cycle parses normally.
+  codec.EncodeCycle({0, 0});
+  EXPECT_EQ(codec.Feed(B("d\r\nq,5,6\r\nn,1,2\r\n"), snap), FeedResult::kFailed);
+  EXPECT_FALSE(codec.Draining());
+  codec.EncodeCycle({0, 0});
+  EXPECT_EQ(codec.Feed(B("d\r\nq,5,6\r\nn,1,2,3,4,5,6,7,8\r\n"), snap), FeedResult::kComplete);
   EXPECT_EQ((*snap.steps)[0], 5);
-  EXPECT_EQ(codec.rejections().count(), 3U);  // garbage line, overlong line, short q
+}
+
+TEST(Epuck1Ascii, ALateReplyIsDrainedAndCountedNotTakenForTheNextCycle) {
+  epuck1::AsciiCodec codec;
+  SensorSnapshot snap;
+  codec.EncodeCycle({0, 0});
+  EXPECT_EQ(codec.Feed(B("d\r\n"), snap), FeedResult::kPending);
+  codec.Abandon();  // timeout
+  EXPECT_TRUE(codec.Draining());
+  EXPECT_EQ(codec.Feed(B("q,1,2\r\nn,9,9,9,9,9,9,9,9\r\n"), snap), FeedResult::kPending);
+  EXPECT_FALSE(codec.Draining());
+  EXPECT_EQ(codec.late_replies(), 1U);
+  EXPECT_FALSE(snap.steps);
 }
 
 TEST(Epuck1Ascii, CommandNotFoundFailsTheCycleAndTruncationIsCounted) {
@@ -129,6 +158,13 @@ TEST(Epuck1Binary, MisalignedAndTruncatedRepliesAreRejected) {
   EXPECT_EQ(codec.Feed(Bytes(7, 0), snap), FeedResult::kPending);
   codec.Abandon();
   EXPECT_NE(codec.rejections().last().find("7 of 20"), std::string::npos);
+  // The 13 missing bytes, late, are drained and counted; the next cycle's 20 are its own.
+  EXPECT_TRUE(codec.Draining());
+  EXPECT_EQ(codec.Feed(Bytes(13, 0), snap), FeedResult::kPending);
+  EXPECT_FALSE(codec.Draining());
+  EXPECT_EQ(codec.late_replies(), 1U);
+  codec.EncodeCycle({0, 0});
+  EXPECT_EQ(codec.Feed(Bytes(20, 0), snap), FeedResult::kComplete);
 }
 
 TEST(Epuck2, SercomV2ActuatorsAndSensorBlock) {

@@ -5,3 +5,7 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 brids_script_test(equipment_selftest
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/equipment/equipment_selftest.py
   LABEL integration TIMEOUT 60)
+brids_test(brids_bridge_faults_tests
+  SOURCES bridge_faults_test.cpp
+  DEPS brids_bridge_link brids_dds LABEL integration TIMEOUT 120)
+add_dependencies(brids_bridge_faults_tests brids_bridge)
