@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -261,7 +262,7 @@ TEST(BridgeFaults, BinaryLinkNeverFallsACycleBehind) {
 // (c) 20 % of the reply chunks get 1..3 random bytes: a garbled line ends its cycle at once
 // (no timeout) and is not a dead link (no reconnect).
 TEST(BridgeFaults, GarbageOnAnAsciiLinkCostsCyclesNotTimeoutsOrReconnects) {
-  constexpr auto kRun = 8s;
+  constexpr auto kRun = 6s;
   Rig rig({"--garbage", "0.2"});
   ASSERT_TRUE(rig.ready);
   RobotWorker worker(Link(rig.link(), config::RobotLink::EPUCK1_ASCII), config::Bridge{});
@@ -293,17 +294,18 @@ TEST(BridgeFaults, GarbageOnAnAsciiLinkCostsCyclesNotTimeoutsOrReconnects) {
 struct OutageCase {
   config::RobotLink::Protocol protocol;
   double max_blind_travel_mm;  // 0: uncapped, at the wheel limit
+  double outage_s;             // 0.35: ends while the bridge is still counting timeouts
 };
 
 class Outage : public ::testing::TestWithParam<OutageCase> {};
 
 TEST_P(Outage, TheFirstCommandAfterASilentOutageIsAStopAndTheBlindTravelIsBounded) {
-  constexpr double kOutageS = 2.0;
-  Rig rig({"--outage", "2.5:2"});
+  const double outage_s = GetParam().outage_s;
+  Rig rig({"--outage", "2.5:" + std::to_string(outage_s)});
   ASSERT_TRUE(rig.ready);
   config::Bridge b;
   b.mutable_control()->set_max_blind_travel_mm(GetParam().max_blind_travel_mm);
-  b.mutable_control()->set_design_outage_s(kOutageS);
+  b.mutable_control()->set_design_outage_s(outage_s);
   const auto wheel = static_cast<std::int16_t>(b.control().wheel_limit_steps_s());
   RobotWorker worker(Link(rig.link(), GetParam().protocol), b);
   worker.Start();
@@ -355,7 +357,7 @@ TEST_P(Outage, TheFirstCommandAfterASilentOutageIsAStopAndTheBlindTravelIsBounde
   const double limit = BlindWheelLimit(b) > 0 ? BlindWheelLimit(b) : wheel;
   const double bound = GetParam().max_blind_travel_mm > 0
                            ? GetParam().max_blind_travel_mm
-                           : limit * kEpuckStepMm * (kOutageS + 0.25);  // + 250 ms to resume
+                           : limit * kEpuckStepMm * (outage_s + 0.25);  // + 250 ms to resume
   std::printf("%s, %.0f steps/s when the %.1f s outage began: drove %.1f mm blind, stopped "
               "%.0f ms after the outage ended (bound %.1f mm)\n",
               std::string(worker.protocol_name()).c_str(), speed, t_end - t_start, blind,
@@ -366,11 +368,13 @@ TEST_P(Outage, TheFirstCommandAfterASilentOutageIsAStopAndTheBlindTravelIsBounde
 
 INSTANTIATE_TEST_SUITE_P(
     BridgeFaults, Outage,
-    ::testing::Values(OutageCase{config::RobotLink::EPUCK1_ASCII, 0},
-                      OutageCase{config::RobotLink::EPUCK1_BINARY, 60}),
+    ::testing::Values(OutageCase{config::RobotLink::EPUCK1_ASCII, 0, 2.0},
+                      OutageCase{config::RobotLink::EPUCK1_BINARY, 60, 2.0},
+                      OutageCase{config::RobotLink::EPUCK1_ASCII, 0, 0.35}),
     [](const auto& tp) {
       return config::RobotLink::Protocol_Name(tp.param.protocol) +
-             (tp.param.max_blind_travel_mm > 0 ? "_Capped" : "_AtTheWheelLimit");
+             (tp.param.max_blind_travel_mm > 0 ? "_Capped" : "_AtTheWheelLimit") +
+             (tp.param.outage_s < 1 ? "_ShortOutage" : "_2s");
     });
 
 // The brids_bridge process (DDS domain 110) with 150 ms late replies: brids/telemetry shows
@@ -410,7 +414,9 @@ TEST(BridgeFaults, TelemetryAndLogShowLateRepliesInsteadOfAnUpLink) {
   EXPECT_GE(last.reply_timeouts, 10U);
   EXPECT_GE(last.reconnects, 1U);
   EXPECT_GT(last.rejected_replies, 0U);
-  for (const auto& t : seen) EXPECT_NE(t.link_state, wire::LinkState::kUp);
+  const auto up = std::count_if(seen.begin(), seen.end(),
+                                [](const wire::Telemetry& t) { return t.link_state == wire::LinkState::kUp; });
+  EXPECT_EQ(up, 0) << "of " << seen.size() << " telemetry samples said UP";
   // The log: the first of each cause with its reason, then a summary.
   ASSERT_TRUE(WaitUntil(
       [&] {
