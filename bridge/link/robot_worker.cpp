@@ -34,7 +34,8 @@ constexpr const char* kCauseText[] = {"replies rejected", "reply timeouts", "lat
 
 // 'c' scaled (both wheels alike, the curvature kept) so neither exceeds 'limit' (0 = none).
 WheelCommand Capped(WheelCommand c, double limit) {
-  const double m = std::max(std::abs(static_cast<double>(c.left)), std::abs(static_cast<double>(c.right)));
+  const double m =
+      std::max(std::abs(static_cast<double>(c.left)), std::abs(static_cast<double>(c.right)));
   if (limit <= 0 || m <= limit) return c;
   const double f = limit / m;
   return {static_cast<std::int16_t>(std::trunc(c.left * f)),
@@ -46,8 +47,9 @@ double BlindWheelLimit(const config::Bridge& bridge) {
   const auto& c = bridge.control();
   const auto& t = bridge.timeouts();
   if (c.max_blind_travel_mm() <= 0) return 0;
-  const double resume = std::max(t.reply_timeout_s() + t.resync_settle_s(), t.reconnect_backoff_s()) +
-                        t.cycle_period_s();
+  const double resume =
+      std::max(t.reply_timeout_s() + t.resync_settle_s(), t.reconnect_backoff_s()) +
+      t.cycle_period_s();
   return std::max(1.0, c.max_blind_travel_mm() / kEpuckStepMm / (c.design_outage_s() + resume));
 }
 
@@ -200,8 +202,9 @@ void RobotWorker::Cycle() {
     std::lock_guard lock(mu_);
     const bool fresh =
         wanted_time_ != Clock::time_point{} && Clock::now() - wanted_time_ <= Ms(t.watchdog_s());
-    // Until a complete reply confirms the link (after a (re)connect or a timeout), every cycle
-    // carries a stop: whatever comes through first after a silent outage stops the robot.
+    // Until a complete reply confirms the link (after a (re)connect, or kTimeoutsUntilStop
+    // timeouts in a row), every cycle carries a stop: whatever comes through first after a
+    // silent outage stops the robot.
     command = fresh && confirmed_ ? Capped(wanted_, blind_limit_) : WheelCommand{};
   }
   const std::size_t stale = link_->Drain();
@@ -262,7 +265,8 @@ void RobotWorker::Cycle() {
   } else {
     ++status_.timeouts;
     ++consecutive_timeouts_;
-    confirmed_ = false;
+    // One timeout can be a hiccup; from the second in a row on, the link counts as silent.
+    if (consecutive_timeouts_ >= kTimeoutsUntilStop) confirmed_ = false;
     clean_needed_ = kCleanCyclesForUp;
     status_.state = LinkState::kDegraded;
     status_.last_error = "reply timeout (" + std::to_string(Ms(t.reply_timeout_s()).count()) +

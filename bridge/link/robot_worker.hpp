@@ -6,8 +6,9 @@
 // Safety inside the worker (independent of the control loop): the wheel command sent is zero
 // when the latest Command() is older than the watchdog time (a hung or crashed control loop
 // stops the robot); the first bytes after every (re)connection stop the motors, and so does
-// every cycle until a complete reply confirms the link (after a reply timeout too: the first
-// command a robot gets after a silent outage is a stop); the speed sent is capped by
+// every cycle until a complete reply confirms the link (after kTimeoutsUntilStop reply
+// timeouts in a row too: the first command a robot gets after a silent outage is a stop);
+// the speed sent is capped by
 // bridge.control.max_blind_travel_mm (BlindWheelLimit); Stop() and the destructor send the
 // protocol's stop bytes and switch the board off before closing.
 //
@@ -67,6 +68,7 @@ double BlindWheelLimit(const config::Bridge& bridge);
 class RobotWorker {
  public:
   static constexpr std::uint32_t kCleanCyclesForUp = 5;
+  static constexpr std::uint32_t kTimeoutsUntilStop = 2;
   // 'link' must have a robot_id; device paths are used as given (resolve them first).
   RobotWorker(const config::RobotLink& link, const config::Bridge& bridge);
   RobotWorker(const RobotWorker&) = delete;

@@ -9,8 +9,8 @@
 // The emulator's --echo-prox puts the last D speeds into the proximity reply, so a reply
 // says which command it answers. The process-level test (brids_bridge, DDS domain 110)
 // checks the link state, counters and log lines on brids/telemetry.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -131,11 +131,11 @@ struct Rig {
           if (!WaitUntil([&] { return std::filesystem::exists(dir.File("epuck")); }, 5s)) {
             ADD_FAILURE() << "epuck_btcom.py made no pty";
           }
-          std::vector<std::string> a{"python3",          kEquipment + "pty_relay.py",
-                                     "--robot",          dir.File("epuck"),
-                                     "--link",           dir.File("robot1"),
-                                     "--log",            dir.File("relay.log"),
-                                     "--seed",           "7"};
+          std::vector<std::string> a{"python3", kEquipment + "pty_relay.py",
+                                     "--robot", dir.File("epuck"),
+                                     "--link",  dir.File("robot1"),
+                                     "--log",   dir.File("relay.log"),
+                                     "--seed",  "7"};
           a.insert(a.end(), relay_args.begin(), relay_args.end());
           return a;
         }()) {
@@ -162,7 +162,8 @@ config::RobotLink Link(const std::string& device, config::RobotLink::Protocol pr
 std::optional<WheelCommand> Echo(const RobotStatus& st) {
   if (!st.sensors || !st.sensors->proximity) return std::nullopt;
   const auto& p = *st.sensors->proximity;
-  return WheelCommand{static_cast<std::int16_t>(p[0] - 2048), static_cast<std::int16_t>(p[1] - 2048)};
+  return WheelCommand{static_cast<std::int16_t>(p[0] - 2048),
+                      static_cast<std::int16_t>(p[1] - 2048)};
 }
 
 struct RunStats {
@@ -353,29 +354,31 @@ TEST_P(Outage, TheFirstCommandAfterASilentOutageIsAStopAndTheBlindTravelIsBounde
     }
   }
   ASSERT_TRUE(at_start && at_stop) << "no stop seen in the emulator's log";
-  const double blind = std::hypot(at_stop->first - at_start->first, at_stop->second - at_start->second);
+  const double blind =
+      std::hypot(at_stop->first - at_start->first, at_stop->second - at_start->second);
   const double limit = BlindWheelLimit(b) > 0 ? BlindWheelLimit(b) : wheel;
   const double bound = GetParam().max_blind_travel_mm > 0
                            ? GetParam().max_blind_travel_mm
                            : limit * kEpuckStepMm * (outage_s + 0.25);  // + 250 ms to resume
-  std::printf("%s, %.0f steps/s when the %.1f s outage began: drove %.1f mm blind, stopped "
-              "%.0f ms after the outage ended (bound %.1f mm)\n",
-              std::string(worker.protocol_name()).c_str(), speed, t_end - t_start, blind,
-              (stop_t - t_end) * 1000, bound);
+  std::printf(
+      "%s, %.0f steps/s when the %.1f s outage began: drove %.1f mm blind, stopped "
+      "%.0f ms after the outage ended (bound %.1f mm)\n",
+      std::string(worker.protocol_name()).c_str(), speed, t_end - t_start, blind,
+      (stop_t - t_end) * 1000, bound);
   EXPECT_GT(speed, 0) << "the robot was not driving when the outage began";
   EXPECT_LE(blind, bound);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    BridgeFaults, Outage,
-    ::testing::Values(OutageCase{config::RobotLink::EPUCK1_ASCII, 0, 2.0},
-                      OutageCase{config::RobotLink::EPUCK1_BINARY, 60, 2.0},
-                      OutageCase{config::RobotLink::EPUCK1_ASCII, 0, 0.35}),
-    [](const auto& tp) {
-      return config::RobotLink::Protocol_Name(tp.param.protocol) +
-             (tp.param.max_blind_travel_mm > 0 ? "_Capped" : "_AtTheWheelLimit") +
-             (tp.param.outage_s < 1 ? "_ShortOutage" : "_2s");
-    });
+INSTANTIATE_TEST_SUITE_P(BridgeFaults, Outage,
+                         ::testing::Values(OutageCase{config::RobotLink::EPUCK1_ASCII, 0, 2.0},
+                                           OutageCase{config::RobotLink::EPUCK1_BINARY, 60, 2.0},
+                                           OutageCase{config::RobotLink::EPUCK1_ASCII, 0, 0.35}),
+                         [](const auto& tp) {
+                           return config::RobotLink::Protocol_Name(tp.param.protocol) +
+                                  (tp.param.max_blind_travel_mm > 0 ? "_Capped"
+                                                                    : "_AtTheWheelLimit") +
+                                  (tp.param.outage_s < 1 ? "_ShortOutage" : "_2s");
+                         });
 
 // The brids_bridge process (DDS domain 110) with 150 ms late replies: brids/telemetry shows
 // the link not UP with its timeouts and late replies counted, and the log names the causes.
@@ -405,17 +408,19 @@ TEST(BridgeFaults, TelemetryAndLogShowLateRepliesInsteadOfAnUpLink) {
   }
   ASSERT_FALSE(seen.empty()) << "no brids/telemetry from the bridge";
   const wire::Telemetry& last = seen.back();
-  std::printf("telemetry: state %d, %llu cycles ok, %llu timeouts, %llu rejected, %llu reconnects\n",
-              static_cast<int>(last.link_state), static_cast<unsigned long long>(last.cycles_ok),
-              static_cast<unsigned long long>(last.reply_timeouts),
-              static_cast<unsigned long long>(last.rejected_replies),
-              static_cast<unsigned long long>(last.reconnects));
+  std::printf(
+      "telemetry: state %d, %llu cycles ok, %llu timeouts, %llu rejected, %llu reconnects\n",
+      static_cast<int>(last.link_state), static_cast<unsigned long long>(last.cycles_ok),
+      static_cast<unsigned long long>(last.reply_timeouts),
+      static_cast<unsigned long long>(last.rejected_replies),
+      static_cast<unsigned long long>(last.reconnects));
   EXPECT_EQ(last.cycles_ok, 0U) << "a late reply was taken as a cycle's";
   EXPECT_GE(last.reply_timeouts, 10U);
   EXPECT_GE(last.reconnects, 1U);
   EXPECT_GT(last.rejected_replies, 0U);
-  const auto up = std::count_if(seen.begin(), seen.end(),
-                                [](const wire::Telemetry& t) { return t.link_state == wire::LinkState::kUp; });
+  const auto up = std::count_if(seen.begin(), seen.end(), [](const wire::Telemetry& t) {
+    return t.link_state == wire::LinkState::kUp;
+  });
   EXPECT_EQ(up, 0) << "of " << seen.size() << " telemetry samples said UP";
   // The log: the first of each cause with its reason, then a summary.
   ASSERT_TRUE(WaitUntil(
