@@ -5,7 +5,9 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 brids_script_test(equipment_selftest
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/equipment/equipment_selftest.py
   LABEL integration TIMEOUT 60)
+# DDS domain 110 (110..113 are this directory's). RUN_SERIAL: real-time budgets (50 Hz cycles
+# against a 100 ms reply timeout; >= 35 cycles/s under garbage; blind travel 54-57 mm of 60).
 brids_test(brids_bridge_faults_tests
   SOURCES bridge_faults_test.cpp
-  DEPS brids_bridge_link brids_dds LABEL integration TIMEOUT 120)
+  DEPS brids_bridge_link brids_dds LABEL integration TIMEOUT 120 RUN_SERIAL)
 add_dependencies(brids_bridge_faults_tests brids_bridge)
