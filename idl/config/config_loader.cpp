@@ -4,7 +4,9 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -173,6 +175,106 @@ void CheckCrossFields(const Config& c, const std::string& where) {
   }
 }
 
+// runtime.launch: every node's kind names a brids_<kind> program (one with 'program' runs
+// that instead), so a typo is refused here, not by exec in the launcher.
+void CheckLaunchKinds(const Config& c, const Locator& loc) {
+  const pb::FieldDescriptor* runtime_f = Config::descriptor()->FindFieldByName("runtime");
+  const pb::FieldDescriptor* launch_f = Runtime::descriptor()->FindFieldByName("launch");
+  const pb::FieldDescriptor* node_f = Launch::descriptor()->FindFieldByName("node");
+  const pb::FieldDescriptor* kind_f = LaunchNode::descriptor()->FindFieldByName("kind");
+  const Locator launch = loc.Child(runtime_f, 0).Child(launch_f, 0);
+  const auto& kinds = NodeKinds();
+  for (int i = 0; i < c.runtime().launch().node_size(); ++i) {
+    const LaunchNode& node = c.runtime().launch().node(i);
+    if (node.has_program() || node.kind().empty()) continue;  // empty: CheckMessage says so
+    if (std::find(kinds.begin(), kinds.end(), node.kind()) != kinds.end()) continue;
+    std::string valid;
+    for (const auto& k : kinds) valid += (valid.empty() ? "" : ", ") + k;
+    Fail(launch.Child(node_f, i).At(kind_f, 0),
+         "runtime.launch.node[" + std::to_string(i) + "].kind",
+         "unknown node kind '" + node.kind() + "' (valid: " + valid +
+             "; or set 'program' to run another program)");
+  }
+}
+
+// Path fields (ConfigPathFields) of 'm' and its sections: 'visit' gets each set, non-empty one.
+void ForEachPath(pb::Message* m, const std::function<void(pb::Message*, const pb::FieldDescriptor*,
+                                                          int)>& visit) {
+  const pb::Reflection* r = m->GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  r->ListFields(*m, &fields);
+  for (const pb::FieldDescriptor* f : fields) {
+    const int count = f->is_repeated() ? r->FieldSize(*m, f) : 1;
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      for (int i = 0; i < count; ++i) {
+        ForEachPath(f->is_repeated() ? r->MutableRepeatedMessage(m, f, i) : r->MutableMessage(m, f),
+                    visit);
+      }
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING &&
+               IsConfigPath(f)) {
+      for (int i = 0; i < count; ++i) visit(m, f, f->is_repeated() ? i : -1);
+    }
+  }
+}
+
+// True when 'd' or one of its sections (not lists) has a path field with a schema default.
+bool HasDefaultPath(const pb::Descriptor* d, int depth) {
+  if (depth > 16) return false;
+  for (int i = 0; i < d->field_count(); ++i) {
+    const pb::FieldDescriptor* f = d->field(i);
+    if (f->is_repeated()) continue;
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      if (HasDefaultPath(f->message_type(), depth + 1)) return true;
+    } else if (IsConfigPath(f) && f->has_default_value()) {
+      return true;
+    }
+  }
+  return false;
+}
+
+// Sets every path field the schema gives a default (learning.reward.fis_file, ...) that 'm'
+// leaves unset, in sections that are not lists: the first file of a base chain states them.
+void StateDefaultPaths(pb::Message* m, int depth = 0) {
+  if (depth > 16) return;
+  const pb::Descriptor* d = m->GetDescriptor();
+  const pb::Reflection* r = m->GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const pb::FieldDescriptor* f = d->field(i);
+    if (f->is_repeated()) continue;
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      if (HasDefaultPath(f->message_type(), 0)) StateDefaultPaths(r->MutableMessage(m, f), depth + 1);
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING &&
+               IsConfigPath(f) && f->has_default_value() &&
+               !r->HasField(*m, f)) {
+      r->SetString(m, f, f->default_value_string());
+    }
+  }
+}
+
+// The folder 'file' is in, absolute.
+std::filesystem::path FolderOf(const std::filesystem::path& file) {
+  return std::filesystem::absolute(file).lexically_normal().parent_path();
+}
+
+// A base's relative paths, made to mean the same from the amending file's folder: unchanged
+// when both files share a folder, else absolute (the base's folder joined with the path).
+void RebasePaths(Config& config, const std::filesystem::path& base_file,
+                 const std::filesystem::path& amending_file) {
+  const std::filesystem::path from = FolderOf(base_file);
+  if (from == FolderOf(amending_file)) return;
+  ForEachPath(&config, [&](pb::Message* m, const pb::FieldDescriptor* f, int i) {
+    const pb::Reflection* r = m->GetReflection();
+    const std::string value = i < 0 ? r->GetString(*m, f) : r->GetRepeatedString(*m, f, i);
+    if (value.empty() || std::filesystem::path(value).is_absolute()) return;
+    const std::string rebased = (from / value).lexically_normal().string();
+    if (i < 0) {
+      r->SetString(m, f, rebased);
+    } else {
+      r->SetRepeatedString(m, f, i, rebased);
+    }
+  });
+}
+
 // Writes every field set in 'from' over 'to': sections field by field, lists and values
 // whole (a list in the amending file replaces the base's list).
 void MergeReplacing(const pb::Message& from, pb::Message* to) {
@@ -217,13 +319,20 @@ LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::
     }
     const std::filesystem::path base = out.Resolve(out.config.base());
     if (!std::filesystem::is_regular_file(base)) {
-      throw ConfigError(at + ": base: " + base.string() + ": no such file");
+      const bool there = std::filesystem::exists(base);
+      throw ConfigError(at + ": base '" + out.config.base() + "' " +
+                        (there ? "is not a file (" + base.string() + ")"
+                               : "not found (looked in " + FolderOf(name).string() +
+                                     "; a relative base is relative to this file)"));
     }
     Config merged = LoadFile(base, depth + 1).config;
+    RebasePaths(merged, base, name);
     MergeReplacing(out.config, &merged);
     out.config = std::move(merged);
   }
+  if (depth > 0 && !out.config.has_base()) StateDefaultPaths(&out.config);
   CheckMessage(out.config, "", Locator{name.string(), &tree});
+  CheckLaunchKinds(out.config, Locator{name.string(), &tree});
   CheckCrossFields(out.config, name.string());
   for (const std::string& o : overrides) ApplyOverride(out.config, o);
   if (!overrides.empty()) CheckConfig(out.config, name.string() + " (with overrides)");
@@ -231,6 +340,27 @@ LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::
 }
 
 }  // namespace
+
+const std::vector<std::string>& ConfigPathFields() {
+  static const std::vector<std::string> fields{
+      "brids.config.Reward.fis_file",           "brids.config.Sharing.expertise_fis_file",
+      "brids.config.CameraSource.path",         "brids.config.CameraCalibration.intrinsics_file",
+      "brids.config.CameraCalibration.homography_file", "brids.config.RobotLink.device",
+      "brids.config.RobotLink.actuator_device", "brids.config.Security.dir"};
+  return fields;
+}
+
+bool IsConfigPath(const google::protobuf::FieldDescriptor* field) {
+  const auto& fields = ConfigPathFields();
+  return std::find(fields.begin(), fields.end(), field->full_name()) != fields.end();
+}
+
+const std::vector<std::string>& NodeKinds() {
+  static const std::vector<std::string> kinds{
+      "agent",    "bridge", "coordinator", "dds_probe", "epuck_emulator", "formation",
+      "recorder", "replay", "simulator",   "teleop",    "tracker",        "viewer"};
+  return kinds;
+}
 
 std::filesystem::path LoadedConfig::Resolve(const std::string& relative) const {
   std::filesystem::path p(relative);
@@ -408,6 +538,7 @@ void ApplyOverride(Config& config, const std::string& assignment) {
 
 void CheckConfig(const Config& config, const std::string& where) {
   CheckMessage(config, "", Locator{where, nullptr});
+  CheckLaunchKinds(config, Locator{where, nullptr});
   CheckCrossFields(config, where);
 }
 

@@ -24,9 +24,22 @@ class ConfigError : public std::runtime_error {
 struct LoadedConfig {
   Config config;
   std::filesystem::path file;  // the file it came from ("" for defaults)
-  // Resolves 'relative' against the directory of 'file' (absolute paths pass through).
+  // Resolves 'relative' against the directory of 'file' (absolute paths pass through). The
+  // path fields (ConfigPathFields) a base file states, or the schema defaults of one, are
+  // rewritten when it is merged so that they resolve here as they did against the base's
+  // folder: a relative path means the folder of the file that states it.
   [[nodiscard]] std::filesystem::path Resolve(const std::string& relative) const;
 };
+
+// The path fields (full names, "brids.config.Reward.fis_file"): a relative value resolves
+// against the folder of the config file that states it (see LoadedConfig). Other path-like
+// strings (run.out_dir, learning.evaluation.policy_file) are relative to the working directory.
+const std::vector<std::string>& ConfigPathFields();
+bool IsConfigPath(const google::protobuf::FieldDescriptor* field);
+
+// The node kinds runtime.launch accepts (brids_<kind> programs that take --config); a launch
+// node of another kind without 'program' is refused when the config loads.
+const std::vector<std::string>& NodeKinds();
 
 // Reads 'path', applies 'overrides' ("learning.q.alpha=0.5", later ones win), and checks
 // the result. Throws ConfigError.

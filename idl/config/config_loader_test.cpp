@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 namespace brids::config {
@@ -216,15 +217,124 @@ TEST(ConfigLoader, BaseErrorsNameTheFileTheyAreIn) {
   EXPECT_NE(LoadError(overlay).find("bad_base.pbtxt:2:3: episode.agents"), std::string::npos)
       << LoadError(overlay);
   const auto missing = d.Write("o2.pbtxt", "\nbase: \"nowhere.pbtxt\"\n");
-  EXPECT_NE(LoadError(missing).find("o2.pbtxt:2:1: base: "), std::string::npos)
+  // Both files named, and where it looked.
+  EXPECT_NE(LoadError(missing).find("o2.pbtxt:2:1: base 'nowhere.pbtxt' not found (looked in " +
+                                    d.dir.string() + ";"),
+            std::string::npos)
       << LoadError(missing);
-  EXPECT_NE(LoadError(missing).find("nowhere.pbtxt: no such file"), std::string::npos);
   const auto cycle = d.Write("cycle.pbtxt", "base: \"cycle.pbtxt\"\n");
   EXPECT_NE(LoadError(cycle).find("a cycle of bases"), std::string::npos) << LoadError(cycle);
   // An amended value is checked like any other, at its own line.
   d.Write("good_base.pbtxt", "episode { agents: 3 }\n");
   const auto bad = d.Write("o3.pbtxt", "base: \"good_base.pbtxt\"\nepisode { agents: 0 }\n");
   EXPECT_NE(LoadError(bad).find("o3.pbtxt:2:"), std::string::npos) << LoadError(bad);
+}
+
+// A base in another folder keeps its paths: each relative path resolves against the folder of
+// the file that states it, and the schema's defaults against the first file of the chain.
+TEST(ConfigLoader, RelativePathsResolveAgainstTheFileThatStatesThem) {
+  ConfigDir d;
+  std::filesystem::create_directories(d.dir / "shipped");
+  std::filesystem::create_directories(d.dir / "mid");
+  std::filesystem::create_directories(d.dir / "copy");
+  d.Write("shipped/root.pbtxt",
+          "learning { reward { fis_file: \"../fuzzy/r.fis\" } }\n"
+          "perception { calibration { intrinsics_file: \"cal/i.yaml\" } }\n"
+          "bridge { robot { robot_id: 1 device: \"pty1\" } robot { robot_id: 2 device: "
+          "\"/dev/rfcomm1\" } }\n"
+          "security { dir: \"certs\" }\n");
+  d.Write("shipped/same.pbtxt", "base: \"root.pbtxt\"\n");
+  d.Write("mid/mid.pbtxt",
+          "base: \"../shipped/root.pbtxt\"\nperception { calibration { homography_file: "
+          "\"h.yaml\" } }\n");
+  const auto copy = d.Write("copy/my.pbtxt",
+                            "base: \"../mid/mid.pbtxt\"\n"
+                            "perception { source { path: \"video.avi\" } }\n"
+                            "security { enabled: false }\n");
+  const LoadedConfig c = LoadConfig(copy);
+  const auto at = [&](const std::string& rel) { return (d.dir / rel).lexically_normal(); };
+  EXPECT_EQ(c.Resolve(c.config.learning().reward().fis_file()), at("fuzzy/r.fis"));
+  EXPECT_EQ(c.Resolve(c.config.sharing().expertise_fis_file()), at("fuzzy/expertise.fis"))
+      << "a schema default means the root base's folder, not the copy's";
+  EXPECT_EQ(c.Resolve(c.config.perception().calibration().intrinsics_file()),
+            at("shipped/cal/i.yaml"));
+  EXPECT_EQ(c.Resolve(c.config.perception().calibration().homography_file()), at("mid/h.yaml"));
+  EXPECT_EQ(c.Resolve(c.config.perception().source().path()), at("copy/video.avi"));
+  EXPECT_EQ(c.Resolve(c.config.bridge().robot(0).device()), at("shipped/pty1"));
+  EXPECT_EQ(c.config.bridge().robot(1).device(), "/dev/rfcomm1");
+  EXPECT_EQ(c.Resolve(c.config.security().dir()), at("shipped/certs"));
+  // A base in the same folder leaves the strings as written.
+  const LoadedConfig same = LoadConfig(d.dir / "shipped" / "same.pbtxt");
+  EXPECT_EQ(same.config.learning().reward().fis_file(), "../fuzzy/r.fis");
+  EXPECT_EQ(same.config.sharing().expertise_fis_file(), "../fuzzy/expertise.fis");
+  EXPECT_EQ(same.config.bridge().robot(0).device(), "pty1");
+  // A shipped config copied elsewhere, its base named by an absolute path: the base's paths.
+  const std::filesystem::path shipped = std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy";
+  const auto copied = d.Write("copy/sim.pbtxt", "base: \"" +
+                                                    (shipped / "config" / "sim_local.pbtxt").string() +
+                                                    "\"\nepisode { episodes: 1 }\n");
+  const LoadedConfig sim = LoadConfig(copied);
+  EXPECT_EQ(sim.Resolve(sim.config.learning().reward().fis_file()),
+            (shipped / "fuzzy" / "reward.fis").lexically_normal());
+  EXPECT_EQ(sim.Resolve(sim.config.sharing().expertise_fis_file()),
+            (shipped / "fuzzy" / "expertise.fis").lexically_normal());
+}
+
+// Every string field that names a file or folder has a decision: ConfigPathFields (relative to
+// the file that states it) or one of the few that are the program's (the working directory).
+TEST(ConfigLoader, EveryPathFieldOfTheSchemaSaysWhatItIsRelativeTo) {
+  namespace pb = google::protobuf;
+  const std::set<std::string> working_directory{"brids.config.Run.out_dir",
+                                                "brids.config.Evaluation.policy_file",
+                                                "brids.config.Config.base"};
+  std::set<const pb::Descriptor*> seen;
+  std::vector<const pb::Descriptor*> todo{Config::descriptor()};
+  int paths = 0;
+  while (!todo.empty()) {
+    const pb::Descriptor* d = todo.back();
+    todo.pop_back();
+    if (!seen.insert(d).second) continue;
+    for (int i = 0; i < d->field_count(); ++i) {
+      const pb::FieldDescriptor* f = d->field(i);
+      if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) todo.push_back(f->message_type());
+      if (f->cpp_type() != pb::FieldDescriptor::CPPTYPE_STRING) continue;
+      const std::string& n = f->name();
+      const auto ends = [&](const std::string& x) {
+        return n.size() >= x.size() && n.compare(n.size() - x.size(), x.size(), x) == 0;
+      };
+      const bool looks_like_a_path =
+          ends("file") || ends("dir") || ends("path") || ends("device") || n == "base";
+      const bool marked = IsConfigPath(f);
+      paths += marked;
+      if (looks_like_a_path) {
+        EXPECT_TRUE(marked || working_directory.count(f->full_name()) == 1) << f->full_name();
+      }
+      EXPECT_FALSE(marked && working_directory.count(f->full_name()) == 1) << f->full_name();
+    }
+  }
+  EXPECT_EQ(paths, 8);
+}
+
+TEST(ConfigLoader, UnknownLaunchNodeKindIsRefusedWithItsPlaceAndTheValidKinds) {
+  const std::string text =
+      "runtime {\n  launch {\n    node { kind: \"simulator\" }\n"
+      "    node { kind: \"agnet\" }\n  }\n}\n";
+  const std::string e = ErrorOf(text);
+  EXPECT_NE(e.find("test.pbtxt:4:12: runtime.launch.node[1].kind: unknown node kind 'agnet' "
+                   "(valid: agent, bridge, coordinator,"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("tracker, viewer; or set 'program'"), std::string::npos) << e;
+  // A node with 'program' runs anything; every listed kind is accepted.
+  EXPECT_EQ(ErrorOf("runtime { launch { node { kind: \"helper\" program: \"sh\" } } }"), "");
+  for (const auto& kind : NodeKinds()) {
+    EXPECT_EQ(ErrorOf("runtime { launch { node { kind: \"" + kind + "\" } } }"), "") << kind;
+  }
+  // Also through an override.
+  const std::string o = ErrorOf("runtime { launch { node { kind: \"agent\" } } }",
+                                {"runtime.launch.node[0].kind=tracr"});
+  EXPECT_NE(o.find("runtime.launch.node[0].kind: unknown node kind 'tracr'"), std::string::npos)
+      << o;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "idl/config/brids_config.pb.h"
+#include "idl/config/config_loader.hpp"
 #include "idl/config/options.pb.h"
 
 namespace brids::config {
@@ -95,8 +96,10 @@ void Section(std::ostringstream& out, const pb::Descriptor* d, const std::string
   for (int i = 0; i < d->field_count(); ++i) {
     const pb::FieldDescriptor* f = d->field(i);
     const FieldSpec& field_spec = f->options().GetExtension(brids::config::spec);
+    std::string range = Range(field_spec);
+    if (IsConfigPath(f)) range += (range.empty() ? "" : ", ") + std::string("path (its file's folder)");
     out << "| `" << f->name() << "` | " << TypeName(f) << " | " << Cell(Default(f)) << " | "
-        << Cell(Range(field_spec)) << " | " << Cell(field_spec.help()) << " |\n";
+        << Cell(range) << " | " << Cell(field_spec.help()) << " |\n";
     if (f->type() == pb::FieldDescriptor::TYPE_MESSAGE && seen.insert(f->message_type()).second) {
       children.emplace_back(f->message_type(), (path.empty() ? "" : path + ".") + f->name());
     }
@@ -117,7 +120,19 @@ std::string ConfigReferenceMarkdown() {
       << "Generated from the schema (`idl/config/*.proto`) by `./brids exec "
          "brids_config_reference`; a unit test fails when this file and the schema differ.\n"
       << "A deployment file is one `brids.config.Config` in protobuf text format; every field "
-         "left out takes its default. Override any field with `--set dotted.path=value`.\n";
+         "left out takes its default. Override any field with `--set dotted.path=value`.\n"
+      << "\n**Paths.** A field marked *path (its file's folder)* names a file or folder; a "
+         "relative one resolves against the folder of the config file that states it: a `base:` "
+         "file's paths stay the base's wherever the amending file is (the loader rewrites them "
+         "when it merges: unchanged when both files share a folder, else absolute), and a "
+         "schema default (`../fuzzy/reward.fis`) counts as stated by the first file of the base "
+         "chain (the one without `base:`), so a copy of a shipped config in another folder that "
+         "names its shipped base still finds `deploy/fuzzy/`. A `--set` value resolves against "
+         "the folder of the file given with `--config`. `base:` itself is relative to the file "
+         "that names it; a base that is not there is refused naming both files and the folder "
+         "looked in (there is no search path). `run.out_dir` and "
+         "`learning.evaluation.policy_file` are the program's: relative to the working "
+         "directory.\n";
   std::set<const pb::Descriptor*> seen{Config::descriptor()};
   std::vector<const pb::EnumDescriptor*> enums;
   Section(out, Config::descriptor(), "", seen, enums);
