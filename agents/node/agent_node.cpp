@@ -109,7 +109,7 @@ bool AgentNode::CheckDuplicateId() {
       continue;
     }
     if (now - it->second >= std::chrono::seconds(1)) {
-      stats_.Write(last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1}));
+      stats_.Write(last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1, .remark = {}}));
       it->second = now;
     }
     ++it;
@@ -409,7 +409,7 @@ int AgentNode::Run() {
   // is already there: of two processes with one id, the later one finds the other and stops.
   if (CheckDuplicateId()) return 1;
   hello_ns_ = dds::StampNowNs();
-  stats_.Write({.agent_id = id_, .episode = 0});
+  stats_.Write({.agent_id = id_, .episode = 0, .remark = {}});
   ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
                   learner_.actions().size());
   while (!ctx_.StopRequested()) {
