@@ -89,6 +89,7 @@ std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs&
       child.restart = node.restart();
       child.essential = node.essential();
       child.exit_ends_run = node.exit_ends_run();
+      if (agent) child.needed_group = "agent";
       plan.push_back(std::move(child));
     }
   }

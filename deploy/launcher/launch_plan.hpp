@@ -15,8 +15,11 @@ struct ChildSpec {
   std::string label;              // "agent:2", "simulator", "coordinator"
   std::vector<std::string> argv;  // argv[0] is the program (absolute, or looked up in PATH)
   config::RestartPolicy restart;
-  bool essential = false;
+  bool essential = false;  // the run cannot go on without it: given up, the run ends (exit 1)
   bool exit_ends_run = false;
+  // Non-empty: the run needs at least one child of this group ("agent": every agent process of
+  // the plan); when the last one still running or due to restart is given up, the run ends.
+  std::string needed_group;
 };
 
 struct PlanInputs {
@@ -38,6 +41,7 @@ class PlanError : public std::runtime_error {
 // episode.agents, and the id as --agent-id) and "{id}" in an argument becomes that id; agents
 // are labelled "agent:N", other kinds "K:N" when count > 1 or first_id is set (one emulator per
 // robot: "epuck_emulator:2"), else "K"; a node with 'program' runs program <args...> only.
+// Agents form the needed group "agent" (the run needs at least one of them).
 // Throws PlanError (also for two processes with one label).
 std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs& inputs);
 

@@ -50,6 +50,8 @@ TEST(BuildPlan, AgentsGetIdsFromEpisodeAgentsAndEveryNodeTheConfig) {
   EXPECT_EQ(agent2.argv.back(), "--verbose");
   EXPECT_EQ(agent2.restart.mode(), config::RestartPolicy::ON_FAILURE);
   EXPECT_EQ(agent2.restart.max_restarts(), 2u);
+  EXPECT_EQ(agent2.needed_group, "agent");
+  EXPECT_EQ(plan[0].needed_group, "");
   EXPECT_TRUE(plan[1].exit_ends_run);
   EXPECT_TRUE(plan[0].essential);
   EXPECT_FALSE(Contains(plan[0].argv, "--agent-id", "1"));

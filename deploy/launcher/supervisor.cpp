@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -51,7 +52,18 @@ struct Child {
   std::optional<Clock::time_point> race_kill_at;  // SIGKILL then, if still running
   bool race_reported = false;
   bool done = false;  // exited and will not be restarted
+  std::string last_line, last_error;  // its last stderr line, and its last one naming an error
 };
+
+// A line that reports a failure (a node's "error"/"critical" log line, "cannot execute ...").
+bool NamesAnError(std::string_view line) {
+  std::string lower(line);
+  for (auto& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  for (const char* word : {"error", "critical", "fatal", "cannot", "no such file"}) {
+    if (lower.find(word) != std::string::npos) return true;
+  }
+  return false;
+}
 
 }  // namespace
 
@@ -128,7 +140,10 @@ struct Supervisor::Impl {
     const ssize_t n = read(s.fd, buffer, sizeof buffer);
     if (n <= 0) {
       if (n < 0 && (errno == EINTR || errno == EAGAIN)) return false;
-      if (!s.partial.empty()) Emit("[" + c.spec.label + "] " + s.partial, is_stderr);
+      if (!s.partial.empty()) {
+        Emit("[" + c.spec.label + "] " + s.partial, is_stderr);
+        if (is_stderr) Remember(c, s.partial);
+      }
       s.partial.clear();
       close(s.fd);
       s.fd = -1;
@@ -139,11 +154,32 @@ struct Supervisor::Impl {
     while ((nl = s.partial.find('\n', start)) != std::string::npos) {
       const std::string line = s.partial.substr(start, nl - start);
       Emit("[" + c.spec.label + "] " + line, is_stderr);
+      if (is_stderr) Remember(c, line);
       if (line.find(kHandshakeRace) != std::string::npos) OnHandshakeRace(c);
       start = nl + 1;
     }
     s.partial.erase(0, start);
     return true;
+  }
+
+  static void Remember(Child& c, const std::string& line) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) return;
+    c.last_line = line;
+    if (NamesAnError(line)) c.last_error = line;
+  }
+
+  // "its last error: <line>" (or its last stderr line), for the line that ends the run.
+  static std::string LastError(const Child& c) {
+    if (!c.last_error.empty()) return "its last error: " + c.last_error;
+    if (!c.last_line.empty()) return "its last line: " + c.last_line;
+    return "it wrote nothing on stderr";
+  }
+
+  // True when no child of 'group' is running or due to restart.
+  bool GroupGone(const std::string& group) const {
+    return std::none_of(children.begin(), children.end(), [&](const Child& c) {
+      return c.spec.needed_group == group && !c.done;
+    });
   }
 
   void OnHandshakeRace(Child& c) {
@@ -204,7 +240,16 @@ struct Supervisor::Impl {
       return;
     }
     const auto& policy = c.spec.restart;
-    if (policy.mode() == config::RestartPolicy::ON_FAILURE && c.restarts < policy.max_restarts()) {
+    // Exit 2 (bad config or input) and 127 (cannot execute) would come back the same way.
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    if ((code == kExitUsage || code == 127) &&
+        policy.mode() == config::RestartPolicy::ON_FAILURE) {
+      Log(c.spec.label + ": not restarted: " +
+          (code == kExitUsage ? "exit status 2 is a bad config or input"
+                              : "exit status 127: the program cannot be executed") +
+          ", it would fail the same way again");
+    } else if (policy.mode() == config::RestartPolicy::ON_FAILURE &&
+               c.restarts < policy.max_restarts()) {
       const double delay =
           std::min(policy.backoff_s() * std::pow(2.0, c.restarts), policy.backoff_max_s());
       ++c.restarts;
@@ -217,7 +262,14 @@ struct Supervisor::Impl {
     Log(c.spec.label + ": given up" +
         (c.restarts > 0 ? " after " + std::to_string(c.restarts) + " restarts" : std::string()));
     if (c.spec.essential) {
-      BeginStop(kExitEssentialFailed, "essential node " + c.spec.label + " failed");
+      BeginStop(kExitEssentialFailed,
+                "essential node " + c.spec.label + " given up (" + Describe(status) + "); " +
+                    LastError(c));
+    } else if (!c.spec.needed_group.empty() && GroupGone(c.spec.needed_group)) {
+      BeginStop(kExitEssentialFailed, c.spec.label + " given up (" + Describe(status) +
+                                          ") and no " + c.spec.needed_group +
+                                          " is left (the run needs at least one); " +
+                                          LastError(c));
     } else {
       gave_up = true;
     }

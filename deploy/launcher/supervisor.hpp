@@ -30,7 +30,8 @@ inline constexpr std::uint32_t kHandshakeRaceRestarts = 3;
 
 // Exit codes of Supervisor::Run (and of brids_launch):
 inline constexpr int kExitOk = 0;               // an exit_ends_run node exited 0, or all exited 0
-inline constexpr int kExitEssentialFailed = 1;  // an essential node failed for good
+inline constexpr int kExitEssentialFailed = 1;  // an essential node, or the last of a
+                                                // ChildSpec::needed_group, was given up
 inline constexpr int kExitUsage = 2;            // bad flags or config (brids_launch only)
 inline constexpr int kExitNodeGaveUp = 3;       // the run ended but some node failed for good
 // Stopped by signal N: 128 + N (130 for SIGINT, 143 for SIGTERM).
@@ -42,6 +43,8 @@ struct SupervisorOptions {
   std::function<void(std::string_view line, bool is_stderr)> sink;
 };
 
+// A child is given up after its restart policy's last restart, or at once when it exits 2 (bad
+// config or input) or 127 (cannot execute): it would fail the same way again.
 class Supervisor {
  public:
   Supervisor(std::vector<ChildSpec> plan, SupervisorOptions options);

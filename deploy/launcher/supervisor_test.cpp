@@ -22,6 +22,14 @@ ChildSpec Sh(const std::string& label, const std::string& script) {
   return c;
 }
 
+// 'c' restarted on failure up to 'restarts' times, 10 ms apart.
+ChildSpec OnFailure(ChildSpec c, std::uint32_t restarts) {
+  c.restart.set_mode(config::RestartPolicy::ON_FAILURE);
+  c.restart.set_max_restarts(restarts);
+  c.restart.set_backoff_s(0.01);
+  return c;
+}
+
 struct Captured {
   std::mutex mutex;
   std::vector<std::string> out, err;
@@ -50,10 +58,7 @@ TEST(Supervisor, ForwardsLinesWithPrefixesPerStream) {
 
 TEST(Supervisor, RestartsOnFailureThenGivesUp) {
   Captured cap;
-  auto child = Sh("agent:1", "echo run; exit 3");
-  child.restart.set_mode(config::RestartPolicy::ON_FAILURE);
-  child.restart.set_max_restarts(2);
-  child.restart.set_backoff_s(0.01);
+  const auto child = OnFailure(Sh("agent:1", "echo run; exit 3"), 2);
   Supervisor s({child}, cap.Options());
   EXPECT_EQ(s.Run(), kExitNodeGaveUp);
   EXPECT_EQ(cap.Count(cap.out, "[agent:1] run"), 3) << "first run + 2 restarts";
@@ -68,6 +73,64 @@ TEST(Supervisor, EssentialNodeFailingForGoodStopsTheRun) {
   Supervisor s({sim, Sh("agent:1", "exec sleep 30")}, cap.Options());
   EXPECT_EQ(s.Run(), kExitEssentialFailed);
   EXPECT_LT(std::chrono::steady_clock::now() - start, 10s) << "the sleeper was stopped";
+}
+
+// A node that exits 2 (bad config or input) would fail the same way again: it is given up at
+// once, whatever its restart policy; an essential one ends the run naming its last error.
+TEST(Supervisor, ExitStatusTwoIsNotRestarted) {
+  Captured cap;
+  const auto agent = OnFailure(
+      Sh("agent:1", "echo run; echo '12:00:00.000 error [agent-1] r.fis: no such file' >&2; "
+                    "echo 'bye' >&2; exit 2"),
+      3);
+  Supervisor s({agent}, cap.Options());
+  EXPECT_EQ(s.Run(), kExitNodeGaveUp);
+  EXPECT_EQ(cap.Count(cap.out, "[agent:1] run"), 1) << "not restarted";
+  EXPECT_EQ(cap.Count(cap.err, "[launch] agent:1: not restarted: exit status 2 is a bad config "
+                               "or input, it would fail the same way again"),
+            1);
+
+  Captured cap2;
+  auto coordinator = OnFailure(Sh("coordinator", "echo 'error: x.fis:3: bad' >&2; exit 2"), 3);
+  coordinator.essential = true;
+  const auto start = std::chrono::steady_clock::now();
+  Supervisor s2({coordinator, Sh("simulator", "exec sleep 30")}, cap2.Options());
+  EXPECT_EQ(s2.Run(), kExitEssentialFailed);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 10s);
+  EXPECT_EQ(cap2.Count(cap2.err, "[launch] stopping: essential node coordinator given up (exited "
+                                 "with status 2); its last error: error: x.fis:3: bad"),
+            1);
+}
+
+// The run needs at least one agent: when the last agent still up is given up, the run ends
+// (exit 1) with one line naming it and its last error; one agent given up of two does not.
+TEST(Supervisor, LastAgentGivenUpEndsTheRun) {
+  Captured cap;
+  auto agent = [](const std::string& label, const std::string& script) {
+    auto c = OnFailure(Sh(label, script), 2);
+    c.needed_group = "agent";
+    return c;
+  };
+  auto coordinator = Sh("coordinator", "exec sleep 30");  // waits for agents, never ends
+  coordinator.essential = true;
+  coordinator.exit_ends_run = true;
+  const auto start = std::chrono::steady_clock::now();
+  Supervisor s({agent("agent:1", "echo 'fatal: one' >&2; exit 1"),
+                agent("agent:2", "sleep 0.5; echo 'error [agent-2] reward.fis: no such file' >&2; "
+                                 "echo 'shutting down' >&2; exit 1"),
+                coordinator},
+               cap.Options(500ms));
+  EXPECT_EQ(s.Run(), kExitEssentialFailed);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 10s) << "the coordinator was stopped";
+  EXPECT_EQ(cap.Count(cap.err, "[launch] agent:1: given up after 2 restarts"), 1);
+  EXPECT_EQ(cap.Count(cap.err,
+                      "[launch] stopping: agent:2 given up (exited with status 1) and no agent is "
+                      "left (the run needs at least one); its last error: error [agent-2] "
+                      "reward.fis: no such file"),
+            1);
+  long stopping = 0;
+  for (const auto& line : cap.err) stopping += line.rfind("[launch] stopping:", 0) == 0;
+  EXPECT_EQ(stopping, 1);
 }
 
 TEST(Supervisor, ExitEndsRunNodeFinishingStopsEveryoneWithZero) {
