@@ -257,11 +257,15 @@ std::filesystem::path FolderOf(const std::filesystem::path& file) {
 }
 
 // A base's relative paths, made to mean the same from the amending file's folder: unchanged
-// when both files share a folder, else absolute (the base's folder joined with the path).
+// when both files share a folder, else absolute (the base's folder joined with the path), the
+// schema's path defaults included.
 void RebasePaths(Config& config, const std::filesystem::path& base_file,
                  const std::filesystem::path& amending_file) {
   const std::filesystem::path from = FolderOf(base_file);
   if (from == FolderOf(amending_file)) return;
+  // Up to the first change of folder every file of the chain shares the root's folder, so the
+  // schema's defaults mean 'from' here.
+  StateDefaultPaths(&config);
   ForEachPath(&config, [&](pb::Message* m, const pb::FieldDescriptor* f, int i) {
     const pb::Reflection* r = m->GetReflection();
     const std::string value = i < 0 ? r->GetString(*m, f) : r->GetRepeatedString(*m, f, i);
@@ -330,7 +334,6 @@ LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::
     MergeReplacing(out.config, &merged);
     out.config = std::move(merged);
   }
-  if (depth > 0 && !out.config.has_base()) StateDefaultPaths(&out.config);
   CheckMessage(out.config, "", Locator{name.string(), &tree});
   CheckLaunchKinds(out.config, Locator{name.string(), &tree});
   CheckCrossFields(out.config, name.string());
