@@ -3,7 +3,8 @@
 // the documented exit status and one line naming the cause; a copy naming its shipped base runs;
 // the coordinator killed (SIGKILL) mid-run is restarted by the shipped restart policy, resumes
 // from its checkpoint, and the run completes with the numbers of the uninterrupted in-process
-// run. Domain ids 123..125.
+// run; the tracker killed under sim_tracker.pbtxt is restarted and the episode completes.
+// Domain ids 123..125, 201.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "idl/config/config_loader.hpp"
@@ -205,6 +207,59 @@ TEST(Launch, CoordinatorKilledUnderTheShippedConfigIsRestartedAndResumes) {
   }
   EXPECT_EQ(rows, (std::map<std::string, int>{{"1", 3}, {"2", 3}, {"3", 3}, {"4", 3}}));
   EXPECT_EQ(CompareWithInProcess(collector.collected(), kConfig, overrides), "");
+}
+
+// sim_tracker.pbtxt as shipped (perception in the loop; its launch list restarts the tracker),
+// run in real time: the tracker killed with SIGKILL while every agent acts is restarted by its
+// restart policy, the agents stop acting and act again when its poses return, and the episode
+// runs to its end (brids_launch exits 0, the episode in episodes.csv with all three agents).
+// Domain 201.
+TEST(Launch, TrackerKilledUnderTheShippedConfigIsRestartedAndTheEpisodeCompletes) {
+  const auto dir = TestDir("launch_tracker");
+  const fs::path config = kDeploy / "config" / "sim_tracker.pbtxt";
+  const fs::path out = dir / "out";
+  const auto overrides =
+      Overrides(201, out, 1, 400,
+                {"runtime.mode=REAL_TIME", "runtime.auto_start=true", "runtime.pose_stale_s=1",
+                 "episode.end_on_arrival=false"});
+  const auto cfg = config::LoadConfig(config, overrides);
+  dds::Domain domain(201, dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(domain, "launch-test");
+  dds::Reader<wire::Action> actions(participant, dds::kActionTopic, ObserverQos(1000));
+  Process launch(NodeArgv("brids_launch", config, overrides), dir / "launch.log", dir);
+  std::set<std::int32_t> acted;
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        for (const auto& a : actions.Take()) {
+          if (a.info.valid) acted.insert(a.data.agent_id);
+        }
+        return acted.size() == 3;
+      },
+      dds::In(90s), 5ms))
+      << launch.Log();
+  const std::regex started("tracker: started \\(pid ([0-9]+)\\)");
+  std::smatch m;
+  const std::string before = launch.Log();
+  ASSERT_TRUE(std::regex_search(before, m, started)) << before;
+  const std::size_t at_kill = before.size();
+  const auto killed = std::chrono::steady_clock::now();
+  ASSERT_EQ(::kill(static_cast<pid_t>(std::stol(m[1])), SIGKILL), 0);
+  auto since_kill = [&](const std::string& text) {
+    const std::string log = launch.Log();
+    return at_kill < log.size() ? Count(log.substr(at_kill), text) : 0;
+  };
+  ASSERT_TRUE(dds::internal::PollUntil([&] { return since_kill("poses again after") == 3; },
+                                       dds::In(60s), 20ms))
+      << launch.Log();
+  std::printf("tracker killed: all 3 agents acted on poses again %.2f s later\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count());
+  EXPECT_EQ(since_kill("[launch] tracker: restart 1/3"), 1u) << launch.Log();
+  EXPECT_EQ(since_kill("not acting until poses return"), 3u) << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(90s))), 0) << launch.Log();
+  std::istringstream in(ReadFile(out / "episodes.csv"));
+  std::size_t rows = 0;
+  for (std::string line; std::getline(in, line);) rows += line.rfind("1,", 0) == 0;
+  EXPECT_EQ(rows, 3u) << ReadFile(out / "episodes.csv");
 }
 
 }  // namespace
