@@ -109,7 +109,8 @@ bool AgentNode::CheckDuplicateId() {
       continue;
     }
     if (now - it->second >= std::chrono::seconds(1)) {
-      stats_.Write(last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1, .remark = {}}));
+      stats_.Write(
+          last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1, .remark = {}}));
       it->second = now;
     }
     ++it;

@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
       "brids_launch --config deploy/config/sim_local.pbtxt\n"
       "brids_launch --config deploy/config/sim_local.pbtxt --set episode.episodes=2 --dry-run\n"
       "brids_launch --config deploy/config/two_machine_sim.pbtxt --only agent:2,agent:3",
-      "0 the run ended well; 1 a node the run needs (an essential one, or the last agent) was given "
+      "0 the run ended well; 1 a node the run needs (an essential one, or the last agent) was "
+      "given "
       "up; 2 bad flags or config (one line naming the file:line:col or flag); 3 the run ended but "
       "a node failed for good; 128+N stopped by signal N.");
   if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;

@@ -51,7 +51,7 @@ struct Child {
   bool race_stop = false;                         // stopped for one: start it again when it exits
   std::optional<Clock::time_point> race_kill_at;  // SIGKILL then, if still running
   bool race_reported = false;
-  bool done = false;  // exited and will not be restarted
+  bool done = false;                  // exited and will not be restarted
   std::string last_line, last_error;  // its last stderr line, and its last one naming an error
 };
 
@@ -177,9 +177,8 @@ struct Supervisor::Impl {
 
   // True when no child of 'group' is running or due to restart.
   bool GroupGone(const std::string& group) const {
-    return std::none_of(children.begin(), children.end(), [&](const Child& c) {
-      return c.spec.needed_group == group && !c.done;
-    });
+    return std::none_of(children.begin(), children.end(),
+                        [&](const Child& c) { return c.spec.needed_group == group && !c.done; });
   }
 
   void OnHandshakeRace(Child& c) {
@@ -242,8 +241,7 @@ struct Supervisor::Impl {
     const auto& policy = c.spec.restart;
     // Exit 2 (bad config or input) and 127 (cannot execute) would come back the same way.
     const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    if ((code == kExitUsage || code == 127) &&
-        policy.mode() == config::RestartPolicy::ON_FAILURE) {
+    if ((code == kExitUsage || code == 127) && policy.mode() == config::RestartPolicy::ON_FAILURE) {
       Log(c.spec.label + ": not restarted: " +
           (code == kExitUsage ? "exit status 2 is a bad config or input"
                               : "exit status 127: the program cannot be executed") +
@@ -262,14 +260,12 @@ struct Supervisor::Impl {
     Log(c.spec.label + ": given up" +
         (c.restarts > 0 ? " after " + std::to_string(c.restarts) + " restarts" : std::string()));
     if (c.spec.essential) {
-      BeginStop(kExitEssentialFailed,
-                "essential node " + c.spec.label + " given up (" + Describe(status) + "); " +
-                    LastError(c));
+      BeginStop(kExitEssentialFailed, "essential node " + c.spec.label + " given up (" +
+                                          Describe(status) + "); " + LastError(c));
     } else if (!c.spec.needed_group.empty() && GroupGone(c.spec.needed_group)) {
       BeginStop(kExitEssentialFailed, c.spec.label + " given up (" + Describe(status) +
                                           ") and no " + c.spec.needed_group +
-                                          " is left (the run needs at least one); " +
-                                          LastError(c));
+                                          " is left (the run needs at least one); " + LastError(c));
     } else {
       gave_up = true;
     }

@@ -79,15 +79,17 @@ TEST(Supervisor, EssentialNodeFailingForGoodStopsTheRun) {
 // once, whatever its restart policy; an essential one ends the run naming its last error.
 TEST(Supervisor, ExitStatusTwoIsNotRestarted) {
   Captured cap;
-  const auto agent = OnFailure(
-      Sh("agent:1", "echo run; echo '12:00:00.000 error [agent-1] r.fis: no such file' >&2; "
-                    "echo 'bye' >&2; exit 2"),
-      3);
+  const auto agent =
+      OnFailure(Sh("agent:1",
+                   "echo run; echo '12:00:00.000 error [agent-1] r.fis: no such file' >&2; "
+                   "echo 'bye' >&2; exit 2"),
+                3);
   Supervisor s({agent}, cap.Options());
   EXPECT_EQ(s.Run(), kExitNodeGaveUp);
   EXPECT_EQ(cap.Count(cap.out, "[agent:1] run"), 1) << "not restarted";
-  EXPECT_EQ(cap.Count(cap.err, "[launch] agent:1: not restarted: exit status 2 is a bad config "
-                               "or input, it would fail the same way again"),
+  EXPECT_EQ(cap.Count(cap.err,
+                      "[launch] agent:1: not restarted: exit status 2 is a bad config "
+                      "or input, it would fail the same way again"),
             1);
 
   Captured cap2;
@@ -97,8 +99,9 @@ TEST(Supervisor, ExitStatusTwoIsNotRestarted) {
   Supervisor s2({coordinator, Sh("simulator", "exec sleep 30")}, cap2.Options());
   EXPECT_EQ(s2.Run(), kExitEssentialFailed);
   EXPECT_LT(std::chrono::steady_clock::now() - start, 10s);
-  EXPECT_EQ(cap2.Count(cap2.err, "[launch] stopping: essential node coordinator given up (exited "
-                                 "with status 2); its last error: error: x.fis:3: bad"),
+  EXPECT_EQ(cap2.Count(cap2.err,
+                       "[launch] stopping: essential node coordinator given up (exited "
+                       "with status 2); its last error: error: x.fis:3: bad"),
             1);
 }
 
@@ -116,8 +119,9 @@ TEST(Supervisor, LastAgentGivenUpEndsTheRun) {
   coordinator.exit_ends_run = true;
   const auto start = std::chrono::steady_clock::now();
   Supervisor s({agent("agent:1", "echo 'fatal: one' >&2; exit 1"),
-                agent("agent:2", "sleep 0.5; echo 'error [agent-2] reward.fis: no such file' >&2; "
-                                 "echo 'shutting down' >&2; exit 1"),
+                agent("agent:2",
+                      "sleep 0.5; echo 'error [agent-2] reward.fis: no such file' >&2; "
+                      "echo 'shutting down' >&2; exit 1"),
                 coordinator},
                cap.Options(500ms));
   EXPECT_EQ(s.Run(), kExitEssentialFailed);

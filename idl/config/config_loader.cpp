@@ -198,8 +198,8 @@ void CheckLaunchKinds(const Config& c, const Locator& loc) {
 }
 
 // Path fields (ConfigPathFields) of 'm' and its sections: 'visit' gets each set, non-empty one.
-void ForEachPath(pb::Message* m, const std::function<void(pb::Message*, const pb::FieldDescriptor*,
-                                                          int)>& visit) {
+void ForEachPath(pb::Message* m,
+                 const std::function<void(pb::Message*, const pb::FieldDescriptor*, int)>& visit) {
   const pb::Reflection* r = m->GetReflection();
   std::vector<const pb::FieldDescriptor*> fields;
   r->ListFields(*m, &fields);
@@ -210,8 +210,7 @@ void ForEachPath(pb::Message* m, const std::function<void(pb::Message*, const pb
         ForEachPath(f->is_repeated() ? r->MutableRepeatedMessage(m, f, i) : r->MutableMessage(m, f),
                     visit);
       }
-    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING &&
-               IsConfigPath(f)) {
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING && IsConfigPath(f)) {
       for (int i = 0; i < count; ++i) visit(m, f, f->is_repeated() ? i : -1);
     }
   }
@@ -242,10 +241,10 @@ void StateDefaultPaths(pb::Message* m, int depth = 0) {
     const pb::FieldDescriptor* f = d->field(i);
     if (f->is_repeated()) continue;
     if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
-      if (HasDefaultPath(f->message_type(), 0)) StateDefaultPaths(r->MutableMessage(m, f), depth + 1);
-    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING &&
-               IsConfigPath(f) && f->has_default_value() &&
-               !r->HasField(*m, f)) {
+      if (HasDefaultPath(f->message_type(), 0))
+        StateDefaultPaths(r->MutableMessage(m, f), depth + 1);
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING && IsConfigPath(f) &&
+               f->has_default_value() && !r->HasField(*m, f)) {
       r->SetString(m, f, f->default_value_string());
     }
   }
@@ -326,8 +325,10 @@ LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::
       const bool there = std::filesystem::exists(base);
       throw ConfigError(at + ": base '" + out.config.base() + "' " +
                         (there ? "is not a file (" + base.string() + ")"
-                               : "not found (looked in " + FolderOf(name).string() +
-                                     "; a relative base is relative to this file)"));
+                               : "not found (looked in " + FolderOf(base).string() +
+                                     (std::filesystem::path(out.config.base()).is_absolute()
+                                          ? std::string(")")
+                                          : "; a relative base is relative to this file)")));
     }
     Config merged = LoadFile(base, depth + 1).config;
     RebasePaths(merged, base, name);
@@ -345,11 +346,14 @@ LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::
 }  // namespace
 
 const std::vector<std::string>& ConfigPathFields() {
-  static const std::vector<std::string> fields{
-      "brids.config.Reward.fis_file",           "brids.config.Sharing.expertise_fis_file",
-      "brids.config.CameraSource.path",         "brids.config.CameraCalibration.intrinsics_file",
-      "brids.config.CameraCalibration.homography_file", "brids.config.RobotLink.device",
-      "brids.config.RobotLink.actuator_device", "brids.config.Security.dir"};
+  static const std::vector<std::string> fields{"brids.config.Reward.fis_file",
+                                               "brids.config.Sharing.expertise_fis_file",
+                                               "brids.config.CameraSource.path",
+                                               "brids.config.CameraCalibration.intrinsics_file",
+                                               "brids.config.CameraCalibration.homography_file",
+                                               "brids.config.RobotLink.device",
+                                               "brids.config.RobotLink.actuator_device",
+                                               "brids.config.Security.dir"};
   return fields;
 }
 

@@ -270,9 +270,9 @@ TEST(ConfigLoader, RelativePathsResolveAgainstTheFileThatStatesThem) {
   EXPECT_EQ(same.config.bridge().robot(0).device(), "pty1");
   // A shipped config copied elsewhere, its base named by an absolute path: the base's paths.
   const std::filesystem::path shipped = std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy";
-  const auto copied = d.Write("copy/sim.pbtxt", "base: \"" +
-                                                    (shipped / "config" / "sim_local.pbtxt").string() +
-                                                    "\"\nepisode { episodes: 1 }\n");
+  const auto copied =
+      d.Write("copy/sim.pbtxt", "base: \"" + (shipped / "config" / "sim_local.pbtxt").string() +
+                                    "\"\nepisode { episodes: 1 }\n");
   const LoadedConfig sim = LoadConfig(copied);
   EXPECT_EQ(sim.Resolve(sim.config.learning().reward().fis_file()),
             (shipped / "fuzzy" / "reward.fis").lexically_normal());

@@ -97,7 +97,8 @@ void Section(std::ostringstream& out, const pb::Descriptor* d, const std::string
     const pb::FieldDescriptor* f = d->field(i);
     const FieldSpec& field_spec = f->options().GetExtension(brids::config::spec);
     std::string range = Range(field_spec);
-    if (IsConfigPath(f)) range += (range.empty() ? "" : ", ") + std::string("path (its file's folder)");
+    if (IsConfigPath(f))
+      range += (range.empty() ? "" : ", ") + std::string("path (its file's folder)");
     out << "| `" << f->name() << "` | " << TypeName(f) << " | " << Cell(Default(f)) << " | "
         << Cell(range) << " | " << Cell(field_spec.help()) << " |\n";
     if (f->type() == pb::FieldDescriptor::TYPE_MESSAGE && seen.insert(f->message_type()).second) {

@@ -30,9 +30,9 @@ const fs::path kDeploy = fs::path(BRIDS_SOURCE_DIR) / "deploy";
 const fs::path kConfig = kDeploy / "config" / "sim_local.pbtxt";
 
 struct Ended {
-  int status = -1;       // brids_launch's exit status; -1 still running after 60 s (then stopped)
-  double seconds = 0;    // from start to exit
-  std::string log;       // stdout and stderr
+  int status = -1;     // brids_launch's exit status; -1 still running after 60 s (then stopped)
+  double seconds = 0;  // from start to exit
+  std::string log;     // stdout and stderr
 };
 
 // Runs brids_launch --config 'config' --set 'overrides'... in 'dir' until it exits (60 s at most).
@@ -60,10 +60,9 @@ std::vector<std::string> LinesStartingWith(const std::string& log, const std::st
 
 std::vector<std::string> Overrides(int domain, const fs::path& out, int episodes, int iterations,
                                    const std::vector<std::string>& more = {}) {
-  std::vector<std::string> o{"runtime.domain_id=" + std::to_string(domain),
-                             "episode.episodes=" + std::to_string(episodes),
-                             "episode.iterations=" + std::to_string(iterations),
-                             "run.out_dir=\"" + out.string() + "\""};
+  std::vector<std::string> o{
+      "runtime.domain_id=" + std::to_string(domain), "episode.episodes=" + std::to_string(episodes),
+      "episode.iterations=" + std::to_string(iterations), "run.out_dir=\"" + out.string() + "\""};
   o.insert(o.end(), more.begin(), more.end());
   return o;
 }
@@ -165,7 +164,8 @@ TEST(Launch, CoordinatorKilledUnderTheShippedConfigIsRestartedAndResumes) {
   const fs::path out = dir / "out";
   const auto overrides = Overrides(123, out, 4, 200);
   const auto cfg = config::LoadConfig(kConfig, overrides);
-  dds::Domain domain(cfg.config.runtime().domain_id(), dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Domain domain(cfg.config.runtime().domain_id(),
+                     dds::CycloneXml(cfg.config.runtime().network()));
   dds::Participant participant(domain, "launch-test");
   Collector collector(participant);
   dds::Reader<wire::Frame> frames(participant, dds::kFrameTopic, ObserverQos(64));
@@ -189,8 +189,9 @@ TEST(Launch, CoordinatorKilledUnderTheShippedConfigIsRestartedAndResumes) {
 
   EXPECT_TRUE(collector.WaitComplete(4, 3, dds::In(120s))) << launch.Log();
   EXPECT_EQ(ExitCode(launch.Wait(dds::In(60s))), 0) << launch.Log();
-  std::printf("coordinator killed at frame 50 of episode 3 of 4: brids_launch exited %.2f s later\n",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count());
+  std::printf(
+      "coordinator killed at frame 50 of episode 3 of 4: brids_launch exited %.2f s later\n",
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count());
   const std::string log = launch.Log();
   EXPECT_EQ(Count(log, "[launch] coordinator: killed by signal"), 1u) << log;
   EXPECT_EQ(Count(log, "[launch] coordinator: restart 1/3"), 1u) << log;
@@ -218,10 +219,9 @@ TEST(Launch, TrackerKilledUnderTheShippedConfigIsRestartedAndTheEpisodeCompletes
   const auto dir = TestDir("launch_tracker");
   const fs::path config = kDeploy / "config" / "sim_tracker.pbtxt";
   const fs::path out = dir / "out";
-  const auto overrides =
-      Overrides(201, out, 1, 400,
-                {"runtime.mode=REAL_TIME", "runtime.auto_start=true", "runtime.pose_stale_s=1",
-                 "episode.end_on_arrival=false"});
+  const auto overrides = Overrides(201, out, 1, 400,
+                                   {"runtime.mode=REAL_TIME", "runtime.auto_start=true",
+                                    "runtime.pose_stale_s=1", "episode.end_on_arrival=false"});
   const auto cfg = config::LoadConfig(config, overrides);
   dds::Domain domain(201, dds::CycloneXml(cfg.config.runtime().network()));
   dds::Participant participant(domain, "launch-test");
