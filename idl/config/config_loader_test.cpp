@@ -222,6 +222,13 @@ TEST(ConfigLoader, BaseErrorsNameTheFileTheyAreIn) {
                                     d.dir.string() + ";"),
             std::string::npos)
       << LoadError(missing);
+  const auto absolute =
+      d.Write("o4.pbtxt", "base: \"" + (d.dir / "gone" / "b.pbtxt").string() + "\"\n");
+  EXPECT_NE(
+      LoadError(absolute).find("o4.pbtxt:1:1: base '" + (d.dir / "gone" / "b.pbtxt").string() +
+                               "' not found (looked in " + (d.dir / "gone").string() + ")"),
+      std::string::npos)
+      << LoadError(absolute);
   const auto cycle = d.Write("cycle.pbtxt", "base: \"cycle.pbtxt\"\n");
   EXPECT_NE(LoadError(cycle).find("a cycle of bases"), std::string::npos) << LoadError(cycle);
   // An amended value is checked like any other, at its own line.
