@@ -46,8 +46,11 @@ record::CoordinatorCheckpoint ToProto(const RunIdentity& run, const Checkpointed
     q.set_nonnegative(a.stats.nonnegative);
     q.set_score(a.score);
     q.set_weight(a.weight);
+    q.set_unobserved_frames(a.unobserved_frames);
+    q.set_remark(a.remark);
   }
   for (auto id : r.absent_agent_ids) p.add_absent_agent_ids(id);
+  for (const std::string& why : r.absent_reasons) p.add_absent_reasons(why);
   p.set_interrupted_attempts(r.interrupted_attempts);
   for (const MergedTable& m : e.merged) {
     record::CheckpointMerged& q = *p.add_merged();
@@ -85,9 +88,12 @@ std::string FromProto(const record::CoordinatorCheckpoint& p, CheckpointedEpisod
     a.stats.nonnegative = q.nonnegative();
     a.score = q.score();
     a.weight = q.weight();
+    a.unobserved_frames = q.unobserved_frames();
+    a.remark = q.remark();
     r.agents.push_back(a);
   }
   r.absent_agent_ids.assign(p.absent_agent_ids().begin(), p.absent_agent_ids().end());
+  r.absent_reasons.assign(p.absent_reasons().begin(), p.absent_reasons().end());
   r.interrupted_attempts = p.interrupted_attempts();
   for (const record::CheckpointMerged& q : p.merged()) {
     const auto cells = static_cast<std::size_t>(q.n_states()) * q.n_actions();

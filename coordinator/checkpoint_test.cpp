@@ -41,9 +41,12 @@ CheckpointedEpisode Episode(std::uint32_t n) {
     a.stats.nonnegative = 400 + id;
     a.score = 0.9 / id;
     a.weight = id == 1 ? 0.75 : 0.25;
+    a.unobserved_frames = id == 3 ? 12 : 0;
+    a.remark = id == 3 ? "robot 3 was not observed on 12 of 500 frames" : "";
     e.record.agents.push_back(a);
   }
   e.record.absent_agent_ids = {2};
+  e.record.absent_reasons = {"no statistics within 10.0 s of the final frame"};
   e.record.interrupted_attempts = 1;
   for (std::uint32_t target : {1u, 3u}) {
     MergedTable m;
@@ -68,6 +71,7 @@ void ExpectSame(const CheckpointedEpisode& a, const CheckpointedEpisode& b) {
   EXPECT_EQ(a.record.mean_goal_distance_mm, b.record.mean_goal_distance_mm);
   EXPECT_EQ(a.record.shared, b.record.shared);
   EXPECT_EQ(a.record.absent_agent_ids, b.record.absent_agent_ids);
+  EXPECT_EQ(a.record.absent_reasons, b.record.absent_reasons);
   EXPECT_EQ(a.record.interrupted_attempts, b.record.interrupted_attempts);
   ASSERT_EQ(a.record.agents.size(), b.record.agents.size());
   for (std::size_t i = 0; i < a.record.agents.size(); ++i) {
@@ -82,6 +86,8 @@ void ExpectSame(const CheckpointedEpisode& a, const CheckpointedEpisode& b) {
     EXPECT_EQ(x.stats.nonnegative, y.stats.nonnegative);
     EXPECT_EQ(x.score, y.score);
     EXPECT_EQ(x.weight, y.weight);
+    EXPECT_EQ(x.unobserved_frames, y.unobserved_frames);
+    EXPECT_EQ(x.remark, y.remark);
   }
   ASSERT_EQ(a.merged.size(), b.merged.size());
   for (std::size_t i = 0; i < a.merged.size(); ++i) {

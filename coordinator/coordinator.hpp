@@ -20,6 +20,10 @@ struct AgentOutcome {
   agents::EpisodeStats stats;
   double score = 0.0;   // fuzzy expertise score in [0, 1]
   double weight = 0.0;  // this agent's weight in the merge (wss: the learner's own weight)
+  // REAL_TIME: frames of the episode it had no fresh observation for (and did not act on),
+  // and its remark on why its statistics are incomplete ("" when they are not).
+  std::uint32_t unobserved_frames = 0;
+  std::string remark{};
 };
 
 struct EpisodeRecord {
@@ -32,6 +36,7 @@ struct EpisodeRecord {
   bool shared = false;                             // tables were merged after this episode
   std::vector<AgentOutcome> agents;                // the learners that completed it
   std::vector<std::uint32_t> absent_agent_ids;     // learners that did not (dead, restarted)
+  std::vector<std::string> absent_reasons{};       // absent_reasons[i]: why absent_agent_ids[i]
   // LOCKSTEP attempts cut off by the loss of the simulator and run again from the episode's
   // start; every other field is of the last, complete attempt.
   std::uint32_t interrupted_attempts = 0;

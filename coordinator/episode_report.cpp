@@ -10,6 +10,47 @@
 
 namespace brids::coordinator {
 
+namespace {
+
+// A CSV text cell: quoted, with inner quotes doubled.
+std::string CsvText(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+// A JSON string literal.
+std::string JsonText(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(c));
+      out += b;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+// "3 (its reason); 4 (its reason)": the absent agents of 'e' with their reasons.
+std::string AbsentWithReasons(const EpisodeRecord& e) {
+  std::string out;
+  for (std::size_t k = 0; k < e.absent_agent_ids.size(); ++k) {
+    out += (k ? "; " : "") + std::to_string(e.absent_agent_ids[k]);
+    if (k < e.absent_reasons.size() && !e.absent_reasons[k].empty()) {
+      out += " (" + e.absent_reasons[k] + ")";
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 Provenance Provenance::Of(const std::string& config_file, std::uint64_t seed,
                           const std::vector<std::string>& overrides) {
   const char* commit = std::getenv("BRIDS_COMMIT");
@@ -60,6 +101,13 @@ void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& epis
       for (std::size_t k = 0; k < e.absent_agent_ids.size(); ++k) {
         out << (k ? ", " : " ") << e.absent_agent_ids[k];
       }
+      std::string why;
+      for (std::size_t k = 0; k < e.absent_reasons.size() && k < e.absent_agent_ids.size(); ++k) {
+        if (e.absent_reasons[k].empty()) continue;
+        why += (why.empty() ? "" : "; ") + ("agent " + std::to_string(e.absent_agent_ids[k]) +
+                                            ": " + e.absent_reasons[k]);
+      }
+      if (!why.empty()) out << " (" << why << ")";
       if (e.interrupted_attempts > 0) out << ";";
     }
     if (e.interrupted_attempts > 0) {
@@ -81,7 +129,7 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
   for (const auto& o : p.overrides) out << "# override=" << o << "\n";
   out << "episode,episode_seed,strategy,arrived,arrival_iteration,iterations,mean_goal_distance_mm,"
          "shared,agent_id,avg_reward,positive_fraction,abs_avg_reward,score,weight,"
-         "interrupted_attempts\n";
+         "interrupted_attempts,unobserved_frames,remark,absent_agents\n";
   out << std::setprecision(10);
   for (const auto& e : episodes) {
     for (const auto& a : e.agents) {
@@ -90,7 +138,8 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
           << e.iterations << "," << e.mean_goal_distance_mm << "," << (e.shared ? 1 : 0) << ","
           << a.agent_id << "," << a.stats.average_reward() << "," << a.stats.positive_fraction()
           << "," << a.stats.abs_average_reward() << "," << a.score << "," << a.weight << ","
-          << e.interrupted_attempts << "\n";
+          << e.interrupted_attempts << "," << a.unobserved_frames << "," << CsvText(a.remark)
+          << "," << CsvText(AbsentWithReasons(e)) << "\n";
     }
   }
   if (!out) throw std::runtime_error(file.string() + ": write failed");
@@ -107,13 +156,19 @@ std::string EpisodesJson(const Provenance& p, const std::vector<EpisodeRecord>& 
       << ",\"mean_goal_distance_mm\":" << e.mean_goal_distance_mm << ",\"agents\":[";
     for (std::size_t k = 0; k < e.agents.size(); ++k) {
       j << (k ? "," : "") << "{\"id\":" << e.agents[k].agent_id
-        << ",\"score\":" << e.agents[k].score << ",\"weight\":" << e.agents[k].weight << "}";
+        << ",\"score\":" << e.agents[k].score << ",\"weight\":" << e.agents[k].weight
+        << ",\"unobserved_frames\":" << e.agents[k].unobserved_frames
+        << ",\"remark\":" << JsonText(e.agents[k].remark) << "}";
     }
     j << "],\"absent\":[";
     for (std::size_t k = 0; k < e.absent_agent_ids.size(); ++k) {
       j << (k ? "," : "") << e.absent_agent_ids[k];
     }
-    j << "],\"interrupted_attempts\":" << e.interrupted_attempts << "}";
+    j << "],\"interrupted_attempts\":" << e.interrupted_attempts << ",\"absent_reasons\":[";
+    for (std::size_t k = 0; k < e.absent_reasons.size(); ++k) {
+      j << (k ? "," : "") << JsonText(e.absent_reasons[k]);
+    }
+    j << "]}";
   }
   j << "]}";
   return j.str();

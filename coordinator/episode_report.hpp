@@ -20,10 +20,12 @@ struct Provenance {
 };
 
 // A row per episode (arrival, mean distance, each agent's score / weight or "absent"), then a
-// line for each episode with absent agents or interrupted attempts, naming them.
+// line for each episode with absent agents (and why) or interrupted attempts, naming them.
 void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& episodes,
                        std::uint32_t iterations_cap);
-// One row per episode and agent; '#' comment lines carry the provenance. Throws
+// One row per episode and scored agent, with its unobserved frames and remark, and the
+// episode's absent agents with their reasons ("3 (why); 4 (why)"; text cells quoted); '#'
+// comment lines carry the provenance. Throws
 // std::runtime_error naming the file if it cannot be written.
 void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
                      const std::vector<EpisodeRecord>& episodes);

@@ -3,10 +3,13 @@
 brids_library(brids_learning_wire SOURCES learning_wire.cpp DEPS brids_learning brids_dds)
 brids_library(brids_policy_file SOURCES policy_file.cpp
   DEPS brids_learning brids_record_proto brids_durable_file brids_core)
+brids_library(brids_observation_tally SOURCES observation_tally.cpp)
 brids_library(brids_agent_node SOURCES agent_node.cpp
-  DEPS brids_learning_wire brids_policy_file brids_dds)
+  DEPS brids_learning_wire brids_policy_file brids_observation_tally brids_dds)
 brids_executable(brids_agent SOURCES agent_main.cpp DEPS brids_agent_node)
 brids_test(brids_learning_wire_unit_tests SOURCES learning_wire_test.cpp
   DEPS brids_learning_wire LABEL unit)
 brids_test(brids_policy_file_unit_tests SOURCES policy_file_test.cpp
   DEPS brids_policy_file LABEL unit)
+brids_test(brids_observation_tally_unit_tests SOURCES observation_tally_test.cpp
+  DEPS brids_observation_tally LABEL unit)

@@ -47,6 +47,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
       frames_(ctx.MakeReader(dds::kFrameTopic)),
       poses_(ctx.MakeReader(dds::kPoseTopic)),
       merged_(ctx.MakeReader(dds::kMergedQTableTopic)),
+      records_(ctx.MakeReader(dds::kEpisodeRecordTopic)),
       actions_(ctx.MakeWriter(dds::kActionTopic, dds::kLearnerStrength, dds::AgentLabel(id_))),
       stats_(ctx.MakeWriter(dds::kEpisodeStatsTopic)),
       tables_(ctx.MakeWriter(dds::kQTableTopic)),
@@ -61,6 +62,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
   // not all in yet waits on the pose reader in Run(); real time: decisions take the newest.
   waitset_.AttachStatus(frames_);  // a frame writer (the simulator) dying wakes it
   waitset_.AttachData(merged_);
+  waitset_.AttachData(records_);
   waitset_.AttachData(all_stats_);
   const std::string policy =
       !flags.policy.empty()
@@ -109,7 +111,10 @@ bool AgentNode::CheckDuplicateId() {
       continue;
     }
     if (now - it->second >= std::chrono::seconds(1)) {
-      stats_.Write(last_stats_.value_or(wire::EpisodeStats{.agent_id = id_, .iterations = 1}));
+      wire::EpisodeStats answer;
+      answer.agent_id = id_;
+      answer.iterations = 1;
+      stats_.Write(last_stats_.value_or(answer));
       it->second = now;
     }
     ++it;
@@ -154,12 +159,33 @@ void AgentNode::HandleMerged() {
   }
 }
 
+void AgentNode::HandleRecords() {
+  for (auto& s : records_.Take()) {
+    if (!s.info.valid) continue;
+    const auto& ids = s.data.absent_agent_ids;
+    const auto it = std::find(ids.begin(), ids.end(), id_);
+    if (it == ids.end()) continue;
+    const auto k = static_cast<std::size_t>(it - ids.begin());
+    recorded_absent_[s.data.episode] =
+        k < s.data.absent_reasons.size() ? s.data.absent_reasons[k] : "no reason given";
+  }
+}
+
 void AgentNode::AdoptMerged() {
   const std::uint32_t period = ctx_.config().sharing().period_episodes();
   if (evaluating_ || !episode_done_ || aborted_ || episode_ == 0 || episode_ % period != 0 ||
-      adopted_ >= episode_ || !merged_table_ || merged_table_->episode < episode_) {
+      adopted_ >= episode_) {
     return;
   }
+  if (const auto absent = recorded_absent_.find(episode_); absent != recorded_absent_.end()) {
+    // No merged table comes for it (it is not among the merge's sources).
+    adopted_ = episode_;
+    ctx_.log().warn("Episode {} was recorded without agent {} ({}), so it keeps its own table.",
+                    episode_, id_, absent->second);
+    SavePolicyFile();
+    return;
+  }
+  if (!merged_table_ || merged_table_->episode < episode_) return;
   adopted_ = episode_;
   try {
     learner_.mutable_table().SetValues(
@@ -226,6 +252,9 @@ void AgentNode::BeginPending() {
   last_frame_ = 0;
   acted_in_episode_ = false;
   next_decision_ = dds::Clock::now();
+  began_at_ = next_decision_;
+  tally_.Begin(episode_);
+  stale_since_.reset();
   start_.reset();
   ctx_.log().debug("episode {} begins", episode_);
 }
@@ -271,15 +300,18 @@ std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
                      Vec2(insect_pose_->x_mm, insect_pose_->y_mm), goal_};
 }
 
-void AgentNode::FinishEpisode(const Observation& obs, bool terminated) {
-  learner_.EndEpisode(obs, terminated && ctx_.config().episode().end_on_arrival());
+void AgentNode::FinishEpisode(const std::optional<Observation>& obs, bool terminated) {
+  if (obs) learner_.EndEpisode(*obs, terminated && ctx_.config().episode().end_on_arrival());
   // Table first: the coordinator waits for both; stats complete the set.
   tables_.Write(ToWire(id_, episode_, learner_.table()));
   last_stats_ = ToWire(id_, episode_, learner_.stats());
+  last_stats_->unobserved_frames = tally_.unobserved();
+  last_stats_->remark = tally_.Remark();
   stats_.Write(*last_stats_);
   episode_done_ = true;
-  ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}", episode_,
-                  learner_.stats().iterations, learner_.stats().average_reward());
+  ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}{}", episode_,
+                  learner_.stats().iterations, learner_.stats().average_reward(),
+                  last_stats_->remark.empty() ? "" : "; incomplete: " + last_stats_->remark);
   if (episode_ % ctx_.config().sharing().period_episodes() != 0) SavePolicyFile();
 }
 
@@ -319,8 +351,13 @@ void AgentNode::RealTimeStep() {
       (pending_frame_->terminated || pending_frame_->truncated)) {
     auto obs = ObservationAt(episode_, pending_frame_->number);
     if (!obs) obs = ObservationAt(episode_, std::nullopt);
-    if (!obs) return;
-    FinishEpisode(*obs, pending_frame_->terminated);
+    if (!obs && !tally_.Remark().empty()) {
+      ctx_.log().warn(
+          "Agent {} ends episode {} without a single observation ({}), so it learned nothing "
+          "in it.",
+          id_, episode_, tally_.Remark());
+    }
+    FinishEpisode(obs, pending_frame_->terminated);
     pending_frame_.reset();
     return;
   }
@@ -332,7 +369,8 @@ void AgentNode::RealTimeStep() {
   // One decision per frame: a decision period without a new frame (frames slower than
   // decisions) is skipped, not a second learning step on the same poses.
   const bool fresh_frame = !acted_in_episode_ || frame != last_frame_;
-  if (obs && !PosesStale(now) && fresh_frame) {  // else: no poses of this episode yet
+  const bool stale = PosesStale(now);  // says so once per outage, with or without obs
+  if (obs && !stale && fresh_frame) {  // else: no poses of this episode yet
     Decide(*obs, frame);
     last_frame_ = frame;
   }
@@ -340,19 +378,36 @@ void AgentNode::RealTimeStep() {
   if (next_decision_ < now) next_decision_ = now + period;  // late: no backlog, no burst
 }
 
+std::string AgentNode::Unobserved(dds::Clock::time_point now) const {
+  const double limit_s = ctx_.config().runtime().pose_stale_s();
+  // A pose of an earlier episode is none: such an entity is unseen since the episode began.
+  auto stale = [&](const std::optional<wire::Pose>& p, dds::Clock::time_point seen) {
+    if (!p || p->episode != episode_) return true;
+    return limit_s > 0 && now - seen > Seconds(limit_s);
+  };
+  const bool robot = stale(robot_pose_, robot_seen_);
+  const bool insect = stale(insect_pose_, insect_seen_);
+  const std::string r = "robot " + std::to_string(id_);
+  return robot && insect ? r + " and the insect" : robot ? r : insect ? "the insect" : "";
+}
+
 bool AgentNode::PosesStale(dds::Clock::time_point now) {
   const double limit_s = ctx_.config().runtime().pose_stale_s();
-  if (limit_s <= 0) return false;
-  const auto oldest = std::min(robot_seen_, insect_seen_);
-  if (now - oldest > Seconds(limit_s)) {
-    if (!stale_since_) {
+  const std::string missing = Unobserved(now);
+  if (!missing.empty()) {
+    auto since = [&](const std::optional<wire::Pose>& p, dds::Clock::time_point seen) {
+      return p && p->episode == episode_ ? seen : began_at_;
+    };
+    const auto oldest =
+        std::min(since(robot_pose_, robot_seen_), since(insect_pose_, insect_seen_));
+    if (!stale_since_ && limit_s > 0 && now - oldest > Seconds(limit_s)) {
       stale_since_ = now;
       ++outages_;
       ctx_.log().warn(
-          "episode {}: no new pose of {} for {:.2f} s (runtime.pose_stale_s {:.2f}): not "
+          "episode {}: no new pose of {} for {:.2f} s{} (runtime.pose_stale_s {:.2f}): not "
           "acting until poses return [outage {}]",
-          episode_, robot_seen_ <= insect_seen_ ? "robot " + std::to_string(id_) : "the insect",
-          SecondsOf(now - oldest), limit_s, outages_);
+          episode_, missing, SecondsOf(now - oldest),
+          oldest == began_at_ ? ", since the episode began" : "", limit_s, outages_);
     }
     return true;
   }
@@ -409,20 +464,29 @@ int AgentNode::Run() {
   // is already there: of two processes with one id, the later one finds the other and stops.
   if (CheckDuplicateId()) return 1;
   hello_ns_ = dds::StampNowNs();
-  stats_.Write({.agent_id = id_, .episode = 0});
+  wire::EpisodeStats hello;
+  hello.agent_id = id_;
+  stats_.Write(hello);
   ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
                   learner_.actions().size());
   while (!ctx_.StopRequested()) {
     waitset_.Wait(real_time_ && !episode_done_ ? next_decision_ : dds::In(1s));
     HandleControl();
     HandleMerged();
+    HandleRecords();
     if (CheckDuplicateId()) return 1;
     AdoptMerged();
     BeginPending();
     auto frames = frames_.Take();
     TrackFrameWriters(frames);
     for (auto& s : frames) {
-      if (s.info.valid) pending_frame_ = s.data;
+      if (!s.info.valid) continue;
+      pending_frame_ = s.data;
+      if (real_time_ && !episode_done_ && s.data.episode == episode_ && !s.data.truncated &&
+          !s.data.terminated) {
+        TakePoses();  // a frame's poses come before it
+        tally_.Frame(s.data.number, Unobserved(dds::Clock::now()));
+      }
     }
     if (!real_time_ && !wrote_action_ && !episode_done_ && pending_frame_ &&
         pending_frame_->episode == episode_ && pending_frame_->number > 0) {

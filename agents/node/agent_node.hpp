@@ -26,6 +26,13 @@
 // that START is past episode 1 and its checkpoint belongs to this run (policy_file SameRun)
 // and to an earlier episode, it resumes from it — its table as of its last completed
 // episode — and publishes that table on brids/qtable under the checkpoint's episode.
+// Out of view (REAL_TIME): a frame of the episode that comes while this robot's or the
+// insect's newest pose of the episode is older than runtime.pose_stale_s (none yet counts
+// from the episode's begin) is not acted on and is counted unobserved; the agent says so once
+// per outage, and when the final frame comes it still ends the episode — with no pose of the
+// episode at all it learns nothing — and publishes its statistics (unobserved_frames and the
+// remark, wire::EpisodeStats) and table. When the coordinator records it absent from an
+// episode (brids/episode_record absent_agent_ids) it keeps its own table for the next one.
 // The simulator lost (LOCKSTEP): with no frames the agent does not act; when a writer of the
 // frames it received loses liveliness it says so once, and once more when frames come again.
 // The coordinator then aborts the episode (the ABORT above: the learner back to the episode's
@@ -38,6 +45,7 @@
 #include <set>
 
 #include "agents/learning/learner.hpp"
+#include "agents/node/observation_tally.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 
@@ -58,6 +66,8 @@ class AgentNode {
  private:
   void HandleControl();
   void HandleMerged();
+  // Notes the episodes the coordinator recorded this agent absent from (and why).
+  void HandleRecords();
   // Adopts the merged table of the finished episode once it is in (training only).
   void AdoptMerged();
   // Logs (once per writer) another process publishing statistics under this agent's id;
@@ -71,13 +81,16 @@ class AgentNode {
   // Real time: true while this robot's or the insect's newest pose is older than
   // runtime.pose_stale_s (the simulator or tracker is gone); says so once per outage.
   bool PosesStale(dds::Clock::time_point now);
+  // What has no fresh pose at 'now' ("robot 3", "the insect", both), "" when both are fresh.
+  [[nodiscard]] std::string Unobserved(dds::Clock::time_point now) const;
   // Notes the writer of every frame taken; logs (once) a frame writer losing liveliness and
   // (once) frames coming again from a new one.
   void TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& frames);
   // ABORT: forgets the aborted attempt's poses and frames.
   void DropAttempt();
   void Decide(const Observation& obs, std::uint32_t frame);
-  void FinishEpisode(const Observation& obs, bool terminated);
+  // 'obs' nullopt: no pose of the robot or the insect in the whole episode (nothing learned).
+  void FinishEpisode(const std::optional<Observation>& obs, bool terminated);
   void SavePolicyFile();
   // At this process's first episode, past episode 1: the table from its checkpoint.
   void ResumeFromCheckpoint(std::uint32_t episode);
@@ -101,6 +114,7 @@ class AgentNode {
   dds::Reader<wire::Frame> frames_;
   dds::Reader<wire::Pose> poses_;
   dds::Reader<wire::MergedQTable> merged_;
+  dds::Reader<wire::EpisodeRecord> records_;
   dds::Writer<wire::Action> actions_;
   dds::Writer<wire::EpisodeStats> stats_;
   dds::Writer<wire::QTable> tables_;
@@ -117,6 +131,9 @@ class AgentNode {
   dds::Clock::time_point robot_seen_{}, insect_seen_{};
   std::optional<dds::Clock::time_point> stale_since_;  // poses too old: not acting since
   std::uint64_t outages_ = 0;
+  dds::Clock::time_point began_at_{};  // when this process began episode_
+  ObservationTally tally_;
+  std::map<std::uint32_t, std::string> recorded_absent_;  // episode -> the coordinator's reason
   dds::LiveWriters live_frames_;
   std::set<dds_instance_handle_t> frame_writers_;            // alive, frames received
   std::optional<dds::Clock::time_point> frames_lost_since_;  // a frame writer lost since

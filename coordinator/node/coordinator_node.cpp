@@ -238,9 +238,10 @@ bool CoordinatorNode::OfEpisode(const char* what, std::int32_t agent, std::uint3
 }
 
 CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode) {
-  final_frame_.reset();
-  episode_stats_.clear();
-  episode_tables_.clear();
+  std::vector<std::uint32_t> taking_part(taking_part_.begin(), taking_part_.end());
+  collection_.emplace(episode, agents_, std::move(taking_part),
+                      std::chrono::duration<double>(ctx_.config().runtime().collect_timeout_s()));
+  EpisodeCollection& c = *collection_;
   last_frame_ = 0;
   auto last_log = std::chrono::steady_clock::now();
   while (!ctx_.StopRequested()) {
@@ -248,7 +249,13 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
       if (!s.info.valid || s.data.episode != episode) continue;
       frame_writers_.seen.insert(s.info.publication);
       last_frame_ = std::max(last_frame_, s.data.number);
-      if (s.data.truncated || s.data.terminated) final_frame_ = s.data;
+      if (s.data.truncated || s.data.terminated) {
+        EpisodeOutcome o;
+        if (s.data.arrival_frame != 0) o.arrival_iteration = s.data.arrival_frame;
+        o.iterations = s.data.number;
+        o.mean_goal_distance_mm = s.data.mean_insect_goal_distance_mm;
+        c.FinalFrame(o, std::chrono::steady_clock::now());
+      }
     }
     if (truth_) {
       for (auto& s : truth_->Take()) {  // only who writes it matters here
@@ -256,7 +263,8 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
           truth_writers_.seen.insert(s.info.publication);
       }
     }
-    const char* lost = operator_ || final_frame_ ? nullptr : SimulatorGone();
+    const bool final_in = c.outcome().has_value();
+    const char* lost = operator_ || final_in ? nullptr : SimulatorGone();
     if (lost != nullptr) {
       ctx_.log().warn(
           "episode {}: the {} writer lost liveliness) after frame {}: the attempt is discarded "
@@ -268,7 +276,7 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
     if (operator_) {
       for (auto& s : operator_->Take()) {
         if (!s.info.valid) continue;
-        if (s.data.command == wire::OperatorCommandKind::kAbortEpisode && !final_frame_) {
+        if (s.data.command == wire::OperatorCommandKind::kAbortEpisode && !final_in) {
           WriteControl(episode, wire::EpisodePhase::kAbort);
           ++aborted_attempts_;
           ctx_.log().info(
@@ -291,8 +299,8 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
           throw std::invalid_argument("Q-table from agent " + std::to_string(s.data.agent_id) +
                                       ": agent id not in this deployment");
         }
-        episode_tables_.insert_or_assign(s.data.agent_id,
-                                         agents::FromWire(s.data, states_, actions_));
+        c.Table(static_cast<std::uint32_t>(s.data.agent_id),
+                agents::FromWire(s.data, states_, actions_));
       } catch (const std::invalid_argument& e) {
         ++rejected_;
         ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
@@ -315,29 +323,38 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
                                       std::to_string(s.data.agent_id) +
                                       ": agent id not in this deployment");
         }
-        episode_stats_.insert_or_assign(s.data.agent_id, agents::FromWire(s.data));
+        c.Statistics(static_cast<std::uint32_t>(s.data.agent_id), agents::FromWire(s.data),
+                     s.data.unobserved_frames, s.data.remark);
       } catch (const std::invalid_argument& e) {
         ++rejected_;
         ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
       }
     }
-    if (final_frame_) {
-      bool complete = true;
-      for (std::int32_t id : taking_part_) {
-        const bool contributed = episode_stats_.count(id) != 0 && episode_tables_.count(id) != 0;
-        const auto w = part_writer_.find(id);
-        const bool gone = w != part_writer_.end() && !live_stats_.Alive(w->second);
-        complete &= contributed || gone;
+    for (std::int32_t id : taking_part_) {
+      const auto w = part_writer_.find(id);
+      if (w != part_writer_.end() && !live_stats_.Alive(w->second)) {
+        c.Gone(static_cast<std::uint32_t>(id));
       }
-      if (complete) return Collected::kDone;
     }
-    if (std::chrono::steady_clock::now() - last_log > 10s) {
-      ctx_.log().info("episode {}: waiting (final frame {}, {} of {} tables, {} of {} stats)",
-                      episode, final_frame_ ? "in" : "not yet", episode_tables_.size(), agents_,
-                      episode_stats_.size(), agents_);
-      last_log = std::chrono::steady_clock::now();
+    const auto now = std::chrono::steady_clock::now();
+    const auto phase = c.Update(now);
+    if (phase == EpisodeCollection::Phase::kTimedOut) {
+      ctx_.log().warn(
+          "Episode {} waited runtime.collect_timeout_s ({:.1f} s) after its final frame and goes "
+          "on without what is still missing.",
+          episode, ctx_.config().runtime().collect_timeout_s());
     }
-    waitset_.Wait(dds::In(1s));
+    if (phase == EpisodeCollection::Phase::kComplete ||
+        phase == EpisodeCollection::Phase::kTimedOut) {
+      return Collected::kDone;
+    }
+    if (now - last_log > 10s) {
+      ctx_.log().info("{}", c.Waiting(now));
+      last_log = now;
+    }
+    // Wake at the collection's deadline at the latest.
+    const dds::Deadline until = dds::In(1s);  // dds::Clock is the steady clock
+    waitset_.Wait(c.deadline() ? std::min(until, *c.deadline() + 1ms) : until);
   }
   return Collected::kStopped;
 }
@@ -406,6 +423,7 @@ void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTa
     rec.scores.push_back({static_cast<std::int32_t>(a.agent_id), a.score, a.weight});
   }
   for (auto id : r.absent_agent_ids) rec.absent_agent_ids.push_back(static_cast<std::int32_t>(id));
+  rec.absent_reasons = r.absent_reasons;
   rec.strategy = r.strategy;
   rec.seed = r.seed;
   rec.interrupted_attempts = r.interrupted_attempts;
@@ -474,30 +492,17 @@ int CoordinatorNode::Run() {
       continue;  // episode n again, from its start
     }
     const auto collected = std::chrono::steady_clock::now();
-    std::vector<Contribution> contributions;
-    for (auto& [id, table] : episode_tables_) {
-      if (episode_stats_.count(id) == 0) continue;  // died between its table and its stats
-      contributions.push_back({static_cast<std::uint32_t>(id), &table, episode_stats_.at(id), 0.0});
-    }
+    std::vector<Contribution> contributions = collection_->Contributions();
     EpisodeCoordinator::Outcome out;
     if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
     // Everyone's table, once: what is checkpointed (46 KB, not N copies to fsync) and published.
     if (coordinator_.strategy().SameForAll() && out.merged.size() > 1) out.merged.resize(1);
-    EpisodeRecord r;
-    r.episode = n;
-    r.seed = coordinator_.EpisodeSeed(n);
-    r.strategy = coordinator_.strategy().name();
-    if (final_frame_->arrival_frame != 0) r.arrival_iteration = final_frame_->arrival_frame;
-    r.iterations = final_frame_->number;
-    r.mean_goal_distance_mm = final_frame_->mean_insect_goal_distance_mm;
-    r.shared = !out.merged.empty();
-    r.agents = out.agents;
-    r.interrupted_attempts = std::exchange(interrupted, 0);
-    for (std::uint32_t id = 1; id <= agents_; ++id) {
-      const auto k = static_cast<std::int32_t>(id);
-      if (episode_stats_.count(k) == 0 || episode_tables_.count(k) == 0) {
-        r.absent_agent_ids.push_back(id);
-      }
+    const EpisodeRecord r = collection_->Record(
+        coordinator_.EpisodeSeed(n), coordinator_.strategy().name(), out,
+        std::exchange(interrupted, 0));
+    for (std::size_t k = 0; k < r.absent_agent_ids.size(); ++k) {
+      ctx_.log().warn("Episode {} is recorded without agent {}: {}.", n, r.absent_agent_ids[k],
+                      r.absent_reasons[k]);
     }
     if (!r.absent_agent_ids.empty()) {
       ctx_.log().warn("episode {}: completed without agents {} (absent); merged over the other {}",

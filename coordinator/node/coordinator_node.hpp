@@ -6,6 +6,11 @@
 // gives everyone the same table) and the brids/episode_record. After the last episode it
 // writes END, prints the per-episode table, writes the CSV (--out) and exits 0.
 //
+// Collection (EpisodeCollection, coordinator/episode_collection.hpp): after the final frame
+// it waits at most runtime.collect_timeout_s for the agents' statistics and tables; one still
+// missing then is recorded absent with the reason (EpisodeRecord.absent_reasons) and the run
+// goes on. An agent whose statistics say it never observed anything is absent ("no
+// observation"), not scored or merged.
 // LOCKSTEP (runtime.mode): episode n+1 starts as soon as episode n is recorded.
 // Crashes: an agent whose statistics writer is gone (LiveWriters: liveliness lost, or
 // unmatched) during episode n is absent from it: the episode completes with the survivors
@@ -48,6 +53,7 @@
 
 #include "coordinator/checkpoint.hpp"
 #include "coordinator/coordinator.hpp"
+#include "coordinator/episode_collection.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 
@@ -121,9 +127,7 @@ class CoordinatorNode {
   std::optional<dds::Reader<wire::OperatorCommand>> operator_;  // REAL_TIME
   dds::WaitSet waitset_;
 
-  std::optional<wire::Frame> final_frame_;
-  std::map<std::int32_t, agents::EpisodeStats> episode_stats_;
-  std::map<std::int32_t, agents::QTable> episode_tables_;
+  std::optional<EpisodeCollection> collection_;  // the episode being collected
   std::vector<EpisodeRecord> records_done_;
   std::vector<MergedTable> last_merged_;
   std::filesystem::path checkpoint_file_;  // "" = no checkpoint (no out dir)

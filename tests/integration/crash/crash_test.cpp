@@ -724,6 +724,9 @@ TEST(Crash, AgentDeadBeforeItsFirstActionIsSteppedAround) {
   EXPECT_EQ(ExitCode(nodes.Wait(dds::In(30s))), 0) << nodes.Log();
   const std::string log = nodes.Log();
   ExpectAgent2AbsentOnlyFrom(obs.collector.collected().records, 1, 1);
+  EXPECT_EQ(obs.collector.collected().records.at(1).absent_reasons,
+            std::vector<std::string>{"its process is gone (its statistics writer lost liveliness) "
+                                     "before it sent its statistics and Q-table"});
   for (const auto& a : actions.Take()) {
     EXPECT_NE(a.data.agent_id, 2) << "agent 2 acted at frame " << a.data.frame;
   }

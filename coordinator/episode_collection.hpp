@@ -1,0 +1,114 @@
+// Collecting one episode's inputs — its final frame (the outcome) and every taking-part
+// learner's statistics and Q-table — with a deadline, and deciding who is absent and why.
+// A plain library (no DDS, no clock: the caller passes the time); the coordinator node feeds
+// it what arrives on the bus and asks it, after every wake-up, which phase the episode is in.
+//
+// Phases and transitions (all in Update):
+//   kRunning     -> kCollecting   the final frame is in
+//   kCollecting  -> kComplete     every taking-part learner contributed (statistics and table)
+//                                 or is gone (its statistics writer lost liveliness)
+//   kCollecting  -> kTimedOut     collect_timeout after the final frame, some still missing
+// kComplete and kTimedOut are final (what arrives later is not taken): Absent() then names
+// every learner of the deployment that is not scored, each with one sentence saying why.
+//
+// A learner whose statistics say it never observed anything (iterations 0 and
+// unobserved_frames > 0: its robot or the insect was never seen during the episode) is not
+// scored and not merged: it is absent with the reason "no observation" and its remark. Its
+// table did not change in the episode, so giving it a weight would only pull the merge toward
+// the initial values.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "coordinator/coordinator.hpp"
+
+namespace brids::coordinator {
+
+// What the final frame of an episode says about it.
+struct EpisodeOutcome {
+  std::optional<std::uint32_t> arrival_iteration;
+  std::uint32_t iterations = 0;
+  double mean_goal_distance_mm = 0.0;
+};
+
+struct AbsentAgent {
+  std::uint32_t agent_id = 0;
+  std::string reason;  // one sentence fragment: "no statistics within 10.0 s of the final frame"
+  friend bool operator==(const AbsentAgent&, const AbsentAgent&) = default;
+};
+
+class EpisodeCollection {
+ public:
+  using TimePoint = std::chrono::steady_clock::time_point;
+  enum class Phase { kRunning, kCollecting, kComplete, kTimedOut };
+
+  // 'agents': the deployment's learners 1..agents; 'taking_part': those listed in START
+  // (the others are absent: down when it started).
+  EpisodeCollection(std::uint32_t episode, std::uint32_t agents,
+                    std::vector<std::uint32_t> taking_part, std::chrono::duration<double> timeout);
+
+  void FinalFrame(const EpisodeOutcome& outcome, TimePoint now);
+  // The newest statistics / table of 'agent' for this episode replace earlier ones.
+  // 'unobserved_frames' and 'remark' as the learner sent them (wire::EpisodeStats).
+  void Statistics(std::uint32_t agent, const agents::EpisodeStats& stats,
+                  std::uint32_t unobserved_frames = 0, const std::string& remark = "");
+  void Table(std::uint32_t agent, agents::QTable table);
+  // Its statistics writer lost liveliness (the process is gone): not waited for.
+  void Gone(std::uint32_t agent);
+
+  // The phase at 'now' (the transitions above).
+  Phase Update(TimePoint now);
+  [[nodiscard]] Phase phase() const { return phase_; }
+  [[nodiscard]] std::uint32_t episode() const { return episode_; }
+  [[nodiscard]] const std::optional<EpisodeOutcome>& outcome() const { return outcome_; }
+  // When the collection gives up on the missing learners (nullopt before the final frame).
+  [[nodiscard]] std::optional<TimePoint> deadline() const;
+
+  // kComplete or kTimedOut: the scored learners' contributions in agent-id order (pointing
+  // into this object's tables), and every other learner of the deployment with its reason.
+  [[nodiscard]] std::vector<Contribution> Contributions() const;
+  [[nodiscard]] std::vector<AbsentAgent> Absent() const;
+
+  // The episode's record from its outcome, the coordinator's scores and merge and Absent().
+  [[nodiscard]] EpisodeRecord Record(std::uint64_t seed, const std::string& strategy,
+                                     const EpisodeCoordinator::Outcome& out,
+                                     std::uint32_t interrupted_attempts) const;
+
+  // One sentence for the periodic progress line while it waits, e.g. "Episode 2 is waiting
+  // for its final frame." or "Episode 2 has its final frame and waits for agent 3's
+  // statistics and Q-table (4.0 s left of runtime.collect_timeout_s 10.0 s)."
+  [[nodiscard]] std::string Waiting(TimePoint now) const;
+
+ private:
+  [[nodiscard]] bool Settled() const;  // kComplete or kTimedOut: nothing more is taken
+  [[nodiscard]] bool Scored(std::uint32_t agent) const;
+  [[nodiscard]] bool TakesPart(std::uint32_t agent) const;
+  [[nodiscard]] std::string Missing(std::uint32_t agent) const;  // "" when it contributed
+
+  std::uint32_t episode_;
+  std::uint32_t agents_;
+  std::vector<std::uint32_t> taking_part_;
+  std::chrono::duration<double> timeout_;
+  Phase phase_ = Phase::kRunning;
+  std::optional<EpisodeOutcome> outcome_;
+  TimePoint final_at_{};
+  struct Stats {
+    agents::EpisodeStats stats;
+    std::uint32_t unobserved_frames = 0;
+    std::string remark;
+  };
+  std::map<std::uint32_t, Stats> stats_;
+  std::map<std::uint32_t, agents::QTable> tables_;
+  std::set<std::uint32_t> gone_;
+};
+
+// "no observation" applies: the learner saw nothing in the episode.
+[[nodiscard]] bool NeverObserved(const agents::EpisodeStats& s, std::uint32_t unobserved_frames);
+
+}  // namespace brids::coordinator

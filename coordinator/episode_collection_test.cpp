@@ -1,0 +1,138 @@
+// EpisodeCollection on hand-worked cases: when an episode is complete, when its deadline
+// gives up on a learner, and the reason every absent learner is given.
+#include "coordinator/episode_collection.hpp"
+
+#include <gtest/gtest.h>
+
+namespace brids::coordinator {
+namespace {
+
+using namespace std::chrono_literals;
+using Phase = EpisodeCollection::Phase;
+const EpisodeCollection::TimePoint t0{};  // the final frame's arrival in these cases
+
+agents::EpisodeStats StatsOf(std::uint32_t iterations) {
+  agents::EpisodeStats s;
+  for (std::uint32_t i = 0; i < iterations; ++i) s.Add(0.5);
+  return s;
+}
+
+// Agents 1..3 all take part; a 10 s deadline.
+EpisodeCollection ThreeAgents() { return EpisodeCollection(2, 3, {1, 2, 3}, 10s); }
+
+void Contribute(EpisodeCollection& c, std::uint32_t id, std::uint32_t iterations = 50) {
+  c.Statistics(id, StatsOf(iterations));
+  c.Table(id, agents::QTable(4, 2));
+}
+
+TEST(EpisodeCollection, RunsUntilTheFinalFrameWhateverElseIsIn) {
+  auto c = ThreeAgents();
+  for (std::uint32_t id : {1u, 2u, 3u}) Contribute(c, id);
+  EXPECT_EQ(c.Update(t0 + 1h), Phase::kRunning);  // no deadline before the final frame
+  EXPECT_FALSE(c.deadline().has_value());
+  EXPECT_EQ(c.Waiting(t0), "Episode 2 is waiting for its final frame.");
+  c.FinalFrame({17, 40, 123.5}, t0);
+  EXPECT_EQ(c.Update(t0), Phase::kComplete);
+}
+
+TEST(EpisodeCollection, CompleteWhenEveryoneContributedNoAbsentees) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 60, 200.0}, t0);
+  Contribute(c, 1);
+  Contribute(c, 3);
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kCollecting);
+  EXPECT_EQ(c.Waiting(t0 + 4s),
+            "Episode 2 has its final frame and waits for agent 2's statistics and Q-table "
+            "(6.0 s left of runtime.collect_timeout_s 10.0 s).");
+  c.Statistics(2, StatsOf(60));
+  EXPECT_EQ(c.Update(t0 + 2s), Phase::kCollecting);  // its table still out
+  c.Table(2, agents::QTable(4, 2));
+  EXPECT_EQ(c.Update(t0 + 3s), Phase::kComplete);
+  EXPECT_TRUE(c.Absent().empty());
+  const auto in = c.Contributions();
+  ASSERT_EQ(in.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(in[i].agent_id, i + 1);  // id order
+}
+
+TEST(EpisodeCollection, DeadlineRecordsTheSilentLearnerAbsentWithTheReason) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 60, 200.0}, t0);
+  Contribute(c, 1);
+  Contribute(c, 2);
+  c.Table(3, agents::QTable(4, 2));  // a table but never its statistics
+  EXPECT_EQ(c.Update(t0 + 9999ms), Phase::kCollecting);
+  EXPECT_EQ(c.Update(t0 + 10s), Phase::kTimedOut);
+  EXPECT_EQ(c.Update(t0 + 10s), Phase::kTimedOut);  // final
+  c.Statistics(3, StatsOf(60));                     // too late: the phase stays
+  EXPECT_EQ(c.Update(t0 + 11s), Phase::kTimedOut);
+  const auto in = c.Contributions();
+  ASSERT_EQ(in.size(), 2u);
+  EXPECT_EQ(in[1].agent_id, 2u);
+}
+
+TEST(EpisodeCollection, ReasonsNameWhatWasMissing) {
+  EpisodeCollection c(4, 4, {1, 2, 3}, 2.5s);  // agent 4 down at START
+  c.FinalFrame({std::nullopt, 60, 200.0}, t0);
+  c.Table(1, agents::QTable(4, 2));  // no statistics
+  c.Gone(2);                          // gone: not waited for
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kCollecting);
+  EXPECT_EQ(c.Update(t0 + 2500ms), Phase::kTimedOut);
+  EXPECT_EQ(c.Absent(),
+            (std::vector<AbsentAgent>{
+                {1, "no statistics within 2.5 s of the final frame (runtime.collect_timeout_s)"},
+                {2, "its process is gone (its statistics writer lost liveliness) before it sent "
+                    "its statistics and Q-table"},
+                {3, "no statistics and Q-table within 2.5 s of the final frame "
+                    "(runtime.collect_timeout_s)"},
+                {4, "it was down when the episode started (not listed in its START)"}}));
+  EXPECT_TRUE(c.Contributions().empty());
+}
+
+TEST(EpisodeCollection, GoneLearnersCompleteTheEpisodeAtOnce) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 60, 200.0}, t0);
+  Contribute(c, 1);
+  Contribute(c, 3);
+  c.Gone(2);
+  EXPECT_EQ(c.Update(t0), Phase::kComplete);
+  EXPECT_EQ(c.Absent().size(), 1u);
+  EXPECT_EQ(c.Absent()[0].agent_id, 2u);
+}
+
+TEST(EpisodeCollection, ALearnerThatNeverObservedIsAbsentAndOneThatPartlyDidIsScored) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 60, 200.0}, t0);
+  Contribute(c, 1);
+  c.Statistics(2, StatsOf(20), 40, "robot 2 was not observed on 40 of 60 frames");
+  c.Table(2, agents::QTable(4, 2));
+  c.Statistics(3, StatsOf(0), 60, "robot 3 was not observed on 60 of 60 frames");
+  c.Table(3, agents::QTable(4, 2));
+  EXPECT_EQ(c.Update(t0), Phase::kComplete);  // everyone answered
+  EXPECT_EQ(c.Absent(), (std::vector<AbsentAgent>{
+                            {3, "no observation: robot 3 was not observed on 60 of 60 frames"}}));
+  const auto in = c.Contributions();
+  ASSERT_EQ(in.size(), 2u);
+  EXPECT_EQ(in[1].agent_id, 2u);
+
+  // The record carries the partial learner's marking and the absent one's reason.
+  EpisodeCoordinator::Outcome out;
+  out.agents = {{1, in[0].stats, 0.9, 0.5}, {2, in[1].stats, 0.9, 0.5}};
+  const EpisodeRecord r = c.Record(77, "score_weighted", out, 1);
+  EXPECT_EQ(r.episode, 2u);
+  EXPECT_EQ(r.seed, 77u);
+  EXPECT_FALSE(r.arrival_iteration.has_value());
+  EXPECT_EQ(r.iterations, 60u);
+  EXPECT_EQ(r.interrupted_attempts, 1u);
+  EXPECT_FALSE(r.shared);
+  ASSERT_EQ(r.agents.size(), 2u);
+  EXPECT_EQ(r.agents[0].unobserved_frames, 0u);
+  EXPECT_EQ(r.agents[0].remark, "");
+  EXPECT_EQ(r.agents[1].unobserved_frames, 40u);
+  EXPECT_EQ(r.agents[1].remark, "robot 2 was not observed on 40 of 60 frames");
+  EXPECT_EQ(r.absent_agent_ids, std::vector<std::uint32_t>{3});
+  EXPECT_EQ(r.absent_reasons,
+            std::vector<std::string>{"no observation: robot 3 was not observed on 60 of 60 frames"});
+}
+
+}  // namespace
+}  // namespace brids::coordinator
