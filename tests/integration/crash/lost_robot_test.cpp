@@ -101,13 +101,17 @@ class StandInPoseSource {
   }
   void Loop() {
     std::uint32_t episode = 0;
+    auto final_again = dds::Clock::now();
     while (!stop_) {
       actions_.Take();  // the agents' first action waits for a reader: this is it
       const auto c = Control();
       if (c && c->phase == wire::EpisodePhase::kEnd) return;
       if (!c || c->phase != wire::EpisodePhase::kStart || c->episode <= episode) {
-        if (episode > 0) Frame(episode, kFrames, true);  // the final frame again
-        std::this_thread::sleep_for(episode > 0 ? 500ms : 20ms);
+        if (episode > 0 && dds::Clock::now() >= final_again) {
+          Frame(episode, kFrames, true);  // the final frame again
+          final_again = dds::Clock::now() + 500ms;
+        }
+        std::this_thread::sleep_for(10ms);
         continue;
       }
       episode = c->episode;
@@ -121,6 +125,7 @@ class StandInPoseSource {
         std::this_thread::sleep_for(kFramePeriod);
       }
       Frame(episode, kFrames, true);
+      final_again = dds::Clock::now() + 500ms;
       std::lock_guard lock(mutex_);
       final_at_[episode] = dds::Clock::now();
     }
@@ -264,7 +269,8 @@ TEST(LostRobot, ASilentAgentIsRecordedAbsentAfterTheCollectionDeadline) {
   const auto dir = TestDir("silent_agent");
   const auto overrides = Overrides(119, 2, dir / "out");
   Bus bus(overrides);
-  dds::Writer<wire::EpisodeStats> silent(bus.participant, dds::kEpisodeStatsTopic);
+  dds::Participant stand_in(bus.domain, "silent-agent-3");  // its own process, to the bus
+  dds::Writer<wire::EpisodeStats> silent(stand_in, dds::kEpisodeStatsTopic);
   wire::EpisodeStats hello;
   hello.agent_id = 3;
   silent.Write(hello);
