@@ -120,6 +120,9 @@ TEST(CompiledFis, ShippedSystemsTakeTheLeanPathAndItMatchesTheGeneralPath) {
 // with many rules (a long cell's tail) and the output terms declared out of their order along
 // the axis (the chain is found by the pair segments).
 const char* const kLeanFis = R"([System]
+NumInputs=3
+NumOutputs=1
+NumRules=10
 Name='lean'
 AndMethod='min'
 OrMethod='max'
@@ -128,24 +131,28 @@ AggMethod='max'
 DefuzzMethod='centroid'
 
 [Input1]
+NumMFs=2
 Name='a'
 Range=[0 1]
 MF1='lo':'trapmf',[0 0 0.2 0.5]
 MF2='hi':'trapmf',[0.2 0.5 1 1 0.8]
 
 [Input2]
+NumMFs=2
 Name='b'
 Range=[-5 5]
 MF1='neg':'trimf',[-5 -5 0]
 MF2='pos':'trapmf',[0 0 5 5]
 
 [Input3]
+NumMFs=2
 Name='c'
 Range=[0 10]
 MF1='low':'trimf',[0 0 6 0.9]
 MF2='high':'trimf',[4 10 10]
 
 [Output1]
+NumMFs=4
 Name='y'
 Range=[0 3]
 Default=1.5
@@ -207,6 +214,9 @@ TEST(CompiledFis, ExpertiseMatchesFuzzyliteAtResolution10000) {
 TEST(CompiledFis, WeightsOrRulesNotHedgeAndHeightsMatchFuzzylite) {
   const std::string text = R"(# test system
 [System]
+NumInputs=3
+NumOutputs=1
+NumRules=4
 Name='t'
 AndMethod='min'
 OrMethod='max'
@@ -215,23 +225,27 @@ AggMethod='max'
 DefuzzMethod='centroid'
 
 [Input1]
+NumMFs=2
 Name='a'
 Range=[0 1]
 MF1='lo':'trapmf',[0 0 0.3 0.6]
 MF2='hi':'trimf',[0.4 0.8 1]
 
 [Input2]
+NumMFs=2
 Name='b'
 Range=[-5 5]
 MF1='neg':'trimf',[-5 -5 0]
 MF2='pos':'trapmf',[-1 2 5 5]
 
 [Input3]
+NumMFs=1
 Name='c'
 Range=[0 10]
 MF1='mid':'trimf',[0 5 10]
 
 [Output1]
+NumMFs=3
 Name='y'
 Range=[-2 3]
 Default=0.25
@@ -309,6 +323,9 @@ TEST(CompiledFis, ExpertiseMatchesFuzzyliteAtBreakpointsAndRangeEnds) {
 // output that is a partition of unity on [0, 2] (closed form) but not on [2, 4] (a trapezoid
 // of height 0.7 and a triangle: the general envelope).
 const char* const kEdgesFis = R"([System]
+NumInputs=3
+NumOutputs=1
+NumRules=7
 Name='edges'
 AndMethod='min'
 OrMethod='max'
@@ -317,6 +334,7 @@ AggMethod='max'
 DefuzzMethod='centroid'
 
 [Input1]
+NumMFs=3
 Name='a'
 Range=[0 1]
 MF1='lo':'trapmf',[0 0 0.3 0.3]
@@ -324,6 +342,7 @@ MF2='mid':'trapmf',[0.3 0.3 0.6 0.8]
 MF3='hi':'trimf',[0.6 0.8 1]
 
 [Input2]
+NumMFs=3
 Name='b'
 Range=[-1 1]
 MF1='neg':'trimf',[-1 -1 0]
@@ -331,12 +350,14 @@ MF2='pos':'trimf',[0 1 1]
 MF3='spot':'trimf',[-0.2 0 0.2]
 
 [Input3]
+NumMFs=2
 Name='c'
 Range=[0 10]
 MF1='low':'trapmf',[0 0 4 6]
 MF2='high':'trapmf',[4 6 10 10]
 
 [Output1]
+NumMFs=5
 Name='y'
 Range=[0 4]
 Default=1

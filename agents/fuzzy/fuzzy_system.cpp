@@ -7,33 +7,19 @@
 #include <sstream>
 #include <utility>
 
+#include "agents/fuzzy/fis_text.hpp"
 #include "idl/core/file_bytes.hpp"
 
 namespace brids::fuzzy {
 namespace {
+
+using detail::Significant;
 
 // The first line of a fuzzylite message (fuzzylite appends "{at file::function() [line]}").
 std::string FirstLine(const std::string& message) {
   std::string line = message.substr(0, message.find('\n'));
   if (const auto at = line.find(" {at "); at != std::string::npos) line.erase(at);
   return line;
-}
-
-std::vector<std::string> SplitLines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-// What fuzzylite's FisImporter keeps of a line: it drops "//" and "#" comments, blank lines and
-// lines starting with '%'.
-std::string Significant(const std::string& line) {
-  std::string s = line.substr(0, std::min(line.find("//"), line.find('#')));
-  const auto first = s.find_first_not_of(" \t\r");
-  if (first == std::string::npos) return {};
-  s = s.substr(first, s.find_last_not_of(" \t\r") - first + 1);
-  return s.front() == '%' ? std::string{} : s;
 }
 
 std::unique_ptr<fl::Engine> Import(const std::string& text) {
@@ -57,22 +43,6 @@ std::size_t FailingLine(const std::vector<std::string>& lines) {
     }
   }
   return 0;
-}
-
-// 1-based file line of each rule line of the [Rules] sections, in order.
-std::vector<std::size_t> RuleLines(const std::vector<std::string>& lines) {
-  std::vector<std::size_t> result;
-  bool in_rules = false;
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    const std::string s = Significant(lines[i]);
-    if (s.empty()) continue;
-    if (s.front() == '[') {
-      in_rules = s.rfind("[Rules]", 0) == 0;
-      continue;
-    }
-    if (in_rules) result.push_back(i + 1);
-  }
-  return result;
 }
 
 }  // namespace
@@ -102,7 +72,7 @@ FuzzySystem FuzzySystem::Load(const std::filesystem::path& fis_file) {
   const std::optional<std::string> read = ReadFileBytes(fis_file);
   if (!read) throw FuzzyError(where + ": cannot open the fuzzy system file");
   const std::string& text = *read;
-  const std::vector<std::string> lines = SplitLines(text);
+  const std::vector<std::string> lines = detail::SplitLines(text);
 
   FuzzySystem system;
   system.file_ = fis_file;
@@ -126,6 +96,9 @@ FuzzySystem FuzzySystem::Load(const std::filesystem::path& fis_file) {
   if (engine.numberOfInputVariables() == 0) {
     throw FuzzyError(where + ": no [Input] variable");
   }
+  // What fuzzylite does not check: the declared counts against what the file holds, control
+  // bytes, names it would change.
+  detail::CheckFisText(where, lines);
   auto check_variable = [&](const fl::Variable& v, const std::string& kind) {
     if (v.getName().empty()) throw FuzzyError(where + ": " + kind + " without a Name");
     if (!std::isfinite(v.getMinimum()) || !std::isfinite(v.getMaximum()) ||
@@ -163,7 +136,7 @@ FuzzySystem FuzzySystem::Load(const std::filesystem::path& fis_file) {
     throw FuzzyError(where + ": no DefuzzMethod in [System]");
   }
 
-  const std::vector<std::size_t> rule_lines = RuleLines(lines);
+  const std::vector<std::size_t> rule_lines = detail::RuleLines(lines);
   std::size_t rule_index = 0;
   for (std::size_t b = 0; b < engine.numberOfRuleBlocks(); ++b) {
     const fl::RuleBlock& block = *engine.getRuleBlock(b);

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "idl/config/config_loader.hpp"
+
 namespace fl {
 class Engine;
 }
@@ -22,10 +24,12 @@ class Engine;
 namespace brids::fuzzy {
 
 // Every error of this library: the message starts with the .fis path and names the line, the
-// term or the input where it can.
-class FuzzyError : public std::runtime_error {
+// term or the input where it can. A .fis is part of a node's configuration, so a FuzzyError is
+// a config::ConfigError: every node exits 2 on a bad .fis (dds::RunNode), as on any bad input,
+// and its message has unprintable bytes escaped (\xNN) like every configuration error.
+class FuzzyError : public config::ConfigError {
  public:
-  using runtime_error::runtime_error;
+  using ConfigError::ConfigError;
 };
 
 class FuzzySystem {

@@ -4,7 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -336,6 +338,100 @@ TEST(FuzzySystemLoad, BadRangesAndTermsAreRejectedNamingThem) {
   // fuzzylite's importer does not accept a trailing '%' comment after a membership function.
   TempFis percent("percent", Replace(text, "'trimf',[-6 -3 0]", "'trimf',[-6 -3 0] % bad"));
   EXPECT_THAT(ErrorOf(percent.path()), HasSubstr(percent.path().string() + ":"));
+}
+
+// The 1-based line of 'text' on which 'needle' (which must occur) starts.
+std::size_t LineOf(const std::string& text, const std::string& needle) {
+  const auto at = text.find(needle);
+  EXPECT_NE(at, std::string::npos) << needle;
+  return 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + at, '\n'));
+}
+
+// "<path>:<line>:" for the line of 'needle', plus the 1-based column of 'needle' + 'skip'.
+std::string At(const TempFis& fis, const std::string& text, const std::string& needle,
+               std::size_t skip) {
+  const auto at = text.find(needle);
+  const auto line_start = text.rfind('\n', at) + 1;  // npos + 1 = 0 on the first line
+  return fis.path().string() + ":" + std::to_string(LineOf(text, needle)) + ":" +
+         std::to_string(at - line_start + skip + 1) + ": ";
+}
+
+// fuzzylite reads whatever rules the file holds: a lost rule (68 of 69) changed every result.
+TEST(FuzzySystemCounts, OneRuleDeletedIsRefusedAtTheNumRulesLine) {
+  const std::string text = ReadText(ShippedFis("reward.fis"));
+  const auto rule = text.find("\n3 1 1, ");  // one rule line, its comment included
+  const std::string bad = Replace(text, text.substr(rule, text.find('\n', rule + 1) - rule), "");
+  TempFis fis("one_rule_deleted", bad);
+  EXPECT_EQ(ErrorOf(fis.path()), At(fis, bad, "NumRules=69", 9) +
+                                     "[System] NumRules=69 but the [Rules] section holds 68 rules");
+}
+
+TEST(FuzzySystemCounts, TruncatedFileIsRefusedAtTheNumRulesLine) {
+  const std::string text = ReadText(ShippedFis("reward.fis"));
+  // Cut after the 15th rule line: a partial download or a copy that stopped.
+  std::size_t at = text.find("\n[Rules]");
+  for (int rule = 0; rule < 15;) {
+    at = text.find('\n', at + 1);
+    const std::string next = text.substr(at + 1, 1);
+    if (!next.empty() && std::isdigit(static_cast<unsigned char>(next[0])) != 0) ++rule;
+  }
+  const std::string bad = text.substr(0, text.find('\n', at + 1) + 1);
+  TempFis fis("truncated", bad);
+  EXPECT_EQ(ErrorOf(fis.path()), At(fis, bad, "NumRules=69", 9) +
+                                     "[System] NumRules=69 but the [Rules] section holds 15 rules");
+  // The expertise file cut before its rules.
+  const std::string expertise = ReadText(ShippedFis("expertise.fis"));
+  const std::string no_rules = expertise.substr(0, expertise.find("\n[Rules]") + 1);
+  TempFis cut("no_rules_section", no_rules);
+  EXPECT_EQ(ErrorOf(cut.path()),
+            At(cut, no_rules, "NumRules=15", 9) +
+                "[System] NumRules=15 but the file holds no rules (no [Rules] section)");
+}
+
+TEST(FuzzySystemCounts, WrongNumInputsNumOutputsOrNumMFsIsRefusedAtItsValue) {
+  const std::string text = ReadText(ShippedFis("reward.fis"));
+  const std::string inputs = Replace(text, "NumInputs=3", "NumInputs=4");
+  TempFis a("num_inputs", inputs);
+  EXPECT_EQ(ErrorOf(a.path()), At(a, inputs, "NumInputs=4", 10) +
+                                   "[System] NumInputs=4 but the file holds 3 [Input<k>] sections");
+  const std::string outputs = Replace(text, "NumOutputs=1", "NumOutputs=2");
+  TempFis b("num_outputs", outputs);
+  EXPECT_EQ(ErrorOf(b.path()),
+            At(b, outputs, "NumOutputs=2", 11) +
+                "[System] NumOutputs=2 but the file holds 1 [Output<k>] sections");
+  // delta_distance declares 6 terms and holds 5 (one lost, or a sixth never written).
+  const std::string mfs = Replace(text, "NumMFs=5", "NumMFs=6");
+  TempFis c("num_mfs", mfs);
+  EXPECT_EQ(ErrorOf(c.path()),
+            At(c, mfs, "NumMFs=6", 7) + "[Input1] NumMFs=6 but the section holds 5 MF<k>= terms");
+  const std::string count = Replace(text, "NumRules=69", "NumRules=sixty-nine");
+  TempFis d("not_a_count", count);
+  EXPECT_EQ(ErrorOf(d.path()), At(d, count, "NumRules=", 9) +
+                                   "[System] NumRules=sixty-nine is not a count (a non-negative "
+                                   "integer)");
+  const std::string missing = Replace(text, "NumRules=69\n", "");
+  TempFis e("no_num_rules", missing);
+  EXPECT_EQ(ErrorOf(e.path()), e.path().string() + ":" + std::to_string(LineOf(missing, "[System]")) +
+                                   ": [System] has no NumRules= (the file must state how many it "
+                                   "holds)");
+}
+
+// A control byte in a name: fuzzylite drops it silently; the error names it escaped, not raw.
+TEST(FuzzySystemCounts, ControlByteInsideANameIsRefusedEscapedAtItsColumn) {
+  const std::string text = ReadText(ShippedFis("reward.fis"));
+  const std::string bad = Replace(text, "Name='distance'", "Name='dist\x07" "ance'");
+  TempFis fis("control_byte", bad);
+  const std::string error = ErrorOf(fis.path());
+  EXPECT_EQ(error, At(fis, bad, "Name='dist", 10) +
+                       "a control byte \\x07 in the file (a .fis is text)");
+  EXPECT_EQ(error.find('\x07'), std::string::npos);
+  // Other characters fuzzylite would drop from a name: the column of the first.
+  const std::string spaced = Replace(text, "MF2='BD':", "MF2='B D':");
+  TempFis space("space_in_term", spaced);
+  EXPECT_EQ(ErrorOf(space.path()),
+            At(space, spaced, "MF2='B D'", 6) +
+                "term name 'B D' holds a character fuzzylite drops from names ( ): a name is "
+                "letters, digits, '_' and '.'");
 }
 
 // Random byte edits of the shipped file either load or give a FuzzyError; never a crash.

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "idl/config/brids_config.pb.h"
@@ -16,10 +17,20 @@
 namespace brids::config {
 
 // Thrown for any unusable configuration; what() is one line naming file:line:col and field.
+// The one place such messages are made printable: every byte that is not (a control byte,
+// DEL, a byte outside well-formed UTF-8, a C1 control) is written as \xNN (EscapeUnprintable),
+// so a message never echoes a file's raw bytes to a terminal or a log. (fuzzy::FuzzyError, the
+// errors of a bad .fis, is a ConfigError too.)
 class ConfigError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ConfigError(const std::string& what);
+  explicit ConfigError(const char* what) : ConfigError(std::string(what)) {}
 };
+
+// 'text' with every unprintable byte written as \xNN: bytes below 0x20 (tab and newline too:
+// a message is one line), DEL, C1 controls (U+0080..U+009F) and bytes that are not part of a
+// well-formed UTF-8 sequence. Printable UTF-8 (a path with accents, a µ) passes unchanged.
+std::string EscapeUnprintable(std::string_view text);
 
 struct LoadedConfig {
   Config config;

@@ -227,5 +227,27 @@ TEST(ConfigLoader, BaseErrorsNameTheFileTheyAreIn) {
   EXPECT_NE(LoadError(bad).find("o3.pbtxt:2:"), std::string::npos) << LoadError(bad);
 }
 
+// The one place configuration (and .fis) messages are made printable: a control byte from a
+// file is escaped, never echoed raw to a terminal; printable UTF-8 passes.
+TEST(ConfigError, UnprintableBytesAreEscaped) {
+  EXPECT_EQ(std::string(ConfigError("a\x07" "b\tc\x1b[2J\x7f").what()),
+            "a\\x07b\\x09c\\x1b[2J\\x7f");
+  EXPECT_EQ(EscapeUnprintable("caf\xc3\xa9 5 \xc2\xb5m \xe2\x82\xac \xf0\x9f\x90\x9e"),
+            "caf\xc3\xa9 5 \xc2\xb5m \xe2\x82\xac \xf0\x9f\x90\x9e");
+  // Not UTF-8: a stray continuation byte, a lone lead byte at the end, an overlong '/', a
+  // surrogate, a C1 control (U+0085), a byte that never appears in UTF-8.
+  EXPECT_EQ(EscapeUnprintable("\x80|\xc3|\xc0\xaf|\xed\xa0\x80|\xc2\x85|\xff|\xe2\x82"),
+            "\\x80|\\xc3|\\xc0\\xaf|\\xed\\xa0\\x80|\\xc2\\x85|\\xff|\\xe2\\x82");
+  EXPECT_EQ(EscapeUnprintable(std::string("nul\0byte", 8)), "nul\\x00byte");
+  // A bad config text: the loader's message (protobuf's, with the file's line) is escaped too.
+  try {
+    ParseConfig("episode {\n  agents: 3\x01\n}\n", "ctl.pbtxt");
+    ADD_FAILURE() << "a control byte accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()).find('\x01'), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("ctl.pbtxt:2:"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace brids::config
