@@ -1,13 +1,14 @@
 # idl/dds/: the typed C++ layer over the Cyclone DDS C API and the node runtime.
 brids_library(brids_dds
   SOURCES wire_traits.cpp qos_profiles.cpp entities.cpp cyclone_xml.cpp node_runtime.cpp
-    sample_checks.cpp estop.cpp
+    sample_checks.cpp estop.cpp writer_liveness.cpp
   DEPS brids_wire CycloneDDS::ddsc brids_config spdlog::spdlog CLI11::CLI11 Threads::Threads)
 
 
-# Unit tests use domain ids 200..229 (reserved for idl/dds).
+# Unit tests use domain ids 200..229 (reserved for idl/dds); writer_liveness_test 126..127.
 brids_test(brids_dds_unit_tests
   SOURCES entities_test.cpp cyclone_xml_test.cpp sample_checks_test.cpp estop_test.cpp
+          writer_liveness_test.cpp
   DEPS brids_dds LABEL unit)
 
 # A tiny real node on the runtime (publishes every topic); used by integration tests.

@@ -136,6 +136,14 @@ dds_entity_t CreateTopic(dds_entity_t participant, const dds_topic_descriptor_t*
                "dds_create_topic(" + topic + ")");
 }
 
+dds_entity_t WithFilter(dds_entity_t topic, const dds_topic_filter* filter, std::string_view name) {
+  if (filter != nullptr) {
+    Check(dds_set_topic_filter_extended(topic, filter),
+          "dds_set_topic_filter_extended(" + std::string(name) + ")");
+  }
+  return topic;
+}
+
 SampleInfo ConvertInfo(const dds_sample_info_t& info) {
   SampleInfo out;
   out.valid = info.valid_data;

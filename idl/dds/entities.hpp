@@ -150,6 +150,8 @@ struct LivelinessStatus {
 namespace internal {
 dds_entity_t CreateTopic(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
                          std::string_view name, QosProfile profile, const QosOptions& options);
+// Sets 'filter' (when not null) on 'topic' and returns 'topic'. Throws DdsError.
+dds_entity_t WithFilter(dds_entity_t topic, const dds_topic_filter* filter, std::string_view name);
 SampleInfo ConvertInfo(const dds_sample_info_t& info);
 MatchedStatus PublicationMatched(dds_entity_t writer, std::string_view topic);
 MatchedStatus SubscriptionMatched(dds_entity_t reader, std::string_view topic);
@@ -238,11 +240,16 @@ class Writer {
 template <WireType T>
 class Reader {
  public:
-  Reader(const Participant& participant, const TopicDef<T>& topic, const QosOptions& options = {})
+  // 'filter' (optional; it and its argument must outlive the reader): a Cyclone topic filter,
+  // set on this reader's own topic entity before the reader exists (WriterLiveness::FilterFor).
+  Reader(const Participant& participant, const TopicDef<T>& topic, const QosOptions& options = {},
+         const dds_topic_filter* filter = nullptr)
       : name_(topic.name),
         participant_(participant.handle()),
-        topic_(internal::CreateTopic(participant.handle(), WireTraits<T>::Descriptor(), topic.name,
-                                     topic.profile, options)),
+        topic_(internal::WithFilter(internal::CreateTopic(participant.handle(),
+                                                          WireTraits<T>::Descriptor(), topic.name,
+                                                          topic.profile, options),
+                                    filter, topic.name)),
         reader_(Check(dds_create_reader(participant.handle(), topic_.handle(),
                                         MakeQos(topic.profile, options).get(), nullptr),
                       "dds_create_reader(" + name_ + ")")),
