@@ -236,10 +236,7 @@ int main(int argc, char** argv) {
   brids::coordinator::KeepFreedHeap();
   try {
     return Run(argc, argv);
-  } catch (const brids::config::ConfigError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const brids::fuzzy::FuzzyError& e) {
+  } catch (const brids::config::ConfigError& e) {  // a bad .fis too (fuzzy::FuzzyError)
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {

@@ -70,10 +70,7 @@ int main(int argc, char** argv) {
       if (!out_dir.empty()) std::cout << "wrote " << out_dir << "/episodes.csv\n";
     }
     return 0;
-  } catch (const config::ConfigError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const fuzzy::FuzzyError& e) {
+  } catch (const config::ConfigError& e) {  // a bad .fis too (fuzzy::FuzzyError)
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
