@@ -44,7 +44,12 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       iterations_(ctx.config().episode().iterations()),
       action_count_(ctx.config().learning().actions().include_stay() ? 9 : 8),
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
-      actions_(ctx.MakeReader(dds::kActionTopic)),
+      live_actions_(1, static_cast<std::int32_t>(agents_)),
+      action_filter_(live_actions_.FilterFor<wire::Action, &brids_wire_Action::agent_id>()),
+      // Lockstep: only each agent's own writer (REAL_TIME: exclusive ownership arbitrates).
+      actions_(real_time_ ? ctx.MakeReader(dds::kActionTopic)
+                          : dds::Reader<wire::Action>(ctx.participant(), dds::kActionTopic,
+                                                      ctx.qos_options(), &action_filter_)),
       in_the_loop_(ctx.config().perception().in_the_loop()),
       poses_(ctx.MakeWriter(in_the_loop_ ? dds::kTruthTopic : dds::kPoseTopic)),
       world_only_(flags.world_only),
@@ -179,7 +184,7 @@ void SimulatorNode::WaitForAgentReaders() {
   if (awaited_readers_ || in_the_loop_) return;
   awaited_readers_ = true;
   const std::uint32_t agents = real_time_ ? 0 : agents_;
-  if (!real_time_) ctx_.AwaitWriters(actions_, agents);
+  if (!real_time_) AwaitOwnActionWriters();
   ctx_.AwaitReaders(poses_, agents);
   ctx_.AwaitReaders(*frames_, agents + (own_episode_ || real_time_ ? 0 : 1));
 }
@@ -293,7 +298,22 @@ void SimulatorNode::CheckTrackerEnd() {
   }
 }
 
+std::string SimulatorNode::ActionProblem(const wire::Action& a) const {
+  if (a.agent_id < 1 || a.agent_id > static_cast<std::int32_t>(agents_)) {
+    return "agent id not in this deployment (1.." + std::to_string(agents_) + ")";
+  }
+  if (a.action_index < -1 || a.action_index >= static_cast<std::int32_t>(action_count_)) {
+    return "action index " + std::to_string(a.action_index) + " out of range";
+  }
+  if (!std::isfinite(a.target_x_mm) || !std::isfinite(a.target_y_mm)) return "non-finite target";
+  return {};
+}
+
 void SimulatorNode::CollectActions() {
+  if (!real_time_) {
+    live_actions_.Update(actions_);  // writers matched since: known before their samples count
+    ScreenRefused();
+  }
   for (auto& s : actions_.Take()) {
     if (!s.info.valid) continue;
     const wire::Action& a = s.data;
@@ -302,16 +322,8 @@ void SimulatorNode::CollectActions() {
       ctx_.log().warn("rejected action from agent {} (episode {}, frame {}): {} [{} rejected]",
                       a.agent_id, a.episode, a.frame, why, rejected_);
     };
-    if (a.agent_id < 1 || a.agent_id > static_cast<std::int32_t>(agents_)) {
-      reject("agent id not in this deployment (1.." + std::to_string(agents_) + ")");
-      continue;
-    }
-    if (a.action_index < -1 || a.action_index >= static_cast<std::int32_t>(action_count_)) {
-      reject("action index " + std::to_string(a.action_index) + " out of range");
-      continue;
-    }
-    if (!std::isfinite(a.target_x_mm) || !std::isfinite(a.target_y_mm)) {
-      reject("non-finite target");
+    if (const std::string why = ActionProblem(a); !why.empty()) {
+      reject(why);
       continue;
     }
     if (real_time_) {
@@ -328,7 +340,10 @@ void SimulatorNode::CollectActions() {
       continue;  // an older frame's action: already applied
     }
     const auto i = static_cast<std::size_t>(a.agent_id - 1);
-    action_writer_[i] = s.info.publication;
+    // Only the agent's own writer counts for its liveness (teleop's, in real time, does not).
+    if (live_actions_.KeyOf(s.info.publication) == a.agent_id) {
+      action_writer_[i] = s.info.publication;
+    }
     if (gone_[i]) {
       gone_[i] = false;
       ctx_.log().info("episode {} frame {}: agent {} acts again", episode_, frame_, a.agent_id);
@@ -337,6 +352,66 @@ void SimulatorNode::CollectActions() {
                     a.actuators.odor_pump_1 || a.actuators.odor_pump_2};
     acted_[i] = true;
     has_action_[i] = true;
+  }
+}
+
+void SimulatorNode::ScreenRefused() {
+  std::uint64_t dropped = 0;
+  bool republish = false;
+  for (const auto& r : live_actions_.TakeRefused<wire::Action>(&dropped)) {
+    const wire::Action& a = r.data;
+    if (const std::string why = ActionProblem(a); !why.empty()) {
+      ++rejected_;
+      ctx_.log().warn("rejected action from agent {} (episode {}, frame {}): {} [{} rejected]",
+                      a.agent_id, a.episode, a.frame, why, rejected_);
+      continue;
+    }
+    if (live_actions_.KeyOf(r.publication) == a.agent_id) {
+      // The agent's own writer, refused only because its sample came before this node had
+      // seen the writer: the agent writes its action again when the frame comes again.
+      republish = republish || (running_ && a.episode == episode_ && a.frame == frame_);
+      continue;
+    }
+    ++foreign_;
+    if (foreign_writers_.insert(r.publication).second || foreign_ % 100 == 0) {
+      ctx_.log().warn(
+          "ignored action for agent {} (episode {}, frame {}) from a writer that is not agent "
+          "{}'s own (publication {:#x}): only the agent's labelled writer acts for it and counts "
+          "for its liveness [{} ignored]",
+          a.agent_id, a.episode, a.frame, a.agent_id, r.publication, foreign_);
+    }
+  }
+  if (dropped > 0) {
+    foreign_ += dropped;
+    ctx_.log().warn("{} more refused actions not looked at (a flood) [{} ignored]", dropped,
+                    foreign_);
+  }
+  if (republish) {
+    ctx_.log().info("episode {} frame {}: an agent's action came before its writer was known: "
+                    "frame published again", episode_, frame_);
+    PublishFrame();
+  }
+}
+
+void SimulatorNode::AwaitOwnActionWriters() {
+  std::string missing;
+  const bool all = dds::internal::PollUntil(
+      [&] {
+        if (ctx_.StopRequested()) return true;
+        live_actions_.Update(actions_);
+        missing.clear();
+        for (std::size_t i = 0; i < agents_; ++i) {
+          if (taking_part_[i] && !live_actions_.AnyAlive(static_cast<std::int32_t>(i + 1))) {
+            missing += (missing.empty() ? "" : ", ") + std::to_string(i + 1);
+          }
+        }
+        return missing.empty();
+      },
+      dds::In(10s), 5ms);
+  if (!all) {
+    ctx_.log().warn("{}: no action writer of their own for agents {} yet (other writers do not "
+                    "count); going on",
+                    dds::kActionTopic.name, missing);
   }
 }
 
@@ -357,7 +432,7 @@ void SimulatorNode::CheckGone() {
 }
 
 std::vector<dds_instance_handle_t> SimulatorNode::WritersOf(std::size_t i) const {
-  return live_actions_.Labelled(dds::AgentLabel(static_cast<std::int32_t>(i + 1)));
+  return live_actions_.WritersOf(static_cast<std::int32_t>(i + 1));
 }
 
 bool SimulatorNode::DiedBeforeActing(std::size_t i) const {

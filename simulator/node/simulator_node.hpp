@@ -24,7 +24,7 @@
 //
 // Crashes (LOCKSTEP): an episode's START lists the agents taking part (EpisodeControl
 // .agent_ids; empty = all). The simulator waits only for those, and stops waiting for one
-// whose action writer is gone (LiveWriters: liveliness lost, or unmatched): it logs it, its
+// whose own action writer is gone (WriterLiveness: liveliness lost, or unmatched): it logs it, its
 // robot holds still, and the lockstep goes on with the survivors; likewise for one that dies
 // before its first action (its writer is known by its label, dds::AgentLabel; one not on the
 // bus yet, a late joiner, is waited for). An agent the coordinator lists again (restarted) takes
@@ -41,6 +41,16 @@
 // Bad actions (unknown agents, an out-of-range index, non-finite targets, a frame or episode
 // not yet published) are rejected with a logged reason naming the sender and counted, never
 // applied.
+//
+// Foreign writers (LOCKSTEP): only agent n's own brids/action writer — the one labelled
+// dds::AgentLabel(n), the agent node's — acts for agent n and counts for its liveness
+// (dds::WriterLiveness). The action reader carries a Cyclone filter that refuses every other
+// writer's samples for agent n, so a foreign writer (an extra participant in an unsecured
+// domain, whatever its ownership strength) never takes agent n's instance: it cannot stall the
+// lockstep, and its leaving changes nobody's liveness. Its samples are logged (once per writer,
+// then every 100th) and counted, never applied. REAL_TIME keeps DDS exclusive ownership as the
+// arbiter (teleop's operator, strength 100, overrides a learner): there a stronger foreign
+// writer still takes a robot over; a secured domain (deploy/security) is what keeps it out.
 //
 // Perception in the loop (perception.in_the_loop): the poses go to brids/truth instead and no
 // brids/frame is written; the tracker node renders and tracks each truth frame and writes
@@ -65,6 +75,7 @@
 #include "idl/dds/estop.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
+#include "idl/dds/writer_liveness.hpp"
 #include "simulator/world/episode_tally.hpp"
 #include "simulator/world/world.hpp"
 
@@ -104,6 +115,14 @@ class SimulatorNode {
   void WaitForAgentReaders();
   void PublishFrame();
   void CollectActions();
+  // Why the content of 'a' is unusable ("" if it is not): agent id, action index, target.
+  [[nodiscard]] std::string ActionProblem(const wire::Action& a) const;
+  // Lockstep: the samples the filter refused (not from the agent's own writer): logged and
+  // counted; an own writer refused only because it was not known yet gets the frame again.
+  void ScreenRefused();
+  // Lockstep, before the run's first frame: waits (10 s at most) until every agent has an own
+  // action writer (any other writer of brids/action does not count).
+  void AwaitOwnActionWriters();
   // LOCKSTEP: marks agents whose action writer is gone as out of this episode.
   void CheckGone();
   // Agent i's brids/action writers, known by their label whether or not it acted.
@@ -127,6 +146,10 @@ class SimulatorNode {
   std::uint32_t iterations_;
   std::uint32_t action_count_;  // valid action indices are 0..action_count_-1
   dds::Reader<wire::EpisodeControl> control_;
+  // Each agent's own brids/action writers (labelled dds::AgentLabel) and their liveness; in
+  // lockstep also the filter of actions_ (declared first: the reader points at them).
+  dds::WriterLiveness live_actions_;
+  dds_topic_filter action_filter_;
   dds::Reader<wire::Action> actions_;
   bool in_the_loop_;
   dds::Writer<wire::Pose> poses_;                   // brids/pose, or brids/truth in the loop
@@ -154,7 +177,8 @@ class SimulatorNode {
   std::vector<bool> taking_part_;  // listed in this episode's START
   std::vector<bool> gone_;         // taking part, but its writer died during the episode
   std::vector<dds_instance_handle_t> action_writer_;  // of each agent's last valid action
-  dds::LiveWriters live_actions_;
+  std::uint64_t foreign_ = 0;                         // actions refused: not the agent's writer
+  std::set<dds_instance_handle_t> foreign_writers_;   // each logged once
   std::vector<std::set<dds_instance_handle_t>> dead_at_start_;  // of WritersOf(i), per agent
   std::optional<wire::Frame> final_frame_;  // the last episode's, written again while idle
   std::uint64_t rejected_ = 0;

@@ -15,16 +15,9 @@
 
 #include "dds/dds.h"
 #include "idl/wire/brids.h"
+#include "tests/integration/dds/loopback_xml.h"
 
 enum { N_TOPICS = 12 };
-
-static const char* const kXml =
-    "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>"
-    "<NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
-    "<AllowMulticast>false</AllowMulticast></General>"
-    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-    "<MaxAutoParticipantIndex>99</MaxAutoParticipantIndex>"
-    "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
 
 static int k;
 static double d;
@@ -148,7 +141,7 @@ int main(int argc, char** argv) {
                                                    &brids_wire_EpisodeRecord_desc,
                                                    &brids_wire_Telemetry_desc};
 
-  if (dds_create_domain(domain, kXml) < 0) {
+  if (dds_create_domain(domain, kLoopbackXml) < 0) {
     fprintf(stderr, "independent_reader: cannot create domain %d\n", (int)domain);
     return 1;
   }

@@ -1,0 +1,51 @@
+// A writer that is not an agent (issue 15 item 9): a lockstep run over real processes
+// (brids_launch: simulator, 3 agents, coordinator) while an independent participant
+// (action_intruder.c: plain C on the Cyclone C API, no project code) writes brids/action for
+// agents 1..3 with ownership strength 1000, stays silent, then leaves mid-run. The run's
+// numbers must equal the in-process run's exactly and the simulator must never drop an agent
+// as gone. Domain ids 128..129.
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "tests/integration/lockstep/lockstep_support.hpp"
+#include "tests/integration/lockstep/mode_test_support.hpp"
+
+namespace brids::lockstep {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
+  const auto dir = TestDir("intruder");
+  const auto config = kModeConfigs / "sim_local.pbtxt";
+  const std::vector<std::string> overrides{"runtime.domain_id=128", "episode.iterations=300",
+                                           "episode.episodes=5"};
+  ModeObserver obs(config, overrides);
+  Collector collector(obs.participant);
+  Process launch(NodeArgv("brids_launch", config, overrides), dir / "launch.log", dir);
+  // Silent for 3 s after writing: longer than the simulator's 1 s frame repeat and its 5 s
+  // "still waiting" report would allow a stalled run to hide in, shorter than the run.
+  Process intruder({(std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / "brids_action_intruder")
+                        .string(),
+                    "128", "1000", "3"},
+                   dir / "intruder.log", dir);
+  ASSERT_TRUE(intruder.WaitForLog("intruder wrote episode", dds::In(60s)))
+      << intruder.Log() << launch.Log();
+  const auto wrote = dds::Clock::now();
+  ASSERT_TRUE(collector.WaitComplete(5, 3, dds::In(120s))) << launch.Log();
+  EXPECT_EQ(ExitCode(intruder.Wait(dds::In(30s))), 0) << intruder.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  std::printf("%s", intruder.Log().c_str());
+  std::printf("run finished %.2f s after the intruder wrote\n",
+              std::chrono::duration<double>(dds::Clock::now() - wrote).count());
+  EXPECT_EQ(CompareWithInProcess(collector.collected(), config, overrides), "");
+  const std::string log = launch.Log();
+  EXPECT_EQ(Count(log, "is gone"), 0u) << log;
+  EXPECT_EQ(Count(log, "still waiting for agents"), 0u) << log;
+  // The intruder's samples were seen and refused, not missed: one line per writer.
+  EXPECT_EQ(Count(log, "from a writer that is not agent"), 1u) << log;
+}
+
+}  // namespace
+}  // namespace brids::lockstep
