@@ -20,20 +20,23 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
   const auto dir = TestDir("intruder");
   const auto config = kModeConfigs / "sim_local.pbtxt";
   const std::vector<std::string> overrides{"runtime.domain_id=128", "episode.iterations=300",
-                                           "episode.episodes=5"};
+                                           "episode.episodes=8"};
   ModeObserver obs(config, overrides);
   Collector collector(obs.participant);
   Process launch(NodeArgv("brids_launch", config, overrides), dir / "launch.log", dir);
-  // Silent for 3 s after writing: longer than the simulator's 1 s frame repeat and its 5 s
-  // "still waiting" report would allow a stalled run to hide in, shorter than the run.
+  // Silent for 1.5 s after writing (longer than the simulator's 1 s frame repeat), then it
+  // leaves while the run (8 x 300, ~5-10 s here) goes on.
   Process intruder({(std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / "brids_action_intruder")
                         .string(),
-                    "128", "1000", "3"},
+                    "128", "1000", "1.5"},
                    dir / "intruder.log", dir);
   ASSERT_TRUE(intruder.WaitForLog("intruder wrote episode", dds::In(60s)))
       << intruder.Log() << launch.Log();
   const auto wrote = dds::Clock::now();
-  ASSERT_TRUE(collector.WaitComplete(5, 3, dds::In(120s))) << launch.Log();
+  ASSERT_TRUE(intruder.WaitForLog("intruder left", dds::In(30s))) << intruder.Log();
+  // It left mid-run (else this test would not test leaving): the last episode had not ended.
+  EXPECT_EQ(Count(launch.Log(), "episode 8 ends"), 0u) << launch.Log();
+  ASSERT_TRUE(collector.WaitComplete(8, 3, dds::In(120s))) << launch.Log();
   EXPECT_EQ(ExitCode(intruder.Wait(dds::In(30s))), 0) << intruder.Log();
   EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
   std::printf("%s", intruder.Log().c_str());
@@ -41,7 +44,9 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
               std::chrono::duration<double>(dds::Clock::now() - wrote).count());
   EXPECT_EQ(CompareWithInProcess(collector.collected(), config, overrides), "");
   const std::string log = launch.Log();
-  EXPECT_EQ(Count(log, "is gone"), 0u) << log;
+  for (const char* agent : {"agent 1", "agent 2", "agent 3"}) {  // the simulator's "agent n is gone"
+    EXPECT_EQ(Count(log, std::string(agent) + " is gone"), 0u) << log;
+  }
   EXPECT_EQ(Count(log, "still waiting for agents"), 0u) << log;
   // The intruder's samples were seen and refused, not missed: one line per writer.
   EXPECT_EQ(Count(log, "from a writer that is not agent"), 1u) << log;
