@@ -9,7 +9,7 @@ brids_library(brids_bridge_link
   DEPS brids_bridge_protocol Threads::Threads)
 
 brids_library(brids_bridge_control
-  SOURCES control/motion.cpp control/safety.cpp
+  SOURCES control/motion.cpp control/safety.cpp control/tracking.cpp control/geofence.cpp
   DEPS brids_bridge_protocol brids_kinematics)
 
 brids_library(brids_epuck_emulation
@@ -23,7 +23,7 @@ brids_executable(brids_epuck_emulator SOURCES emulator/emulator_main.cpp
   DEPS brids_epuck_emulator_node)
 
 brids_test(brids_bridge_unit_tests
-  SOURCES protocol/protocol_test.cpp control/control_test.cpp
+  SOURCES protocol/protocol_test.cpp control/control_test.cpp control/tracking_test.cpp
   DEPS brids_epuck_emulation brids_bridge_control LABEL unit)
 
 brids_library(brids_bridge_node SOURCES node/bridge_node.cpp

@@ -28,21 +28,34 @@ Vec2 ClearTarget(const Vec2& target, const Vec2& robot, const std::optional<Vec2
   return *beetle + d.normalized() * clearance_mm;
 }
 
+namespace {
+// 'w' turning in place as fast, without its forward/backward component.
+sim::WheelSpeeds TurnOnly(const sim::WheelSpeeds& w) {
+  const double turn = 0.5 * (w.right_steps_s - w.left_steps_s);
+  return {-turn, turn};
+}
+// Travel direction of 'w' at heading 'theta' (zero when it turns in place).
+Vec2 Travel(const sim::WheelSpeeds& w, double theta) {
+  const double forward = 0.5 * (w.left_steps_s + w.right_steps_s);
+  if (forward == 0) return Vec2::Zero();
+  return UnitVector(theta) * (forward > 0 ? 1.0 : -1.0);
+}
+}  // namespace
+
 WheelCommand ComputeWheels(const Pose2& robot, const Vec2& target,
-                           const std::optional<Vec2>& beetle, const MotionParams& params) {
+                           const std::optional<Vec2>& beetle, const MotionParams& params,
+                           const Geofence* fence) {
   if (!IsFinite(robot.position) || !std::isfinite(robot.theta) || !IsFinite(target)) return {};
   const Vec2 goal = ClearTarget(target, robot.position, beetle, params.clearance_mm);
   sim::WheelSpeeds w = sim::GoToPoint(robot, goal, params.drive, params.tolerance_mm);
   if (beetle && params.clearance_mm > 0) {
     const Vec2 away = robot.position - *beetle;
-    if (away.norm() < params.clearance_mm) {
-      const double forward = 0.5 * (w.left_steps_s + w.right_steps_s);
-      const double along = away.dot(UnitVector(robot.theta));  // >0: heading away
-      if ((forward > 0 && along < 0) || (forward < 0 && along > 0)) {
-        const double turn = 0.5 * (w.right_steps_s - w.left_steps_s);
-        w = {-turn, turn};
-      }
-    }
+    if (away.norm() < params.clearance_mm && Travel(w, robot.theta).dot(away) < 0) w = TurnOnly(w);
+  }
+  if (fence && !fence->Contains(robot.position)) {
+    // Outside: travel only back in, never further out along either axis.
+    const Vec2 in = fence->Inward(robot.position), v = Travel(w, robot.theta);
+    if (in.x() * v.x() < 0 || in.y() * v.y() < 0 || in.dot(v) <= 0) w = TurnOnly(w);
   }
   const double lim = params.drive.max_steps_per_s;
   auto to16 = [lim](double v) {

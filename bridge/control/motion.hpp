@@ -9,6 +9,7 @@
 #include <deque>
 #include <optional>
 
+#include "bridge/control/geofence.hpp"
 #include "bridge/protocol/codec.hpp"
 #include "idl/config/bridge.pb.h"
 #include "idl/config/world.pb.h"
@@ -31,10 +32,12 @@ Vec2 ClearTarget(const Vec2& target, const Vec2& robot, const std::optional<Vec2
                  double clearance_mm);
 
 // Wheel command toward 'target' (after ClearTarget). Inside the clearance disc the robot
-// never moves closer to the beetle: a forward/backward component that would reduce the
-// distance is removed (the robot turns in place). Non-finite input gives a stop.
+// never moves closer to the beetle, and outside 'fence' (when given) it never moves further
+// out: a forward/backward component that would is removed (the robot turns in place). Non-finite
+// input gives a stop.
 WheelCommand ComputeWheels(const Pose2& robot, const Vec2& target,
-                           const std::optional<Vec2>& beetle, const MotionParams& params);
+                           const std::optional<Vec2>& beetle, const MotionParams& params,
+                           const Geofence* fence = nullptr);
 
 // The robot's pose for control: the latest tracked pose carried forward by wheel odometry.
 // A tracked pose is late (camera, tracker, DDS: tens of ms, more on a loaded machine), and the

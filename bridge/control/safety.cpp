@@ -14,6 +14,10 @@ const char* ToString(StopReason r) {
       return "e-stop";
     case StopReason::kLinkDown:
       return "link down";
+    case StopReason::kTrackingDisagrees:
+      return "tracked pose does not follow odometry";
+    case StopReason::kOutsideFence:
+      return "outside the geofence: only moves back in";
   }
   return "?";
 }
