@@ -32,6 +32,13 @@ Vec2 Geofence::Clamp(const Vec2& p) const {
   return {std::clamp(p.x(), min_.x(), max_.x()), std::clamp(p.y(), min_.y(), max_.y())};
 }
 
+Geofence Geofence::Inset(double mm) const {
+  const Vec2 centre = 0.5 * (min_ + max_);
+  const Vec2 lo = (min_.array() + mm).min(centre.array()).matrix();
+  const Vec2 hi = (max_.array() - mm).max(centre.array()).matrix();
+  return {lo, hi};
+}
+
 std::string Geofence::Describe() const {
   char text[120];
   std::snprintf(text, sizeof text, "x %.0f..%.0f, y %.0f..%.0f mm", min_.x(), max_.x(), min_.y(),

@@ -22,6 +22,10 @@ class Geofence {
   [[nodiscard]] Vec2 Clamp(const Vec2& p) const;
   // From outside, the way back in: Clamp(p) - p (zero inside).
   [[nodiscard]] Vec2 Inward(const Vec2& p) const { return Clamp(p) - p; }
+  // The fence moved in by 'mm' on every side (to its centre line when narrower): targets are
+  // clamped into the fence inset by the control tolerance, so a robot that stops within the
+  // tolerance of its target stops inside the fence.
+  [[nodiscard]] Geofence Inset(double mm) const;
   // "x 85..2115, y 85..1715 mm"
   [[nodiscard]] std::string Describe() const;
 

@@ -179,6 +179,10 @@ TEST(Geofence, TheArenaInsetByRadiusAndMarginClampsTargets) {
   EXPECT_FALSE(f.Contains(Vec2(84.9, 500)));
   EXPECT_EQ(f.Inward(Vec2(50, 40)), Vec2(35, 45));
   EXPECT_EQ(f.Inward(Vec2(500, 600)), Vec2(0, 0));
+  const Geofence in = f.Inset(5);
+  EXPECT_EQ(in.Describe(), "x 90..2110, y 90..1710 mm");
+  EXPECT_EQ(in.Clamp(Vec2(124, 3)), Vec2(124, 90));
+  EXPECT_EQ(Geofence(Vec2(0, 0), Vec2(100, 8)).Inset(5).Describe(), "x 5..95, y 4..4 mm");
   config::World small;
   small.mutable_arena()->set_height_mm(200);
   EXPECT_THROW(Geofence::FromConfig(small, 70), config::ConfigError);  // 2 * 105 > 200

@@ -21,6 +21,7 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
           MotionParams::FromConfig(ctx.config().world().robot(), ctx.config().bridge().control())),
       odometry_gap_ns_(SecondsToNs(ctx.config().bridge().timeouts().odometry_gap_s())),
       fence_(Geofence::FromConfig(ctx.config().world(), ctx.config().bridge().geofence_margin_mm())),
+      target_fence_(fence_.Inset(motion_.tolerance_mm)),
       start_(Clock::now()),
       actions_(ctx.MakeReader(dds::kActionTopic)),
       poses_(ctx.MakeReader(dds::kPoseTopic)),
@@ -174,7 +175,7 @@ void BridgeNode::TakeInputs(std::int64_t now) {
 }
 
 void BridgeNode::ClampTarget(std::int32_t id, Robot& r, const Vec2& asked) {
-  r.target = fence_.Clamp(asked);
+  r.target = target_fence_.Clamp(asked);
   if (*r.target == asked) return;
   ++r.targets_clamped;
   const auto t = Clock::now();

@@ -75,7 +75,8 @@ class BridgeNode {
   std::int64_t odometry_gap_ns_;
   std::map<StampTrust, std::uint64_t> untrusted_stamps_;  // poses per kind of distrust
   std::deque<std::int64_t> recent_ages_;                  // stamped ages of the last poses
-  Geofence fence_;
+  Geofence fence_;         // a robot outside only turns or moves back in
+  Geofence target_fence_;  // targets are clamped into it: fence_ inset by the tolerance
   std::chrono::steady_clock::time_point start_;
   dds::Reader<wire::Action> actions_;
   dds::Reader<wire::Pose> poses_;
