@@ -329,6 +329,12 @@ std::vector<std::string> StatusLines(const Operator& op, const Scene& scene, std
     if (scene.beetle) beetle += " at " + Mm((scene.beetle->position - *scene.goal).norm()) + " mm";
   }
   lines.push_back(beetle);
+  std::string bridge = "bridge: ";
+  for (const auto& [id, why] : scene.bridge_stops) {
+    if (!why.empty()) bridge += (bridge.size() > 8 ? "; " : "") + Robot(id) + ": " + why;
+  }
+  if (bridge.size() == 8) bridge += scene.bridge_stops.empty() ? "(no telemetry)" : "all driven";
+  lines.push_back(bridge);
   lines.push_back("> " + scene.message);
   for (auto& l : lines) {
     if (l.size() > width) l.resize(width);

@@ -115,11 +115,14 @@ struct Scene {
   bool episode_running = false;
   std::vector<int> estop_sources;  // e-stops engaged on the bus (any source)
   int operator_readers = 0;        // matched readers of brids/operator (coordinator, simulator)
+  // brids/telemetry: each robot's stop detail ("" while the bridge drives it); empty map: no
+  // bridge on the bus.
+  std::map<int, std::string> bridge_stops;
   std::string message;
 };
 
 // The status display: a few lines of at most 'width' characters (header, actuators, robot
-// poses 'per_line' to a line, beetle, message). The number of lines depends only on the
+// poses 'per_line' to a line, beetle, the bridge's stopped robots, message). The number of lines depends only on the
 // robot count, so a redraw overwrites the previous one exactly.
 std::vector<std::string> StatusLines(const Operator& op, const Scene& scene,
                                      std::size_t width = 100);

@@ -85,6 +85,7 @@ TeleopNode::TeleopNode(dds::NodeContext& ctx, const Flags& flags)
       poses_(ctx.MakeReader(dds::kPoseTopic)),
       frames_(ctx.MakeReader(dds::kFrameTopic)),
       estops_in_(ctx.MakeReader(dds::kEStopTopic)),
+      telemetry_(ctx.MakeReader(dds::kTelemetryTopic)),
       estop_(ctx.MakeWriter(dds::kEStopTopic)),
       operator_(ctx.MakeWriter(dds::kOperatorTopic)),
       ansi_(isatty(STDOUT_FILENO) != 0) {
@@ -200,6 +201,9 @@ void TeleopNode::PollBus() {
     } else if (s.info.instance_state != dds::InstanceState::kAlive) {
       estop_sources_.erase(s.data.source_id);
     }
+  }
+  for (auto& s : telemetry_.Take()) {
+    if (s.info.valid) scene_.bridge_stops[s.data.robot_id] = s.data.stop_detail;
   }
   scene_.operator_readers = static_cast<int>(operator_.Matched().current);
   scene_.estop_sources.clear();

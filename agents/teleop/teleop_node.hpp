@@ -56,6 +56,7 @@ class TeleopNode {
   dds::Reader<wire::Pose> poses_;
   dds::Reader<wire::Frame> frames_;
   dds::Reader<wire::EStop> estops_in_;
+  dds::Reader<wire::Telemetry> telemetry_;
   dds::Writer<wire::EStop> estop_;
   dds::Writer<wire::OperatorCommand> operator_;
   std::map<int, dds::Writer<wire::Action>> actions_;  // robots taken over

@@ -197,7 +197,13 @@ TEST(Operator, StatusLinesKeepTheirCount) {
   op.Handle(Char('o'));
   const auto full = StatusLines(op, scene);
   EXPECT_EQ(empty.size(), full.size());
-  EXPECT_EQ(full.size(), 2u + 3u + 2u);  // head, actuators, 10 robots 4 a line, beetle, message
+  EXPECT_EQ(full.size(), 2u + 3u + 3u);  // head, actuators, 10 robots 4 a line, beetle, bridge,
+                                         // message
+  EXPECT_EQ(empty[6], "bridge: (no telemetry)");
+  scene.bridge_stops = {{1, ""}, {3, "outside the geofence"}};
+  EXPECT_EQ(StatusLines(op, scene)[6], "bridge: robot 3: outside the geofence");
+  scene.bridge_stops[3] = "";
+  EXPECT_EQ(StatusLines(op, scene)[6], "bridge: all driven");
   std::string all;
   for (const auto& l : full) {
     EXPECT_LE(l.size(), 100u);

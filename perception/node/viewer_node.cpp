@@ -28,6 +28,26 @@ const char* LinkName(wire::LinkState s) {
   }
   return "?";
 }
+// Why the bridge holds the robot (telemetry stop_reason), "" while it drives it.
+const char* StopName(wire::RobotStopReason r) {
+  switch (r) {
+    case wire::RobotStopReason::kNone:
+      return "";
+    case wire::RobotStopReason::kNoCommand:
+      return ", stopped: no command";
+    case wire::RobotStopReason::kNoPose:
+      return ", stopped: no pose";
+    case wire::RobotStopReason::kEStop:
+      return ", stopped: E-STOP";
+    case wire::RobotStopReason::kLinkDown:
+      return ", stopped: link down";
+    case wire::RobotStopReason::kTrackingDisagrees:
+      return ", STOPPED: pose does not follow odometry";
+    case wire::RobotStopReason::kOutsideFence:
+      return ", outside the geofence";
+  }
+  return ", stopped: ?";
+}
 }  // namespace
 
 void ViewerNode::AddFlags(CLI::App& app, Flags& f) {
@@ -119,9 +139,9 @@ void ViewerNode::TakeAll() {
   }
   for (auto& s : telemetry_.Take()) {
     if (!s.info.valid) continue;
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "link %s, %.2f V", LinkName(s.data.link_state),
-                  s.data.battery_v);
+    char buf[112];
+    std::snprintf(buf, sizeof buf, "link %s, %.2f V%s", LinkName(s.data.link_state),
+                  s.data.battery_v, StopName(s.data.stop_reason));
     state_.robots[s.data.robot_id].link = buf;
   }
   for (auto& s : stats_.Take()) {

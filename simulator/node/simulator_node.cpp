@@ -85,9 +85,15 @@ void SimulatorNode::TakeRobotTruth() {
     const wire::Pose& p = s.data;
     const bool known = p.entity_id >= 1 && p.entity_id <= static_cast<std::int32_t>(agents_);
     if (!s.info.valid) {
+      // Its emulator's writer is gone (liveliness lost) or disposed the pose: the robot is no
+      // longer where its last pose says (a frozen pose would drive the bridge blind), so its
+      // pose is not published until its emulator writes again: the tracker shows it LOST.
       if (known && emulated_[static_cast<std::size_t>(p.entity_id - 1)]) {
-        ctx_.log().warn("robot {}: its emulator left brids/robot_truth; its last pose stays",
-                        p.entity_id);
+        emulated_[static_cast<std::size_t>(p.entity_id - 1)].reset();
+        ctx_.log().warn(
+            "robot {}: its emulator left brids/robot_truth, so its pose is no longer published "
+            "(lost) until the emulator writes again",
+            p.entity_id);
       }
       continue;
     }
@@ -234,6 +240,7 @@ void SimulatorNode::PublishFrame() {
   const WorldState& w = sim_.state();
   const std::int64_t stamp = dds::StampNowNs();
   for (std::size_t i = 0; i < w.robots.size(); ++i) {
+    if (world_only_ && !emulated_[i]) continue;  // its emulator left: lost, not frozen
     wire::Pose p;
     p.entity_id = static_cast<std::int32_t>(i + 1);
     p.kind = wire::EntityKind::kRobot;
