@@ -3,7 +3,8 @@
 // tracker): poses frozen while their stamps stay fresh, targets beyond the arena, a robot
 // outside the geofence, stale and future stamps. The judge of the wheels is the emulator's own
 // state (what the firmware applied), the judge of the reports the bridge's log and
-// brids/telemetry. DDS domains 114..117.
+// brids/telemetry. And the world-only simulator of "emulated real" drops a robot whose
+// emulator left brids/robot_truth (lost, not frozen). DDS domains 114..117.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -22,6 +23,7 @@
 #include "idl/dds/entities.hpp"
 #include "idl/dds/topics.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
+#include "tests/integration/lockstep/mode_test_support.hpp"
 
 namespace brids::bridge {
 namespace {
@@ -292,6 +294,63 @@ TEST(BridgeSafety, TheStampWarningTellsAStalePoseFromUnsynchronisedClocks) {
   const auto at_offset = log2.find(offset);
   ASSERT_NE(at_offset, std::string::npos) << log2;
   EXPECT_NE(log2.substr(at_offset - 30, 30).find("poses are stamped 1"), std::string::npos) << log2;
+}
+
+// The world-only simulator ("emulated real", not in the loop: it publishes brids/pose) with
+// three emulators stood in by writers of this process: when robot 3's writer is deleted (its
+// emulator gone), robot 3's pose is no longer published (one log line) while the others go on;
+// a new writer brings it back. Before, its last pose was published for ever: frozen, fresh
+// stamps. Domain 117 (after the stamp test; the safety tests run serially).
+TEST(BridgeSafety, TheWorldOnlySimulatorDropsARobotWhoseEmulatorIsGone) {
+  const auto dir = lockstep::TestDir("bridge_safety_world_only");
+  const auto config = lockstep::kModeConfigs / "emulated_real.pbtxt";
+  const std::vector<std::string> overrides{"runtime.domain_id=117", "runtime.auto_start=true",
+                                           "perception.in_the_loop=false",
+                                           "episode.iterations=100000"};
+  lockstep::ModeObserver obs(config, overrides);
+  lockstep::PoseLog poses(obs.participant);
+  std::vector<std::unique_ptr<dds::Writer<wire::Pose>>> emulators;
+  for (int k = 0; k < 3; ++k) {
+    emulators.push_back(
+        std::make_unique<dds::Writer<wire::Pose>>(obs.participant, dds::kRobotTruthTopic));
+  }
+  const auto write = [&](std::int32_t id) {
+    emulators[static_cast<std::size_t>(id - 1)]->Write(
+        {.entity_id = id, .x_mm = 300.0 * id, .y_mm = 500, .theta_rad = 0.5});
+  };
+  Process sim(lockstep::NodeArgv("brids_simulator", config, overrides, {"--world-only"}),
+              dir / "simulator.log", dir);
+  for (auto& e : emulators) ASSERT_TRUE(e->WaitForReaders(1, dds::In(30s))) << sim.Log();
+  for (std::int32_t id = 1; id <= 3; ++id) write(id);
+  const auto frames_of = [&](std::int32_t id) { return poses.history[id].size(); };
+  const auto until = [&](const std::function<bool()>& done) {
+    return dds::internal::PollUntil(
+        [&] {
+          poses.Poll();
+          return done();
+        },
+        dds::In(30s), 2ms);
+  };
+  ASSERT_TRUE(until([&] { return frames_of(3) >= 3; })) << sim.Log();
+  emulators[2].reset();  // robot 3's emulator is gone
+  ASSERT_TRUE(sim.WaitForLog("robot 3: its emulator left brids/robot_truth, so its pose is no "
+                             "longer published (lost)",
+                             dds::In(20s)))
+      << sim.Log();
+  // Frames in flight pass; then 5 frames of robot 1 and none of robot 3.
+  std::size_t mark = frames_of(1);
+  ASSERT_TRUE(until([&] { return frames_of(1) >= mark + 2; })) << sim.Log();
+  const std::size_t robot3 = frames_of(3);
+  mark = frames_of(1);
+  ASSERT_TRUE(until([&] { return frames_of(1) >= mark + 5 && frames_of(2) > 0; })) << sim.Log();
+  EXPECT_EQ(frames_of(3), robot3) << "robot 3's pose is still published";
+  EXPECT_EQ(Count(sim.Log(), "robot 3: its emulator left brids/robot_truth"), 1u) << sim.Log();
+  // Its emulator is back: published again.
+  emulators[2] = std::make_unique<dds::Writer<wire::Pose>>(obs.participant, dds::kRobotTruthTopic);
+  ASSERT_TRUE(emulators[2]->WaitForReaders(1, dds::In(20s)));
+  write(3);
+  EXPECT_TRUE(until([&] { return frames_of(3) > robot3; })) << sim.Log();
+  EXPECT_EQ(sim.Stop(dds::In(20s)), 0) << sim.Log();
 }
 
 }  // namespace
