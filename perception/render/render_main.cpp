@@ -53,12 +53,16 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   bool no_touch = false;
   int robots = 10;
+  int parked_pairs = 0;
   clip->add_option("--out", out, "video file or image pattern")->required();
   clip->add_option("--truth", truth, "ground-truth CSV")->required();
   clip->add_option("--frames", frames)->check(CLI::Range(1, 1000000));
   clip->add_option("--seed", seed, "motion seed");
   clip->add_option("--robots", robots)->check(CLI::Range(0, 99));
   clip->add_flag("--no-touch", no_touch, "robot 1 never touches the beetle");
+  clip->add_option("--parked-pairs", parked_pairs,
+                   "the last 2N robots park two by two, plates in contact (81-88 mm apart)")
+      ->check(CLI::Range(0, 49));
   auto* boards = app.add_subcommand("chessboards", "chessboard views for brids_calibrate");
   std::string out_dir;
   int count = 12;
@@ -90,6 +94,7 @@ int main(int argc, char** argv) {
       opt.seed = seed;
       opt.robot_count = robots;
       opt.touching = !no_touch;
+      opt.parked_pairs = parked_pairs;
       opt.fps = p.source().fps();
       opt.arena_w_mm = a.width_mm();
       opt.arena_h_mm = a.height_mm();

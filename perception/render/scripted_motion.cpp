@@ -34,6 +34,23 @@ std::vector<WorldState> ScriptedClip(const ScriptOptions& o) {
   const double wiggle_amp = rng.Uniform(0.15, 0.3);
   const double wiggle_freq = rng.Uniform(0.2, 0.3);
 
+  // Parked pairs: robots (j, j + 1) counted from the end, between their two homes.
+  struct Pair {
+    int a;
+    Vec2 centre;
+    double distance;
+    double heading;
+    double twist;  // heading difference of the two robots
+  };
+  std::vector<Pair> pairs;
+  for (int p = 0; p < std::min(o.parked_pairs, n / 2); ++p) {
+    const int a = n - 2 * (p + 1);
+    const Vec2 centre = 0.5 * (loops[static_cast<std::size_t>(a)].home +
+                               loops[static_cast<std::size_t>(a + 1)].home);
+    pairs.push_back({a, centre, rng.Uniform(81.0, 84.0), rng.Uniform(0.0, kTwoPi),
+                     kTwoPi / 8 + rng.Uniform(-0.08, 0.08)});
+  }
+
   std::vector<WorldState> clip;
   clip.reserve(static_cast<std::size_t>(std::max(o.frames, 0)));
   Vec2 beetle = start;
@@ -50,6 +67,18 @@ std::vector<WorldState> ScriptedClip(const ScriptOptions& o) {
       r.pose.position = l.home + l.radius * UnitVector(a);
       r.pose.theta = WrapTwoPi(a + (l.direction > 0 ? 1.0 : -1.0) * kTwoPi / 4);
       s.robots.push_back(r);
+    }
+    for (const Pair& p : pairs) {
+      const double closing = std::clamp(t / 1.0, 0.0, 1.0);
+      const double gap = 60.0 * (1.0 - closing * closing * (3.0 - 2.0 * closing));
+      // The second robot, turned by ~45 degrees, points a marker corner at the first one's
+      // front edge (the first one's plate, drawn first, hides the tip of that corner).
+      const Vec2 along = UnitVector(p.heading) * (0.5 * (p.distance + gap));
+      for (int m = 0; m < 2; ++m) {
+        Pose2& pose = s.robots[static_cast<std::size_t>(p.a + m)].pose;
+        pose.position = p.centre + (m == 0 ? -1.0 : 1.0) * along;
+        pose.theta = WrapTwoPi(p.heading + (m == 0 ? 0.0 : p.twist));
+      }
     }
     if (k > 0) {
       beetle_heading = wiggle_amp * std::sin(kTwoPi * wiggle_freq * t);

@@ -1,7 +1,8 @@
 // A small scripted motion generator for test clips: robots circling smoothly around home
 // points on a grid, a beetle walking a smooth curve through the middle of the arena, and one
 // robot that, for part of the clip, follows the beetle so closely that its body touches the
-// beetle's tail. Deterministic for a given seed (RandomStream), no physics.
+// beetle's tail; optionally pairs of robots that drive together and stay parked side by side
+// with their plates in contact (issue 16). Deterministic for a given seed (RandomStream), no physics.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +23,11 @@ struct ScriptOptions {
   double robot_body_radius_mm = 35.0;
   double beetle_length_mm = 45.0;
   bool touching = true;  // robot 1 follows and touches the beetle for the middle of the clip
+  // The last 2 * parked_pairs robots, two by two, close in on each other during the first
+  // second and then stay parked nose to nose, 81-88 mm centre to centre (drawn per pair),
+  // the second turned by ~45 degrees so that a corner of its marker touches (or nearly
+  // touches, at 85-88 mm) the first one's marker border.
+  int parked_pairs = 0;
   std::uint64_t seed = 1;
 };
 

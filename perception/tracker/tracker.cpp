@@ -4,8 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 #include <set>
 #include <stdexcept>
+
+#include "idl/config/world.pb.h"
 
 namespace brids::perception {
 namespace {
@@ -26,6 +29,29 @@ double Elongation(const cv::Mat& blob) {
   return small > 0 ? std::sqrt(((a + c + root) / 2) / small) : kNaN;
 }
 
+// A marker confirmed on its predicted quad: at most this many of its 16 code bits wrong, and
+// every other configured marker's code (any rotation) and its own other rotations at least
+// kPredictedCodeMargin bits further; at most kPredictedBorderErrors of the 20 border cells
+// light (a touching neighbour may cover a corner); the code's dark and light cells at least
+// kPredictedMinContrast grey levels apart.
+constexpr int kPredictedMaxBitErrors = 1;
+constexpr int kPredictedCodeMargin = 2;
+constexpr int kPredictedBorderErrors = 2;
+constexpr double kPredictedMinContrast = 30.0;
+constexpr int kCellPx = 6;  // resolution of a cell when the predicted quad is read
+// The aligned quad: its corners at most this far from the prediction, its correlation with
+// the marker's appearance at least this.
+constexpr double kMaxCornerShiftPx = 4.0;
+constexpr double kPredictedMinCorrelation = 0.8;
+// A tracked robot's detection less square than this (Squareness) is not trusted.
+constexpr double kMinTrackedQuality = 0.5;
+// A beetle pose this far outside the arena (mm) is not a beetle.
+constexpr double kArenaMarginMm = 30.0;
+// Markers measured before the marker-size check is made.
+constexpr std::size_t kMarkerSizeSamples = 50;
+
+int Hamming(const cv::Mat& a, const cv::Mat& b) { return cv::countNonZero(a != b); }
+
 int OddAtLeast3(double v) {
   int n = std::max(3, static_cast<int>(std::lround(v)));
   return n % 2 == 0 ? n + 1 : n;
@@ -43,7 +69,11 @@ double MarkerHeading(const std::array<Vec2, 4>& c) {
 }  // namespace
 
 Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry)
-    : config_(config), geometry_(std::move(geometry)) {
+    : Tracker(config, std::move(geometry),
+              Vec2(config::Arena().width_mm(), config::Arena().height_mm())) {}
+
+Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 arena_mm)
+    : config_(config), geometry_(std::move(geometry)), arena_mm_(std::move(arena_mm)) {
   if (config_.markers_size() == 0) {
     for (std::uint32_t i = 1; i <= config_.default_robot_count(); ++i) {
       marker_to_robot_[static_cast<int>(i)] = i;
@@ -64,6 +94,13 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry)
   }
   if (config_.beetle().enabled() && robot_ids.count(config_.beetle().entity_id()) != 0) {
     throw std::invalid_argument("perception.beetle.entity_id: collides with a robot id");
+  }
+
+  // Each configured marker's inner code bits, as DrawMarker draws them (row 0 at the marker's
+  // top edge), for reading a marker on its predicted quad.
+  for (const auto& [marker, robot] : marker_to_robot_) {
+    const cv::Mat cells = aruco::DrawMarker(marker, 6);
+    codes_[marker] = cells(cv::Rect(1, 1, 4, 4)) > 127;
   }
 
   // Expected marker size in pixels at the image centre, and the floor scale there.
@@ -261,6 +298,13 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
                       cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y)), found);
       if (found.count(marker) != 0) ++stats_.upsampled_hits;
     }
+    if (found.count(marker) == 0) {
+      // Third: the marker's own code on the quad its track predicts.
+      if (auto obs = DecodeAtPrediction(gray, track, marker, t)) {
+        found.emplace(marker, std::move(*obs));
+        ++stats_.predicted_decodes;
+      }
+    }
     if (found.count(marker) != 0) {
       ++stats_.window_hits;
     } else {
@@ -284,6 +328,22 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
     full_detector_->Detect(gray, corners, ids);
     AddObservations(corners, ids, cv::Point2f(0, 0), found);
   }
+  // A tracked robot's detection whose quad is not a square of the marker's size (contours of
+  // touching markers merged) is replaced by its code read on the predicted quad, or dropped.
+  for (auto f = found.begin(); f != found.end();) {
+    const auto it = robots_.find(f->first);
+    if (it != robots_.end() && t - it->second.filter.last_seen <= config_.filter().lost_timeout_s() &&
+        Squareness(f->second.corners, nullptr) < kMinTrackedQuality) {
+      if (auto obs = DecodeAtPrediction(gray, it->second, f->first, t)) {
+        f->second = std::move(*obs);
+        ++stats_.predicted_decodes;
+      } else {
+        f = found.erase(f);
+        continue;
+      }
+    }
+    ++f;
+  }
   for (const auto& [marker, obs] : found) {
     auto it = robots_.find(marker);
     if (it == robots_.end()) {
@@ -295,30 +355,190 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
   }
 }
 
-void Tracker::UpdateRobot(RobotTrack& track, const MarkerObservation& obs, double t) {
-  std::vector<cv::Point2d> px(obs.corners.begin(), obs.corners.end());
+std::vector<cv::Point2f> Tracker::PredictedCorners(const RobotTrack& track, double t) const {
+  // The marker's corners on the marker plane, clockwise from its top-left as the detector
+  // gives them: front-left, front-right, back-right, back-left.
+  const Vec2 p = track.filter.PredictAt(t);
+  const double half = config_.aruco().marker_size_mm() / 2.0;
+  const Vec2 f = UnitVector(track.filter.theta) * half;
+  const Vec2 l = UnitVector(track.filter.theta + kTwoPi / 4) * half;
+  std::vector<cv::Point2f> px;
+  for (const Vec2& c : {Vec2(p + f + l), Vec2(p + f - l), Vec2(p - f - l), Vec2(p - f + l)}) {
+    const cv::Point2d q = geometry_.MarkerPlaneToPixel(c);
+    px.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
+  }
+  return px;
+}
+
+std::optional<Tracker::MarkerObservation> Tracker::DecodeAtPrediction(const cv::Mat& gray,
+                                                                      const RobotTrack& track,
+                                                                      int marker,
+                                                                      double t) const {
+  std::vector<cv::Point2f> corners = PredictedCorners(track, t);
+  const cv::Rect image(0, 0, gray.cols, gray.rows);
+  const cv::Rect box = cv::boundingRect(corners);
+  if ((box & image) != box) return std::nullopt;  // not wholly in view
+  // The quad aligned locally with the marker's appearance (its code, border and a strip of the
+  // white plate; ECC, a homography starting from the prediction, on a patch around it).
+  const int n = 6 * kCellPx;
+  const int margin = kCellPx / 2;
+  cv::Mat model(n + 2 * margin, n + 2 * margin, CV_32F, cv::Scalar(1.0));
+  const cv::Mat& code = codes_.at(marker);
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) {
+      const bool light = r > 0 && r < 5 && c > 0 && c < 5 && code.at<std::uint8_t>(r - 1, c - 1) != 0;
+      model(cv::Rect(margin + c * kCellPx, margin + r * kCellPx, kCellPx, kCellPx))
+          .setTo(light ? 1.0 : 0.0);
+    }
+  }
+  const auto fn = static_cast<float>(n);
+  const auto fm = static_cast<float>(margin);
+  const std::vector<cv::Point2f> square{{fm, fm}, {fm + fn, fm}, {fm + fn, fm + fn}, {fm, fm + fn}};
+  const cv::Rect patch_box =
+      cv::Rect(box.x - 3 * margin, box.y - 3 * margin, box.width + 6 * margin,
+               box.height + 6 * margin) &
+      image;
+  std::vector<cv::Point2f> local = corners;
+  for (auto& c : local) c -= cv::Point2f(static_cast<float>(patch_box.x), static_cast<float>(patch_box.y));
+  cv::Mat warp;
+  cv::getPerspectiveTransform(square, local).convertTo(warp, CV_32F);
+  cv::Mat input;
+  gray(patch_box).convertTo(input, CV_32F);
+  try {
+    const double rho = cv::findTransformECC(
+        model, input, warp, cv::MOTION_HOMOGRAPHY,
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-4), cv::noArray(),
+        1);
+    if (!(rho >= kPredictedMinCorrelation)) return std::nullopt;
+  } catch (const cv::Exception&) {
+    return std::nullopt;  // did not converge
+  }
+  std::vector<cv::Point2f> aligned;
+  cv::perspectiveTransform(square, aligned, cv::Mat_<double>(warp));
+  for (std::size_t i = 0; i < 4; ++i) {
+    aligned[i] += cv::Point2f(static_cast<float>(patch_box.x), static_cast<float>(patch_box.y));
+    if (!(cv::norm(aligned[i] - corners[i]) <= kMaxCornerShiftPx)) return std::nullopt;
+  }
+  corners = aligned;
+  // The 6x6 cells (border included) at kCellPx a cell; each cell's mean over its middle.
+  const std::vector<cv::Point2f> grid{{0, 0},
+                                        {static_cast<float>(n), 0},
+                                        {static_cast<float>(n), static_cast<float>(n)},
+                                        {0, static_cast<float>(n)}};
+  cv::Mat patch;
+  cv::warpPerspective(gray, patch, cv::getPerspectiveTransform(grid, corners), cv::Size(n, n),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
+  cv::Mat cells(6, 6, CV_64F);
+  const int inset = kCellPx / 4;
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) {
+      const cv::Rect cell(c * kCellPx + inset, r * kCellPx + inset, kCellPx - 2 * inset,
+                          kCellPx - 2 * inset);
+      cells.at<double>(r, c) = cv::mean(patch(cell))[0];
+    }
+  }
+  // Dark/light split of the 36 cell means (Otsu on the means).
+  std::vector<double> v(cells.begin<double>(), cells.end<double>());
+  std::sort(v.begin(), v.end());
+  double best_var = -1.0;
+  double split = 0.0;
+  double contrast = 0.0;
+  for (std::size_t k = 1; k < v.size(); ++k) {
+    double lo = 0.0;
+    double hi = 0.0;
+    for (std::size_t i = 0; i < k; ++i) lo += v[i];
+    for (std::size_t i = k; i < v.size(); ++i) hi += v[i];
+    lo /= static_cast<double>(k);
+    hi /= static_cast<double>(v.size() - k);
+    const double var = static_cast<double>(k * (v.size() - k)) * (hi - lo) * (hi - lo);
+    if (var > best_var) {
+      best_var = var;
+      split = (v[k - 1] + v[k]) / 2.0;
+      contrast = hi - lo;
+    }
+  }
+  if (contrast < kPredictedMinContrast) return std::nullopt;
+  int light_border = 0;
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) {
+      if ((r == 0 || r == 5 || c == 0 || c == 5) && cells.at<double>(r, c) > split) {
+        ++light_border;
+      }
+    }
+  }
+  if (light_border > kPredictedBorderErrors) return std::nullopt;
+  const cv::Mat bits = cells(cv::Rect(1, 1, 4, 4)) > split;
+  const int own = Hamming(bits, codes_.at(marker));
+  if (own > kPredictedMaxBitErrors) return std::nullopt;
+  for (const auto& [other, other_code] : codes_) {
+    cv::Mat rotated = other_code.clone();
+    for (int rot = 0; rot < 4; ++rot) {
+      if ((other != marker || rot != 0) && Hamming(bits, rotated) < own + kPredictedCodeMargin) {
+        return std::nullopt;  // as close to another code (or this one turned): not confirmed
+      }
+      cv::rotate(rotated, rotated, cv::ROTATE_90_CLOCKWISE);
+    }
+  }
+  return MarkerObservation{marker, corners};
+}
+
+double Tracker::Squareness(const std::vector<cv::Point2f>& corners,
+                           std::array<Vec2, 4>* world) const {
+  std::vector<cv::Point2d> px(corners.begin(), corners.end());
   const std::vector<cv::Point2d> ideal = geometry_.camera.Undistort(px);
   std::array<Vec2, 4> w;
-  Vec2 centre(0, 0);
-  for (int i = 0; i < 4; ++i) {
-    w[static_cast<std::size_t>(i)] =
-        geometry_.marker_plane.ToWorld(ideal[static_cast<std::size_t>(i)]);
-    centre += w[static_cast<std::size_t>(i)] / 4.0;
-  }
-  // Quality: how square the marker looks at its known size in the world.
+  for (std::size_t i = 0; i < 4; ++i) w[i] = geometry_.marker_plane.ToWorld(ideal[i]);
+  // How square the marker looks at its known size in the world.
   const double side = config_.aruco().marker_size_mm();
   double err2 = 0.0;
-  double px_side = 0.0;
   for (std::size_t i = 0; i < 4; ++i) {
     const double e = (w[i] - w[(i + 1) % 4]).norm() - side;
     err2 += e * e / 4.0;
-    px_side += cv::norm(px[i] - px[(i + 1) % 4]) / 4.0;
   }
-  const double quality = std::clamp(1.0 - std::sqrt(err2) / (0.1 * side), 0.0, 1.0);
+  if (world != nullptr) *world = w;
+  return std::clamp(1.0 - std::sqrt(err2) / (0.1 * side), 0.0, 1.0);
+}
+
+void Tracker::UpdateRobot(RobotTrack& track, const MarkerObservation& obs, double t) {
+  std::array<Vec2, 4> w;
+  const double quality = Squareness(obs.corners, &w);
+  const Vec2 centre = (w[0] + w[1] + w[2] + w[3]) / 4.0;
+  double px_side = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    px_side += cv::norm(obs.corners[i] - obs.corners[(i + 1) % 4]) / 4.0;
+  }
   Update(track.filter, centre, MarkerHeading(w), quality, t);
   track.marker_px = px_side;
   track.corners = obs.corners;
   track.measured_now = true;
+  if (marker_size_samples_.size() < kMarkerSizeSamples) {
+    // Side measured in the image against the side expected there from marker_size_mm.
+    const std::vector<cv::Point2f> expected = PredictedCorners(track, t);
+    double expected_side = 0.0;
+    for (std::size_t i = 0; i < 4; ++i) {
+      expected_side += cv::norm(expected[i] - expected[(i + 1) % 4]) / 4.0;
+    }
+    if (expected_side > 0) marker_size_samples_.push_back(px_side / expected_side);
+    if (marker_size_samples_.size() == kMarkerSizeSamples) {
+      std::vector<double> v = marker_size_samples_;
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      stats_.marker_size_ratio = v[v.size() / 2];
+    }
+  }
+}
+
+std::string Tracker::TakeMarkerSizeWarning() {
+  const double r = stats_.marker_size_ratio;
+  if (marker_size_warned_ || r == 0.0 || std::abs(r - 1.0) <= 0.1) return "";
+  marker_size_warned_ = true;
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "markers measure %.0f mm in the image (median of %zu), perception.aruco."
+                "marker_size_mm is %.0f mm: positions and the beetle's mask assume the "
+                "configured size (set it to what the markers measure?)",
+                r * config_.aruco().marker_size_mm(), marker_size_samples_.size(),
+                config_.aruco().marker_size_mm());
+  return buf;
 }
 
 cv::Mat Tracker::RobotMask(const cv::Rect& roi, double t) const {

@@ -15,6 +15,7 @@
 // filter's prediction is reported as PREDICTED with decaying quality.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -39,7 +40,17 @@ struct TrackerStats {
   std::int64_t window_hits = 0;
   std::int64_t upsampled_hits = 0;  // window misses found again in the 2x upsampled window
   std::int64_t full_scans = 0;
-  std::int64_t beetle_misses = 0;
+  std::int64_t predicted_decodes = 0;  // markers the detector missed, confirmed by their code
+                                       // on the quad predicted from their track
+  std::int64_t beetle_misses = 0;      // frames tracked without a beetle measurement
+  std::int64_t beetle_outside_arena = 0;  // of them: the blob's pose was outside the arena or
+                                          // not finite (never reported MEASURED)
+  // What the poses reported say, per entity-frame (rejected frames included).
+  std::int64_t robot_measured = 0, robot_predicted = 0, robot_lost = 0;
+  std::int64_t beetle_measured = 0, beetle_predicted = 0, beetle_lost = 0;
+  // Marker side measured in the image against the one expected from marker_size_mm (median
+  // ratio over the first measured markers; 0 until known) and whether a warning is due.
+  double marker_size_ratio = 0.0;
 };
 
 struct FrameResult {
@@ -55,6 +66,9 @@ class Tracker {
  public:
   // Throws std::invalid_argument naming the field for an unusable marker map (duplicate
   // marker or robot ids).
+  // 'arena_mm' (width, height): a beetle pose outside it (with a margin) is never MEASURED.
+  Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 arena_mm);
+  // With the default arena of the world config (2200 x 1800 mm).
   Tracker(const config::Perception& config, ArenaGeometry geometry);
 
   // Tracks one frame (8-bit grey or BGR, of the configured size). Frame indices must
@@ -63,6 +77,10 @@ class Tracker {
 
   [[nodiscard]] const TrackerStats& stats() const { return stats_; }
   [[nodiscard]] const ArenaGeometry& geometry() const { return geometry_; }
+  // One line when the marker side seen in the image disagrees with aruco.marker_size_mm by
+  // more than 10 % (both figures), once: "" before that is known or when they agree, and
+  // after it was returned once.
+  std::string TakeMarkerSizeWarning();
 
  private:
   struct Filter {
@@ -101,6 +119,19 @@ class Tracker {
                        const std::vector<int>& ids, const cv::Point2f& offset,
                        std::map<int, MarkerObservation>& found);
   void UpdateRobot(RobotTrack& track, const MarkerObservation& obs, double t);
+  // The marker of 'track' looked for on the quad predicted from its track (the detector
+  // missed it, e.g. its border touches another marker): corners refined locally, the code
+  // read and compared with every configured marker's; the observation only when it is this
+  // marker's code in this orientation.
+  [[nodiscard]] std::optional<MarkerObservation> DecodeAtPrediction(const cv::Mat& gray,
+                                                                    const RobotTrack& track,
+                                                                    int marker, double t) const;
+  // 1 for a square of marker_size_mm on the marker plane, down to 0 at a 10 % rms side error;
+  // the world corners in 'world' when given.
+  [[nodiscard]] double Squareness(const std::vector<cv::Point2f>& corners,
+                                  std::array<Vec2, 4>* world) const;
+  [[nodiscard]] std::vector<cv::Point2f> PredictedCorners(const RobotTrack& track,
+                                                          double t) const;
   void DetectBeetle(const cv::Mat& gray, double t);
   [[nodiscard]] cv::Mat RobotMask(const cv::Rect& roi, double t) const;
   void Update(Filter& f, const Vec2& z, double theta, double quality, double t) const;
@@ -109,7 +140,11 @@ class Tracker {
 
   config::Perception config_;
   ArenaGeometry geometry_;
+  Vec2 arena_mm_;
   std::map<int, std::uint32_t> marker_to_robot_;
+  std::map<int, cv::Mat> codes_;  // configured marker -> its 4x4 inner bits (0/1), 4 rotations
+  std::vector<double> marker_size_samples_;
+  bool marker_size_warned_ = false;
   std::map<int, RobotTrack> robots_;  // by marker id, once seen
   BeetleTrack beetle_;
   std::unique_ptr<aruco::Detector> full_detector_;
