@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -48,6 +50,11 @@ class CaptureSource : public FrameSource {
     return ReadStatus::kCorrupt;
   }
   [[nodiscard]] std::string Describe() const override { return name_; }
+  [[nodiscard]] std::int64_t AnnouncedFrames() const override {
+    if (failure_limit_ != 0) return -1;
+    const double n = capture_.get(cv::CAP_PROP_FRAME_COUNT);
+    return n > 0 ? static_cast<std::int64_t>(std::llround(n)) : -1;
+  }
 
  private:
   cv::VideoCapture capture_;
@@ -172,6 +179,10 @@ std::unique_ptr<FrameSource> OpenFrameSource(const config::CameraSource& config,
       if (!std::filesystem::is_regular_file(path)) {
         throw SourceError(path + ": video file does not exist");
       }
+      // FFmpeg's own log lines (a damaged packet, a frame without its reference) are not
+      // printed raw: a frame it cannot decode is a missing frame, counted by the caller
+      // (AnnouncedFrames). OPENCV_FFMPEG_LOGLEVEL set by the user wins.
+      ::setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);
       cv::VideoCapture cap;
       if (!cap.open(path, cv::CAP_FFMPEG)) throw SourceError(path + ": cannot open as a video");
       return std::make_unique<CaptureSource>(std::move(cap), path, 0);

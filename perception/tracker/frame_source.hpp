@@ -42,6 +42,9 @@ class FrameSource {
   [[nodiscard]] virtual std::string Describe() const = 0;
   // Why the last Read returned kCorrupt (unspecified after kFrame or kEnd).
   [[nodiscard]] const FrameProblem& Problem() const { return problem_; }
+  // The frames a video file's container announces (-1: unknown, or not a file): fewer frames
+  // read than announced are frames the decoder could not give.
+  [[nodiscard]] virtual std::int64_t AnnouncedFrames() const { return -1; }
 
  protected:
   FrameProblem problem_;

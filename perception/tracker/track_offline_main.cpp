@@ -9,7 +9,9 @@
 // g++ 12 reports a false -Wnull-dereference inside CLI11's inlined string splitting.
 #pragma GCC diagnostic ignored "-Wnull-dereference"
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 
@@ -73,20 +75,50 @@ int main(int argc, char** argv) {
     bp::WritePoseCsvHeader(csv);
     cv::Mat frame;
     std::int64_t index = 0;
+    using Clock = std::chrono::steady_clock;
+    Clock::duration tracking{};
+    const auto started = Clock::now();
     for (;; ++index) {
       const bp::ReadStatus st = source->Read(frame);
       if (st == bp::ReadStatus::kEnd) break;
       if (st == bp::ReadStatus::kFailed) throw std::runtime_error(source->Problem().detail);
+      const auto before = Clock::now();
       const bp::FrameResult r = bp::TrackRead(tracker, st, frame, *source, index);
+      tracking += Clock::now() - before;
       if (r.rejected) std::cerr << source->Describe() << ": " << r.rejection << "\n";
+      if (const std::string w = tracker.TakeMarkerSizeWarning(); !w.empty()) {
+        std::cerr << "brids_track_offline: warning: " << w << "\n";
+      }
       bp::WritePoseRows(csv, index, r.poses);
     }
+    const double wall = std::chrono::duration<double>(Clock::now() - started).count();
     const auto& s = tracker.stats();
     std::cout << index << " frames from " << source->Describe() << ": " << s.rejected_frames
               << " rejected, " << s.unknown_marker_detections << " unknown-marker detections, "
               << s.full_scans << " full scans, " << s.window_hits << "/" << s.window_searches
-              << " window hits (" << s.upsampled_hits << " upsampled), " << s.beetle_misses
-              << " beetle misses -> " << out << "\n";
+              << " window hits (" << s.upsampled_hits << " upsampled, " << s.predicted_decodes
+              << " confirmed on the predicted quad) -> " << out << "\n";
+    std::cout << "robot-frames: " << s.robot_measured << " measured, " << s.robot_predicted
+              << " predicted, " << s.robot_lost << " lost; beetle frames: " << s.beetle_measured
+              << " measured, " << s.beetle_predicted << " predicted, " << s.beetle_lost
+              << " lost, " << s.beetle_misses << " without a beetle measurement (of them "
+              << s.beetle_outside_arena << " a blob outside the arena)\n";
+    if (const std::int64_t announced = source->AnnouncedFrames();
+        announced > index && s.frames == index) {
+      std::cout << source->Describe() << ": " << announced - index
+                << " frames the container announces could not be decoded (decoder problems)\n";
+    }
+    if (index > 0) {
+      const double ms = 1e3 * std::chrono::duration<double>(tracking).count() /
+                        static_cast<double>(index);
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "speed: tracker %.2f ms per frame (%.0f frames/s); with decoding and "
+                    "writing %.2f ms per frame (%.0f frames/s)",
+                    ms, ms > 0 ? 1e3 / ms : 0.0, 1e3 * wall / static_cast<double>(index),
+                    wall > 0 ? static_cast<double>(index) / wall : 0.0);
+      std::cout << buf << "\n";
+    }
     if (!truth.empty()) {
       csv.close();
       const auto t = bp::ReadPoseCsv(truth);

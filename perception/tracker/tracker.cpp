@@ -43,8 +43,10 @@ constexpr int kCellPx = 6;  // resolution of a cell when the predicted quad is r
 // the marker's appearance at least this.
 constexpr double kMaxCornerShiftPx = 4.0;
 constexpr double kPredictedMinCorrelation = 0.8;
-// A tracked robot's detection less square than this (Squareness) is not trusted.
-constexpr double kMinTrackedQuality = 0.5;
+// A tracked robot's detection whose world quad's sides or diagonals differ by more than this
+// fraction of their mean is not trusted (whatever its size: a wrong marker_size_mm is warned
+// about, not taken for distortion).
+constexpr double kMaxShapeError = 0.05;
 // A beetle pose this far outside the arena (mm) is not a beetle.
 constexpr double kArenaMarginMm = 30.0;
 // Markers measured before the marker-size check is made.
@@ -114,6 +116,9 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 
       (geometry_.PixelToFloor(centre + cv::Point2d(10, 0)) - geometry_.PixelToFloor(centre))
           .norm() /
       10.0;
+  // The closing that gives the local floor brightness is wider than the largest insect.
+  closing_px_ = static_cast<int>(std::ceil(std::sqrt(config_.beetle().max_area_mm2()) /
+                                           floor_mm_per_px_));
 
   const auto& a = config_.aruco();
   const int thresh = a.threshold_window_px() > 0 ? OddAtLeast3(a.threshold_window_px())
@@ -239,6 +244,13 @@ FrameResult Tracker::Track(const cv::Mat& frame, std::int64_t frame_index) {
     result.poses.push_back(
         Report(beetle_.filter, config_.beetle().entity_id(), EntityKind::kInsect, t));
   }
+  for (const auto& p : result.poses) {
+    const bool robot = p.kind == EntityKind::kRobot;
+    auto& n = p.state == TrackState::kMeasured    ? (robot ? stats_.robot_measured : stats_.beetle_measured)
+              : p.state == TrackState::kPredicted ? (robot ? stats_.robot_predicted : stats_.beetle_predicted)
+                                                  : (robot ? stats_.robot_lost : stats_.beetle_lost);
+    ++n;
+  }
   return result;
 }
 
@@ -333,7 +345,7 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
   for (auto f = found.begin(); f != found.end();) {
     const auto it = robots_.find(f->first);
     if (it != robots_.end() && t - it->second.filter.last_seen <= config_.filter().lost_timeout_s() &&
-        Squareness(f->second.corners, nullptr) < kMinTrackedQuality) {
+        !LooksSquare(f->second.corners)) {
       if (auto obs = DecodeAtPrediction(gray, it->second, f->first, t)) {
         f->second = std::move(*obs);
         ++stats_.predicted_decodes;
@@ -499,6 +511,22 @@ double Tracker::Squareness(const std::vector<cv::Point2f>& corners,
   return std::clamp(1.0 - std::sqrt(err2) / (0.1 * side), 0.0, 1.0);
 }
 
+bool Tracker::LooksSquare(const std::vector<cv::Point2f>& corners) const {
+  std::array<Vec2, 4> w;
+  (void)Squareness(corners, &w);
+  double mean = 0.0;
+  std::array<double, 4> sides{};
+  for (std::size_t i = 0; i < 4; ++i) {
+    sides[i] = (w[i] - w[(i + 1) % 4]).norm();
+    mean += sides[i] / 4.0;
+  }
+  double err2 = 0.0;
+  for (double side : sides) err2 += (side - mean) * (side - mean) / 4.0;
+  const double diagonals = std::abs((w[0] - w[2]).norm() - (w[1] - w[3]).norm());
+  return std::sqrt(err2) <= kMaxShapeError * mean &&
+         diagonals <= kMaxShapeError * std::sqrt(2.0) * mean;
+}
+
 void Tracker::UpdateRobot(RobotTrack& track, const MarkerObservation& obs, double t) {
   std::array<Vec2, 4> w;
   const double quality = Squareness(obs.corners, &w);
@@ -590,8 +618,24 @@ void Tracker::DetectBeetle(const cv::Mat& gray, double t) {
   auto search = [&](const cv::Rect& roi, const std::optional<Vec2>& near) {
     Candidate best;
     if (roi.width < 4 || roi.height < 4) return best;
-    cv::Mat dark;
-    cv::threshold(gray(roi), dark, b.dark_threshold(), 255, cv::THRESH_BINARY_INV);
+    // Flat field: each pixel against the local floor brightness, a grey closing wider than
+    // the insect (on a 4x smaller image, with a margin around the window), so vignetting,
+    // shadows and slow light changes cancel; insect pixels are darker than dark_ratio of it
+    // (and than dark_threshold).
+    const int pad = closing_px_;
+    const cv::Rect outer =
+        cv::Rect(roi.x - pad, roi.y - pad, roi.width + 2 * pad, roi.height + 2 * pad) & image;
+    cv::Mat small;
+    cv::resize(gray(outer), small, cv::Size((outer.width + 3) / 4, (outer.height + 3) / 4), 0, 0,
+               cv::INTER_AREA);
+    const int k = OddAtLeast3(closing_px_ / 4.0 + 1.0);
+    cv::morphologyEx(small, small, cv::MORPH_CLOSE,
+                     cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+    cv::Mat floor_level_px;
+    cv::resize(small, floor_level_px, outer.size(), 0, 0, cv::INTER_LINEAR);
+    cv::Mat ratio;
+    cv::divide(gray(roi), cv::max(floor_level_px(roi - outer.tl()), 1.0), ratio, 1.0, CV_32F);
+    cv::Mat dark = (ratio < b.dark_ratio()) & (gray(roi) < b.dark_threshold());
     const cv::Mat mask = RobotMask(roi, t);
     dark.setTo(0, mask);
     cv::Mat labels, stats, centroids;
@@ -631,7 +675,7 @@ void Tracker::DetectBeetle(const cv::Mat& gray, double t) {
     cv::dilate(blob_g, grown, cv::Mat(), cv::Point(-1, -1), 1);
     std::vector<cv::Point2d> px;
     std::vector<double> weights;
-    const double floor_level = b.dark_threshold() * 1.25;
+    const double floor_level = b.dark_ratio() * 1.25;
     for (int v = 0; v < gbox.height; ++v) {
       for (int u = 0; u < gbox.width; ++u) {
         if (grown.at<std::uint8_t>(v, u) == 0) continue;
@@ -641,7 +685,7 @@ void Tracker::DetectBeetle(const cv::Mat& gray, double t) {
           best.touches_mask = true;
           continue;
         }
-        const double g = gray(roi).at<std::uint8_t>(iv, iu);
+        const double g = ratio.at<float>(iv, iu);
         const double w = std::clamp((floor_level - g) / floor_level, 0.0, 1.0);
         if (w <= 0) continue;
         px.emplace_back(iu + roi.x, iv + roi.y);
@@ -771,6 +815,13 @@ void Tracker::DetectBeetle(const cv::Mat& gray, double t) {
         centre = c.centroid - axis * (back - beetle_.extent_back);
       }
     }
+  }
+  if (!IsFinite(centre) || !std::isfinite(heading) || centre.x() < -kArenaMarginMm ||
+      centre.y() < -kArenaMarginMm || centre.x() > arena_mm_.x() + kArenaMarginMm ||
+      centre.y() > arena_mm_.y() + kArenaMarginMm) {
+    ++stats_.beetle_outside_arena;  // not a beetle: never MEASURED
+    ++stats_.beetle_misses;
+    return;
   }
   Update(beetle_.filter, centre, heading, quality, t);
 }

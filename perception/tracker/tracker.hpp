@@ -130,6 +130,7 @@ class Tracker {
   // the world corners in 'world' when given.
   [[nodiscard]] double Squareness(const std::vector<cv::Point2f>& corners,
                                   std::array<Vec2, 4>* world) const;
+  [[nodiscard]] bool LooksSquare(const std::vector<cv::Point2f>& corners) const;
   [[nodiscard]] std::vector<cv::Point2f> PredictedCorners(const RobotTrack& track,
                                                           double t) const;
   void DetectBeetle(const cv::Mat& gray, double t);
@@ -152,6 +153,7 @@ class Tracker {
   std::unique_ptr<aruco::Detector> upsampled_detector_;  // second pass on a missed window
   double expected_marker_px_ = 0.0;
   double floor_mm_per_px_ = 0.0;
+  int closing_px_ = 0;  // width of the closing that gives the local floor brightness
   std::int64_t last_full_scan_ = -1000000;
   std::optional<std::int64_t> last_frame_;
   std::vector<int> unknown_now_;  // this frame's unknown marker ids
