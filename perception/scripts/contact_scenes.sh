@@ -15,10 +15,11 @@ scene=$3
 frames=${4:-1000}
 seed=${5:-9}
 track=${6:-$bin/brids_track_offline}
+marker=70
 case $scene in
   a) set -- ;;
-  b) set -- --set perception.aruco.marker_size_mm=50 --set perception.aruco.plate_size_mm=66 \
-            --set perception.renderer.motion_blur_px=3 --set perception.renderer.noise_sigma=6 ;;
+  b) set -- --set perception.renderer.motion_blur_px=3 --set perception.renderer.noise_sigma=6
+     marker=50 ;;
   c) set -- --set perception.renderer.k1=-0.15 --set perception.renderer.vignetting=0.45 ;;
   *) echo "contact_scenes.sh: scene must be a, b or c, not '$scene'" >&2; exit 2 ;;
 esac
@@ -34,11 +35,12 @@ if [ ! -f "$out/homography.yaml" ]; then
 fi
 clip="$out/clip_s${seed}_${frames}.mkv"
 truth="$out/truth_s${seed}_${frames}.csv"
+# The robots' markers (the calibration's reference markers stay the lab's 70 mm ones).
+set -- "$@" --set perception.aruco.marker_size_mm=$marker \
+  --set perception.aruco.plate_size_mm=$((marker + 16))
 [ -f "$clip" ] || "$bin/brids_render" "$@" clip --frames "$frames" --seed "$seed" \
   --parked-pairs 2 --out "$clip" --truth "$truth" >/dev/null
 # The tracker runs with default settings except the marker size the lab measured.
-marker=70
-[ "$scene" = b ] && marker=50
 "$track" --set perception.aruco.marker_size_mm=$marker \
   --set perception.aruco.plate_size_mm=$((marker + 16)) --input "$clip" \
   --intrinsics "$out/intrinsics.yaml" --homography "$out/homography.yaml" \

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iostream>
 #include <map>
 
 #include "idl/core/file_bytes.hpp"
@@ -149,6 +151,140 @@ TEST_F(OfflineClip, BadInputsGiveClearErrorsNotCrashes) {
   EXPECT_NE(log.find("frame is 640x480, calibration expects 1024x768"), std::string::npos) << log;
   EXPECT_NE(log.find("3 rejected"), std::string::npos) << log;
   EXPECT_TRUE(ReadPoseCsv(d / "small.csv").empty());
+}
+
+// Issue 16's scenes (perception/scripts/contact_scenes.sh runs the same over 20 s): robots
+// 7/8 and 9/10 driving into contact in the first second and parked there, marker corners
+// touching the neighbour's border, robot 1 touching the beetle for the middle second; each
+// calibrated under its own optics and tracked with default settings (but the marker size).
+struct Scene {
+  const char* name;
+  const char* settings;  // renderer and marker overrides
+  int marker_mm;
+};
+
+void PrintTo(const Scene& scene, std::ostream* os) { *os << scene.name; }
+
+class ContactScene : public ::testing::TestWithParam<Scene> {};
+
+TEST_P(ContactScene, RobotsInContactAndTheBeetleMeetTheTargets) {
+  const Scene& scene = GetParam();
+  const fs::path d = Dir() / scene.name;
+  fs::create_directories(d);
+  const std::string marker = " --set perception.aruco.marker_size_mm=" +
+                             std::to_string(scene.marker_mm) +
+                             " --set perception.aruco.plate_size_mm=" +
+                             std::to_string(scene.marker_mm + 16) + " ";
+  // The calibration views under the scene's optics (the arena's reference markers are the
+  // lab's own, 70 mm, whatever the robots carry); the clip with the robots' markers.
+  const std::string optics = scene.settings;
+  const std::string scene_set = optics + marker + "--set perception.renderer.supersampling=2 ";
+  ASSERT_EQ(RunTool("brids_render",
+                    optics + "--set perception.renderer.supersampling=2 chessboards --count 7 "
+                             "--out-dir " + (d / "boards").string(),
+                    d / "boards.log"),
+            0)
+      << Slurp(d / "boards.log");
+  std::string boards;
+  for (int i = 0; i < 7; ++i) {
+    boards += " " + (d / "boards" / ("board_" + std::to_string(i) + ".png")).string();
+  }
+  const fs::path intr = d / "intrinsics.yaml";
+  const fs::path homo = d / "homography.yaml";
+  ASSERT_EQ(RunTool("brids_calibrate",
+                    "intrinsics --board 9x6 --square-mm 60 --out " + intr.string() + boards,
+                    d / "intrinsics.log"),
+            0)
+      << Slurp(d / "intrinsics.log");
+  ASSERT_EQ(RunTool("brids_render", optics + "arena-markers --out " + (d / "arena.png").string(),
+                    d / "arena.log"),
+            0)
+      << Slurp(d / "arena.log");
+  ASSERT_EQ(RunTool("brids_calibrate",
+                    "homography --intrinsics " + intr.string() + " --image " +
+                        (d / "arena.png").string() + " --out " + homo.string(),
+                    d / "homography.log"),
+            0)
+      << Slurp(d / "homography.log");
+  // 2 s: contact from 1 s on (half of the parked robots' frames); robot 1 touches the beetle
+  // from 0.67 s to 1.33 s.
+  ASSERT_EQ(RunTool("brids_render",
+                    scene_set + "clip --frames 100 --seed 9 --parked-pairs 2 --out " +
+                        (d / "clip.mkv").string() + " --truth " + (d / "truth.csv").string(),
+                    d / "clip.log"),
+            0)
+      << Slurp(d / "clip.log");
+  ASSERT_EQ(RunTool("brids_track_offline",
+                    marker + "--input " + (d / "clip.mkv").string() + " --intrinsics " +
+                        intr.string() + " --homography " + homo.string() + " --out " +
+                        (d / "poses.csv").string(),
+                    d / "track.log"),
+            0)
+      << Slurp(d / "track.log");
+  const auto truth = ReadPoseCsv(d / "truth.csv");
+  const auto tracked = ReadPoseCsv(d / "poses.csv");
+  const PoseScore robots = ScorePoses(truth, tracked, EntityKind::kRobot, 0);
+  const PoseScore beetle = ScorePoses(truth, tracked, EntityKind::kInsect, 50);
+  std::cout << scene.name << ": robots: " << Describe(robots)
+            << "\nbeetle (heading after 1 s): " << Describe(beetle) << "\n"
+            << Slurp(d / "track.log");
+  EXPECT_EQ(MissedTargets(robots, beetle), "");
+  // No id given to the wrong robot: every MEASURED robot pose is its own marker's (within
+  // 10 mm of that marker's truth, while the parked neighbours are 81-84 mm apart).
+  std::map<std::pair<std::int64_t, std::uint32_t>, Vec2> at;
+  for (const auto& r : truth) at[{r.frame, r.pose.entity_id}] = r.pose.pose.position;
+  for (const auto& r : tracked) {
+    EXPECT_TRUE((r.pose.entity_id >= 1 && r.pose.entity_id <= 10) || r.pose.entity_id == 100);
+    if (r.pose.state != TrackState::kMeasured) continue;
+    EXPECT_TRUE(IsFinite(r.pose.pose.position)) << "frame " << r.frame << " id " << r.pose.entity_id;
+    const auto it = at.find({r.frame, r.pose.entity_id});
+    ASSERT_NE(it, at.end());
+    EXPECT_LT((r.pose.pose.position - it->second).norm(), 10.0)
+        << "frame " << r.frame << " id " << r.pose.entity_id;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Issue16, ContactScene,
+    ::testing::Values(
+        Scene{"a_70mm_k005_vignetting30", "", 70},
+        Scene{"b_50mm_motion_blur_noise6",
+              "--set perception.renderer.motion_blur_px=3 --set perception.renderer.noise_sigma=6 ",
+              50},
+        Scene{"c_70mm_k015_vignetting45",
+              "--set perception.renderer.k1=-0.15 --set perception.renderer.vignetting=0.45 ", 70}),
+    [](const ::testing::TestParamInfo<Scene>& p) { return std::string(p.param.name); });
+
+// A damaged video: FFmpeg's own complaint ("[ffv1 @ 0x...] slice CRC mismatch") is not
+// printed raw; the tool tracks what the decoder gives and exits 0.
+TEST_F(OfflineClip, DamagedVideoDoesNotPrintTheDecodersLines) {
+  const fs::path d = Dir();
+  ASSERT_EQ(RunTool("brids_render",
+                    "clip --frames 12 --out " + (d / "dmg.mkv").string() + " --truth " +
+                        (d / "dmg_truth.csv").string(),
+                    d / "dmg_render.log"),
+            0)
+      << Slurp(d / "dmg_render.log");
+  // Bytes in the middle of the file scrambled (frame data, not the container's header).
+  std::string bytes = Slurp(d / "dmg.mkv");
+  ASSERT_GT(bytes.size(), 100000U);
+  for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 4000; ++i) {
+    bytes[i] = static_cast<char>(static_cast<unsigned char>(bytes[i]) * 7 + 13);
+  }
+  {
+    std::ofstream out(d / "dmg2.mkv", std::ios::binary);
+    out << bytes;
+  }
+  EXPECT_EQ(RunTool("brids_track_offline",
+                    "--input " + (d / "dmg2.mkv").string() + " --intrinsics " +
+                        (d / "intrinsics.yaml").string() + " --homography " +
+                        (d / "homography.yaml").string() + " --out " + (d / "dmg.csv").string(),
+                    d / "dmg.log"),
+            0);
+  const std::string log = Slurp(d / "dmg.log");
+  EXPECT_EQ(log.find(" @ 0x"), std::string::npos) << log;
+  EXPECT_NE(log.find("speed: tracker "), std::string::npos) << log;
+  EXPECT_NE(log.find(" ms per frame ("), std::string::npos) << log;
 }
 
 }  // namespace

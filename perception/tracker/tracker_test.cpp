@@ -96,6 +96,87 @@ TEST_F(TrackerTest, BeetleIsNotAcquiredFromTheMarkerOfAnUntrackedRobot) {
   EXPECT_EQ(r.unknown_markers, std::vector<int>{42});
 }
 
+// Light the tracker has never seen: over the clip the lamps dim to 40 % and a shadow darkens
+// the left of the image by up to another 40 % (applied to the rendered frames from outside the
+// renderer). The floor then falls below the old fixed dark_threshold (90) around the beetle.
+TEST_F(TrackerTest, BeetleIsFollowedThroughDimmingLightAndAShadow) {
+  ScriptOptions o;
+  o.frames = 60;
+  o.touching = false;
+  const auto clip = ScriptedClip(o);
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  int measured = 0;
+  double se = 0.0;
+  for (std::size_t k = 0; k < clip.size(); ++k) {
+    cv::Mat frame;
+    renderer_->Render(clip[k], k).convertTo(frame, CV_32F);
+    const double dim = 1.0 - 0.6 * static_cast<double>(k) / static_cast<double>(clip.size() - 1);
+    for (int u = 0; u < frame.cols; ++u) {
+      const double shadow = 1.0 - 0.4 * std::max(0.0, 1.0 - u / (0.6 * frame.cols));
+      frame.col(u) *= dim * shadow;
+    }
+    frame.convertTo(frame, CV_8U);
+    const FrameResult r = tracker.Track(frame, static_cast<std::int64_t>(k));
+    const TrackedPose* b = Find(r, 100);
+    if (b == nullptr || b->state != TrackState::kMeasured) continue;
+    ++measured;
+    const double e = (b->pose.position - clip[k].beetle->position).norm();
+    se += e * e;
+    EXPECT_LT(e, 5.0) << "frame " << k;
+  }
+  EXPECT_GE(measured, 59);
+  EXPECT_LT(std::sqrt(se / std::max(measured, 1)), 2.0);
+  EXPECT_EQ(tracker.stats().beetle_measured, measured);
+}
+
+// A dark elongated blob outside the arena (x < 0, still in view) is not a beetle: no MEASURED
+// pose, counted as a miss outside the arena.
+TEST_F(TrackerTest, BeetleOutsideTheArenaIsNeverMeasured) {
+  WorldState s;
+  s.robots.push_back({2, {{600, 600}, 0.0}});
+  s.beetle = Pose2{{-70, 900}, 1.4};
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  for (std::int64_t k = 0; k < 5; ++k) {
+    const FrameResult r = tracker.Track(renderer_->Render(s, static_cast<std::uint64_t>(k)), k);
+    for (const auto& p : r.poses) {
+      if (p.kind != EntityKind::kInsect) continue;
+      EXPECT_NE(p.state, TrackState::kMeasured) << "frame " << k;
+    }
+  }
+  EXPECT_EQ(tracker.stats().beetle_measured, 0);
+  EXPECT_EQ(tracker.stats().beetle_misses, 5);
+  EXPECT_EQ(tracker.stats().beetle_outside_arena, 5);
+}
+
+// Robots 9 and 10 parked in contact (the detector misses them there); then their markers are
+// swapped (marker 9 where 10 was and back): a marker confirmed on a predicted quad is only
+// ever its own, so no MEASURED pose of either id is at the other's place.
+TEST_F(TrackerTest, MarkersInContactAreConfirmedByTheirOwnCodeOnly) {
+  ScriptOptions o;
+  o.frames = 90;
+  o.parked_pairs = 1;
+  o.touching = false;
+  auto clip = ScriptedClip(o);
+  for (std::size_t k = 70; k < clip.size(); ++k) {
+    std::swap(clip[k].robots[8].marker_id, clip[k].robots[9].marker_id);
+  }
+  Tracker tracker(config_->perception(), renderer_->TrueGeometry());
+  int measured_in_contact = 0;
+  for (std::size_t k = 0; k < clip.size(); ++k) {
+    const FrameResult r =
+        tracker.Track(renderer_->Render(clip[k], k), static_cast<std::int64_t>(k));
+    for (const auto& truth : clip[k].robots) {
+      const TrackedPose* p = Find(r, truth.marker_id);
+      if (p == nullptr || p->state != TrackState::kMeasured) continue;
+      EXPECT_LT((p->pose.position - truth.pose.position).norm(), 3.0)
+          << "frame " << k << " marker " << truth.marker_id;
+      if (k >= 50 && k < 70 && truth.marker_id >= 9) ++measured_in_contact;
+    }
+  }
+  EXPECT_EQ(measured_in_contact, 2 * 20);  // parked in contact, before the swap: all found
+  EXPECT_GT(tracker.stats().predicted_decodes, 0);
+}
+
 TEST_F(TrackerTest, MarkerMapFromConfigRenamesRobots) {
   auto c = testing::DefaultConfig({});
   auto* m = c.mutable_perception()->add_markers();
