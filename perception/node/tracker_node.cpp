@@ -128,7 +128,7 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
     throw config::ConfigError("--episode replays a recording: not with a SIMULATED source");
   }
   try {
-    tracker_ = std::make_unique<Tracker>(config_, *geometry_);  // checks the marker map now
+    tracker_ = std::make_unique<Tracker>(config_, *geometry_, ArenaSize());  // checks the marker map now
   } catch (const std::invalid_argument& e) {
     throw config::ConfigError(e.what());
   }
@@ -188,7 +188,7 @@ void TrackerNode::Annotated(const cv::Mat& image, const FrameResult& result,
 void TrackerNode::BeginEpisode(std::uint32_t episode) {
   episode_ = episode;
   episode_running_ = true;
-  tracker_ = std::make_unique<Tracker>(config_, *geometry_);
+  tracker_ = std::make_unique<Tracker>(config_, *geometry_, ArenaSize());
   // The simulator's START of this episode, if taken (none when it runs episodes of its own).
   tally_.Reset(EpisodeStart(
       episode, last_start_ && last_start_->episode == episode ? last_start_->stamp_ns : 0));

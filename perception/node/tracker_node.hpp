@@ -127,6 +127,10 @@ class TrackerNode {
 
   dds::NodeContext& ctx_;
   Flags flags_;
+  // world.arena's extent (a beetle outside it is never MEASURED).
+  [[nodiscard]] Vec2 ArenaSize() const {
+    return {ctx_.config().world().arena().width_mm(), ctx_.config().world().arena().height_mm()};
+  }
   config::Perception config_;
   std::uint32_t agents_;
   std::int32_t insect_id_;

@@ -68,7 +68,9 @@ int main(int argc, char** argv) {
     if (ipath.empty() || hpath.empty()) {
       throw std::runtime_error("need --intrinsics and --homography (or perception.calibration)");
     }
-    bp::Tracker tracker(perception, bp::LoadArenaGeometry(ipath, hpath));
+    const auto& arena = loaded.config.world().arena();
+    bp::Tracker tracker(perception, bp::LoadArenaGeometry(ipath, hpath),
+                        brids::Vec2(arena.width_mm(), arena.height_mm()));
     auto source = bp::OpenFrameSource(perception.source(), in_path);
     std::ofstream csv(out);
     if (!csv) throw std::runtime_error(out + ": cannot write");
