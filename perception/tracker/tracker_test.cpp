@@ -177,6 +177,31 @@ TEST_F(TrackerTest, MarkersInContactAreConfirmedByTheirOwnCodeOnly) {
   EXPECT_GT(tracker.stats().predicted_decodes, 0);
 }
 
+// 70 mm markers tracked with marker_size_mm 60: one warning with both sizes, once; none when
+// the size is right.
+TEST_F(TrackerTest, AWrongMarkerSizeIsWarnedAboutOnceWithBothFigures) {
+  ScriptOptions o;
+  o.frames = 8;
+  const auto clip = ScriptedClip(o);
+  const auto wrong = testing::DefaultConfig({"perception.aruco.marker_size_mm=60"});
+  Tracker bad(wrong.perception(), renderer_->TrueGeometry());
+  Tracker good(config_->perception(), renderer_->TrueGeometry());
+  std::vector<std::string> warnings;
+  for (std::size_t k = 0; k < clip.size(); ++k) {
+    const cv::Mat frame = renderer_->Render(clip[k], k);
+    (void)bad.Track(frame, static_cast<std::int64_t>(k));
+    (void)good.Track(frame, static_cast<std::int64_t>(k));
+    if (std::string w = bad.TakeMarkerSizeWarning(); !w.empty()) warnings.push_back(w);
+    EXPECT_EQ(good.TakeMarkerSizeWarning(), "");
+  }
+  ASSERT_EQ(warnings.size(), 1U);
+  const std::string head = "markers measure ";
+  ASSERT_EQ(warnings[0].rfind(head, 0), 0U) << warnings[0];
+  EXPECT_NEAR(std::stoi(warnings[0].substr(head.size())), 70, 2) << warnings[0];
+  EXPECT_NE(warnings[0].find("marker_size_mm is 60 mm"), std::string::npos) << warnings[0];
+  EXPECT_NEAR(good.stats().marker_size_ratio, 1.0, 0.03);
+}
+
 TEST_F(TrackerTest, MarkerMapFromConfigRenamesRobots) {
   auto c = testing::DefaultConfig({});
   auto* m = c.mutable_perception()->add_markers();
