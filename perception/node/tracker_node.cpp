@@ -281,6 +281,10 @@ void TrackerNode::LogUnknownMarkers(const FrameResult& result, const std::string
         "unknown-marker detections]",
         where, result.frame_index, id, tracker_->stats().unknown_marker_detections);
   }
+  // And, once, markers that measure other than perception.aruco.marker_size_mm.
+  if (const std::string w = tracker_->TakeMarkerSizeWarning(); !w.empty()) {
+    ctx_.log().warn("{}: {}", where, w);
+  }
 }
 
 void TrackerNode::Republish() {
