@@ -129,7 +129,7 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
     throw config::ConfigError("--episode replays a recording: not with a SIMULATED source");
   }
   try {
-    tracker_ = std::make_unique<Tracker>(config_, *geometry_);  // checks the marker map now
+    tracker_ = std::make_unique<Tracker>(config_, *geometry_, ArenaSize());  // checks the marker map now
   } catch (const std::invalid_argument& e) {
     throw config::ConfigError(e.what());
   }
@@ -189,7 +189,7 @@ void TrackerNode::Annotated(const cv::Mat& image, const FrameResult& result,
 void TrackerNode::BeginEpisode(std::uint32_t episode) {
   episode_ = episode;
   episode_running_ = true;
-  tracker_ = std::make_unique<Tracker>(config_, *geometry_);
+  tracker_ = std::make_unique<Tracker>(config_, *geometry_, ArenaSize());
   // The simulator's START of this episode, if taken (none when it runs episodes of its own).
   tally_.Reset(EpisodeStart(
       episode, last_start_ && last_start_->episode == episode ? last_start_->stamp_ns : 0));
@@ -281,6 +281,10 @@ void TrackerNode::LogUnknownMarkers(const FrameResult& result, const std::string
         "{}: frame {}: marker {} is not in perception.markers: ignored, never published [{} "
         "unknown-marker detections]",
         where, result.frame_index, id, tracker_->stats().unknown_marker_detections);
+  }
+  // And, once, markers that measure other than perception.aruco.marker_size_mm.
+  if (const std::string w = tracker_->TakeMarkerSizeWarning(); !w.empty()) {
+    ctx_.log().warn("{}: {}", where, w);
   }
 }
 
