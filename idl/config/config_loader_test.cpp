@@ -342,6 +342,8 @@ TEST(ConfigLoader, UnknownLaunchNodeKindIsRefusedWithItsPlaceAndTheValidKinds) {
                                 {"runtime.launch.node[0].kind=tracr"});
   EXPECT_NE(o.find("runtime.launch.node[0].kind: unknown node kind 'tracr'"), std::string::npos)
       << o;
+}
+
 // The one place configuration (and .fis) messages are made printable: a control byte from a
 // file is escaped, never echoed raw to a terminal; printable UTF-8 passes.
 TEST(ConfigError, UnprintableBytesAreEscaped) {
