@@ -9,7 +9,8 @@ fail=0 checked=0
 for exe in "$bin"/brids_*; do
   name=$(basename "$exe")
   case "$name" in
-    *_tests | *_bench | brids_fuzz_*_replay | brids_independent_reader | brids_lockstep_collector) continue ;;
+    *_tests | *_bench | brids_fuzz_*_replay | brids_independent_reader | brids_lockstep_collector | \
+      brids_action_intruder | brids_mcap_interop) continue ;;  # test equipment
   esac
   [ -x "$exe" ] || continue
   checked=$((checked + 1))
