@@ -59,6 +59,9 @@ function decodeEpisodeRecordByHand(bytes) {
   });
   assert.equal(at, scoresEnd, "sequence<AgentScore> DHEADER");
   Object.assign(r, { strategy: str(), seed: u64(), absent_agent_ids: seq(i32), interrupted_attempts: u32() });
+  const reasonsEnd = u32() + at;  // a sequence of strings has a DHEADER too (non-primitive elements)
+  r.absent_reasons = seq(str);
+  assert.equal(at, reasonsEnd, "sequence<string> DHEADER");
   assert.equal(at, end, "EpisodeRecord DHEADER");
   return r;
 }
@@ -129,7 +132,11 @@ async function bridsFileOnce(bin, dir, compressed) {
   const meta = [];
   for await (const m of indexed.readMetadata({ name: "brids" })) meta.push(m);
   assert.equal(meta.length, 1);
-  assert.equal(meta[0].metadata.get("wire_schema_version"), "5");
+  // The version the metadata names is the one the channels' schema (the IDL text) declares.
+  const idl = new TextDecoder().decode([...indexed.schemasById.values()][0].data);
+  const declared = /WIRE_SCHEMA_VERSION\s*=\s*(\d+)/.exec(idl);
+  assert.ok(declared, "the schema declares WIRE_SCHEMA_VERSION");
+  assert.equal(meta[0].metadata.get("wire_schema_version"), declared[1]);
   const decoders = new Map();
   for (const [id, channel] of indexed.channelsById) {
     const schema = indexed.schemasById.get(channel.schemaId);

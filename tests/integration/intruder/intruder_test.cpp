@@ -20,12 +20,13 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
   const auto dir = TestDir("intruder");
   const auto config = kModeConfigs / "sim_local.pbtxt";
   const std::vector<std::string> overrides{"runtime.domain_id=128", "episode.iterations=300",
-                                           "episode.episodes=8"};
+                                           "episode.episodes=40"};
   ModeObserver obs(config, overrides);
   Collector collector(obs.participant);
   Process launch(NodeArgv("brids_launch", config, overrides), dir / "launch.log", dir);
   // Silent for 1.5 s after writing (longer than the simulator's 1 s frame repeat), then it
-  // leaves while the run (8 x 300, ~5-10 s here) goes on.
+  // leaves while the run goes on: 40 x 300 takes ~8 s on an idle 2-core machine (8 episodes
+  // were over in 1.5 s there, so the intruder left after the run) and ~40 s at load 15.
   Process intruder({(std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / "brids_action_intruder")
                         .string(),
                     "128", "1000", "1.5"},
@@ -35,8 +36,8 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
   const auto wrote = dds::Clock::now();
   ASSERT_TRUE(intruder.WaitForLog("intruder left", dds::In(30s))) << intruder.Log();
   // It left mid-run (else this test would not test leaving): the last episode had not ended.
-  EXPECT_EQ(Count(launch.Log(), "episode 8 ends"), 0u) << launch.Log();
-  ASSERT_TRUE(collector.WaitComplete(8, 3, dds::In(120s))) << launch.Log();
+  EXPECT_EQ(Count(launch.Log(), "episode 40 ends"), 0u) << launch.Log();
+  ASSERT_TRUE(collector.WaitComplete(40, 3, dds::In(200s))) << launch.Log();
   EXPECT_EQ(ExitCode(intruder.Wait(dds::In(30s))), 0) << intruder.Log();
   EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
   std::printf("%s", intruder.Log().c_str());

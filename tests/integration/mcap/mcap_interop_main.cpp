@@ -76,43 +76,41 @@ std::string Hex(std::span<const std::uint8_t> b) {
 
 namespace wire = brids::wire;
 
-std::string Json(const wire::Pose& p) {
-  return "{\"entity_id\":" + std::to_string(p.entity_id) +
-         ",\"kind\":" + std::to_string(static_cast<std::uint32_t>(p.kind)) +
-         ",\"x_mm\":" + Num(p.x_mm) + ",\"y_mm\":" + Num(p.y_mm) +
-         ",\"theta_rad\":" + Num(p.theta_rad) + ",\"episode\":" + std::to_string(p.episode) +
-         ",\"frame\":" + std::to_string(p.frame) + ",\"stamp_ns\":" + Big(p.stamp_ns) +
-         ",\"source\":" + std::to_string(static_cast<std::uint32_t>(p.source)) +
-         ",\"quality\":" + Num(p.quality) + "}";
+// A value as the manifest's JSON, member by member from the IDL (wire::ForEachMember): the
+// decoders' form (64-bit integers as strings, enums as numbers, nested structs as objects).
+template <typename T>
+std::string Json(const T& v);
+
+template <typename M>
+std::string JsonValue(const M& m) {
+  if constexpr (requires { wire::Describe<M>::kName; }) {
+    return Json(m);
+  } else if constexpr (std::is_same_v<M, std::string>) {
+    return Quote(m);
+  } else if constexpr (std::is_same_v<M, bool>) {
+    return m ? "true" : "false";
+  } else if constexpr (std::is_enum_v<M>) {
+    return std::to_string(static_cast<std::uint32_t>(m));
+  } else if constexpr (std::is_floating_point_v<M>) {
+    return Num(m);
+  } else if constexpr (std::is_integral_v<M> && sizeof(M) == 8) {
+    return Big(m);
+  } else if constexpr (std::is_integral_v<M>) {
+    return std::to_string(m);
+  } else {  // a sequence or an array
+    std::string out = "[";
+    for (std::size_t i = 0; i < m.size(); ++i) out += (i ? "," : "") + JsonValue(m[i]);
+    return out + "]";
+  }
 }
-std::string Json(const wire::EStop& e) {
-  return "{\"source_id\":" + std::to_string(e.source_id) +
-         ",\"engaged\":" + (e.engaged ? "true" : "false") + ",\"reason\":" + Quote(e.reason) +
-         ",\"stamp_ns\":" + Big(e.stamp_ns) + "}";
-}
-std::string Json(const wire::QTable& q) {
-  return "{\"agent_id\":" + std::to_string(q.agent_id) + ",\"episode\":" +
-         std::to_string(q.episode) + ",\"n_states\":" + std::to_string(q.n_states) +
-         ",\"n_actions\":" + std::to_string(q.n_actions) + ",\"values\":" +
-         List(q.values, Num) + ",\"visits\":" +
-         List(q.visits, [](std::uint32_t v) { return std::to_string(v); }) + "}";
-}
-std::string Json(const wire::EpisodeRecord& r) {
-  const auto ints = [](std::int32_t v) { return std::to_string(v); };
-  return "{\"episode\":" + std::to_string(r.episode) +
-         ",\"arrived\":" + (r.arrived ? "true" : "false") +
-         ",\"arrival_frame\":" + std::to_string(r.arrival_frame) +
-         ",\"iterations\":" + std::to_string(r.iterations) +
-         ",\"mean_insect_goal_distance_mm\":" + Num(r.mean_insect_goal_distance_mm) +
-         ",\"live_agent_ids\":" + List(r.live_agent_ids, ints) + ",\"scores\":" +
-         List(r.scores,
-              [](const wire::AgentScore& s) {
-                return "{\"agent_id\":" + std::to_string(s.agent_id) + ",\"score\":" +
-                       Num(s.score) + ",\"weight\":" + Num(s.weight) + "}";
-              }) +
-         ",\"strategy\":" + Quote(r.strategy) + ",\"seed\":" + Big(r.seed) +
-         ",\"absent_agent_ids\":" + List(r.absent_agent_ids, ints) +
-         ",\"interrupted_attempts\":" + std::to_string(r.interrupted_attempts) + "}";
+
+template <typename T>
+std::string Json(const T& v) {
+  std::string out;
+  wire::ForEachMember(v, [&](std::string_view name, const auto& m) {
+    out += (out.empty() ? "{\"" : ",\"") + std::string(name) + "\":" + JsonValue(m);
+  });
+  return out + "}";
 }
 
 std::uint64_t NowNs() {
@@ -190,8 +188,10 @@ int Write(const std::string& out, const std::string& json, bool zstd) {
   rec.Record(participant, brids::dds::kEpisodeRecordTopic,
              std::vector<wire::EpisodeRecord>{{7, true, 255, 500, 339.375, {1, 2, 3},
                                                {{1, 0.926, 0.395}, {2, 0.5, 0.25}},
-                                               "score_weighted", 18446744073709551615ULL, {4}, 1}});
-  mcap.AddMetadata("brids", {{"wire_schema_version", "5"}, {"deployment", "interop test"}});
+                                               "score_weighted", 18446744073709551615ULL, {4}, 1,
+                                               {"agent 4: its process is gone"}}});
+  mcap.AddMetadata("brids", {{"wire_schema_version", std::to_string(wire::kWireSchemaVersion)},
+                            {"deployment", "interop test"}});
   mcap.Close();
   std::ofstream j(json);
   j << "{\"messages\":[";
