@@ -29,9 +29,9 @@ double Elongation(const cv::Mat& blob) {
   return small > 0 ? std::sqrt(((a + c + root) / 2) / small) : kNaN;
 }
 
-// A marker confirmed on its predicted quad: at most this many of its 16 code bits wrong, and
+// A marker confirmed on its predicted quad: at most this many of its code bits wrong, and
 // every other configured marker's code (any rotation) and its own other rotations at least
-// kPredictedCodeMargin bits further; at most kPredictedBorderErrors of the 20 border cells
+// kPredictedCodeMargin bits further; at most kPredictedBorderErrors of the border cells
 // light (a touching neighbour may cover a corner); the code's dark and light cells at least
 // kPredictedMinContrast grey levels apart.
 constexpr int kPredictedMaxBitErrors = 1;
@@ -45,7 +45,10 @@ constexpr double kMaxCornerShiftPx = 4.0;
 constexpr double kPredictedMinCorrelation = 0.8;
 // A tracked robot's detection whose world quad's sides or diagonals differ by more than this
 // fraction of their mean is not trusted (whatever its size: a wrong marker_size_mm is warned
-// about, not taken for distortion).
+// about, not taken for distortion): its code is read on the predicted quad, or on the
+// detected quad realigned (dropping it when the prediction failed left only the prediction,
+// 33 mm off for a robot turning in the perception loop), and it is dropped when neither
+// confirms it (touching markers' merged contours).
 constexpr double kMaxShapeError = 0.05;
 // A beetle pose this far outside the arena (mm) is not a beetle.
 constexpr double kArenaMarginMm = 30.0;
@@ -100,9 +103,12 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 
 
   // Each configured marker's inner code bits, as DrawMarker draws them (row 0 at the marker's
   // top edge), for reading a marker on its predicted quad.
+  const std::string dictionary =
+      config::ArucoDetector::Dictionary_Name(config_.aruco().dictionary());
+  code_bits_ = aruco::MarkerBits(dictionary);
   for (const auto& [marker, robot] : marker_to_robot_) {
-    const cv::Mat cells = aruco::DrawMarker(marker, 6);
-    codes_[marker] = cells(cv::Rect(1, 1, 4, 4)) > 127;
+    const cv::Mat cells = aruco::DrawMarker(marker, code_bits_ + 2, dictionary);
+    codes_[marker] = cells(cv::Rect(1, 1, code_bits_, code_bits_)) > 127;
   }
 
   // Expected marker size in pixels at the image centre, and the floor scale there.
@@ -117,8 +123,8 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 
           .norm() /
       10.0;
   // The closing that gives the local floor brightness is wider than the largest insect.
-  closing_px_ = static_cast<int>(std::ceil(std::sqrt(config_.beetle().max_area_mm2()) /
-                                           floor_mm_per_px_));
+  closing_px_ =
+      static_cast<int>(std::ceil(std::sqrt(config_.beetle().max_area_mm2()) / floor_mm_per_px_));
 
   const auto& a = config_.aruco();
   const int thresh = a.threshold_window_px() > 0 ? OddAtLeast3(a.threshold_window_px())
@@ -247,9 +253,11 @@ FrameResult Tracker::Track(const cv::Mat& frame, std::int64_t frame_index) {
   }
   for (const auto& p : result.poses) {
     const bool robot = p.kind == EntityKind::kRobot;
-    auto& n = p.state == TrackState::kMeasured    ? (robot ? stats_.robot_measured : stats_.beetle_measured)
-              : p.state == TrackState::kPredicted ? (robot ? stats_.robot_predicted : stats_.beetle_predicted)
-                                                  : (robot ? stats_.robot_lost : stats_.beetle_lost);
+    auto& n = p.state == TrackState::kMeasured
+                  ? (robot ? stats_.robot_measured : stats_.beetle_measured)
+              : p.state == TrackState::kPredicted
+                  ? (robot ? stats_.robot_predicted : stats_.beetle_predicted)
+                  : (robot ? stats_.robot_lost : stats_.beetle_lost);
     ++n;
   }
   return result;
@@ -345,9 +353,14 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
   // touching markers merged) is replaced by its code read on the predicted quad, or dropped.
   for (auto f = found.begin(); f != found.end();) {
     const auto it = robots_.find(f->first);
-    if (it != robots_.end() && t - it->second.filter.last_seen <= config_.filter().lost_timeout_s() &&
-        !LooksSquare(f->second.corners)) {
-      if (auto obs = DecodeAtPrediction(gray, it->second, f->first, t)) {
+    if (it != robots_.end() &&
+        t - it->second.filter.last_seen <= config_.filter().lost_timeout_s() &&
+        !LooksSquare(f->second.corners, kMaxShapeError)) {
+      // On the predicted quad, else on the detected one (a robot turning is where its
+      // prediction is worst): its own code confirmed on a square of its size, or dropped.
+      auto obs = DecodeAtPrediction(gray, it->second, f->first, t);
+      if (!obs) obs = DecodeOnQuad(gray, f->first, f->second.corners);
+      if (obs) {
         f->second = std::move(*obs);
         ++stats_.predicted_decodes;
       } else {
@@ -385,21 +398,26 @@ std::vector<cv::Point2f> Tracker::PredictedCorners(const RobotTrack& track, doub
 
 std::optional<Tracker::MarkerObservation> Tracker::DecodeAtPrediction(const cv::Mat& gray,
                                                                       const RobotTrack& track,
-                                                                      int marker,
-                                                                      double t) const {
-  std::vector<cv::Point2f> corners = PredictedCorners(track, t);
+                                                                      int marker, double t) const {
+  return DecodeOnQuad(gray, marker, PredictedCorners(track, t));
+}
+
+std::optional<Tracker::MarkerObservation> Tracker::DecodeOnQuad(
+    const cv::Mat& gray, int marker, std::vector<cv::Point2f> corners) const {
   const cv::Rect image(0, 0, gray.cols, gray.rows);
   const cv::Rect box = cv::boundingRect(corners);
   if ((box & image) != box) return std::nullopt;  // not wholly in view
   // The quad aligned locally with the marker's appearance (its code, border and a strip of the
   // white plate; ECC, a homography starting from the prediction, on a patch around it).
-  const int n = 6 * kCellPx;
+  const int side = code_bits_ + 2;  // cells along a side, the black border included
+  const int n = side * kCellPx;
   const int margin = kCellPx / 2;
   cv::Mat model(n + 2 * margin, n + 2 * margin, CV_32F, cv::Scalar(1.0));
   const cv::Mat& code = codes_.at(marker);
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) {
-      const bool light = r > 0 && r < 5 && c > 0 && c < 5 && code.at<std::uint8_t>(r - 1, c - 1) != 0;
+  for (int r = 0; r < side; ++r) {
+    for (int c = 0; c < side; ++c) {
+      const bool light = r > 0 && r < side - 1 && c > 0 && c < side - 1 &&
+                         code.at<std::uint8_t>(r - 1, c - 1) != 0;
       model(cv::Rect(margin + c * kCellPx, margin + r * kCellPx, kCellPx, kCellPx))
           .setTo(light ? 1.0 : 0.0);
     }
@@ -407,12 +425,12 @@ std::optional<Tracker::MarkerObservation> Tracker::DecodeAtPrediction(const cv::
   const auto fn = static_cast<float>(n);
   const auto fm = static_cast<float>(margin);
   const std::vector<cv::Point2f> square{{fm, fm}, {fm + fn, fm}, {fm + fn, fm + fn}, {fm, fm + fn}};
-  const cv::Rect patch_box =
-      cv::Rect(box.x - 3 * margin, box.y - 3 * margin, box.width + 6 * margin,
-               box.height + 6 * margin) &
-      image;
+  const cv::Rect patch_box = cv::Rect(box.x - 3 * margin, box.y - 3 * margin,
+                                      box.width + 6 * margin, box.height + 6 * margin) &
+                             image;
   std::vector<cv::Point2f> local = corners;
-  for (auto& c : local) c -= cv::Point2f(static_cast<float>(patch_box.x), static_cast<float>(patch_box.y));
+  for (auto& c : local)
+    c -= cv::Point2f(static_cast<float>(patch_box.x), static_cast<float>(patch_box.y));
   cv::Mat warp;
   cv::getPerspectiveTransform(square, local).convertTo(warp, CV_32F);
   cv::Mat input;
@@ -433,18 +451,18 @@ std::optional<Tracker::MarkerObservation> Tracker::DecodeAtPrediction(const cv::
     if (!(cv::norm(aligned[i] - corners[i]) <= kMaxCornerShiftPx)) return std::nullopt;
   }
   corners = aligned;
-  // The 6x6 cells (border included) at kCellPx a cell; each cell's mean over its middle.
+  // The cells (border included) at kCellPx a cell; each cell's mean over its middle.
   const std::vector<cv::Point2f> grid{{0, 0},
-                                        {static_cast<float>(n), 0},
-                                        {static_cast<float>(n), static_cast<float>(n)},
-                                        {0, static_cast<float>(n)}};
+                                      {static_cast<float>(n), 0},
+                                      {static_cast<float>(n), static_cast<float>(n)},
+                                      {0, static_cast<float>(n)}};
   cv::Mat patch;
   cv::warpPerspective(gray, patch, cv::getPerspectiveTransform(grid, corners), cv::Size(n, n),
                       cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
-  cv::Mat cells(6, 6, CV_64F);
+  cv::Mat cells(side, side, CV_64F);
   const int inset = kCellPx / 4;
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) {
+  for (int r = 0; r < side; ++r) {
+    for (int c = 0; c < side; ++c) {
       const cv::Rect cell(c * kCellPx + inset, r * kCellPx + inset, kCellPx - 2 * inset,
                           kCellPx - 2 * inset);
       cells.at<double>(r, c) = cv::mean(patch(cell))[0];
@@ -472,15 +490,15 @@ std::optional<Tracker::MarkerObservation> Tracker::DecodeAtPrediction(const cv::
   }
   if (contrast < kPredictedMinContrast) return std::nullopt;
   int light_border = 0;
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) {
-      if ((r == 0 || r == 5 || c == 0 || c == 5) && cells.at<double>(r, c) > split) {
+  for (int r = 0; r < side; ++r) {
+    for (int c = 0; c < side; ++c) {
+      if ((r == 0 || r == side - 1 || c == 0 || c == side - 1) && cells.at<double>(r, c) > split) {
         ++light_border;
       }
     }
   }
   if (light_border > kPredictedBorderErrors) return std::nullopt;
-  const cv::Mat bits = cells(cv::Rect(1, 1, 4, 4)) > split;
+  const cv::Mat bits = cells(cv::Rect(1, 1, code_bits_, code_bits_)) > split;
   const int own = Hamming(bits, codes_.at(marker));
   if (own > kPredictedMaxBitErrors) return std::nullopt;
   for (const auto& [other, other_code] : codes_) {
@@ -512,7 +530,7 @@ double Tracker::Squareness(const std::vector<cv::Point2f>& corners,
   return std::clamp(1.0 - std::sqrt(err2) / (0.1 * side), 0.0, 1.0);
 }
 
-bool Tracker::LooksSquare(const std::vector<cv::Point2f>& corners) const {
+bool Tracker::LooksSquare(const std::vector<cv::Point2f>& corners, double tolerance) const {
   std::array<Vec2, 4> w;
   (void)Squareness(corners, &w);
   double mean = 0.0;
@@ -524,8 +542,7 @@ bool Tracker::LooksSquare(const std::vector<cv::Point2f>& corners) const {
   double err2 = 0.0;
   for (double side : sides) err2 += (side - mean) * (side - mean) / 4.0;
   const double diagonals = std::abs((w[0] - w[2]).norm() - (w[1] - w[3]).norm());
-  return std::sqrt(err2) <= kMaxShapeError * mean &&
-         diagonals <= kMaxShapeError * std::sqrt(2.0) * mean;
+  return std::sqrt(err2) <= tolerance * mean && diagonals <= tolerance * std::sqrt(2.0) * mean;
 }
 
 void Tracker::UpdateRobot(RobotTrack& track, const MarkerObservation& obs, double t) {

@@ -40,9 +40,9 @@ struct TrackerStats {
   std::int64_t window_hits = 0;
   std::int64_t upsampled_hits = 0;  // window misses found again in the 2x upsampled window
   std::int64_t full_scans = 0;
-  std::int64_t predicted_decodes = 0;  // markers the detector missed, confirmed by their code
-                                       // on the quad predicted from their track
-  std::int64_t beetle_misses = 0;      // frames tracked without a beetle measurement
+  std::int64_t predicted_decodes = 0;     // markers the detector missed, confirmed by their code
+                                          // on the quad predicted from their track
+  std::int64_t beetle_misses = 0;         // frames tracked without a beetle measurement
   std::int64_t beetle_outside_arena = 0;  // of them: the blob's pose was outside the arena or
                                           // not finite (never reported MEASURED)
   // What the poses reported say, per entity-frame (rejected frames included).
@@ -123,6 +123,10 @@ class Tracker {
   // missed it, e.g. its border touches another marker): corners refined locally, the code
   // read and compared with every configured marker's; the observation only when it is this
   // marker's code in this orientation.
+  // The marker's code read on the quad 'corners' after aligning it with the marker's
+  // appearance; nullopt unless confirmed (DecodeAtPrediction starts from the prediction).
+  [[nodiscard]] std::optional<MarkerObservation> DecodeOnQuad(
+      const cv::Mat& gray, int marker, std::vector<cv::Point2f> corners) const;
   [[nodiscard]] std::optional<MarkerObservation> DecodeAtPrediction(const cv::Mat& gray,
                                                                     const RobotTrack& track,
                                                                     int marker, double t) const;
@@ -130,9 +134,9 @@ class Tracker {
   // the world corners in 'world' when given.
   [[nodiscard]] double Squareness(const std::vector<cv::Point2f>& corners,
                                   std::array<Vec2, 4>* world) const;
-  [[nodiscard]] bool LooksSquare(const std::vector<cv::Point2f>& corners) const;
-  [[nodiscard]] std::vector<cv::Point2f> PredictedCorners(const RobotTrack& track,
-                                                          double t) const;
+  // Sides and diagonals on the marker plane equal within 'tolerance' of their mean.
+  [[nodiscard]] bool LooksSquare(const std::vector<cv::Point2f>& corners, double tolerance) const;
+  [[nodiscard]] std::vector<cv::Point2f> PredictedCorners(const RobotTrack& track, double t) const;
   void DetectBeetle(const cv::Mat& gray, double t);
   [[nodiscard]] cv::Mat RobotMask(const cv::Rect& roi, double t) const;
   void Update(Filter& f, const Vec2& z, double theta, double quality, double t) const;
@@ -143,7 +147,8 @@ class Tracker {
   ArenaGeometry geometry_;
   Vec2 arena_mm_;
   std::map<int, std::uint32_t> marker_to_robot_;
-  std::map<int, cv::Mat> codes_;  // configured marker -> its 4x4 inner bits (0/1), 4 rotations
+  int code_bits_ = 4;             // code bits per side of the configured dictionary
+  std::map<int, cv::Mat> codes_;  // configured marker -> its inner code bits (0/1)
   std::vector<double> marker_size_samples_;
   bool marker_size_warned_ = false;
   std::map<int, RobotTrack> robots_;  // by marker id, once seen
