@@ -1,6 +1,6 @@
 // Learning is real on the reconstructed model: over 30 seeds, the insect-goal distance at
-// episode 5 is lower than at episode 1, with a 95 % interval of the paired difference that
-// excludes zero. This fails if the learner, reward, sharing or simulator stop working.
+// episode 5 is lower than at episode 1, and the arrival earlier, each with a 95 % interval of
+// the paired difference that excludes zero. This fails if the learner, reward, sharing or simulator stop working.
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -37,6 +37,9 @@ TEST(Learning, EpisodeFiveBeatsEpisodeOneOverThirtySeeds) {
             << "episode1 - episode5 arrival iteration: " << arr.mean << ", 95% CI [" << arr.lo()
             << ", " << arr.hi() << "]\n";
   EXPECT_GT(dist.lo(), 0.0) << "mean distance did not improve from episode 1 to 5";
+  // Arrival comes earlier too (non-arrivals counted as the iteration cap): measured
+  // 127.0 [82.3, 171.6] iterations at 2026-12-23; the whole interval must stay above zero.
+  EXPECT_GT(arr.lo(), 0.0) << "arrival did not come earlier from episode 1 to 5";
 }
 
 }  // namespace
