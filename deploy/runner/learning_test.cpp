@@ -1,6 +1,7 @@
 // Learning is real on the reconstructed model: over 30 seeds, the insect-goal distance at
 // episode 5 is lower than at episode 1, and the arrival earlier, each with a 95 % interval of
-// the paired difference that excludes zero. This fails if the learner, reward, sharing or simulator stop working.
+// the paired difference that excludes zero. This fails if the learner, reward, sharing or
+// simulator stop working.
 #include <gtest/gtest.h>
 
 #include <iostream>
