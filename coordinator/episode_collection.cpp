@@ -151,8 +151,8 @@ std::string EpisodeCollection::Waiting(TimePoint now) const {
     who += (who.empty() ? "" : ", ") + ("agent " + std::to_string(id) + "'s " + missing);
   }
   const double left = std::chrono::duration<double>(*deadline() - now).count();
-  return episode + " has its final frame and waits for " + (who.empty() ? "nothing" : who) +
-         " (" + Fixed1(std::max(0.0, left)) + " s left of runtime.collect_timeout_s " +
+  return episode + " has its final frame and waits for " + (who.empty() ? "nothing" : who) + " (" +
+         Fixed1(std::max(0.0, left)) + " s left of runtime.collect_timeout_s " +
          Fixed1(timeout_.count()) + " s).";
 }
 

@@ -74,16 +74,18 @@ TEST(EpisodeCollection, ReasonsNameWhatWasMissing) {
   EpisodeCollection c(4, 4, {1, 2, 3}, 2.5s);  // agent 4 down at START
   c.FinalFrame({std::nullopt, 60, 200.0}, t0);
   c.Table(1, agents::QTable(4, 2));  // no statistics
-  c.Gone(2);                          // gone: not waited for
+  c.Gone(2);                         // gone: not waited for
   EXPECT_EQ(c.Update(t0 + 1s), Phase::kCollecting);
   EXPECT_EQ(c.Update(t0 + 2500ms), Phase::kTimedOut);
   EXPECT_EQ(c.Absent(),
             (std::vector<AbsentAgent>{
                 {1, "no statistics within 2.5 s of the final frame (runtime.collect_timeout_s)"},
-                {2, "its process is gone (its statistics writer lost liveliness) before it sent "
-                    "its statistics and Q-table"},
-                {3, "no statistics and Q-table within 2.5 s of the final frame "
-                    "(runtime.collect_timeout_s)"},
+                {2,
+                 "its process is gone (its statistics writer lost liveliness) before it sent "
+                 "its statistics and Q-table"},
+                {3,
+                 "no statistics and Q-table within 2.5 s of the final frame "
+                 "(runtime.collect_timeout_s)"},
                 {4, "it was down when the episode started (not listed in its START)"}}));
   EXPECT_TRUE(c.Contributions().empty());
 }
@@ -130,8 +132,8 @@ TEST(EpisodeCollection, ALearnerThatNeverObservedIsAbsentAndOneThatPartlyDidIsSc
   EXPECT_EQ(r.agents[1].unobserved_frames, 40u);
   EXPECT_EQ(r.agents[1].remark, "robot 2 was not observed on 40 of 60 frames");
   EXPECT_EQ(r.absent_agent_ids, std::vector<std::uint32_t>{3});
-  EXPECT_EQ(r.absent_reasons,
-            std::vector<std::string>{"no observation: robot 3 was not observed on 60 of 60 frames"});
+  EXPECT_EQ(r.absent_reasons, std::vector<std::string>{
+                                  "no observation: robot 3 was not observed on 60 of 60 frames"});
 }
 
 }  // namespace

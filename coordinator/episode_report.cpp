@@ -104,8 +104,8 @@ void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& epis
       std::string why;
       for (std::size_t k = 0; k < e.absent_reasons.size() && k < e.absent_agent_ids.size(); ++k) {
         if (e.absent_reasons[k].empty()) continue;
-        why += (why.empty() ? "" : "; ") + ("agent " + std::to_string(e.absent_agent_ids[k]) +
-                                            ": " + e.absent_reasons[k]);
+        why += (why.empty() ? "" : "; ") +
+               ("agent " + std::to_string(e.absent_agent_ids[k]) + ": " + e.absent_reasons[k]);
       }
       if (!why.empty()) out << " (" << why << ")";
       if (e.interrupted_attempts > 0) out << ";";
@@ -138,8 +138,8 @@ void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
           << e.iterations << "," << e.mean_goal_distance_mm << "," << (e.shared ? 1 : 0) << ","
           << a.agent_id << "," << a.stats.average_reward() << "," << a.stats.positive_fraction()
           << "," << a.stats.abs_average_reward() << "," << a.score << "," << a.weight << ","
-          << e.interrupted_attempts << "," << a.unobserved_frames << "," << CsvText(a.remark)
-          << "," << CsvText(AbsentWithReasons(e)) << "\n";
+          << e.interrupted_attempts << "," << a.unobserved_frames << "," << CsvText(a.remark) << ","
+          << CsvText(AbsentWithReasons(e)) << "\n";
     }
   }
   if (!out) throw std::runtime_error(file.string() + ": write failed");

@@ -30,7 +30,6 @@ void PrintEpisodeTable(std::ostream& out, const std::vector<EpisodeRecord>& epis
 void WriteEpisodeCsv(const std::filesystem::path& file, const Provenance& p,
                      const std::vector<EpisodeRecord>& episodes);
 // The run summary as one JSON object (for --json).
-std::string EpisodesJson(const Provenance& p,
-                         const std::vector<EpisodeRecord>& episodes);
+std::string EpisodesJson(const Provenance& p, const std::vector<EpisodeRecord>& episodes);
 
 }  // namespace brids::coordinator

@@ -73,12 +73,14 @@ TEST(EpisodeReport, CsvAndJsonCarryInterruptedAttempts) {
     if (line.starts_with("2,")) episode2 = line;
     last = line;
   }
-  EXPECT_TRUE(header.ends_with(",weight,interrupted_attempts,unobserved_frames,remark,absent_agents"))
+  EXPECT_TRUE(
+      header.ends_with(",weight,interrupted_attempts,unobserved_frames,remark,absent_agents"))
       << header;
   EXPECT_TRUE(last.ends_with(",2,0,\"\",\"\"")) << last;  // episode 3, agent 3
-  EXPECT_TRUE(episode2.ends_with(",0,7,\"robot 2 was not observed on 7 of 500 frames\",\"1 (no "
-                                 "observation: robot 1 was \"\"lost\"\"); 3 (its process is "
-                                 "gone)\""))
+  EXPECT_TRUE(
+      episode2.ends_with(",0,7,\"robot 2 was not observed on 7 of 500 frames\",\"1 (no "
+                         "observation: robot 1 was \"\"lost\"\"); 3 (its process is "
+                         "gone)\""))
       << episode2;
 }
 

@@ -87,8 +87,9 @@ struct Section {
 std::size_t Count(const std::string& where, const std::string& section, const std::string& key,
                   const Declared& d) {
   const bool digits = !d.text.empty() && d.text.size() <= 9 &&
-                      std::all_of(d.text.begin(), d.text.end(),
-                                  [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+                      std::all_of(d.text.begin(), d.text.end(), [](char c) {
+                        return std::isdigit(static_cast<unsigned char>(c));
+                      });
   if (!digits) {
     Fail(where, d.line, d.col,
          section + " " + key + "=" + d.text + " is not a count (a non-negative integer)");
@@ -178,9 +179,9 @@ void CheckFisText(const std::string& where, const std::vector<std::string>& line
       if (k == Kind::kRules) {
         ++rules_sections;
       } else if (k == Kind::kSystem && system_line != 0) {
-        Fail(where, i + 1, 0,
-             "a second [System] section (the first is at line " + std::to_string(system_line) +
-                 ")");
+        Fail(
+            where, i + 1, 0,
+            "a second [System] section (the first is at line " + std::to_string(system_line) + ")");
       } else {
         if (k == Kind::kSystem) system_line = i + 1;
         sections.push_back({k, s, i + 1, 0, std::nullopt});
@@ -249,9 +250,10 @@ void CheckFisText(const std::string& where, const std::vector<std::string>& line
   check(num_outputs, "NumOutputs", outputs,
         "the file holds " + std::to_string(outputs) + " [Output<k>] sections");
   check(num_rules, "NumRules", rules,
-        rules_sections == 0 ? std::string("the file holds no rules (no [Rules] section)")
-                            : "the [Rules] section" + std::string(rules_sections > 1 ? "s hold " : " holds ") +
-                                  std::to_string(rules) + " rules");
+        rules_sections == 0
+            ? std::string("the file holds no rules (no [Rules] section)")
+            : "the [Rules] section" + std::string(rules_sections > 1 ? "s hold " : " holds ") +
+                  std::to_string(rules) + " rules");
 }
 
 }  // namespace brids::fuzzy::detail

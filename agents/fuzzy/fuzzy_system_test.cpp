@@ -411,7 +411,8 @@ TEST(FuzzySystemCounts, WrongNumInputsNumOutputsOrNumMFsIsRefusedAtItsValue) {
                                    "integer)");
   const std::string missing = Replace(text, "NumRules=69\n", "");
   TempFis e("no_num_rules", missing);
-  EXPECT_EQ(ErrorOf(e.path()), e.path().string() + ":" + std::to_string(LineOf(missing, "[System]")) +
+  EXPECT_EQ(ErrorOf(e.path()), e.path().string() + ":" +
+                                   std::to_string(LineOf(missing, "[System]")) +
                                    ": [System] has no NumRules= (the file must state how many it "
                                    "holds)");
 }
@@ -419,11 +420,13 @@ TEST(FuzzySystemCounts, WrongNumInputsNumOutputsOrNumMFsIsRefusedAtItsValue) {
 // A control byte in a name: fuzzylite drops it silently; the error names it escaped, not raw.
 TEST(FuzzySystemCounts, ControlByteInsideANameIsRefusedEscapedAtItsColumn) {
   const std::string text = ReadText(ShippedFis("reward.fis"));
-  const std::string bad = Replace(text, "Name='distance'", "Name='dist\x07" "ance'");
+  const std::string bad = Replace(text, "Name='distance'",
+                                  "Name='dist\x07"
+                                  "ance'");
   TempFis fis("control_byte", bad);
   const std::string error = ErrorOf(fis.path());
-  EXPECT_EQ(error, At(fis, bad, "Name='dist", 10) +
-                       "a control byte \\x07 in the file (a .fis is text)");
+  EXPECT_EQ(error,
+            At(fis, bad, "Name='dist", 10) + "a control byte \\x07 in the file (a .fis is text)");
   EXPECT_EQ(error.find('\x07'), std::string::npos);
   // Other characters fuzzylite would drop from a name: the column of the first.
   const std::string spaced = Replace(text, "MF2='BD':", "MF2='B D':");

@@ -24,8 +24,9 @@ TEST(ObservationTally, CountsEachUnobservedFrameOnceAndSaysFromWhen) {
   t.Frame(30, "");         // an old one out of order: not counted
   EXPECT_EQ(t.frames(), 50u);
   EXPECT_EQ(t.unobserved(), 38u);
-  EXPECT_EQ(t.Remark(), "no fresh pose of robot 3 on 38 of 50 frames of episode 2 (the first at "
-                        "frame 12)");
+  EXPECT_EQ(t.Remark(),
+            "no fresh pose of robot 3 on 38 of 50 frames of episode 2 (the first at "
+            "frame 12)");
 }
 
 TEST(ObservationTally, NamesEverythingThatWasMissingAndBeginStartsOver) {
@@ -35,15 +36,17 @@ TEST(ObservationTally, NamesEverythingThatWasMissingAndBeginStartsOver) {
   t.Frame(5, "");
   t.Frame(6, "robot 1");
   t.Frame(7, "robot 1 and the insect");
-  EXPECT_EQ(t.Remark(), "no fresh pose of the insect, robot 1 or robot 1 and the insect on 3 of "
-                        "4 frames of episode 3 (the first at frame 4)");
+  EXPECT_EQ(t.Remark(),
+            "no fresh pose of the insect, robot 1 or robot 1 and the insect on 3 of "
+            "4 frames of episode 3 (the first at frame 4)");
   t.Begin(4);
   EXPECT_EQ(t.frames(), 0u);
   EXPECT_EQ(t.unobserved(), 0u);
   t.Frame(0, "robot 1");  // frame numbers start again
   EXPECT_EQ(t.unobserved(), 1u);
-  EXPECT_EQ(t.Remark(), "no fresh pose of robot 1 on 1 of 1 frames of episode 4 (the first at "
-                        "frame 0)");
+  EXPECT_EQ(t.Remark(),
+            "no fresh pose of robot 1 on 1 of 1 frames of episode 4 (the first at "
+            "frame 0)");
 }
 
 }  // namespace

@@ -122,8 +122,8 @@ struct Scene {
 };
 
 // The status display: a few lines of at most 'width' characters (header, actuators, robot
-// poses 'per_line' to a line, beetle, the bridge's stopped robots, message). The number of lines depends only on the
-// robot count, so a redraw overwrites the previous one exactly.
+// poses 'per_line' to a line, beetle, the bridge's stopped robots, message). The number of lines
+// depends only on the robot count, so a redraw overwrites the previous one exactly.
 std::vector<std::string> StatusLines(const Operator& op, const Scene& scene,
                                      std::size_t width = 100);
 

@@ -9,10 +9,10 @@ namespace brids::bridge {
 // Numbered as wire::RobotStopReason (the node checks it).
 enum class StopReason {
   kNone,
-  kNoCommand,  // never got a command, or the last one is older than the timeout
-  kNoPose,     // never got a pose, or the last one is older than the timeout
-  kEStop,      // the e-stop latch is engaged (dds::EStopWatch)
-  kLinkDown,   // the robot's link is down
+  kNoCommand,          // never got a command, or the last one is older than the timeout
+  kNoPose,             // never got a pose, or the last one is older than the timeout
+  kEStop,              // the e-stop latch is engaged (dds::EStopWatch)
+  kLinkDown,           // the robot's link is down
   kTrackingDisagrees,  // driven, its tracked pose does not follow its odometry (MotionAgreement)
   kOutsideFence,       // its pose is outside the geofence: it may only turn or move back in
 };

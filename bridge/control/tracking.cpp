@@ -55,14 +55,12 @@ void MotionAgreement::Prune() {
 }
 
 Pose2 MotionAgreement::OdometryAt(std::int64_t ns) const {
-  const auto after =
-      std::upper_bound(odometry_samples_.begin(), odometry_samples_.end(), ns,
-                       [](std::int64_t t, const Sample& s) { return t < s.ns; });
+  const auto after = std::upper_bound(odometry_samples_.begin(), odometry_samples_.end(), ns,
+                                      [](std::int64_t t, const Sample& s) { return t < s.ns; });
   if (after == odometry_samples_.begin()) return after->pose;
   const Sample& before = *std::prev(after);
   if (after == odometry_samples_.end()) return before.pose;
-  const double f =
-      static_cast<double>(ns - before.ns) / static_cast<double>(after->ns - before.ns);
+  const double f = static_cast<double>(ns - before.ns) / static_cast<double>(after->ns - before.ns);
   return {before.pose.position + f * (after->pose.position - before.pose.position),
           before.pose.theta + f * (after->pose.theta - before.pose.theta)};
 }

@@ -1,12 +1,13 @@
 // MotionAgreement and Geofence, with hand-worked numbers. The default body: wheel radius
 // 20.5 mm, 1000 steps/rev, so one step is 2*pi*20.5/1000 = 0.1288053 mm; axle 53 mm.
+#include "bridge/control/tracking.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "bridge/control/geofence.hpp"
 #include "bridge/control/motion.hpp"
-#include "bridge/control/tracking.hpp"
 #include "idl/config/config_loader.hpp"
 
 namespace brids::bridge {
@@ -48,7 +49,7 @@ TEST(MotionAgreement, FrozenPosesDisagreeExactlyWhenTheGapPassesTheLimit) {
     }
     ASSERT_EQ(c, Change::kDisagrees) << "sample " << k;
     EXPECT_TRUE(a.disagrees());
-    EXPECT_NEAR(a.last().error_mm, 32 * 10 * mm, 1e-6);   // 41.2 mm
+    EXPECT_NEAR(a.last().error_mm, 32 * 10 * mm, 1e-6);    // 41.2 mm
     EXPECT_NEAR(a.last().tracked_mm, 10 * 10 * mm, 1e-6);  // 12.9 mm
     EXPECT_NEAR(a.last().odometry_mm, 42 * 10 * mm, 1e-6);
     EXPECT_NEAR(a.last().seconds(), 0.84, 1e-9);
@@ -83,8 +84,7 @@ TEST(MotionAgreement, AFrozenHeadingWhileTurningCountsAsWheelTravel) {
   MotionAgreement a = Agreement();
   int found = -1;
   for (int k = 0; k <= 40 && found < 0; ++k) {
-    a.Steps(static_cast<std::uint16_t>(-10 * k), static_cast<std::uint16_t>(10 * k),
-            20 * k * kMs);
+    a.Steps(static_cast<std::uint16_t>(-10 * k), static_cast<std::uint16_t>(10 * k), 20 * k * kMs);
     a.Tracked(Pose2{{500, 500}, 3.1}, 20 * k * kMs);  // near pi: the unwrapping is exercised
     if (a.Update(true) == Change::kDisagrees) found = k;
   }
@@ -160,7 +160,7 @@ TEST(MotionAgreement, OnlyPosesOdometryCoversAreCompared) {
   EXPECT_EQ(a.Update(true), Change::kNone);
   EXPECT_EQ(a.last().error_mm, 0);
   a.Tracked(Pose2{{0, 0}, 0}, 50 * kMs);  // out of order: ignored
-  a.Steps(1000, 1000, 200 * kMs);  // 100 ms: 500 steps by interpolation
+  a.Steps(1000, 1000, 200 * kMs);         // 100 ms: 500 steps by interpolation
   EXPECT_EQ(a.Update(true), Change::kNone);
   EXPECT_NEAR(a.last().error_mm, 0, 1e-9);
   EXPECT_NEAR(a.last().odometry_mm, 500 * mm, 1e-9);
@@ -200,8 +200,8 @@ TEST(Geofence, OutsideItARobotOnlyTurnsOrMovesBackIn) {
       ComputeWheels(Pose2{{50, 500}, M_PI}, Vec2(-100, 500), std::nullopt, p, &f);
   EXPECT_EQ(out, WheelCommand{});
   // Without the fence it would drive into the wall.
-  const WheelCommand unfenced = ComputeWheels(Pose2{{50, 500}, M_PI}, Vec2(-100, 500),
-                                              std::nullopt, p);
+  const WheelCommand unfenced =
+      ComputeWheels(Pose2{{50, 500}, M_PI}, Vec2(-100, 500), std::nullopt, p);
   EXPECT_EQ(unfenced, (WheelCommand{800, 800}));
   // Facing inward toward an inside target: full speed back in.
   EXPECT_EQ(ComputeWheels(Pose2{{50, 500}, 0}, Vec2(400, 500), std::nullopt, p, &f),

@@ -269,10 +269,10 @@ void RobotWorker::Cycle() {
     if (consecutive_timeouts_ >= kTimeoutsUntilStop) confirmed_ = false;
     clean_needed_ = kCleanCyclesForUp;
     status_.state = LinkState::kDegraded;
-    status_.last_error = "reply timeout (" + std::to_string(Ms(t.reply_timeout_s()).count()) +
-                         " ms)";
-    Note(kTimeout, "no complete reply within " +
-                       std::to_string(Ms(t.reply_timeout_s()).count()) + " ms");
+    status_.last_error =
+        "reply timeout (" + std::to_string(Ms(t.reply_timeout_s()).count()) + " ms)";
+    Note(kTimeout,
+         "no complete reply within " + std::to_string(Ms(t.reply_timeout_s()).count()) + " ms");
   }
   Summarise(Clock::now());
 }

@@ -51,7 +51,7 @@ struct RobotStatus {
   std::uint64_t timeouts = 0;
   std::uint64_t failed_replies = 0;
   std::uint64_t connects = 0;
-  std::uint64_t rejections = 0;  // codec rejections (garbage, truncation, ...)
+  std::uint64_t rejections = 0;    // codec rejections (garbage, truncation, ...)
   std::uint64_t late_replies = 0;  // replies of timed-out cycles drained and discarded
   std::uint64_t unsolicited_bytes = 0;
   std::string last_error;
@@ -124,9 +124,9 @@ class RobotWorker {
   std::chrono::duration<double> backoff_{0};
   std::chrono::steady_clock::time_point next_attempt_{};
   std::uint32_t consecutive_timeouts_ = 0;
-  bool confirmed_ = false;            // a complete reply since the last (re)connect / timeout
-  std::uint32_t clean_needed_ = 0;    // complete cycles still needed to be UP again
-  double blind_limit_ = 0;            // BlindWheelLimit(), steps/s
+  bool confirmed_ = false;          // a complete reply since the last (re)connect / timeout
+  std::uint32_t clean_needed_ = 0;  // complete cycles still needed to be UP again
+  double blind_limit_ = 0;          // BlindWheelLimit(), steps/s
   std::array<std::uint64_t, kCauses> cause_total_{};
   std::array<std::uint64_t, kCauses> cause_window_{};
   std::chrono::steady_clock::time_point window_start_{};

@@ -20,7 +20,8 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
       motion_(
           MotionParams::FromConfig(ctx.config().world().robot(), ctx.config().bridge().control())),
       odometry_gap_ns_(SecondsToNs(ctx.config().bridge().timeouts().odometry_gap_s())),
-      fence_(Geofence::FromConfig(ctx.config().world(), ctx.config().bridge().geofence_margin_mm())),
+      fence_(
+          Geofence::FromConfig(ctx.config().world(), ctx.config().bridge().geofence_margin_mm())),
       target_fence_(fence_.Inset(motion_.tolerance_mm)),
       start_(Clock::now()),
       actions_(ctx.MakeReader(dds::kActionTopic)),
@@ -83,7 +84,7 @@ std::int64_t BridgeNode::CaptureNs(const wire::Pose& p, std::int64_t now) {
     if (std::abs(age) <= odometry_gap_ns_) {
       return now - std::max<std::int64_t>(age, 0);  // a little ahead: clocks a little apart
     }
-    trust = age < 0                                                      ? StampTrust::kAhead
+    trust = age < 0                                                       ? StampTrust::kAhead
             : recent_ages_.size() == kRecent && median > odometry_gap_ns_ ? StampTrust::kOffset
                                                                           : StampTrust::kStale;
     if (trust == StampTrust::kOffset) {
@@ -183,8 +184,8 @@ void BridgeNode::ClampTarget(std::int32_t id, Robot& r, const Vec2& asked) {
   ctx_.log().warn(
       "robot {}: target ({:.0f}, {:.0f}) mm is outside the geofence ({}), clamped to ({:.0f}, "
       "{:.0f}) mm [{} targets clamped, {} since the last such line]",
-      id, asked.x(), asked.y(), fence_.Describe(), r.target->x(), r.target->y(),
-      r.targets_clamped, r.targets_clamped - r.clamps_logged);
+      id, asked.x(), asked.y(), fence_.Describe(), r.target->x(), r.target->y(), r.targets_clamped,
+      r.targets_clamped - r.clamps_logged);
   r.clamp_logged = t;
   r.clamps_logged = r.targets_clamped;
 }
@@ -253,9 +254,9 @@ void BridgeNode::Control(std::int64_t now) {
       r.last_cycles = st.cycles_ok;
     }
     const std::optional<Pose2> pose = r.tracker.Estimate(now);
-    const WheelCommand wanted =
-        pose && r.target ? ComputeWheels(*pose, *r.target, beetle, motion_, &fence_)
-                         : WheelCommand{};
+    const WheelCommand wanted = pose && r.target
+                                    ? ComputeWheels(*pose, *r.target, beetle, motion_, &fence_)
+                                    : WheelCommand{};
     const StopReason why = StopCheck(id, r, st, pose, wanted, now);
     if ((why != StopReason::kNone && why != StopReason::kOutsideFence) || !r.target) {
       r.worker->Command({});

@@ -235,8 +235,8 @@ FeedResult AsciiCodec::Feed(std::span<const std::uint8_t> bytes, SensorSnapshot&
     }
     const AsciiReply& r = std::get<AsciiReply>(parsed);
     if (r.letter == 'z') {
-      result = Reject(std::string("robot answered 'z,") + r.text + "' where '" +
-                          expected_.front() + "' was expected",
+      result = Reject(std::string("robot answered 'z,") + r.text + "' where '" + expected_.front() +
+                          "' was expected",
                       line);
       continue;
     }

@@ -497,9 +497,9 @@ int CoordinatorNode::Run() {
     if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
     // Everyone's table, once: what is checkpointed (46 KB, not N copies to fsync) and published.
     if (coordinator_.strategy().SameForAll() && out.merged.size() > 1) out.merged.resize(1);
-    const EpisodeRecord r = collection_->Record(
-        coordinator_.EpisodeSeed(n), coordinator_.strategy().name(), out,
-        std::exchange(interrupted, 0));
+    const EpisodeRecord r =
+        collection_->Record(coordinator_.EpisodeSeed(n), coordinator_.strategy().name(), out,
+                            std::exchange(interrupted, 0));
     for (std::size_t k = 0; k < r.absent_agent_ids.size(); ++k) {
       ctx_.log().warn("Episode {} is recorded without agent {}: {}.", n, r.absent_agent_ids[k],
                       r.absent_reasons[k]);

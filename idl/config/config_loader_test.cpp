@@ -347,7 +347,9 @@ TEST(ConfigLoader, UnknownLaunchNodeKindIsRefusedWithItsPlaceAndTheValidKinds) {
 // The one place configuration (and .fis) messages are made printable: a control byte from a
 // file is escaped, never echoed raw to a terminal; printable UTF-8 passes.
 TEST(ConfigError, UnprintableBytesAreEscaped) {
-  EXPECT_EQ(std::string(ConfigError("a\x07" "b\tc\x1b[2J\x7f").what()),
+  EXPECT_EQ(std::string(ConfigError("a\x07"
+                                    "b\tc\x1b[2J\x7f")
+                            .what()),
             "a\\x07b\\x09c\\x1b[2J\\x7f");
   EXPECT_EQ(EscapeUnprintable("caf\xc3\xa9 5 \xc2\xb5m \xe2\x82\xac \xf0\x9f\x90\x9e"),
             "caf\xc3\xa9 5 \xc2\xb5m \xe2\x82\xac \xf0\x9f\x90\x9e");

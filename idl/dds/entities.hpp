@@ -246,10 +246,10 @@ class Reader {
          const dds_topic_filter* filter = nullptr)
       : name_(topic.name),
         participant_(participant.handle()),
-        topic_(internal::WithFilter(internal::CreateTopic(participant.handle(),
-                                                          WireTraits<T>::Descriptor(), topic.name,
-                                                          topic.profile, options),
-                                    filter, topic.name)),
+        topic_(internal::WithFilter(
+            internal::CreateTopic(participant.handle(), WireTraits<T>::Descriptor(), topic.name,
+                                  topic.profile, options),
+            filter, topic.name)),
         reader_(Check(dds_create_reader(participant.handle(), topic_.handle(),
                                         MakeQos(topic.profile, options).get(), nullptr),
                       "dds_create_reader(" + name_ + ")")),

@@ -103,10 +103,10 @@ RawWriter::RawWriter(const Participant& participant, const dds_topic_descriptor_
                      std::string_view topic, QosProfile profile, const QosOptions& options)
     : name_(topic),
       topic_(internal::CreateTopic(participant.handle(), type, topic, profile, options)),
-      writer_(Check(dds_create_writer(participant.handle(), topic_.handle(),
-                                      MakeQos(profile, WriterOptions(profile, options)).get(),
-                                      nullptr),
-                    "dds_create_writer(" + name_ + ")")),
+      writer_(
+          Check(dds_create_writer(participant.handle(), topic_.handle(),
+                                  MakeQos(profile, WriterOptions(profile, options)).get(), nullptr),
+                "dds_create_writer(" + name_ + ")")),
       sertype_(internal::DomainSertype(participant.handle(), type)) {}
 
 RawWriter::~RawWriter() {

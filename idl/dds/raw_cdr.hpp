@@ -83,8 +83,8 @@ class RawWriter {
   ~RawWriter();
 
   // Publishes 'cdr' (encapsulation header + body of a valid sample, as RawSample::cdr)
-  // unchanged, stamped with 'source_timestamp_ns' (now if absent). Throws DdsError if Cyclone refuses the bytes
-  // (e.g. not a sample of this type) or the write fails.
+  // unchanged, stamped with 'source_timestamp_ns' (now if absent). Throws DdsError if Cyclone
+  // refuses the bytes (e.g. not a sample of this type) or the write fails.
   void Write(std::span<const std::uint8_t> cdr,
              std::optional<std::int64_t> source_timestamp_ns = std::nullopt);
   [[nodiscard]] MatchedStatus Matched() const;

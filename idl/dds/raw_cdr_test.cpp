@@ -2,10 +2,9 @@
 // for these tests): a typed write taken as bytes, republished into another domain unchanged.
 #include "idl/dds/raw_cdr.hpp"
 
-#include <gtest/gtest.h>
-
 #include <dds/ddsi/ddsi_serdata.h>
 #include <dds/ddsi/ddsi_sertype.h>
+#include <gtest/gtest.h>
 
 #include <cstring>
 
@@ -99,8 +98,8 @@ TEST(RawCdr, TheBytesAreXcdr2AsTheIdlSays) {
   Writer<wire::Pose> writer(a.p, kPoseTopic);
   RawReader reader(a.p, kPoseTopic);
   ASSERT_TRUE(writer.WaitForReaders(1, In(5s)));
-  writer.Write({42, wire::EntityKind::kRobot, 1500.25, -7.5, 0.5, 1, 2, 3,
-                wire::PoseSource::kSim, 1.0});
+  writer.Write(
+      {42, wire::EntityKind::kRobot, 1500.25, -7.5, 0.5, 1, 2, 3, wire::PoseSource::kSim, 1.0});
   const RawSample s = TakeOne(reader);
   ASSERT_GE(s.cdr.size(), 32U);
   EXPECT_EQ(s.cdr[8], 42);

@@ -49,8 +49,8 @@ TEST(WriterLiveness, ForeignWriterNeitherTakesAnInstanceNorChangesWhoIsAlive) {
   WriterLiveness live(1, 3);
   const dds_topic_filter filter = live.FilterFor<wire::Action, &brids_wire_Action::agent_id>();
   Reader<wire::Action> reader(participant, kActionTopic, {}, &filter);
-  std::optional<Writer<wire::Action>> agent1(
-      std::in_place, participant, kActionTopic, Labelled(kLearnerStrength, AgentLabel(1)));
+  std::optional<Writer<wire::Action>> agent1(std::in_place, participant, kActionTopic,
+                                             Labelled(kLearnerStrength, AgentLabel(1)));
   Writer<wire::Action> agent2(participant, kActionTopic, Labelled(kLearnerStrength, AgentLabel(2)));
   std::optional<Writer<wire::Action>> intruder(std::in_place, participant, kActionTopic,
                                                Labelled(1000, ""));
@@ -146,8 +146,8 @@ TEST(WriterLiveness, WithoutTheFilterAStrongerForeignWriterSilencesTheAgent) {
   agent1.Write(ActionFor(1, 1));
   // The writer's sample is acknowledged (delivered) but not stored at the reader.
   ASSERT_TRUE(agent1.WaitForAcks(In(10s)));
-  EXPECT_FALSE(reader.WaitFor([](const wire::Action& a) { return a.action_index == 1; },
-                              In(300ms)));
+  EXPECT_FALSE(
+      reader.WaitFor([](const wire::Action& a) { return a.action_index == 1; }, In(300ms)));
 }
 
 }  // namespace

@@ -129,7 +129,8 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
     throw config::ConfigError("--episode replays a recording: not with a SIMULATED source");
   }
   try {
-    tracker_ = std::make_unique<Tracker>(config_, *geometry_, ArenaSize());  // checks the marker map now
+    tracker_ =
+        std::make_unique<Tracker>(config_, *geometry_, ArenaSize());  // checks the marker map now
   } catch (const std::invalid_argument& e) {
     throw config::ConfigError(e.what());
   }

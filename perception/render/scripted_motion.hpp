@@ -2,7 +2,8 @@
 // points on a grid, a beetle walking a smooth curve through the middle of the arena, and one
 // robot that, for part of the clip, follows the beetle so closely that its body touches the
 // beetle's tail; optionally pairs of robots that drive together and stay parked side by side
-// with their plates in contact (issue 16). Deterministic for a given seed (RandomStream), no physics.
+// with their plates in contact (issue 16). Deterministic for a given seed (RandomStream), no
+// physics.
 #pragma once
 
 #include <cstdint>

@@ -171,17 +171,18 @@ TEST_P(ContactScene, RobotsInContactAndTheBeetleMeetTheTargets) {
   const Scene& scene = GetParam();
   const fs::path d = Dir() / scene.name;
   fs::create_directories(d);
-  const std::string marker = " --set perception.aruco.marker_size_mm=" +
-                             std::to_string(scene.marker_mm) +
-                             " --set perception.aruco.plate_size_mm=" +
-                             std::to_string(scene.marker_mm + 16) + " ";
+  const std::string marker =
+      " --set perception.aruco.marker_size_mm=" + std::to_string(scene.marker_mm) +
+      " --set perception.aruco.plate_size_mm=" + std::to_string(scene.marker_mm + 16) + " ";
   // The calibration views under the scene's optics (the arena's reference markers are the
   // lab's own, 70 mm, whatever the robots carry); the clip with the robots' markers.
   const std::string optics = scene.settings;
   const std::string scene_set = optics + marker + "--set perception.renderer.supersampling=2 ";
   ASSERT_EQ(RunTool("brids_render",
-                    optics + "--set perception.renderer.supersampling=2 chessboards --count 7 "
-                             "--out-dir " + (d / "boards").string(),
+                    optics +
+                        "--set perception.renderer.supersampling=2 chessboards --count 7 "
+                        "--out-dir " +
+                        (d / "boards").string(),
                     d / "boards.log"),
             0)
       << Slurp(d / "boards.log");
@@ -214,12 +215,12 @@ TEST_P(ContactScene, RobotsInContactAndTheBeetleMeetTheTargets) {
                     d / "clip.log"),
             0)
       << Slurp(d / "clip.log");
-  ASSERT_EQ(RunTool("brids_track_offline",
-                    marker + "--input " + (d / "clip.mkv").string() + " --intrinsics " +
-                        intr.string() + " --homography " + homo.string() + " --out " +
-                        (d / "poses.csv").string(),
-                    d / "track.log"),
-            0)
+  ASSERT_EQ(
+      RunTool("brids_track_offline",
+              marker + "--input " + (d / "clip.mkv").string() + " --intrinsics " + intr.string() +
+                  " --homography " + homo.string() + " --out " + (d / "poses.csv").string(),
+              d / "track.log"),
+      0)
       << Slurp(d / "track.log");
   const auto truth = ReadPoseCsv(d / "truth.csv");
   const auto tracked = ReadPoseCsv(d / "poses.csv");
@@ -236,7 +237,8 @@ TEST_P(ContactScene, RobotsInContactAndTheBeetleMeetTheTargets) {
   for (const auto& r : tracked) {
     EXPECT_TRUE((r.pose.entity_id >= 1 && r.pose.entity_id <= 10) || r.pose.entity_id == 100);
     if (r.pose.state != TrackState::kMeasured) continue;
-    EXPECT_TRUE(IsFinite(r.pose.pose.position)) << "frame " << r.frame << " id " << r.pose.entity_id;
+    EXPECT_TRUE(IsFinite(r.pose.pose.position))
+        << "frame " << r.frame << " id " << r.pose.entity_id;
     const auto it = at.find({r.frame, r.pose.entity_id});
     ASSERT_NE(it, at.end());
     EXPECT_LT((r.pose.pose.position - it->second).norm(), 10.0)

@@ -103,8 +103,8 @@ int main(int argc, char** argv) {
               << " confirmed on the predicted quad) -> " << out << "\n";
     std::cout << "robot-frames: " << s.robot_measured << " measured, " << s.robot_predicted
               << " predicted, " << s.robot_lost << " lost; beetle frames: " << s.beetle_measured
-              << " measured, " << s.beetle_predicted << " predicted, " << s.beetle_lost
-              << " lost, " << s.beetle_misses << " without a beetle measurement (of them "
+              << " measured, " << s.beetle_predicted << " predicted, " << s.beetle_lost << " lost, "
+              << s.beetle_misses << " without a beetle measurement (of them "
               << s.beetle_outside_arena << " a blob outside the arena)\n";
     if (const std::int64_t announced = source->AnnouncedFrames();
         announced > index && s.frames == index) {
@@ -112,8 +112,8 @@ int main(int argc, char** argv) {
                 << " frames the container announces could not be decoded (decoder problems)\n";
     }
     if (index > 0) {
-      const double ms = 1e3 * std::chrono::duration<double>(tracking).count() /
-                        static_cast<double>(index);
+      const double ms =
+          1e3 * std::chrono::duration<double>(tracking).count() / static_cast<double>(index);
       char buf[200];
       std::snprintf(buf, sizeof buf,
                     "speed: tracker %.2f ms per frame (%.0f frames/s); with decoding and "

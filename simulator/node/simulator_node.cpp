@@ -394,8 +394,10 @@ void SimulatorNode::ScreenRefused() {
                     foreign_);
   }
   if (republish) {
-    ctx_.log().info("episode {} frame {}: an agent's action came before its writer was known: "
-                    "frame published again", episode_, frame_);
+    ctx_.log().info(
+        "episode {} frame {}: an agent's action came before its writer was known: "
+        "frame published again",
+        episode_, frame_);
     PublishFrame();
   }
 }
@@ -416,9 +418,10 @@ void SimulatorNode::AwaitOwnActionWriters() {
       },
       dds::In(10s), 5ms);
   if (!all) {
-    ctx_.log().warn("{}: no action writer of their own for agents {} yet (other writers do not "
-                    "count); going on",
-                    dds::kActionTopic.name, missing);
+    ctx_.log().warn(
+        "{}: no action writer of their own for agents {} yet (other writers do not "
+        "count); going on",
+        dds::kActionTopic.name, missing);
   }
 }
 

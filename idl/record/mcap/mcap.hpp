@@ -2,10 +2,10 @@
 // library is packaged for Debian 12. Plain C++20, no DDS. See idl/record/mcap/README.md.
 //
 // Writer: schemas, channels and metadata go straight into the data section; messages are
-// batched into chunks (uncompressed, or zstd; CRC-32 of their uncompressed records) of about options.chunk_size
-// bytes, each followed by its message indexes and flushed to the file whole, so a writer
-// killed mid-run leaves every chunk flushed before the kill readable. Close() writes Data End
-// (data-section CRC), the summary (schemas, channels, statistics, chunk indexes, metadata
+// batched into chunks (uncompressed, or zstd; CRC-32 of their uncompressed records) of about
+// options.chunk_size bytes, each followed by its message indexes and flushed to the file whole, so
+// a writer killed mid-run leaves every chunk flushed before the kill readable. Close() writes Data
+// End (data-section CRC), the summary (schemas, channels, statistics, chunk indexes, metadata
 // indexes), the summary offsets and the footer (summary CRC).
 //
 // Reader: ReadIndexed() reads a whole file through its summary (footer → summary → chunk
@@ -118,8 +118,7 @@ class Writer {
   // Ids count from 1 in call order.
   std::uint16_t AddSchema(std::string_view name, std::string_view encoding,
                           std::span<const std::uint8_t> data);
-  std::uint16_t AddSchema(std::string_view name, std::string_view encoding,
-                          std::string_view text);
+  std::uint16_t AddSchema(std::string_view name, std::string_view encoding, std::string_view text);
   // 'schema_id' 0 (no schema) or one returned by AddSchema, else Error.
   std::uint16_t AddChannel(std::uint16_t schema_id, std::string_view topic,
                            std::string_view message_encoding, const KeyValues& metadata = {});
@@ -169,8 +168,8 @@ Contents ReadIndexedFile(const std::filesystem::path& path);
 
 struct Recovered {
   Contents contents;
-  bool complete = false;         // the data section ended with a valid Data End and the file
-                                 // with a footer and magic: nothing was lost
+  bool complete = false;            // the data section ended with a valid Data End and the file
+                                    // with a footer and magic: nothing was lost
   std::uint64_t valid_bytes = 0;    // bytes from the start that were read whole
   std::uint64_t dropped_bytes = 0;  // the rest (0 when complete)
   std::string problem;              // why the scan stopped early ("" when complete)

@@ -1,11 +1,11 @@
+#include "idl/record/mcap/mcap.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <random>
 #include <set>
 #include <sstream>
-
-#include "idl/record/mcap/mcap.hpp"
 
 namespace brids::mcap {
 namespace {

@@ -25,8 +25,7 @@ struct Record {
 
 // The record at 'at' of 'bytes' (whose first byte is at file offset 'base'); nullopt with
 // 'why' set if it does not fit in what is left.
-std::optional<Record> RecordAt(Span bytes, std::uint64_t base, std::uint64_t at,
-                               std::string& why) {
+std::optional<Record> RecordAt(Span bytes, std::uint64_t base, std::uint64_t at, std::string& why) {
   const std::uint64_t left = bytes.size() - at;
   if (left < internal::kRecordPrefix) {
     why = "expected a record prefix (9 bytes), " + std::to_string(left) + " left";
@@ -104,8 +103,8 @@ void Define(std::map<std::uint16_t, R>& by_id, R r, const char* record, std::uin
             std::string_view file) {
   const auto [it, inserted] = by_id.try_emplace(r.id, r);
   if (!inserted && !(it->second == r)) {
-    Fail(file, offset, std::string(record) + " record: id " + std::to_string(r.id) +
-                           " redefined differently");
+    Fail(file, offset,
+         std::string(record) + " record: id " + std::to_string(r.id) + " redefined differently");
   }
 }
 
@@ -116,8 +115,9 @@ void AddSchema(Contents& out, Schema s, std::uint64_t offset, std::string_view f
 
 void AddChannel(Contents& out, Channel ch, std::uint64_t offset, std::string_view file) {
   if (ch.schema_id != 0 && out.schemas.count(ch.schema_id) == 0) {
-    Fail(file, offset, "Channel record (topic " + ch.topic + "): unknown schema id " +
-                           std::to_string(ch.schema_id));
+    Fail(file, offset,
+         "Channel record (topic " + ch.topic + "): unknown schema id " +
+             std::to_string(ch.schema_id));
   }
   Define(out.channels, std::move(ch), "Channel", offset, file);
 }
@@ -149,33 +149,37 @@ void ReadChunk(const Record& r, std::string_view file, Contents& into) {
     constexpr std::uint64_t kMaxChunk = std::uint64_t{1} << 30;
     const unsigned long long frame = ZSTD_getFrameContentSize(stored.data(), stored.size());
     if (uncompressed_size > kMaxChunk) {
-      Fail(file, r.offset, where + ": uncompressed_size " + std::to_string(uncompressed_size) +
-                               " exceeds the 1 GiB this reader takes");
+      Fail(file, r.offset,
+           where + ": uncompressed_size " + std::to_string(uncompressed_size) +
+               " exceeds the 1 GiB this reader takes");
     }
     if (frame == ZSTD_CONTENTSIZE_ERROR || frame != uncompressed_size) {
-      Fail(file, r.offset, where + ": zstd frame does not hold the " +
-                               std::to_string(uncompressed_size) + " bytes uncompressed_size says");
+      Fail(file, r.offset,
+           where + ": zstd frame does not hold the " + std::to_string(uncompressed_size) +
+               " bytes uncompressed_size says");
     }
     unpacked.resize(static_cast<std::size_t>(uncompressed_size));
     const std::size_t n =
         ZSTD_decompress(unpacked.data(), unpacked.size(), stored.data(), stored.size());
     if (ZSTD_isError(n) != 0 || n != uncompressed_size) {
-      Fail(file, r.offset, where + ": zstd: " +
-                               (ZSTD_isError(n) != 0 ? ZSTD_getErrorName(n) : "short frame"));
+      Fail(file, r.offset,
+           where + ": zstd: " + (ZSTD_isError(n) != 0 ? ZSTD_getErrorName(n) : "short frame"));
     }
   } else if (!compression.empty()) {
     Fail(file, r.offset, where + ": unsupported compression '" + compression + "' (none, zstd)");
   } else if (uncompressed_size != records_size) {
-    Fail(file, r.offset, where + ": uncompressed_size " + std::to_string(uncompressed_size) +
-                             " differs from the records length " + std::to_string(records_size));
+    Fail(file, r.offset,
+         where + ": uncompressed_size " + std::to_string(uncompressed_size) +
+             " differs from the records length " + std::to_string(records_size));
   }
   // Offsets inside a compressed chunk count uncompressed bytes from its records field.
   const Span records = compression.empty() ? stored : Span(unpacked);
   if (crc != 0) {
     const std::uint32_t actual = Crc32(records);
     if (actual != crc) {
-      Fail(file, r.offset, where + ": CRC mismatch: records have CRC-32 " +
-                               std::to_string(actual) + ", the chunk says " + std::to_string(crc));
+      Fail(file, r.offset,
+           where + ": CRC mismatch: records have CRC-32 " + std::to_string(actual) +
+               ", the chunk says " + std::to_string(crc));
     }
   }
   Contents work;  // all or nothing: 'into' changes only once the whole chunk parsed
@@ -208,14 +212,16 @@ void ReadChunk(const Record& r, std::string_view file, Contents& into) {
 
 void CheckMagicAt(Span file, std::uint64_t at, std::string_view name, const char* which) {
   if (file.size() < at + internal::kMagic.size() ||
-      !std::equal(internal::kMagic.begin(), internal::kMagic.end(), file.begin() + static_cast<std::ptrdiff_t>(at))) {
+      !std::equal(internal::kMagic.begin(), internal::kMagic.end(),
+                  file.begin() + static_cast<std::ptrdiff_t>(at))) {
     Fail(name, at, std::string("expected the MCAP magic bytes (") + which + ")");
   }
 }
 
 void ReadHeader(const Record& r, std::string_view file, Contents& out) {
   if (r.op != internal::kHeader) {
-    Fail(file, r.offset, std::string("expected the Header record, found ") + internal::OpName(r.op));
+    Fail(file, r.offset,
+         std::string("expected the Header record, found ") + internal::OpName(r.op));
   }
   Cursor c = Open(r, file);
   out.profile = c.Str("profile");
@@ -247,23 +253,26 @@ Contents ReadIndexed(Span file, std::string_view name) {
   ReadHeader(header, name, out);
 
   constexpr std::uint64_t kDataEndRecord = internal::kRecordPrefix + 4;
-  if (summary_start == 0) Fail(name, footer_offset, "Footer: the file has no summary (use Recover)");
+  if (summary_start == 0)
+    Fail(name, footer_offset, "Footer: the file has no summary (use Recover)");
   if (summary_start < header.end() + kDataEndRecord || summary_start > footer_offset) {
-    Fail(name, footer_offset, "Footer: summary_start " + std::to_string(summary_start) +
-                                  " is outside the file's records");
+    Fail(name, footer_offset,
+         "Footer: summary_start " + std::to_string(summary_start) +
+             " is outside the file's records");
   }
   if (summary_offset_start != 0 &&
       (summary_offset_start < summary_start || summary_offset_start > footer_offset)) {
-    Fail(name, footer_offset, "Footer: summary_offset_start " +
-                                  std::to_string(summary_offset_start) + " is outside the summary");
+    Fail(name, footer_offset,
+         "Footer: summary_offset_start " + std::to_string(summary_offset_start) +
+             " is outside the summary");
   }
   if (summary_crc != 0) {
     const std::uint32_t actual =
         Crc32(file.subspan(summary_start, footer_offset + kFooterRecord - 4 - summary_start));
     if (actual != summary_crc) {
-      Fail(name, footer_offset, "Footer: summary CRC mismatch: the summary has CRC-32 " +
-                                    std::to_string(actual) + ", the footer says " +
-                                    std::to_string(summary_crc));
+      Fail(name, footer_offset,
+           "Footer: summary CRC mismatch: the summary has CRC-32 " + std::to_string(actual) +
+               ", the footer says " + std::to_string(summary_crc));
     }
   }
   const std::uint64_t data_end_offset = summary_start - kDataEndRecord;
@@ -275,7 +284,8 @@ Contents ReadIndexed(Span file, std::string_view name) {
   const std::uint32_t data_crc = dc.U32("data_section_crc");
 
   // The summary records.
-  const std::uint64_t summary_end = summary_offset_start != 0 ? summary_offset_start : footer_offset;
+  const std::uint64_t summary_end =
+      summary_offset_start != 0 ? summary_offset_start : footer_offset;
   const Span summary = file.subspan(0, summary_end);
   std::vector<std::pair<std::uint64_t, std::uint64_t>> chunks;  // offset, length
   std::vector<std::pair<std::uint64_t, std::uint64_t>> metadata;
@@ -294,7 +304,8 @@ Contents ReadIndexed(Span file, std::string_view name) {
         c.U64("message_end_time");
         const std::uint64_t offset = c.U64("chunk_start_offset");
         const std::uint64_t length = c.U64("chunk_length");
-        if (offset < header.end() || offset > data_end_offset || length > data_end_offset - offset) {
+        if (offset < header.end() || offset > data_end_offset ||
+            length > data_end_offset - offset) {
           c.Fail("chunk at offset " + std::to_string(offset) + ", length " +
                  std::to_string(length) + " is outside the data section");
         }
@@ -304,7 +315,8 @@ Contents ReadIndexed(Span file, std::string_view name) {
       case internal::kMetadataIndex: {
         const std::uint64_t offset = c.U64("offset");
         const std::uint64_t length = c.U64("length");
-        if (offset < header.end() || offset > data_end_offset || length > data_end_offset - offset) {
+        if (offset < header.end() || offset > data_end_offset ||
+            length > data_end_offset - offset) {
           c.Fail("metadata at offset " + std::to_string(offset) + " is outside the data section");
         }
         metadata.emplace_back(offset, length);
@@ -340,7 +352,8 @@ Contents ReadIndexed(Span file, std::string_view name) {
       case internal::kAttachment:
       case internal::kMetadata:
       case internal::kDataEnd:
-        Fail(name, r.offset, std::string(internal::OpName(r.op)) + " record not allowed in the summary");
+        Fail(name, r.offset,
+             std::string(internal::OpName(r.op)) + " record not allowed in the summary");
       default:
         break;  // unknown: ignored, as the spec says
     }
@@ -352,9 +365,10 @@ Contents ReadIndexed(Span file, std::string_view name) {
   for (const auto& [offset, length] : chunks) {
     const Record r = NeedRecordAt(data, 0, offset, name);
     if (r.op != internal::kChunk || r.end() - r.offset != length) {
-      Fail(name, offset, "ChunkIndex points at a " + std::string(internal::OpName(r.op)) +
-                             " record of " + std::to_string(r.end() - r.offset) +
-                             " bytes, expected a Chunk of " + std::to_string(length));
+      Fail(name, offset,
+           "ChunkIndex points at a " + std::string(internal::OpName(r.op)) + " record of " +
+               std::to_string(r.end() - r.offset) + " bytes, expected a Chunk of " +
+               std::to_string(length));
     }
     ReadChunk(r, name, out);
   }
@@ -369,21 +383,21 @@ Contents ReadIndexed(Span file, std::string_view name) {
   if (data_crc != 0) {
     const std::uint32_t actual = Crc32(file.subspan(0, data_end_offset));
     if (actual != data_crc) {
-      Fail(name, data_end_offset, "DataEnd: data section CRC mismatch: the data section has "
-                                  "CRC-32 " + std::to_string(actual) + ", DataEnd says " +
-                                      std::to_string(data_crc));
+      Fail(name, data_end_offset,
+           "DataEnd: data section CRC mismatch: the data section has "
+           "CRC-32 " +
+               std::to_string(actual) + ", DataEnd says " + std::to_string(data_crc));
     }
   }
 
   if (out.statistics) {
     const Statistics& s = *out.statistics;
     if (s.message_count != out.messages.size() || s.chunk_count != out.chunk_count) {
-      Fail(name, summary_start, "Statistics: " + std::to_string(s.message_count) +
-                                    " messages in " + std::to_string(s.chunk_count) +
-                                    " chunks, the chunk indexes hold " +
-                                    std::to_string(out.messages.size()) + " in " +
-                                    std::to_string(out.chunk_count) +
-                                    " (messages outside chunks are not indexed)");
+      Fail(name, summary_start,
+           "Statistics: " + std::to_string(s.message_count) + " messages in " +
+               std::to_string(s.chunk_count) + " chunks, the chunk indexes hold " +
+               std::to_string(out.messages.size()) + " in " + std::to_string(out.chunk_count) +
+               " (messages outside chunks are not indexed)");
     }
   }
   return out;
@@ -445,11 +459,10 @@ Recovered Recover(Span file, std::string_view name) {
             }
             // The data section is whole; the rest (summary, footer) only indexes it.
             const std::uint64_t footer_record = internal::kRecordPrefix + internal::kFooterContent;
-            const bool tail_ok =
-                file.size() >= r->end() + footer_record + magic &&
-                file[file.size() - magic - footer_record] == internal::kFooter &&
-                std::equal(internal::kMagic.begin(), internal::kMagic.end(),
-                           file.end() - static_cast<std::ptrdiff_t>(magic));
+            const bool tail_ok = file.size() >= r->end() + footer_record + magic &&
+                                 file[file.size() - magic - footer_record] == internal::kFooter &&
+                                 std::equal(internal::kMagic.begin(), internal::kMagic.end(),
+                                            file.end() - static_cast<std::ptrdiff_t>(magic));
             if (!tail_ok) return stop(r->end(), "data section whole, summary or footer torn");
             out.complete = true;
             out.valid_bytes = file.size();

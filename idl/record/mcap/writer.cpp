@@ -158,8 +158,8 @@ void Writer::FlushChunk() {
   Bytes packed;
   if (options_.zstd) {
     packed.resize(ZSTD_compressBound(chunk_.size()));
-    const std::size_t n = ZSTD_compress(packed.data(), packed.size(), chunk_.data(),
-                                        chunk_.size(), ZSTD_CLEVEL_DEFAULT);
+    const std::size_t n = ZSTD_compress(packed.data(), packed.size(), chunk_.data(), chunk_.size(),
+                                        ZSTD_CLEVEL_DEFAULT);
     if (ZSTD_isError(n) != 0) {
       throw Error(name_ + ": zstd: " + ZSTD_getErrorName(n));
     }

@@ -70,8 +70,10 @@ class SafetyRig {
       const Pose2 p = frozen ? *frozen : emu_.true_pose();
       WritePose(p, dds::StampNowNs());
       if (Clock::now() >= next_action_) {
-        actions_.Write(
-            {.agent_id = 1, .action_index = -1, .target_x_mm = target.x(), .target_y_mm = target.y()});
+        actions_.Write({.agent_id = 1,
+                        .action_index = -1,
+                        .target_x_mm = target.x(),
+                        .target_y_mm = target.y()});
         ++actions_sent;
         next_action_ = Clock::now() + 100ms;
       }
@@ -141,21 +143,21 @@ TEST(BridgeSafety, FrozenPosesWithFreshStampsStopTheRobotUntilTheyFollowAgain) {
   SafetyRig rig("bridge_safety_frozen", 114, Pose2{{100, 300}, 0});
   ASSERT_TRUE(rig.Matched()) << rig.Log();
   const double timeout_s = rig.cfg().bridge().tracking().agreement_timeout_s();
-  const auto budget = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(timeout_s + 0.1));
+  const auto budget =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s + 0.1));
   rig.target = Vec2(400, 300);
-  ASSERT_TRUE(rig.Pump(10s, [&] { return rig.emu().true_pose().position.x() > 130; }))
-      << rig.Log();
+  ASSERT_TRUE(rig.Pump(10s, [&] { return rig.emu().true_pose().position.x() > 130; })) << rig.Log();
   ASSERT_FALSE(rig.Stopped());
   rig.frozen = rig.emu().true_pose();
   const auto frozen_at = Clock::now();
   ASSERT_TRUE(rig.Pump(3s, [&] { return rig.Stopped(); })) << rig.Log();
   const auto stop_after = Clock::now() - frozen_at;
   const double x_at_stop = rig.emu().true_pose().position.x();
-  std::printf("frozen poses: the wheels stopped %.3f s after the freeze (%.0f mm blind; budget "
-              "%.1f s)\n",
-              std::chrono::duration<double>(stop_after).count(), x_at_stop - rig.frozen->position.x(),
-              timeout_s + 0.1);
+  std::printf(
+      "frozen poses: the wheels stopped %.3f s after the freeze (%.0f mm blind; budget "
+      "%.1f s)\n",
+      std::chrono::duration<double>(stop_after).count(), x_at_stop - rig.frozen->position.x(),
+      timeout_s + 0.1);
   EXPECT_LE(stop_after, budget);
   // Stays stopped while the poses stay frozen (the commands keep coming).
   EXPECT_FALSE(rig.Pump(1500ms, [&] { return !rig.Stopped(); })) << rig.Log();
@@ -180,13 +182,14 @@ TEST(BridgeSafety, FrozenPosesWithFreshStampsStopTheRobotUntilTheyFollowAgain) {
 }
 
 // (b) Targets beyond the arena, as an agent sent them: clamped onto the geofence (arena minus
-// the robot radius 35 and the margin 50: y >= 85; the targets 5 mm further in), so the robot's true pose never leaves it;
-// telemetry counts every clamped target; the log says it once (rate-limited). Domain 115.
+// the robot radius 35 and the margin 50: y >= 85; the targets 5 mm further in), so the robot's true
+// pose never leaves it; telemetry counts every clamped target; the log says it once (rate-limited).
+// Domain 115.
 TEST(BridgeSafety, TargetsOutsideTheArenaAreClampedOntoTheGeofence) {
   SafetyRig rig("bridge_safety_clamp", 115, Pose2{{150, 200}, -M_PI / 2});
   ASSERT_TRUE(rig.Matched()) << rig.Log();
-  const double fence_y = rig.cfg().world().robot().body_radius_mm() +
-                         rig.cfg().bridge().geofence_margin_mm();  // 85
+  const double fence_y =
+      rig.cfg().world().robot().body_radius_mm() + rig.cfg().bridge().geofence_margin_mm();  // 85
   // Clamped into the fence by the control tolerance (5 mm): a robot stopping within it of its
   // target stops inside the fence.
   const double clamped_y = fence_y + rig.cfg().bridge().control().tolerance_mm();
@@ -198,20 +201,27 @@ TEST(BridgeSafety, TargetsOutsideTheArenaAreClampedOntoTheGeofence) {
   for (const Vec2& t : {Vec2(124, 3), Vec2(109, -55)}) {
     rig.target = t;
     const Vec2 clamped(t.x(), clamped_y);
-    ASSERT_TRUE(rig.Pump(20s, [&] {
-      track();
-      return rig.Stopped() && (rig.emu().true_pose().position - clamped).norm() < 12;
-    })) << "not at " << clamped.transpose() << ": at " << rig.emu().true_pose().position.transpose()
-        << "\n" << rig.Log();
+    ASSERT_TRUE(rig.Pump(20s,
+                         [&] {
+                           track();
+                           return rig.Stopped() &&
+                                  (rig.emu().true_pose().position - clamped).norm() < 12;
+                         }))
+        << "not at " << clamped.transpose() << ": at " << rig.emu().true_pose().position.transpose()
+        << "\n"
+        << rig.Log();
     rig.Pump(500ms, track);  // stays there
   }
   std::printf("targets beyond the arena: the robot's lowest y %.1f mm (fence %.0f mm)\n", lowest,
               fence_y);
   EXPECT_GE(lowest, fence_y - 3.0) << "the robot left the geofence";
   // Telemetry counts them (every action sample carried an outside target).
-  ASSERT_TRUE(rig.Pump(2s, [&] {
-    return !rig.telemetry.empty() && rig.telemetry.back().targets_clamped >= rig.actions_sent - 2;
-  })) << rig.telemetry.back().targets_clamped << " of " << rig.actions_sent;
+  ASSERT_TRUE(rig.Pump(2s,
+                       [&] {
+                         return !rig.telemetry.empty() &&
+                                rig.telemetry.back().targets_clamped >= rig.actions_sent - 2;
+                       }))
+      << rig.telemetry.back().targets_clamped << " of " << rig.actions_sent;
   EXPECT_LE(rig.telemetry.back().targets_clamped, rig.actions_sent);
   const std::string log = rig.Log();
   EXPECT_NE(log.find("robot 1: target (124, 3) mm is outside the geofence (x 85..2115, y "
@@ -240,11 +250,14 @@ TEST(BridgeSafety, ARobotOutsideTheGeofenceOnlyTurnsOrComesBackIn) {
     return rig.Reported(wire::RobotStopReason::kOutsideFence);
   })) << rig.Log();
   EXPECT_NE(rig.telemetry.back().stop_detail.find("outside the geofence"), std::string::npos);
-  ASSERT_TRUE(rig.Pump(20s, [&] {
-    track();
-    return rig.Stopped() && rig.emu().true_pose().position.x() > 80 &&
-           rig.Reported(wire::RobotStopReason::kNone);
-  })) << "at " << rig.emu().true_pose().position.transpose() << "\n" << rig.Log();
+  ASSERT_TRUE(rig.Pump(20s,
+                       [&] {
+                         track();
+                         return rig.Stopped() && rig.emu().true_pose().position.x() > 80 &&
+                                rig.Reported(wire::RobotStopReason::kNone);
+                       }))
+      << "at " << rig.emu().true_pose().position.transpose() << "\n"
+      << rig.Log();
   std::printf("outside the fence: the robot's lowest x %.1f mm (start 50), now at x %.1f mm\n",
               lowest, rig.emu().true_pose().position.x());
   EXPECT_GE(lowest, 49.0) << "it moved further out";
@@ -272,7 +285,8 @@ TEST(BridgeSafety, TheStampWarningTellsAStalePoseFromUnsynchronisedClocks) {
         },
         dds::In(5s), 5ms);
   };
-  ASSERT_TRUE(said(-1'016'000'000, {"pose of robot 1 is stale by 101"})) << rig.Log();  // + delivery
+  ASSERT_TRUE(said(-1'016'000'000, {"pose of robot 1 is stale by 101"}))
+      << rig.Log();  // + delivery
   const std::string log = rig.Log();
   const auto line = log.substr(log.find("pose of robot 1 is stale by"), 160);
   EXPECT_NE(line.find(" ms (its stamp), beyond the odometry gap: taken as captured when it "
@@ -333,9 +347,10 @@ TEST(BridgeSafety, TheWorldOnlySimulatorDropsARobotWhoseEmulatorIsGone) {
   };
   ASSERT_TRUE(until([&] { return frames_of(3) >= 3; })) << sim.Log();
   emulators[2].reset();  // robot 3's emulator is gone
-  ASSERT_TRUE(sim.WaitForLog("robot 3: its emulator left brids/robot_truth, so its pose is no "
-                             "longer published (lost)",
-                             dds::In(20s)))
+  ASSERT_TRUE(
+      sim.WaitForLog("robot 3: its emulator left brids/robot_truth, so its pose is no "
+                     "longer published (lost)",
+                     dds::In(20s)))
       << sim.Log();
   // Frames in flight pass; then 5 frames of robot 1 and none of robot 3.
   std::size_t mark = frames_of(1);

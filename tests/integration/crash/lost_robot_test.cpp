@@ -5,9 +5,9 @@
 // exactly the frames it chooses. Domain ids 118..122.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <atomic>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -27,9 +27,9 @@ using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
 const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_realtime.pbtxt";
-constexpr std::uint32_t kFrames = 30;       // per episode: frames 0..29, then the final frame 30
-constexpr auto kFramePeriod = 50ms;         // 20 Hz
-constexpr double kCollectTimeoutS = 3.0;    // runtime.collect_timeout_s in these runs
+constexpr std::uint32_t kFrames = 30;     // per episode: frames 0..29, then the final frame 30
+constexpr auto kFramePeriod = 50ms;       // 20 Hz
+constexpr double kCollectTimeoutS = 3.0;  // runtime.collect_timeout_s in these runs
 
 std::vector<std::string> Overrides(int domain, int episodes, const fs::path& out) {
   return {"runtime.domain_id=" + std::to_string(domain),
@@ -202,10 +202,10 @@ TEST(LostRobot, AnAgentWithoutObservationsStillEndsItsEpisodesAndTheRunGoesOn) {
   const auto dir = TestDir("lost_robot");
   const auto overrides = Overrides(118, 3, dir / "out");
   Bus bus(overrides);
-  StandInPoseSource source(bus.participant, [](std::uint32_t episode, std::uint32_t frame,
-                                               int robot) {
-    return robot != 3 || (episode == 1 && frame < 5) || episode == 3;
-  });
+  StandInPoseSource source(bus.participant,
+                           [](std::uint32_t episode, std::uint32_t frame, int robot) {
+                             return robot != 3 || (episode == 1 && frame < 5) || episode == 3;
+                           });
   Process nodes(NodeArgv("brids_launch", kConfig, overrides, {"--only", "agent,coordinator"}),
                 dir / "nodes.log", dir);
   ASSERT_TRUE(bus.WaitForRecords(3, dds::In(60s))) << nodes.Log();
@@ -256,8 +256,7 @@ TEST(LostRobot, AnAgentWithoutObservationsStillEndsItsEpisodesAndTheRunGoesOn) {
   const auto rows = CsvRows(dir / "out" / "episodes.csv");
   ASSERT_EQ(rows.size(), 8u) << ReadFile(dir / "out" / "episodes.csv");
   for (const auto& row : rows) {
-    EXPECT_EQ(row.find("\"3 (no observation: ") != std::string::npos, row.starts_with("2,"))
-        << row;
+    EXPECT_EQ(row.find("\"3 (no observation: ") != std::string::npos, row.starts_with("2,")) << row;
   }
 }
 

@@ -27,10 +27,10 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
   // Silent for 1.5 s after writing (longer than the simulator's 1 s frame repeat), then it
   // leaves while the run goes on: 40 x 300 takes ~8 s on an idle 2-core machine (8 episodes
   // were over in 1.5 s there, so the intruder left after the run) and ~40 s at load 15.
-  Process intruder({(std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / "brids_action_intruder")
-                        .string(),
-                    "128", "1000", "1.5"},
-                   dir / "intruder.log", dir);
+  Process intruder(
+      {(std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / "brids_action_intruder").string(), "128",
+       "1000", "1.5"},
+      dir / "intruder.log", dir);
   ASSERT_TRUE(intruder.WaitForLog("intruder wrote episode", dds::In(60s)))
       << intruder.Log() << launch.Log();
   const auto wrote = dds::Clock::now();
@@ -45,7 +45,8 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
               std::chrono::duration<double>(dds::Clock::now() - wrote).count());
   EXPECT_EQ(CompareWithInProcess(collector.collected(), config, overrides), "");
   const std::string log = launch.Log();
-  for (const char* agent : {"agent 1", "agent 2", "agent 3"}) {  // the simulator's "agent n is gone"
+  for (const char* agent :
+       {"agent 1", "agent 2", "agent 3"}) {  // the simulator's "agent n is gone"
     EXPECT_EQ(Count(log, std::string(agent) + " is gone"), 0u) << log;
   }
   EXPECT_EQ(Count(log, "still waiting for agents"), 0u) << log;

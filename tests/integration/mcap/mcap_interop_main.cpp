@@ -1,5 +1,6 @@
 // Test equipment for the MCAP interoperability tests (tests/js/mcap_check.mjs drives it):
-//   brids_mcap_interop write [--zstd] OUT.mcap OUT.json   Pose, EStop, QTable and EpisodeRecord samples
+//   brids_mcap_interop write [--zstd] OUT.mcap OUT.json   Pose, EStop, QTable and EpisodeRecord
+//   samples
 //       written by typed DDS writers on loopback domain 140, taken as the CDR bytes Cyclone
 //       carries (RawReader), recorded with brids_mcap (omgidl schemas from idl/wire/brids.idl);
 //       OUT.json lists each message and the values written, for an independent decoder.
@@ -126,8 +127,7 @@ struct Recording {
   std::uint16_t schema_of(std::string_view type) {
     auto it = schemas.find(std::string(type));
     if (it != schemas.end()) return it->second;
-    return schemas[std::string(type)] =
-               mcap.AddSchema(type, "omgidl", brids::dds::WireIdlText());
+    return schemas[std::string(type)] = mcap.AddSchema(type, "omgidl", brids::dds::WireIdlText());
   }
   std::map<std::string, std::uint16_t> schemas;
 
@@ -136,7 +136,8 @@ struct Recording {
               const std::vector<T>& values) {
     brids::dds::Writer<T> writer(p, topic);
     brids::dds::RawReader reader(p, topic);
-    if (!writer.WaitForReaders(1, In(5s))) throw std::runtime_error("no match on " + writer.topic_name());
+    if (!writer.WaitForReaders(1, In(5s)))
+      throw std::runtime_error("no match on " + writer.topic_name());
     const std::uint16_t channel =
         mcap.AddChannel(schema_of(brids::dds::WireTypeName<T>()), topic.name, "cdr",
                         {{"qos_profile", std::to_string(static_cast<int>(topic.profile))}});
@@ -154,11 +155,11 @@ struct Recording {
       const std::uint64_t log_time = NowNs();
       const auto publish_time = static_cast<std::uint64_t>(got->info.source_timestamp_ns);
       mcap.Write(channel, sequence, log_time, publish_time, got->cdr);
-      manifest.push_back("{\"topic\":" + Quote(topic.name) + ",\"type\":" +
-                         Quote(brids::dds::WireTypeName<T>()) + ",\"sequence\":" +
-                         std::to_string(sequence) + ",\"log_time\":" + Big(log_time) +
-                         ",\"publish_time\":" + Big(publish_time) + ",\"cdr\":" +
-                         Quote(Hex(got->cdr)) + ",\"value\":" + Json(v) + "}");
+      manifest.push_back(
+          "{\"topic\":" + Quote(topic.name) + ",\"type\":" + Quote(brids::dds::WireTypeName<T>()) +
+          ",\"sequence\":" + std::to_string(sequence) + ",\"log_time\":" + Big(log_time) +
+          ",\"publish_time\":" + Big(publish_time) + ",\"cdr\":" + Quote(Hex(got->cdr)) +
+          ",\"value\":" + Json(v) + "}");
       ++sequence;
     }
   }
@@ -183,15 +184,24 @@ int Write(const std::string& out, const std::string& json, bool zstd) {
   rec.Record(participant, brids::dds::kEStopTopic,
              std::vector<wire::EStop>{{3, true, "bumper \"hit\" \\ wall", 11}, {3, false, "", 12}});
   rec.Record(participant, brids::dds::kQTableTopic,
-             std::vector<wire::QTable>{{2, 4, 2, 3, {0.5, -1.25, 3.0, 4.5, -5.75, 6.0}, {1, 0, 2, 0, 3, 9}},
-                                       {1, 4, 0, 0, {}, {}}});
+             std::vector<wire::QTable>{
+                 {2, 4, 2, 3, {0.5, -1.25, 3.0, 4.5, -5.75, 6.0}, {1, 0, 2, 0, 3, 9}},
+                 {1, 4, 0, 0, {}, {}}});
   rec.Record(participant, brids::dds::kEpisodeRecordTopic,
-             std::vector<wire::EpisodeRecord>{{7, true, 255, 500, 339.375, {1, 2, 3},
+             std::vector<wire::EpisodeRecord>{{7,
+                                               true,
+                                               255,
+                                               500,
+                                               339.375,
+                                               {1, 2, 3},
                                                {{1, 0.926, 0.395}, {2, 0.5, 0.25}},
-                                               "score_weighted", 18446744073709551615ULL, {4}, 1,
+                                               "score_weighted",
+                                               18446744073709551615ULL,
+                                               {4},
+                                               1,
                                                {"agent 4: its process is gone"}}});
   mcap.AddMetadata("brids", {{"wire_schema_version", std::to_string(wire::kWireSchemaVersion)},
-                            {"deployment", "interop test"}});
+                             {"deployment", "interop test"}});
   mcap.Close();
   std::ofstream j(json);
   j << "{\"messages\":[";
@@ -249,12 +259,13 @@ int Torn(const std::string& out, std::uint64_t stall_at) {
 }
 
 std::string DumpContents(const brids::mcap::Contents& c) {
-  std::string out = "{\"profile\":" + Quote(c.profile) + ",\"library\":" + Quote(c.library) +
-                    ",\"schemas\":[";
+  std::string out =
+      "{\"profile\":" + Quote(c.profile) + ",\"library\":" + Quote(c.library) + ",\"schemas\":[";
   bool first = true;
   for (const auto& [id, s] : c.schemas) {
-    out += std::string(first ? "" : ",") + "{\"id\":" + std::to_string(id) + ",\"name\":" +
-           Quote(s.name) + ",\"encoding\":" + Quote(s.encoding) + ",\"data\":" + Quote(Hex(s.data)) + "}";
+    out += std::string(first ? "" : ",") + "{\"id\":" + std::to_string(id) +
+           ",\"name\":" + Quote(s.name) + ",\"encoding\":" + Quote(s.encoding) +
+           ",\"data\":" + Quote(Hex(s.data)) + "}";
     first = false;
   }
   out += "],\"channels\":[";
@@ -265,15 +276,18 @@ std::string DumpContents(const brids::mcap::Contents& c) {
     return o + "}";
   };
   for (const auto& [id, ch] : c.channels) {
-    out += std::string(first ? "" : ",") + "{\"id\":" + std::to_string(id) + ",\"schema_id\":" +
-           std::to_string(ch.schema_id) + ",\"topic\":" + Quote(ch.topic) +
-           ",\"message_encoding\":" + Quote(ch.message_encoding) + ",\"metadata\":" + kv(ch.metadata) + "}";
+    out += std::string(first ? "" : ",") + "{\"id\":" + std::to_string(id) +
+           ",\"schema_id\":" + std::to_string(ch.schema_id) + ",\"topic\":" + Quote(ch.topic) +
+           ",\"message_encoding\":" + Quote(ch.message_encoding) +
+           ",\"metadata\":" + kv(ch.metadata) + "}";
     first = false;
   }
   out += "],\"messages\":" + List(c.messages, [](const brids::mcap::Message& m) {
-           return "{\"channel_id\":" + std::to_string(m.channel_id) + ",\"sequence\":" +
-                  std::to_string(m.sequence) + ",\"log_time\":" + Big(m.log_time_ns) +
-                  ",\"publish_time\":" + Big(m.publish_time_ns) + ",\"data\":" + Quote(Hex(m.data)) + "}";
+           return "{\"channel_id\":" + std::to_string(m.channel_id) +
+                  ",\"sequence\":" + std::to_string(m.sequence) +
+                  ",\"log_time\":" + Big(m.log_time_ns) +
+                  ",\"publish_time\":" + Big(m.publish_time_ns) +
+                  ",\"data\":" + Quote(Hex(m.data)) + "}";
          });
   out += ",\"metadata\":" + List(c.metadata, [&](const brids::mcap::Metadata& m) {
            return "{\"name\":" + Quote(m.name) + ",\"metadata\":" + kv(m.values) + "}";
@@ -307,7 +321,8 @@ int main(int argc, char** argv) {
     std::cerr << "brids_mcap_interop: " << e.what() << "\n";
     return 1;
   }
-  std::cerr << "usage: brids_mcap_interop write [--zstd] OUT.mcap OUT.json | torn OUT.mcap STALL_AT | "
-               "dump [--recover] FILE\n";
+  std::cerr
+      << "usage: brids_mcap_interop write [--zstd] OUT.mcap OUT.json | torn OUT.mcap STALL_AT | "
+         "dump [--recover] FILE\n";
   return 2;
 }
