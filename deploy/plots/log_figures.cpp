@@ -8,7 +8,7 @@
 
 #include "agents/learning/q_table.hpp"
 #include "deploy/experiment/study_report.hpp"
-#include "deploy/recorder/log_export.hpp"
+#include "deploy/recorder/csv_export.hpp"
 
 namespace brids::plots {
 namespace {
@@ -21,9 +21,9 @@ struct Positions {
 };
 
 // The poses of every frame, in frame order; robots missing from a frame keep their last pose.
-std::map<FrameKey, Positions> Frames(const record::LogContents& log) {
+std::map<FrameKey, Positions> Frames(const record::SessionContents& log) {
   std::map<FrameKey, Positions> frames;
-  const auto pose_topic = record::TopicIndex(log.header, "brids/pose");
+  const auto pose_topic = record::TopicIndex(log, "brids/pose");
   for (const auto& s : log.samples) {
     const auto* p = std::get_if<wire::Pose>(&s.value);
     if (p == nullptr || s.topic != pose_topic) continue;
@@ -42,9 +42,9 @@ std::map<FrameKey, Positions> Frames(const record::LogContents& log) {
   return frames;
 }
 
-deploy::StudyProvenance Provenance(const record::LogContents& log,
+deploy::StudyProvenance Provenance(const record::SessionContents& log,
                                    const std::filesystem::path& file, std::uint64_t seed) {
-  auto p = deploy::StudyProvenance::Of(log.header.config_file(), {seed}, {});
+  auto p = deploy::StudyProvenance::Of(log.info.config_file, {seed}, {});
   p.overrides.push_back("log " + file.filename().string());
   return p;
 }
@@ -54,17 +54,17 @@ deploy::StudyProvenance Provenance(const record::LogContents& log,
 std::vector<std::filesystem::path> PlotLog(const std::filesystem::path& file,
                                            const std::filesystem::path& dir,
                                            const LogFigureOptions& options) {
-  const record::LogContents log =
-      record::ReadLog(file, [](const std::string& w) { std::cerr << "warning: " << w << "\n"; });
+  const record::SessionContents log = record::ReadSession(
+      file, [](const std::string& w) { std::cerr << "warning: " << w << "\n"; });
   config::LoadedConfig cfg;
-  cfg.config = record::RecordedConfig(log.header, file);
-  cfg.file = log.header.config_file();
+  cfg.config = record::RecordedConfig(log.info, file);
+  cfg.file = log.info.config_file;
   const auto& world = cfg.config.world();
   const std::uint64_t seed = cfg.config.run().seed();
   const std::string arm = "recorded " + cfg.config.sharing().strategy();
 
   const auto frames = Frames(log);
-  if (frames.empty()) throw record::LogError(file.string() + ": no brids/pose samples to draw");
+  if (frames.empty()) throw record::SessionError(file.string() + ": no brids/pose samples to draw");
   std::vector<std::filesystem::path> written;
   std::filesystem::create_directories(dir);
 

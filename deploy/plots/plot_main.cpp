@@ -1,7 +1,7 @@
-// brids_plot: figures from CSV files written by BRIDS runs, or from a session log.
+// brids_plot: figures from CSV files written by BRIDS runs, or from a recording (MCAP).
 //   brids_plot episodes out/main/episodes.csv out/main/episodes.png
 //   brids_plot study out/study docs/figures
-//   brids_plot log out/session.log out/figures [--episode N] [--agent A]
+//   brids_plot log out/session.mcap out/figures [--episode N] [--agent A]
 // Exit codes: 0 written; 2 bad command line; 1 the figure could not be drawn.
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -12,7 +12,7 @@
 #include "idl/config/command_line.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app("brids_plot: figures (gnuplot, PNG) from BRIDS CSV files or a session log");
+  CLI::App app("brids_plot: figures (gnuplot, PNG) from BRIDS CSV files or a recording");
   app.require_subcommand(1);
   std::string in, out;
   auto* episodes = app.add_subcommand(
@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
       "log", "trajectory, distance per iteration and policy of a recorded session");
   brids::plots::LogFigureOptions options;
   std::uint32_t episode = 0;
-  log->add_option("log", in, "the session log (brids_recorder --output)")
+  log->add_option("log", in, "the MCAP recording (brids_recorder --output)")
       ->required()
       ->check(CLI::ExistingFile);
   log->add_option("out_dir", out, "where the CSVs and PNGs go")->required();
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   brids::config::SetHelpFooter(app,
                                "brids_plot episodes out/main/episodes.csv out/main/episodes.png\n"
                                "brids_plot study out/study docs/figures\n"
-                               "brids_plot log out/session.log out/figures --episode 5",
+                               "brids_plot log out/session.mcap out/figures --episode 5",
                                "0 written; 1 a figure could not be drawn (gnuplot missing, bad "
                                "input file); 2 bad command line.");
   if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;

@@ -7,7 +7,7 @@
 #   main_trajectory.png   brids_plot log: the last episode's trajectories over the arena
 #   main_distance.png     brids_plot log: insect-goal distance per iteration
 #   main_policy.png       brids_plot log: agent 1's last merged table, best action per state
-# The session log, its CSV export and the run's output stay in WORK_DIR.
+# The recording (MCAP), its CSV export and the run's output stay in WORK_DIR.
 #
 # usage: deploy/plots/readme_figures.sh [--short] [--bin DIR] [--out DIR] [--work DIR]
 #                                       [--domain N]
@@ -57,7 +57,7 @@ wait_for() {
 }
 fail() { echo "readme_figures.sh: $1 failed:" >&2; tail -30 "$2" >&2; exit 1; }
 
-"$bin/brids_recorder" --config "$config" "${sets[@]}" --output "$work/session.log" \
+"$bin/brids_recorder" --config "$config" "${sets[@]}" --output "$work/session.mcap" \
   >"$work/recorder.log" 2>&1 &
 recorder=$!; pids+=("$recorder")
 "$bin/brids_viewer" --config "$config" "${sets[@]}" --headless --snapshots "$work/views" \
@@ -79,13 +79,13 @@ last_view=$(ls "$work/views" | sort | tail -1)
 cp "$work/views/$last_view" "$out/viewer.png"
 "$bin/brids_plot" --quiet episodes "$work/out/episodes.csv" "$out/main_episodes.png" ||
   exit 1
-"$bin/brids_plot" --quiet log "$work/session.log" "$work/figures" || exit 1
+"$bin/brids_plot" --quiet log "$work/session.mcap" "$work/figures" || exit 1
 cp "$work/figures/trajectory.png" "$out/main_trajectory.png"
 cp "$work/figures/distance_trace.png" "$out/main_distance.png"
 cp "$work/figures/policy.png" "$out/main_policy.png"
-"$bin/brids_export" --quiet "$work/session.log" "$work/csv" || exit 1
+"$bin/brids_export" --quiet "$work/session.mcap" "$work/csv" || exit 1
 grep "recorded " "$work/recorder.log" | sed 's/.*\] //'
 for f in viewer main_episodes main_trajectory main_distance main_policy; do
   echo "wrote $out/$f.png ($(stat -c %s "$out/$f.png") bytes)"
 done
-echo "session log $work/session.log, CSV in $work/csv"
+echo "recording $work/session.mcap, CSV in $work/csv"

@@ -1,10 +1,12 @@
-// brids_replay LOG: publishes a recorded session back into a DDS domain, in the recorded
-// order, at the recorded pace (--speed 1, the default), X times faster (--speed X) or as fast
-// as the writers go (--fast), so a viewer, a tracker comparison or a new coordinator
-// strategy can run on a past session. Each topic is written with its own QoS profile, so the
-// nodes read it exactly as they read a live run. --wait-readers N holds the first sample until
-// N readers match every replayed topic (or those of --wait-topics); after the last sample the
-// writers stay up for --linger seconds (transient-local topics keep serving late joiners).
+// brids_replay RECORDING: publishes a recorded session (an MCAP file of brids_recorder) back
+// into a DDS domain, each message's recorded CDR bytes unchanged (RawWriter: bit for bit what
+// was on the bus, stamped with the time of the replay), in the recorded order, at the recorded
+// pace (the spacing of the log times) (--speed 1, the default), X times faster (--speed X) or as
+// fast as the writers go (--fast), so a viewer, a tracker comparison or a new coordinator strategy
+// can run on a past session. Each topic is written with its own QoS profile, so the nodes read it
+// exactly as they read a live run. --wait-readers N holds the first sample until N readers match
+// every replayed topic (or those of --wait-topics); after the last sample the writers stay up for
+// --linger seconds (transient-local topics keep serving late joiners).
 #pragma once
 
 #include <functional>
@@ -12,8 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "deploy/recorder/log_format.hpp"
+#include "deploy/recorder/session.hpp"
 #include "idl/dds/node_runtime.hpp"
+#include "idl/dds/raw_cdr.hpp"
 
 namespace brids::record {
 
@@ -21,9 +24,9 @@ class ReplayNode {
  public:
   static constexpr std::string_view kKind = "replay";
   static constexpr std::string_view kExamples =
-      "brids_replay out/session.log --config deploy/config/sim_local.pbtxt --domain 5\n"
-      "brids_replay out/session.log --speed 4 --topics brids/pose,brids/frame\n"
-      "brids_replay out/session.log --fast --wait-readers 1 --linger 10\n";
+      "brids_replay out/session.mcap --config deploy/config/sim_local.pbtxt --domain 5\n"
+      "brids_replay out/session.mcap --speed 4 --topics brids/pose,brids/frame\n"
+      "brids_replay out/session.mcap --fast --wait-readers 1 --linger 10\n";
   struct Flags {
     std::string log;
     double speed = 1.0;
@@ -42,9 +45,7 @@ class ReplayNode {
   struct Channel {
     std::string name;
     std::uint64_t count = 0;
-    std::shared_ptr<void> writer;
-    std::function<void(const WireValue&)> write;
-    std::function<bool(unsigned, dds::Deadline)> wait_readers;
+    std::unique_ptr<dds::RawWriter> writer;
   };
   template <typename T>
   void Publish(const dds::TopicDef<T>& topic, std::uint32_t index);
@@ -53,8 +54,8 @@ class ReplayNode {
 
   dds::NodeContext& ctx_;
   Flags flags_;
-  LogContents contents_;
-  std::vector<std::unique_ptr<Channel>> by_index_;  // by header topic index; null = not replayed
+  SessionContents contents_;
+  std::vector<std::unique_ptr<Channel>> by_index_;  // by topic index; null = not replayed
   dds::WaitSet waitset_;
 };
 

@@ -1,12 +1,11 @@
-// Every BRIDS topic as a compile-time list, for the nodes that handle all of them (recorder,
-// replay), and the log header's description of them.
+// Every BRIDS topic as a compile-time list, for the code that handles all of them (recorder,
+// replay, the recording's decoders).
 #pragma once
 
 #include <string>
 #include <tuple>
 #include <vector>
 
-#include "deploy/recorder/log_format.hpp"
 #include "idl/dds/topics.hpp"
 
 namespace brids::record {
@@ -22,16 +21,6 @@ static_assert(std::tuple_size_v<decltype(kAllTopics)> == dds::kAllTopicNames.siz
 template <typename F>
 void ForEachTopic(F&& f) {
   std::apply([&](const auto&... topic) { (f(topic), ...); }, kAllTopics);
-}
-
-// The header's entry for 'topic'.
-template <typename T>
-LogTopic Describe(const dds::TopicDef<T>& topic) {
-  LogTopic t;
-  t.set_name(std::string(topic.name));
-  t.set_type(std::string(PayloadNameOf<T>()));
-  t.set_profile(std::string(dds::ProfileName(topic.profile)));
-  return t;
 }
 
 inline std::vector<std::string> AllTopicNames() {

@@ -1,10 +1,14 @@
 #include "idl/dds/raw_cdr.hpp"
 
+#include <dds/ddsi/ddsi_cdrstream.h>
 #include <dds/ddsi/ddsi_serdata.h>
 #include <dds/ddsi/ddsi_sertype.h>
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cstring>
+#include <limits>
 #include <thread>
 
 namespace brids::dds {
@@ -49,6 +53,58 @@ ddsi_sertype* DomainSertype(dds_entity_t participant, const dds_topic_descriptor
     if (Clock::now() > deadline) throw DdsError(where + ": no local sample", DDS_RETCODE_TIMEOUT);
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+}
+
+namespace {
+constexpr std::uint32_t kXcdr2 = 2;              // CDR_ENC_VERSION_2
+constexpr std::uint8_t kDelimitedCdr2Le = 0x09;  // D_CDR2_LE, the second header byte
+constexpr std::uint8_t kDelimitedCdr2Be = 0x08;  // D_CDR2_BE
+}  // namespace
+
+std::vector<std::uint8_t> EncodeCdr(const dds_topic_descriptor_t* type, const void* sample) {
+  dds_ostream_t os;
+  dds_ostream_init(&os, 0, kXcdr2);
+  struct Fini {
+    dds_ostream_t& os;
+    ~Fini() { dds_ostream_fini(&os); }
+  } fini{os};
+  // Native byte order is little endian on every machine BRIDS runs on (static_assert below):
+  // the header says D_CDR2_LE, as Cyclone's own serialiser does.
+  static_assert(std::endian::native == std::endian::little);
+  dds_stream_write(&os, static_cast<const char*>(sample), type->m_ops);
+  const std::uint32_t body = os.m_index;
+  const std::uint32_t padding = (4 - body % 4) % 4;  // the body is padded to 4 bytes
+  std::vector<std::uint8_t> out(4 + body + padding, 0);
+  out[1] = kDelimitedCdr2Le;
+  out[3] = static_cast<std::uint8_t>(padding);  // encapsulation options: trailing padding
+  std::memcpy(out.data() + 4, os.m_buffer, body);
+  return out;
+}
+
+std::string DecodeCdr(const dds_topic_descriptor_t* type, std::span<const std::uint8_t> cdr,
+                      void* sample) {
+  if (cdr.size() < 4) return std::to_string(cdr.size()) + " bytes: no encapsulation header";
+  if (cdr[0] != 0 || (cdr[1] != kDelimitedCdr2Le && cdr[1] != kDelimitedCdr2Be)) {
+    return "encapsulation " + std::to_string(cdr[0]) + "/" + std::to_string(cdr[1]) +
+           " is not XCDR2 delimited (0/8 or 0/9)";
+  }
+  if (cdr.size() - 4 > std::numeric_limits<std::uint32_t>::max() / 2) return "too large";
+  if (cdr.size() - 4 < (cdr[3] & 0x03u)) return "the padding is longer than the body";
+  const auto size = static_cast<std::uint32_t>(cdr.size() - 4 - (cdr[3] & 0x03u));
+  // An aligned, writable copy: normalising swaps bytes in place and checks every length.
+  std::vector<std::uint64_t> buffer((size + 7) / 8 + 1, 0);
+  char* data = reinterpret_cast<char*>(buffer.data());
+  std::memcpy(data, cdr.data() + 4, size);
+  std::uint32_t at = 0;
+  const bool swap = (cdr[1] == kDelimitedCdr2Be) == (std::endian::native == std::endian::little);
+  if (dds_stream_normalize_data(data, &at, size, swap, kXcdr2, type->m_ops) == nullptr) {
+    return "the " + std::to_string(size) + "-byte body is not a " + type->m_typename;
+  }
+  dds_istream_t is;
+  dds_istream_init(&is, size, data, kXcdr2);
+  dds_stream_read(&is, static_cast<char*>(sample), type->m_ops);
+  dds_istream_fini(&is);
+  return "";
 }
 
 }  // namespace internal

@@ -7,6 +7,11 @@
 // source timestamp given (or now). The type and QoS of the topic come from the TopicDef as for
 // Reader<T> / Writer<T>, so a raw and a typed endpoint of one topic match each other.
 //
+// Offline: EncodeCdr / DecodeCdr turn a value into those bytes and back with Cyclone's own
+// CDR stream code and the type's generated descriptor (no domain, no participant), so tools
+// that read a recording (export, plots) and the log converter use exactly the encoding the
+// bus uses; raw_cdr_test checks EncodeCdr(v) equals what a typed writer put on the bus.
+//
 // Schemas: WireIdlText() is idl/wire/brids.idl as built (wire::kWireIdl, generated with the
 // types), and WireTypeName<T>() the fully qualified IDL name of T ("brids::wire::Pose"): an
 // MCAP schema (encoding "omgidl") is exactly this pair.
@@ -40,6 +45,38 @@ struct RawSample {
   std::vector<std::uint8_t> cdr;  // encapsulation header + body (key fields only if !valid)
   SampleInfo info;
 };
+
+namespace internal {
+// The bytes (encapsulation header + XCDR2 body) of the C sample 'sample' of 'type'.
+std::vector<std::uint8_t> EncodeCdr(const dds_topic_descriptor_t* type, const void* sample);
+// Decodes 'cdr' into the zeroed C sample 'sample' of 'type' (the caller frees its contents with
+// dds_sample_free(sample, type, DDS_FREE_CONTENTS) either way). "" on success, else why not:
+// a short or unknown encapsulation header, or a body that is not a sample of the type.
+std::string DecodeCdr(const dds_topic_descriptor_t* type, std::span<const std::uint8_t> cdr,
+                      void* sample);
+}  // namespace internal
+
+// The bytes Cyclone puts on the bus for 'value' (XCDR2 little endian, as RawSample::cdr).
+template <WireType T>
+std::vector<std::uint8_t> EncodeCdr(const T& value) {
+  typename WireTraits<T>::CType c{};
+  WireTraits<T>::ToC(value, c);  // borrows value's buffers: c is not freed
+  return internal::EncodeCdr(WireTraits<T>::Descriptor(), &c);
+}
+
+// The value 'cdr' holds, or nullopt with 'why' set when the bytes are not a sample of T.
+template <WireType T>
+std::optional<T> DecodeCdr(std::span<const std::uint8_t> cdr, std::string& why) {
+  const dds_topic_descriptor_t* type = WireTraits<T>::Descriptor();
+  struct Owned {
+    const dds_topic_descriptor_t* type;
+    typename WireTraits<T>::CType c{};
+    ~Owned() { dds_sample_free(&c, type, DDS_FREE_CONTENTS); }
+  } owned{type};
+  why = internal::DecodeCdr(type, cdr, &owned.c);
+  if (!why.empty()) return std::nullopt;
+  return WireTraits<T>::FromC(owned.c);
+}
 
 class RawReader {
  public:

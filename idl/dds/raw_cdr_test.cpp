@@ -68,6 +68,12 @@ void RoundTrip(const TopicDef<T>& topic, const T& value, std::uint32_t domain_a,
   const std::size_t padding = taken.cdr[3] & 0x03;  // encapsulation options: trailing padding
   EXPECT_EQ(dheader + 8 + padding, taken.cdr.size());
   EXPECT_GT(taken.info.source_timestamp_ns, 0);
+  // Offline, without a domain: the same bytes from the value, the same value from the bytes.
+  EXPECT_EQ(EncodeCdr(value), taken.cdr);
+  std::string why;
+  const std::optional<T> decoded = DecodeCdr<T>(taken.cdr, why);
+  ASSERT_TRUE(decoded.has_value()) << why;
+  EXPECT_EQ(*decoded, value);
 
   const std::int64_t stamp = taken.info.source_timestamp_ns - 12345;
   raw_writer.Write(taken.cdr, stamp);
@@ -89,6 +95,42 @@ TEST(RawCdr, StringsAndSequencesSurviveTheRoundTrip) {
   RoundTrip(kEStopTopic, wire::EStop{9, true, "operator pressed the red button", 77}, 138, 139);
   wire::QTable table{3, 5, 2, 3, {1.5, -2.0, 0.25, 4.0, 5.5, -6.0}, {1, 2, 3, 4, 5, 6}};
   RoundTrip(kQTableTopic, table, 139, 138);
+  // A sequence of structs and a sequence of strings (each behind its own DHEADER in XCDR2).
+  RoundTrip(kEpisodeRecordTopic,
+            wire::EpisodeRecord{4,
+                                true,
+                                12,
+                                40,
+                                251.5,
+                                {1, 2},
+                                {{1, 0.75, 0.6}, {2, 0.5, 0.4}},
+                                "score_weighted",
+                                18446744073709551615ULL,
+                                {3},
+                                2,
+                                {"agent 3: gone", "x"}},
+            138, 139);
+}
+
+TEST(RawCdr, DecodeRefusesBytesThatAreNoSampleOfTheType) {
+  std::string why;
+  const std::vector<std::uint8_t> good = EncodeCdr(wire::EStop{9, true, "stop", 77});
+  ASSERT_TRUE(DecodeCdr<wire::EStop>(good, why).has_value()) << why;
+  // Every cut of the bytes is refused with a reason (the string's length then overruns).
+  for (std::size_t n = 0; n + 4 < good.size(); ++n) {
+    const std::vector<std::uint8_t> cut(good.begin(), good.begin() + static_cast<long>(n));
+    EXPECT_FALSE(DecodeCdr<wire::EStop>(cut, why).has_value()) << n;
+    EXPECT_FALSE(why.empty()) << n;
+  }
+  std::vector<std::uint8_t> plain = good;
+  plain[1] = 0x01;  // classic CDR little endian: not what the type is written in
+  EXPECT_FALSE(DecodeCdr<wire::EStop>(plain, why).has_value());
+  EXPECT_NE(why.find("not XCDR2"), std::string::npos) << why;
+  std::vector<std::uint8_t> huge = good;
+  huge[4] = 0xFF;  // the DHEADER claims more bytes than there are
+  huge[5] = 0xFF;
+  EXPECT_FALSE(DecodeCdr<wire::EStop>(huge, why).has_value());
+  EXPECT_NE(why.find("is not a brids::wire::EStop"), std::string::npos) << why;
 }
 
 TEST(RawCdr, TheBytesAreXcdr2AsTheIdlSays) {

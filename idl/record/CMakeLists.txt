@@ -1,6 +1,7 @@
-# idl/record/: what BRIDS writes to disk (saved policies, recorded logs, checkpoints),
-# protobuf, and the durable-file layer they share (atomic replacement, checksummed frames);
-# no DDS.
+# idl/record/: what BRIDS writes to disk: saved policies and checkpoints (protobuf), the MCAP
+# library of the recordings (mcap/), and the durable-file layer (atomic replacement,
+# checksummed frames); no DDS. log.proto is the frozen format of the old session logs, read
+# only by brids_log_convert (deploy/recorder/legacy_log.hpp).
 find_package(ZLIB REQUIRED)
 
 brids_proto_library(brids_record_proto PROTOS policy.proto log.proto checkpoint.proto)

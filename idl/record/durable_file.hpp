@@ -5,8 +5,9 @@
 //  - framed append-only logs: each record is a frame (sync word, length, CRC-32 of length and
 //    payload, payload), appended and fsync'ed (AppendFramesDurably); a reader checks every
 //    frame (CheckFrame) and, after a torn or corrupt one, resynchronises on the next frame
-//    that checks out (ResyncFrame). The session log (deploy/recorder/log_format.hpp) and the
-//    coordinator checkpoint (coordinator/checkpoint.hpp) share these frames.
+//    that checks out (ResyncFrame). The old session log (read only now:
+//    deploy/recorder/legacy_log.hpp) and the coordinator checkpoint
+//    (coordinator/checkpoint.hpp) share these frames.
 #pragma once
 
 #include <cstdint>

@@ -8,6 +8,12 @@
 //       reader reads it up to the last whole chunk, as BIN dump --recover does.
 //   node mcap_check.mjs js-file BIN DIR      a file of the official writer: BIN dump (brids_mcap)
 //       reads exactly what was written.
+//   node mcap_check.mjs recording FILE MANIFEST [--torn N]   a brids_recorder recording of a
+//       distributed run (tests/integration/recorder): both official readers accept every record
+//       and CRC, every channel has its omgidl schema, and per topic the messages decode to
+//       exactly the values an independent DDS subscriber received (MANIFEST, JSON). --torn N: a
+//       recorder killed mid-run; the stream reader reads N messages in whole chunks, each the
+//       published value of its frame, in order.
 // Exit 0 when every check holds, 1 otherwise (the failed check on stderr), 2 bad usage.
 import assert from "node:assert/strict";
 import { spawn, spawnSync } from "node:child_process";
@@ -72,6 +78,7 @@ const text = new TextEncoder();
 // Decoded values in the manifest's form: 64-bit integers as strings, arrays as plain arrays.
 function normalize(v) {
   if (typeof v === "bigint") return v.toString();
+  if (typeof v === "number" && !Number.isFinite(v)) return null;  // as the manifests write it
   if (ArrayBuffer.isView(v)) return Array.from(v, normalize);
   if (Array.isArray(v)) return v.map(normalize);
   if (v !== null && typeof v === "object") {
@@ -278,10 +285,122 @@ async function jsFileOnce(bin, dir, compressed) {
   return `${compressed ? "zstd" : "uncompressed"}: ${messages.length} messages in ${indexed.chunk_count} chunks`;
 }
 
+// Decoders by channel id from the channels and schemas a reader found; checks each channel.
+function channelDecoders(channelsById, schemasById) {
+  const decoders = new Map();
+  for (const [id, channel] of channelsById) {
+    const schema = schemasById.get(channel.schemaId);
+    assert.ok(schema, `channel ${channel.topic} has its schema`);
+    assert.equal(schema.encoding, "omgidl", `${channel.topic}: schema encoding`);
+    assert.equal(channel.messageEncoding, "cdr", `${channel.topic}: message encoding`);
+    assert.match(schema.name, /^brids::wire::[A-Za-z]+$/, `${channel.topic}: schema name`);
+    const reader = new MessageReader(schema.name, parseIDL(new TextDecoder().decode(schema.data)));
+    const decode = (data) => {
+      if (KNOWN_DECODER_GAPS.has(schema.name)) {
+        assert.throws(() => reader.readMessage(data), RangeError,
+          `${schema.name}: the decoder gap (${KNOWN_DECODER_GAPS.get(schema.name)}) is closed: update the list`);
+        return normalize(decodeEpisodeRecordByHand(data));
+      }
+      return normalize(reader.readMessage(data));
+    };
+    decoders.set(id, { topic: channel.topic, type: schema.name, decode });
+  }
+  return decoders;
+}
+
+// A value as canonical JSON (keys sorted), so values compare as text.
+function canonical(v) {
+  if (Array.isArray(v)) return `[${v.map(canonical).join(",")}]`;
+  if (v !== null && typeof v === "object") {
+    return `{${Object.keys(v).sort().map((k) => `${JSON.stringify(k)}:${canonical(v[k])}`).join(",")}}`;
+  }
+  return JSON.stringify(v);
+}
+
+async function recording(file, manifestPath, torn, tornCount) {
+  const bytes = new Uint8Array(readFileSync(file));
+  const want = JSON.parse(readFileSync(manifestPath, "utf8")).topics;
+  const { records, done } = streamRecords(bytes);
+  const byType = (t) => records.filter((r) => r.type === t);
+  assert.equal(byType("Header").length, 1);
+  assert.equal(byType("Header")[0].profile, "x-brids");
+  for (const c of byType("Chunk")) assert.equal(c.compression, "zstd", "chunks are zstd");
+  const meta = byType("Metadata").filter((m) => m.name === "brids");
+  assert.equal(meta.length, 1, "the brids metadata record");
+  assert.ok(meta[0].metadata.get("config_text").includes("episode"), "the deployment config");
+  assert.match(meta[0].metadata.get("wire_schema_fingerprint"), /^[0-9a-f]+$/);
+  const schemas = new Map(byType("Schema").map((s) => [s.id, s]));
+  const channels = new Map(byType("Channel").map((c) => [c.id, c]));
+  const idl = new TextDecoder().decode([...schemas.values()][0].data);
+  const declared = /WIRE_SCHEMA_VERSION\s*=\s*(\d+)/.exec(idl);
+  assert.ok(declared, "the schema declares WIRE_SCHEMA_VERSION");
+  assert.equal(meta[0].metadata.get("wire_schema_version"), declared[1]);
+  const streamDecoders = channelDecoders(channels, schemas);
+  const streamMessages = byType("Message");
+
+  if (torn) {
+    assert.ok(!done, "a killed recorder's file has no footer");
+    await assert.rejects(McapIndexedReader.Initialize({ readable: new TempBuffer(bytes), decompressHandlers }),
+      "the indexed reader refuses a file without summary");
+    assert.equal(streamMessages.length, tornCount, "the same messages as brids_mcap Recover");
+    const published = want["brids/pose"];
+    let last = -1;
+    for (const m of streamMessages) {
+      const d = streamDecoders.get(m.channelId);
+      assert.equal(d.topic, "brids/pose");
+      const v = d.decode(m.data);
+      assert.ok(v.frame > last, "in publication order");
+      assert.deepEqual(v, published[v.frame], `pose of frame ${v.frame} as published`);
+      last = v.frame;
+    }
+    return `${streamMessages.length} messages in ${byType("Chunk").length} whole chunks of a killed recorder`;
+  }
+
+  assert.ok(done, "stream reader: the file ends with a footer and magic");
+  const footer = byType("Footer")[0];
+  const dataEndOffset = Number(footer.summaryStart) - 13;
+  assert.equal(byType("DataEnd")[0].dataSectionCrc, crc32(bytes.subarray(0, dataEndOffset)), "data section CRC");
+  const indexed = await McapIndexedReader.Initialize({ readable: new TempBuffer(bytes), decompressHandlers });
+  const total = Object.values(want).reduce((n, v) => n + v.length, 0);
+  assert.equal(indexed.statistics.messageCount, BigInt(total), "statistics: as many as the subscriber received");
+  assert.equal(streamMessages.length, total, "stream reader: message count");
+  assert.ok(indexed.chunkIndexes.length >= 1);
+  const decoders = channelDecoders(indexed.channelsById, indexed.schemasById);
+  const got = new Map();
+  for await (const m of indexed.readMessages({ validateCrcs: true })) {
+    const d = decoders.get(m.channelId);
+    assert.ok(m.logTime >= m.publishTime - 5_000_000_000n, `${d.topic}: log time is the receive time`);
+    if (!got.has(d.topic)) got.set(d.topic, []);
+    got.get(d.topic).push(canonical(d.decode(m.data)));
+  }
+  const topics = [...new Set([...got.keys(), ...Object.keys(want)])].sort();
+  for (const topic of topics) {
+    const g = (got.get(topic) ?? []).slice().sort();
+    const w = (want[topic] ?? []).map(canonical).sort();
+    assert.equal(g.length, w.length, `${topic}: messages in the file vs received by the subscriber`);
+    g.forEach((x, i) => assert.equal(x, w[i], `${topic}: a decoded message differs from what the subscriber received`));
+  }
+  const gaps = [...new Set([...decoders.values()].map((d) => d.type).filter((t) => KNOWN_DECODER_GAPS.has(t)))];
+  return `${total} messages on ${topics.length} topics (${decoders.size} channels) in ${indexed.chunkIndexes.length} zstd chunks ` +
+    `equal to the subscriber's; decoded by hand (decoder gap): ${gaps.join(", ") || "none"}`;
+}
+
 const checks = { "brids-file": bridsFile, torn, "js-file": jsFile };
-const [name, bin, dir] = process.argv.slice(2);
+const [name, bin, dir, ...rest] = process.argv.slice(2);
+if (name === "recording" && bin && dir) {
+  const tornAt = rest.indexOf("--torn");
+  try {
+    console.log(`recording: ${await recording(bin, dir, tornAt >= 0, Number(rest[tornAt + 1]))}`);
+    console.log("1 passed, 0 failed");
+  } catch (e) {
+    console.error(`recording: ${e.stack ?? e}`);
+    console.log("0 passed, 1 failed");
+    process.exit(1);
+  }
+  process.exit(0);
+}
 if (!checks[name] || !bin || !dir) {
-  console.error("usage: node mcap_check.mjs brids-file|torn|js-file BIN SCRATCH_DIR");
+  console.error("usage: node mcap_check.mjs brids-file|torn|js-file BIN SCRATCH_DIR | recording FILE MANIFEST [--torn N]");
   process.exit(2);
 }
 rmSync(dir, { recursive: true, force: true });

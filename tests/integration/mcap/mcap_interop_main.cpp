@@ -23,40 +23,17 @@
 #include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/raw_cdr.hpp"
 #include "idl/record/mcap/mcap.hpp"
+#include "tests/integration/mcap/wire_json.hpp"
 
 namespace {
 
 using namespace std::chrono_literals;
+namespace test_json = brids::test_json;
 using brids::dds::In;
 
-std::string Quote(std::string_view s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-// 64-bit integers as strings (JSON numbers lose them).
-template <typename I>
-std::string Big(I v) {
-  return Quote(std::to_string(v));
-}
+using test_json::Big;
+using test_json::Json;
+using test_json::Quote;
 
 template <typename T, typename F>
 std::string List(const std::vector<T>& v, F f) {
@@ -76,43 +53,6 @@ std::string Hex(std::span<const std::uint8_t> b) {
 }
 
 namespace wire = brids::wire;
-
-// A value as the manifest's JSON, member by member from the IDL (wire::ForEachMember): the
-// decoders' form (64-bit integers as strings, enums as numbers, nested structs as objects).
-template <typename T>
-std::string Json(const T& v);
-
-template <typename M>
-std::string JsonValue(const M& m) {
-  if constexpr (requires { wire::Describe<M>::kName; }) {
-    return Json(m);
-  } else if constexpr (std::is_same_v<M, std::string>) {
-    return Quote(m);
-  } else if constexpr (std::is_same_v<M, bool>) {
-    return m ? "true" : "false";
-  } else if constexpr (std::is_enum_v<M>) {
-    return std::to_string(static_cast<std::uint32_t>(m));
-  } else if constexpr (std::is_floating_point_v<M>) {
-    return Num(m);
-  } else if constexpr (std::is_integral_v<M> && sizeof(M) == 8) {
-    return Big(m);
-  } else if constexpr (std::is_integral_v<M>) {
-    return std::to_string(m);
-  } else {  // a sequence or an array
-    std::string out = "[";
-    for (std::size_t i = 0; i < m.size(); ++i) out += (i ? "," : "") + JsonValue(m[i]);
-    return out + "]";
-  }
-}
-
-template <typename T>
-std::string Json(const T& v) {
-  std::string out;
-  wire::ForEachMember(v, [&](std::string_view name, const auto& m) {
-    out += (out.empty() ? "{\"" : ",\"") + std::string(name) + "\":" + JsonValue(m);
-  });
-  return out + "}";
-}
 
 std::uint64_t NowNs() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(

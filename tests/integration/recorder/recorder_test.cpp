@@ -1,10 +1,13 @@
 // Recording and replay over real processes: a short distributed run (brids_launch --only
 // simulator,agent, then --only coordinator once the recorder and this process, an independent
 // observer, are matched with every simulator and agent writer; runtime.observers=2 makes the
-// nodes wait for both) in domain 80 while brids_recorder records it; brids_replay then
-// publishes the log into fresh domains (180: a subscriber with deep histories; 181: a headless
-// brids_viewer), and brids_export turns it into CSV. Domain 81: the recorder joining late
-// still gets every transient-local topic. Loopback only; domain ids 80, 81, 180, 181.
+// nodes wait for both) in domain 80 while brids_recorder records it to MCAP; the official
+// reader (@mcap/core, by Node: tests/js/mcap_check.mjs) reads the file and Foxglove's decoder
+// decodes every message to what the observer saw; brids_replay then publishes the recording
+// into fresh domains (180: a subscriber with deep histories; 181: a headless brids_viewer), and
+// brids_export turns it into CSV. Domain 81: the recorder joining late still gets every
+// transient-local topic. Domain 163: a recorder killed (SIGKILL) while recording leaves a file
+// that opens up to its last whole chunk. Loopback only; domain ids 80, 81, 163, 180, 181.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,15 +20,18 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
+#include <thread>
 #include <tuple>
 
-#include "deploy/recorder/log_export.hpp"
-#include "deploy/recorder/log_format.hpp"
+#include "deploy/recorder/csv_export.hpp"
+#include "deploy/recorder/session.hpp"
 #include "deploy/recorder/topic_set.hpp"
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/raw_cdr.hpp"
 #include "perception/node/arena_view.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
+#include "tests/integration/mcap/wire_json.hpp"
 
 namespace brids::record {
 namespace {
@@ -34,6 +40,7 @@ using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 using lockstep::NodeArgv;
 using lockstep::Process;
+namespace test_json = brids::test_json;
 
 const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
 const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_local.pbtxt";
@@ -102,13 +109,30 @@ std::map<std::string, std::uint32_t> RecorderWriters(const std::string& log) {
   return out;
 }
 
-// Each topic's samples in the log, in log order.
-std::map<std::string, std::vector<WireValue>> ByTopic(const LogContents& log) {
+// Each topic's samples in the recording, in file order.
+std::map<std::string, std::vector<WireValue>> ByTopic(const SessionContents& log) {
   std::map<std::string, std::vector<WireValue>> out;
-  for (const auto& s : log.samples) {
-    out[log.header.topics(static_cast<int>(s.topic)).name()].push_back(s.value);
-  }
+  for (const auto& s : log.samples) out[log.topics[s.topic].name].push_back(s.value);
   return out;
+}
+
+// What a subscriber saw as JSON for tests/js/mcap_check.mjs: {"topics": {"brids/pose":
+// [value, ...], ...}} in the decoders' form (tests/integration/mcap/wire_json.hpp).
+void WriteManifest(const fs::path& file,
+                   const std::map<std::string, std::vector<WireValue>>& seen) {
+  std::ofstream out(file);
+  out << "{\"topics\":{";
+  bool first_topic = true;
+  for (const auto& [topic, values] : seen) {
+    out << (first_topic ? "\n" : ",\n") << test_json::Quote(topic) << ":[";
+    first_topic = false;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      out << (i ? ",\n" : "\n")
+          << std::visit([](const auto& v) { return test_json::Json(v); }, values[i]);
+    }
+    out << "]";
+  }
+  out << "}}\n";
 }
 
 std::map<PoseKey, wire::Pose> PosesOf(const std::vector<WireValue>& values) {
@@ -191,7 +215,7 @@ class Recording : public ::testing::Test {
     auto* s = new Session;
     g_session = s;
     s->dir = lockstep::TestDir("recorder_session");
-    s->log = s->dir / "session.log";
+    s->log = s->dir / "session.mcap";
     // The recorder and this observer see the run from its first sample (runtime.observers).
     auto overrides = Overrides(80, s->dir);
     overrides.push_back("runtime.observers=2");
@@ -243,6 +267,7 @@ class Recording : public ::testing::Test {
     s->recorder_exit = recorder.Stop(dds::In(15s));
     observer.Poll();
     s->live = observer.seen();
+    WriteManifest(s->dir / "observer.json", s->live);
     s->launch_log = launch.Log() + nodes.Log();
     s->recorder_log = recorder.Log();
   }
@@ -261,12 +286,14 @@ TEST_F(Recording, LogHoldsWhatTheBusCarried) {
   }
   ASSERT_EQ(s.recorder_exit, 0) << s.recorder_log;
   EXPECT_NE(s.recorder_log.find("recorded "), std::string::npos) << s.recorder_log;
-  const LogContents log = ReadLog(s.log);
-  EXPECT_TRUE(log.warnings.empty());
-  EXPECT_EQ(log.header.wire_schema_version(), wire::kWireSchemaVersion);
-  EXPECT_EQ(log.header.topics_size(), static_cast<int>(dds::kAllTopicNames.size()));
-  EXPECT_EQ(log.header.domain_id(), 80u);
-  EXPECT_EQ(RecordedConfig(log.header, s.log).episode().iterations(), kIterations);
+  const SessionContents log = ReadSession(s.log);
+  EXPECT_TRUE(log.warnings.empty()) << log.warnings.front();
+  EXPECT_TRUE(log.complete);
+  EXPECT_EQ(log.info.wire_schema_version, wire::kWireSchemaVersion);
+  EXPECT_EQ(log.info.wire_schema_fingerprint, wire::kWireSchemaFingerprint);
+  EXPECT_EQ(log.topics.size(), dds::kAllTopicNames.size());
+  EXPECT_EQ(log.info.domain_id, 80u);
+  EXPECT_EQ(RecordedConfig(log.info, s.log).episode().iterations(), kIterations);
   const auto recorded = ByTopic(log);
   // Every frame of every episode, poses and frame markers, as the observer saw them.
   const auto poses = PosesOf(recorded.at("brids/pose"));
@@ -294,38 +321,47 @@ TEST_F(Recording, LogHoldsWhatTheBusCarried) {
   // Writer order across topics is kept: in the writers' source-timestamp order the log holds,
   // each frame marker follows its frame's poses. (Arrival order across topics is not the
   // writers' order: DDS orders per writer, and a repaired pose may arrive after its frame.)
-  std::vector<LoggedSample> by_source = log.samples;
+  std::vector<SessionSample> by_source = log.samples;
   std::stable_sort(by_source.begin(), by_source.end(), [](const auto& a, const auto& b) {
     return a.source_timestamp_ns < b.source_timestamp_ns;
   });
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> poses_before;
   for (const auto& smp : by_source) {
     if (const auto* p = std::get_if<wire::Pose>(&smp.value);
-        p != nullptr && log.header.topics(static_cast<int>(smp.topic)).name() == "brids/pose") {
+        p != nullptr && log.topics[smp.topic].name == "brids/pose") {
       ++poses_before[{p->episode, p->frame}];
     } else if (const auto* f = std::get_if<wire::Frame>(&smp.value)) {
       const std::pair<std::uint32_t, std::uint32_t> key{f->episode, f->number};
       EXPECT_EQ(poses_before[key], kAgents + 1)
-          << "frame marker " << f->episode << "/" << f->number << " at offset " << smp.offset;
+          << "frame marker " << f->episode << "/" << f->number << ", message " << smp.sequence;
     }
   }
 }
 
 TEST_F(Recording, ReplayIntoAFreshDomainDeliversTheSameSamplesInOrder) {
   const Session& s = *g_session;
-  const auto recorded = ByTopic(ReadLog(s.log));
+  const SessionContents log = ReadSession(s.log);
+  const auto recorded = ByTopic(log);
   std::size_t total = 0;
   for (const auto& [topic, values] : recorded) total += values.size();
   const auto cfg = config::LoadConfig(kConfig, Overrides(180, s.dir));
   dds::Domain domain(180, dds::CycloneXml(cfg.config.runtime().network()));
   dds::Participant participant(domain, "replay-subscriber");
   Subscriber subscriber(participant);
+  dds::RawReader raw_poses(participant, dds::kPoseTopic, Deep());  // the bytes on the bus
+  std::vector<std::vector<std::uint8_t>> pose_bytes;
   Process replay({(kBin / "brids_replay").string(), s.log.string(), "--config", kConfig.string(),
                   "--domain", "180", "--wait-readers", "1", "--linger", "60"},
                  s.dir / "replay.log", s.dir);
   std::size_t seen = 0;
+  const auto take_bytes = [&] {
+    for (auto& r : raw_poses.Take()) {
+      if (r.info.valid) pose_bytes.push_back(std::move(r.cdr));
+    }
+  };
   dds::internal::PollUntil(
       [&] {
+        take_bytes();
         subscriber.Poll();
         seen = 0;
         for (const auto& [topic, values] : subscriber.seen()) seen += values.size();
@@ -340,7 +376,31 @@ TEST_F(Recording, ReplayIntoAFreshDomainDeliversTheSameSamplesInOrder) {
   // Every sample of every topic, instance by instance in log order (DDS orders a reader's
   // samples per instance; a take returns them grouped by instance).
   EXPECT_EQ(Difference(subscriber.seen(), recorded), "");
+  // Bit for bit: the bytes replay put on the bus are the recorded bytes.
+  take_bytes();
+  std::vector<std::vector<std::uint8_t>> recorded_bytes;
+  for (const auto& smp : log.samples) {
+    if (log.topics[smp.topic].name == "brids/pose") recorded_bytes.push_back(smp.cdr);
+  }
+  std::sort(pose_bytes.begin(), pose_bytes.end());
+  std::sort(recorded_bytes.begin(), recorded_bytes.end());
+  EXPECT_EQ(pose_bytes.size(), recorded_bytes.size());
+  EXPECT_TRUE(pose_bytes == recorded_bytes);
   EXPECT_EQ(replay.Stop(dds::In(15s)), 0) << replay.Log();
+}
+
+// The official MCAP reader (@mcap/core) and Foxglove's OMG IDL decoder, run by Node, read the
+// recording: every record valid, every channel with its omgidl schema, per topic as many
+// messages as the independent observer received and each decoding to the observer's values.
+TEST_F(Recording, OfficialReaderAndDecoderSeeWhatTheObserverSaw) {
+  const Session& s = *g_session;
+  ASSERT_EQ(s.recorder_exit, 0) << s.recorder_log;
+  ASSERT_FALSE(std::string(BRIDS_NODE).empty()) << "node is needed (./brids deps installs it)";
+  Process check({BRIDS_NODE, (fs::path(BRIDS_JS_DIR) / "mcap_check.mjs").string(), "recording",
+                 s.log.string(), (s.dir / "observer.json").string()},
+                s.dir / "mcap_check.log", BRIDS_JS_DIR);
+  EXPECT_EQ(lockstep::ExitCode(check.Wait(dds::In(120s))), 0) << check.Log();
+  EXPECT_NE(check.Log().find("recording: "), std::string::npos) << check.Log();
 }
 
 // Splits a CSV data line.
@@ -357,7 +417,7 @@ TEST_F(Recording, ExportedPoseCsvHoldsTheRecordedPoses) {
   Process exporter({(kBin / "brids_export").string(), s.log.string(), out.string()},
                    s.dir / "export.log", s.dir);
   ASSERT_EQ(lockstep::ExitCode(exporter.Wait(dds::In(60s))), 0) << exporter.Log();
-  const auto poses = ByTopic(ReadLog(s.log)).at("brids/pose");
+  const auto poses = ByTopic(ReadSession(s.log)).at("brids/pose");
   std::ifstream in(out / "pose.csv");
   ASSERT_TRUE(in) << exporter.Log();
   std::string line;
@@ -433,12 +493,12 @@ TEST_F(Recording, HeadlessViewerOnTheReplayDrawsRobotsAtTheirRecordedPositions) 
       s.dir / "replay_viewer.log", s.dir);
   ASSERT_TRUE(viewer.WaitForLog("viewer ready", dds::In(20s))) << viewer.Log();
   // The poses and frames, paced to last about 8 s whatever the live run took.
-  const LogContents log = ReadLog(s.log);
+  const SessionContents log = ReadSession(s.log);
   std::int64_t first_ns = -1, last_ns = 0;
   for (const auto& smp : log.samples) {
     if (!std::holds_alternative<wire::Pose>(smp.value)) continue;
-    if (first_ns < 0) first_ns = smp.elapsed_ns;
-    last_ns = smp.elapsed_ns;
+    if (first_ns < 0) first_ns = smp.receive_unix_ns;
+    last_ns = smp.receive_unix_ns;
   }
   ASSERT_GE(first_ns, 0);
   const double speed = std::max(1e-3, static_cast<double>(last_ns - first_ns) / 1e9 / 8.0);
@@ -492,7 +552,7 @@ TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
       dir / "probe.log", dir);
   ASSERT_TRUE(probe.WaitForLog("published every topic with pattern 3", dds::In(20s)))
       << probe.Log();
-  const auto log = dir / "late.log";
+  const auto log = dir / "late.mcap";
   Process recorder(NodeArgv("brids_recorder", kConfig, overrides,
                             {"--output", log.string(), "--flush-ms", "20"}),
                    dir / "recorder.log", dir);
@@ -502,8 +562,11 @@ TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
   std::map<std::string, std::vector<WireValue>> got;
   dds::internal::PollUntil(
       [&] {
-        if (!fs::exists(log)) return false;
-        got = ByTopic(ReadLog(log));
+        try {
+          got = ByTopic(ReadSession(log));  // the file being written: no summary yet
+        } catch (const SessionError&) {
+          return false;  // not created yet
+        }
         for (const auto& t : latched) {
           if (!got.contains(t)) return false;
         }
@@ -511,7 +574,7 @@ TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
       },
       dds::In(30s), 20ms);
   EXPECT_EQ(recorder.Stop(dds::In(15s)), 0) << recorder.Log();
-  got = ByTopic(ReadLog(log));
+  got = ByTopic(ReadSession(log));
   for (const auto& t : latched) ASSERT_EQ(got[t].size(), 1u) << t << "\n" << recorder.Log();
   EXPECT_EQ(std::get<wire::EStop>(got["brids/estop"][0]), (wire::EStop{3, true, "brids-3", 3}));
   EXPECT_EQ(std::get<wire::EpisodeControl>(got["brids/episode"][0]),
@@ -524,13 +587,84 @@ TEST(RecorderLateJoin, GetsEveryTransientLocalTopic) {
   }
 }
 
+// A recorder killed (SIGKILL) while it records leaves a file that opens up to its last whole
+// chunk: the summary is missing, every message before the kill's chunk is there, in order.
+// Checked with this library and with the official reader (mcap_check.mjs recording --torn).
+TEST(RecorderKilled, FileOpensUpToItsLastWholeChunk) {
+  const auto dir = lockstep::TestDir("recorder_killed");
+  const std::vector<std::string> overrides{"runtime.domain_id=163"};
+  const auto cfg = config::LoadConfig(kConfig, overrides);
+  dds::Domain domain(163, dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(domain, "recorder-killed-publisher");
+  dds::Writer<wire::Pose> writer(participant, dds::kPoseTopic);
+  const auto file = dir / "killed.mcap";
+  Process recorder(
+      NodeArgv("brids_recorder", kConfig, overrides,
+               {"--output", file.string(), "--topics", "brids/pose", "--flush-ms", "20"}),
+      dir / "recorder.log", dir);
+  ASSERT_TRUE(writer.WaitForReaders(1, dds::In(20s))) << recorder.Log();
+  // Poses of one instance, frame k, until the file holds at least 200 of them; then SIGKILL
+  // while the writer keeps publishing (the recorder is mid-chunk).
+  std::vector<wire::Pose> published;
+  std::size_t in_file = 0;
+  const auto deadline = dds::In(60s);
+  while (in_file < 200 && dds::Clock::now() < deadline) {
+    for (int i = 0; i < 20; ++i) {
+      wire::Pose p{2,
+                   wire::EntityKind::kRobot,
+                   10.0 + static_cast<double>(published.size()),
+                   -0.5 * static_cast<double>(published.size()),
+                   0.25,
+                   1,
+                   static_cast<std::uint32_t>(published.size())};
+      writer.Write(p);
+      published.push_back(p);
+    }
+    std::this_thread::sleep_for(5ms);  // a paced publisher, not a wait for a result
+    try {
+      in_file = ReadSession(file).samples.size();
+    } catch (const SessionError&) {
+      in_file = 0;  // not created yet
+    }
+  }
+  ASSERT_GE(in_file, 200u) << recorder.Log();
+  ASSERT_EQ(::kill(recorder.pid(), SIGKILL), 0);
+  EXPECT_EQ(lockstep::ExitCode(recorder.Wait(dds::In(10s))), 128 + SIGKILL);
+
+  const SessionContents c = ReadSession(file);
+  EXPECT_FALSE(c.complete);
+  ASSERT_FALSE(c.warnings.empty());
+  EXPECT_NE(c.warnings[0].find(file.string() + ": offset "), std::string::npos) << c.warnings[0];
+  EXPECT_NE(c.warnings[0].find("read without the summary"), std::string::npos) << c.warnings[0];
+  ASSERT_GE(c.samples.size(), in_file);
+  // In publication order, each the pose published (a best-effort pose may be missing).
+  std::int64_t last_frame = -1;
+  for (std::size_t i = 0; i < c.samples.size(); ++i) {
+    const auto& p = std::get<wire::Pose>(c.samples[i].value);
+    ASSERT_LT(p.frame, published.size()) << i;
+    ASSERT_GT(static_cast<std::int64_t>(p.frame), last_frame) << i;
+    ASSERT_EQ(p, published[p.frame]) << i;
+    last_frame = p.frame;
+  }
+  // The official stream reader agrees (every whole chunk, CRCs valid; a prefix of the poses).
+  std::map<std::string, std::vector<WireValue>> published_by_topic;
+  for (const auto& p : published) published_by_topic["brids/pose"].push_back(p);
+  WriteManifest(dir / "published.json", published_by_topic);
+  ASSERT_FALSE(std::string(BRIDS_NODE).empty()) << "node is needed (./brids deps installs it)";
+  Process check(
+      {BRIDS_NODE, (fs::path(BRIDS_JS_DIR) / "mcap_check.mjs").string(), "recording", file.string(),
+       (dir / "published.json").string(), "--torn", std::to_string(c.samples.size())},
+      dir / "mcap_check.log", BRIDS_JS_DIR);
+  EXPECT_EQ(lockstep::ExitCode(check.Wait(dds::In(120s))), 0) << check.Log();
+}
+
 // Bad input: one-line errors naming the place, usage errors exit 2.
 TEST(RecorderBadInput, UnknownTopicAndBadLogAreOneLineErrors) {
   const auto dir = lockstep::TestDir("recorder_bad_input");
   {
     Process p(
         NodeArgv("brids_recorder", kConfig, {"runtime.domain_id=81"},
-                 {"--output", (dir / "x.log").string(), "--topics", "brids/pose,brids/posse"}),
+                 {"--output", (dir / "x.mcap").string(), "--topics", "brids/pose,brids/posse"}),
         dir / "topics.log", dir);
     EXPECT_EQ(lockstep::ExitCode(p.Wait(dds::In(20s))), 2);
     EXPECT_NE(p.Log().find("--topics: unknown topic 'brids/posse' (known: brids/pose,"),
@@ -544,7 +678,7 @@ TEST(RecorderBadInput, UnknownTopicAndBadLogAreOneLineErrors) {
     Process p(argv, dir / (program + ".log"), dir);
     EXPECT_EQ(lockstep::ExitCode(p.Wait(dds::In(20s))), 2) << program;
     EXPECT_NE(p.Log().find((dir / "notalog.log").string() +
-                           ": offset 0: not a BRIDS log (no BRIDSLOG magic)"),
+                           ": offset 0: not an MCAP recording (no MCAP magic)"),
               std::string::npos)
         << p.Log();
   }
