@@ -603,31 +603,41 @@ TEST(RecorderKilled, FileOpensUpToItsLastWholeChunk) {
                {"--output", file.string(), "--topics", "brids/pose", "--flush-ms", "20"}),
       dir / "recorder.log", dir);
   ASSERT_TRUE(writer.WaitForReaders(1, dds::In(20s))) << recorder.Log();
-  // Poses of one instance, frame k, until the file holds at least 200 of them; then SIGKILL
-  // while the writer keeps publishing (the recorder is mid-chunk).
+  // Rounds of 20 poses of one instance (frame k = the k-th published): each round is in the
+  // file within --flush-ms (the wait allows 5 s), although the 1 MiB chunk is far from full;
+  // then 20 more, and SIGKILL while they are in the open chunk.
   std::vector<wire::Pose> published;
-  std::size_t in_file = 0;
-  const auto deadline = dds::In(60s);
-  while (in_file < 200 && dds::Clock::now() < deadline) {
+  const auto publish = [&] {
     for (int i = 0; i < 20; ++i) {
+      const auto k = static_cast<double>(published.size());
       wire::Pose p{2,
                    wire::EntityKind::kRobot,
-                   10.0 + static_cast<double>(published.size()),
-                   -0.5 * static_cast<double>(published.size()),
+                   10.0 + k,
+                   -0.5 * k,
                    0.25,
                    1,
                    static_cast<std::uint32_t>(published.size())};
       writer.Write(p);
       published.push_back(p);
     }
-    std::this_thread::sleep_for(5ms);  // a paced publisher, not a wait for a result
+  };
+  const auto in_file = [&] {
     try {
-      in_file = ReadSession(file).samples.size();
+      return ReadSession(file).samples.size();  // the file being written: no summary yet
     } catch (const SessionError&) {
-      in_file = 0;  // not created yet
+      return std::size_t{0};  // not created yet
     }
+  };
+  for (int round = 0; round < 10; ++round) {
+    publish();
+    ASSERT_TRUE(
+        dds::internal::PollUntil([&] { return in_file() == published.size(); }, dds::In(5s), 5ms))
+        << "round " << round << ": " << in_file() << " of " << published.size()
+        << " poses in the file\n"
+        << recorder.Log();
   }
-  ASSERT_GE(in_file, 200u) << recorder.Log();
+  const std::size_t flushed = published.size();
+  publish();
   ASSERT_EQ(::kill(recorder.pid(), SIGKILL), 0);
   EXPECT_EQ(lockstep::ExitCode(recorder.Wait(dds::In(10s))), 128 + SIGKILL);
 
@@ -636,15 +646,12 @@ TEST(RecorderKilled, FileOpensUpToItsLastWholeChunk) {
   ASSERT_FALSE(c.warnings.empty());
   EXPECT_NE(c.warnings[0].find(file.string() + ": offset "), std::string::npos) << c.warnings[0];
   EXPECT_NE(c.warnings[0].find("read without the summary"), std::string::npos) << c.warnings[0];
-  ASSERT_GE(c.samples.size(), in_file);
-  // In publication order, each the pose published (a best-effort pose may be missing).
-  std::int64_t last_frame = -1;
+  // Every flushed pose, maybe some of the last round (a chunk flushed before the kill), in
+  // publication order, each as published.
+  ASSERT_GE(c.samples.size(), flushed);
+  ASSERT_LE(c.samples.size(), published.size());
   for (std::size_t i = 0; i < c.samples.size(); ++i) {
-    const auto& p = std::get<wire::Pose>(c.samples[i].value);
-    ASSERT_LT(p.frame, published.size()) << i;
-    ASSERT_GT(static_cast<std::int64_t>(p.frame), last_frame) << i;
-    ASSERT_EQ(p, published[p.frame]) << i;
-    last_frame = p.frame;
+    ASSERT_EQ(std::get<wire::Pose>(c.samples[i].value), published[i]) << i;
   }
   // The official stream reader agrees (every whole chunk, CRCs valid; a prefix of the poses).
   std::map<std::string, std::vector<WireValue>> published_by_topic;
