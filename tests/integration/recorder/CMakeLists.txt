@@ -15,7 +15,7 @@ target_compile_definitions(brids_recorder_integration_tests PRIVATE
   BRIDS_JS_DIR="${PROJECT_BINARY_DIR}/tests/integration/mcap/js")
 add_dependencies(brids_recorder_integration_tests
   brids_launch brids_agent brids_simulator brids_coordinator brids_recorder brids_replay
-  brids_export brids_plot brids_viewer brids_dds_probe)
+  brids_export brids_log_convert brids_plot brids_viewer brids_dds_probe)
 # The cases that run Node need the npm packages: the fixture of tests/integration/mcap. The
 # cases are discovered when ctest runs (gtest_discover_tests PRE_TEST); this file, read after
 # the discovery's, gives those two the fixture.

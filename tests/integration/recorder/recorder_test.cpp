@@ -689,6 +689,16 @@ TEST(RecorderBadInput, UnknownTopicAndBadLogAreOneLineErrors) {
               std::string::npos)
         << p.Log();
   }
+  // The converter reads only old logs: an MCAP recording (or any other file) is refused.
+  Process convert({(kBin / "brids_log_convert").string(), (dir / "notalog.log").string(),
+                   (dir / "x.mcap").string()},
+                  dir / "convert.log", dir);
+  EXPECT_EQ(lockstep::ExitCode(convert.Wait(dds::In(20s))), 2);
+  EXPECT_NE(convert.Log().find((dir / "notalog.log").string() +
+                               ": offset 0: not a BRIDS log (no BRIDSLOG magic)"),
+            std::string::npos)
+      << convert.Log();
+  EXPECT_FALSE(fs::exists(dir / "x.mcap"));
 }
 
 }  // namespace
