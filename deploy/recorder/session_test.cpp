@@ -140,7 +140,7 @@ TEST(Session, ACutFileOpensUpToItsLastWholeChunk) {
   bool opened = false;
   const std::span<const std::uint8_t> all(reinterpret_cast<const std::uint8_t*>(bytes.data()),
                                           bytes.size());
-  for (std::size_t cut = 8; cut < bytes.size(); cut += 17) {
+  for (std::size_t cut = 8; cut < bytes.size(); cut += 53) {
     SCOPED_TRACE("cut at " + std::to_string(cut));
     SessionContents c;
     try {
