@@ -76,6 +76,8 @@ void Learner::BeginEpisode(std::uint32_t episode, std::uint64_t episode_seed) {
   }
   stats_ = {};
   pending_.reset();
+  traces_.clear();
+  episode_.clear();
   last_reward_ = 0.0;
 }
 
@@ -90,13 +92,52 @@ void Learner::Learn(const Observation& obs, std::optional<std::uint32_t> next_st
   stats_.Add(r);
   if (!evaluate_) {
     const config::QLearning& q = cfg_.learning().q();
-    if (next_state) {
-      q_.Update(pending_->state, pending_->action, r, *next_state, q.alpha(), q.gamma());
+    const std::uint32_t s = pending_->state;
+    const std::uint32_t a = pending_->action;
+    if (q.trace_lambda() > 0.0) {
+      const double target = next_state ? r + q.gamma() * q_.MaxValue(*next_state) : r;
+      const double delta = target - q_.at(s, a);
+      auto it = std::find_if(traces_.begin(), traces_.end(),
+                             [&](const Trace& t) { return t.state == s && t.action == a; });
+      if (it == traces_.end()) {
+        traces_.push_back({s, a, 1.0});
+      } else {
+        it->e = 1.0;
+      }
+      for (const Trace& t : traces_) q_.Add(t.state, t.action, q.alpha() * delta * t.e);
+      q_.CountVisit(s, a);
+    } else if (next_state) {
+      q_.Update(s, a, r, *next_state, q.alpha(), q.gamma());
     } else {
-      q_.UpdateTerminal(pending_->state, pending_->action, r, q.alpha());
+      q_.UpdateTerminal(s, a, r, q.alpha());
     }
+    if (q.replay_sweeps() > 0) episode_.push_back({s, a, r, next_state});
   }
   pending_.reset();
+}
+
+void Learner::DecayTraces(std::uint32_t state, std::uint32_t action) {
+  if (traces_.empty()) return;
+  if (q_.at(state, action) != q_.MaxValue(state)) {
+    traces_.clear();  // Watkins: an exploratory action cuts every trace
+    return;
+  }
+  const config::QLearning& q = cfg_.learning().q();
+  const double decay = q.gamma() * q.trace_lambda();
+  for (Trace& t : traces_) t.e *= decay;
+  std::erase_if(traces_, [](const Trace& t) { return t.e < 1e-6; });
+}
+
+void Learner::Replay() {
+  const config::QLearning& q = cfg_.learning().q();
+  const bool backward = q.replay_order() == config::QLearning::BACKWARD;
+  for (std::uint32_t sweep = 0; sweep < q.replay_sweeps(); ++sweep) {
+    for (std::size_t i = 0; i < episode_.size(); ++i) {
+      const Transition& t = episode_[backward ? episode_.size() - 1 - i : i];
+      const double target = t.next ? t.reward + q.gamma() * q_.MaxValue(*t.next) : t.reward;
+      q_.Add(t.state, t.action, q.alpha() * (target - q_.at(t.state, t.action)));
+    }
+  }
 }
 
 Decision Learner::Act(const Observation& obs) {
@@ -105,6 +146,7 @@ Decision Learner::Act(const Observation& obs) {
   Learn(seen, e.state);
   const std::uint32_t a =
       evaluate_ ? q_.Greedy(e.state, explore_) : EpsilonGreedy(q_, e.state, epsilon_, explore_);
+  if (!evaluate_) DecayTraces(e.state, a);
   pending_ = Pending{e.state, a, obs.insect, e.goal_bearing};
   return {a, actions_.Target(obs.robot, a, e.reference), actions_.IsStay(a)};
 }
@@ -116,6 +158,9 @@ void Learner::EndEpisode(const Observation& obs, bool terminal) {
   } else {
     Learn(seen, states_.Encode(seen));
   }
+  traces_.clear();
+  if (!evaluate_) Replay();
+  episode_.clear();
 }
 
 }  // namespace brids::agents

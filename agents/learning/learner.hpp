@@ -12,11 +12,25 @@
 // use the perceived position, its move is the chosen displacement from the true position (the
 // robot executes the step, it only mislocates itself). With fresh_from_episode = K the Q-table
 // and visit counts are reset to initial Q when episode K begins (a newcomer).
+//
+// Beyond the thesis (issue 20; learning.q, defaults = the thesis's one-step Q-learning):
+// - Watkins Q(lambda) (trace_lambda > 0): the TD error of step k,
+//   delta = r + gamma * max_a Q(s_k, a) - Q(s_{k-1}, a_{k-1}), updates every pair with a trace,
+//   Q += alpha * delta * e, after e(s_{k-1}, a_{k-1}) = 1 (replacing traces); then, once a_k is
+//   chosen, every trace is multiplied by gamma * lambda when a_k is greedy (Q(s_k, a_k) is the
+//   row's maximum) and all are cut when it is not. Traces below 1e-6 are dropped; a terminal
+//   step uses delta = r - Q. Only the pair taken counts a visit.
+// - Dyna-style replay (replay_sweeps = n > 0): EndEpisode replays the episode's transitions
+//   (s, a, r, s') n times with eq. 2.1 (backward: last first, or forward), after the last
+//   real update and so before the table is published or merged; replay counts no visits.
+// - The teammate dimension of the state (learning.state.teammate_bearings) reads
+//   Observation::teammates; see state_space.hpp.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "agents/learning/q_table.hpp"
 #include "agents/learning/reward.hpp"
@@ -90,6 +104,9 @@ class Learner {
 
  private:
   void Learn(const Observation& obs, std::optional<std::uint32_t> next_state);
+  // Q(lambda): after choosing 'action' in 'state', decay the traces or cut them.
+  void DecayTraces(std::uint32_t state, std::uint32_t action);
+  void Replay();
 
   config::Config cfg_;
   std::uint32_t id_;
@@ -114,6 +131,17 @@ class Learner {
     double goal_bearing;  // Bearing(insect, goal), for the reward of this action
   };
   std::optional<Pending> pending_;
+  struct Trace {
+    std::uint32_t state, action;
+    double e;
+  };
+  std::vector<Trace> traces_;  // Q(lambda): the pairs with a nonzero trace
+  struct Transition {
+    std::uint32_t state, action;
+    double reward;
+    std::optional<std::uint32_t> next;  // none: terminal
+  };
+  std::vector<Transition> episode_;  // replay: this episode's transitions, in order
 };
 
 }  // namespace brids::agents

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -220,6 +221,157 @@ TEST(LearnerProfile, FreshFromEpisodeResetsTheTableWhenThatEpisodeBegins) {
   const QTable after = l.table();
   l.BeginEpisode(3, 5);
   EXPECT_EQ(l.table().values(), after.values());
+}
+
+}  // namespace
+}  // namespace brids::agents
+
+namespace brids::agents {
+namespace {
+
+// Issue 20: the learners beyond the thesis, on hand-worked cases. Normal reward, team credit,
+// alpha 0.5, gamma 0.8, initial Q 0: the insect walks 6 mm straight at the goal every frame, so
+// every reward is exactly 1, and the robot stands 80 mm from the insect at a different bearing
+// in every frame (quarter turns), so consecutive frames are distinct states.
+namespace hand_worked {
+
+const Vec2 kGoal{1500, 1000};
+
+Observation Frame(int k) {
+  const Vec2 start{500, 550};
+  const Vec2 dir = (kGoal - start).normalized();
+  const Vec2 insect = start + 6.0 * k * dir;
+  const double bearing = std::atan2(dir.y(), dir.x()) + k * std::numbers::pi / 2.0;
+  return {insect + 80.0 * Vec2(std::cos(bearing), std::sin(bearing)), insect, kGoal};
+}
+
+config::LoadedConfig Greedy(double lambda, std::uint32_t sweeps) {
+  config::LoadedConfig c = NormalRewardConfig();
+  c.config.mutable_learning()->mutable_q()->set_epsilon(0.0);
+  c.config.mutable_learning()->mutable_q()->set_trace_lambda(lambda);
+  c.config.mutable_learning()->mutable_q()->set_replay_sweeps(sweeps);
+  return c;
+}
+
+}  // namespace hand_worked
+
+TEST(LearnerHandWorked, FramesAreDistinctStatesWithRewardOne) {
+  Learner l(hand_worked::Greedy(0.0, 0), 1);
+  std::vector<std::uint32_t> s;
+  for (int k = 0; k < 4; ++k) s.push_back(l.states().Encode(hand_worked::Frame(k)));
+  for (int i = 0; i < 4; ++i) {
+    for (int j = i + 1; j < 4; ++j) EXPECT_NE(s[i], s[j]) << i << " " << j;
+  }
+  l.BeginEpisode(1, 3);
+  l.Act(hand_worked::Frame(0));
+  l.Act(hand_worked::Frame(1));
+  EXPECT_NEAR(l.last_reward(), 1.0, 1e-12);
+}
+
+TEST(LearnerHandWorked, WatkinsTraceCarriesTheSecondTdErrorBackToTheFirstPair) {
+  // lambda 0.5. Step 1: delta = 1 + 0.8 * 0 - 0 = 1, Q(s0,a0) = 0.5; a1 is greedy (its row is
+  // all 0), so e(s0,a0) = 0.8 * 0.5 = 0.4. Step 2: delta = 1 + 0 - 0 = 1: Q(s1,a1) = 0.5 and
+  // Q(s0,a0) = 0.5 + 0.5 * 1 * 0.4 = 0.7. One-step Q-learning leaves Q(s0,a0) at 0.5.
+  for (const double lambda : {0.5, 0.0}) {
+    Learner l(hand_worked::Greedy(lambda, 0), 1);
+    l.BeginEpisode(1, 3);
+    const Decision d0 = l.Act(hand_worked::Frame(0));
+    const Decision d1 = l.Act(hand_worked::Frame(1));
+    l.Act(hand_worked::Frame(2));
+    const std::uint32_t s0 = l.states().Encode(hand_worked::Frame(0));
+    const std::uint32_t s1 = l.states().Encode(hand_worked::Frame(1));
+    EXPECT_DOUBLE_EQ(l.table().at(s0, d0.action), lambda > 0 ? 0.7 : 0.5) << lambda;
+    EXPECT_DOUBLE_EQ(l.table().at(s1, d1.action), 0.5) << lambda;
+    // Only the pairs taken count visits; nothing else moved.
+    EXPECT_EQ(l.table().visit_counts().sum(), 2u);
+    EXPECT_DOUBLE_EQ(l.table().values().sum(), lambda > 0 ? 1.2 : 1.0) << lambda;
+  }
+}
+
+TEST(LearnerHandWorked, WatkinsTraceIsCutByAnExploratoryAction) {
+  // Q(s1, g) = 0.3 for one action g, epsilon 1: every action is random. Find a seed whose
+  // action in s1 is not g (an exploratory one). Step 1: delta = 1 + 0.8 * 0.3 = 1.24,
+  // Q(s0,a0) = 0.62; a1 != g cuts the trace, so step 2 leaves Q(s0,a0) at 0.62 (with the trace
+  // it would gain 0.5 * 1 * 0.4 = 0.2).
+  config::LoadedConfig cfg = hand_worked::Greedy(0.5, 0);
+  cfg.config.mutable_learning()->mutable_q()->set_epsilon(1.0);
+  const std::uint32_t g = 5;
+  bool checked_cut = false, checked_greedy = false;
+  for (std::uint64_t seed = 1; seed < 200 && !(checked_cut && checked_greedy); ++seed) {
+    Learner l(cfg, 1);
+    const std::uint32_t s0 = l.states().Encode(hand_worked::Frame(0));
+    const std::uint32_t s1 = l.states().Encode(hand_worked::Frame(1));
+    QTable::Values v = l.table().values();
+    v(s1, g) = 0.3;
+    l.mutable_table().SetValues(v);
+    l.BeginEpisode(1, seed);
+    const Decision d0 = l.Act(hand_worked::Frame(0));
+    const Decision d1 = l.Act(hand_worked::Frame(1));
+    EXPECT_DOUBLE_EQ(l.table().at(s0, d0.action), 0.62);
+    l.Act(hand_worked::Frame(2));
+    if (d1.action != g) {
+      EXPECT_DOUBLE_EQ(l.table().at(s0, d0.action), 0.62) << "seed " << seed;
+      checked_cut = true;
+    } else {
+      // The random action happened to be the greedy one: the trace survives. Step 2's
+      // delta = 1 + 0 - 0.3 = 0.7: Q(s0,a0) = 0.62 + 0.5 * 0.7 * 0.4 = 0.76.
+      EXPECT_DOUBLE_EQ(l.table().at(s0, d0.action), 0.76) << "seed " << seed;
+      checked_greedy = true;
+    }
+  }
+  EXPECT_TRUE(checked_cut);
+  EXPECT_TRUE(checked_greedy);
+}
+
+TEST(LearnerHandWorked, BackwardReplayPropagatesTheEpisodeInOneSweep) {
+  // Real updates: Q(s0,a0) = Q(s1,a1) = Q(s2,a2) = 0.5 (the third on EndEpisode, toward s3).
+  // One backward sweep: Q(s2,a2) = 0.5 + 0.5 (1 + 0 - 0.5) = 0.75;
+  // Q(s1,a1) = 0.5 + 0.5 (1 + 0.8 * 0.75 - 0.5) = 1.05; Q(s0,a0) = 0.5 + 0.5 (1 + 0.8 * 1.05 -
+  // 0.5) = 1.17. Forward: Q(s0,a0) = 0.5 + 0.5 (1 + 0.8 * 0.5 - 0.5) = 0.95, Q(s1,a1) = 0.95,
+  // Q(s2,a2) = 0.75. Replay counts no visits.
+  for (const bool backward : {true, false}) {
+    config::LoadedConfig cfg = hand_worked::Greedy(0.0, 1);
+    cfg.config.mutable_learning()->mutable_q()->set_replay_order(
+        backward ? config::QLearning::BACKWARD : config::QLearning::FORWARD);
+    Learner l(cfg, 1);
+    l.BeginEpisode(1, 3);
+    std::vector<std::uint32_t> a;
+    for (int k = 0; k < 3; ++k) a.push_back(l.Act(hand_worked::Frame(k)).action);
+    const auto s = [&](int k) { return l.states().Encode(hand_worked::Frame(k)); };
+    EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 0.5);  // no replay before the episode ends
+    l.EndEpisode(hand_worked::Frame(3), false);
+    EXPECT_DOUBLE_EQ(l.table().at(s(2), a[2]), 0.75) << backward;
+    EXPECT_DOUBLE_EQ(l.table().at(s(1), a[1]), backward ? 1.05 : 0.95) << backward;
+    EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), backward ? 1.17 : 0.95) << backward;
+    EXPECT_EQ(l.table().visit_counts().sum(), 3u);
+  }
+}
+
+TEST(LearnerHandWorked, TwoReplaySweepsAndATerminalTransition) {
+  // end_on_arrival's terminal step has no bootstrap: real updates give 0.5, 0.5 and
+  // Q(s2,a2) = 0.5 (target 1). Sweep 1 (backward): 0.5 + 0.5 (1 - 0.5) = 0.75, then
+  // 0.5 + 0.5 (1.6 - 0.5) = 1.05, then 1.17 as above. Sweep 2: Q(s2,a2) = 0.75 + 0.5 (1 - 0.75)
+  // = 0.875; Q(s1,a1) = 1.05 + 0.5 (1 + 0.7 - 1.05) = 1.375; Q(s0,a0) = 1.17 + 0.5 (1 + 1.1 -
+  // 1.17) = 1.635.
+  Learner l(hand_worked::Greedy(0.0, 2), 1);
+  l.BeginEpisode(1, 3);
+  std::vector<std::uint32_t> a;
+  for (int k = 0; k < 3; ++k) a.push_back(l.Act(hand_worked::Frame(k)).action);
+  l.EndEpisode(hand_worked::Frame(3), true);
+  const auto s = [&](int k) { return l.states().Encode(hand_worked::Frame(k)); };
+  EXPECT_DOUBLE_EQ(l.table().at(s(2), a[2]), 0.875);
+  EXPECT_DOUBLE_EQ(l.table().at(s(1), a[1]), 1.375);
+  EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 1.635);
+}
+
+TEST(LearnerHandWorked, EvaluationModeNeitherTracesNorReplays) {
+  Learner l(hand_worked::Greedy(0.8, 5), 1);
+  l.SetEvaluationMode(true);
+  l.BeginEpisode(1, 3);
+  for (int k = 0; k < 3; ++k) l.Act(hand_worked::Frame(k));
+  l.EndEpisode(hand_worked::Frame(3), false);
+  EXPECT_EQ(l.table().values().cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(l.table().visit_counts().sum(), 0u);
 }
 
 }  // namespace

@@ -36,6 +36,11 @@ class QTable {
   // Terminal variant (no bootstrap), for an episode that ends on arrival.
   double UpdateTerminal(std::uint32_t s, std::uint32_t a, double reward, double alpha);
 
+  // The pieces of an update, for learners that spread one TD error over several pairs
+  // (eligibility traces) or replay experience without counting it as a visit.
+  void Add(std::uint32_t s, std::uint32_t a, double amount) { q_(s, a) += amount; }
+  void CountVisit(std::uint32_t s, std::uint32_t a) { ++n_(s, a); }
+
   [[nodiscard]] const Values& values() const { return q_; }
   [[nodiscard]] const Visits& visit_counts() const { return n_; }
   // Adopts merged values (shape must match; throws std::invalid_argument). Visits are kept.

@@ -21,7 +21,9 @@ StateSpace::StateSpace(const config::StateSpace& cfg, double robot_radius_mm,
       theta_bins_(cfg.goal_bearings()),
       phi_bins_(cfg.robot_bearings()),
       frame_(cfg.frame()),
-      surface_offset_mm_(cfg.distance_to_surface() ? robot_radius_mm + insect_radius_mm : 0.0) {
+      surface_offset_mm_(cfg.distance_to_surface() ? robot_radius_mm + insect_radius_mm : 0.0),
+      teammate_bearings_(cfg.teammate_bearings()),
+      teammate_radius_mm_(cfg.teammate_radius_mm()) {
   if (edges_.empty()) edges_ = {10.0, 30.0, 60.0, 100.0};  // thesis sec. 3.3
   if (!std::is_sorted(edges_.begin(), edges_.end()) || theta_bins_ == 0 || phi_bins_ == 0) {
     throw std::invalid_argument("state space: distance edges must ascend and bin counts be > 0");
@@ -61,23 +63,44 @@ std::uint32_t StateSpace::DistanceBin(double distance_mm) const {
   return static_cast<std::uint32_t>(it - edges_.begin());
 }
 
+std::uint32_t StateSpace::TeammateBin(const Observation& o, double reference) const {
+  if (teammate_bearings_ == 0) return 0;
+  const Vec2* nearest = nullptr;
+  double best = teammate_radius_mm_;
+  for (const Vec2& t : o.teammates) {
+    const double d = (t - o.insect).norm();
+    if (d <= best) {
+      best = d;
+      nearest = &t;
+    }
+  }
+  if (nearest == nullptr) return 0;
+  return 1 + AngleBin(Bearing(o.insect, *nearest) - reference, teammate_bearings_);
+}
+
 StateSpace::Encoded StateSpace::EncodeFull(const Observation& o) const {
   const double goal_bearing = Bearing(o.insect, o.goal);
   const double ref = frame_ == config::StateSpace::WORLD ? 0.0 : goal_bearing;
   const double distance = std::max(0.0, (o.robot - o.insect).norm() - surface_offset_mm_);
   const std::uint32_t d = DistanceBin(distance);
+  std::uint32_t base = 0;
   if (frame_ == config::StateSpace::INSECT_GOAL) {
     const double from_behind = WrapPi(Bearing(o.insect, o.robot) - ref - std::numbers::pi);
-    return {d * phi_bins_ + BehindBin(from_behind), ref, goal_bearing};
+    base = d * phi_bins_ + BehindBin(from_behind);
+  } else {
+    const std::uint32_t theta = AngleBin(goal_bearing - ref, theta_bins_);
+    const std::uint32_t phi = AngleBin(Bearing(o.insect, o.robot) - ref, phi_bins_);
+    base = (d * theta_bins_ + theta) * phi_bins_ + phi;
   }
-  const std::uint32_t theta = AngleBin(goal_bearing - ref, theta_bins_);
-  const std::uint32_t phi = AngleBin(Bearing(o.insect, o.robot) - ref, phi_bins_);
-  return {(d * theta_bins_ + theta) * phi_bins_ + phi, ref, goal_bearing};
+  if (teammate_bearings_ == 0) return {base, ref, goal_bearing};
+  return {base * teammate_bins() + TeammateBin(o, ref), ref, goal_bearing};
 }
 
 StateSpace::Parts StateSpace::Decode(std::uint32_t state) const {
   if (state >= size()) throw std::out_of_range("state " + std::to_string(state) + " out of range");
-  return {state / (theta_bins_ * phi_bins_), (state / phi_bins_) % theta_bins_, state % phi_bins_};
+  const std::uint32_t t = state % teammate_bins();
+  const std::uint32_t s = state / teammate_bins();
+  return {s / (theta_bins_ * phi_bins_), (s / phi_bins_) % theta_bins_, s % phi_bins_, t};
 }
 
 double StateSpace::PhiCentre(std::uint32_t phi) const {

@@ -30,6 +30,9 @@ struct Observation {
   Vec2 robot;   // this robot's position, mm
   Vec2 insect;  // insect position, mm
   Vec2 goal;    // goal position, mm
+  // The other robots' positions, mm; only the teammate dimension (teammate_bearings > 0) reads
+  // them. The in-process runner fills them; an observation without them sees "no teammate".
+  std::vector<Vec2> teammates{};
 };
 
 // Index of the centred angle bin of 'angle' among 'bins' equal sectors.
@@ -42,17 +45,24 @@ class StateSpace {
   explicit StateSpace(const config::StateSpace& cfg, double robot_radius_mm = 0.0,
                       double insect_radius_mm = 0.0);
 
-  [[nodiscard]] std::uint32_t size() const { return distance_bins() * theta_bins_ * phi_bins_; }
+  [[nodiscard]] std::uint32_t size() const {
+    return distance_bins() * theta_bins_ * phi_bins_ * teammate_bins();
+  }
   [[nodiscard]] std::uint32_t distance_bins() const {
     return static_cast<std::uint32_t>(edges_.size()) + 1;
   }
   [[nodiscard]] std::uint32_t theta_bins() const { return theta_bins_; }
   [[nodiscard]] std::uint32_t phi_bins() const { return phi_bins_; }
+  // 1 without the teammate dimension, else teammate_bearings + 1 ("none within the radius").
+  [[nodiscard]] std::uint32_t teammate_bins() const { return teammate_bearings_ + 1; }
+  // The teammate bin of 'o' (0 without the dimension or without a teammate within the radius).
+  [[nodiscard]] std::uint32_t TeammateBin(const Observation& o, double reference) const;
 
   // The angle everything is rotated by: theta in GOAL_RELATIVE, 0 in WORLD.
   [[nodiscard]] double ReferenceAngle(const Observation& o) const;
   [[nodiscard]] std::uint32_t DistanceBin(double distance_mm) const;
-  // State index in [0, size()): (distance_bin * theta_bins + theta_bin) * phi_bins + phi_bin.
+  // State index in [0, size()): ((distance_bin * theta_bins + theta_bin) * phi_bins + phi_bin)
+  // * teammate_bins + teammate_bin (without the teammate dimension: the thesis's index).
   [[nodiscard]] std::uint32_t Encode(const Observation& o) const { return EncodeFull(o).state; }
   // Encode with the angles it computed on the way, so the learner's hot path does not compute
   // them again: reference == ReferenceAngle(o), goal_bearing == Bearing(o.insect, o.goal).
@@ -65,6 +75,7 @@ class StateSpace {
 
   struct Parts {
     std::uint32_t distance, theta, phi;
+    std::uint32_t teammate = 0;
   };
   [[nodiscard]] Parts Decode(std::uint32_t state) const;
 
@@ -82,6 +93,8 @@ class StateSpace {
   std::uint32_t phi_bins_;
   config::StateSpace::BearingFrame frame_;
   double surface_offset_mm_;
+  std::uint32_t teammate_bearings_;
+  double teammate_radius_mm_;
 };
 
 // The compass moves of fixed length; action k points at reference + k * 2*pi/8.

@@ -270,3 +270,68 @@ TEST(ActionSet, OptionalStay) {
 
 }  // namespace
 }  // namespace brids::agents
+
+namespace brids::agents {
+namespace {
+
+// Issue 20: where the nearest teammate is relative to the insect.
+config::StateSpace WithTeammate(std::uint32_t bearings, config::StateSpace::BearingFrame frame) {
+  config::StateSpace c = Cfg(frame);
+  c.set_teammate_bearings(bearings);
+  c.set_teammate_radius_mm(200);
+  return c;
+}
+
+TEST(StateSpaceTeammate, OffByDefaultTheThesisIndex) {
+  const StateSpace s(Cfg(config::StateSpace::GOAL_RELATIVE));
+  EXPECT_EQ(s.teammate_bins(), 1u);
+  EXPECT_EQ(s.size(), 640u);
+  Observation o{{-80, 0}, {0, 0}, {1000, 0}};
+  const std::uint32_t alone = s.Encode(o);
+  o.teammates = {{0, 100}};
+  EXPECT_EQ(s.Encode(o), alone);  // without the dimension teammates change nothing
+}
+
+TEST(StateSpaceTeammate, HandWorkedBins) {
+  // 4 teammate bearings: bins 1..4 = ahead (toward the goal), left, behind, right of the insect;
+  // bin 0 = nobody within 200 mm of the insect. Insect (0,0), goal (1000,0), robot 80 mm behind:
+  // distance bin 3, theta 0, phi 4 (180 deg of 8) -> thesis index (3*16+0)*8+4 = 388.
+  const StateSpace s(WithTeammate(4, config::StateSpace::GOAL_RELATIVE));
+  EXPECT_EQ(s.teammate_bins(), 5u);
+  EXPECT_EQ(s.size(), 3200u);
+  Observation o{{-80, 0}, {0, 0}, {1000, 0}};
+  EXPECT_EQ(s.Encode(o), 388u * 5 + 0);  // no teammate
+  o.teammates = {{0, 100}};              // 90 deg: left of the goal line
+  EXPECT_EQ(s.Encode(o), 388u * 5 + 2);
+  o.teammates = {{0, 250}};  // beyond the radius
+  EXPECT_EQ(s.Encode(o), 388u * 5 + 0);
+  o.teammates = {{0, 250}, {-120, 10}, {150, 0}};  // the nearest to the insect: (-120, 10), behind
+  EXPECT_EQ(s.Encode(o), 388u * 5 + 3);
+  const StateSpace::Parts p = s.Decode(388u * 5 + 3);
+  EXPECT_EQ(p.distance, 3u);
+  EXPECT_EQ(p.theta, 0u);
+  EXPECT_EQ(p.phi, 4u);
+  EXPECT_EQ(p.teammate, 3u);
+}
+
+TEST(StateSpaceTeammate, MeasuredFromTheGoalDirection) {
+  // Goal straight up (+y): a teammate at -x of the insect is 90 deg counter-clockwise of the goal
+  // direction, the same bin as (0, 100) with the goal at +x.
+  const StateSpace s(WithTeammate(4, config::StateSpace::GOAL_RELATIVE));
+  const Observation o{{0, -80}, {0, 0}, {0, 1000}, {{-100, 0}}};
+  EXPECT_EQ(s.Encode(o) % 5, 2u);
+  const StateSpace world(WithTeammate(4, config::StateSpace::WORLD));
+  EXPECT_EQ(world.Encode(o) % 5, 3u);  // world frame: 180 deg
+}
+
+TEST(StateSpaceTeammate, EncodeDecodeRoundTripsEveryState) {
+  const StateSpace s(WithTeammate(2, config::StateSpace::INSECT_GOAL));
+  for (std::uint32_t i = 0; i < s.size(); ++i) {
+    const StateSpace::Parts p = s.Decode(i);
+    EXPECT_EQ(((p.distance * s.theta_bins() + p.theta) * s.phi_bins() + p.phi) * 3 + p.teammate,
+              i);
+  }
+}
+
+}  // namespace
+}  // namespace brids::agents

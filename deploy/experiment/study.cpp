@@ -194,6 +194,40 @@ std::vector<Arm> DefaultArms() {
   return arms;
 }
 
+Variant ParseVariant(const std::string& text) {
+  const auto colon = text.find(':');
+  if (colon == std::string::npos || colon == 0) {
+    throw config::ConfigError("--variant '" + text +
+                              "': expected NAME:dotted.path=value[;dotted.path=value...]");
+  }
+  Variant v;
+  v.name = text.substr(0, colon);
+  std::string rest = text.substr(colon + 1);
+  std::size_t start = 0;
+  while (start <= rest.size()) {
+    const auto end = rest.find(';', start);
+    const std::string o = rest.substr(start, end == std::string::npos ? end : end - start);
+    if (!o.empty()) v.overrides.push_back(o);
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return v;
+}
+
+std::vector<Arm> CrossVariants(const std::vector<Arm>& arms, const std::vector<Variant>& variants) {
+  if (variants.empty()) return arms;
+  std::vector<Arm> out;
+  for (const auto& v : variants) {
+    for (const auto& a : arms) {
+      Arm x = a;
+      x.name += "+" + v.name;
+      x.overrides.insert(x.overrides.end(), v.overrides.begin(), v.overrides.end());
+      out.push_back(std::move(x));
+    }
+  }
+  return out;
+}
+
 ReferencePolicy HandCodedReference(const config::World& world) {
   return world.insect().kind() == config::InsectModel::ODOR ? ReferencePolicy::kLeader
                                                             : ReferencePolicy::kHerder;
@@ -280,20 +314,25 @@ StudyResult RunStudy(const config::LoadedConfig& base, const std::vector<Arm>& a
 
   // Learned arms: one task per (arm, seed).
   const std::size_t tasks = arms.size() * seeds;
-  std::vector<std::vector<EpisodeOutcome>> outcomes(tasks);
-  std::vector<DistanceTrace> traces(tasks);
+  std::vector<std::vector<EpisodeOutcome>> outcomes(tasks), greedy(tasks);
+  std::vector<DistanceTrace> traces(tasks), greedy_traces(tasks);
   ParallelFor(tasks, options.jobs, [&](std::size_t t) {
     const std::size_t a = t / seeds;
     config::LoadedConfig cfg = configs[a];
     cfg.config.mutable_run()->set_seed(options.seeds[t % seeds]);
-    InProcessRun run(cfg);
+    InProcessRun run(cfg, {options.share_every_iterations});
     DistanceTrace& trace = traces[t];
     trace.assign(result.episodes, {});
-    const RunResult r =
-        run.Run([&](const FrameSample& f) { trace[f.episode - 1].push_back(f.goal_distance_mm); });
+    DistanceTrace& gtrace = greedy_traces[t];
+    if (cfg.config.learning().evaluation().greedy_after_episode()) {
+      gtrace.assign(result.episodes, {});
+    }
+    const RunResult r = run.Run(
+        [&](const FrameSample& f) { trace[f.episode - 1].push_back(f.goal_distance_mm); }, {},
+        [&](const FrameSample& f) { gtrace[f.episode - 1].push_back(f.goal_distance_mm); });
     // The start layout of an episode is the simulator's Reset(episode seed).
     sim::Simulator start(cfg.config.world(), cfg.config.episode().agents());
-    for (const auto& e : r.episodes) {
+    auto outcome = [&](const coordinator::EpisodeRecord& e) {
       EpisodeOutcome o;
       o.arrival = e.arrival_iteration;
       o.mean_goal_distance_mm = e.mean_goal_distance_mm;
@@ -304,19 +343,27 @@ StudyResult RunStudy(const config::LoadedConfig& base, const std::vector<Arm>& a
         o.agents.push_back({g.agent_id, g.score, g.weight, g.stats.average_reward(),
                             g.stats.positive_fraction(), g.stats.abs_average_reward()});
       }
-      outcomes[t].push_back(o);
-    }
+      return o;
+    };
+    for (const auto& e : r.episodes) outcomes[t].push_back(outcome(e));
+    for (const auto& e : r.evaluations) greedy[t].push_back(outcome(e));
   });
   for (std::size_t a = 0; a < arms.size(); ++a) {
-    ArmRuns ar;
-    ar.arm = arms[a];
-    std::vector<DistanceTrace> arm_traces;
-    for (std::size_t s = 0; s < seeds; ++s) {
-      ar.runs.push_back(std::move(outcomes[a * seeds + s]));
-      arm_traces.push_back(std::move(traces[a * seeds + s]));
+    for (const bool evaluation : {false, true}) {
+      if (evaluation && !configs[a].config.learning().evaluation().greedy_after_episode()) {
+        continue;
+      }
+      ArmRuns ar;
+      ar.arm = arms[a];
+      if (evaluation) ar.arm.name += kGreedySuffix;
+      std::vector<DistanceTrace> arm_traces;
+      for (std::size_t s = 0; s < seeds; ++s) {
+        ar.runs.push_back(std::move((evaluation ? greedy : outcomes)[a * seeds + s]));
+        arm_traces.push_back(std::move((evaluation ? greedy_traces : traces)[a * seeds + s]));
+      }
+      ar.mean_distance = MeanTrace(arm_traces);
+      result.arms.push_back(std::move(ar));
     }
-    ar.mean_distance = MeanTrace(arm_traces);
-    result.arms.push_back(std::move(ar));
   }
   if (!options.with_references) return result;
 

@@ -69,10 +69,29 @@ struct StudyOptions {
   std::vector<std::uint64_t> seeds;
   unsigned jobs = 1;
   bool with_references = true;  // add the random, herder (or leader) and bound arms
+  // In-process only: also share every K iterations within an episode (InProcessOptions).
+  std::uint32_t share_every_iterations = 0;
 };
 
+// The suffix of a greedy evaluation arm: with learning.evaluation.greedy_after_episode every
+// learned arm "A" is followed by "A@greedy", whose episode e is the greedy evaluation episode
+// after training episode e (same seed and start state; its agents are empty).
+inline constexpr const char* kGreedySuffix = "@greedy";
+
+// A learner variant crossed with arms: every arm "stem/reward" becomes
+// "stem/reward+NAME" with the variant's overrides appended. Parsed from
+// "NAME:override;override;..." (ParseVariant throws config::ConfigError naming the text).
+struct Variant {
+  std::string name;
+  std::vector<std::string> overrides;
+};
+Variant ParseVariant(const std::string& text);
+std::vector<Arm> CrossVariants(const std::vector<Arm>& arms, const std::vector<Variant>& variants);
+
 struct StudyResult {
-  std::vector<ArmRuns> arms;  // learned arms in the given order, then the references
+  // learned arms in the given order (each followed by its "@greedy" arm with the greedy
+  // evaluation option), then the references
+  std::vector<ArmRuns> arms;
   std::uint32_t episodes = 0;
   std::uint32_t iterations = 0;
 };

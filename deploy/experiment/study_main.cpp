@@ -82,7 +82,7 @@ int Tune(const config::LoadedConfig& base, const std::string& grid_file,
                                                     ? std::filesystem::path(".")
                                                     : freeze.parent_path().lexically_normal());
   std::ostringstream header;
-  header << "# Frozen study model (issue 4's aim), written by the tuning search:\n"
+  header << "# Frozen study model, written by the tuning search:\n"
          << "#   brids_study --config " << config_file << " --tune " << grid_file
          << " --first-seed " << seeds.front() << " --seeds " << seeds.size();
   for (const auto& o : overrides) header << " --set " << o;
@@ -137,6 +137,9 @@ int Run(int argc, char** argv) {
   bool quiet = false;
   std::string tune_grid;
   std::string freeze_file;
+  std::vector<std::string> variants;
+  bool greedy = false;
+  std::uint32_t share_every = 0;
   double herder_factor = 1.1;
   double success_aim = 0.97;
   app.add_option("--config", config_file, "base config (protobuf text)")->required();
@@ -149,6 +152,15 @@ int Run(int argc, char** argv) {
                  "comma-separated arm names, '*/fuzzy' for every fuzzy-reward arm (default: all)");
   app.add_option("--out", out_dir, "directory for the CSVs (default out/study)");
   app.add_option("--figures", figures_dir, "also draw the figures (PNG) into this directory");
+  app.add_option("--variant", variants,
+                 "a learner variant crossed with every arm, 'NAME:dotted.path=value;...' "
+                 "(repeatable; arms are named stem/reward+NAME)");
+  app.add_flag("--greedy", greedy,
+               "greedy evaluation episode after every training episode "
+               "(learning.evaluation.greedy_after_episode): arms 'A@greedy' beside every arm A");
+  app.add_option("--share-every", share_every,
+                 "in-process only: also score and merge every K iterations within an episode "
+                 "(expertise on the window)");
   app.add_flag("--sweep", sweep, "run the sensitivity sweep instead of the study");
   app.add_option("--tune", tune_grid,
                  "run the tuning search of this grid file instead of the study (seeds default "
@@ -169,6 +181,7 @@ int Run(int argc, char** argv) {
   if (sweep && !tune_grid.empty())
     throw config::ConfigError("--sweep and --tune exclude each other");
   if (!freeze_file.empty() && tune_grid.empty()) throw config::ConfigError("--freeze needs --tune");
+  if (greedy) overrides.push_back("learning.evaluation.greedy_after_episode=true");
   const config::LoadedConfig base = config::LoadConfig(config_file, overrides);
   const auto seed_list = deploy::SeedRange(first_seed, seeds);
   const auto prov = deploy::StudyProvenance::Of(config_file, seed_list, overrides);
@@ -194,7 +207,11 @@ int Run(int argc, char** argv) {
   deploy::StudyOptions options;
   options.seeds = seed_list;
   options.jobs = jobs;
-  const deploy::StudyResult result = deploy::RunStudy(base, SelectArms(arms_filter), options);
+  options.share_every_iterations = share_every;
+  std::vector<deploy::Variant> parsed;
+  for (const auto& v : variants) parsed.push_back(deploy::ParseVariant(v));
+  const deploy::StudyResult result =
+      deploy::RunStudy(base, deploy::CrossVariants(SelectArms(arms_filter), parsed), options);
   const double study_s = elapsed();
   deploy::WriteStudyCsvs(out_dir, result, prov);
 

@@ -343,7 +343,8 @@ void WritePolicyCsv(const std::filesystem::path& file, const TracedRun& run,
   const std::uint32_t n_actions = q.actions();
   for (std::uint32_t d = 0; d < states.distance_bins(); ++d) {
     for (std::uint32_t j = 0; j < states.phi_bins(); ++j) {
-      const std::uint32_t s = (d * states.theta_bins() + 0) * states.phi_bins() + j;
+      const std::uint32_t s =
+          ((d * states.theta_bins() + 0) * states.phi_bins() + j) * states.teammate_bins();
       if (s >= q.states()) continue;
       std::uint64_t visits = 0;
       for (std::uint32_t a = 0; a < n_actions; ++a) visits += q.visits(s, a);

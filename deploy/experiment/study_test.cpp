@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "deploy/experiment/study_report.hpp"
+#include "deploy/experiment/tune.hpp"
 #include "deploy/plots/plots.hpp"
 #include "idl/core/random_stream.hpp"
 
@@ -119,6 +120,61 @@ TEST(RunStudy, DeterministicForASeedListAndIndependentOfJobs) {
   // Sharing changes the later episodes but never episode 1 (same seeds, nothing shared yet).
   EXPECT_EQ(one.arms[0].runs[0][0].mean_goal_distance_mm,
             one.arms[1].runs[0][0].mean_goal_distance_mm);
+}
+
+// Issue 20: greedy evaluation arms and learner variants.
+TEST(RunStudy, GreedyOptionAddsAnEvaluationArmBesideEachArmAndLeavesTrainingAlone) {
+  const auto plain_cfg = config::LoadConfig(kConfig, {"episode.iterations=100"});
+  const auto cfg = config::LoadConfig(
+      kConfig, {"episode.iterations=100", "learning.evaluation.greedy_after_episode=true"});
+  const std::vector<Arm> arms = {ArmNamed("none/fuzzy"), ArmNamed("score_weighted/fuzzy")};
+  StudyOptions o;
+  o.seeds = {3, 4};
+  const StudyResult plain = RunStudy(plain_cfg, arms, o);
+  const StudyResult r = RunStudy(cfg, arms, o);
+  ASSERT_EQ(r.arms.size(), 7u);  // 2 x (training, greedy) + random, herder, bound
+  EXPECT_EQ(r.arms[0].arm.name, "none/fuzzy");
+  EXPECT_EQ(r.arms[1].arm.name, "none/fuzzy@greedy");
+  EXPECT_EQ(r.arms[3].arm.name, "score_weighted/fuzzy@greedy");
+  for (std::size_t a = 0; a < 2; ++a) {
+    const ArmRuns& training = r.arms[2 * a];
+    const ArmRuns& greedy = r.arms[2 * a + 1];
+    ASSERT_EQ(greedy.runs.size(), 2u);
+    for (std::size_t s = 0; s < 2; ++s) {
+      ASSERT_EQ(greedy.runs[s].size(), training.runs[s].size());
+      for (std::size_t e = 0; e < training.runs[s].size(); ++e) {
+        EXPECT_EQ(training.runs[s][e].mean_goal_distance_mm,
+                  plain.arms[a].runs[s][e].mean_goal_distance_mm);
+        // Same episode seed, so the same start.
+        EXPECT_EQ(greedy.runs[s][e].start_goal_distance_mm,
+                  training.runs[s][e].start_goal_distance_mm);
+        EXPECT_TRUE(greedy.runs[s][e].agents.empty());
+      }
+    }
+    EXPECT_EQ(greedy.mean_distance[0].size(), 100u);
+  }
+  // The herder comparison covers the greedy arms too.
+  const auto match = MatchHerder(r, "herder", 1.1);
+  bool greedy_matched = false;
+  for (const auto& m : match) greedy_matched |= m.arm == "score_weighted/fuzzy@greedy";
+  EXPECT_TRUE(greedy_matched);
+}
+
+TEST(Variants, ParseAndCrossEveryArm) {
+  const Variant v = ParseVariant("dyna3:learning.q.replay_sweeps=3;learning.q.alpha=0.4");
+  EXPECT_EQ(v.name, "dyna3");
+  EXPECT_EQ(v.overrides,
+            (std::vector<std::string>{"learning.q.replay_sweeps=3", "learning.q.alpha=0.4"}));
+  EXPECT_TRUE(ParseVariant("thesis:").overrides.empty());
+  EXPECT_THROW(ParseVariant("no colon"), config::ConfigError);
+  EXPECT_THROW(ParseVariant(":x=1"), config::ConfigError);
+  const auto crossed =
+      CrossVariants({ArmNamed("equal/fuzzy"), ArmNamed("none/fuzzy")}, {ParseVariant("t:"), v});
+  ASSERT_EQ(crossed.size(), 4u);
+  EXPECT_EQ(crossed[0].name, "equal/fuzzy+t");
+  EXPECT_EQ(crossed[3].name, "none/fuzzy+dyna3");
+  EXPECT_EQ(crossed[3].overrides.back(), "learning.q.alpha=0.4");
+  EXPECT_EQ(CrossVariants({ArmNamed("equal/fuzzy")}, {}).front().name, "equal/fuzzy");
 }
 
 // The scenarios of issue 4 items 6 and 7 (odor beetle; one heterogeneous agent each): the

@@ -1,9 +1,93 @@
 #include "deploy/runner/episode_runner.hpp"
 
 namespace brids::deploy {
+namespace {
 
-InProcessRun::InProcessRun(const config::LoadedConfig& cfg)
+bool WantsTeammates(const config::LoadedConfig& cfg) {
+  return cfg.config.learning().state().teammate_bearings() > 0;
+}
+
+// One episode's frames: every learner acts on frame k (agent-id order), the simulator steps;
+// the learners' EndEpisode on the final frame. Fills arrival, iterations and mean distance.
+void PlayEpisode(const config::LoadedConfig& cfg, const Vec2& goal, sim::Simulator& sim,
+                 std::vector<std::unique_ptr<agents::Learner>>& learners,
+                 std::vector<sim::RobotCommand>& commands, coordinator::EpisodeRecord& rec,
+                 const FrameObserver& on_frame,
+                 const std::function<void(std::uint32_t)>& after_step = {}) {
+  const config::Episode& ep = cfg.config.episode();
+  const bool teammates = WantsTeammates(cfg);
+  double distance_sum = 0.0;
+  for (std::uint32_t k = 0; k < ep.iterations(); ++k) {
+    for (std::size_t i = 0; i < learners.size(); ++i) {
+      const agents::Decision d =
+          learners[i]->Act(InProcessRun::ObservationOf(sim.state(), i, goal, teammates));
+      commands[i] = {d.target, d.hold, false};
+    }
+    sim.Step(commands);
+    const double distance = sim.InsectGoalDistance();
+    distance_sum += distance;
+    rec.iterations = k + 1;
+    if (!rec.arrival_iteration && sim.InsectArrived()) rec.arrival_iteration = k + 1;
+    if (on_frame) on_frame({rec.episode, k + 1, sim.state(), distance});
+    if (rec.arrival_iteration && ep.end_on_arrival()) break;
+    if (after_step && k + 1 < ep.iterations()) after_step(k + 1);
+  }
+  const bool terminal = rec.arrival_iteration.has_value() && ep.end_on_arrival();
+  for (std::size_t i = 0; i < learners.size(); ++i) {
+    learners[i]->EndEpisode(InProcessRun::ObservationOf(sim.state(), i, goal, teammates),
+                            terminal);
+  }
+  rec.mean_goal_distance_mm = distance_sum / rec.iterations;
+}
+
+// The statistics of the rewards in 'now' that were not yet in 'before' (sums and counts).
+agents::EpisodeStats Since(const agents::EpisodeStats& now, const agents::EpisodeStats& before) {
+  agents::EpisodeStats w;
+  w.iterations = now.iterations - before.iterations;
+  w.sum_reward = now.sum_reward - before.sum_reward;
+  w.sum_abs_reward = now.sum_abs_reward - before.sum_abs_reward;
+  w.sum_positive = now.sum_positive - before.sum_positive;
+  w.sum_negative = now.sum_negative - before.sum_negative;
+  w.nonnegative = now.nonnegative - before.nonnegative;
+  return w;
+}
+
+}  // namespace
+
+GreedyEvaluator::GreedyEvaluator(const config::LoadedConfig& cfg)
     : cfg_(cfg),
+      goal_(cfg_.config.world().goal().x_mm(), cfg_.config.world().goal().y_mm()),
+      sim_(cfg_.config.world(), cfg_.config.episode().agents()),
+      commands_(cfg_.config.episode().agents()) {
+  for (std::uint32_t id = 1; id <= cfg_.config.episode().agents(); ++id) {
+    learners_.push_back(std::make_unique<agents::Learner>(cfg_, id));
+    learners_.back()->SetEvaluationMode(true);
+  }
+}
+
+coordinator::EpisodeRecord GreedyEvaluator::Evaluate(
+    const std::vector<const agents::QTable*>& tables, std::uint32_t episode, std::uint64_t seed,
+    const FrameObserver& on_frame) {
+  if (tables.size() != learners_.size()) {
+    throw std::invalid_argument("greedy evaluation: " + std::to_string(tables.size()) +
+                                " tables for " + std::to_string(learners_.size()) + " agents");
+  }
+  sim_.Reset(seed);
+  for (std::size_t i = 0; i < learners_.size(); ++i) {
+    learners_[i]->BeginEpisode(episode, seed);  // before the table: a newcomer's reset
+    learners_[i]->mutable_table().SetValues(tables[i]->values());
+  }
+  coordinator::EpisodeRecord rec;
+  rec.episode = episode;
+  rec.seed = seed;
+  rec.strategy = "greedy";
+  PlayEpisode(cfg_, goal_, sim_, learners_, commands_, rec, on_frame);
+  return rec;
+}
+
+InProcessRun::InProcessRun(const config::LoadedConfig& cfg, InProcessOptions options)
+    : cfg_(cfg),
+      options_(options),
       goal_(cfg_.config.world().goal().x_mm(), cfg_.config.world().goal().y_mm()),
       sim_(cfg_.config.world(), cfg_.config.episode().agents()),
       coordinator_(cfg_),
@@ -11,17 +95,41 @@ InProcessRun::InProcessRun(const config::LoadedConfig& cfg)
   for (std::uint32_t id = 1; id <= cfg_.config.episode().agents(); ++id) {
     learners_.push_back(std::make_unique<agents::Learner>(cfg_, id));
   }
+  if (cfg_.config.learning().evaluation().greedy_after_episode()) {
+    evaluator_ = std::make_unique<GreedyEvaluator>(cfg_);
+  }
 }
 
 agents::Observation InProcessRun::ObservationOf(const sim::WorldState& w, std::size_t index,
-                                                const Vec2& goal) {
-  return {w.robots[index].position, w.insect.position, goal};
+                                                const Vec2& goal, bool teammates) {
+  agents::Observation o{w.robots[index].position, w.insect.position, goal};
+  if (teammates) {
+    for (std::size_t j = 0; j < w.robots.size(); ++j) {
+      if (j != index) o.teammates.push_back(w.robots[j].position);
+    }
+  }
+  return o;
+}
+
+void InProcessRun::ShareWithin(std::uint32_t episode,
+                               std::vector<agents::EpisodeStats>& shared_so_far) {
+  std::vector<coordinator::Contribution> contributions;
+  for (std::size_t i = 0; i < learners_.size(); ++i) {
+    const agents::EpisodeStats& now = learners_[i]->stats();
+    contributions.push_back(
+        {learners_[i]->id(), &learners_[i]->table(), Since(now, shared_so_far[i]), 0.0});
+    shared_so_far[i] = now;
+  }
+  const coordinator::EpisodeCoordinator::Outcome out =
+      coordinator_.FinishEpisode(episode, std::move(contributions));
+  for (std::size_t i = 0; i < out.merged.size(); ++i) {
+    learners_[i]->mutable_table().SetValues(out.merged[i].values);
+  }
 }
 
 coordinator::EpisodeRecord InProcessRun::RunEpisode(std::uint32_t episode,
                                                     const FrameObserver& on_frame) {
   const std::uint64_t seed = coordinator_.EpisodeSeed(episode);
-  const config::Episode& ep = cfg_.config.episode();
   sim_.Reset(seed);
   for (auto& l : learners_) l->BeginEpisode(episode, seed);
 
@@ -29,28 +137,23 @@ coordinator::EpisodeRecord InProcessRun::RunEpisode(std::uint32_t episode,
   rec.episode = episode;
   rec.seed = seed;
   rec.strategy = coordinator_.strategy().name();
-  double distance_sum = 0.0;
-  for (std::uint32_t k = 0; k < ep.iterations(); ++k) {
-    for (std::size_t i = 0; i < learners_.size(); ++i) {
-      const agents::Decision d = learners_[i]->Act(ObservationOf(sim_.state(), i, goal_));
-      commands_[i] = {d.target, d.hold, false};
-    }
-    sim_.Step(commands_);
-    const double distance = sim_.InsectGoalDistance();
-    distance_sum += distance;
-    rec.iterations = k + 1;
-    if (!rec.arrival_iteration && sim_.InsectArrived()) rec.arrival_iteration = k + 1;
-    if (on_frame) on_frame({episode, k + 1, sim_.state(), distance});
-    if (rec.arrival_iteration && ep.end_on_arrival()) break;
+  std::vector<agents::EpisodeStats> shared_so_far(learners_.size());
+  std::function<void(std::uint32_t)> within;
+  const std::uint32_t every = options_.share_every_iterations;
+  if (every > 0 && coordinator_.SharesAfter(episode)) {
+    within = [&](std::uint32_t k) {
+      if (k % every == 0) ShareWithin(episode, shared_so_far);
+    };
   }
-  const bool terminal = rec.arrival_iteration.has_value() && ep.end_on_arrival();
-  for (std::size_t i = 0; i < learners_.size(); ++i) {
-    learners_[i]->EndEpisode(ObservationOf(sim_.state(), i, goal_), terminal);
-  }
-  rec.mean_goal_distance_mm = distance_sum / rec.iterations;
+  PlayEpisode(cfg_, goal_, sim_, learners_, commands_, rec, on_frame, within);
 
   std::vector<coordinator::Contribution> contributions;
-  for (const auto& l : learners_) contributions.push_back({l->id(), &l->table(), l->stats(), 0.0});
+  for (std::size_t i = 0; i < learners_.size(); ++i) {
+    const auto& l = learners_[i];
+    // With sharing within the episode the last window's statistics, else the episode's.
+    contributions.push_back({l->id(), &l->table(),
+                             every > 0 ? Since(l->stats(), shared_so_far[i]) : l->stats(), 0.0});
+  }
   coordinator::EpisodeCoordinator::Outcome out =
       coordinator_.FinishEpisode(episode, std::move(contributions));
   rec.agents = std::move(out.agents);
@@ -61,10 +164,17 @@ coordinator::EpisodeRecord InProcessRun::RunEpisode(std::uint32_t episode,
   return rec;
 }
 
-RunResult InProcessRun::Run(const FrameObserver& on_frame, const EpisodeObserver& on_episode) {
+RunResult InProcessRun::Run(const FrameObserver& on_frame, const EpisodeObserver& on_episode,
+                            const FrameObserver& on_evaluation_frame) {
   RunResult result;
   for (std::uint32_t e = 1; e <= cfg_.config.episode().episodes(); ++e) {
     result.episodes.push_back(RunEpisode(e, on_frame));
+    if (evaluator_) {
+      std::vector<const agents::QTable*> tables;
+      for (const auto& l : learners_) tables.push_back(&l->table());
+      result.evaluations.push_back(evaluator_->Evaluate(tables, e, result.episodes.back().seed,
+                                                        on_evaluation_frame));
+    }
     if (on_episode) on_episode(result.episodes.back());
   }
   for (const auto& l : learners_) result.final_tables.push_back(l->table());

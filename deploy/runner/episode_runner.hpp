@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "agents/learning/learner.hpp"
@@ -26,25 +27,64 @@ using EpisodeObserver = std::function<void(const coordinator::EpisodeRecord&)>;
 struct RunResult {
   std::vector<coordinator::EpisodeRecord> episodes;
   std::vector<agents::QTable> final_tables;  // agent id i+1 at index i
+  // learning.evaluation.greedy_after_episode: evaluations[i] is the greedy evaluation episode
+  // after training episode i + 1 (and its merge), on that episode's seed; agents and scores
+  // empty, strategy "greedy". Empty without the option.
+  std::vector<coordinator::EpisodeRecord> evaluations;
+};
+
+// In-process only, not a config field (the distributed nodes share once per episode):
+// share_every_iterations = K > 0 also scores and merges every K iterations within an episode,
+// each learner's expertise computed on the rewards scored since the last share (a step's
+// reward is scored on the next frame); the strategy's schedule, sharing.period, still decides
+// whether an episode shares at all.
+struct InProcessOptions {
+  std::uint32_t share_every_iterations = 0;
+};
+
+// Greedy evaluation: one episode of the world of 'cfg' reset with 'seed', every learner acting
+// greedily on its table in 'tables' (agent id i+1 at index i): no exploration, no learning.
+// Ties are broken with the learner's exploration stream of (seed, agent id), as the agent node's
+// evaluation mode does. Learners and simulator are built once and reused.
+class GreedyEvaluator {
+ public:
+  explicit GreedyEvaluator(const config::LoadedConfig& cfg);
+  coordinator::EpisodeRecord Evaluate(const std::vector<const agents::QTable*>& tables,
+                                      std::uint32_t episode, std::uint64_t seed,
+                                      const FrameObserver& on_frame = {});
+
+ private:
+  config::LoadedConfig cfg_;
+  Vec2 goal_;
+  sim::Simulator sim_;
+  std::vector<std::unique_ptr<agents::Learner>> learners_;
+  std::vector<sim::RobotCommand> commands_;
 };
 
 class InProcessRun {
  public:
   // Builds learners, simulator and coordinator from (a copy of) 'cfg'; throws config::ConfigError or
   // fuzzy::FuzzyError for unusable configurations.
-  explicit InProcessRun(const config::LoadedConfig& cfg);
+  explicit InProcessRun(const config::LoadedConfig& cfg, InProcessOptions options = {});
 
-  // Runs every episode of the configuration.
-  RunResult Run(const FrameObserver& on_frame = {}, const EpisodeObserver& on_episode = {});
+  // Runs every episode of the configuration; 'on_evaluation_frame' sees the greedy evaluation
+  // episodes' frames (learning.evaluation.greedy_after_episode).
+  RunResult Run(const FrameObserver& on_frame = {}, const EpisodeObserver& on_episode = {},
+                const FrameObserver& on_evaluation_frame = {});
 
-  // The observation of agent 'index' (0-based) in a world state.
+  // The observation of agent 'index' (0-based) in a world state; with 'teammates' it carries
+  // the other robots' positions (the state's teammate dimension reads them).
   static agents::Observation ObservationOf(const sim::WorldState& w, std::size_t index,
-                                           const Vec2& goal);
+                                           const Vec2& goal, bool teammates = false);
 
  private:
   coordinator::EpisodeRecord RunEpisode(std::uint32_t episode, const FrameObserver& on_frame);
 
+  void ShareWithin(std::uint32_t episode, std::vector<agents::EpisodeStats>& shared_so_far);
+
   config::LoadedConfig cfg_;  // owned: learners and coordinator are built from it
+  InProcessOptions options_;
+  std::unique_ptr<GreedyEvaluator> evaluator_;  // learning.evaluation.greedy_after_episode
   Vec2 goal_;
   sim::Simulator sim_;
   coordinator::EpisodeCoordinator coordinator_;

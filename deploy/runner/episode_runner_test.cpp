@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
+#include "idl/core/random_stream.hpp"
+
 namespace brids::deploy {
 namespace {
 
@@ -80,6 +85,100 @@ TEST(InProcessRun, ScoresAreFiniteAndInRange) {
       EXPECT_LE(a.weight, 1.0);
     }
   }
+}
+
+// Issue 20: greedy evaluation episodes after every training episode.
+TEST(GreedyEvaluation, LeavesTheTrainingBitForBitAndRunsOnEachEpisodesSeed) {
+  const std::vector<std::string> base = {"episode.episodes=3", "episode.iterations=200"};
+  auto with = base;
+  with.push_back("learning.evaluation.greedy_after_episode=true");
+  const RunResult plain = InProcessRun(Shipped(base)).Run();
+  const RunResult evaluated = InProcessRun(Shipped(with)).Run();
+  EXPECT_TRUE(plain.evaluations.empty());
+  ASSERT_EQ(evaluated.evaluations.size(), 3u);
+  for (std::size_t e = 0; e < 3; ++e) {
+    EXPECT_EQ(plain.episodes[e].mean_goal_distance_mm, evaluated.episodes[e].mean_goal_distance_mm);
+    EXPECT_EQ(plain.episodes[e].arrival_iteration, evaluated.episodes[e].arrival_iteration);
+    const auto& g = evaluated.evaluations[e];
+    EXPECT_EQ(g.episode, e + 1);
+    EXPECT_EQ(g.seed, evaluated.episodes[e].seed);
+    EXPECT_EQ(g.strategy, "greedy");
+    EXPECT_TRUE(g.agents.empty());
+    EXPECT_EQ(g.iterations, 200u);
+    EXPECT_NE(g.mean_goal_distance_mm, evaluated.episodes[e].mean_goal_distance_mm);
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(plain.final_tables[i].values(), evaluated.final_tables[i].values());
+    EXPECT_EQ(plain.final_tables[i].visit_counts(), evaluated.final_tables[i].visit_counts());
+  }
+}
+
+TEST(GreedyEvaluation, TheLastEvaluationIsTheFinalTablesPlayedOnTheLastSeed) {
+  // What brids_inprocess --evaluate does with the policy files a distributed run leaves.
+  const auto cfg = Shipped({"episode.episodes=2", "episode.iterations=150",
+                            "learning.evaluation.greedy_after_episode=true"});
+  const RunResult r = InProcessRun(cfg).Run();
+  GreedyEvaluator eval(cfg);
+  std::vector<const agents::QTable*> tables;
+  for (const auto& t : r.final_tables) tables.push_back(&t);
+  const auto again = eval.Evaluate(tables, 2, EpisodeSeed(cfg.config.run().seed(), 2));
+  EXPECT_EQ(again.mean_goal_distance_mm, r.evaluations[1].mean_goal_distance_mm);
+  EXPECT_EQ(again.arrival_iteration, r.evaluations[1].arrival_iteration);
+}
+
+TEST(GreedyEvaluation, PlaysTheTablesGreedyActionWithoutExploring) {
+  // Every table's only maximum is action 3 (goal direction + 135 deg): whatever epsilon says,
+  // every robot steps step_mm that way every frame. Replayed here with the simulator alone.
+  const auto cfg = Shipped({"episode.iterations=60", "learning.q.epsilon=1"});
+  GreedyEvaluator eval(cfg);
+  const std::uint32_t states = agents::StateSpace(cfg.config.learning().state()).size();
+  agents::QTable t(states, 8, 0.0);
+  agents::QTable::Values v = t.values();
+  v.col(3).setConstant(1.0);
+  t.SetValues(v);
+  const std::vector<const agents::QTable*> tables(3, &t);
+  std::vector<Vec2> seen;
+  const auto rec = eval.Evaluate(tables, 1, 77, [&](const FrameSample& f) {
+    seen.push_back(f.world.insect.position);
+  });
+  sim::Simulator sim(cfg.config.world(), 3);
+  sim.Reset(77);
+  const Vec2 goal(cfg.config.world().goal().x_mm(), cfg.config.world().goal().y_mm());
+  const double step = cfg.config.learning().actions().step_mm();
+  std::vector<Vec2> expected;
+  double sum = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    const Vec2 to_goal = goal - sim.state().insect.position;
+    const double dir = std::atan2(to_goal.y(), to_goal.x()) + 3 * (2.0 * std::numbers::pi / 8.0);
+    std::vector<sim::RobotCommand> c;
+    for (const auto& robot : sim.state().robots) {
+      c.push_back({robot.position + step * Vec2(std::cos(dir), std::sin(dir)), false, false});
+    }
+    sim.Step(c);
+    expected.push_back(sim.state().insect.position);
+    sum += sim.InsectGoalDistance();
+  }
+  ASSERT_EQ(seen.size(), expected.size());
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_NEAR((seen[k] - expected[k]).norm(), 0.0, 1e-9) << "frame " << k + 1;
+  }
+  EXPECT_NEAR(rec.mean_goal_distance_mm, sum / 60, 1e-9);
+}
+
+TEST(ShareWithinEpisode, MergesEveryKIterationsOnlyWhenAsked) {
+  const auto cfg = Shipped({"episode.episodes=1", "episode.iterations=120"});
+  const RunResult once = InProcessRun(cfg).Run();
+  // K = the episode's length never comes within the episode: the same run.
+  const RunResult never = InProcessRun(cfg, {120}).Run();
+  EXPECT_EQ(once.final_tables[0].values(), never.final_tables[0].values());
+  EXPECT_EQ(once.episodes[0].mean_goal_distance_mm, never.episodes[0].mean_goal_distance_mm);
+  // K = 40: merges after iterations 40 and 80 change the trajectory; the end-of-episode score
+  // is on the last window's rewards: a step's reward is scored when the next frame is acted on,
+  // so the share after step 80 has seen 79 and the last window holds 120 - 79 = 41.
+  const RunResult often = InProcessRun(cfg, {40}).Run();
+  EXPECT_NE(once.episodes[0].mean_goal_distance_mm, often.episodes[0].mean_goal_distance_mm);
+  for (const auto& a : often.episodes[0].agents) EXPECT_EQ(a.stats.iterations, 41u);
+  for (const auto& a : once.episodes[0].agents) EXPECT_EQ(a.stats.iterations, 120u);
 }
 
 }  // namespace
