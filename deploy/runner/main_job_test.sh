@@ -21,6 +21,18 @@ grep -q '^# config=' "$csv" && grep -q '^# seed=1' "$csv" || { echo "CSV lacks p
 png="$out/episodes.png"
 "$bin/brids_plot" episodes "$csv" "$png" >/dev/null || { echo "brids_plot failed"; exit 1; }
 [ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || { echo "$png is not a PNG"; exit 1; }
+# The greedy evaluation ./brids run prints after the table: the final merged policies the
+# distributed agents left, played in-process on the last episode's seed, equal the in-process
+# run's own greedy evaluation after its last episode (distributed = in-process, lockstep).
+elog="$out.eval.log"
+"$bin/brids_inprocess" --config "$config" --set episode.episodes=2 --evaluate "$out" >"$elog" 2>&1 || {
+  echo "brids_inprocess --evaluate failed with status $?"; cat "$elog"; exit 1; }
+dist_row=$(grep -E '^ +2 +(>?[0-9]+) +[0-9.]+$' "$elog") || { echo "no evaluation row"; cat "$elog"; exit 1; }
+inproc_row=$("$bin/brids_inprocess" --config "$config" --set episode.episodes=2 \
+  --set learning.evaluation.greedy_after_episode=true | sed -n '/^greedy evaluation/,$p' |
+  grep -E '^ +2 +(>?[0-9]+) +[0-9.]+$') || { echo "no in-process evaluation row"; exit 1; }
+[ "$dist_row" = "$inproc_row" ] || {
+  echo "greedy evaluation differs: distributed policies '$dist_row', in-process '$inproc_row'"; exit 1; }
 # The same deployment for scripts: the coordinator started by hand with --json prints one JSON
 # object instead of the table (the simulator and agents from the launcher, --only).
 jlog="$out.json.log"
