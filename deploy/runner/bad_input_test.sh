@@ -29,6 +29,12 @@ expect missing-config 2 "no_such.pbtxt.*no such file" -- "$bin/brids_inprocess" 
 expect unknown-strategy 2 "sharing.strategy.*'nope'" -- "$bin/brids_inprocess" --config "$cfg" --set sharing.strategy=nope --quiet
 expect nan-parameter 2 "world.insect.speed_mm.*finite" -- "$bin/brids_inprocess" --config "$cfg" --set world.insect.speed_mm=nan --quiet
 expect out-of-range 2 "learning.q.alpha.*maximum" -- "$bin/brids_inprocess" --config "$cfg" --set learning.q.alpha=3 --quiet
+# The greedy evaluation of saved policies (./brids run's last step) without them, or with a
+# corrupt one: one line naming the file.
+mkdir -p "$tmp/no_policies" "$tmp/bad_policies"
+expect evaluate-missing-policy 2 "no_policies/policy_agent1.pb" -- "$bin/brids_inprocess" --config "$cfg" --evaluate "$tmp/no_policies"
+printf 'not a policy' >"$tmp/bad_policies/policy_agent1.pb"
+expect evaluate-corrupt-policy 2 "bad_policies/policy_agent1.pb" -- "$bin/brids_inprocess" --config "$cfg" --evaluate "$tmp/bad_policies"
 sed 's/^1 3 3, 5 (1) : 1/1 3 3, 9 (1) : 1/' "$src/deploy/fuzzy/reward.fis" >"$tmp/bad_reward.fis"
 cmp -s "$src/deploy/fuzzy/reward.fis" "$tmp/bad_reward.fis" && { echo "FAIL: the FIS corruption did not apply"; fail=1; }
 expect malformed-fis 2 "bad_reward.fis" -- "$bin/brids_inprocess" --config "$cfg" --set learning.reward.fis_file="$tmp/bad_reward.fis" --quiet
