@@ -195,10 +195,12 @@ TuneResult RunTune(const config::LoadedConfig& base, const TuneGrid& grid,
     const StudyResult r = RunStudy(cfg, arms, options);
     double sum = 0.0;
     for (const auto& a : r.arms) {
+      // The objective is the training episodes' (a greedy-evaluation base adds "@greedy" arms).
+      if (a.arm.name.ends_with(kGreedySuffix)) continue;
       e.arms.push_back(Summarize(a, r.iterations).back());
       sum += e.arms.back().arrival.mean;
     }
-    e.objective = sum / static_cast<double>(r.arms.size());
+    e.objective = sum / static_cast<double>(e.arms.size());
     if (progress != nullptr) {
       // The start point in full, then only the varied factor's alternative.
       std::string what = Joined(overrides, " ");

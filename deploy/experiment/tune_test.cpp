@@ -257,5 +257,21 @@ TEST(RunTune, DeterministicForASeedListAndTheObjectiveIsTheStudysMean) {
   }
 }
 
+TEST(RunTune, TheObjectiveIsTheTrainingEpisodesEvenWithGreedyEvaluationOn) {
+  const auto cfg = config::LoadConfig(kConfig, {"episode.iterations=120", "episode.episodes=2"});
+  const auto greedy = config::LoadConfig(kConfig, {"episode.iterations=120", "episode.episodes=2",
+                                                   "learning.evaluation.greedy_after_episode=true"});
+  TuneGrid g;
+  g.arms = {"equal/fuzzy", "score_weighted/fuzzy"};
+  g.passes = 1;
+  g.factors = {{"q0", {{"learning.q.initial_q=0"}}}};
+  const std::vector<std::uint64_t> seeds = {1001, 1002};
+  const auto plain = RunTune(cfg, g, seeds, 1);
+  const auto with = RunTune(greedy, g, seeds, 1);
+  ASSERT_EQ(with.evaluations.size(), 1u);
+  EXPECT_EQ(with.evaluations[0].arms.size(), 2u);
+  EXPECT_EQ(with.evaluations[0].objective, plain.evaluations[0].objective);
+}
+
 }  // namespace
 }  // namespace brids::deploy
