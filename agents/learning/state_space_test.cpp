@@ -328,8 +328,7 @@ TEST(StateSpaceTeammate, EncodeDecodeRoundTripsEveryState) {
   const StateSpace s(WithTeammate(2, config::StateSpace::INSECT_GOAL));
   for (std::uint32_t i = 0; i < s.size(); ++i) {
     const StateSpace::Parts p = s.Decode(i);
-    EXPECT_EQ(((p.distance * s.theta_bins() + p.theta) * s.phi_bins() + p.phi) * 3 + p.teammate,
-              i);
+    EXPECT_EQ(((p.distance * s.theta_bins() + p.theta) * s.phi_bins() + p.phi) * 3 + p.teammate, i);
   }
 }
 

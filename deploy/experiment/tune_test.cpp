@@ -259,8 +259,9 @@ TEST(RunTune, DeterministicForASeedListAndTheObjectiveIsTheStudysMean) {
 
 TEST(RunTune, TheObjectiveIsTheTrainingEpisodesEvenWithGreedyEvaluationOn) {
   const auto cfg = config::LoadConfig(kConfig, {"episode.iterations=120", "episode.episodes=2"});
-  const auto greedy = config::LoadConfig(kConfig, {"episode.iterations=120", "episode.episodes=2",
-                                                   "learning.evaluation.greedy_after_episode=true"});
+  const auto greedy =
+      config::LoadConfig(kConfig, {"episode.iterations=120", "episode.episodes=2",
+                                   "learning.evaluation.greedy_after_episode=true"});
   TuneGrid g;
   g.arms = {"equal/fuzzy", "score_weighted/fuzzy"};
   g.passes = 1;

@@ -34,8 +34,7 @@ void PlayEpisode(const config::LoadedConfig& cfg, const Vec2& goal, sim::Simulat
   }
   const bool terminal = rec.arrival_iteration.has_value() && ep.end_on_arrival();
   for (std::size_t i = 0; i < learners.size(); ++i) {
-    learners[i]->EndEpisode(InProcessRun::ObservationOf(sim.state(), i, goal, teammates),
-                            terminal);
+    learners[i]->EndEpisode(InProcessRun::ObservationOf(sim.state(), i, goal, teammates), terminal);
   }
   rec.mean_goal_distance_mm = distance_sum / rec.iterations;
 }
@@ -151,8 +150,8 @@ coordinator::EpisodeRecord InProcessRun::RunEpisode(std::uint32_t episode,
   for (std::size_t i = 0; i < learners_.size(); ++i) {
     const auto& l = learners_[i];
     // With sharing within the episode the last window's statistics, else the episode's.
-    contributions.push_back({l->id(), &l->table(),
-                             every > 0 ? Since(l->stats(), shared_so_far[i]) : l->stats(), 0.0});
+    contributions.push_back(
+        {l->id(), &l->table(), every > 0 ? Since(l->stats(), shared_so_far[i]) : l->stats(), 0.0});
   }
   coordinator::EpisodeCoordinator::Outcome out =
       coordinator_.FinishEpisode(episode, std::move(contributions));
@@ -172,8 +171,8 @@ RunResult InProcessRun::Run(const FrameObserver& on_frame, const EpisodeObserver
     if (evaluator_) {
       std::vector<const agents::QTable*> tables;
       for (const auto& l : learners_) tables.push_back(&l->table());
-      result.evaluations.push_back(evaluator_->Evaluate(tables, e, result.episodes.back().seed,
-                                                        on_evaluation_frame));
+      result.evaluations.push_back(
+          evaluator_->Evaluate(tables, e, result.episodes.back().seed, on_evaluation_frame));
     }
     if (on_episode) on_episode(result.episodes.back());
   }

@@ -63,8 +63,8 @@ class GreedyEvaluator {
 
 class InProcessRun {
  public:
-  // Builds learners, simulator and coordinator from (a copy of) 'cfg'; throws config::ConfigError or
-  // fuzzy::FuzzyError for unusable configurations.
+  // Builds learners, simulator and coordinator from (a copy of) 'cfg'; throws config::ConfigError
+  // or fuzzy::FuzzyError for unusable configurations.
   explicit InProcessRun(const config::LoadedConfig& cfg, InProcessOptions options = {});
 
   // Runs every episode of the configuration; 'on_evaluation_frame' sees the greedy evaluation

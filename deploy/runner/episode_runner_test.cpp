@@ -21,8 +21,10 @@ TEST(InProcessRun, SameSeedGivesIdenticalRuns) {
   InProcessRun b(cfg);
   std::vector<Vec2> traj_a;
   std::vector<Vec2> traj_b;
-  const RunResult ra = a.Run([&](const FrameSample& f) { traj_a.push_back(f.world.insect.position); });
-  const RunResult rb = b.Run([&](const FrameSample& f) { traj_b.push_back(f.world.insect.position); });
+  const RunResult ra =
+      a.Run([&](const FrameSample& f) { traj_a.push_back(f.world.insect.position); });
+  const RunResult rb =
+      b.Run([&](const FrameSample& f) { traj_b.push_back(f.world.insect.position); });
   ASSERT_EQ(traj_a.size(), 400u);
   EXPECT_EQ(traj_a, traj_b);
   ASSERT_EQ(ra.episodes.size(), 2u);
@@ -46,8 +48,8 @@ TEST(InProcessRun, DifferentSeedsGiveDifferentRuns) {
 
 TEST(InProcessRun, SharedStrategiesLeaveEveryLearnerWithTheSameTable) {
   for (const char* s : {"equal", "score_weighted", "visit_weighted"}) {
-    InProcessRun run(Shipped({"episode.episodes=1", "episode.iterations=150",
-                              std::string("sharing.strategy=") + s}));
+    InProcessRun run(Shipped(
+        {"episode.episodes=1", "episode.iterations=150", std::string("sharing.strategy=") + s}));
     const RunResult r = run.Run();
     EXPECT_TRUE(r.episodes[0].shared);
     EXPECT_EQ(r.final_tables[0].values(), r.final_tables[1].values()) << s;
@@ -59,16 +61,16 @@ TEST(InProcessRun, SharedStrategiesLeaveEveryLearnerWithTheSameTable) {
 }
 
 TEST(InProcessRun, NoSharingKeepsTablesApart) {
-  InProcessRun run(Shipped({"episode.episodes=1", "episode.iterations=150",
-                            "sharing.strategy=none"}));
+  InProcessRun run(
+      Shipped({"episode.episodes=1", "episode.iterations=150", "sharing.strategy=none"}));
   const RunResult r = run.Run();
   EXPECT_NE(r.final_tables[0].values(), r.final_tables[1].values());
 }
 
 TEST(InProcessRun, EndOnArrivalStopsTheEpisodeAndRecordsTheIteration) {
   // A huge arrival radius: the insect starts inside it and arrives at iteration 1.
-  InProcessRun run(Shipped({"episode.episodes=1", "world.goal.arrival_radius_mm=5000",
-                            "episode.end_on_arrival=true"}));
+  InProcessRun run(Shipped(
+      {"episode.episodes=1", "world.goal.arrival_radius_mm=5000", "episode.end_on_arrival=true"}));
   const RunResult r = run.Run();
   ASSERT_TRUE(r.episodes[0].arrival_iteration.has_value());
   EXPECT_EQ(*r.episodes[0].arrival_iteration, 1u);
@@ -138,9 +140,8 @@ TEST(GreedyEvaluation, PlaysTheTablesGreedyActionWithoutExploring) {
   t.SetValues(v);
   const std::vector<const agents::QTable*> tables(3, &t);
   std::vector<Vec2> seen;
-  const auto rec = eval.Evaluate(tables, 1, 77, [&](const FrameSample& f) {
-    seen.push_back(f.world.insect.position);
-  });
+  const auto rec = eval.Evaluate(
+      tables, 1, 77, [&](const FrameSample& f) { seen.push_back(f.world.insect.position); });
   sim::Simulator sim(cfg.config.world(), 3);
   sim.Reset(77);
   const Vec2 goal(cfg.config.world().goal().x_mm(), cfg.config.world().goal().y_mm());
