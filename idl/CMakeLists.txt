@@ -7,7 +7,7 @@
 set(BRIDS_CONFIG_PROTOS
   config/options.proto config/world.proto config/learning.proto config/coordination.proto
   config/experiment.proto config/runtime.proto config/perception.proto config/bridge.proto
-  config/security.proto
+  config/security.proto config/web.proto
   config/brids_config.proto)
 
 brids_proto_library(brids_config_proto PROTOS ${BRIDS_CONFIG_PROTOS})

@@ -86,8 +86,7 @@ TeleopNode::TeleopNode(dds::NodeContext& ctx, const Flags& flags)
       frames_(ctx.MakeReader(dds::kFrameTopic)),
       estops_in_(ctx.MakeReader(dds::kEStopTopic)),
       telemetry_(ctx.MakeReader(dds::kTelemetryTopic)),
-      estop_(ctx.MakeWriter(dds::kEStopTopic)),
-      operator_(ctx.MakeWriter(dds::kOperatorTopic)),
+      bus_(ctx, flags.source_id, "teleop"),
       ansi_(isatty(STDOUT_FILENO) != 0) {
   if (ctx.config().world().has_goal()) {
     scene_.goal = Vec2(ctx.config().world().goal().x_mm(), ctx.config().world().goal().y_mm());
@@ -127,15 +126,7 @@ void TeleopNode::PublishSelected() {
 }
 
 void TeleopNode::Apply(const Reaction& r) {
-  const bool to_operator = std::any_of(r.requests.begin(), r.requests.end(), [](Request q) {
-    return q == Request::kStartEpisode || q == Request::kAbortEpisode || q == Request::kEStopClear;
-  });
-  if (to_operator && operator_.Matched().current == 0) {
-    Say("nobody reads brids/operator yet (no coordinator or simulator): " + r.message +
-        ", but nobody got it");
-  } else {
-    Say(r.message);
-  }
+  Say(bus_.Describe(r));
   if (r.released) {
     const auto pose = scene_.robots.find(*r.released);
     if (pose != scene_.robots.end() && actions_.count(*r.released) != 0) {
@@ -143,38 +134,9 @@ void TeleopNode::Apply(const Reaction& r) {
     }
     actions_.erase(*r.released);  // deleting the writer hands the robot back
   }
-  for (Request q : r.requests) {
-    switch (q) {
-      case Request::kEStopEngage:
-        estop_.Write({.source_id = flags_.source_id,
-                      .engaged = true,
-                      .reason = "operator e-stop (teleop)",
-                      .stamp_ns = dds::StampNowNs()});
-        break;
-      case Request::kEStopClear:
-        estop_.Write({.source_id = flags_.source_id,
-                      .engaged = false,
-                      .reason = "cleared by the operator (teleop)",
-                      .stamp_ns = dds::StampNowNs()});
-        operator_.Write({.command = wire::OperatorCommandKind::kClearEstop,
-                         .source_id = flags_.source_id,
-                         .stamp_ns = dds::StampNowNs()});
-        break;
-      case Request::kStartEpisode:
-        operator_.Write({.command = wire::OperatorCommandKind::kStartEpisode,
-                         .source_id = flags_.source_id,
-                         .stamp_ns = dds::StampNowNs()});
-        break;
-      case Request::kAbortEpisode:
-        operator_.Write({.command = wire::OperatorCommandKind::kAbortEpisode,
-                         .source_id = flags_.source_id,
-                         .stamp_ns = dds::StampNowNs()});
-        break;
-      case Request::kQuit:
-        quit_ = true;
-        break;
-    }
-  }
+  bus_.Send(r.requests);
+  quit_ = quit_ || std::find(r.requests.begin(), r.requests.end(), Request::kQuit) !=
+                       r.requests.end();
 }
 
 void TeleopNode::PollBus() {
@@ -205,7 +167,7 @@ void TeleopNode::PollBus() {
   for (auto& s : telemetry_.Take()) {
     if (s.info.valid) scene_.bridge_stops[s.data.robot_id] = s.data.stop_detail;
   }
-  scene_.operator_readers = static_cast<int>(operator_.Matched().current);
+  scene_.operator_readers = static_cast<int>(bus_.operator_readers());
   scene_.estop_sources.clear();
   for (const auto& [source, engaged] : estop_sources_) {
     if (engaged) scene_.estop_sources.push_back(source);

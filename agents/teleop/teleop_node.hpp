@@ -22,6 +22,7 @@
 
 #include "agents/teleop/keys.hpp"
 #include "agents/teleop/operator.hpp"
+#include "agents/teleop/operator_bus.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 
@@ -57,8 +58,7 @@ class TeleopNode {
   dds::Reader<wire::Frame> frames_;
   dds::Reader<wire::EStop> estops_in_;
   dds::Reader<wire::Telemetry> telemetry_;
-  dds::Writer<wire::EStop> estop_;
-  dds::Writer<wire::OperatorCommand> operator_;
+  OperatorBus bus_;  // brids/estop and brids/operator
   std::map<int, dds::Writer<wire::Action>> actions_;  // robots taken over
   std::map<int, bool> estop_sources_;
   Scene scene_;

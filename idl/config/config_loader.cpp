@@ -451,7 +451,8 @@ bool IsConfigPath(const google::protobuf::FieldDescriptor* field) {
 const std::vector<std::string>& NodeKinds() {
   static const std::vector<std::string> kinds{
       "agent",    "bridge", "coordinator", "dds_probe", "epuck_emulator", "formation",
-      "recorder", "replay", "simulator",   "teleop",    "tracker",        "viewer"};
+      "recorder", "replay", "simulator",   "teleop",    "tracker",        "viewer",
+      "web"};
   return kinds;
 }
 

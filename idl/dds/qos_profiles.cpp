@@ -54,7 +54,7 @@ QosOptions WriterOptions(QosProfile profile, QosOptions options) {
 Qos MakeQos(QosProfile profile, const QosOptions& options) {
   Qos qos;
   dds_qos_t* q = qos.get();
-  const bool best_effort = profile == QosProfile::kTelemetry;
+  const bool best_effort = profile == QosProfile::kTelemetry || options.best_effort;
   dds_qset_reliability(q, best_effort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
                        DDS_SECS(1));
   int32_t depth = profile == QosProfile::kCommand   ? 16

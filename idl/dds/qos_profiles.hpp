@@ -60,6 +60,9 @@ struct QosOptions {
   // Writers: who writes, as the writer's user data (readers see it: LiveWriters::Labelled), e.g.
   // AgentLabel(id) on an agent's brids/action writer; "" = none.
   std::string user_data;
+  // Readers: best-effort delivery whatever the profile, for an observer that must never hold
+  // a reliable writer back (brids_web: it loses samples instead when it falls behind).
+  bool best_effort = false;
 };
 
 // The label of the writers of agent 'agent_id' (QosOptions::user_data).

@@ -1,0 +1,3 @@
+#include "deploy/web/web_node.hpp"
+
+int main(int argc, char** argv) { return brids::dds::RunNode<brids::web::WebNode>(argc, argv); }
