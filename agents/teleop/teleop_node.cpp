@@ -135,8 +135,8 @@ void TeleopNode::Apply(const Reaction& r) {
     actions_.erase(*r.released);  // deleting the writer hands the robot back
   }
   bus_.Send(r.requests);
-  quit_ = quit_ || std::find(r.requests.begin(), r.requests.end(), Request::kQuit) !=
-                       r.requests.end();
+  quit_ =
+      quit_ || std::find(r.requests.begin(), r.requests.end(), Request::kQuit) != r.requests.end();
 }
 
 void TeleopNode::PollBus() {

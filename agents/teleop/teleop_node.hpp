@@ -58,7 +58,7 @@ class TeleopNode {
   dds::Reader<wire::Frame> frames_;
   dds::Reader<wire::EStop> estops_in_;
   dds::Reader<wire::Telemetry> telemetry_;
-  OperatorBus bus_;  // brids/estop and brids/operator
+  OperatorBus bus_;                                   // brids/estop and brids/operator
   std::map<int, dds::Writer<wire::Action>> actions_;  // robots taken over
   std::map<int, bool> estop_sources_;
   Scene scene_;

@@ -74,11 +74,12 @@ function drawEpisodes(s) {
   for (const e of s.episodes) {
     const tr = body.insertRow();
     tr.dataset.episode = e.episode;
-    const scores = e.scores.map((x) => `${x.id}: ${fmt(x.score, 3)} / ${fmt(x.weight, 3)}`).join("  ");
+    const scores = e.scores.map((x) => `${x.id}: ${fmt(x.score, 2)}/${fmt(x.weight, 2)}`).join("  ");
     for (const v of [e.episode, e.arrived ? e.arrival_frame : `>${e.iterations}`,
                      fmt(e.mean_distance_mm, 1), scores]) {
       tr.insertCell().textContent = v;
     }
+    tr.lastChild.className = "scores";
   }
 }
 
@@ -86,7 +87,7 @@ function drawArrivalPlot(s) {
   const svg = document.getElementById("arrival-plot");
   svg.replaceChildren();
   const W = 400, H = 180, left = 40, bottom = 24, top = 10, right = 10;
-  const n = Math.max(s.episodes_planned, s.episodes.length, 1);
+  const n = Math.max(s.episodes.length, Math.min(s.episodes_planned, 10), 1);
   const ymax = Math.max(s.iterations, 1);
   const x = (ep) => left + ((ep - 0.5) / n) * (W - left - right);
   const y = (v) => H - bottom - (v / ymax) * (H - bottom - top);

@@ -177,8 +177,7 @@ struct FoxgloveServer::Impl {
   }
 };
 
-FoxgloveServer::FoxgloveServer(Options options, std::vector<ChannelSpec> channels,
-                               HttpHandler http)
+FoxgloveServer::FoxgloveServer(Options options, std::vector<ChannelSpec> channels, HttpHandler http)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.options = std::move(options);

@@ -40,9 +40,9 @@ struct HttpReply {
 using HttpHandler = std::function<HttpReply(const HttpRequest&)>;
 
 struct ServerCounters {
-  std::uint64_t clients = 0;    // connected WebSocket clients now
-  std::uint64_t sent = 0;       // messages queued to clients
-  std::uint64_t dropped = 0;    // messages dropped because a client was behind
+  std::uint64_t clients = 0;  // connected WebSocket clients now
+  std::uint64_t sent = 0;     // messages queued to clients
+  std::uint64_t dropped = 0;  // messages dropped because a client was behind
 };
 
 class FoxgloveServer {

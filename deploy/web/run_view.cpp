@@ -29,7 +29,8 @@ json Colour(double r, double g, double b, double a = 1) {
 json RobotColour(int id) {
   const double h = std::fmod(id * 0.381966, 1.0) * 6;
   const double f = h - std::floor(h);
-  const double v[6][3] = {{1, f, 0}, {1 - f, 1, 0}, {0, 1, f}, {0, 1 - f, 1}, {f, 0, 1}, {1, 0, 1 - f}};
+  const double v[6][3] = {{1, f, 0},     {1 - f, 1, 0}, {0, 1, f},
+                          {0, 1 - f, 1}, {f, 0, 1},     {1, 0, 1 - f}};
   const auto& c = v[static_cast<int>(h) % 6];
   return Colour(0.15 + 0.75 * c[0], 0.15 + 0.75 * c[1], 0.15 + 0.75 * c[2]);
 }
@@ -72,21 +73,14 @@ json Circle(double x_mm, double y_mm, double r_mm, double z) {
 }
 
 json Arrow(double x_mm, double y_mm, double theta, double length_mm, const json& colour) {
-  return {{"pose", PoseAt(x_mm, y_mm, 0.03, theta)},
-          {"shaft_length", length_mm * 0.65 * kMm},
-          {"shaft_diameter", length_mm * 0.12 * kMm},
-          {"head_length", length_mm * 0.35 * kMm},
-          {"head_diameter", length_mm * 0.3 * kMm},
-          {"color", colour}};
+  return {{"pose", PoseAt(x_mm, y_mm, 0.03, theta)},  {"shaft_length", length_mm * 0.65 * kMm},
+          {"shaft_diameter", length_mm * 0.12 * kMm}, {"head_length", length_mm * 0.35 * kMm},
+          {"head_diameter", length_mm * 0.3 * kMm},   {"color", colour}};
 }
 
 json Text(double x_mm, double y_mm, const std::string& text) {
-  return {{"pose", PoseAt(x_mm, y_mm, 0.08)},
-          {"billboard", true},
-          {"font_size", 14.0},
-          {"scale_invariant", true},
-          {"color", Colour(1, 1, 1)},
-          {"text", text}};
+  return {{"pose", PoseAt(x_mm, y_mm, 0.08)}, {"billboard", true},        {"font_size", 14.0},
+          {"scale_invariant", true},          {"color", Colour(1, 1, 1)}, {"text", text}};
 }
 
 json OrNull(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
@@ -166,9 +160,9 @@ std::string RunView::StateJson(std::string_view extra_json_object) const {
   for (const auto& [id, b] : robots_) {
     j["robots"].push_back({{"id", id}, {"x_mm", b.x}, {"y_mm", b.y}, {"theta_rad", b.theta}});
   }
-  j["beetle"] = beetle_ ? json{{"x_mm", beetle_->x}, {"y_mm", beetle_->y},
-                               {"theta_rad", beetle_->theta}}
-                        : json(nullptr);
+  j["beetle"] =
+      beetle_ ? json{{"x_mm", beetle_->x}, {"y_mm", beetle_->y}, {"theta_rad", beetle_->theta}}
+              : json(nullptr);
   j["trail"] = json::array();
   for (const auto& [x, y] : trail_) j["trail"].push_back({x, y});
   j["agents"] = json::array();
@@ -208,16 +202,18 @@ std::string RunView::SceneJson(std::int64_t stamp_ns) const {
                             {"size", Vec(w * kMm, h * kMm, 0.01)},
                             {"color", Colour(0.16, 0.17, 0.19)}});
   arena["lines"].push_back(Line(
-      1, json::array({Vec(0, 0, 0), Vec(w * kMm, 0, 0), Vec(w * kMm, h * kMm, 0), Vec(0, h * kMm, 0)}),
+      1,
+      json::array({Vec(0, 0, 0), Vec(w * kMm, 0, 0), Vec(w * kMm, h * kMm, 0), Vec(0, h * kMm, 0)}),
       0.01, Colour(0.8, 0.8, 0.8)));
   entities.push_back(arena);
 
   json goal = Entity("goal", stamp_ns);
   const double gx = world.goal().x_mm(), gy = world.goal().y_mm();
-  goal["lines"].push_back(
-      Line(1, Circle(gx, gy, world.goal().arrival_radius_mm(), 0.002), 0.006, Colour(0.2, 0.9, 0.3)));
-  goal["spheres"].push_back(
-      {{"pose", PoseAt(gx, gy, 0.0)}, {"size", Vec(0.012, 0.012, 0.012)}, {"color", Colour(0.2, 0.9, 0.3)}});
+  goal["lines"].push_back(Line(1, Circle(gx, gy, world.goal().arrival_radius_mm(), 0.002), 0.006,
+                               Colour(0.2, 0.9, 0.3)));
+  goal["spheres"].push_back({{"pose", PoseAt(gx, gy, 0.0)},
+                             {"size", Vec(0.012, 0.012, 0.012)},
+                             {"color", Colour(0.2, 0.9, 0.3)}});
   goal["texts"].push_back(Text(gx, gy, "goal"));
   entities.push_back(goal);
 
@@ -239,7 +235,8 @@ std::string RunView::SceneJson(std::int64_t stamp_ns) const {
     e["spheres"].push_back({{"pose", PoseAt(beetle_->x, beetle_->y, 0.015, beetle_->theta)},
                             {"size", Vec(2.2 * br * kMm, 1.4 * br * kMm, 0.03)},
                             {"color", Colour(0.55, 0.33, 0.12)}});
-    e["arrows"].push_back(Arrow(beetle_->x, beetle_->y, beetle_->theta, 2.5 * br, Colour(1, 0.8, 0.3)));
+    e["arrows"].push_back(
+        Arrow(beetle_->x, beetle_->y, beetle_->theta, 2.5 * br, Colour(1, 0.8, 0.3)));
     e["texts"].push_back(Text(beetle_->x, beetle_->y, "beetle"));
     entities.push_back(e);
   }

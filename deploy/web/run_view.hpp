@@ -17,8 +17,8 @@
 namespace brids::web {
 
 struct EStopState {
-  bool latched = false;       // as the simulator and the bridge latch it (dds::EStopLatch)
-  std::string reason;         // the first engaging source's reason while latched
+  bool latched = false;  // as the simulator and the bridge latch it (dds::EStopLatch)
+  std::string reason;    // the first engaging source's reason while latched
 };
 
 class RunView {

@@ -131,12 +131,15 @@ HttpReply WebNode::Http(const HttpRequest& request) {
 
 HttpReply WebNode::Control(const std::string& query) {
   if (!op_ || !bus_) {
-    return Json(403, {{"error", "operator control is off: start brids_web with web.control: true"}});
+    return Json(403,
+                {{"error", "operator control is off: start brids_web with web.control: true"}});
   }
   const std::string key = QueryValue(query, "key");
   if (key != "s" && key != "a" && key != "e" && key != "c") {
-    return Json(400, {{"error", "key must be s (start episode), a (abort), e (engage e-stop) or "
-                                "c (clear e-stop), not '" + key + "'"}});
+    return Json(400, {{"error",
+                       "key must be s (start episode), a (abort), e (engage e-stop) or "
+                       "c (clear e-stop), not '" +
+                           key + "'"}});
   }
   std::lock_guard lock(mutex_);
   const teleop::Reaction r = op_->Handle({teleop::KeyKind::kChar, key[0], key});
@@ -151,8 +154,8 @@ void WebNode::Poll() {
   for (RawChannel& c : raw_) {
     for (const dds::RawSample& s : c.reader->Take()) {
       if (!s.info.valid) continue;  // instance-state changes carry no sample
-      server_->Publish(c.id, now, std::string_view(reinterpret_cast<const char*>(s.cdr.data()),
-                                                   s.cdr.size()));
+      server_->Publish(c.id, now,
+                       std::string_view(reinterpret_cast<const char*>(s.cdr.data()), s.cdr.size()));
     }
   }
   const dds::EStopLatch& latch = estop_.latch();
@@ -177,10 +180,11 @@ void WebNode::Poll() {
 }
 
 int WebNode::Run() {
-  ctx_.log().info("serving http://{}:{}/ (dashboard) and ws://{}:{} (foxglove.websocket.v1): {} "
-                  "channels, operator control {}",
-                  settings_.address(), server_->port(), settings_.address(), server_->port(),
-                  raw_.size() + 1, settings_.control() ? "ON" : "off");
+  ctx_.log().info(
+      "serving http://{}:{}/ (dashboard) and ws://{}:{} (foxglove.websocket.v1): {} "
+      "channels, operator control {}",
+      settings_.address(), server_->port(), settings_.address(), server_->port(), raw_.size() + 1,
+      settings_.control() ? "ON" : "off");
   const auto scene_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(settings_.scene_period_s()));
   auto next_scene = std::chrono::steady_clock::now();

@@ -331,7 +331,7 @@ TEST(ConfigLoader, UnknownLaunchNodeKindIsRefusedWithItsPlaceAndTheValidKinds) {
                    "(valid: agent, bridge, coordinator,"),
             std::string::npos)
       << e;
-  EXPECT_NE(e.find("tracker, viewer; or set 'program'"), std::string::npos) << e;
+  EXPECT_NE(e.find("tracker, viewer, web; or set 'program'"), std::string::npos) << e;
   // A node with 'program' runs anything; every listed kind is accepted.
   EXPECT_EQ(ErrorOf("runtime { launch { node { kind: \"helper\" program: \"sh\" } } }"), "");
   for (const auto& kind : NodeKinds()) {

@@ -23,9 +23,11 @@ import { join } from "node:path";
 
 import { parseIDL } from "@foxglove/omgidl-parser";
 import { MessageReader } from "@foxglove/omgidl-serialization";
-import { FoxgloveClient } from "@foxglove/ws-protocol";
+import wsProtocol from "@foxglove/ws-protocol";
 import { chromium } from "playwright-core";
 import { WebSocket } from "ws";
+
+const { FoxgloveClient } = wsProtocol;  // a CommonJS package
 
 // The topics of idl/dds/topics.hpp, written down here on purpose: the test equipment shares no
 // code with the node.
@@ -106,9 +108,9 @@ class Child {
 function writeConfig(a, { realTime, control }) {
   const base = join(a.source, "deploy", "config", realTime ? "sim_realtime.pbtxt" : "sim_local.pbtxt");
   const episode = realTime
-    ? `episode { iterations: 40 episodes: 30 agents: ${AGENTS} }`
+    ? `episode { iterations: 100 episodes: 30 agents: ${AGENTS} }`
     : `episode { iterations: 300 episodes: 4 agents: ${AGENTS} }`;
-  const runtime = realTime ? "mode: REAL_TIME frame_period_s: 0.05 decision_period_s: 0.1 auto_start: true" : "";
+  const runtime = realTime ? "mode: REAL_TIME frame_period_s: 0.02 decision_period_s: 0.02 auto_start: true" : "";
   const text = `base: ${JSON.stringify(base)}
 ${episode}
 run { seed: 3 out_dir: ${JSON.stringify(join(a.scratch, "out"))} }

@@ -33,8 +33,9 @@ static int fail(const char* what, dds_return_t rc) {
 }
 
 static int usage(void) {
-  fprintf(stderr,
-          "usage: web_bus_reader poses DOMAIN OUT.jsonl SECONDS | estop DOMAIN SOURCE_ID SECONDS\n");
+  fprintf(
+      stderr,
+      "usage: web_bus_reader poses DOMAIN OUT.jsonl SECONDS | estop DOMAIN SOURCE_ID SECONDS\n");
   return 2;
 }
 
@@ -106,7 +107,8 @@ int main(int argc, char** argv) {
 
   const long source = strtol(argv[3], &end, 10);
   if (*end != '\0') return usage();
-  const dds_entity_t reader = make_reader(participant, &brids_wire_EStop_desc, "brids/estop", 1, 16);
+  const dds_entity_t reader =
+      make_reader(participant, &brids_wire_EStop_desc, "brids/estop", 1, 16);
   if (reader < 0) return fail("dds_create_reader(brids/estop)", reader);
   printf("ready\n");
   fflush(stdout);
