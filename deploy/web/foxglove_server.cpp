@@ -110,7 +110,14 @@ struct FoxgloveServer::Impl {
       SendText(hdl, Status(1, "binary client messages are not supported (no clientPublish)"));
       return;
     }
-    const json j = json::parse(msg->get_payload(), nullptr, false);
+    try {
+      Handle(hdl, json::parse(msg->get_payload(), nullptr, false));
+    } catch (const std::exception& e) {  // a field of the wrong type
+      SendText(hdl, Status(2, std::string("bad message: ") + e.what()));
+    }
+  }
+
+  void Handle(const Hdl& hdl, const json& j) {
     if (j.is_discarded() || !j.is_object() || !j.contains("op") || !j["op"].is_string()) {
       SendText(hdl, Status(2, "not a JSON object with an op"));
       return;
@@ -154,8 +161,12 @@ struct FoxgloveServer::Impl {
 
   void OnHttp(const Hdl& hdl) {
     auto con = server.get_con_from_hdl(hdl);
-    const HttpReply reply = http ? http({con->get_request().get_method(), con->get_resource()})
-                                 : HttpReply{404, "text/plain", "not found\n"};
+    HttpReply reply{404, "text/plain", "not found\n"};
+    try {
+      if (http) reply = http({con->get_request().get_method(), con->get_resource()});
+    } catch (const std::exception& e) {
+      reply = {500, "text/plain", std::string("brids_web: ") + e.what() + "\n"};
+    }
     con->set_status(static_cast<websocketpp::http::status_code::value>(reply.status));
     con->append_header("Content-Type", reply.content_type);
     con->append_header("Cache-Control", "no-store");
