@@ -109,7 +109,7 @@ function writeConfig(a, { realTime, control }) {
   const base = join(a.source, "deploy", "config", realTime ? "sim_realtime.pbtxt" : "sim_local.pbtxt");
   const episode = realTime
     ? `episode { iterations: 100 episodes: 30 agents: ${AGENTS} }`
-    : `episode { iterations: 300 episodes: 4 agents: ${AGENTS} }`;
+    : `episode { iterations: 300 episodes: 8 agents: ${AGENTS} }`;
   const runtime = realTime ? "mode: REAL_TIME frame_period_s: 0.02 decision_period_s: 0.02 auto_start: true" : "";
   const text = `base: ${JSON.stringify(base)}
 ${episode}
