@@ -29,7 +29,7 @@ endforeach()
 configure_file(web_assets.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp" @ONLY)
 
 brids_library(brids_web_node SOURCES web_node.cpp "${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp"
-  DEPS brids_web_view brids_web_server brids_teleop_node brids_record_log brids_dds)
+  DEPS brids_web_view brids_web_server brids_teleop_node brids_dds)
 brids_executable(brids_web SOURCES web_main.cpp DEPS brids_web_node)
 
 brids_test(brids_web_unit_tests SOURCES run_view_test.cpp foxglove_server_test.cpp
