@@ -9,12 +9,7 @@
 // The emulator's --echo-prox puts the last D speeds into the proximity reply, so a reply
 // says which command it answers. The process-level test (brids_bridge, DDS domain 110)
 // checks the link state, counters and log lines on brids/telemetry.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -31,124 +26,17 @@
 #include "bridge/link/robot_worker.hpp"
 #include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/entities.hpp"
-
-extern char** environ;
+#include "tests/integration/bridge_faults/btcom_rig.hpp"
 
 namespace brids::bridge {
 namespace {
 
 using namespace std::chrono_literals;
-using Clock = std::chrono::steady_clock;
-
-const std::string kEquipment = std::string(BRIDS_SOURCE_DIR) + "/tests/equipment/";
-
-// Polls 'pred' every 5 ms until it holds or 'within' has passed.
-template <typename Pred>
-bool WaitUntil(Pred pred, std::chrono::milliseconds within) {
-  for (const auto end = Clock::now() + within; !pred();) {
-    if (Clock::now() >= end) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
-
-// A scratch directory of this test, removed with its contents.
-struct Scratch {
-  std::filesystem::path root = [] {
-    std::string t = (std::filesystem::temp_directory_path() / "brids_faults_XXXXXX").string();
-    return std::filesystem::path(::mkdtemp(t.data()));
-  }();
-  Scratch() = default;
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-  ~Scratch() {
-    std::error_code ec;
-    std::filesystem::remove_all(root, ec);
-  }
-  [[nodiscard]] std::string File(const std::string& name) const { return (root / name).string(); }
-};
-
-// A child process; SIGTERM (then SIGKILL after 3 s) and reaped when destroyed.
-class Child {
- public:
-  explicit Child(std::vector<std::string> args, const std::string& output = "") {
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    if (!output.empty()) {
-      posix_spawn_file_actions_addopen(&fa, 1, output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    }
-    if (::posix_spawnp(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() { Terminate(); }
-  int Terminate() {
-    if (pid_ <= 0) return -1;
-    ::kill(pid_, SIGTERM);
-    int status = 0;
-    const auto deadline = Clock::now() + 3s;
-    while (::waitpid(pid_, &status, WNOHANG) == 0) {
-      if (Clock::now() > deadline) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, &status, 0);
-        break;
-      }
-      std::this_thread::sleep_for(5ms);
-    }
-    pid_ = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  [[nodiscard]] bool running() const { return pid_ > 0; }
-
- private:
-  pid_t pid_ = -1;
-};
-
-std::vector<std::vector<std::string>> Lines(const std::string& file, const std::string& kind) {
-  std::vector<std::vector<std::string>> out;
-  std::ifstream in(file);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::vector<std::string> w;
-    for (std::string t; s >> t;) w.push_back(t);
-    if (!w.empty() && w[0] == kind) out.push_back(w);
-  }
-  return out;
-}
-
-// epuck_btcom.py behind pty_relay.py with 'relay_args'; the bridge side is link().
-struct Rig {
-  explicit Rig(const std::vector<std::string>& relay_args)
-      : emulator({"python3", kEquipment + "epuck_btcom.py", "--link", dir.File("epuck"), "--log",
-                  dir.File("epuck.log"), "--echo-prox", "--state-period-ms", "5"}),
-        relay([&] {
-          if (!WaitUntil([&] { return std::filesystem::exists(dir.File("epuck")); }, 5s)) {
-            ADD_FAILURE() << "epuck_btcom.py made no pty";
-          }
-          std::vector<std::string> a{"python3", kEquipment + "pty_relay.py",
-                                     "--robot", dir.File("epuck"),
-                                     "--link",  dir.File("robot1"),
-                                     "--log",   dir.File("relay.log"),
-                                     "--seed",  "7"};
-          a.insert(a.end(), relay_args.begin(), relay_args.end());
-          return a;
-        }()) {
-    ready = WaitUntil([&] { return !Lines(dir.File("relay.log"), "ready").empty(); }, 5s);
-  }
-  [[nodiscard]] std::string link() const { return dir.File("robot1"); }
-  [[nodiscard]] std::string emulator_log() const { return dir.File("epuck.log"); }
-  [[nodiscard]] std::string relay_log() const { return dir.File("relay.log"); }
-  Scratch dir;
-  Child emulator;
-  Child relay;
-  bool ready = false;
-};
+using equipment::Child;
+using equipment::Clock;
+using equipment::Lines;
+using equipment::Rig;
+using equipment::WaitUntil;
 
 config::RobotLink Link(const std::string& device, config::RobotLink::Protocol protocol) {
   config::RobotLink link;
