@@ -40,7 +40,9 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       waitset_(ctx.MakeWaitSet()),
       checkpoint_file_(out_dir_.empty() ? std::filesystem::path()
                                         : std::filesystem::path(out_dir_) / "coordinator.ckpt"),
-      run_(RunIdentity::Of(ctx.loaded_config())) {
+      run_(RunIdentity::Of(ctx.loaded_config())),
+      stats_writers_(1, static_cast<std::int32_t>(agents_)),
+      table_writers_(1, static_cast<std::int32_t>(agents_)) {
   waitset_.AttachData(frames_);
   waitset_.AttachData(stats_);
   waitset_.AttachStatus(stats_);  // an agent's writer dying wakes it
@@ -112,33 +114,96 @@ bool CoordinatorNode::UnderWay(std::uint32_t episode) {
   return running;
 }
 
+namespace {
+// "agent 2", "agents 1 and 3", "agents 1, 2 and the simulator", "the simulator": 'ids' and then
+// 'nodes', the last two joined by "and".
+std::string MissingList(const std::vector<std::int32_t>& ids,
+                        const std::vector<std::string>& nodes) {
+  std::vector<std::string> items;
+  for (std::int32_t id : ids) items.push_back(std::to_string(id));
+  items.insert(items.end(), nodes.begin(), nodes.end());
+  std::string s = ids.empty() ? "" : ids.size() == 1 ? "agent " : "agents ";
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    if (k > 0) s += k + 1 == items.size() ? " and " : ", ";
+    s += items[k];
+  }
+  return s;
+}
+
+dds::Deadline InSeconds(double s) {
+  return dds::In(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s)));
+}
+}  // namespace
+
 bool CoordinatorNode::WaitForAgents() {
-  // Every agent writes its statistics; the simulator writes frames.
+  // Every agent writes its statistics (its own writer: labelled, WriterLiveness); the
+  // simulator writes frames.
+  const double timeout_s = ctx_.config().runtime().start_timeout_s();
+  const dds::Deadline deadline = InSeconds(timeout_s);
+  auto next_log = dds::Clock::now();
   while (!ctx_.StopRequested()) {
-    const auto agents_up = stats_.Matched().current;
+    const auto matched = stats_.Matched().current;  // before the update: a later one wakes
+    OwnStats(stats_.Read());
+    std::vector<std::int32_t> missing_ids;
+    for (std::uint32_t i = 1; i <= agents_; ++i) {
+      const auto id = static_cast<std::int32_t>(i);
+      if (!stats_writers_.AnyAlive(id)) missing_ids.push_back(id);
+    }
     // In the loop the frames are the tracker's: the simulator is its truth writer.
     const auto sim_up = truth_ ? std::min(frames_.Matched().current, truth_->Matched().current)
                                : frames_.Matched().current;
-    if (agents_up >= agents_ && sim_up >= 1) {
+    if (missing_ids.empty() && sim_up >= 1) {
       // Episode control is kept for late joiners, but only the newest: the first START must
       // reach the agents, the simulator and runtime.observers before the next replaces it.
       ctx_.AwaitReaders(control_, agents_ + 1);
       return true;
     }
-    ctx_.log().info("waiting for the deployment: {} of {} agents, {} simulator", agents_up, agents_,
-                    sim_up);
-    if (agents_up >= agents_) {
-      frames_.WaitForWriters(1, dds::In(2s));  // the agents are up: wait for the frame writer
-      if (truth_) truth_->WaitForWriters(1, dds::In(2s));
+    if (dds::Clock::now() >= deadline) {
+      std::vector<std::string> nodes;
+      if (frames_.Matched().current == 0) nodes.push_back(truth_ ? "the tracker" : "the simulator");
+      if (truth_ && truth_->Matched().current == 0) nodes.push_back("the simulator");
+      ctx_.log().error(
+          "The deployment was not on the bus within runtime.start_timeout_s ({:.1f} s): {} {} "
+          "missing, so the coordinator exits.",
+          timeout_s, MissingList(missing_ids, nodes),
+          missing_ids.size() + nodes.size() == 1 ? "is" : "are");
+      start_timed_out_ = true;
+      return false;
+    }
+    if (dds::Clock::now() >= next_log) {
+      ctx_.log().info("waiting for the deployment: {} of {} agents, {} simulator",
+                      agents_ - missing_ids.size(), agents_, sim_up);
+      next_log = dds::Clock::now() + 2s;
+    }
+    const dds::Deadline until = std::min(deadline, dds::In(2s));
+    if (missing_ids.empty()) {
+      frames_.WaitForWriters(1, until);  // the agents are up: wait for the frame writer
+      if (truth_) truth_->WaitForWriters(1, until);
     } else {
-      stats_.WaitForWriters(agents_, dds::In(2s));
+      stats_.WaitForWriters(matched + 1, until);  // another writer of statistics
     }
   }
   return false;
 }
 
-void CoordinatorNode::TrackAgents(const std::vector<dds::Sample<wire::EpisodeStats>>& samples) {
-  live_stats_.Update(stats_);
+void CoordinatorNode::Foreign(const char* what, std::int32_t agent,
+                              dds_instance_handle_t publication) {
+  if (!foreign_writers_.insert(publication).second) return;
+  ctx_.log().warn(
+      "ignored {} for agent {} from a writer that is not agent {}'s own (publication {:#x}): "
+      "only the agent's labelled writers count for it [{} such writers]",
+      what, agent, agent, publication, foreign_writers_.size());
+}
+
+std::vector<dds::Sample<wire::EpisodeStats>> CoordinatorNode::OwnStats(
+    std::vector<dds::Sample<wire::EpisodeStats>> samples) {
+  stats_writers_.Update(stats_);
+  std::erase_if(samples, [&](const dds::Sample<wire::EpisodeStats>& s) {
+    if (!s.info.valid || stats_writers_.KeyOf(s.info.publication) == s.data.agent_id) return false;
+    Foreign("statistics", s.data.agent_id, s.info.publication);
+    return true;
+  });
   for (const auto& s : samples) {
     if (!s.info.valid) continue;
     auto& seen = writers_[s.data.agent_id];
@@ -152,20 +217,21 @@ void CoordinatorNode::TrackAgents(const std::vector<dds::Sample<wire::EpisodeSta
   for (auto& [id, seen] : writers_) {
     const auto part = part_writer_.find(id);
     std::erase_if(seen, [&](dds_instance_handle_t h) {
-      return !live_stats_.Alive(h) && (part == part_writer_.end() || h != part->second);
+      return !stats_writers_.Alive(h) && (part == part_writer_.end() || h != part->second);
     });
-    if (part != part_writer_.end() && !live_stats_.Alive(part->second) &&
+    if (part != part_writer_.end() && !stats_writers_.Alive(part->second) &&
         reported_down_.insert(id).second) {
       ctx_.log().warn("agent {} is gone (its statistics writer lost liveliness)", id);
     }
   }
+  return samples;
 }
 
 bool CoordinatorNode::Up(std::int32_t id) const {
   const auto it = writers_.find(id);
   if (it == writers_.end()) return false;
   return std::any_of(it->second.begin(), it->second.end(),
-                     [&](dds_instance_handle_t h) { return live_stats_.Alive(h); });
+                     [&](dds_instance_handle_t h) { return stats_writers_.Alive(h); });
 }
 
 void CoordinatorNode::ChooseWriters() {
@@ -177,7 +243,7 @@ void CoordinatorNode::ChooseWriters() {
     const auto it = writers_.find(id);
     if (it == writers_.end()) continue;  // not seen yet: chosen when it is (CollectEpisode)
     for (dds_instance_handle_t h : it->second) {
-      if (live_stats_.Alive(h)) {
+      if (stats_writers_.Alive(h)) {
         part_writer_[id] = h;
         break;
       }
@@ -196,7 +262,7 @@ std::vector<std::int32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
     }
     return out;
   };
-  TrackAgents(stats_.Read());
+  OwnStats(stats_.Read());
   std::vector<std::int32_t> gone = missing();
   if (!gone.empty()) {
     const double wait_s = ctx_.config().runtime().rejoin_wait_s();
@@ -206,7 +272,7 @@ std::vector<std::int32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
         std::chrono::duration<double>(wait_s)));
     while (!gone.empty() && !ctx_.StopRequested() && dds::Clock::now() < until) {
       waitset_.Wait(std::min(until, dds::In(100ms)));
-      TrackAgents(stats_.Read());
+      OwnStats(stats_.Read());
       gone = missing();
     }
     if (!gone.empty()) {
@@ -291,6 +357,7 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
         }
       }
     }
+    table_writers_.Update(tables_);
     for (auto& s : tables_.Take()) {
       if (!s.info.valid || !OfEpisode("Q-table", s.data.agent_id, s.data.episode, episode))
         continue;
@@ -299,15 +366,18 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
           throw std::invalid_argument("Q-table from agent " + std::to_string(s.data.agent_id) +
                                       ": agent id not in this deployment");
         }
-        c.Table(static_cast<std::uint32_t>(s.data.agent_id),
-                agents::FromWire(s.data, states_, actions_));
+        agents::QTable table = agents::FromWire(s.data, states_, actions_);
+        if (table_writers_.KeyOf(s.info.publication) != s.data.agent_id) {
+          Foreign("a Q-table", s.data.agent_id, s.info.publication);
+          continue;
+        }
+        c.Table(static_cast<std::uint32_t>(s.data.agent_id), std::move(table));
       } catch (const std::invalid_argument& e) {
         ++rejected_;
         ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
       }
     }
-    auto stats = stats_.Take();
-    TrackAgents(stats);
+    auto stats = OwnStats(stats_.Take());
     for (std::int32_t id : taking_part_) {  // writers seen for the first time this episode
       if (part_writer_.count(id) == 0 && writers_.count(id) != 0 && !writers_[id].empty()) {
         part_writer_[id] = writers_[id].front();
@@ -332,7 +402,7 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
     }
     for (std::int32_t id : taking_part_) {
       const auto w = part_writer_.find(id);
-      if (w != part_writer_.end() && !live_stats_.Alive(w->second)) {
+      if (w != part_writer_.end() && !stats_writers_.Alive(w->second)) {
         c.Gone(static_cast<std::uint32_t>(id));
       }
     }
@@ -370,13 +440,15 @@ const char* CoordinatorNode::SimulatorGone() {
 bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
   const auto since = std::chrono::steady_clock::now();
   auto next_log = since + 10s;
+  const double timeout_s = ctx_.config().runtime().start_timeout_s();
+  const dds::Deadline deadline = InSeconds(timeout_s);
   while (!ctx_.StopRequested()) {
     // What the partial attempt left: its frames, and contributions (none should come: the
     // agents publish theirs on the final frame only); the agents' announcements are noted.
     frames_.Take();
     if (truth_) truth_->Take();
     tables_.Take();
-    TrackAgents(stats_.Take());
+    OwnStats(stats_.Take());
     const bool truth_up = !truth_ || truth_writers_.AnyAlive(*truth_);
     if (frame_writers_.AnyAlive(frames_) && truth_up) {
       ctx_.log().info(
@@ -384,12 +456,19 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count(), episode);
       return true;
     }
+    if (dds::Clock::now() >= deadline) {
+      ctx_.log().error(
+          "Episode {}: no simulator came back within runtime.start_timeout_s ({:.1f} s; no live "
+          "writer of {}), so the coordinator exits.",
+          episode, timeout_s, truth_up ? dds::kFrameTopic.name : dds::kTruthTopic.name);
+      return false;
+    }
     if (std::chrono::steady_clock::now() >= next_log) {
       ctx_.log().info("episode {}: still waiting for a simulator (no live writer of {})", episode,
                       truth_up ? dds::kFrameTopic.name : dds::kTruthTopic.name);
       next_log += 10s;
     }
-    waitset_.Wait(dds::In(1s));
+    waitset_.Wait(std::min(deadline, dds::In(1s)));
   }
   return false;
 }
@@ -443,7 +522,9 @@ std::uint32_t CoordinatorNode::ResumeOrStart() {
       // shortly after it matched the agents' writers).
       dds::internal::PollUntil(
           [&] {
-            for (const auto& s : stats_.Read()) mid_run |= s.info.valid && s.data.episode >= 1;
+            for (const auto& s : OwnStats(stats_.Read())) {
+              mid_run |= s.info.valid && s.data.episode >= 1;
+            }
             return mid_run;
           },
           dds::In(2s), 20ms);
@@ -470,7 +551,7 @@ std::uint32_t CoordinatorNode::ResumeOrStart() {
 }
 
 int CoordinatorNode::Run() {
-  if (!WaitForAgents()) return 0;
+  if (!WaitForAgents()) return start_timed_out_ ? 1 : 0;
   const std::uint32_t episodes = ctx_.config().episode().episodes();
   const std::uint32_t first = ResumeOrStart();
   const auto start = std::chrono::steady_clock::now();

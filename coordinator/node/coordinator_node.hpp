@@ -1,4 +1,5 @@
-// The coordinator node (docs/DESIGN.md): waits until every agent of the deployment is on the bus,
+// The coordinator node (docs/DESIGN.md): waits until every agent of the deployment is on the bus
+// (at most runtime.start_timeout_s: then it exits 1 with one line naming what is missing),
 // then for each episode n publishes START n with its seed, waits for the episode's final
 // brids/frame (its outcome) and every agent's brids/qtable and brids/episode_stats, scores and
 // merges through EpisodeCoordinator (the in-process runner's code), publishes each learner's
@@ -12,7 +13,9 @@
 // goes on. An agent whose statistics say it never observed anything is absent ("no
 // observation"), not scored or merged.
 // LOCKSTEP (runtime.mode): episode n+1 starts as soon as episode n is recorded.
-// Crashes: an agent whose statistics writer is gone (LiveWriters: liveliness lost, or
+// Only an agent's own writers count for it (labelled dds::AgentLabel, as every writer of the
+// agent node; dds::WriterLiveness): another writer's statistics or tables for it are ignored.
+// Crashes: an agent whose statistics writer is gone (WriterLiveness: liveliness lost, or
 // unmatched) during episode n is absent from it: the episode completes with the survivors
 // (their scores, and merge weights renormalised over them), the EpisodeRecord names the
 // absent agents, and the run goes on. Before each later episode the coordinator waits up to
@@ -56,6 +59,7 @@
 #include "coordinator/episode_collection.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
+#include "idl/dds/writer_liveness.hpp"
 
 namespace brids::coordinator {
 
@@ -72,6 +76,8 @@ class CoordinatorNode {
   int Run();
 
  private:
+  // Up to runtime.start_timeout_s; false if stopped first or, with start_timed_out_ set and
+  // one error line naming what is missing, when the deadline passed.
   bool WaitForAgents();
   // REAL_TIME: waits for the operator's START (or returns at once with auto_start); false
   // if stopped first.
@@ -93,16 +99,22 @@ class CoordinatorNode {
   const char* SimulatorGone();
   // After an interrupted attempt: waits for a live frame writer (and truth writer, in the
   // loop), dropping what arrives meanwhile (the partial attempt's frames and contributions);
-  // false if stopped first.
+  // false if stopped first or none came within runtime.start_timeout_s (one error line).
   bool WaitForSimulator(std::uint32_t episode);
   void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
   void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);
   // Resumes from the checkpoint when it belongs to this run and the deployment is mid-run
   // (else starts a new checkpoint); returns the first episode to run.
   std::uint32_t ResumeOrStart();
-  // Notes which process writes each agent's statistics and which of them are alive.
-  void TrackAgents(const std::vector<dds::Sample<wire::EpisodeStats>>& samples);
-  [[nodiscard]] bool Up(std::int32_t id) const;  // some writer of its statistics is alive
+  // Learns which of the agents' own statistics writers are alive (stats_writers_), notes the
+  // order in which each agent's own writers announced themselves, and returns 'samples'
+  // without those of writers that are not the agent's own (logged, counted).
+  std::vector<dds::Sample<wire::EpisodeStats>> OwnStats(
+      std::vector<dds::Sample<wire::EpisodeStats>> samples);
+  // A sample of 'agent' from a writer that is not its own: never used; logged once per writer.
+  void Foreign(const char* what, std::int32_t agent, dds_instance_handle_t publication);
+  // An own writer of its statistics that announced itself is alive.
+  [[nodiscard]] bool Up(std::int32_t id) const;
   // Episode n > 1: waits up to runtime.rejoin_wait_s for agents that are down; the agents
   // taking part in episode n.
   std::vector<std::int32_t> AgentsFor(std::uint32_t episode);
@@ -132,7 +144,13 @@ class CoordinatorNode {
   std::vector<MergedTable> last_merged_;
   std::filesystem::path checkpoint_file_;  // "" = no checkpoint (no out dir)
   RunIdentity run_;
-  dds::LiveWriters live_stats_;
+  // Each agent's own writers of statistics and tables (labelled dds::AgentLabel, as every
+  // writer of the agent node) and their liveness: only those count for an agent, so another
+  // participant writing agent-shaped samples neither stands in for a missing agent nor, when
+  // it leaves, makes a live one gone.
+  dds::WriterLiveness stats_writers_;
+  dds::WriterLiveness table_writers_;
+  std::set<dds_instance_handle_t> foreign_writers_;  // each logged once
   // The writers of a topic the episode needs: those alive when it started (the START's wait
   // for acknowledgements may outlast a dead writer's samples in a depth-1 reader) and those
   // that wrote samples of it; and whether one of them, or every writer, is gone.
@@ -164,6 +182,7 @@ class CoordinatorNode {
   std::set<std::int32_t> reported_down_;
   std::uint64_t rejected_ = 0;
   std::uint32_t aborted_attempts_ = 0;
+  bool start_timed_out_ = false;  // the deployment was not up within runtime.start_timeout_s
 };
 
 }  // namespace brids::coordinator

@@ -199,6 +199,10 @@ int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
                                                  : loaded.config.runtime().domain_id();
   try {
     NodeContext context(std::move(loaded), domain, name, log, hooks.batch_writes);
+    if (const CLI::Option* id = app.get_option_no_throw("--agent-id");
+        id != nullptr && id->count() > 0) {
+      context.set_writer_label(AgentLabel(id->as<std::int32_t>()));
+    }
     signals.Bind(&context);
     log->info("up: domain {}, config {}", domain,
               flags.config_file.empty() ? "<defaults>" : flags.config_file);

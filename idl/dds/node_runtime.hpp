@@ -70,6 +70,11 @@ class NodeContext {
   [[nodiscard]] const config::Config& config() const { return loaded_.config; }
   [[nodiscard]] const config::LoadedConfig& loaded_config() const { return loaded_; }
   [[nodiscard]] const std::string& node_name() const { return node_name_; }
+  // The label (QosOptions::user_data) of every writer MakeWriter makes: AgentLabel(N) for the
+  // node of agent N (--agent-id N), so that readers tell its writers from anyone else's
+  // (WriterLiveness); "" for other nodes.
+  [[nodiscard]] const std::string& writer_label() const { return writer_label_; }
+  void set_writer_label(std::string label) { writer_label_ = std::move(label); }
   [[nodiscard]] spdlog::logger& log() const { return *log_; }
   [[nodiscard]] const Participant& participant() const { return participant_; }
   [[nodiscard]] std::uint32_t domain_id() const { return domain_.id(); }
@@ -85,13 +90,13 @@ class NodeContext {
     options.history_depth = history_depth;
     return Reader<T>(participant_, topic, options);
   }
-  // 'ownership_strength' matters for brids/action only.
+  // 'ownership_strength' matters for brids/action only. 'user_data' "" = writer_label().
   template <WireType T>
   Writer<T> MakeWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0,
                        std::string user_data = {}) const {
     QosOptions options = qos_options();
     options.ownership_strength = ownership_strength;
-    options.user_data = std::move(user_data);
+    options.user_data = user_data.empty() ? writer_label_ : std::move(user_data);
     return Writer<T>(participant_, topic, options);
   }
   // Before a node's first write of a run: waits until 'writer' is matched by 'deployment'
@@ -129,6 +134,7 @@ class NodeContext {
 
   config::LoadedConfig loaded_;
   std::string node_name_;
+  std::string writer_label_;
   std::shared_ptr<spdlog::logger> log_;
   Domain domain_;
   Participant participant_;

@@ -58,7 +58,7 @@ struct QosOptions {
   // kCommand only (and keep-last depth of a reader wanting more history): keep-last depth.
   std::int32_t history_depth = 0;  // 0 = the profile's default
   // Writers: who writes, as the writer's user data (readers see it: LiveWriters::Labelled), e.g.
-  // AgentLabel(id) on an agent's brids/action writer; "" = none.
+  // AgentLabel(id) on every writer of agent id's node (NodeContext::writer_label); "" = none.
   std::string user_data;
 };
 

@@ -269,7 +269,9 @@ TEST(LostRobot, ASilentAgentIsRecordedAbsentAfterTheCollectionDeadline) {
   const auto overrides = Overrides(119, 2, dir / "out");
   Bus bus(overrides);
   dds::Participant stand_in(bus.domain, "silent-agent-3");  // its own process, to the bus
-  dds::Writer<wire::EpisodeStats> silent(stand_in, dds::kEpisodeStatsTopic);
+  dds::QosOptions agent3;
+  agent3.user_data = dds::AgentLabel(3);  // labelled as the agent node labels its writers
+  dds::Writer<wire::EpisodeStats> silent(stand_in, dds::kEpisodeStatsTopic, agent3);
   wire::EpisodeStats hello;
   hello.agent_id = 3;
   silent.Write(hello);

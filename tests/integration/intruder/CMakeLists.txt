@@ -1,4 +1,5 @@
-# A writer that is not an agent on brids/action during a lockstep run (domain ids 128..129).
+# A writer that is not an agent on brids/action during a lockstep run (domain ids 128..129), and
+# one writing agent-shaped statistics on the coordinator's inputs (domain 162).
 # The intruder: plain C against the generated wire types and the Cyclone C API.
 brids_executable(brids_action_intruder SOURCES action_intruder.c DEPS brids_wire)
 

@@ -3,11 +3,15 @@
 // (action_intruder.c: plain C on the Cyclone C API, no project code) writes brids/action for
 // agents 1..3 with ownership strength 1000, stays silent, then leaves mid-run. The run's
 // numbers must equal the in-process run's exactly and the simulator must never drop an agent
-// as gone. Domain ids 128..129.
+// as gone. Domain ids 128..129. And the coordinator's side: a participant writing agent-shaped
+// statistics (unlabelled, as any participant can in an unsecured domain) neither stands in for
+// a missing agent nor makes live agents gone when it leaves. Domain 162.
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <optional>
 
+#include "idl/dds/topics.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 #include "tests/integration/lockstep/mode_test_support.hpp"
 
@@ -52,6 +56,91 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
   EXPECT_EQ(Count(log, "still waiting for agents"), 0u) << log;
   // The intruder's samples were seen and refused, not missed: one line per writer.
   EXPECT_EQ(Count(log, "from a writer that is not agent"), 1u) << log;
+}
+
+// A participant that is not an agent writing agent-shaped statistics: announcements (episode
+// 0, as an agent announces itself; transient-local, so a coordinator started later gets them).
+// Written after the agents' own announcements: an agent that finds another announcement of its
+// id made before its own stops itself as a duplicate (agents/node).
+struct StatsIntruder {
+  explicit StatsIntruder(const dds::Domain& domain)
+      : participant(std::in_place, domain, "stats-intruder"),
+        writer(std::in_place, *participant, dds::kEpisodeStatsTopic) {}
+  void Announce(const std::vector<std::int32_t>& ids) {
+    for (std::int32_t id : ids) {
+      wire::EpisodeStats hello;
+      hello.agent_id = id;
+      writer->Write(hello);
+    }
+  }
+  void Leave() {
+    writer.reset();
+    participant.reset();
+  }
+  std::optional<dds::Participant> participant;
+  std::optional<dds::Writer<wire::EpisodeStats>> writer;
+};
+
+// (a) Agent 3 is not there, the intruder announces it: the coordinator does not count it
+// (before, three writers of statistics were three agents and the run started) and exits at
+// runtime.start_timeout_s naming agent 3. (b) All three agents up, the intruder announcing each
+// of them, then the coordinator, and the intruder leaves during episode 1: no agent is "gone"
+// (before, an intruder's announcement the coordinator saw before an agent's was taken as that
+// agent's writer, and its leaving recorded the agent absent), every episode is recorded with
+// all three and the numbers are the in-process run's. Domain 162.
+TEST(Intruder, ForeignStatisticsWriterNeitherStandsInForAnAgentNorMakesOneGone) {
+  const auto dir = TestDir("stats_intruder");
+  const auto config = kModeConfigs / "sim_local.pbtxt";
+  const std::vector<std::string> overrides{"runtime.domain_id=162", "episode.iterations=300",
+                                           "episode.episodes=3", "runtime.start_timeout_s=5"};
+  ModeObserver obs(config, overrides);
+  {
+    StatsIntruder intruder(obs.domain);
+    intruder.Announce({3});
+    Process others(
+        NodeArgv("brids_launch", config, overrides, {"--only", "simulator,agent:1,agent:2"}),
+        dir / "others_a.log", dir);
+    ASSERT_TRUE(others.WaitForLog("agent 2 ready", dds::In(30s))) << others.Log();
+    ASSERT_TRUE(others.WaitForLog("agent 1 ready", dds::In(30s))) << others.Log();
+    Process coordinator(NodeArgv("brids_coordinator", config, overrides), dir / "coord_a.log", dir);
+    EXPECT_EQ(ExitCode(coordinator.Wait(dds::In(30s))), 1) << coordinator.Log();
+    const std::string log = coordinator.Log();
+    EXPECT_NE(log.find("runtime.start_timeout_s (5.0 s): agent 3 is missing, so the coordinator "
+                       "exits."),
+              std::string::npos)
+        << log;
+    EXPECT_NE(log.find("ignored statistics for agent 3 from a writer that is not agent 3's own"),
+              std::string::npos)
+        << log;
+  }
+  Collector collector(obs.participant);
+  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
+  StatsIntruder intruder(obs.domain);
+  Process others(
+      NodeArgv("brids_launch", config, overrides, {"--only", "simulator,agent:1,agent:2,agent:3"}),
+      dir / "others_b.log", dir);
+  for (const char* ready : {"agent 1 ready", "agent 2 ready", "agent 3 ready"}) {
+    ASSERT_TRUE(others.WaitForLog(ready, dds::In(30s))) << others.Log();
+  }
+  intruder.Announce({1, 2, 3});
+  Process coordinator(NodeArgv("brids_coordinator", config, overrides), dir / "coord_b.log", dir);
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        for (const auto& f : frames.Take()) {
+          if (f.info.valid && f.data.episode == 1) return true;
+        }
+        return false;
+      },
+      dds::In(60s), 2ms))
+      << coordinator.Log();
+  intruder.Leave();  // during episode 1
+  ASSERT_TRUE(collector.WaitComplete(3, 3, dds::In(120s))) << coordinator.Log();
+  EXPECT_EQ(ExitCode(coordinator.Wait(dds::In(30s))), 0) << coordinator.Log();
+  const std::string log = coordinator.Log();
+  EXPECT_EQ(Count(log, "is gone (its statistics writer"), 0u) << log;
+  EXPECT_EQ(Count(log, "is recorded without agent"), 0u) << log;
+  EXPECT_EQ(Count(log, "from a writer that is not agent"), 1u) << log;
+  EXPECT_EQ(CompareWithInProcess(collector.collected(), config, overrides), "");
 }
 
 }  // namespace

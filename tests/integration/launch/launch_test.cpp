@@ -3,11 +3,13 @@
 // the documented exit status and one line naming the cause; a copy naming its shipped base runs;
 // the coordinator killed (SIGKILL) mid-run is restarted by the shipped restart policy, resumes
 // from its checkpoint, and the run completes with the numbers of the uninterrupted in-process
-// run; the tracker killed under sim_tracker.pbtxt is restarted and the episode completes.
-// Domain ids 123..125, 201.
+// run; the tracker killed under sim_tracker.pbtxt is restarted and the episode completes; a
+// coordinator whose deployment does not come up exits at runtime.start_timeout_s.
+// Domain ids 123..125, 201, 161.
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -80,9 +82,24 @@ TEST(Launch, MissingOrBadRewardFisEndsTheRunWithinThirtySeconds) {
   std::string fis = ReadFile(kDeploy / "fuzzy" / "reward.fis");
   const std::string rule = "1 3 3, 5 (1) : 1";
   ASSERT_NE(fis.find(rule), std::string::npos);
-  fis.replace(fis.find(rule), rule.size(), "1 3 3, 9 (1) : 1");
-  Write(dir / "bad_reward.fis", fis);
-  for (const std::string name : {"missing_reward.fis", "bad_reward.fis"}) {
+  std::string bad = fis;
+  bad.replace(bad.find(rule), rule.size(), "1 3 3, 9 (1) : 1");
+  Write(dir / "bad_reward.fis", bad);
+  // One rule deleted (68 of the declared 69), and the file cut after its 15th rule.
+  const auto rules = fis.find("[Rules]");
+  ASSERT_NE(rules, std::string::npos);
+  std::vector<std::size_t> starts;  // where each rule line starts
+  for (auto at = fis.find('\n', rules); at != std::string::npos; at = fis.find('\n', at + 1)) {
+    if (at + 1 < fis.size() && std::isdigit(static_cast<unsigned char>(fis[at + 1])))
+      starts.push_back(at + 1);
+  }
+  ASSERT_EQ(starts.size(), 69u);
+  std::string deleted = fis;
+  deleted.erase(starts[40], starts[41] - starts[40]);
+  Write(dir / "rule_deleted_reward.fis", deleted);
+  Write(dir / "truncated_reward.fis", fis.substr(0, starts[15]));
+  for (const std::string name : {"missing_reward.fis", "bad_reward.fis", "rule_deleted_reward.fis",
+                                 "truncated_reward.fis"}) {
     SCOPED_TRACE(name);
     const Ended e =
         Launch(kConfig,
@@ -260,6 +277,48 @@ TEST(Launch, TrackerKilledUnderTheShippedConfigIsRestartedAndTheEpisodeCompletes
   std::size_t rows = 0;
   for (std::string line; std::getline(in, line);) rows += line.rfind("1,", 0) == 0;
   EXPECT_EQ(rows, 3u) << ReadFile(out / "episodes.csv");
+}
+
+// A coordinator started without its deployment (no agent, no simulator), and one with agent 1
+// of 2 only: it waits runtime.start_timeout_s (2 s here), then exits 1 with one error line
+// naming the agents and the simulator that are missing. Before, it logged "waiting for the
+// deployment" every 2 s for ever. Domain 161.
+TEST(Launch, ACoordinatorWhoseDeploymentDoesNotComeUpExitsAtItsStartTimeout) {
+  const auto dir = TestDir("launch_start_timeout");
+  const auto overrides =
+      Overrides(161, dir / "out", 1, 20, {"episode.agents=2", "runtime.start_timeout_s=2"});
+  struct Case {
+    int agents_started;
+    std::string missing;
+  };
+  for (const Case& c : {Case{0, "agents 1, 2 and the simulator are missing"},
+                        Case{1, "agent 2 and the simulator are missing"}}) {
+    SCOPED_TRACE(c.missing);
+    std::optional<Process> agent;
+    if (c.agents_started == 1) {
+      agent.emplace(NodeArgv("brids_agent", kConfig, overrides, {"--agent-id", "1"}),
+                    dir / "agent1.log", dir);
+      ASSERT_TRUE(agent->WaitForLog("agent 1 ready", dds::In(20s))) << agent->Log();
+    }
+    const auto start = std::chrono::steady_clock::now();
+    Process coordinator(NodeArgv("brids_coordinator", kConfig, overrides),
+                        dir / ("coordinator" + std::to_string(c.agents_started) + ".log"), dir);
+    const int status = ExitCode(coordinator.Wait(dds::In(30s)));
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("coordinator with %d of 2 agents and no simulator: exit %d after %.2f s\n",
+                c.agents_started, status, s);
+    const std::string log = coordinator.Log();
+    EXPECT_EQ(status, 1) << log;
+    EXPECT_GE(s, 2.0) << log;
+    EXPECT_LT(s, 10.0) << log;
+    EXPECT_EQ(Count(log, " error "), 1u) << log;
+    EXPECT_NE(
+        log.find("The deployment was not on the bus within runtime.start_timeout_s (2.0 s): " +
+                 c.missing + ", so the coordinator exits."),
+        std::string::npos)
+        << log;
+  }
 }
 
 }  // namespace

@@ -170,7 +170,9 @@ TEST(Lockstep, AgentJoiningAfterFrameZeroGetsItAgain) {
   const auto config = kConfigs / "sim_local.pbtxt";
   const auto overrides = Overrides(106, {"episode.iterations=200", "episode.episodes=3"});
   Observer obs(config, overrides);
-  dds::Writer<wire::EpisodeStats> stand_in(obs.participant, dds::kEpisodeStatsTopic);
+  dds::QosOptions agent3;
+  agent3.user_data = dds::AgentLabel(3);  // as agent 3's own writer: the coordinator counts it
+  dds::Writer<wire::EpisodeStats> stand_in(obs.participant, dds::kEpisodeStatsTopic, agent3);
   dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
   Process first(LaunchArgv(config, overrides, "simulator,coordinator,agent:1,agent:2"),
                 dir / "first.log", dir);
