@@ -1,5 +1,5 @@
-#include "agents/node/agent_node.hpp"
+#include "agents/node/agent_host.hpp"
 
 int main(int argc, char** argv) {
-  return brids::dds::RunNode<brids::agents::AgentNode>(argc, argv);
+  return brids::dds::RunNode<brids::agents::AgentHost>(argc, argv);
 }

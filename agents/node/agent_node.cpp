@@ -13,35 +13,24 @@ namespace brids::agents {
 
 using namespace std::chrono_literals;
 
-void AgentNode::AddFlags(CLI::App& app, Flags& f) {
-  app.add_option("--agent-id", f.agent_id, "this learner's id (1..episode.agents)")->required();
-  app.add_option("--policy", f.policy,
-                 "evaluation mode: act greedily on this saved table (overrides "
-                 "learning.evaluation.policy_file)");
-}
-
 namespace {
-std::int32_t CheckedId(const dds::NodeContext& ctx, int id) {
-  const auto agents = static_cast<int>(ctx.config().episode().agents());
-  if (id < 1 || id > agents) {
-    throw config::ConfigError(ctx.loaded_config().file.string() + ": --agent-id " +
-                              std::to_string(id) + " is not in this deployment (agents 1.." +
-                              std::to_string(agents) + ")");
-  }
-  return id;
-}
-
 std::chrono::nanoseconds Seconds(double s) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
 }
 double SecondsOf(dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+// The saved table to act on greedily: --policy, else learning.evaluation.policy_file ("": none).
+std::string PolicyOf(const dds::NodeContext& ctx, std::int32_t id, const std::string& flag) {
+  return !flag.empty() ? flag
+                       : PolicyPathFor(ctx.config().learning().evaluation().policy_file(), id);
+}
 }  // namespace
 
-AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
+AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy_flag)
     : ctx_(ctx),
-      id_(CheckedId(ctx, flags.agent_id)),
+      id_(agent_id),
       real_time_(ctx.config().runtime().mode() == config::Runtime::REAL_TIME),
       learner_(ctx.loaded_config(), static_cast<std::uint32_t>(id_)),
+      evaluating_(!PolicyOf(ctx, agent_id, policy_flag).empty()),
       goal_(ctx.config().world().goal().x_mm(), ctx.config().world().goal().y_mm()),
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       frames_(ctx.MakeReader(dds::kFrameTopic)),
@@ -52,7 +41,12 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
       stats_(ctx.MakeWriter(dds::kEpisodeStatsTopic)),
       tables_(ctx.MakeWriter(dds::kQTableTopic)),
       all_stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
-      waitset_(ctx.MakeWaitSet()) {
+      waitset_(ctx.MakeWaitSet()),
+      phase_({.agent_id = agent_id,
+              .lockstep = !real_time_,
+              .evaluating = evaluating_,
+              .share_period = ctx.config().sharing().period_episodes()},
+             [this](const std::string& transition) { ctx_.log().debug("{}", transition); }) {
   waitset_.AttachData(control_);
   waitset_.AttachData(frames_);
   // Not the poses. The simulator (or tracker) writes brids/frame after every pose of a frame,
@@ -64,15 +58,11 @@ AgentNode::AgentNode(dds::NodeContext& ctx, const Flags& flags)
   waitset_.AttachData(merged_);
   waitset_.AttachData(records_);
   waitset_.AttachData(all_stats_);
-  const std::string policy =
-      !flags.policy.empty()
-          ? flags.policy
-          : PolicyPathFor(ctx.config().learning().evaluation().policy_file(), id_);
-  if (!policy.empty()) {
+  if (evaluating_) {
+    const std::string policy = PolicyOf(ctx, id_, policy_flag);
     learner_.mutable_table() =
         LoadPolicy(policy, learner_.states().size(), learner_.actions().size());
     learner_.SetEvaluationMode(true);
-    evaluating_ = true;
     ctx_.log().info("evaluation mode: greedy on {} (no exploration, no learning)", policy);
   } else if (!ctx.config().run().out_dir().empty()) {
     policy_out_ = ctx.config().run().out_dir() + "/policy_agent" + std::to_string(id_) + ".pb";
@@ -91,12 +81,17 @@ bool AgentNode::CheckDuplicateId() {
                        s.info.source_timestamp_ns < hello_ns_;
     if (duplicates_.insert(s.info.publication).second) {
       ++rejected_;
-      ctx_.log().error(
-          "duplicate agent id {}: another process (publication {:#x}) also runs as agent {}; {} "
-          "[{} rejected]",
-          id_, s.info.publication, id_,
-          first ? "it was first, this process stops" : "it started later and should stop",
-          rejected_);
+      if (first) {
+        ctx_.log().error(
+            "duplicate agent id {}: another process (publication {:#x}) also runs as agent {}; "
+            "it was first, this process stops [{} rejected]",
+            id_, s.info.publication, id_, rejected_);
+      } else {
+        ctx_.log().error(
+            "duplicate agent id {}: another process (publication {:#x}) also runs as agent {}; "
+            "it started later and should stop [{} rejected]",
+            id_, s.info.publication, id_, rejected_);
+      }
     }
     yield |= first;
     // Answer a later one (its announcement may have replaced ours in its keep-last-1 reader).
@@ -126,27 +121,36 @@ void AgentNode::HandleControl() {
   for (auto& s : control_.Take()) {
     if (!s.info.valid) continue;
     const wire::EpisodeControl& c = s.data;
-    if (c.phase == wire::EpisodePhase::kStart &&
-        (c.episode > episode_ || (c.episode == episode_ && aborted_))) {
-      if (!real_time_ && c.episode > episode_ && !episode_done_ && episode_ > 0) {
-        // Lockstep: the coordinator went on, so episode_ is over without this agent (it began
-        // it from the START on the bus after its last frame, or it was counted gone).
-        ctx_.log().warn("episode {} went on without this agent (START {} is here): it joins there",
-                        episode_, c.episode);
-        episode_done_ = true;
-        adopted_ = episode_;  // no merged table of an episode it sat out
-        pending_frame_.reset();
+    const std::uint32_t e = phase_.episode();
+    if (c.phase == wire::EpisodePhase::kStart) {
+      switch (phase_.Start(c.episode)) {
+        case AgentPhaseMachine::OnStart::kIgnore:
+          break;
+        case AgentPhaseMachine::OnStart::kPendGoneOn:
+          // It began e from the START on the bus after its last frame, or it was counted gone.
+          ctx_.log().warn(
+              "episode {} went on without this agent (START {} is here): it joins there", e,
+              c.episode);
+          pending_frame_.reset();
+          start_ = c;
+          break;
+        case AgentPhaseMachine::OnStart::kPend:
+          start_ = c;
+          break;
       }
-      start_ = c;
     } else if (c.phase == wire::EpisodePhase::kAbort) {
-      if (start_ && start_->episode == c.episode) {
-        start_.reset();  // never begun
-      } else if (c.episode == episode_ && !aborted_ && episode_ > 0) {
-        learner_.mutable_table() = episode_start_table_;
-        episode_done_ = true;
-        aborted_ = true;
-        DropAttempt();
-        ctx_.log().info("episode {} aborted: table back to its start, nothing published", episode_);
+      const auto pending = start_ ? std::optional(start_->episode) : std::nullopt;
+      switch (phase_.Abort(c.episode, pending)) {
+        case AgentPhaseMachine::OnAbort::kIgnore:
+          break;
+        case AgentPhaseMachine::OnAbort::kForgetStart:
+          start_.reset();  // never begun
+          break;
+        case AgentPhaseMachine::OnAbort::kRollBack:
+          learner_.mutable_table() = episode_start_table_;
+          DropAttempt();
+          ctx_.log().info("episode {} aborted: table back to its start, nothing published", e);
+          break;
       }
     }
   }
@@ -172,27 +176,24 @@ void AgentNode::HandleRecords() {
 }
 
 void AgentNode::AdoptMerged() {
-  const std::uint32_t period = ctx_.config().sharing().period_episodes();
-  if (evaluating_ || !episode_done_ || aborted_ || episode_ == 0 || episode_ % period != 0 ||
-      adopted_ >= episode_) {
-    return;
-  }
-  if (const auto absent = recorded_absent_.find(episode_); absent != recorded_absent_.end()) {
+  if (phase_.phase() != AgentPhase::kFinished) return;
+  const std::uint32_t e = phase_.episode();
+  if (const auto absent = recorded_absent_.find(e); absent != recorded_absent_.end()) {
     // No merged table comes for it (it is not among the merge's sources).
-    adopted_ = episode_;
-    ctx_.log().warn("Episode {} was recorded without agent {} ({}), so it keeps its own table.",
-                    episode_, id_, absent->second);
+    phase_.Settled("recorded absent, it keeps its own table");
+    ctx_.log().warn("Episode {} was recorded without agent {} ({}), so it keeps its own table.", e,
+                    id_, absent->second);
     SavePolicyFile();
     return;
   }
-  if (!merged_table_ || merged_table_->episode < episode_) return;
-  adopted_ = episode_;
+  if (!merged_table_ || merged_table_->episode < e) return;
+  phase_.Settled("its merged table is in");
   try {
     learner_.mutable_table().SetValues(
         MergedValues(*merged_table_, learner_.states().size(), learner_.actions().size()));
-  } catch (const std::invalid_argument& e) {
+  } catch (const std::invalid_argument& bad) {
     ++rejected_;
-    ctx_.log().error("rejected {} (keeping own table)", e.what());
+    ctx_.log().error("rejected {} (keeping own table)", bad.what());
   }
   SavePolicyFile();
 }
@@ -200,7 +201,8 @@ void AgentNode::AdoptMerged() {
 void AgentNode::SavePolicyFile() {
   if (policy_out_.empty()) return;
   try {
-    SavePolicy(policy_out_, learner_.table(), ProvenanceOf(ctx_.loaded_config(), id_, episode_));
+    SavePolicy(policy_out_, learner_.table(),
+               ProvenanceOf(ctx_.loaded_config(), id_, phase_.episode()));
   } catch (const std::exception& e) {
     ctx_.log().error("{}", e.what());
   }
@@ -218,7 +220,6 @@ void AgentNode::ResumeFromCheckpoint(std::uint32_t episode) {
       return;
     }
     learner_.mutable_table() = std::move(table);
-    adopted_ = saved.episode;
     ctx_.log().info("START {}: resumed from checkpoint {} (its table after episode {})", episode,
                     policy_out_, saved.episode);
     tables_.Write(ToWire(id_, saved.episode, learner_.table()));
@@ -231,32 +232,21 @@ void AgentNode::ResumeFromCheckpoint(std::uint32_t episode) {
 
 void AgentNode::BeginPending() {
   // Begin the next episode once the merged table of the previous one (if it shared) is in.
-  if (!start_ || !episode_done_) return;
-  const std::uint32_t prev = start_->episode - 1;
-  const std::uint32_t period = ctx_.config().sharing().period_episodes();
-  const bool needs_merge =
-      !evaluating_ && prev >= 1 && prev % period == 0 && prev == episode_ && !aborted_;
-  if (needs_merge && adopted_ < prev) return;
+  if (!start_ || !phase_.CanBegin(start_->episode)) return;
+  const auto begun = phase_.Begin(start_->episode);
   // A rerun of an aborted episode: the poses of the aborted attempt carry the same episode
   // number; the ABORT dropped them (DropAttempt), and in real time those written while the
   // ABORT was on its way are dropped here, so the first decision waits for the rerun's own
   // poses. (In lockstep the rerun's frame 0 may already be in: nothing is written between.)
-  if (real_time_ && aborted_ && start_->episode == episode_) DropAttempt();
-  if (!begun_ && !evaluating_ && !real_time_) ResumeFromCheckpoint(start_->episode);
-  begun_ = true;
-  episode_ = start_->episode;
-  learner_.BeginEpisode(episode_, start_->seed);
+  if (begun.drop_attempt) DropAttempt();
+  if (begun.resume) ResumeFromCheckpoint(start_->episode);
+  learner_.BeginEpisode(phase_.episode(), start_->seed);
   episode_start_table_ = learner_.table();
-  episode_done_ = false;
-  aborted_ = false;
-  last_frame_ = 0;
-  acted_in_episode_ = false;
   next_decision_ = dds::Clock::now();
   began_at_ = next_decision_;
-  tally_.Begin(episode_);
+  tally_.Begin(phase_.episode());
   stale_since_.reset();
   start_.reset();
-  ctx_.log().debug("episode {} begins", episode_);
 }
 
 void AgentNode::TakePoses() {
@@ -300,35 +290,42 @@ std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
                      Vec2(insect_pose_->x_mm, insect_pose_->y_mm), goal_};
 }
 
-void AgentNode::FinishEpisode(const std::optional<Observation>& obs, bool terminated) {
+void AgentNode::FinishEpisode(const std::optional<Observation>& obs, bool terminated,
+                              std::uint32_t frame) {
+  const std::uint32_t e = phase_.episode();
   if (obs) learner_.EndEpisode(*obs, terminated && ctx_.config().episode().end_on_arrival());
   // Table first: the coordinator waits for both; stats complete the set.
-  tables_.Write(ToWire(id_, episode_, learner_.table()));
-  last_stats_ = ToWire(id_, episode_, learner_.stats());
+  tables_.Write(ToWire(id_, e, learner_.table()));
+  last_stats_ = ToWire(id_, e, learner_.stats());
   last_stats_->unobserved_frames = tally_.unobserved();
   last_stats_->remark = tally_.Remark();
   stats_.Write(*last_stats_);
-  episode_done_ = true;
-  ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}{}", episode_,
-                  learner_.stats().iterations, learner_.stats().average_reward(),
-                  last_stats_->remark.empty() ? "" : "; incomplete: " + last_stats_->remark);
-  if (episode_ % ctx_.config().sharing().period_episodes() != 0) SavePolicyFile();
+  phase_.Finished(frame);
+  if (last_stats_->remark.empty()) {
+    ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}", e,
+                    learner_.stats().iterations, learner_.stats().average_reward());
+  } else {
+    ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}; incomplete: {}", e,
+                    learner_.stats().iterations, learner_.stats().average_reward(),
+                    last_stats_->remark);
+  }
+  if (e % ctx_.config().sharing().period_episodes() != 0) SavePolicyFile();
 }
 
 void AgentNode::Decide(const Observation& obs, std::uint32_t frame) {
   const Decision d = learner_.Act(obs);
-  acted_in_episode_ = true;
+  const bool first_in_run = !phase_.acted_in_run();
+  phase_.Acted(frame);
   wire::Action a;
   a.agent_id = id_;
-  a.episode = episode_;
+  a.episode = phase_.episode();
   a.frame = frame;
   a.action_index = static_cast<std::int32_t>(d.action);
   a.target_x_mm = d.hold ? obs.robot.x() : d.target.x();
   a.target_y_mm = d.hold ? obs.robot.y() : d.target.y();
-  if (!wrote_action_) {
-    ctx_.AwaitReaders(actions_, 1);  // the simulator or bridge, and runtime.observers
-    wrote_action_ = true;
-  }
+  // The run's first action waits for its readers: the simulator or bridge, and
+  // runtime.observers.
+  if (first_in_run) ctx_.AwaitReaders(actions_, 1);
   actions_.Write(a);
   last_action_ = a;
 }
@@ -336,9 +333,8 @@ void AgentNode::Decide(const Observation& obs, std::uint32_t frame) {
 bool AgentNode::HandleFrame(const wire::Frame& f) {
   const auto obs = ObservationAt(f.episode, f.number);
   if (!obs) return false;
-  last_frame_ = f.number;
   if (f.truncated || f.terminated) {
-    FinishEpisode(*obs, f.terminated);
+    FinishEpisode(*obs, f.terminated, f.number);
   } else {
     Decide(*obs, f.number);
   }
@@ -346,18 +342,19 @@ bool AgentNode::HandleFrame(const wire::Frame& f) {
 }
 
 void AgentNode::RealTimeStep() {
-  if (episode_done_) return;
-  if (pending_frame_ && pending_frame_->episode == episode_ &&
+  if (!phase_.running()) return;
+  const std::uint32_t e = phase_.episode();
+  if (pending_frame_ && pending_frame_->episode == e &&
       (pending_frame_->terminated || pending_frame_->truncated)) {
-    auto obs = ObservationAt(episode_, pending_frame_->number);
-    if (!obs) obs = ObservationAt(episode_, std::nullopt);
+    auto obs = ObservationAt(e, pending_frame_->number);
+    if (!obs) obs = ObservationAt(e, std::nullopt);
     if (!obs && !tally_.Remark().empty()) {
       ctx_.log().warn(
           "Agent {} ends episode {} without a single observation ({}), so it learned nothing "
           "in it.",
-          id_, episode_, tally_.Remark());
+          id_, e, tally_.Remark());
     }
-    FinishEpisode(obs, pending_frame_->terminated);
+    FinishEpisode(obs, pending_frame_->terminated, pending_frame_->number);
     pending_frame_.reset();
     return;
   }
@@ -365,15 +362,11 @@ void AgentNode::RealTimeStep() {
   if (now < next_decision_) return;
   const auto period = Seconds(ctx_.config().runtime().decision_period_s());
   std::uint32_t frame = 0;
-  const auto obs = ObservationAt(episode_, std::nullopt, &frame);
+  const auto obs = ObservationAt(e, std::nullopt, &frame);
   // One decision per frame: a decision period without a new frame (frames slower than
   // decisions) is skipped, not a second learning step on the same poses.
-  const bool fresh_frame = !acted_in_episode_ || frame != last_frame_;
   const bool stale = PosesStale(now);  // says so once per outage, with or without obs
-  if (obs && !stale && fresh_frame) {  // else: no poses of this episode yet
-    Decide(*obs, frame);
-    last_frame_ = frame;
-  }
+  if (obs && !stale && phase_.FreshFrame(frame)) Decide(*obs, frame);  // else: no poses yet
   next_decision_ += period;
   if (next_decision_ < now) next_decision_ = now + period;  // late: no backlog, no burst
 }
@@ -382,7 +375,7 @@ std::string AgentNode::Unobserved(dds::Clock::time_point now) const {
   const double limit_s = ctx_.config().runtime().pose_stale_s();
   // A pose of an earlier episode is none: such an entity is unseen since the episode began.
   auto stale = [&](const std::optional<wire::Pose>& p, dds::Clock::time_point seen) {
-    if (!p || p->episode != episode_) return true;
+    if (!p || p->episode != phase_.episode()) return true;
     return limit_s > 0 && now - seen > Seconds(limit_s);
   };
   const bool robot = stale(robot_pose_, robot_seen_);
@@ -396,23 +389,29 @@ bool AgentNode::PosesStale(dds::Clock::time_point now) {
   const std::string missing = Unobserved(now);
   if (!missing.empty()) {
     auto since = [&](const std::optional<wire::Pose>& p, dds::Clock::time_point seen) {
-      return p && p->episode == episode_ ? seen : began_at_;
+      return p && p->episode == phase_.episode() ? seen : began_at_;
     };
     const auto oldest =
         std::min(since(robot_pose_, robot_seen_), since(insect_pose_, insect_seen_));
     if (!stale_since_ && limit_s > 0 && now - oldest > Seconds(limit_s)) {
       stale_since_ = now;
       ++outages_;
-      ctx_.log().warn(
-          "episode {}: no new pose of {} for {:.2f} s{} (runtime.pose_stale_s {:.2f}): not "
-          "acting until poses return [outage {}]",
-          episode_, missing, SecondsOf(now - oldest),
-          oldest == began_at_ ? ", since the episode began" : "", limit_s, outages_);
+      if (oldest == began_at_) {
+        ctx_.log().warn(
+            "episode {}: no new pose of {} for {:.2f} s, since the episode began "
+            "(runtime.pose_stale_s {:.2f}): not acting until poses return [outage {}]",
+            phase_.episode(), missing, SecondsOf(now - oldest), limit_s, outages_);
+      } else {
+        ctx_.log().warn(
+            "episode {}: no new pose of {} for {:.2f} s (runtime.pose_stale_s {:.2f}): not "
+            "acting until poses return [outage {}]",
+            phase_.episode(), missing, SecondsOf(now - oldest), limit_s, outages_);
+      }
     }
     return true;
   }
   if (stale_since_) {
-    ctx_.log().info("episode {}: poses again after {:.2f} s without: acting", episode_,
+    ctx_.log().info("episode {}: poses again after {:.2f} s without: acting", phase_.episode(),
                     SecondsOf(now - *stale_since_));
     stale_since_.reset();
   }
@@ -433,7 +432,7 @@ void AgentNode::TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& f
     if (!s.info.valid || !frame_writers_.insert(s.info.publication).second) continue;
     if (frames_lost_since_) {
       ctx_.log().info("episode {}: frames again (a new frame writer, {:#x}) after {:.2f} s",
-                      episode_, s.info.publication,
+                      phase_.episode(), s.info.publication,
                       SecondsOf(dds::Clock::now() - *frames_lost_since_));
       frames_lost_since_.reset();
     }
@@ -451,12 +450,56 @@ void AgentNode::TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& f
   // A restarted simulator may be up (and writing) before the old one's lease ran out.
   const bool replaced = !frame_writers_.empty();
   if (!replaced) frames_lost_since_ = dds::Clock::now();
-  ctx_.log().warn(
-      "episode {} frame {}: the frame writer {:#x} lost liveliness (the simulator or tracker is "
-      "gone): {}",
-      episode_, last_frame_, *lost,
-      replaced ? "a new frame writer is already up"
-               : "no frames, so no actions, until frames come again");
+  if (replaced) {
+    ctx_.log().warn(
+        "episode {} frame {}: the frame writer {:#x} lost liveliness (the simulator or tracker "
+        "is gone): a new frame writer is already up",
+        phase_.episode(), phase_.last_frame(), *lost);
+  } else {
+    ctx_.log().warn(
+        "episode {} frame {}: the frame writer {:#x} lost liveliness (the simulator or tracker "
+        "is gone): no frames, so no actions, until frames come again",
+        phase_.episode(), phase_.last_frame(), *lost);
+  }
+}
+
+void AgentNode::LockstepFrame() {
+  if (!pending_frame_) return;
+  const std::uint32_t e = phase_.episode();
+  switch (phase_.Frame(pending_frame_->episode, pending_frame_->number)) {
+    case AgentPhaseMachine::OnFrame::kIgnore:
+      return;  // kept: its START may not have begun yet
+    case AgentPhaseMachine::OnFrame::kSitOut:
+      // This process started while the episode was under way (a restart after a crash): the
+      // lockstep went on without it. It joins at the next START.
+      ctx_.log().warn("episode {} is under way (frame {}): this agent joins at the next episode", e,
+                      pending_frame_->number);
+      phase_.SatOut(pending_frame_->number);
+      pending_frame_.reset();
+      return;
+    case AgentPhaseMachine::OnFrame::kHandle: {
+      // Its poses were written before it: if they are not all in yet, they are on their way.
+      bool handled = HandleFrame(*pending_frame_);
+      for (const auto until = dds::In(1s);
+           !handled && !ctx_.StopRequested() && dds::Clock::now() < until;) {
+        poses_.WaitForData(dds::In(5ms));
+        handled = HandleFrame(*pending_frame_);
+      }
+      if (handled) pending_frame_.reset();
+      return;
+    }
+    case AgentPhaseMachine::OnFrame::kActionAgain:
+      // The frame this agent acted on, published again: the simulator has no action from it
+      // yet (it publishes a frame again only after a second without every action). The action
+      // went out before the simulator's reader matched this writer (the run's first
+      // AwaitReaders may be met by an observer's reader) or was lost: the same action again,
+      // not a second learning step on the same frame.
+      ctx_.log().info("episode {} frame {} published again: its action written again", e,
+                      phase_.last_frame());
+      if (last_action_) actions_.Write(*last_action_);
+      pending_frame_.reset();
+      return;
+  }
 }
 
 int AgentNode::Run() {
@@ -470,7 +513,7 @@ int AgentNode::Run() {
   ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
                   learner_.actions().size());
   while (!ctx_.StopRequested()) {
-    waitset_.Wait(real_time_ && !episode_done_ ? next_decision_ : dds::In(1s));
+    waitset_.Wait(real_time_ && phase_.running() ? next_decision_ : dds::In(1s));
     HandleControl();
     HandleMerged();
     HandleRecords();
@@ -482,47 +525,16 @@ int AgentNode::Run() {
     for (auto& s : frames) {
       if (!s.info.valid) continue;
       pending_frame_ = s.data;
-      if (real_time_ && !episode_done_ && s.data.episode == episode_ && !s.data.truncated &&
-          !s.data.terminated) {
+      if (real_time_ && phase_.running() && s.data.episode == phase_.episode() &&
+          !s.data.truncated && !s.data.terminated) {
         TakePoses();  // a frame's poses come before it
         tally_.Frame(s.data.number, Unobserved(dds::Clock::now()));
       }
     }
-    if (!real_time_ && !wrote_action_ && !episode_done_ && pending_frame_ &&
-        pending_frame_->episode == episode_ && pending_frame_->number > 0) {
-      // This process started while the episode was under way (a restart after a crash): the
-      // lockstep went on without it. It joins at the next START.
-      ctx_.log().warn("episode {} is under way (frame {}): this agent joins at the next episode",
-                      episode_, pending_frame_->number);
-      episode_done_ = true;
-      adopted_ = episode_;  // no merged table of an episode it sat out
-      pending_frame_.reset();
-    }
     if (real_time_) {
       RealTimeStep();
-    } else if (pending_frame_ && !episode_done_ && pending_frame_->episode == episode_ &&
-               (pending_frame_->number > last_frame_ ||
-                (pending_frame_->number == 0 && !acted_in_episode_))) {
-      // Its poses were written before it: if they are not all in yet, they are on their way.
-      bool handled = HandleFrame(*pending_frame_);
-      for (const auto until = dds::In(1s);
-           !handled && !ctx_.StopRequested() && dds::Clock::now() < until;) {
-        poses_.WaitForData(dds::In(5ms));
-        handled = HandleFrame(*pending_frame_);
-      }
-      if (handled) pending_frame_.reset();
-    } else if (pending_frame_ && !episode_done_ && acted_in_episode_ && last_action_ &&
-               pending_frame_->episode == episode_ && pending_frame_->number == last_frame_ &&
-               last_action_->episode == episode_ && last_action_->frame == last_frame_) {
-      // The frame this agent acted on, published again: the simulator has no action from it
-      // yet (it publishes a frame again only after a second without every action). The action
-      // went out before the simulator's reader matched this writer (the run's first
-      // AwaitReaders may be met by an observer's reader) or was lost: the same action again,
-      // not a second learning step on the same frame.
-      ctx_.log().info("episode {} frame {} published again: its action written again", episode_,
-                      last_frame_);
-      actions_.Write(*last_action_);
-      pending_frame_.reset();
+    } else {
+      LockstepFrame();
     }
   }
   // The last episode's merged table may have come in just before the stop: keep it.

@@ -39,12 +39,12 @@
 // start, the attempt's poses and frames dropped) and starts it again.
 #pragma once
 
-#include <CLI/CLI.hpp>
 #include <map>
 #include <optional>
 #include <set>
 
 #include "agents/learning/learner.hpp"
+#include "agents/node/agent_phase.hpp"
 #include "agents/node/observation_tally.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
@@ -53,14 +53,9 @@ namespace brids::agents {
 
 class AgentNode {
  public:
-  static constexpr std::string_view kKind = "agent";
-  struct Flags {
-    int agent_id = 0;
-    std::string policy;
-  };
-  static void AddFlags(CLI::App& app, Flags& f);
-
-  AgentNode(dds::NodeContext& ctx, const Flags& flags);
+  // 'agent_id' in 1..episode.agents (AgentHost checks it); 'policy' a saved table to act on
+  // greedily ("" = learning.evaluation.policy_file, if any).
+  AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy);
   int Run();
 
  private:
@@ -90,7 +85,9 @@ class AgentNode {
   void DropAttempt();
   void Decide(const Observation& obs, std::uint32_t frame);
   // 'obs' nullopt: no pose of the robot or the insect in the whole episode (nothing learned).
-  void FinishEpisode(const std::optional<Observation>& obs, bool terminated);
+  void FinishEpisode(const std::optional<Observation>& obs, bool terminated, std::uint32_t frame);
+  // Lockstep: what the pending frame calls for in this phase (AgentPhaseMachine::Frame).
+  void LockstepFrame();
   void SavePolicyFile();
   // At this process's first episode, past episode 1: the table from its checkpoint.
   void ResumeFromCheckpoint(std::uint32_t episode);
@@ -121,30 +118,24 @@ class AgentNode {
   dds::Reader<wire::EpisodeStats> all_stats_;  // every agent's: duplicate-id detection
   dds::WaitSet waitset_;
 
-  std::uint32_t episode_ = 0;                  // current episode (0: none yet)
+  // The episode cycle: the current episode, its phase, the frames acted on (agent_phase.hpp).
+  AgentPhaseMachine phase_;
   std::optional<wire::EpisodeControl> start_;  // a START not yet begun
   std::optional<wire::MergedQTable> merged_table_;
-  std::uint32_t adopted_ = 0;  // the last episode whose merged table is adopted
   std::optional<wire::Frame> pending_frame_;
   std::optional<wire::Pose> robot_pose_, insect_pose_;  // newest valid ones taken (TakePoses)
   // When robot_pose_ / insect_pose_ last moved on to a newer frame (real time).
   dds::Clock::time_point robot_seen_{}, insect_seen_{};
   std::optional<dds::Clock::time_point> stale_since_;  // poses too old: not acting since
   std::uint64_t outages_ = 0;
-  dds::Clock::time_point began_at_{};  // when this process began episode_
+  dds::Clock::time_point began_at_{};  // when this process began the current episode
   ObservationTally tally_;
   std::map<std::uint32_t, std::string> recorded_absent_;  // episode -> the coordinator's reason
   dds::LiveWriters live_frames_;
   std::set<dds_instance_handle_t> frame_writers_;            // alive, frames received
   std::optional<dds::Clock::time_point> frames_lost_since_;  // a frame writer lost since
-  std::uint32_t last_frame_ = 0;
-  bool acted_in_episode_ = false;
   std::optional<wire::Action> last_action_;  // written again if its frame is published again
-  bool wrote_action_ = false;  // the run's first action waits for its readers (AwaitReaders)
-  bool episode_done_ = true;
-  bool begun_ = false;          // this process has begun an episode (or sat one out)
-  bool aborted_ = false;        // episode_ was aborted: its START may come again
-  QTable episode_start_table_;  // restored on ABORT
+  QTable episode_start_table_;               // restored on ABORT
   dds::Deadline next_decision_{};
   std::uint64_t rejected_ = 0;
   std::set<dds_instance_handle_t> duplicates_;

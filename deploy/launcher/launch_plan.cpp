@@ -1,7 +1,11 @@
 #include "deploy/launcher/launch_plan.hpp"
 
+#include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
+
+#include "agents/node/agent_ids.hpp"
 
 namespace brids::launcher {
 namespace {
@@ -41,6 +45,44 @@ std::string WithId(std::string arg, std::uint32_t id) {
   return arg;
 }
 
+// The processes of launch entry 'n': each one's ids (one id a process; an agent_ids entry:
+// one process hosting them all). Checks agent_ids; throws PlanError.
+std::vector<std::vector<std::int32_t>> ProcessesOf(const config::Config& config, int n) {
+  const auto& node = config.runtime().launch().node(n);
+  const bool agent = node.kind() == "agent";
+  const std::string where = "runtime.launch.node[" + std::to_string(n) + "]";
+  if (!node.has_agent_ids()) {
+    std::uint32_t count = node.count();
+    if (count == 0) count = agent ? config.episode().agents() : 1;
+    std::vector<std::vector<std::int32_t>> out;
+    for (std::uint32_t i = 0; i < count; ++i) {
+      out.push_back({static_cast<std::int32_t>(node.first_id() + i)});
+    }
+    return out;
+  }
+  if (!agent) {
+    throw PlanError(where + ": agent_ids is for kind \"agent\" only, not \"" + node.kind() + "\".");
+  }
+  if (node.count() > 1 || node.has_first_id()) {
+    throw PlanError(where +
+                    ": agent_ids names the learners of one process; leave count and first_id "
+                    "unset.");
+  }
+  std::vector<std::int32_t> ids;
+  try {
+    ids = agents::ParseAgentIds(node.agent_ids());
+  } catch (const std::invalid_argument& e) {
+    throw PlanError(where + " agent_ids " + e.what());
+  }
+  const auto agents = static_cast<std::int32_t>(config.episode().agents());
+  if (ids.back() > agents) {
+    throw PlanError(where + " agent_ids \"" + node.agent_ids() + "\": agent " +
+                    std::to_string(ids.back()) + " is not in this deployment (agents 1.." +
+                    std::to_string(agents) + ").");
+  }
+  return {ids};
+}
+
 }  // namespace
 
 std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs& inputs) {
@@ -48,18 +90,29 @@ std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs&
   std::set<std::string> used;
   std::vector<ChildSpec> plan;
   std::set<std::string> labels;
+  std::map<std::int32_t, std::string> agent_process;  // learner id -> the label hosting it
   const auto& launch = config.runtime().launch();
   for (int n = 0; n < launch.node_size(); ++n) {
     const auto& node = launch.node(n);
     const bool agent = node.kind() == "agent";
-    std::uint32_t count = node.count();
-    if (count == 0) count = agent ? config.episode().agents() : 1;
-    for (std::uint32_t i = 0; i < count; ++i) {
-      const std::uint32_t id = node.first_id() + i;
+    const auto processes = ProcessesOf(config, n);
+    for (const auto& ids : processes) {
+      const auto id = static_cast<std::uint32_t>(ids.front());
       std::string label = node.kind();
-      if (agent || count > 1 || node.has_first_id()) label += ":" + std::to_string(id);
+      if (node.has_agent_ids()) {
+        label += ":" + agents::AgentIdsLabel(ids);
+      } else if (agent || processes.size() > 1 || node.has_first_id()) {
+        label += ":" + std::to_string(id);
+      }
       if (!labels.insert(label).second) {
         throw PlanError("runtime.launch.node[" + std::to_string(n) + "]: duplicate node " + label);
+      }
+      for (const std::int32_t a : agent ? ids : std::vector<std::int32_t>{}) {
+        if (const auto [it, fresh] = agent_process.emplace(a, label); !fresh) {
+          throw PlanError("runtime.launch.node[" + std::to_string(n) + "]: agent " +
+                          std::to_string(a) + " of " + label + " is hosted by " + it->second +
+                          " already.");
+        }
       }
       if (!Selected(selectors, node.kind(), label, used)) continue;
       ChildSpec child;
@@ -80,7 +133,10 @@ std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs&
         }
         child.argv.push_back("--node-name");
         child.argv.push_back(name);
-        if (agent) {
+        if (node.has_agent_ids()) {
+          child.argv.push_back("--agent-ids");
+          child.argv.push_back(node.agent_ids());
+        } else if (agent) {
           child.argv.push_back("--agent-id");
           child.argv.push_back(std::to_string(id));
         }

@@ -106,6 +106,62 @@ TEST(BuildPlan, EntriesWithFirstIdAreLabelledByIdAndArgsGetTheirId) {
   EXPECT_THROW(BuildPlan(twice.config, {"c.pbtxt", {}, "/bin", {}}), PlanError);
 }
 
+// An agent_ids entry is one process hosting its learners (brids_agent --agent-ids), labelled
+// by its runs of ids; it may share the deployment with one-learner entries of other ids.
+TEST(BuildPlan, AgentIdsEntryIsOneProcessHostingItsLearners) {
+  const auto loaded = config::ParseConfig(R"(episode { agents: 8 }
+runtime { launch {
+  node { kind: "simulator" }
+  node { kind: "agent" agent_ids: "1-3" restart { mode: ON_FAILURE } }
+  node { kind: "agent" agent_ids: "4,6-7" }
+  node { kind: "agent" first_id: 5 count: 1 }
+  node { kind: "agent" first_id: 8 count: 1 }
+} })",
+                                          "t.pbtxt");
+  const auto plan = BuildPlan(loaded.config, {"c.pbtxt", {}, "/bin", {}});
+  EXPECT_EQ(Labels(plan), (std::vector<std::string>{"simulator", "agent:1-3", "agent:4+6-7",
+                                                    "agent:5", "agent:8"}));
+  EXPECT_TRUE(Contains(plan[1].argv, "--agent-ids", "1-3"));
+  EXPECT_TRUE(Contains(plan[1].argv, "--node-name", "agent-1-3"));
+  EXPECT_EQ(std::count(plan[1].argv.begin(), plan[1].argv.end(), "--agent-id"), 0);
+  EXPECT_EQ(plan[1].restart.mode(), config::RestartPolicy::ON_FAILURE);
+  EXPECT_EQ(plan[1].needed_group, "agent");
+  EXPECT_TRUE(Contains(plan[2].argv, "--agent-ids", "4,6-7"));
+  EXPECT_TRUE(Contains(plan[3].argv, "--agent-id", "5"));
+  // --only selects it by kind or by its label.
+  EXPECT_EQ(Labels(BuildPlan(loaded.config, {"c.pbtxt", {}, "/bin", {"agent:4+6-7"}})),
+            (std::vector<std::string>{"agent:4+6-7"}));
+}
+
+TEST(BuildPlan, AgentIdsEntriesAreCheckedWithTheReasonNamed) {
+  const auto why = [](const std::string& launch) {
+    const auto loaded =
+        config::ParseConfig("episode { agents: 4 } runtime { launch { " + launch + " } }", "t");
+    try {
+      BuildPlan(loaded.config, {"c.pbtxt", {}, "/bin", {}});
+    } catch (const PlanError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(
+      why(R"(node { kind: "agent" agent_ids: "1-2" } node { kind: "agent" agent_ids: "2-4" })"),
+      "runtime.launch.node[1]: agent 2 of agent:2-4 is hosted by agent:1-2 already.");
+  EXPECT_EQ(why(R"(node { kind: "agent" agent_ids: "3-4" } node { kind: "agent" })"),
+            "runtime.launch.node[1]: agent 3 of agent:3 is hosted by agent:3-4 already.");
+  EXPECT_EQ(why(R"(node { kind: "agent" agent_ids: "1-5" })"),
+            "runtime.launch.node[0] agent_ids \"1-5\": agent 5 is not in this deployment "
+            "(agents 1..4).");
+  EXPECT_EQ(why(R"(node { kind: "agent" agent_ids: "1,a" })"),
+            "runtime.launch.node[0] agent_ids \"1,a\": \"a\" is not an id or a range of ids "
+            "(write ids and ranges such as 1-50 or 1,3,5-7).");
+  EXPECT_EQ(why(R"(node { kind: "viewer" agent_ids: "1" })"),
+            "runtime.launch.node[0]: agent_ids is for kind \"agent\" only, not \"viewer\".");
+  EXPECT_EQ(why(R"(node { kind: "agent" agent_ids: "1-2" count: 2 })"),
+            "runtime.launch.node[0]: agent_ids names the learners of one process; leave count "
+            "and first_id unset.");
+}
+
 TEST(BuildPlan, EmptyLaunchListIsAnError) {
   const auto loaded = config::ParseConfig("", "t.pbtxt");
   EXPECT_THROW(BuildPlan(loaded.config, {"c.pbtxt", {}, "/bin", {}}), PlanError);

@@ -43,9 +43,19 @@ NodeContext::NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id,
     : loaded_(std::move(loaded)),
       node_name_(std::move(node_name)),
       log_(std::move(log)),
-      domain_(domain_id, CycloneXml(loaded_.config.runtime().network(),
-                                    SecurityFilesFor(loaded_, node_name_), batch_writes)),
-      participant_(MakeParticipant(domain_, node_name_, loaded_)),
+      domain_(std::make_shared<const Domain>(
+          domain_id, CycloneXml(loaded_.config.runtime().network(),
+                                SecurityFilesFor(loaded_, node_name_), batch_writes))),
+      participant_(MakeParticipant(*domain_, node_name_, loaded_)),
+      stop_guard_(participant_) {}
+
+NodeContext::NodeContext(const NodeContext& host, std::string node_name,
+                         std::shared_ptr<spdlog::logger> log)
+    : loaded_(host.loaded_),
+      node_name_(std::move(node_name)),
+      log_(std::move(log)),
+      domain_(host.domain_),
+      participant_(MakeParticipant(*domain_, node_name_, loaded_)),
       stop_guard_(participant_) {}
 
 QosOptions NodeContext::qos_options() const {
@@ -125,11 +135,12 @@ class SignalWatcher {
   NodeContext* context_ = nullptr;
 };
 
-// "<kind>-<id>" for a node of one agent or robot (--agent-id, --robot-id), as the launcher
-// names it, so a node started by hand finds the same DDS Security identity.
+// "<kind>-<id>" for a node of one agent or robot (--agent-id, --robot-id; --agent-ids: its
+// list), as the launcher names it, so a node started by hand finds the same DDS Security
+// identity.
 std::string DefaultNodeName(std::string_view kind, CLI::App& app) {
   std::string name(kind);
-  for (const char* flag : {"--agent-id", "--robot-id"}) {
+  for (const char* flag : {"--agent-id", "--agent-ids", "--robot-id"}) {
     const CLI::Option* id = app.get_option_no_throw(flag);
     if (id != nullptr && id->count() > 0) return name + "-" + id->as<std::string>();
   }

@@ -64,6 +64,10 @@ class NodeContext {
   // std::invalid_argument.
   NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id, std::string node_name,
               std::shared_ptr<spdlog::logger> log, bool batch_writes = false);
+  // One more participant of this process on 'host''s domain, with its config and a logger of
+  // its own (brids_agent --agent-ids: one participant per learner). It has its own stop: the
+  // signals reach the host only, whose node calls RequestStop() here.
+  NodeContext(const NodeContext& host, std::string node_name, std::shared_ptr<spdlog::logger> log);
   NodeContext(const NodeContext&) = delete;
   NodeContext& operator=(const NodeContext&) = delete;
 
@@ -72,7 +76,7 @@ class NodeContext {
   [[nodiscard]] const std::string& node_name() const { return node_name_; }
   [[nodiscard]] spdlog::logger& log() const { return *log_; }
   [[nodiscard]] const Participant& participant() const { return participant_; }
-  [[nodiscard]] std::uint32_t domain_id() const { return domain_.id(); }
+  [[nodiscard]] std::uint32_t domain_id() const { return domain_->id(); }
 
   // QoS options from runtime: liveliness lease, pose deadline.
   [[nodiscard]] QosOptions qos_options() const;
@@ -130,7 +134,7 @@ class NodeContext {
   config::LoadedConfig loaded_;
   std::string node_name_;
   std::shared_ptr<spdlog::logger> log_;
-  Domain domain_;
+  std::shared_ptr<const Domain> domain_;  // shared by the contexts of one process
   Participant participant_;
   GuardCondition stop_guard_;
   std::atomic<bool> stop_{false};

@@ -43,17 +43,6 @@ struct Observer {
   Collector collector;
 };
 
-// The pid in the launcher's n-th (1-based) "<label>: started (pid N)" line; 0 if not there.
-pid_t StartedPid(const std::string& log, const std::string& label, int nth) {
-  const std::regex line(label + ": started \\(pid ([0-9]+)\\)");
-  int seen = 0;
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator();
-       ++it) {
-    if (++seen == nth) return static_cast<pid_t>(std::stol((*it)[1]));
-  }
-  return 0;
-}
-
 // episodes.csv as (episode, agent) -> number of rows.
 std::map<std::pair<int, int>, int> CsvRows(const fs::path& csv) {
   std::map<std::pair<int, int>, int> rows;

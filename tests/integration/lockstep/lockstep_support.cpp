@@ -104,6 +104,30 @@ std::size_t Count(const std::string& log, const std::string& text) {
   return n;
 }
 
+pid_t StartedPid(const std::string& log, const std::string& label, int nth) {
+  const std::string line = " " + label + ": started (pid ";
+  int seen = 0;
+  for (auto at = log.find(line); at != std::string::npos; at = log.find(line, at + 1)) {
+    if (++seen == nth) return static_cast<pid_t>(std::stol(log.substr(at + line.size())));
+  }
+  return 0;
+}
+
+bool WaitForAction(dds::Reader<wire::Action>& actions, std::int32_t agent, std::uint32_t episode,
+                   std::uint32_t frame, dds::Deadline deadline) {
+  return dds::internal::PollUntil(
+      [&] {
+        for (const auto& s : actions.Take()) {
+          const wire::Action& a = s.data;
+          if (s.info.valid && a.agent_id == agent && a.episode == episode && a.frame >= frame) {
+            return true;
+          }
+        }
+        return false;
+      },
+      deadline, std::chrono::milliseconds(1));
+}
+
 std::filesystem::path TestDir(const std::string& name) {
   const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test-out" / "lockstep" / name;
   std::filesystem::remove_all(dir);

@@ -63,6 +63,15 @@ int ExitCode(const std::optional<int>& status);
 // How many times 'text' occurs in 'log'.
 std::size_t Count(const std::string& log, const std::string& text);
 
+// The pid in the launcher's n-th (1-based) "<label>: started (pid N)" line of 'log'; 0 if not
+// there ("agent:1" is not "agent:1-3").
+pid_t StartedPid(const std::string& log, const std::string& label, int nth);
+
+// Takes 'actions' until one of 'agent' for 'episode' at frame 'frame' or later; false at
+// 'deadline'.
+bool WaitForAction(dds::Reader<wire::Action>& actions, std::int32_t agent, std::uint32_t episode,
+                   std::uint32_t frame, dds::Deadline deadline);
+
 // A fresh directory for one test's files under BRIDS_BINARY_DIR/test-out/lockstep.
 std::filesystem::path TestDir(const std::string& name);
 

@@ -1,0 +1,118 @@
+#include "agents/node/agent_host.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "agents/node/agent_ids.hpp"
+#include "agents/node/policy_file.hpp"
+
+namespace brids::agents {
+
+using namespace std::chrono_literals;
+
+void AgentHost::AddFlags(CLI::App& app, Flags& f) {
+  auto* one = app.add_option("--agent-id", f.agent_id, "this learner's id (1..episode.agents)");
+  app.add_option("--agent-ids", f.agent_ids,
+                 "host several learners in this process, each its own DDS participant: ids "
+                 "and ranges, e.g. 1-50 or 1,3,5-7")
+      ->excludes(one);
+  app.add_option("--policy", f.policy,
+                 "evaluation mode: act greedily on this saved table (overrides "
+                 "learning.evaluation.policy_file; {agent} becomes the learner's id)");
+}
+
+namespace {
+
+// The ids the flags name, each checked against the deployment: the error sentences of the
+// agent's command line, built here.
+std::vector<std::int32_t> IdsOf(const dds::NodeContext& ctx, const AgentHost::Flags& flags) {
+  const std::string file = ctx.loaded_config().file.string();
+  const auto agents = static_cast<std::int32_t>(ctx.config().episode().agents());
+  std::vector<std::int32_t> ids;
+  std::string flag;
+  if (!flags.agent_ids.empty()) {
+    flag = "--agent-ids " + flags.agent_ids;
+    try {
+      ids = ParseAgentIds(flags.agent_ids);
+    } catch (const std::invalid_argument& e) {
+      throw config::ConfigError("--agent-ids " + std::string(e.what()));
+    }
+  } else if (flags.agent_id != 0) {
+    flag = "--agent-id " + std::to_string(flags.agent_id);
+    ids = {flags.agent_id};
+  } else {
+    throw config::ConfigError(
+        "brids_agent needs --agent-id N (one learner) or --agent-ids LIST (several).");
+  }
+  for (const std::int32_t id : ids) {
+    if (id < 1 || id > agents) {
+      const std::string which = ids.size() > 1 ? ": agent " + std::to_string(id) : "";
+      throw config::ConfigError(file + ": " + flag + which +
+                                " is not in this deployment (agents 1.." + std::to_string(agents) +
+                                ").");
+    }
+  }
+  if (ids.size() > 1 && ctx.config().security().enabled()) {
+    throw config::ConfigError(
+        file + ": " + flag +
+        ": with security.enabled every learner needs its own DDS Security identity, which "
+        "one process cannot hold for several participants; run one learner per process "
+        "(--agent-id).");
+  }
+  return ids;
+}
+
+}  // namespace
+
+AgentHost::AgentHost(dds::NodeContext& ctx, const Flags& flags) : ctx_(ctx) {
+  const std::vector<std::int32_t> ids = IdsOf(ctx, flags);
+  const auto policy = [&](std::int32_t id) {
+    return flags.policy.empty() ? std::string() : PolicyPathFor(flags.policy, id);
+  };
+  if (ids.size() == 1 && flags.agent_ids.empty()) {
+    learners_.push_back(std::make_unique<AgentNode>(ctx, ids.front(), policy(ids.front())));
+    return;
+  }
+  for (const std::int32_t id : ids) {
+    const std::string name = "agent-" + std::to_string(id);
+    contexts_.push_back(std::make_unique<dds::NodeContext>(ctx, name, ctx.log().clone(name)));
+    learners_.push_back(std::make_unique<AgentNode>(*contexts_.back(), id, policy(id)));
+  }
+  ctx_.log().info("hosting {} learners ({}), each its own participant", ids.size(),
+                  AgentIdsLabel(ids));
+}
+
+AgentHost::~AgentHost() {
+  learners_.clear();  // before their contexts
+}
+
+int AgentHost::Run() {
+  if (contexts_.empty()) return learners_.front()->Run();
+  std::vector<int> status(learners_.size(), 0);
+  std::atomic<std::size_t> running{learners_.size()};
+  std::vector<std::thread> threads;
+  threads.reserve(learners_.size());
+  for (std::size_t i = 0; i < learners_.size(); ++i) {
+    threads.emplace_back([&, i] {
+      try {
+        status[i] = learners_[i]->Run();
+      } catch (const std::exception& e) {
+        contexts_[i]->log().error("This learner stopped on an error: {}.", e.what());
+        status[i] = 1;
+      }
+      running.fetch_sub(1);
+    });
+  }
+  // The signals reach this context only; a learner that stops alone does not stop the rest.
+  dds::WaitSet waitset = ctx_.MakeWaitSet();
+  while (!ctx_.StopRequested() && running.load() > 0) waitset.Wait(dds::In(200ms));
+  for (auto& c : contexts_) c->RequestStop();
+  for (auto& t : threads) t.join();
+  for (const int s : status) {
+    if (s != 0) return s;
+  }
+  return 0;
+}
+
+}  // namespace brids::agents
