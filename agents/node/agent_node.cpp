@@ -427,9 +427,9 @@ void AgentNode::DropAttempt() {
 }
 
 void AgentNode::TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& frames) {
-  live_frames_.Update(frames_);
+  frame_writers_.Update(frames_);
   for (const auto& s : frames) {
-    if (!s.info.valid || !frame_writers_.insert(s.info.publication).second) continue;
+    if (!s.info.valid || !frame_writers_.Wrote(s.info.publication)) continue;
     if (frames_lost_since_) {
       ctx_.log().info("episode {}: frames again (a new frame writer, {:#x}) after {:.2f} s",
                       phase_.episode(), s.info.publication,
@@ -437,18 +437,12 @@ void AgentNode::TrackFrameWriters(const std::vector<dds::Sample<wire::Frame>>& f
       frames_lost_since_.reset();
     }
   }
-  std::optional<dds_instance_handle_t> lost;
-  for (auto it = frame_writers_.begin(); it != frame_writers_.end();) {
-    if (live_frames_.Alive(*it)) {
-      ++it;
-    } else {
-      lost = *it;
-      it = frame_writers_.erase(it);
-    }
-  }
+  const auto gone = frame_writers_.TakeLost();
+  const std::optional<dds_instance_handle_t> lost =
+      gone.empty() ? std::nullopt : std::optional(gone.back());
   if (!lost || frames_lost_since_) return;
   // A restarted simulator may be up (and writing) before the old one's lease ran out.
-  const bool replaced = !frame_writers_.empty();
+  const bool replaced = frame_writers_.written_alive() > 0;
   if (!replaced) frames_lost_since_ = dds::Clock::now();
   if (replaced) {
     ctx_.log().warn(

@@ -1,5 +1,7 @@
 // The agent node: one learner as its own DDS participant (docs/DESIGN.md). It has no branch on
-// which backend (simulator, or bridge + tracker) writes the poses and frames.
+// which backend (simulator, or bridge + tracker) writes the poses and frames. Its episode cycle
+// (which START, ABORT or frame it acts on, in which phase) is AgentPhaseMachine
+// (agent_phase.hpp, its transition table); a process hosts one or several (agent_host.hpp).
 //
 // On brids/episode START n it adopts its merged table of episode n-1 (when that episode
 // shared), then begins episode n.
@@ -48,6 +50,7 @@
 #include "agents/node/observation_tally.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
+#include "idl/dds/writer_liveness.hpp"
 
 namespace brids::agents {
 
@@ -131,8 +134,7 @@ class AgentNode {
   dds::Clock::time_point began_at_{};  // when this process began the current episode
   ObservationTally tally_;
   std::map<std::uint32_t, std::string> recorded_absent_;  // episode -> the coordinator's reason
-  dds::LiveWriters live_frames_;
-  std::set<dds_instance_handle_t> frame_writers_;            // alive, frames received
+  dds::WriterLiveness frame_writers_;  // of frames_: those that wrote frames, and if alive
   std::optional<dds::Clock::time_point> frames_lost_since_;  // a frame writer lost since
   std::optional<wire::Action> last_action_;  // written again if its frame is published again
   QTable episode_start_table_;               // restored on ABORT
@@ -143,7 +145,7 @@ class AgentNode {
   // answered again every second while their writer is alive, so one answer lost to them (a
   // keep-last reader, historical data still being fetched) does not leave both running.
   std::map<dds_instance_handle_t, dds::Clock::time_point> answered_;
-  dds::LiveWriters stats_writers_;                // of all_stats_
+  dds::WriterLiveness stats_writers_;             // of all_stats_
   std::int64_t hello_ns_ = 0;                     // when this process announced its id
   std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written
 };

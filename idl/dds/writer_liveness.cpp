@@ -75,4 +75,21 @@ std::size_t WriterLiveness::foreign_count() const {
   return n;
 }
 
+bool WriterLiveness::Wrote(dds_instance_handle_t publication) {
+  return written_.insert(publication).second;
+}
+
+std::vector<dds_instance_handle_t> WriterLiveness::TakeLost() {
+  std::vector<dds_instance_handle_t> lost;
+  for (auto it = written_.begin(); it != written_.end();) {
+    if (live_.Alive(*it)) {
+      ++it;
+    } else {
+      lost.push_back(*it);
+      it = written_.erase(it);
+    }
+  }
+  return lost;
+}
+
 }  // namespace brids::dds

@@ -29,6 +29,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -46,6 +47,9 @@ class WriterLiveness {
   // Keys first_key..last_key, key k's own writers labelled label_of(k).
   WriterLiveness(std::int32_t first_key, std::int32_t last_key,
                  std::function<std::string(std::int32_t)> label_of = AgentLabel);
+  // No keys: every writer's liveness (Alive), and the writers known from their samples
+  // (Wrote, TakeLost) — e.g. the agent's view of the simulator's brids/frame writers.
+  WriterLiveness() : WriterLiveness(1, 0) {}
   // The filter (FilterFor) points at this object: it is neither copied nor moved.
   WriterLiveness(const WriterLiveness&) = delete;
   WriterLiveness& operator=(const WriterLiveness&) = delete;
@@ -68,6 +72,13 @@ class WriterLiveness {
   // Some own writer of 'key' is alive.
   [[nodiscard]] bool AnyAlive(std::int32_t key) const;
   [[nodiscard]] std::size_t foreign_count() const;  // foreign writers alive right now
+
+  // Writers known from their samples: Wrote notes the writer of a sample taken (true the first
+  // time); TakeLost returns, once, those noted that are no longer alive (as of the last Update)
+  // and forgets them; written_alive() counts the others.
+  bool Wrote(dds_instance_handle_t publication);
+  std::vector<dds_instance_handle_t> TakeLost();
+  [[nodiscard]] std::size_t written_alive() const { return written_.size(); }
 
   // A sample refused by the filter: the writer and the sample.
   template <typename T>
@@ -133,6 +144,7 @@ class WriterLiveness {
   std::map<dds_instance_handle_t, std::int32_t> own_;  // every own writer seen, to its key
   std::vector<std::pair<dds_instance_handle_t, std::any>> refused_;  // each a T
   std::uint64_t refused_dropped_ = 0;
+  std::set<dds_instance_handle_t> written_;  // Wrote, not yet lost
 };
 
 }  // namespace brids::dds

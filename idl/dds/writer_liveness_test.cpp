@@ -152,3 +152,58 @@ TEST(WriterLiveness, WithoutTheFilterAStrongerForeignWriterSilencesTheAgent) {
 
 }  // namespace
 }  // namespace brids::dds
+
+namespace brids::dds {
+namespace {
+
+// The writers known from their samples (the agent's view of the frame writers): a writer that
+// wrote is noted once, and when it leaves it is lost once; one that never wrote is not lost.
+// Domain 143.
+TEST(WriterLiveness, WritersKnownFromTheirSamplesAreLostOnceWhenTheyLeave) {
+  Domain domain(143, CycloneXml(config::Network()));
+  Participant participant(domain, "writer-liveness-wrote-test");
+  WriterLiveness live;
+  Reader<wire::Frame> reader(participant, kFrameTopic);
+  std::optional<Writer<wire::Frame>> first(std::in_place, participant, kFrameTopic);
+  std::optional<Writer<wire::Frame>> silent(std::in_place, participant, kFrameTopic);
+  Writer<wire::Frame> second(participant, kFrameTopic);
+  ASSERT_TRUE(reader.WaitForWriters(3, In(10s)));
+  std::set<dds_instance_handle_t> noted;
+  const auto note = [&](std::size_t count) {  // one instance, keep-last 1: taken one by one
+    return internal::PollUntil(
+        [&] {
+          for (const auto& s : reader.Take()) {
+            if (s.info.valid && live.Wrote(s.info.publication)) noted.insert(s.info.publication);
+          }
+          return noted.size() == count;
+        },
+        In(10s), 2ms);
+  };
+  first->Write({.episode = 1, .number = 0});
+  ASSERT_TRUE(note(1));
+  second.Write({.episode = 1, .number = 1});
+  ASSERT_TRUE(note(2));
+  EXPECT_FALSE(live.Wrote(first->instance_handle()));  // known already
+  live.Update(reader);
+  EXPECT_TRUE(live.TakeLost().empty());
+  EXPECT_EQ(live.written_alive(), 2u);
+  const auto h = first->instance_handle();
+  first.reset();
+  silent.reset();
+  std::vector<dds_instance_handle_t> lost;
+  ASSERT_TRUE(internal::PollUntil(
+      [&] {
+        live.Update(reader);
+        for (auto l : live.TakeLost()) lost.push_back(l);
+        return !lost.empty();
+      },
+      In(10s), 2ms));
+  EXPECT_EQ(lost, std::vector<dds_instance_handle_t>{h});  // not the one that never wrote
+  live.Update(reader);
+  EXPECT_TRUE(live.TakeLost().empty());  // once
+  EXPECT_EQ(live.written_alive(), 1u);
+  EXPECT_TRUE(live.Alive(second.instance_handle()));
+}
+
+}  // namespace
+}  // namespace brids::dds

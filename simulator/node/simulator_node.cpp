@@ -56,6 +56,7 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       emulated_(agents_),
       estop_(ctx, "every simulated robot"),
       waitset_(ctx.MakeWaitSet()),
+      phase_([this](const std::string& transition) { ctx_.log().debug("{}", transition); }),
       tally_(EpisodeTally::FromConfig(ctx.config())),
       commands_(agents_),
       acted_(agents_, false),
@@ -145,7 +146,8 @@ bool SimulatorNode::AwaitRobotTruth() {
 void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
                                  const std::vector<std::int32_t>& agent_ids,
                                  std::int64_t start_stamp_ns) {
-  episode_ = episode;
+  phase_.Start(episode, own,
+               own ? "started by the simulator: no coordinator" : "brids/episode START");
   final_frame_.reset();
   live_actions_.Update(actions_);
   std::string out;
@@ -166,16 +168,17 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
     ctx_.log().warn("episode {}: without agents {} (not taking part)", episode, out);
   sim_.Reset(seed);
   ApplyRobotTruth();  // world-only: the robots are where their emulators are
-  running_ = true;
-  own_episode_ = own;
-  aborted_ = false;
   frame_ = 0;
   tally_.Reset(EpisodeStartS(dds::ClockSeconds(), dds::StampNowNs(), start_stamp_ns, started_ns_));
   std::fill(acted_.begin(), acted_.end(), false);
   std::fill(has_action_.begin(), has_action_.end(), false);
   for (RobotCommand& c : commands_) c = {.hold = true};  // no action yet: hold still
-  ctx_.log().info("episode {} starts (seed {}{})", episode_, seed,
-                  own ? ", started by the simulator: no coordinator" : "");
+  if (own) {
+    ctx_.log().info("episode {} starts (seed {}, started by the simulator: no coordinator)",
+                    episode, seed);
+  } else {
+    ctx_.log().info("episode {} starts (seed {})", episode, seed);
+  }
   WaitForAgentReaders();
   PublishFrame();
 }
@@ -192,13 +195,12 @@ void SimulatorNode::WaitForAgentReaders() {
   const std::uint32_t agents = real_time_ ? 0 : agents_;
   if (!real_time_) AwaitOwnActionWriters();
   ctx_.AwaitReaders(poses_, agents);
-  ctx_.AwaitReaders(*frames_, agents + (own_episode_ || real_time_ ? 0 : 1));
+  ctx_.AwaitReaders(*frames_, agents + (phase_.own() || real_time_ ? 0 : 1));
 }
 
-void SimulatorNode::StopEpisode(const char* why) {
-  running_ = false;
-  aborted_ = true;
-  ctx_.log().info("episode {} aborted at frame {} ({})", episode_, frame_, why);
+void SimulatorNode::StopEpisode(const std::string& why) {
+  if (!phase_.Abort(phase_.episode(), why)) return;
+  ctx_.log().info("episode {} aborted at frame {} ({})", phase_.episode(), frame_, why);
 }
 
 bool SimulatorNode::HandleControl() {
@@ -206,11 +208,10 @@ bool SimulatorNode::HandleControl() {
   for (auto& s : control_.Take()) {
     if (!s.info.valid) continue;
     const wire::EpisodeControl& c = s.data;
-    if (c.phase == wire::EpisodePhase::kStart &&
-        (c.episode > episode_ || own_episode_ || (c.episode == episode_ && aborted_))) {
+    if (c.phase == wire::EpisodePhase::kStart && phase_.TakesStart(c.episode)) {
       StartEpisode(c.episode, c.seed, false, c.agent_ids, c.stamp_ns);
       started = true;
-    } else if (c.phase == wire::EpisodePhase::kAbort && c.episode == episode_ && running_) {
+    } else if (c.phase == wire::EpisodePhase::kAbort && c.episode == phase_.episode()) {
       StopEpisode("brids/episode ABORT");
     }
   }
@@ -222,20 +223,22 @@ bool SimulatorNode::HandleOperator(const std::vector<wire::OperatorCommand>& com
   bool started = false;
   for (const wire::OperatorCommand& c : commands) {
     if (coordinator) continue;  // the coordinator runs the episodes
+    const std::uint32_t next = phase_.episode() + 1;
     if (c.command == wire::OperatorCommandKind::kStartEpisode) {
-      if (running_) {
+      if (phase_.running()) {
         ctx_.log().warn("operator {}: START_EPISODE while episode {} runs: ignored", c.source_id,
-                        episode_);
+                        phase_.episode());
         continue;
       }
-      StartEpisode(episode_ + 1, EpisodeSeed(ctx_.config().run().seed(), episode_ + 1), true);
+      StartEpisode(next, EpisodeSeed(ctx_.config().run().seed(), next), true);
       started = true;
-    } else if (c.command == wire::OperatorCommandKind::kAbortEpisode && running_) {
+    } else if (c.command == wire::OperatorCommandKind::kAbortEpisode) {
       StopEpisode("operator ABORT_EPISODE");
     }
   }
-  if (!coordinator && !running_ && !started && ctx_.config().runtime().auto_start()) {
-    StartEpisode(episode_ + 1, EpisodeSeed(ctx_.config().run().seed(), episode_ + 1), true);
+  if (!coordinator && !phase_.running() && !started && ctx_.config().runtime().auto_start()) {
+    const std::uint32_t next = phase_.episode() + 1;
+    StartEpisode(next, EpisodeSeed(ctx_.config().run().seed(), next), true);
     started = true;
   }
   return started;
@@ -252,7 +255,7 @@ void SimulatorNode::PublishFrame() {
     p.x_mm = w.robots[i].position.x();
     p.y_mm = w.robots[i].position.y();
     p.theta_rad = w.robots[i].theta;
-    p.episode = episode_;
+    p.episode = phase_.episode();
     p.frame = frame_;
     p.stamp_ns = stamp;
     p.source = wire::PoseSource::kSim;
@@ -264,7 +267,7 @@ void SimulatorNode::PublishFrame() {
   insect.x_mm = w.insect.position.x();
   insect.y_mm = w.insect.position.y();
   insect.theta_rad = w.insect.theta;
-  insect.episode = episode_;
+  insect.episode = phase_.episode();
   insect.frame = frame_;
   insect.stamp_ns = stamp;
   poses_.Write(insect);
@@ -273,7 +276,7 @@ void SimulatorNode::PublishFrame() {
 
   const FrameOutcome outcome = tally_.Outcome();
   wire::Frame f;
-  f.episode = episode_;
+  f.episode = phase_.episode();
   f.number = frame_;
   f.stamp_ns = stamp;
   f.entity_count = static_cast<std::uint32_t>(w.robots.size() + 1);
@@ -284,10 +287,10 @@ void SimulatorNode::PublishFrame() {
   frames_->Write(f);
   frames_->Flush();
   if (f.terminated || f.truncated) {
-    running_ = false;
+    phase_.Ended(frame_);
     final_frame_ = f;
-    ctx_.log().info("episode {} ends at frame {} (arrival {}, mean distance {:.1f} mm)", episode_,
-                    frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
+    ctx_.log().info("episode {} ends at frame {} (arrival {}, mean distance {:.1f} mm)",
+                    phase_.episode(), frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
   }
 }
 
@@ -295,12 +298,12 @@ void SimulatorNode::CheckTrackerEnd() {
   if (!tracker_frames_) return;
   for (auto& s : tracker_frames_->Take()) {
     const wire::Frame& f = s.data;
-    if (!s.info.valid || !running_ || f.episode != episode_) continue;
+    if (!s.info.valid || !phase_.running() || f.episode != phase_.episode()) continue;
     if (!real_time_ && f.number != frame_) continue;  // free run: the tracker may lag a frame
     if (f.terminated || f.truncated) {
-      running_ = false;
+      phase_.Ended(frame_);
       ctx_.log().info("episode {} ends at tracked frame {} (arrival {}, mean distance {:.1f} mm)",
-                      episode_, frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
+                      phase_.episode(), frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
     }
   }
 }
@@ -321,6 +324,7 @@ void SimulatorNode::CollectActions() {
     live_actions_.Update(actions_);  // writers matched since: known before their samples count
     ScreenRefused();
   }
+  const std::uint32_t episode = phase_.episode();
   for (auto& s : actions_.Take()) {
     if (!s.info.valid) continue;
     const wire::Action& a = s.data;
@@ -335,13 +339,13 @@ void SimulatorNode::CollectActions() {
     }
     if (real_time_) {
       // Free run: the last action of this episode (or of none: episode 0) per robot.
-      if (a.episode > episode_) {
+      if (a.episode > episode) {
         reject("for an episode not yet started");
         continue;
       }
-      if (!running_ || (a.episode != episode_ && a.episode != 0)) continue;  // stale
-    } else if (a.episode != episode_ || a.frame != frame_ || !running_) {
-      if (a.episode > episode_ || (a.episode == episode_ && a.frame > frame_)) {
+      if (!phase_.running() || (a.episode != episode && a.episode != 0)) continue;  // stale
+    } else if (a.episode != episode || a.frame != frame_ || !phase_.running()) {
+      if (a.episode > episode || (a.episode == episode && a.frame > frame_)) {
         reject("for a frame not yet published");
       }
       continue;  // an older frame's action: already applied
@@ -353,7 +357,8 @@ void SimulatorNode::CollectActions() {
     }
     if (gone_[i]) {
       gone_[i] = false;
-      ctx_.log().info("episode {} frame {}: agent {} acts again", episode_, frame_, a.agent_id);
+      ctx_.log().info("episode {} frame {}: agent {} acts again", phase_.episode(), frame_,
+                      a.agent_id);
     }
     commands_[i] = {Vec2(a.target_x_mm, a.target_y_mm), false,
                     a.actuators.odor_pump_1 || a.actuators.odor_pump_2};
@@ -376,7 +381,8 @@ void SimulatorNode::ScreenRefused() {
     if (live_actions_.KeyOf(r.publication) == a.agent_id) {
       // The agent's own writer, refused only because its sample came before this node had
       // seen the writer: the agent writes its action again when the frame comes again.
-      republish = republish || (running_ && a.episode == episode_ && a.frame == frame_);
+      republish =
+          republish || (phase_.running() && a.episode == phase_.episode() && a.frame == frame_);
       continue;
     }
     ++foreign_;
@@ -397,7 +403,7 @@ void SimulatorNode::ScreenRefused() {
     ctx_.log().info(
         "episode {} frame {}: an agent's action came before its writer was known: "
         "frame published again",
-        episode_, frame_);
+        phase_.episode(), frame_);
     PublishFrame();
   }
 }
@@ -427,17 +433,23 @@ void SimulatorNode::AwaitOwnActionWriters() {
 
 void SimulatorNode::CheckGone() {
   live_actions_.Update(actions_);
-  if (!running_) return;
+  if (!phase_.running()) return;
   for (std::size_t i = 0; i < agents_; ++i) {
     if (!taking_part_[i] || gone_[i]) continue;
     const bool never = action_writer_[i] == 0;
     if (never ? !DiedBeforeActing(i) : live_actions_.Alive(action_writer_[i])) continue;
     gone_[i] = true;
-    ctx_.log().warn(
-        "episode {} frame {}: agent {} is gone ({}): stepping without it, its robot holds still",
-        episode_, frame_, i + 1,
-        never ? "its action writer lost liveliness before it acted"
-              : "its action writer lost liveliness");
+    if (never) {
+      ctx_.log().warn(
+          "episode {} frame {}: agent {} is gone (its action writer lost liveliness before it "
+          "acted): stepping without it, its robot holds still",
+          phase_.episode(), frame_, i + 1);
+    } else {
+      ctx_.log().warn(
+          "episode {} frame {}: agent {} is gone (its action writer lost liveliness): stepping "
+          "without it, its robot holds still",
+          phase_.episode(), frame_, i + 1);
+    }
   }
 }
 
@@ -511,14 +523,14 @@ int SimulatorNode::RunFree() {
   dds::Deadline next = dds::Clock::now() + period;
   std::uint64_t overruns = 0;
   while (!ctx_.StopRequested()) {
-    waitset_.Wait(running_ ? next : dds::In(1s));
+    waitset_.Wait(phase_.running() ? next : dds::In(1s));
     const auto commands = estop_.Update();
     bool started = HandleControl();
     started |= HandleOperator(commands);
     CollectActions();
     CheckTrackerEnd();
     if (started) next = dds::Clock::now() + period;
-    if (!running_) continue;
+    if (!phase_.running()) continue;
     const auto now = dds::Clock::now();
     if (now < next) continue;
     tally_.Tick(dds::ClockSeconds());  // runtime.episode_timeout_s
@@ -541,14 +553,11 @@ int SimulatorNode::RunLockstep() {
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
     estop_.Update();  // (operator commands start no episode in lockstep: the coordinator does)
-    if (HandleControl()) {
-      last_progress = last_publish = std::chrono::steady_clock::now();
-      paused_ = false;  // a new episode (still latched: it pauses at its frame 0, said again)
-    }
+    if (HandleControl()) last_progress = last_publish = std::chrono::steady_clock::now();
     CollectActions();  // between episodes too: bad samples are reported as they arrive
     CheckTrackerEnd();
     CheckGone();
-    if (!running_) {
+    if (!phase_.running()) {
       if (final_frame_ && frames_ && std::chrono::steady_clock::now() - last_publish > 1s) {
         frames_->Write(*final_frame_);  // for a coordinator that restarted
         frames_->Flush();
@@ -556,34 +565,39 @@ int SimulatorNode::RunLockstep() {
       }
       continue;
     }
-    if (AllActed() && estop_.engaged()) {
+    if (AllActed()) {
       // Lockstep pauses under the e-stop: the frame is not stepped, so no learner learns from
       // a frame in which its robot was held. Its actions are kept for the clear.
-      if (!paused_) {
-        ctx_.log().warn("e-stop latched: episode {} paused at frame {}", episode_, frame_);
-        paused_ = true;
+      switch (phase_.AllActed(estop_.engaged(), frame_)) {
+        case SimulatorPhaseMachine::OnAllActed::kPause:
+          ctx_.log().warn("e-stop latched: episode {} paused at frame {}", phase_.episode(),
+                          frame_);
+          break;
+        case SimulatorPhaseMachine::OnAllActed::kHold:
+          break;
+        case SimulatorPhaseMachine::OnAllActed::kResumeStep:
+          ctx_.log().info("e-stop cleared: episode {} resumes at frame {}", phase_.episode(),
+                          frame_);
+          [[fallthrough]];
+        case SimulatorPhaseMachine::OnAllActed::kStep:
+          StepFrame();
+          last_progress = std::chrono::steady_clock::now();
+          last_publish = last_progress;
+          break;
       }
-    } else if (AllActed()) {
-      if (paused_) {
-        ctx_.log().info("e-stop cleared: episode {} resumes at frame {}", episode_, frame_);
-        paused_ = false;
-      }
-      StepFrame();
-      last_progress = std::chrono::steady_clock::now();
-      last_publish = last_progress;
     } else if (std::chrono::steady_clock::now() - last_publish > 1s) {
       // An agent that matched after the frame was written (a late joiner) never got it:
       // publish it again; agents ignore a frame they have already handled.
       PublishFrame();
       last_publish = std::chrono::steady_clock::now();
     }
-    if (running_ && !AllActed() && std::chrono::steady_clock::now() - last_progress > 5s) {
+    if (phase_.running() && !AllActed() && std::chrono::steady_clock::now() - last_progress > 5s) {
       std::string missing;
       for (std::size_t i = 0; i < acted_.size(); ++i) {
         if (!acted_[i] && taking_part_[i] && !gone_[i])
           missing += (missing.empty() ? "" : ", ") + std::to_string(i + 1);
       }
-      ctx_.log().warn("episode {} frame {}: still waiting for agents {}", episode_, frame_,
+      ctx_.log().warn("episode {} frame {}: still waiting for agents {}", phase_.episode(), frame_,
                       missing);
       last_progress = std::chrono::steady_clock::now();
     }

@@ -1,4 +1,6 @@
-// The simulator node: the world as its own DDS participant (docs/DESIGN.md).
+// The simulator node: the world as its own DDS participant (docs/DESIGN.md). Its episode cycle
+// (idle, running, paused, ended, aborted, and what each input does in each) is
+// SimulatorPhaseMachine (simulator_phase.hpp, its transition table).
 //
 // LOCKSTEP (runtime.mode, default; training): on brids/episode START n it resets the world
 // with the episode seed and publishes frame 0 (every pose on brids/pose, then brids/frame).
@@ -76,6 +78,7 @@
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 #include "idl/dds/writer_liveness.hpp"
+#include "simulator/node/simulator_phase.hpp"
 #include "simulator/world/episode_tally.hpp"
 #include "simulator/world/world.hpp"
 
@@ -111,7 +114,8 @@ class SimulatorNode {
   void StartEpisode(std::uint32_t episode, std::uint64_t seed, bool own,
                     const std::vector<std::int32_t>& agent_ids = {},
                     std::int64_t start_stamp_ns = 0);
-  void StopEpisode(const char* why);
+  // Stops the current episode for 'why' ("brids/episode ABORT"), if it runs.
+  void StopEpisode(const std::string& why);
   void WaitForAgentReaders();
   void PublishFrame();
   void CollectActions();
@@ -160,15 +164,12 @@ class SimulatorNode {
   std::vector<std::optional<Pose2>> emulated_;          // world-only: each robot's last good pose
   std::uint64_t rejected_truth_ = 0;
   dds::EStopWatch estop_;  // brids/estop and brids/operator
-  bool paused_ = false;    // lockstep: the e-stop holds the frame that every agent acted on
   dds::WaitSet waitset_;
 
-  std::uint32_t episode_ = 0;
-  bool awaited_readers_ = false;  // the run's first frame waited for its readers
-  bool running_ = false;
-  bool own_episode_ = false;                     // started by this node (no coordinator)
+  // The episode cycle: the current episode and its phase (simulator_phase.hpp).
+  SimulatorPhaseMachine phase_;
+  bool awaited_readers_ = false;                 // the run's first frame waited for its readers
   std::int64_t started_ns_ = dds::StampNowNs();  // this process's start (wall clock)
-  bool aborted_ = false;  // episode_ was aborted: the coordinator may start it again
   std::uint32_t frame_ = 0;
   EpisodeTally tally_;
   std::vector<RobotCommand> commands_;
