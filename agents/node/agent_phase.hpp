@@ -21,9 +21,12 @@
 //   START n = e    -          -                         -             -            pend
 //   ABORT n = S    forget S   forget S                  forget S      forget S     forget S
 //   ABORT n = e    -          roll back -> kAborted     roll back     roll back    -
+//                                                       -> kAborted   -> kAborted
 //   begin S        begin      (waits)                   waits if S =  begin        begin (real
-//                  (lockstep:                           e+1, else                  time: drop the
-//                  resume)                              begin                      attempt first)
+//   -> kRunning    (lockstep                            e+1, else                  time: drop the
+//                  training:                            begin                      attempt first)
+//                  resume its
+//                  checkpoint)
 //   frame f        -          lockstep: sit out if f>0  -             -            -
 //                             and no action yet in the
 //                             run -> kSettled; act on
