@@ -71,12 +71,14 @@ AgentHost::AgentHost(dds::NodeContext& ctx, const Flags& flags) : ctx_(ctx) {
     return flags.policy.empty() ? std::string() : PolicyPathFor(flags.policy, id);
   };
   if (ids.size() == 1 && flags.agent_ids.empty()) {
+    ctx.set_writer_label(dds::AgentLabel(ids.front()));  // the coordinator counts only these
     learners_.push_back(std::make_unique<AgentNode>(ctx, ids.front(), policy(ids.front())));
     return;
   }
   for (const std::int32_t id : ids) {
     const std::string name = "agent-" + std::to_string(id);
     contexts_.push_back(std::make_unique<dds::NodeContext>(ctx, name, ctx.log().clone(name)));
+    contexts_.back()->set_writer_label(dds::AgentLabel(id));  // each learner's own label
     learners_.push_back(std::make_unique<AgentNode>(*contexts_.back(), id, policy(id)));
   }
   ctx_.log().info("hosting {} learners ({}), each its own participant", ids.size(),
