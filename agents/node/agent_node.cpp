@@ -46,7 +46,8 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
               .lockstep = !real_time_,
               .evaluating = evaluating_,
               .share_period = ctx.config().sharing().period_episodes()},
-             [this](const std::string& transition) { ctx_.log().debug("{}", transition); }) {
+             [this](const std::string& transition) { ctx_.log().debug("{}", transition); }),
+      stats_writers_(id_, id_) {
   waitset_.AttachData(control_);
   waitset_.AttachData(frames_);
   // Not the poses. The simulator (or tracker) writes brids/frame after every pose of a frame,
@@ -71,8 +72,22 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
 
 bool AgentNode::CheckDuplicateId() {
   bool yield = false;
-  for (auto& s : all_stats_.Take()) {
+  auto samples = all_stats_.Take();
+  stats_writers_.Update(all_stats_);  // after the take: every sample's writer is matched by now
+  for (auto& s : samples) {
     if (!s.info.valid || s.data.agent_id != id_ || s.info.publication == stats_.instance_handle()) {
+      continue;
+    }
+    // Only a process that labels its writers as agent id_ (every brids_agent does) is a
+    // duplicate: statistics for id_ from any other participant are not an agent's and never
+    // make this one stop.
+    if (stats_writers_.KeyOf(s.info.publication) != id_) {
+      if (foreign_stats_.insert(s.info.publication).second) {
+        ctx_.log().warn(
+            "Ignored statistics for agent {} from publication {:#x}, a writer that is not an "
+            "agent's own (no agent label).",
+            id_, s.info.publication);
+      }
       continue;
     }
     // The other process was there first if it is past its announcement (episode > 0, or the
@@ -98,7 +113,6 @@ bool AgentNode::CheckDuplicateId() {
     if (!first) answered_.emplace(s.info.publication, dds::Clock::time_point{});
   }
   if (yield || answered_.empty()) return yield;
-  stats_writers_.Update(all_stats_);
   const auto now = dds::Clock::now();
   for (auto it = answered_.begin(); it != answered_.end();) {
     if (!stats_writers_.Alive(it->first)) {  // it stopped (as it should)

@@ -141,11 +141,12 @@ class AgentNode {
   dds::Deadline next_decision_{};
   std::uint64_t rejected_ = 0;
   std::set<dds_instance_handle_t> duplicates_;
+  std::set<dds_instance_handle_t> foreign_stats_;  // unlabelled writers of id_'s statistics
   // Later processes with this id, answered (CheckDuplicateId), by when this one last answered:
   // answered again every second while their writer is alive, so one answer lost to them (a
   // keep-last reader, historical data still being fetched) does not leave both running.
   std::map<dds_instance_handle_t, dds::Clock::time_point> answered_;
-  dds::WriterLiveness stats_writers_;             // of all_stats_
+  dds::WriterLiveness stats_writers_;  // of all_stats_: which writers are agent id_'s own
   std::int64_t hello_ns_ = 0;                     // when this process announced its id
   std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written
 };

@@ -60,8 +60,8 @@ TEST(Intruder, ForeignActionWriterNeitherStallsNorChangesTheRun) {
 
 // A participant that is not an agent writing agent-shaped statistics: announcements (episode
 // 0, as an agent announces itself; transient-local, so a coordinator started later gets them).
-// Written after the agents' own announcements: an agent that finds another announcement of its
-// id made before its own stops itself as a duplicate (agents/node).
+// An agent counts only a writer labelled as its id as a duplicate of itself (agents/node), so an
+// announcement made before the agents start does not make them stop.
 struct StatsIntruder {
   explicit StatsIntruder(const dds::Domain& domain)
       : participant(std::in_place, domain, "stats-intruder"),
@@ -83,8 +83,10 @@ struct StatsIntruder {
 
 // (a) Agent 3 is not there, the intruder announces it: the coordinator does not count it
 // (before, three writers of statistics were three agents and the run started) and exits at
-// runtime.start_timeout_s naming agent 3. (b) All three agents up, the intruder announcing each
-// of them, then the coordinator, and the intruder leaves during episode 1: no agent is "gone"
+// runtime.start_timeout_s naming agent 3. (b) The intruder announces agents 1..3 before they
+// start: each starts anyway (before, an agent took the announcement for a duplicate process
+// with its id that was there first, and stopped); then the coordinator, and the intruder leaves
+// during episode 1: no agent is "gone"
 // (before, an intruder's announcement the coordinator saw before an agent's was taken as that
 // agent's writer, and its leaving recorded the agent absent), every episode is recorded with
 // all three and the numbers are the in-process run's. Domain 162.
@@ -116,13 +118,14 @@ TEST(Intruder, ForeignStatisticsWriterNeitherStandsInForAnAgentNorMakesOneGone) 
   Collector collector(obs.participant);
   dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
   StatsIntruder intruder(obs.domain);
+  intruder.Announce({1, 2, 3});
   Process others(
       NodeArgv("brids_launch", config, overrides, {"--only", "simulator,agent:1,agent:2,agent:3"}),
       dir / "others_b.log", dir);
   for (const char* ready : {"agent 1 ready", "agent 2 ready", "agent 3 ready"}) {
     ASSERT_TRUE(others.WaitForLog(ready, dds::In(30s))) << others.Log();
   }
-  intruder.Announce({1, 2, 3});
+  EXPECT_EQ(Count(others.Log(), "duplicate agent id"), 0u) << others.Log();
   Process coordinator(NodeArgv("brids_coordinator", config, overrides), dir / "coord_b.log", dir);
   ASSERT_TRUE(dds::internal::PollUntil(
       [&] {
