@@ -1,5 +1,6 @@
 #include "idl/dds/cyclone_xml.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -63,8 +64,57 @@ std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded
   return files;
 }
 
+namespace {
+std::string Xml(const config::Network& network, const std::optional<SecurityFiles>& security,
+                bool batch_writes, std::uint32_t domain_gain);
+}  // namespace
+
 std::string CycloneXml(const config::Network& network, const std::optional<SecurityFiles>& security,
                        bool batch_writes) {
+  return Xml(network, security, batch_writes, PortPlan{}.domain_gain);
+}
+
+std::uint32_t ParticipantsFor(const config::Config& config) {
+  return config.episode().agents() + kNodesBesideLearners + config.runtime().observers();
+}
+
+PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uint32_t headroom) {
+  PortPlan plan;
+  const std::uint32_t need = std::max<std::uint32_t>(participants, 1);
+  const std::uint32_t want = std::max(need, headroom);
+  // Offsets 10 + 2i and 11 + 2i of every index must stay below the next domain's base. Only
+  // the participants needed grow the gain (every node of the deployment derives the same one;
+  // a tool with Cyclone's default still finds a deployment of up to 119 participants).
+  const std::uint64_t span = 12 + 2ull * (need - 1);
+  if (span > plan.domain_gain) plan.domain_gain = static_cast<std::uint32_t>(span);
+  const std::uint64_t base = kPortBase + std::uint64_t{plan.domain_gain} * domain_id;
+  const std::uint64_t needed = base + 11 + 2ull * (need - 1);
+  if (needed > 65535) {
+    throw config::ConfigError(
+        "runtime.domain_id " + std::to_string(domain_id) + " with " + std::to_string(need) +
+        " participants per machine (episode.agents + " + std::to_string(kNodesBesideLearners) +
+        " + runtime.observers) needs UDP port " + std::to_string(needed) +
+        " (> 65535): use a smaller domain id or fewer participants per machine");
+  }
+  // The headroom (runtime.network.max_participants) only as far as the domain's ports go.
+  const std::uint64_t fits =
+      std::min<std::uint64_t>((65535 - base - 11) / 2, (plan.domain_gain - 12) / 2) + 1;
+  plan.max_participant_index = static_cast<std::uint32_t>(std::min<std::uint64_t>(want, fits)) - 1;
+  plan.highest_port = static_cast<std::uint32_t>(base + 11 + 2ull * plan.max_participant_index);
+  return plan;
+}
+
+std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
+                       const std::optional<SecurityFiles>& security, bool batch_writes) {
+  config::Network network = config.runtime().network();
+  const PortPlan plan = PlanPorts(ParticipantsFor(config), domain_id, network.max_participants());
+  network.set_max_participants(plan.max_participant_index + 1);
+  return Xml(network, security, batch_writes, plan.domain_gain);
+}
+
+namespace {
+std::string Xml(const config::Network& network, const std::optional<SecurityFiles>& security,
+                bool batch_writes, std::uint32_t domain_gain) {
   const bool loopback = network.profile() == config::Network::LOOPBACK;
   std::ostringstream xml;
   xml << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>";
@@ -87,7 +137,11 @@ std::string CycloneXml(const config::Network& network, const std::optional<Secur
   }
   xml << "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
       << "<MaxAutoParticipantIndex>" << (network.max_participants() - 1)
-      << "</MaxAutoParticipantIndex><Peers>";
+      << "</MaxAutoParticipantIndex>";
+  if (domain_gain != PortPlan{}.domain_gain) {
+    xml << "<Ports><DomainGain>" << domain_gain << "</DomainGain></Ports>";
+  }
+  xml << "<Peers>";
   if (loopback) {
     xml << "<Peer address=\"127.0.0.1\"/>";
   } else {
@@ -103,5 +157,6 @@ std::string CycloneXml(const config::Network& network, const std::optional<Secur
   xml << "</Domain></CycloneDDS>";
   return xml.str();
 }
+}  // namespace
 
 }  // namespace brids::dds

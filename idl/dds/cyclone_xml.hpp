@@ -7,10 +7,14 @@
 //  MULTI_MACHINE: interface by name or address (or Cyclone's choice), the listed unicast
 //    peers (plus multicast if enabled), the same participant index rules.
 //  Both: Discovery/LeaseDuration = lease_duration_s.
+//  Sized by the deployment (the Config overload, which the node runtime uses): at least
+//    ParticipantsFor(config) participants per machine, and Cyclone's DomainGain (ports per
+//    domain id, 250 by default) grown when their ports would run into the next domain's.
 //  With security (config `security`, deploy/security/make_certs.sh): the builtin DDS Security
 //    plugins with this node's identity; an unauthenticated participant then matches nothing.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -40,6 +44,34 @@ std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded
 // an address). 'batch_writes' (Internal/WriteBatch, for the whole process): a write is queued
 // until Writer::Flush, so what a node writes together leaves as one packet per reader.
 std::string CycloneXml(const config::Network& network,
+                       const std::optional<SecurityFiles>& security = std::nullopt,
+                       bool batch_writes = false);
+
+// Nodes besides the learners a deployment may run on one machine (simulator, coordinator,
+// bridge, tracker, perception, viewer, recorder, teleop, the launcher's probe, a spare).
+inline constexpr std::uint32_t kNodesBesideLearners = 10;
+// The participants one machine must be able to hold for 'config': episode.agents +
+// kNodesBesideLearners + runtime.observers (every learner may run on one machine: loopback,
+// or one host of many).
+std::uint32_t ParticipantsFor(const config::Config& config);
+
+// Cyclone's port mapping (Discovery/Ports): a participant with index i of domain d uses the
+// unicast ports base + gain * d + 10 + 2 i (discovery) and + 11 + 2 i (data).
+struct PortPlan {
+  std::uint32_t max_participant_index = 0;
+  std::uint32_t domain_gain = 250;  // Cyclone's default; grown only when needed
+  std::uint32_t highest_port = 0;   // of domain 'domain_id', for the highest index
+};
+inline constexpr std::uint32_t kPortBase = 7400;
+// The ports of 'participants' in 'domain_id', with room for 'headroom' participants
+// (runtime.network.max_participants) as far as ports go below 65536. Throws
+// config::ConfigError naming runtime.domain_id and the count when 'participants' do not fit.
+PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uint32_t headroom = 0);
+
+// The XML for a node of 'config' in 'domain_id': runtime.network, sized by ParticipantsFor
+// and max_participants (MaxAutoParticipantIndex, and Ports/DomainGain when the default 250
+// does not fit).
+std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
                        const std::optional<SecurityFiles>& security = std::nullopt,
                        bool batch_writes = false);
 

@@ -87,6 +87,57 @@ TEST(CycloneXml, CycloneAcceptsBothProfiles) {
   EXPECT_NO_THROW({ Domain d(226, CycloneXml(multi)); });
 }
 
+config::Config Deployment(std::uint32_t agents, std::uint32_t observers = 0) {
+  config::Config c;
+  c.mutable_episode()->set_agents(agents);
+  c.mutable_runtime()->set_observers(observers);
+  return c;
+}
+
+// The node runtime's XML is sized by the deployment: 300 learners on one machine need
+// participant indices up to 309 (300 + kNodesBesideLearners - 1), and their ports (10 + 2i,
+// 11 + 2i above the domain's base) more than Cyclone's 250 ports per domain id.
+TEST(CycloneXml, DeploymentSizeGrowsTheParticipantLimitAndThePortsPerDomain) {
+  const std::string small = CycloneXml(Deployment(3), 10);
+  EXPECT_TRUE(Has(small, "<MaxAutoParticipantIndex>99<")) << small;  // max_participants 100
+  EXPECT_FALSE(Has(small, "<Ports>")) << small;  // Cyclone's defaults: tools still match
+  EXPECT_EQ(small, CycloneXml(Deployment(3).runtime().network()));
+
+  const std::string big = CycloneXml(Deployment(296, 4), 10);
+  EXPECT_TRUE(Has(big, "<MaxAutoParticipantIndex>309<")) << big;
+  EXPECT_TRUE(Has(big, "<Ports><DomainGain>630</DomainGain></Ports>")) << big;
+  // The highest index's data port stays below the next domain's first port.
+  const PortPlan plan = PlanPorts(310, 10);
+  EXPECT_EQ(plan.max_participant_index, 309u);
+  EXPECT_LT(plan.highest_port, kPortBase + plan.domain_gain * 11 + 10);
+  EXPECT_EQ(plan.highest_port, kPortBase + plan.domain_gain * 10 + 11 + 2 * 309);
+  // Cyclone takes it and makes a participant with it (domain 10: this test's own).
+  EXPECT_NO_THROW({
+    Domain d(10, big);
+    Participant p(d, "cyclone-xml-test");
+  });
+}
+
+TEST(CycloneXml, MaxParticipantsIsHeadroomWithinTheDomainsPorts) {
+  config::Config c = Deployment(3);
+  c.mutable_runtime()->mutable_network()->set_max_participants(1000);
+  // Cyclone's 250 ports per domain hold indices 0..119: the headroom stops there.
+  EXPECT_TRUE(Has(CycloneXml(c, 0), "<MaxAutoParticipantIndex>119<"));
+  // Domain 232's ports end at 65535: index 62 is the last that fits.
+  EXPECT_TRUE(Has(CycloneXml(c, 232), "<MaxAutoParticipantIndex>62<"));
+}
+
+TEST(CycloneXml, ADeploymentWhosePortsPass65535IsRefusedNamingTheDomain) {
+  try {
+    CycloneXml(Deployment(300), 100);
+    FAIL() << "accepted ports beyond 65535";
+  } catch (const config::ConfigError& e) {
+    EXPECT_TRUE(Has(e.what(), "runtime.domain_id 100 with 310 participants")) << e.what();
+    EXPECT_TRUE(Has(e.what(), "> 65535")) << e.what();
+  }
+  EXPECT_NO_THROW(CycloneXml(Deployment(300), 80));  // 7400 + 630 * 80 + 629 = 58429
+}
+
 TEST(CycloneXml, WriteBatchingOnlyWhenAskedForAndAccepted) {
   config::Network network;
   EXPECT_FALSE(Has(CycloneXml(network), "WriteBatch"));

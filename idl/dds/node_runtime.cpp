@@ -43,7 +43,7 @@ NodeContext::NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id,
     : loaded_(std::move(loaded)),
       node_name_(std::move(node_name)),
       log_(std::move(log)),
-      domain_(domain_id, CycloneXml(loaded_.config.runtime().network(),
+      domain_(domain_id, CycloneXml(loaded_.config, domain_id,
                                     SecurityFilesFor(loaded_, node_name_), batch_writes)),
       participant_(MakeParticipant(domain_, node_name_, loaded_)),
       stop_guard_(participant_) {}
