@@ -12,13 +12,19 @@
 // sample, or the last of the per-agent ones). Memory: the peak resident set (VmHWM) of every
 // node process (the launcher's children), sampled every 100 ms while the run lasts. Prints one
 // line of key=value figures (medians over episodes; memory in KiB, the largest agent and each
-// other node).
+// other node). frame_median_us: the median interval between consecutive frames' receipts,
+// stamped by a topic filter on the observer's receive thread, which hands only frame 0 and the
+// final frames to the observer's loop (so the observer adds no wake-up per frame to the run it
+// measures); it is the figure to hold against ddsperf's median round trip, the period (a mean)
+// against its mean.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <mutex>
+#include <tuple>
 #include <vector>
 
 #include "idl/config/config_loader.hpp"
@@ -46,6 +52,33 @@ double Median(std::vector<double> v) {
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+// Stamps every brids/frame sample as Cyclone's receive thread delivers it; passes on only an
+// episode's first and final frames.
+struct FrameStamps {
+  std::mutex mutex;
+  std::vector<std::tuple<std::uint32_t, std::uint32_t, Clock::time_point>> at;  // episode, frame
+  static bool Screen(const void* sample, void* arg) {
+    const auto* f = static_cast<const brids_wire_Frame*>(sample);
+    auto* self = static_cast<FrameStamps*>(arg);
+    {
+      std::lock_guard lock(self->mutex);
+      self->at.emplace_back(f->episode, f->number, Clock::now());
+    }
+    return f->number == 0 || f->terminated || f->truncated;
+  }
+  double MedianIntervalUs() {
+    std::lock_guard lock(mutex);
+    std::vector<double> d;
+    for (std::size_t i = 1; i < at.size(); ++i) {
+      const auto& [e0, n0, t0] = at[i - 1];
+      const auto& [e1, n1, t1] = at[i];
+      if (e0 == e1 && n1 == n0 + 1)
+        d.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    }
+    return Median(d);
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,11 +103,17 @@ int main(int argc, char** argv) {
                                      "episode.episodes=" + std::to_string(episodes)};
   overrides.insert(overrides.end(), extra.begin(), extra.end());
   const auto cfg = brids::config::LoadConfig(config_file, overrides);
-  brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(cfg.config.runtime().network()));
+  brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(cfg.config, domain));
   brids::dds::Participant participant(dds_domain, "lockstep-bench");
   brids::dds::QosOptions deep;
   deep.history_depth = 1000;
-  brids::dds::Reader<brids::wire::Frame> frames(participant, brids::dds::kFrameTopic, deep);
+  FrameStamps stamps;
+  dds_topic_filter frame_filter{};
+  frame_filter.mode = DDS_TOPIC_FILTER_SAMPLE_ARG;
+  frame_filter.f.sample_arg = &FrameStamps::Screen;
+  frame_filter.arg = &stamps;
+  brids::dds::Reader<brids::wire::Frame> frames(participant, brids::dds::kFrameTopic, deep,
+                                                &frame_filter);
   brids::dds::Reader<brids::wire::EpisodeStats> stats(participant, brids::dds::kEpisodeStatsTopic,
                                                       deep);
   brids::dds::Reader<brids::wire::MergedQTable> merged(participant, brids::dds::kMergedQTableTopic,
@@ -160,9 +199,11 @@ int main(int argc, char** argv) {
   std::string memory_text;
   for (const auto& [kind, kib] : memory)
     memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);
-  std::printf("agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f merge_ms=%.2f%s\n",
-              agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, Median(merges) * 1e3,
-              memory_text.c_str());
+  std::printf(
+      "agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
+      "merge_ms=%.2f%s\n",
+      agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
+      Median(merges) * 1e3, memory_text.c_str());
   run.Stop(brids::dds::In(20s));
   return 0;
 }
