@@ -52,6 +52,7 @@ wait "$pong" 2>/dev/null
 rtt_line=$(grep ' mean ' "$out/ping.txt" | tail -1)
 rtt=$(sed -nE 's/.* 50% ([0-9.]+)us.*/\1/p' <<<"$rtt_line")
 rtt=${rtt:-nan}
+rtt_mean=$(sed -nE 's/.* mean ([0-9.]+)us.*/\1/p' <<<"$rtt_line")
 
 # 2. Fuzzy inference: compiled vs fuzzylite@100, accuracy vs fuzzylite@10000 on 1e5 inputs.
 log "fuzzy inference (brids_fuzzy_bench)"
@@ -110,9 +111,14 @@ for n in 3 10 30; do
   [[ -z $period ]] && { row "lockstep frame period, $n agents" "failed" "-" "-" "-" "-"; continue; }
   goal="-" met="-"
   if [[ $n == 3 ]]; then goal="<= 2x round trip"; met=$(yesno "$period <= 2 * $rtt"); fi
+  if [[ $n == 30 ]]; then goal="<= 20x round trip"; met=$(yesno "$period <= 20 * $rtt"); fi
   row "lockstep frame period, sim + $n agents + coordinator (loopback)" \
     "$(calc "$period/1000" 2) ms ($(field frames_per_s "$line") frames/s)" \
     "ddsperf ping-pong round trip $rtt us" "$(calc "$period/$rtt" 0)x" "$goal" "$met"
+  fmed=$(field frame_median_us "$line")
+  [[ -n $fmed ]] && row "lockstep frame, median interval, $n agents (stamped on the receive thread)" \
+    "$(calc "$fmed/1000" 2) ms" "ddsperf round trip: median $rtt us, mean $rtt_mean us" \
+    "$(calc "$fmed/$rtt" 0)x median/median" "-" "-"
   merge_ms=$(field merge_ms "$line")
   goal="-" met="-"
   if [[ $n == 30 ]]; then goal="<= 5 ms (30 agents)"; met=$(yesno "$merge_ms <= 5"); fi
@@ -129,6 +135,37 @@ for n in 3 10 30; do
       "${others%, }" "-" "agent < 30 MiB" "$(yesno "$agent_kib < 30720")"
   fi
 done
+
+# 5b. The lockstep pattern alone (brids_lockstep_proto, tests/bench/README.md): today's
+# (waitset, a frame's poses as N+1 samples) against the levers (delivery in Cyclone's listener
+# on the receive thread; one sample per frame), sim + N agents + 2 more frame readers (the
+# coordinator and the observer), the median of 3 interleaved runs each; domain 44.
+if [[ -x "$bin/brids_lockstep_proto" ]]; then
+  for n in 3 30; do
+    frames_n=3000
+    [[ $n == 30 ]] && frames_n=600
+    [[ $quick == 1 ]] && frames_n=200
+    log "lockstep pattern alone, $n agents ($frames_n frames, 4 variants x 3)"
+    for rep in 1 2 3; do
+      for variant in "waitset separate" "waitset one" "listener separate" "listener one"; do
+        set -- $variant
+        timeout 300 "$bin/brids_lockstep_proto" --agents "$n" --frames "$frames_n" --delivery "$1" \
+          --poses "$2" --observers 2 --domain 44 2>>"$out/proto_err.txt" |
+          grep '^BENCH lockstep_proto' >>"$out/proto_$n.txt"
+      done
+    done
+    for variant in "waitset separate" "waitset one" "listener separate" "listener one"; do
+      set -- $variant
+      p=$(grep "delivery=$1 poses=$2 " "$out/proto_$n.txt" | sed -nE 's/.*frame_period_us=([0-9.]+).*/\1/p' |
+        sort -g | awk '{v[NR]=$1} END {if (NR) print v[int((NR+1)/2)]}')
+      [[ -z $p ]] && continue
+      label="today's pattern"
+      [[ $variant != "waitset separate" ]] && label="lever"
+      row "lockstep pattern alone ($label), $n agents + 2 frame readers: $1 delivery, poses $2" \
+        "$(calc "$p/1000" 3) ms" "ddsperf ping-pong round trip $rtt us" "$(calc "$p/$rtt" 1)x" "-" "-"
+    done
+  done
+fi
 
 # 6. The other subsystems' benchmarks (their own baselines), when built.
 if [[ -x "$bin/brids_perception_bench" ]]; then
