@@ -75,7 +75,7 @@ std::string CycloneXml(const config::Network& network, const std::optional<Secur
 }
 
 std::uint32_t ParticipantsFor(const config::Config& config) {
-  return config.episode().agents() + kNodesBesideLearners + config.runtime().observers();
+  return config.episode().agents() + kParticipantsBesideLearners + config.runtime().observers();
 }
 
 PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uint32_t headroom) {
@@ -92,8 +92,9 @@ PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uin
   if (needed > 65535) {
     throw config::ConfigError(
         "runtime.domain_id " + std::to_string(domain_id) + " with " + std::to_string(need) +
-        " participants per machine (episode.agents + " + std::to_string(kNodesBesideLearners) +
-        " + runtime.observers) needs UDP port " + std::to_string(needed) +
+        " participants per machine (episode.agents + " +
+        std::to_string(kParticipantsBesideLearners) + " + runtime.observers) needs UDP port " +
+        std::to_string(needed) +
         " (> 65535): use a smaller domain id or fewer participants per machine");
   }
   // The headroom (runtime.network.max_participants) only as far as the domain's ports go.
@@ -107,7 +108,13 @@ PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uin
 std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
                        const std::optional<SecurityFiles>& security, bool batch_writes) {
   config::Network network = config.runtime().network();
-  const PortPlan plan = PlanPorts(ParticipantsFor(config), domain_id, network.max_participants());
+  // Unicast discovery sends every SPDP message to each index 0..MaxAutoParticipantIndex of every
+  // peer, whether a participant has it or not: at 30 agents and Cyclone's 100 indices that was
+  // ~130 packets per participant every lease period, 4 800 wake-ups a second across the nodes
+  // (tests/bench/README.md). Indices are handed out lowest first, so a deployment's own nodes
+  // stay below ParticipantsFor; max_participants, when set, is headroom beyond that.
+  const std::uint32_t headroom = network.has_max_participants() ? network.max_participants() : 0;
+  const PortPlan plan = PlanPorts(ParticipantsFor(config), domain_id, headroom);
   network.set_max_participants(plan.max_participant_index + 1);
   return Xml(network, security, batch_writes, plan.domain_gain);
 }

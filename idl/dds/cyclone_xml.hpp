@@ -3,7 +3,8 @@
 // wins over any CYCLONEDDS_URI in the environment.
 //
 //  LOOPBACK (default): interface 127.0.0.1, multicast off, unicast peer 127.0.0.1,
-//    ParticipantIndex auto with MaxAutoParticipantIndex = max_participants - 1.
+//    ParticipantIndex auto with MaxAutoParticipantIndex = max_participants - 1 (the Config
+//    overload: the deployment's size, below).
 //  MULTI_MACHINE: interface by name or address (or Cyclone's choice), the listed unicast
 //    peers (plus multicast if enabled), the same participant index rules.
 //  Both: Discovery/LeaseDuration = lease_duration_s.
@@ -47,12 +48,15 @@ std::string CycloneXml(const config::Network& network,
                        const std::optional<SecurityFiles>& security = std::nullopt,
                        bool batch_writes = false);
 
-// Nodes besides the learners a deployment may run on one machine (simulator, coordinator,
-// bridge, tracker, perception, viewer, recorder, teleop, the launcher's probe, a spare).
-inline constexpr std::uint32_t kNodesBesideLearners = 10;
+// Participants besides the learners a deployment may have on one machine: the simulator,
+// coordinator, bridge, tracker, perception, viewer, recorder, teleop, formation, replay, the
+// launcher's probe, observers and tests' participants, and spares for restarts.
+inline constexpr std::uint32_t kParticipantsBesideLearners = 16;
 // The participants one machine must be able to hold for 'config': episode.agents +
-// kNodesBesideLearners + runtime.observers (every learner may run on one machine: loopback,
-// or one host of many).
+// kParticipantsBesideLearners + runtime.observers (every learner may run on one machine:
+// loopback, or one host of many). Without runtime.network.max_participants set, that is also
+// MaxAutoParticipantIndex + 1: unicast discovery sends every SPDP message to each index of
+// every peer, so unused indices cost packets and wake-ups every lease period.
 std::uint32_t ParticipantsFor(const config::Config& config);
 
 // Cyclone's port mapping (Discovery/Ports): a participant with index i of domain d uses the

@@ -94,23 +94,26 @@ config::Config Deployment(std::uint32_t agents, std::uint32_t observers = 0) {
   return c;
 }
 
-// The node runtime's XML is sized by the deployment: 300 learners on one machine need
-// participant indices up to 309 (300 + kNodesBesideLearners - 1), and their ports (10 + 2i,
-// 11 + 2i above the domain's base) more than Cyclone's 250 ports per domain id.
+// The node runtime's XML is sized by the deployment: 296 learners and 4 observers on one machine
+// need participant indices up to 315 (300 + kParticipantsBesideLearners - 1), and their ports
+// (10 + 2i, 11 + 2i above the domain's base) more than Cyclone's 250 ports per domain id.
 TEST(CycloneXml, DeploymentSizeGrowsTheParticipantLimitAndThePortsPerDomain) {
+  // 3 learners: indices 0..18 only (unicast discovery probes each of them every lease period).
   const std::string small = CycloneXml(Deployment(3), 10);
-  EXPECT_TRUE(Has(small, "<MaxAutoParticipantIndex>99<")) << small;  // max_participants 100
+  EXPECT_TRUE(Has(small, "<MaxAutoParticipantIndex>18<")) << small;
   EXPECT_FALSE(Has(small, "<Ports>")) << small;  // Cyclone's defaults: tools still match
-  EXPECT_EQ(small, CycloneXml(Deployment(3).runtime().network()));
+  config::Config headroom = Deployment(3);
+  headroom.mutable_runtime()->mutable_network()->set_max_participants(100);
+  EXPECT_EQ(CycloneXml(headroom, 10), CycloneXml(headroom.runtime().network()));
 
   const std::string big = CycloneXml(Deployment(296, 4), 10);
-  EXPECT_TRUE(Has(big, "<MaxAutoParticipantIndex>309<")) << big;
-  EXPECT_TRUE(Has(big, "<Ports><DomainGain>630</DomainGain></Ports>")) << big;
+  EXPECT_TRUE(Has(big, "<MaxAutoParticipantIndex>315<")) << big;
+  EXPECT_TRUE(Has(big, "<Ports><DomainGain>642</DomainGain></Ports>")) << big;
   // The highest index's data port stays below the next domain's first port.
-  const PortPlan plan = PlanPorts(310, 10);
-  EXPECT_EQ(plan.max_participant_index, 309u);
+  const PortPlan plan = PlanPorts(316, 10);
+  EXPECT_EQ(plan.max_participant_index, 315u);
   EXPECT_LT(plan.highest_port, kPortBase + plan.domain_gain * 11 + 10);
-  EXPECT_EQ(plan.highest_port, kPortBase + plan.domain_gain * 10 + 11 + 2 * 309);
+  EXPECT_EQ(plan.highest_port, kPortBase + plan.domain_gain * 10 + 11 + 2 * 315);
   // Cyclone takes it and makes a participant with it (domain 10: this test's own).
   EXPECT_NO_THROW({
     Domain d(10, big);
@@ -132,10 +135,10 @@ TEST(CycloneXml, ADeploymentWhosePortsPass65535IsRefusedNamingTheDomain) {
     CycloneXml(Deployment(300), 100);
     FAIL() << "accepted ports beyond 65535";
   } catch (const config::ConfigError& e) {
-    EXPECT_TRUE(Has(e.what(), "runtime.domain_id 100 with 310 participants")) << e.what();
+    EXPECT_TRUE(Has(e.what(), "runtime.domain_id 100 with 316 participants")) << e.what();
     EXPECT_TRUE(Has(e.what(), "> 65535")) << e.what();
   }
-  EXPECT_NO_THROW(CycloneXml(Deployment(300), 80));  // 7400 + 630 * 80 + 629 = 58429
+  EXPECT_NO_THROW(CycloneXml(Deployment(300), 80));  // 7400 + 642 * 80 + 641 = 59401
 }
 
 TEST(CycloneXml, WriteBatchingOnlyWhenAskedForAndAccepted) {
