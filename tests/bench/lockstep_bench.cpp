@@ -4,7 +4,7 @@
 //
 //   brids_lockstep_bench --config deploy/config/sim_local.pbtxt --agents 10 [--iterations 500]
 //                        [--episodes 3] [--domain 40] [--bin-dir DIR] [--work-dir DIR]
-//                        [--set dotted.path=value ...]
+//                        [--set dotted.path=value ...] [--machine NETNS:ADDRESS:ONLY ...]
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
 // frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
@@ -16,13 +16,27 @@
 // stamped by a topic filter on the observer's receive thread, which hands only frame 0 and the
 // final frames to the observer's loop (so the observer adds no wake-up per frame to the run it
 // measures); it is the figure to hold against ddsperf's median round trip, the period (a mean)
-// against its mean.
+// against its mean. wakeups_per_frame, cpu_us_per_frame: from frame 0 of episode 2 to the last
+// final frame, the voluntary context switches (a thread blocked, then woken) and CPU time of
+// every thread of every node process and of this observer, per frame (/proc/<pid>/task/*:
+// status, schedstat): what the levers change, nearly independent of the machine's other load
+// (merges between episodes are included: a few dozen wake-ups each). start_s: from starting the
+// launcher(s) to frame 0 of episode 1 (every participant discovered and matched, the coordinator's
+// START through).
+// --machine (repeatable; root): instead of one brids_launch on this host, one per network
+// namespace NETNS, run as `ip netns exec NETNS brids_launch ... --set
+// runtime.network.interface=ADDRESS --only ONLY` (tests/bench/netns_bench.sh sets them up; this
+// program then runs in the first machine's namespace).
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <tuple>
 #include <vector>
@@ -30,6 +44,7 @@
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/topics.hpp"
+#include "tests/bench/task_usage.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 #include "tests/procfs/procfs.hpp"
 
@@ -85,7 +100,7 @@ int main(int argc, char** argv) {
   CLI::App app{"lockstep frame rate and merge time of a distributed run"};
   std::string config_file, bin_dir, work_dir = "/tmp/brids_lockstep_bench";
   std::uint32_t agents = 3, iterations = 500, episodes = 3, domain = 40;
-  std::vector<std::string> extra;
+  std::vector<std::string> extra, machines;
   app.add_option("--config", config_file, "deployment config")->required();
   app.add_option("--agents", agents, "learners");
   app.add_option("--iterations", iterations, "iterations per episode");
@@ -94,6 +109,7 @@ int main(int argc, char** argv) {
   app.add_option("--bin-dir", bin_dir, "where brids_launch is (default: this program's dir)");
   app.add_option("--work-dir", work_dir, "working directory of the run (logs)");
   app.add_option("--set", extra, "more config overrides (dotted.path=value)");
+  app.add_option("--machine", machines, "NETNS:ADDRESS:ONLY, one launcher per namespace (root)");
   CLI11_PARSE(app, argc, argv);
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
 
@@ -126,9 +142,32 @@ int main(int argc, char** argv) {
   fs::create_directories(work_dir);
   const fs::path log = fs::path(work_dir) / ("launch_" + std::to_string(agents) + ".log");
   fs::remove(log);
-  brids::lockstep::Process run(brids::lockstep::CommandLine(fs::path(bin_dir) / "brids_launch",
-                                                            fs::absolute(config_file), overrides),
-                               log, work_dir);
+  const auto launched = Clock::now();
+  std::vector<std::unique_ptr<brids::lockstep::Process>> runs;
+  const auto launcher = fs::path(bin_dir) / "brids_launch";
+  if (machines.empty()) {
+    runs.push_back(std::make_unique<brids::lockstep::Process>(
+        brids::lockstep::CommandLine(launcher, fs::absolute(config_file), overrides), log,
+        work_dir));
+  }
+  for (std::size_t m = 0; m < machines.size(); ++m) {
+    const auto a = machines[m].find(':'), b = machines[m].find(':', a + 1);
+    if (a == std::string::npos || b == std::string::npos) {
+      std::fprintf(stderr, "--machine %s: want NETNS:ADDRESS:ONLY\n", machines[m].c_str());
+      return 2;
+    }
+    auto command = brids::lockstep::CommandLine(
+        launcher, fs::absolute(config_file), overrides,
+        {"--set", "runtime.network.interface=" + machines[m].substr(a + 1, b - a - 1), "--only",
+         machines[m].substr(b + 1)});
+    command.insert(command.begin(), {"ip", "netns", "exec", machines[m].substr(0, a)});
+    runs.push_back(std::make_unique<brids::lockstep::Process>(
+        command,
+        fs::path(work_dir) /
+            ("launch_" + std::to_string(agents) + "_m" + std::to_string(m + 1) + ".log"),
+        work_dir));
+  }
+  brids::lockstep::Process& run = *runs.front();
 
   std::map<std::uint32_t, EpisodeTimes> times;
   const auto deadline = brids::dds::In(600s);
@@ -139,14 +178,29 @@ int main(int argc, char** argv) {
   std::optional<Clock::time_point> exited;
   std::map<pid_t, std::pair<std::string, long>> peak;  // per node process: kind, max VmHWM
   auto sample_memory = [&] {
-    for (const pid_t child : brids::procfs::Children(run.pid())) {
-      const std::string kind = brids::procfs::NodeKind(child);
-      const long kib = brids::procfs::StatusKib(child, "VmHWM");
-      if (kind.empty() || kib < 0) continue;
-      auto& p = peak[child];
-      p.first = kind;
-      p.second = std::max(p.second, kib);
+    for (const auto& r : runs) {
+      for (const pid_t child : brids::procfs::Children(r->pid())) {
+        const std::string kind = brids::procfs::NodeKind(child);
+        const long kib = brids::procfs::StatusKib(child, "VmHWM");
+        if (kind.empty() || kib < 0) continue;
+        auto& p = peak[child];
+        p.first = kind;
+        p.second = std::max(p.second, kib);
+      }
     }
+  };
+  using brids::bench::TaskUsage;
+  auto usage = [&] {
+    std::vector<pid_t> pids{getpid()};
+    for (const auto& r : runs) {
+      for (const pid_t child : brids::procfs::Children(r->pid())) pids.push_back(child);
+    }
+    return brids::bench::UsageOf(pids);
+  };
+  std::optional<std::pair<TaskUsage, std::size_t>> usage_from, usage_to;  // and frames stamped
+  auto stamped = [&] {
+    std::lock_guard lock(stamps.mutex);
+    return stamps.at.size();
   };
   auto last_sample = Clock::now() - 1s;
   while (!done() && Clock::now() < deadline) {
@@ -162,9 +216,13 @@ int main(int argc, char** argv) {
       if (!s.info.valid) continue;
       auto& t = times[s.data.episode];
       if (s.data.number == 0 && !t.first_frame) t.first_frame = now;
+      if (s.data.number == 0 && s.data.episode == 2 && !usage_from) {
+        usage_from.emplace(usage(), stamped());
+      }
       if (s.data.truncated || s.data.terminated) {
         t.final_frame = now;
         t.final_number = s.data.number;
+        if (s.data.episode == episodes && usage_from) usage_to.emplace(usage(), stamped());
       }
     }
     for (const auto& s : stats.Take()) {
@@ -194,6 +252,17 @@ int main(int argc, char** argv) {
   }
   sample_memory();
   const double rate = Median(rates);
+  const auto first = times.find(1);
+  const double start_s = first != times.end() && first->second.first_frame
+                             ? Seconds(*first->second.first_frame - launched)
+                             : 0.0;
+  auto per_frame = [&](double TaskUsage::*what) {
+    if (!usage_from || !usage_to || usage_to->second <= usage_from->second) return 0.0;
+    return (usage_to->first.*what - usage_from->first.*what) /
+           static_cast<double>(usage_to->second - usage_from->second);
+  };
+  std::uint32_t total_frames = 0;
+  for (const auto& [episode, t] : times) total_frames += t.final_number + 1;
   std::map<std::string, long> memory;  // node kind -> peak KiB (agents: the largest)
   for (const auto& [pid, p] : peak) memory[p.first] = std::max(memory[p.first], p.second);
   std::string memory_text;
@@ -201,9 +270,10 @@ int main(int argc, char** argv) {
     memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);
   std::printf(
       "agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
-      "merge_ms=%.2f%s\n",
+      "merge_ms=%.2f start_s=%.2f frames=%u wakeups_per_frame=%.1f cpu_us_per_frame=%.1f%s\n",
       agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
-      Median(merges) * 1e3, memory_text.c_str());
-  run.Stop(brids::dds::In(20s));
+      Median(merges) * 1e3, start_s, total_frames, per_frame(&TaskUsage::switches),
+      per_frame(&TaskUsage::cpu_ns) / 1e3, memory_text.c_str());
+  for (auto& r : runs) r->Stop(brids::dds::In(20s));
   return 0;
 }

@@ -16,7 +16,11 @@
 // wake-up per hop instead of two). --observers K: K more processes that read every Frame on a
 // WaitSet (the coordinator and the bench's observer). Prints
 //   BENCH lockstep_proto agents=N delivery=... poses=... observers=K frame_period_us=...
-// (the median of 10 blocks of frames after a warm-up of F/10 frames).
+// (the median of 10 blocks of frames after a warm-up of F/10 frames), and, over the same
+// frames, for every thread of every process of the run, the voluntary context switches (a
+// thread blocked, then was woken) and CPU time per frame: wakeups_per_frame, cpu_us_per_frame
+// (task_usage.hpp). Those two are what the levers change, and unlike the period they hardly
+// depend on what else the machine runs.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,6 +37,7 @@
 
 #include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/entities.hpp"
+#include "tests/bench/task_usage.hpp"
 
 namespace {
 
@@ -168,7 +173,7 @@ int RunObserver(const Options& o) {
   return 1;
 }
 
-int RunSimulator(const Options& o) {
+int RunSimulator(const Options& o, const std::vector<pid_t>& children, std::string& result) {
   dds::Domain domain(o.domain, Xml(true));
   dds::Participant participant(domain, "proto-simulator");
   dds::Writer<wire::Pose> poses(participant, kPose);
@@ -188,7 +193,13 @@ int RunSimulator(const Options& o) {
   std::mutex mutex;
   std::condition_variable finished;
   bool all_done = false;
+  std::vector<pid_t> pids = children;
+  pids.push_back(getpid());
+  const std::uint32_t warm = o.frames / 10, block = (o.frames - warm) / 10;
+  brids::bench::TaskUsage from, to;
   auto publish = [&] {
+    if (frame == warm) from = brids::bench::UsageOf(pids);
+    if (frame == warm + 10 * block) to = brids::bench::UsageOf(pids);
     at[frame] = dds::Clock::now();
     const bool last = frame == o.frames;
     if (o.one()) {
@@ -252,18 +263,21 @@ int RunSimulator(const Options& o) {
     return 1;
   }
   // Median over 10 blocks after a warm-up of a tenth of the frames.
-  const std::uint32_t warm = o.frames / 10, block = (o.frames - warm) / 10;
   std::vector<double> periods;
   for (std::uint32_t b = 0; b < 10 && block > 0; ++b) {
-    const auto from = at[warm + b * block], to = at[warm + (b + 1) * block];
-    periods.push_back(std::chrono::duration<double, std::micro>(to - from).count() / block);
+    const auto begin = at[warm + b * block], end = at[warm + (b + 1) * block];
+    periods.push_back(std::chrono::duration<double, std::micro>(end - begin).count() / block);
   }
   std::sort(periods.begin(), periods.end());
-  std::printf(
-      "BENCH lockstep_proto agents=%u delivery=%s poses=%s observers=%u work_us=%.0f "
-      "frame_period_us=%.1f\n",
-      o.agents, o.delivery.c_str(), o.poses.c_str(), o.observers, o.work_us,
-      periods.empty() ? 0.0 : periods[periods.size() / 2]);
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "BENCH lockstep_proto agents=%u delivery=%s poses=%s observers=%u work_us=%.0f "
+                "frame_period_us=%.1f wakeups_per_frame=%.1f cpu_us_per_frame=%.1f",
+                o.agents, o.delivery.c_str(), o.poses.c_str(), o.observers, o.work_us,
+                periods.empty() ? 0.0 : periods[periods.size() / 2],
+                (to.switches - from.switches) / (10.0 * block),
+                (to.cpu_ns - from.cpu_ns) / (10e3 * block));
+  result = line;
   return 0;
 }
 
@@ -301,8 +315,9 @@ int main(int argc, char** argv) {
     children.push_back(pid);
   }
   int rc = 1;
+  std::string result;
   try {
-    rc = RunSimulator(o);
+    rc = RunSimulator(o, children, result);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lockstep_proto: %s\n", e.what());
   }
@@ -317,5 +332,6 @@ int main(int argc, char** argv) {
       rc = 1;
     }
   }
+  if (rc == 0) std::printf("%s\n", result.c_str());
   return rc;
 }
