@@ -113,7 +113,7 @@ for n in 3 10 30; do
   if [[ $n == 3 ]]; then goal="<= 2x round trip"; met=$(yesno "$period <= 2 * $rtt"); fi
   if [[ $n == 30 ]]; then goal="<= 20x round trip"; met=$(yesno "$period <= 20 * $rtt"); fi
   row "lockstep frame period, sim + $n agents + coordinator (loopback)" \
-    "$(calc "$period/1000" 2) ms ($(field frames_per_s "$line") frames/s)" \
+    "$(calc "$period/1000" 2) ms ($(field frames_per_s "$line") frames/s; $(field wakeups_per_frame "$line") wake-ups, $(calc "$(field cpu_us_per_frame "$line")/1000" 2) ms CPU per frame)" \
     "ddsperf ping-pong round trip $rtt us" "$(calc "$period/$rtt" 0)x" "$goal" "$met"
   fmed=$(field frame_median_us "$line")
   [[ -n $fmed ]] && row "lockstep frame, median interval, $n agents (stamped on the receive thread)" \
@@ -156,13 +156,18 @@ if [[ -x "$bin/brids_lockstep_proto" ]]; then
     done
     for variant in "waitset separate" "waitset one" "listener separate" "listener one"; do
       set -- $variant
-      p=$(grep "delivery=$1 poses=$2 " "$out/proto_$n.txt" | sed -nE 's/.*frame_period_us=([0-9.]+).*/\1/p' |
-        sort -g | awk '{v[NR]=$1} END {if (NR) print v[int((NR+1)/2)]}')
+      med() {
+        grep "delivery=$1 poses=$2 " "$out/proto_$n.txt" | sed -nE "s/.* $3=([0-9.]+).*/\1/p" |
+          sort -g | awk '{v[NR]=$1} END {if (NR) print v[int((NR+1)/2)]}'
+      }
+      p=$(med "$1" "$2" frame_period_us) w=$(med "$1" "$2" wakeups_per_frame)
+      c=$(med "$1" "$2" cpu_us_per_frame)
       [[ -z $p ]] && continue
       label="today's pattern"
       [[ $variant != "waitset separate" ]] && label="lever"
       row "lockstep pattern alone ($label), $n agents + 2 frame readers: $1 delivery, poses $2" \
-        "$(calc "$p/1000" 3) ms" "ddsperf ping-pong round trip $rtt us" "$(calc "$p/$rtt" 1)x" "-" "-"
+        "$(calc "$p/1000" 3) ms ($w wake-ups, $(calc "$c/1000" 2) ms CPU per frame)" \
+        "ddsperf ping-pong round trip $rtt us" "$(calc "$p/$rtt" 1)x" "-" "-"
     done
   done
 fi
