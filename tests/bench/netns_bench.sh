@@ -31,10 +31,11 @@ work=$(mktemp -d /tmp/brids_netns_bench.XXXXXX)
 tag=$$
 bridge_ns="brids-nbr-$tag"
 ns() { echo "brids-nb$1-$tag"; }
+failed=0
 cleanup() {
   for k in 1 2 3 4; do ip netns del "$(ns $k)" 2>/dev/null; done
   ip netns del "$bridge_ns" 2>/dev/null
-  rm -rf "$work"
+  if [[ $failed == 0 ]]; then rm -rf "$work"; else echo "netns_bench.sh: logs kept in $work" >&2; fi
 }
 trap cleanup EXIT
 
@@ -80,7 +81,7 @@ report() {  # WHERE LINE PACKETS
     "frame_period_us=$(field frame_period_us "$2") frame_median_us=$(field frame_median_us "$2")" \
     "merge_ms=$(field merge_ms "$2") rss_agent_kib=$(field rss_agent_kib "$2")" \
     "rss_coordinator_kib=$(field rss_coordinator_kib "$2") rss_simulator_kib=$(field rss_simulator_kib "$2")" \
-    "packets_per_frame=$(awk -v p="$3" -v f="${frames:-0}" 'BEGIN { printf "%.0f", f > 0 ? p / f : 0 }')"
+    "packets_per_frame=$(awk -v p="$3" -v f="${frames:-0}" 'BEGIN { printf "%.0f", (f > 0 ? p / f : 0) }')"
 }
 
 before=$(tx_packets)
@@ -90,12 +91,18 @@ line=$(timeout 900 ip netns exec "$(ns 1)" "$bin/brids_lockstep_bench" --config 
   --set "runtime.network.peers=$peers" --set 'run.out_dir="'"$work"'/4ns/out"' \
   "${machines[@]}" | tail -1)
 after=$(tx_packets)
-[[ -n $line ]] && report 4ns "$line" $((after - before)) || echo "netns_bench.sh: the 4-namespace run failed; logs in $work/4ns" >&2
+if [[ -n $line ]]; then report 4ns "$line" $((after - before)); else
+  failed=1
+  echo "netns_bench.sh: the 4-namespace run failed" >&2
+fi
 
 udp_out() { awk '/^Udp:/ && $2 ~ /^[0-9]/ { print $5 }' /proc/net/snmp; }
 before=$(udp_out)
 line=$(timeout 900 "$bin/brids_lockstep_bench" --config "$local_config" --agents "$agents" \
   --iterations "$iterations" --episodes "$episodes" --domain 49 --work-dir "$work/1host" | tail -1)
 after=$(udp_out)
-[[ -n $line ]] && report 1host "$line" $((after - before)) || echo "netns_bench.sh: the one-host run failed; logs in $work/1host" >&2
+if [[ -n $line ]]; then report 1host "$line" $((after - before)); else
+  failed=1
+  echo "netns_bench.sh: the one-host run failed" >&2
+fi
 echo "(load: $(cut -d' ' -f1-3 /proc/loadavg))"
