@@ -118,7 +118,13 @@ int main(int argc, char** argv) {
                                      "episode.iterations=" + std::to_string(iterations),
                                      "episode.episodes=" + std::to_string(episodes)};
   overrides.insert(overrides.end(), extra.begin(), extra.end());
-  const auto cfg = brids::config::LoadConfig(config_file, overrides);
+  brids::config::LoadedConfig cfg;
+  try {
+    cfg = brids::config::LoadConfig(config_file, overrides);
+  } catch (const brids::config::ConfigError& e) {
+    std::fprintf(stderr, "brids_lockstep_bench: %s\n", e.what());
+    return 2;
+  }
   brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(cfg.config, domain));
   brids::dds::Participant participant(dds_domain, "lockstep-bench");
   brids::dds::QosOptions deep;

@@ -13,7 +13,8 @@
 #         merge_ms=... rss_agent_kib=... packets_per_frame=...
 # start_s: launch -> frame 0 (every participant matched). Packets: the machines' veth ends'
 # transmitted packets (4ns) or the host's UDP datagrams sent (1host), over the frames published.
-# Domain ids 48 (4ns) and 49 (1host).
+# Domain ids 48 (4ns) and 49 (1host). Both runs use a 4 x 4 m arena with the insect 1.5 m from
+# the goal and a start ring of 150..900 mm (the default 150..350 mm ring holds ~50 e-pucks).
 set -uo pipefail
 bin=${1:?usage: netns_bench.sh BIN_DIR [AGENTS] [ITERATIONS] [EPISODES]}
 bin=$(cd "$bin" && pwd)
@@ -73,6 +74,8 @@ tx_packets() {
   done
   echo $sum
 }
+world=(--set world.arena.width_mm=4000 --set world.arena.height_mm=4000 --set world.start.insect.x_mm=1500
+  --set world.start.insect.y_mm=2500 --set world.start.robot_ring_max_mm=900)
 field() { sed -nE "s/.*[ ^]$1=([^ ]+).*/\1/p" <<<" $2" | head -1; }
 report() {  # WHERE LINE PACKETS
   local frames
@@ -89,7 +92,7 @@ line=$(timeout 900 ip netns exec "$(ns 1)" "$bin/brids_lockstep_bench" --config 
   --agents "$agents" --iterations "$iterations" --episodes "$episodes" --domain 48 \
   --work-dir "$work/4ns" --set "runtime.network.interface=10.233.0.1" \
   --set "runtime.network.peers=$peers" --set 'run.out_dir="'"$work"'/4ns/out"' \
-  "${machines[@]}" | tail -1)
+  "${world[@]}" "${machines[@]}" | tail -1)
 after=$(tx_packets)
 if [[ -n $line ]]; then report 4ns "$line" $((after - before)); else
   failed=1
@@ -99,7 +102,8 @@ fi
 udp_out() { awk '/^Udp:/ && $2 ~ /^[0-9]/ { print $5 }' /proc/net/snmp; }
 before=$(udp_out)
 line=$(timeout 900 "$bin/brids_lockstep_bench" --config "$local_config" --agents "$agents" \
-  --iterations "$iterations" --episodes "$episodes" --domain 49 --work-dir "$work/1host" | tail -1)
+  --iterations "$iterations" --episodes "$episodes" --domain 49 --work-dir "$work/1host" \
+  "${world[@]}" | tail -1)
 after=$(udp_out)
 if [[ -n $line ]]; then report 1host "$line" $((after - before)); else
   failed=1
