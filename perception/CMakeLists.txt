@@ -16,7 +16,7 @@ target_compile_options(brids_perception_render PRIVATE -O2)
 
 brids_library(brids_perception_tracker
   SOURCES tracker/tracker.cpp tracker/tracked_pose.cpp tracker/frame_source.cpp tracker/pose_score.cpp
-          tracker/annotate.cpp tracker/bad_frames.cpp
+          tracker/annotate.cpp tracker/bad_frames.cpp tracker/marker_align.cpp
   DEPS brids_perception_camera brids_perception_aruco brids_config_proto brids_core)
 
 brids_executable(brids_calibrate SOURCES camera/calibrate_main.cpp
@@ -30,7 +30,7 @@ brids_executable(brids_perception_bench SOURCES tracker/tracker_bench.cpp
 
 brids_test(brids_perception_unit_tests
   SOURCES camera/camera_model_test.cpp camera/calibration_test.cpp render/renderer_test.cpp
-          tracker/tracked_pose_test.cpp tracker/tracker_test.cpp
+          tracker/tracked_pose_test.cpp tracker/tracker_test.cpp tracker/marker_align_test.cpp
   DEPS brids_perception_tracker brids_perception_render brids_config LABEL unit)
 
 # End to end through the tools (several processes): render, calibrate, track, compare.

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 #include <set>
 #include <stdexcept>
 
@@ -38,7 +37,11 @@ constexpr int kPredictedMaxBitErrors = 1;
 constexpr int kPredictedCodeMargin = 2;
 constexpr int kPredictedBorderErrors = 2;
 constexpr double kPredictedMinContrast = 30.0;
-constexpr int kCellPx = 6;  // resolution of a cell when the predicted quad is read
+// A robot read by its code on a quad is read on its prediction first for this many frames in a
+// row (less one), then the detector's window is tried again.
+constexpr int kCodeFirstFrames = 10;
+constexpr int kCellPx = 6;  // resolution of a cell when a quad is read (and of the aligned model)
+constexpr int kAlignIterations = 30;  // Gauss-Newton steps of the alignment, at most
 // The aligned quad: its corners at most this far from the prediction, its correlation with
 // the marker's appearance at least this.
 constexpr double kMaxCornerShiftPx = 4.0;
@@ -109,6 +112,7 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 
   for (const auto& [marker, robot] : marker_to_robot_) {
     const cv::Mat cells = aruco::DrawMarker(marker, code_bits_ + 2, dictionary);
     codes_[marker] = cells(cv::Rect(1, 1, code_bits_, code_bits_)) > 127;
+    models_.emplace(marker, MarkerModel(cells > 127, kCellPx, kCellPx / 2));
   }
 
   // Expected marker size in pixels at the image centre, and the floor scale there.
@@ -288,8 +292,19 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
   std::vector<std::vector<cv::Point2f>> corners;
   std::vector<int> ids;
   bool window_missed = false;
+  // A robot read by its code last frame (in contact: the detector missed or merged it) is read
+  // on its predicted quad first, the detector's window skipped; every kCodeFirstFrames frames
+  // the detector gets its chance again (its corners are the more precise).
   for (auto& [marker, track] : robots_) {
     track.measured_now = false;
+    if (t - track.filter.last_seen > config_.filter().lost_timeout_s()) continue;
+    if (track.code_read_frames <= 0 || track.code_read_frames % kCodeFirstFrames == 0) continue;
+    if (auto obs = DecodeAtPrediction(gray, track, marker, t)) {
+      found.emplace(marker, std::move(*obs));
+      ++stats_.predicted_decodes;
+    }
+  }
+  for (auto& [marker, track] : robots_) {
     if (t - track.filter.last_seen > config_.filter().lost_timeout_s()) continue;
     if (found.count(marker) != 0) continue;  // already seen in a neighbour's window
     const cv::Point2d centre = geometry_.MarkerPlaneToPixel(track.filter.PredictAt(t));
@@ -355,7 +370,7 @@ void Tracker::DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_ind
     const auto it = robots_.find(f->first);
     if (it != robots_.end() &&
         t - it->second.filter.last_seen <= config_.filter().lost_timeout_s() &&
-        !LooksSquare(f->second.corners, kMaxShapeError)) {
+        !f->second.code_read && !LooksSquare(f->second.corners, kMaxShapeError)) {
       // On the predicted quad, else on the detected one (a robot turning is where its
       // prediction is worst): its own code confirmed on a square of its size, or dropped.
       auto obs = DecodeAtPrediction(gray, it->second, f->first, t);
@@ -408,49 +423,15 @@ std::optional<Tracker::MarkerObservation> Tracker::DecodeOnQuad(
   const cv::Rect box = cv::boundingRect(corners);
   if ((box & image) != box) return std::nullopt;  // not wholly in view
   // The quad aligned locally with the marker's appearance (its code, border and a strip of the
-  // white plate; ECC, a homography starting from the prediction, on a patch around it).
+  // white plate; the normalised correlation, a homography starting from the prediction).
   const int side = code_bits_ + 2;  // cells along a side, the black border included
   const int n = side * kCellPx;
-  const int margin = kCellPx / 2;
-  cv::Mat model(n + 2 * margin, n + 2 * margin, CV_32F, cv::Scalar(1.0));
-  const cv::Mat& code = codes_.at(marker);
-  for (int r = 0; r < side; ++r) {
-    for (int c = 0; c < side; ++c) {
-      const bool light = r > 0 && r < side - 1 && c > 0 && c < side - 1 &&
-                         code.at<std::uint8_t>(r - 1, c - 1) != 0;
-      model(cv::Rect(margin + c * kCellPx, margin + r * kCellPx, kCellPx, kCellPx))
-          .setTo(light ? 1.0 : 0.0);
-    }
-  }
-  const auto fn = static_cast<float>(n);
-  const auto fm = static_cast<float>(margin);
-  const std::vector<cv::Point2f> square{{fm, fm}, {fm + fn, fm}, {fm + fn, fm + fn}, {fm, fm + fn}};
-  const cv::Rect patch_box = cv::Rect(box.x - 3 * margin, box.y - 3 * margin,
-                                      box.width + 6 * margin, box.height + 6 * margin) &
-                             image;
-  std::vector<cv::Point2f> local = corners;
-  for (auto& c : local)
-    c -= cv::Point2f(static_cast<float>(patch_box.x), static_cast<float>(patch_box.y));
-  cv::Mat warp;
-  cv::getPerspectiveTransform(square, local).convertTo(warp, CV_32F);
-  cv::Mat input;
-  gray(patch_box).convertTo(input, CV_32F);
-  try {
-    const double rho = cv::findTransformECC(
-        model, input, warp, cv::MOTION_HOMOGRAPHY,
-        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-4), cv::noArray(),
-        1);
-    if (!(rho >= kPredictedMinCorrelation)) return std::nullopt;
-  } catch (const cv::Exception&) {
-    return std::nullopt;  // did not converge
-  }
-  std::vector<cv::Point2f> aligned;
-  cv::perspectiveTransform(square, aligned, cv::Mat_<double>(warp));
+  const auto aligned = models_.at(marker).Align(gray, corners, kAlignIterations);
+  if (!aligned || !(aligned->correlation >= kPredictedMinCorrelation)) return std::nullopt;
   for (std::size_t i = 0; i < 4; ++i) {
-    aligned[i] += cv::Point2f(static_cast<float>(patch_box.x), static_cast<float>(patch_box.y));
-    if (!(cv::norm(aligned[i] - corners[i]) <= kMaxCornerShiftPx)) return std::nullopt;
+    if (!(cv::norm(aligned->corners[i] - corners[i]) <= kMaxCornerShiftPx)) return std::nullopt;
   }
-  corners = aligned;
+  corners = aligned->corners;
   // The cells (border included) at kCellPx a cell; each cell's mean over its middle.
   const std::vector<cv::Point2f> grid{{0, 0},
                                       {static_cast<float>(n), 0},
@@ -510,7 +491,7 @@ std::optional<Tracker::MarkerObservation> Tracker::DecodeOnQuad(
       cv::rotate(rotated, rotated, cv::ROTATE_90_CLOCKWISE);
     }
   }
-  return MarkerObservation{marker, corners};
+  return MarkerObservation{marker, corners, true};
 }
 
 double Tracker::Squareness(const std::vector<cv::Point2f>& corners,
@@ -557,6 +538,7 @@ void Tracker::UpdateRobot(RobotTrack& track, const MarkerObservation& obs, doubl
   track.marker_px = px_side;
   track.corners = obs.corners;
   track.measured_now = true;
+  track.code_read_frames = obs.code_read ? track.code_read_frames + 1 : 0;
   if (marker_size_samples_.size() < kMarkerSizeSamples) {
     // Side measured in the image against the side expected there from marker_size_mm.
     const std::vector<cv::Point2f> expected = PredictedCorners(track, t);

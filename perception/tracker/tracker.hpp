@@ -28,6 +28,7 @@
 #include "idl/config/perception.pb.h"
 #include "perception/aruco_compat.hpp"
 #include "perception/camera/camera_model.hpp"
+#include "perception/tracker/marker_align.hpp"
 #include "perception/tracker/tracked_pose.hpp"
 
 namespace brids::perception {
@@ -99,6 +100,9 @@ class Tracker {
     double marker_px = 0.0;            // observed marker side, pixels
     std::vector<cv::Point2f> corners;  // last corners (this frame if measured)
     bool measured_now = false;
+    // Frames in a row this robot was measured by its code read on a quad (in contact), not by
+    // the detector: while 1..kCodeFirstFrames - 1 the code is read on the prediction first.
+    int code_read_frames = 0;
   };
   struct BeetleTrack {
     Filter filter;
@@ -112,6 +116,7 @@ class Tracker {
   struct MarkerObservation {
     int marker_id;
     std::vector<cv::Point2f> corners;
+    bool code_read = false;  // by its code read on a quad (DecodeOnQuad), not the detector
   };
 
   void DetectRobots(const cv::Mat& gray, double t, std::int64_t frame_index);
@@ -147,8 +152,9 @@ class Tracker {
   ArenaGeometry geometry_;
   Vec2 arena_mm_;
   std::map<int, std::uint32_t> marker_to_robot_;
-  int code_bits_ = 4;             // code bits per side of the configured dictionary
-  std::map<int, cv::Mat> codes_;  // configured marker -> its inner code bits (0/1)
+  int code_bits_ = 4;                  // code bits per side of the configured dictionary
+  std::map<int, cv::Mat> codes_;       // configured marker -> its inner code bits (0/1)
+  std::map<int, MarkerModel> models_;  // configured marker -> its appearance, for alignment
   std::vector<double> marker_size_samples_;
   bool marker_size_warned_ = false;
   std::map<int, RobotTrack> robots_;  // by marker id, once seen
