@@ -60,8 +60,9 @@ int main(int argc, char** argv) {
   clip->add_option("--seed", seed, "motion seed");
   clip->add_option("--robots", robots)->check(CLI::Range(0, 99));
   clip->add_flag("--no-touch", no_touch, "robot 1 never touches the beetle");
-  clip->add_option("--parked-pairs", parked_pairs,
-                   "the last 2N robots park two by two, plates in contact (81-88 mm apart)")
+  clip->add_option(
+          "--parked-pairs", parked_pairs,
+          "the last 2N robots park two by two, markers in contact (70 mm markers: 81-84 mm apart)")
       ->check(CLI::Range(0, 49));
   auto* boards = app.add_subcommand("chessboards", "chessboard views for brids_calibrate");
   std::string out_dir;
@@ -109,6 +110,8 @@ int main(int argc, char** argv) {
       opt.robot_count = robots;
       opt.touching = !no_touch;
       opt.parked_pairs = parked_pairs;
+      opt.marker_size_mm = p.aruco().marker_size_mm();
+      opt.plate_size_mm = p.aruco().plate_size_mm();
       opt.fps = p.source().fps();
       opt.arena_w_mm = a.width_mm();
       opt.arena_h_mm = a.height_mm();

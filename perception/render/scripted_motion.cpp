@@ -43,11 +43,12 @@ std::vector<WorldState> ScriptedClip(const ScriptOptions& o) {
     double twist;  // heading difference of the two robots
   };
   std::vector<Pair> pairs;
+  const double contact_mm = o.plate_size_mm / 2 + o.marker_size_mm / std::sqrt(2.0);
   for (int p = 0; p < std::min(o.parked_pairs, n / 2); ++p) {
     const int a = n - 2 * (p + 1);
     const Vec2 centre = 0.5 * (loops[static_cast<std::size_t>(a)].home +
                                loops[static_cast<std::size_t>(a + 1)].home);
-    pairs.push_back({a, centre, rng.Uniform(81.0, 84.0), rng.Uniform(0.0, kTwoPi),
+    pairs.push_back({a, centre, contact_mm + rng.Uniform(-11.5, -8.5), rng.Uniform(0.0, kTwoPi),
                      kTwoPi / 8 + rng.Uniform(-0.08, 0.08)});
   }
 

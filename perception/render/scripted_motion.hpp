@@ -25,10 +25,15 @@ struct ScriptOptions {
   double beetle_length_mm = 45.0;
   bool touching = true;  // robot 1 follows and touches the beetle for the middle of the clip
   // The last 2 * parked_pairs robots, two by two, close in on each other during the first
-  // second and then stay parked nose to nose, 81-88 mm centre to centre (drawn per pair),
-  // the second turned by ~45 degrees so that a corner of its marker touches (or nearly
-  // touches, at 85-88 mm) the first one's marker border.
+  // second and then stay parked nose to nose, the second turned by ~45 degrees so that a
+  // corner of its marker reaches 8.5-11.5 mm (drawn per pair) under the first one's plate:
+  // centre to centre plate/2 + marker/sqrt(2) - that, 81-84 mm for 70 mm markers on 86 mm
+  // plates, 57-60 mm for 50 mm markers on 66 mm plates (there the plates overlap: no e-puck
+  // can do that, but so the small markers touch too). The visible part of that marker then
+  // meets the first plate's edge, (plate - marker) / 2 = 8 mm from the first one's marker.
   int parked_pairs = 0;
+  double marker_size_mm = 70.0;  // the robots' markers and plates (perception.aruco)
+  double plate_size_mm = 86.0;
   std::uint64_t seed = 1;
 };
 
