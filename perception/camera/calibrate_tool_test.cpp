@@ -6,15 +6,13 @@
 
 #include <cmath>
 #include <filesystem>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
 #include "idl/config/config_loader.hpp"
 #include "perception/camera/camera_model.hpp"
 #include "perception/render/renderer.hpp"
+#include "perception/testing/bad_board.hpp"
 #include "perception/testing/tool_run.hpp"
 #include "perception/tracker/pose_score.hpp"
 #include "perception/tracker/tracked_pose.hpp"
@@ -39,30 +37,6 @@ const std::string kFloorMarkers =
     " --marker 30,100,100,0 --marker 31,2100,100,0 --marker 32,2100,1700,0 --marker 33,100,1700,0";
 
 constexpr int kBadView = 3;
-
-// Moves the image content around one inner corner of the board by up to 'shift_px' along x
-// (a smooth bump about 1.5 squares wide): three or four corners land where no square edge is.
-void WarpAroundCorner(const fs::path& file, int corner, double shift_px) {
-  const cv::Mat img = cv::imread(P(file), cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(img.empty()) << file;
-  std::vector<cv::Point2f> corners;
-  ASSERT_TRUE(cv::findChessboardCorners(img, {9, 6}, corners));
-  const cv::Point2f c = corners[static_cast<std::size_t>(corner)];
-  const double square = cv::norm(corners[1] - corners[0]);
-  cv::Mat map_x(img.size(), CV_32F);
-  cv::Mat map_y(img.size(), CV_32F);
-  for (int v = 0; v < img.rows; ++v) {
-    for (int u = 0; u < img.cols; ++u) {
-      const double d2 = (u - c.x) * (u - c.x) + (v - c.y) * (v - c.y);
-      const double bump = shift_px * std::exp(-d2 / (2 * 0.8 * square * 0.8 * square));
-      map_x.at<float>(v, u) = static_cast<float>(u - bump);
-      map_y.at<float>(v, u) = static_cast<float>(v);
-    }
-  }
-  cv::Mat out;
-  cv::remap(img, out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  ASSERT_TRUE(cv::imwrite(P(file), out));
-}
 
 // Every case: the renderer camera's exact intrinsics (as a perfect chessboard calibration would
 // give them) and an image of the four floor markers.
@@ -95,7 +69,9 @@ TEST(CalibrateToolBoards, TheWarpedViewIsDroppedAndNamedTheOthersPrinted) {
                               "boards");
   ASSERT_EQ(boards.status, 0) << boards.output;
   const std::string bad = "board_" + std::to_string(kBadView) + ".png";
-  WarpAroundCorner(d / "boards" / bad, 22, 12.0);
+  // A smooth bump about 1.5 squares wide around inner corner 22: three or four corners land
+  // where no square edge is.
+  ASSERT_GE(testing::ShiftBoardCorners(d / "boards" / bad, 22, 22, 12.0, 0.8), 1);
   std::string files;
   for (int i = 0; i < 7; ++i)
     files += " " + P(d / "boards" / ("board_" + std::to_string(i) + ".png"));

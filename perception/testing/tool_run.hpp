@@ -27,13 +27,18 @@ struct ToolRun {
   std::string output;  // stdout and stderr
 };
 
-// Runs BRIDS_BINARY_DIR/bin/'tool' 'args' (a shell command line), its output to 'log'.
-inline ToolRun RunTool(const std::string& tool, const std::string& args,
-                       const std::filesystem::path& log) {
-  const std::string cmd = (std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / tool).string() + " " +
-                          args + " > " + log.string() + " 2>&1";
+// Runs the program 'path' with 'args' (a shell command line), its output to 'log'.
+inline ToolRun RunProgram(const std::filesystem::path& path, const std::string& args,
+                          const std::filesystem::path& log) {
+  const std::string cmd = path.string() + " " + args + " > " + log.string() + " 2>&1";
   const int rc = std::system(cmd.c_str());
   return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFileBytes(log).value_or("")};
+}
+
+// Runs BRIDS_BINARY_DIR/bin/'tool' 'args', its output to 'log'.
+inline ToolRun RunTool(const std::string& tool, const std::string& args,
+                       const std::filesystem::path& log) {
+  return RunProgram(std::filesystem::path(BRIDS_BINARY_DIR) / "bin" / tool, args, log);
 }
 
 }  // namespace brids::perception::testing
