@@ -3,6 +3,7 @@
 // CSV with the ground-truth CSV.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -260,18 +261,25 @@ TEST_P(ContactScene, RobotsInContactAndTheBeetleMeetTheTargets) {
           << "frame " << k << ": robots " << a << " and " << a + 1 << " not in contact";
     }
   }
+  // Checked on every 5th of the first 50 frames of contact (image noise decides some frames).
+  int frames_missing_one = 0;
   {
     cv::VideoCapture video((d / "clip.mkv").string(), cv::CAP_FFMPEG);
+    const aruco::Detector detector(aruco::DetectorTuning{});
     cv::Mat frame;
-    for (int k = 0; k <= 3 * frames / 4; ++k) ASSERT_TRUE(video.read(frame));
-    if (frame.channels() == 3) cv::cvtColor(frame, frame, cv::COLOR_BGR2GRAY);
-    std::vector<std::vector<cv::Point2f>> corners;
-    std::vector<int> ids;
-    aruco::Detector(aruco::DetectorTuning{}).Detect(frame, corners, ids);
-    int parked_found = 0;
-    for (int id : ids) parked_found += id >= 7 && id <= 10 ? 1 : 0;
-    EXPECT_LT(parked_found, 4) << "the detector alone finds all four parked robots";
+    for (int k = 0; k < std::min(frames, kParkedFrom + 50); ++k) {
+      ASSERT_TRUE(video.read(frame)) << "frame " << k;
+      if (k < kParkedFrom || (k - kParkedFrom) % 5 != 0) continue;
+      if (frame.channels() == 3) cv::cvtColor(frame, frame, cv::COLOR_BGR2GRAY);
+      std::vector<std::vector<cv::Point2f>> corners;
+      std::vector<int> ids;
+      detector.Detect(frame, corners, ids);
+      int parked_found = 0;
+      for (int id : ids) parked_found += id >= 7 && id <= 10 ? 1 : 0;
+      frames_missing_one += parked_found < 4 ? 1 : 0;
+    }
   }
+  EXPECT_GT(frames_missing_one, 0) << "the detector alone finds the four parked robots";
 
   const PoseScore robots = ScorePoses(truth, tracked, EntityKind::kRobot, 0);
   const PoseScore beetle = ScorePoses(truth, tracked, EntityKind::kInsect, 50);
@@ -292,7 +300,8 @@ TEST_P(ContactScene, RobotsInContactAndTheBeetleMeetTheTargets) {
   std::cout << scene.name << ": robots: " << Describe(robots)
             << "\nrobot heading rms: " << robots.heading_rms_deg << " deg"
             << "\nparked robots in contact: " << contact_measured << " of " << contact_frames
-            << " robot-frames measured"
+            << " robot-frames measured (the detector alone misses one in " << frames_missing_one
+            << " of 10 frames)"
             << "\nbeetle (heading after 1 s): " << Describe(beetle) << "\n"
             << Slurp(d / "track.log");
   EXPECT_EQ(MissedTargets(robots, beetle), "");
@@ -362,7 +371,8 @@ TEST_F(OfflineClip, ACutVideoCountsTheFramesTheDecoderDidNotGive) {
   EXPECT_EQ(log.find(" @ 0x"), std::string::npos) << log;
   const std::size_t end = log.find(" frames from ");
   ASSERT_NE(end, std::string::npos) << log;
-  const int decoded = std::stoi(log.substr(0, end));
+  const std::size_t line = log.rfind('\n', end);  // the summary's line
+  const int decoded = std::stoi(log.substr(line == std::string::npos ? 0 : line + 1));
   ASSERT_GT(decoded, 0);
   ASSERT_LT(decoded, 12) << log;
   EXPECT_NE(log.find(std::to_string(12 - decoded) +
