@@ -42,6 +42,7 @@ constexpr double kPredictedMinContrast = 30.0;
 constexpr int kCodeFirstFrames = 10;
 constexpr int kCellPx = 6;  // resolution of a cell when a quad is read (and of the aligned model)
 constexpr int kAlignIterations = 30;  // Gauss-Newton steps of the alignment, at most
+constexpr int kModelCellPx = 4;       // the aligned model of a marker: pixels a cell
 // The aligned quad: its corners at most this far from the prediction, its correlation with
 // the marker's appearance at least this.
 constexpr double kMaxCornerShiftPx = 4.0;
@@ -112,7 +113,7 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 
   for (const auto& [marker, robot] : marker_to_robot_) {
     const cv::Mat cells = aruco::DrawMarker(marker, code_bits_ + 2, dictionary);
     codes_[marker] = cells(cv::Rect(1, 1, code_bits_, code_bits_)) > 127;
-    models_.emplace(marker, MarkerModel(cells > 127, kCellPx, kCellPx / 2));
+    models_.emplace(marker, MarkerModel(cells > 127, kModelCellPx, kModelCellPx / 2));
   }
 
   // Expected marker size in pixels at the image centre, and the floor scale there.

@@ -25,6 +25,7 @@ struct Row {
   double ms = 0;
   double detected = 0;  // robots measured with the right id, fraction
   double pos_rms = 0;
+  bp::TrackerStats stats;  // the tracker's counters over the whole clip
 };
 
 double Seconds(std::chrono::steady_clock::duration d) {
@@ -69,6 +70,7 @@ Row TrackClip(const brids::config::Perception& p, const bp::ArenaGeometry& geome
   row.ms = 1e3 * Seconds(spent) / static_cast<double>(images.size() - from);
   row.detected = n > 0 ? static_cast<double>(hit) / n : NAN;
   row.pos_rms = hit > 0 ? std::sqrt(se / hit) : NAN;
+  row.stats = tracker.stats();
   return row;
 }
 
@@ -152,6 +154,13 @@ void MeasureContact(double marker_mm, int frames, std::uint64_t seed) {
               rows[1].ms, 100 * rows[1].detected, rows[1].pos_rms);
   std::printf("| %4.0f mm | contact / no contact | %6.2fx | | |\n", marker_mm,
               rows[1].ms / rows[0].ms);
+  for (const Row& r : rows) {
+    std::printf("  (%s: %lld full scans, %lld upsampled hits, %lld read on a quad)\n",
+                &r == &rows[0] ? "no contact" : "in contact",
+                static_cast<long long>(r.stats.full_scans),
+                static_cast<long long>(r.stats.upsampled_hits),
+                static_cast<long long>(r.stats.predicted_decodes));
+  }
 }
 
 }  // namespace
