@@ -1,7 +1,7 @@
-// brids_lockstep_proto: the lockstep pattern alone, to measure what the levers of
+// brids_lockstep_proto_bench: the lockstep pattern alone, to measure what the levers of
 // tests/bench/README.md would give before any node is changed. Not a test.
 //
-//   brids_lockstep_proto --agents N [--frames F] [--delivery waitset|listener]
+//   brids_lockstep_proto_bench --agents N [--frames F] [--delivery waitset|listener]
 //                        [--poses separate|one] [--observers K] [--work-us W] [--domain D]
 //
 // One "simulator" (this process) and N "agent" processes (forked before any DDS entity exists,

@@ -136,11 +136,11 @@ for n in 3 10 30; do
   fi
 done
 
-# 5b. The lockstep pattern alone (brids_lockstep_proto, tests/bench/README.md): today's
+# 5b. The lockstep pattern alone (brids_lockstep_proto_bench, tests/bench/README.md): today's
 # (waitset, a frame's poses as N+1 samples) against the levers (delivery in Cyclone's listener
 # on the receive thread; one sample per frame), sim + N agents + 2 more frame readers (the
 # coordinator and the observer), the median of 3 interleaved runs each; domain 44.
-if [[ -x "$bin/brids_lockstep_proto" ]]; then
+if [[ -x "$bin/brids_lockstep_proto_bench" ]]; then
   for n in 3 30; do
     frames_n=3000
     [[ $n == 30 ]] && frames_n=600
@@ -149,7 +149,7 @@ if [[ -x "$bin/brids_lockstep_proto" ]]; then
     for rep in 1 2 3; do
       for variant in "waitset separate" "waitset one" "listener separate" "listener one"; do
         set -- $variant
-        timeout 300 "$bin/brids_lockstep_proto" --agents "$n" --frames "$frames_n" --delivery "$1" \
+        timeout 300 "$bin/brids_lockstep_proto_bench" --agents "$n" --frames "$frames_n" --delivery "$1" \
           --poses "$2" --observers 2 --domain 44 2>>"$out/proto_err.txt" |
           grep '^BENCH lockstep_proto' >>"$out/proto_$n.txt"
       done

@@ -149,7 +149,9 @@ async function foxglove(a) {
   const posesFile = join(a.scratch, "bus_poses.jsonl");
   const reader = busReader(a, ["poses", a.domain, posesFile, "50"], "bus_poses");
   await reader.line("ready", /ready/, 10000);
-  const { launch, port } = await startRun(a, { realTime: false, control: false });
+  // Real time at 50 Hz: the run lasts as long as the test needs whatever the machine's speed (a
+  // lockstep run on an idle machine ended before brids_web's 20 ms polls had seen 300 poses).
+  const { launch, port } = await startRun(a, { realTime: true, control: false });
   const base = `http://127.0.0.1:${port}`;
 
   // No control without web.control: the page says so, the endpoint refuses.

@@ -142,7 +142,9 @@ TEST(Intruder, ForeignStatisticsWriterNeitherStandsInForAnAgentNorMakesOneGone) 
   const std::string log = coordinator.Log();
   EXPECT_EQ(Count(log, "is gone (its statistics writer"), 0u) << log;
   EXPECT_EQ(Count(log, "is recorded without agent"), 0u) << log;
-  EXPECT_EQ(Count(log, "from a writer that is not agent"), 1u) << log;
+  // The intruder's announcements are older than the agents' own here, so a keep-last reader may
+  // never show them to the coordinator; when it does, they are logged once (one writer).
+  EXPECT_LE(Count(log, "from a writer that is not agent"), 1u) << log;
   EXPECT_EQ(CompareWithInProcess(collector.collected(), config, overrides), "");
 }
 

@@ -139,7 +139,7 @@ TEST(Launch, UnknownNodeKindIsRefusedAtLoad) {
   EXPECT_EQ(e.log, "[launch] " + config.string() +
                        ":5:12: runtime.launch.node[1].kind: unknown node kind 'agnet' (valid: "
                        "agent, bridge, coordinator, dds_probe, epuck_emulator, formation, "
-                       "recorder, replay, simulator, teleop, tracker, viewer; or set 'program' "
+                       "recorder, replay, simulator, teleop, tracker, viewer, web; or set 'program' "
                        "to run another program)\n");
 }
 
