@@ -6,7 +6,7 @@ brids_library(brids_bridge_protocol
 
 brids_library(brids_bridge_link
   SOURCES link/byte_link.cpp link/robot_worker.cpp
-  DEPS brids_bridge_protocol Threads::Threads)
+  DEPS brids_bridge_protocol brids_kinematics Threads::Threads)
 
 brids_library(brids_bridge_control
   SOURCES control/motion.cpp control/safety.cpp control/tracking.cpp control/geofence.cpp

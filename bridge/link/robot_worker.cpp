@@ -43,17 +43,18 @@ WheelCommand Capped(WheelCommand c, double limit) {
 }
 }  // namespace
 
-double BlindWheelLimit(const config::Bridge& bridge) {
+double BlindWheelLimit(const config::Bridge& bridge, double mm_per_step) {
   const auto& c = bridge.control();
   const auto& t = bridge.timeouts();
   if (c.max_blind_travel_mm() <= 0) return 0;
   const double resume =
       std::max(t.reply_timeout_s() + t.resync_settle_s(), t.reconnect_backoff_s()) +
       t.cycle_period_s();
-  return std::max(1.0, c.max_blind_travel_mm() / kEpuckStepMm / (c.design_outage_s() + resume));
+  return std::max(1.0, c.max_blind_travel_mm() / mm_per_step / (c.design_outage_s() + resume));
 }
 
-RobotWorker::RobotWorker(const config::RobotLink& link, const config::Bridge& bridge)
+RobotWorker::RobotWorker(const config::RobotLink& link, const config::Bridge& bridge,
+                         double mm_per_step)
     : link_config_(link),
       bridge_config_(bridge),
       where_("robot " + std::to_string(link.robot_id()) + " (" +
@@ -63,7 +64,7 @@ RobotWorker::RobotWorker(const config::RobotLink& link, const config::Bridge& br
              ")"),
       codec_(MakeCodec(link.protocol())),
       backoff_(bridge.timeouts().reconnect_backoff_s()),
-      blind_limit_(BlindWheelLimit(bridge)),
+      blind_limit_(BlindWheelLimit(bridge, mm_per_step)),
       window_start_(Clock::now()) {}
 
 RobotWorker::~RobotWorker() { Stop(); }

@@ -35,6 +35,7 @@
 #include "bridge/protocol/actuator_board.hpp"
 #include "bridge/protocol/codec.hpp"
 #include "idl/config/bridge.pb.h"
+#include "simulator/kinematics/diff_drive.hpp"
 
 namespace brids::bridge {
 
@@ -63,14 +64,16 @@ struct RobotStatus {
 // bridge.control.max_blind_travel_mm: during an outage of design_outage_s the robot drives on
 // its last command, and after the link returns the worker's next bytes (a stop) come within
 // max(reply_timeout + resync_settle, reconnect_backoff) + cycle_period. 0 = no cap.
-double BlindWheelLimit(const config::Bridge& bridge);
+double BlindWheelLimit(const config::Bridge& bridge, double mm_per_step);
 
 class RobotWorker {
  public:
   static constexpr std::uint32_t kCleanCyclesForUp = 5;
   static constexpr std::uint32_t kTimeoutsUntilStop = 2;
   // 'link' must have a robot_id; device paths are used as given (resolve them first).
-  RobotWorker(const config::RobotLink& link, const config::Bridge& bridge);
+  // 'mm_per_step': the robot's wheel travel per motor step (world.robot; the e-puck's by default).
+  RobotWorker(const config::RobotLink& link, const config::Bridge& bridge,
+              double mm_per_step = sim::DiffDriveParams{}.mm_per_step());
   RobotWorker(const RobotWorker&) = delete;
   RobotWorker& operator=(const RobotWorker&) = delete;
   ~RobotWorker();

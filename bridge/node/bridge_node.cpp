@@ -46,13 +46,14 @@ BridgeNode::BridgeNode(dds::NodeContext& ctx)
     if (robots_.count(id) != 0) {
       throw std::invalid_argument("bridge.robot: robot id " + std::to_string(id) + " listed twice");
     }
-    robots_.emplace(id, Robot{.worker = std::make_unique<RobotWorker>(resolved, b),
-                              .watchdog = Watchdog(SecondsToNs(b.timeouts().watchdog_s())),
-                              .tracker = PoseTracker(motion_.drive, odometry_gap_ns_),
-                              .target = std::nullopt,
-                              .actuators = board::State{},
-                              .agreement = MotionAgreement(
-                                  motion_.drive, AgreementParams::FromConfig(b.tracking()))});
+    robots_.emplace(
+        id, Robot{.worker = std::make_unique<RobotWorker>(resolved, b, motion_.drive.mm_per_step()),
+                  .watchdog = Watchdog(SecondsToNs(b.timeouts().watchdog_s())),
+                  .tracker = PoseTracker(motion_.drive, odometry_gap_ns_),
+                  .target = std::nullopt,
+                  .actuators = board::State{},
+                  .agreement =
+                      MotionAgreement(motion_.drive, AgreementParams::FromConfig(b.tracking()))});
   }
   // Poses of the deployment's robots (episode.agents) and of any robot listed here.
   pose_ids_ = ctx.config().episode().agents();

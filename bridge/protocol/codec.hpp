@@ -89,10 +89,6 @@ class RobotCodec {
   std::uint64_t late_replies_ = 0;
 };
 
-// Both e-puck generations: 41 mm wheels, 1000 motor steps per wheel turn (GCtronic e-puck
-// datasheet), so one step of a WheelCommand is this far along the floor.
-inline constexpr double kEpuckStepMm = 3.14159265358979 * 41.0 / 1000.0;
-
 // The codec of 'protocol'.
 std::unique_ptr<RobotCodec> MakeCodec(config::RobotLink::Protocol protocol);
 

@@ -31,6 +31,11 @@
 namespace brids::bridge {
 namespace {
 
+// Both e-puck generations: 41 mm wheels, 1000 motor steps per wheel turn (GCtronic e-puck
+// datasheet): the test's own figure of one step along the floor (the bridge takes its own from
+// world.robot, whose defaults are these).
+constexpr double kEpuckStepMm = 3.14159265358979 * 41.0 / 1000.0;
+
 using namespace std::chrono_literals;
 using equipment::Child;
 using equipment::Clock;
@@ -244,7 +249,8 @@ TEST_P(Outage, TheFirstCommandAfterASilentOutageIsAStopAndTheBlindTravelIsBounde
   ASSERT_TRUE(at_start && at_stop) << "no stop seen in the emulator's log";
   const double blind =
       std::hypot(at_stop->first - at_start->first, at_stop->second - at_start->second);
-  const double limit = BlindWheelLimit(b) > 0 ? BlindWheelLimit(b) : wheel;
+  const double limit =
+      BlindWheelLimit(b, kEpuckStepMm) > 0 ? BlindWheelLimit(b, kEpuckStepMm) : wheel;
   const double bound = GetParam().max_blind_travel_mm > 0
                            ? GetParam().max_blind_travel_mm
                            : limit * kEpuckStepMm * (outage_s + 0.25);  // + 250 ms to resume
