@@ -87,7 +87,13 @@ class Qos {
 // Builds the QoS of 'profile' (the table above) with 'options'.
 Qos MakeQos(QosProfile profile, const QosOptions& options = {});
 
-inline constexpr std::int32_t kWriterHistoryDepth = 64;
+// 1024 samples an instance: a lockstep frame takes a few ms on an idle machine, so 64 were
+// overwritten within a few hundred ms, about as long as a reader's process can go unscheduled
+// on a loaded 2-core machine (the CI's recorder test once saw 81 of the 82 frame markers the
+// recorder got). 1024 is seconds of lockstep or 20 s at 50 Hz; a writer
+// keeps only what a reliable reader has not acknowledged, so it costs memory only while one
+// lags (at most 1024 × ~100 B per pose instance).
+inline constexpr std::int32_t kWriterHistoryDepth = 1024;
 inline constexpr std::int32_t kLatchedWriterHistoryDepth = 8;
 inline constexpr std::int32_t kControlReaderDepth = 16;
 // 'options' for a writer of 'profile' (see the table above).

@@ -120,18 +120,17 @@ void ViewerNode::TakeAll() {
             dds::PoseProblem(s.data, ctx_.config().world(), ctx_.config().episode().agents());
         !why.empty()) {
       ++rejected_;
+      frames_seen_.AddRefused(s.data.episode, s.data.frame);
       ctx_.log().warn("rejected pose of entity {}: {} [{} rejected]", s.data.entity_id, why,
                       rejected_);
       continue;
     }
     latest_[s.data.entity_id] = s.data;
-    recent_[{s.data.episode, s.data.frame}][s.data.entity_id] = s.data;
+    frames_seen_.AddPose(s.data);
   }
-  while (recent_.size() > 8) recent_.erase(recent_.begin());
   for (auto& s : frames_.Take()) {
-    if (s.info.valid) markers_[{s.data.episode, s.data.number}] = s.data.entity_count;
+    if (s.info.valid) frames_seen_.AddMarker(s.data);
   }
-  while (markers_.size() > 8) markers_.erase(markers_.begin());
   for (auto& s : actions_.Take()) {
     if (!s.info.valid || !std::isfinite(s.data.target_x_mm) || !std::isfinite(s.data.target_y_mm))
       continue;
@@ -166,23 +165,6 @@ void ViewerNode::TakeAll() {
   }
 }
 
-std::optional<std::pair<std::uint32_t, std::uint32_t>> ViewerNode::CompleteFrame() const {
-  if (latest_.empty()) return std::nullopt;
-  const std::size_t expected = ctx_.config().episode().agents() + 1;
-  for (auto it = recent_.rbegin(); it != recent_.rend(); ++it) {
-    if (it->second.empty()) continue;
-    const auto m = markers_.find(it->first);
-    if (m != markers_.end()) {
-      if (it->second.size() >= m->second) return it->first;
-      continue;
-    }
-    // No marker (yet): complete with every robot of the deployment and the insect, or once a
-    // newer frame's poses arrive (the writer has moved on; lost entities stay missing).
-    if (it->second.size() >= expected || it != recent_.rbegin()) return it->first;
-  }
-  return std::nullopt;
-}
-
 void ViewerNode::Show(const cv::Mat& view) {
   ++views_;
   if (window_) {
@@ -214,14 +196,15 @@ int ViewerNode::Run() {
     waitset_.Wait(dds::In(std::chrono::milliseconds(200)));
     TakeAll();
     if (std::chrono::steady_clock::now() < next_draw) continue;
-    const auto frame = CompleteFrame();
+    const auto frame =
+        latest_.empty() ? std::nullopt : frames_seen_.Newest(ctx_.config().episode().agents() + 1);
     if (!frame || (drawn_ && *frame <= *drawn_)) continue;
     // Draw the newest complete frame; the ones in between are dropped.
     state_.episode = frame->first;
     state_.frame = frame->second;
     if (state_.trail.size() > 0 && drawn_ && drawn_->first != frame->first) state_.trail.clear();
     state_.insect.reset();
-    for (const auto& [id, p] : recent_.at(*frame)) {
+    for (const auto& [id, p] : frames_seen_.PosesOf(*frame)) {
       if (!latest_.contains(id)) continue;  // gone since
       state_.source = p.source == wire::PoseSource::kTracker ? "TRACKER" : "SIM";
       const Pose2 pose{Vec2(p.x_mm, p.y_mm), p.theta_rad};

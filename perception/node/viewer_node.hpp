@@ -20,6 +20,7 @@
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 #include "perception/node/arena_view.hpp"
+#include "perception/node/frame_assembly.hpp"
 
 namespace cv {
 class VideoWriter;
@@ -53,7 +54,6 @@ class ViewerNode {
  private:
   void TakeAll();
   // The newest (episode, frame) with a pose of every live entity.
-  [[nodiscard]] std::optional<std::pair<std::uint32_t, std::uint32_t>> CompleteFrame() const;
   void Show(const cv::Mat& view);
 
   dds::NodeContext& ctx_;
@@ -71,11 +71,8 @@ class ViewerNode {
 
   ViewState state_;
   std::map<std::int32_t, wire::Pose> latest_;  // by entity id
-  // The poses of the last few frames as they arrive, by (episode, frame) then entity id.
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<std::int32_t, wire::Pose>> recent_;
-  std::optional<std::pair<std::uint32_t, std::uint32_t>> drawn_;
-  // Frame markers: entity count by (episode, frame).
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> markers_;
+  FrameAssembly frames_seen_;
+  std::optional<FrameAssembly::Key> drawn_;
   std::uint64_t views_ = 0;
   std::uint64_t snapshots_ = 0;
   std::uint64_t rejected_ = 0;

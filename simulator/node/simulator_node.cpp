@@ -247,8 +247,10 @@ bool SimulatorNode::HandleOperator(const std::vector<wire::OperatorCommand>& com
 void SimulatorNode::PublishFrame() {
   const WorldState& w = sim_.state();
   const std::int64_t stamp = dds::StampNowNs();
+  std::uint32_t published = 1;  // the insect
   for (std::size_t i = 0; i < w.robots.size(); ++i) {
     if (world_only_ && !emulated_[i]) continue;  // its emulator left: lost, not frozen
+    ++published;
     wire::Pose p;
     p.entity_id = static_cast<std::int32_t>(i + 1);
     p.kind = wire::EntityKind::kRobot;
@@ -279,7 +281,7 @@ void SimulatorNode::PublishFrame() {
   f.episode = phase_.episode();
   f.number = frame_;
   f.stamp_ns = stamp;
-  f.entity_count = static_cast<std::uint32_t>(w.robots.size() + 1);
+  f.entity_count = published;  // the poses this frame carries
   f.terminated = outcome.terminated;
   f.truncated = outcome.truncated;
   f.arrival_frame = outcome.arrival_frame;

@@ -179,8 +179,18 @@ std::string Difference(const std::map<std::string, std::vector<WireValue>>& got,
       const auto k = g.find(key);
       const std::size_t n = k == g.end() ? 0 : k->second.size();
       if (n != w.size()) {
+        // Name the first sample where they part, so a failure says which one was missing.
+        std::size_t i = 0;
+        while (i < std::min(n, w.size()) && k->second[i] == w[i]) ++i;
+        const auto json = [](const std::vector<WireValue>& v, std::size_t at) {
+          return at < v.size() ? std::visit([](const auto& x) { return test_json::Json(x); }, v[at])
+                               : std::string("(none)");
+        };
         return topic + " instance " + std::to_string(key) + ": " + std::to_string(n) +
-               " samples, expected " + std::to_string(w.size());
+               " samples, expected " + std::to_string(w.size()) + "; first difference at " +
+               std::to_string(i) + ": " +
+               json(k == g.end() ? std::vector<WireValue>{} : k->second, i) + " against " +
+               json(w, i);
       }
       for (std::size_t i = 0; i < n; ++i) {
         if (!(k->second[i] == w[i])) {
