@@ -7,11 +7,18 @@
 // permissions and a node without an identity are refused at start-up with one line naming the
 // file; through a secured bridge, the intruders' actions never move an emulated e-puck; the
 // whole "emulated real" deployment (emulators, world-only simulator, tracker, bridge, agents,
-// coordinator) runs secured while the intruders try to stop, end and steer it.
+// coordinator) runs secured while the intruders try to stop, end and steer it; the live view
+// (brids_web, identity "web") shows a secured run and nothing of it without credentials.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 #include <thread>
 
@@ -356,6 +363,122 @@ TEST(Security, SecuredEmulatedRealRunsAndIntrudersNeitherStopNorSteerItsRobots) 
     EXPECT_NE(log.find("robot " + std::to_string(id) + ": driving"), std::string::npos) << log;
   }
   EXPECT_EQ(Count(log, "] rejected "), 0u) << log;
+}
+
+// The body of GET 'path' from 127.0.0.1:'port' (HTTP/1.0: the server closes when done), or ""
+// when it does not answer within 5 s.
+std::string HttpGet(int port, const std::string& path) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return "";
+  timeval timeout{5, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string reply;
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0) {
+    const std::string request = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+    if (::send(fd, request.data(), request.size(), MSG_NOSIGNAL) ==
+        static_cast<ssize_t>(request.size())) {
+      char buf[4096];
+      for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) reply.append(buf, n);
+    }
+  }
+  ::close(fd);
+  const auto body = reply.find("\r\n\r\n");
+  return body == std::string::npos ? "" : reply.substr(body + 4);
+}
+
+// A brids_web with 'sets' on any free port: its process and the port from its log.
+struct LiveView {
+  LiveView(const fs::path& config, std::vector<std::string> sets, const fs::path& dir,
+           const std::string& name)
+      : process(NodeArgv("brids_web", config, With(std::move(sets)), {}), dir / (name + ".log"),
+                dir) {}
+  static std::vector<std::string> With(std::vector<std::string> sets) {
+    sets.push_back("web.port=0");
+    return sets;
+  }
+  // The port it serves, once it says so (0 if it did not within 30 s).
+  int Port() {
+    if (port == 0 && process.WaitForLog("serving http://127.0.0.1:", dds::In(30s))) {
+      std::smatch m;
+      const std::string log = process.Log();
+      if (std::regex_search(log, m, std::regex(R"(serving http://127\.0\.0\.1:(\d+)/)"))) {
+        port = std::stoi(m[1]);
+      }
+    }
+    return port;
+  }
+  // /api/state, parsed (null when there is no answer or it does not parse).
+  nlohmann::json State() {
+    return nlohmann::json::parse(HttpGet(Port(), "/api/state"), nullptr, false);
+  }
+  Process process;
+  int port = 0;
+};
+
+// The strategies of the episode records a view shows.
+std::vector<std::string> Strategies(const nlohmann::json& state) {
+  std::vector<std::string> out;
+  if (state.is_object() && state.contains("episodes")) {
+    for (const auto& e : state["episodes"]) out.push_back(e.value("strategy", ""));
+  }
+  return out;
+}
+
+// The live view under DDS Security: a brids_web with the deployment's "web" identity shows a
+// secured run (its robots and both episode records, none of the intruders'), while a brids_web
+// without credentials, on the same domain, sees only the unsecured intruder's samples. The nodes
+// wait for the secured view's readers (runtime.observers) before their first write. Domain 149.
+TEST(Security, TheLiveViewShowsASecuredRunOnlyWithTheDeploymentsIdentity) {
+  const fs::path dir = TestDir("security_web");
+  ASSERT_EQ(MakeCerts(dir / "keys", dir, "BRIDS"), 0);
+  ASSERT_EQ(MakeCerts(dir / "other", dir, "Elsewhere"), 0);
+  auto sets = Secured(149, dir / "keys");
+  sets.push_back("runtime.observers=1");
+  const Intruders intruders(kConfig, sets, dir / "other", dir, 3600);
+  std::string why;
+  ASSERT_TRUE(intruders.Up(why)) << why;
+  LiveView secured(kConfig, sets, dir, "web_secured");
+  LiveView open(kConfig, intruders.unsecured, dir, "web_unsecured");
+  ASSERT_GT(secured.Port(), 0) << secured.process.Log();
+  ASSERT_GT(open.Port(), 0) << open.process.Log();
+
+  Process launch(NodeArgv("brids_launch", kConfig, sets), dir / "launch.log", dir);
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(150s))), 0) << launch.Log();
+  // Episode records are latched: the views hold both whenever they matched the coordinator.
+  nlohmann::json state;
+  EXPECT_TRUE(dds::internal::PollUntil(
+      [&] {
+        state = secured.State();
+        const auto strategies = Strategies(state);
+        return std::count_if(strategies.begin(), strategies.end(),
+                             [](const std::string& s) { return s != "brids-1"; }) >= 2;
+      },
+      dds::In(30s), 50ms))
+      << state.dump() << secured.process.Log();
+  for (const std::string& strategy : Strategies(state)) EXPECT_NE(strategy, "brids-1");
+  ASSERT_TRUE(state.is_object());
+  EXPECT_EQ(state["robots"].size(), 2u) << state.dump();  // the run's poses reached it
+  for (const auto& r : state["robots"]) {
+    EXPECT_GT(r["x_mm"].get<double>(), 0) << r.dump();
+    EXPECT_GT(r["y_mm"].get<double>(), 0) << r.dump();
+  }
+  // Without credentials: the fellow intruder's record (so samples do reach it), nothing else.
+  nlohmann::json seen;
+  EXPECT_TRUE(dds::internal::PollUntil(
+      [&] {
+        seen = open.State();
+        return !Strategies(seen).empty();
+      },
+      dds::In(30s), 50ms))
+      << seen.dump() << open.process.Log();
+  for (const std::string& strategy : Strategies(seen)) EXPECT_EQ(strategy, "brids-1");
+  EXPECT_EQ(secured.process.Stop(dds::In(15s)), 0) << secured.process.Log();
+  EXPECT_EQ(open.process.Stop(dds::In(15s)), 0) << open.process.Log();
 }
 
 }  // namespace
