@@ -1,7 +1,8 @@
 // Across machines for real: machine A (simulator, coordinator) in one network namespace,
 // machine B (the agents) in another, joined by a veth pair with addresses of this test's own
 // in 10.231.0.0/16, so discovery and data cross a real interface with unicast peers. Needs
-// root (ip netns); skips otherwise. Domain id 104.
+// root (ip netns); skips otherwise. Also with learners hosted three per process on each machine.
+// Domain id 104 (inside the namespaces only).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -89,6 +90,34 @@ class NamespacePair {
   fs::path dir_;
 };
 
+// The argv of 'program' on one machine of 'ns' ('on_a': A, else B): the config, 'common' and the
+// machine's interface, then 'extra' and that machine's own 'sets'.
+std::vector<std::string> OnMachine(const NamespacePair& ns, bool on_a, const std::string& program,
+                                   const std::vector<std::string>& common,
+                                   const std::vector<std::string>& extra,
+                                   const std::vector<std::string>& sets = {}) {
+  std::vector<std::string> argv{
+      "ip",       "netns",         "exec", on_a ? ns.a() : ns.b(), (kBin / program).string(),
+      "--config", kConfig.string()};
+  std::vector<std::string> all = common;
+  all.push_back("runtime.network.interface=" + (on_a ? ns.address_a() : ns.address_b()));
+  all.insert(all.end(), sets.begin(), sets.end());
+  for (const auto& s : all) {
+    argv.push_back("--set");
+    argv.push_back(s);
+  }
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+// The settings of a run across 'ns' with unicast peers: domain 104 (namespaces have their own
+// network stacks, so this cannot meet a test on the host's loopback).
+std::vector<std::string> AcrossPair(const NamespacePair& ns, int iterations, int episodes) {
+  return {"runtime.domain_id=104", "episode.iterations=" + std::to_string(iterations),
+          "episode.episodes=" + std::to_string(episodes),
+          "runtime.network.peers=\"" + ns.address_a() + "\",\"" + ns.address_b() + "\""};
+}
+
 TEST(AcrossNamespaces, TwoMachinesOverAVethPairMatchTheInProcessRun) {
   if (geteuid() != 0) GTEST_SKIP() << "not root: creating network namespaces (ip netns) needs root";
   const auto dir = TestDir("netns");
@@ -96,30 +125,15 @@ TEST(AcrossNamespaces, TwoMachinesOverAVethPairMatchTheInProcessRun) {
   NamespacePair ns(tag, 20 + getpid() % 200, dir);
   if (!ns.error().empty()) GTEST_SKIP() << "network namespaces unavailable: " << ns.error();
 
-  const std::vector<std::string> common{
-      "runtime.domain_id=104", "episode.iterations=200", "episode.episodes=3",
-      "runtime.network.peers=\"" + ns.address_a() + "\",\"" + ns.address_b() + "\""};
-  auto machine = [&](const std::string& netns, const std::string& address,
-                     const std::string& program, std::vector<std::string> extra) {
-    std::vector<std::string> argv{
-        "ip", "netns", "exec", netns, (kBin / program).string(), "--config", kConfig.string()};
-    std::vector<std::string> sets = common;
-    sets.push_back("runtime.network.interface=" + address);
-    for (const auto& s : sets) {
-      argv.push_back("--set");
-      argv.push_back(s);
-    }
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    return argv;
-  };
+  const auto common = AcrossPair(ns, 200, 3);
   const fs::path result = dir / "collected.txt";
-  Process collector(machine(ns.a(), ns.address_a(), "brids_lockstep_collector",
-                            {"--out", result.string(), "--timeout-s", "100"}),
+  Process collector(OnMachine(ns, true, "brids_lockstep_collector", common,
+                              {"--out", result.string(), "--timeout-s", "100"}),
                     dir / "collector.log", dir);
   Process machine_a(
-      machine(ns.a(), ns.address_a(), "brids_launch", {"--only", "simulator,coordinator"}),
+      OnMachine(ns, true, "brids_launch", common, {"--only", "simulator,coordinator"}),
       dir / "a.log", dir);
-  Process machine_b(machine(ns.b(), ns.address_b(), "brids_launch", {"--only", "agent"}),
+  Process machine_b(OnMachine(ns, false, "brids_launch", common, {"--only", "agent"}),
                     dir / "b.log", dir);
   ASSERT_EQ(ExitCode(collector.Wait(dds::In(110s))), 0)
       << collector.Log() << machine_a.Log() << machine_b.Log();
@@ -130,8 +144,45 @@ TEST(AcrossNamespaces, TwoMachinesOverAVethPairMatchTheInProcessRun) {
   std::printf("machine B received %lld bytes over %s\n", received, "the veth pair");
   EXPECT_GT(received, 100000);
 
-  std::vector<std::string> overrides = common;
-  EXPECT_EQ(CompareWithInProcess(Deserialize(ReadFile(result)), kConfig, overrides), "");
+  EXPECT_EQ(CompareWithInProcess(Deserialize(ReadFile(result)), kConfig, common), "");
+}
+
+// Several learners per process across machines: 6 agents, learners 1-3 hosted by one process on
+// machine A (beside the simulator and the coordinator) and 4-6 by one process on machine B, each
+// learner its own participant; exactly the in-process numbers.
+TEST(AcrossNamespaces, LearnersThreePerProcessOnTwoMachinesMatchTheInProcessRun) {
+  if (geteuid() != 0) GTEST_SKIP() << "not root: creating network namespaces (ip netns) needs root";
+  const auto dir = TestDir("netns_multi_learner");
+  const std::string tag = "m" + std::to_string(getpid() % 10000);
+  NamespacePair ns(tag, 20 + (getpid() + 100) % 200, dir);
+  if (!ns.error().empty()) GTEST_SKIP() << "network namespaces unavailable: " << ns.error();
+
+  auto common = AcrossPair(ns, 150, 3);
+  common.push_back("episode.agents=6");
+  const fs::path result = dir / "collected.txt";
+  Process collector(OnMachine(ns, true, "brids_lockstep_collector", common,
+                              {"--out", result.string(), "--timeout-s", "100"}),
+                    dir / "collector.log", dir);
+  Process machine_a(OnMachine(ns, true, "brids_launch", common, {},
+                              {"runtime.launch.node={kind: \"simulator\" essential: true},"
+                               "{kind: \"agent\" agent_ids: \"1-3\"},"
+                               "{kind: \"coordinator\" essential: true exit_ends_run: true}"}),
+                    dir / "a.log", dir);
+  Process machine_b(OnMachine(ns, false, "brids_launch", common, {},
+                              {"runtime.launch.node={kind: \"agent\" agent_ids: \"4-6\"}"}),
+                    dir / "b.log", dir);
+  ASSERT_EQ(ExitCode(collector.Wait(dds::In(110s))), 0)
+      << collector.Log() << machine_a.Log() << machine_b.Log();
+  EXPECT_EQ(ExitCode(machine_a.Wait(dds::In(30s))), 0) << machine_a.Log();
+  EXPECT_EQ(machine_b.Stop(dds::In(20s)), 128 + SIGTERM) << machine_b.Log();
+  EXPECT_NE(machine_a.Log().find("hosting 3 learners"), std::string::npos) << machine_a.Log();
+  EXPECT_NE(machine_b.Log().find("hosting 3 learners"), std::string::npos) << machine_b.Log();
+  const Collected got = Deserialize(ReadFile(result));
+  EXPECT_TRUE(got.Complete(3, 6));
+  for (const auto& [episode, r] : got.records) {
+    EXPECT_EQ(r.live_agent_ids, (std::vector<std::int32_t>{1, 2, 3, 4, 5, 6})) << episode;
+  }
+  EXPECT_EQ(CompareWithInProcess(got, kConfig, common), "");
 }
 
 }  // namespace
