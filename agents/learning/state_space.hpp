@@ -31,7 +31,8 @@ struct Observation {
   Vec2 insect;  // insect position, mm
   Vec2 goal;    // goal position, mm
   // The other robots' positions, mm; only the teammate dimension (teammate_bearings > 0) reads
-  // them. The in-process runner fills them; an observation without them sees "no teammate".
+  // them. The in-process runner and the agent node (the other robots' poses of its frame) fill
+  // them; an observation without them sees "no teammate".
   std::vector<Vec2> teammates{};
 };
 

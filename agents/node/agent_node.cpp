@@ -48,6 +48,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
               .share_period = ctx.config().sharing().period_episodes()},
              [this](const std::string& transition) { ctx_.log().debug("{}", transition); }),
       stats_writers_(id_, id_) {
+  wants_teammates_ = learner_.states().teammate_bins() > 1;
   waitset_.AttachData(control_);
   waitset_.AttachData(frames_);
   // Not the poses. The simulator (or tracker) writes brids/frame after every pose of a frame,
@@ -281,7 +282,12 @@ void AgentNode::TakePoses() {
           p.entity_id, p.episode, p.frame, s.info.publication, why, rejected_);
       continue;
     }
-    if (p.entity_id != id_ && p.entity_id != wire::kInsectEntityId) continue;  // not observed
+    if (p.entity_id != id_ && p.entity_id != wire::kInsectEntityId) {
+      if (!wants_teammates_) continue;  // not observed
+      const auto mate = teammates_.find(p.entity_id);
+      if (mate == teammates_.end() || newer(mate->second, p)) teammates_[p.entity_id] = p;
+      continue;
+    }
     const bool robot = p.entity_id == id_;
     auto& slot = robot ? robot_pose_ : insect_pose_;
     if (!newer(slot, p)) continue;
@@ -300,8 +306,17 @@ std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
   };
   if (!at(robot_pose_) || !at(insect_pose_)) return std::nullopt;
   if (frame_out) *frame_out = robot_pose_->frame;
-  return Observation{Vec2(robot_pose_->x_mm, robot_pose_->y_mm),
-                     Vec2(insect_pose_->x_mm, insect_pose_->y_mm), goal_};
+  Observation o{Vec2(robot_pose_->x_mm, robot_pose_->y_mm),
+                Vec2(insect_pose_->x_mm, insect_pose_->y_mm), goal_};
+  // Teammates of the robot's own frame, in id order (the in-process runner's robot order): in
+  // lockstep the simulator writes every robot's pose before the insect's on one writer, so
+  // they are all in once the insect's is.
+  for (const auto& [id, p] : teammates_) {
+    if (p.episode == robot_pose_->episode && p.frame == robot_pose_->frame) {
+      o.teammates.emplace_back(p.x_mm, p.y_mm);
+    }
+  }
+  return o;
 }
 
 void AgentNode::FinishEpisode(const std::optional<Observation>& obs, bool terminated,
@@ -437,6 +452,7 @@ void AgentNode::DropAttempt() {
   frames_.Take();
   robot_pose_.reset();
   insect_pose_.reset();
+  teammates_.clear();
   pending_frame_.reset();
 }
 

@@ -127,6 +127,10 @@ class AgentNode {
   std::optional<wire::MergedQTable> merged_table_;
   std::optional<wire::Frame> pending_frame_;
   std::optional<wire::Pose> robot_pose_, insect_pose_;  // newest valid ones taken (TakePoses)
+  // The other robots' newest poses by id, kept only with the state's teammate dimension
+  // (learning.state.teammate_bearings > 0); an observation holds those of the robot's frame.
+  bool wants_teammates_ = false;
+  std::map<std::int32_t, wire::Pose> teammates_;
   // When robot_pose_ / insect_pose_ last moved on to a newer frame (real time).
   dds::Clock::time_point robot_seen_{}, insect_seen_{};
   std::optional<dds::Clock::time_point> stale_since_;  // poses too old: not acting since
@@ -147,7 +151,7 @@ class AgentNode {
   // keep-last reader, historical data still being fetched) does not leave both running.
   std::map<dds_instance_handle_t, dds::Clock::time_point> answered_;
   dds::WriterLiveness stats_writers_;  // of all_stats_: which writers are agent id_'s own
-  std::int64_t hello_ns_ = 0;                     // when this process announced its id
+  std::int64_t hello_ns_ = 0;          // when this process announced its id
   std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written
 };
 

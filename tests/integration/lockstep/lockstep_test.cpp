@@ -76,6 +76,23 @@ TEST(Lockstep, DistributedRunEqualsInProcessRun) {
   EXPECT_EQ(Count(log, "rejected"), 0u) << log;
 }
 
+// The state's teammate dimension (learning.state.teammate_bearings): each agent reads the other
+// robots' poses of its frame, as the in-process runner hands them over; the same numbers. Without
+// them every state has bin "no teammate" and the tables differ from the in-process run's.
+TEST(Lockstep, DistributedRunWithTheTeammateStateEqualsInProcessRun) {
+  const auto dir = TestDir("same_answer_teammates");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(
+      109, {"episode.iterations=200", "episode.episodes=3", "learning.state.teammate_bearings=4",
+            "learning.state.teammate_radius_mm=300"});
+  Observer obs(config, overrides);
+  Process launch(LaunchArgv(config, overrides), dir / "launch.log", dir);
+  ASSERT_TRUE(obs.collector.WaitComplete(3, 3, dds::In(90s))) << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+  EXPECT_EQ(Count(launch.Log(), "rejected"), 0u) << launch.Log();
+}
+
 TEST(Lockstep, TenAgentsCompleteEveryEpisode) {
   const auto dir = TestDir("ten_agents");
   const auto config = kConfigs / "sim_local.pbtxt";
