@@ -285,10 +285,13 @@ TEST(BridgeSafety, TheStampWarningTellsAStalePoseFromUnsynchronisedClocks) {
         },
         dds::In(5s), 5ms);
   };
-  ASSERT_TRUE(said(-1'016'000'000, {"pose of robot 1 is stale by 101"}))
-      << rig.Log();  // + delivery
+  ASSERT_TRUE(said(-1'016'000'000, {"pose of robot 1 is stale by "})) << rig.Log();
   const std::string log = rig.Log();
   const auto line = log.substr(log.find("pose of robot 1 is stale by"), 160);
+  // 1016 ms plus its delivery (a few ms idle, more on a loaded machine; never half a second).
+  const long stale_ms = std::stol(line.substr(std::string("pose of robot 1 is stale by ").size()));
+  EXPECT_GE(stale_ms, 1016) << line;
+  EXPECT_LT(stale_ms, 1516) << line;
   EXPECT_NE(line.find(" ms (its stamp), beyond the odometry gap: taken as captured when it "
                       "arrived"),
             std::string::npos)
