@@ -20,6 +20,7 @@ std::unique_ptr<MergeStrategy> StrategyFrom(const config::LoadedConfig& cfg) {
 EpisodeCoordinator::EpisodeCoordinator(const config::LoadedConfig& cfg)
     : run_seed_(cfg.config.run().seed()),
       period_(cfg.config.sharing().period_episodes()),
+      every_(cfg.config.sharing().every_iterations()),
       scorer_(cfg.Resolve(cfg.config.sharing().expertise_fis_file()),
               cfg.config.sharing().expertise_engine()),
       strategy_(StrategyFrom(cfg)) {}
@@ -29,6 +30,11 @@ std::uint64_t EpisodeCoordinator::EpisodeSeed(std::uint32_t episode) const {
 }
 
 bool EpisodeCoordinator::SharesAfter(std::uint32_t episode) const { return episode % period_ == 0; }
+
+bool EpisodeCoordinator::SharesWithin(std::uint32_t episode, std::uint32_t iteration,
+                                      std::uint32_t iterations) const {
+  return every_ > 0 && SharesAfter(episode) && iteration % every_ == 0 && iteration < iterations;
+}
 
 EpisodeCoordinator::Outcome EpisodeCoordinator::FinishEpisode(
     std::uint32_t episode, std::vector<Contribution> contributions) const {

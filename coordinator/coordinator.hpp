@@ -50,6 +50,12 @@ class EpisodeCoordinator {
 
   [[nodiscard]] std::uint64_t EpisodeSeed(std::uint32_t episode) const;
   [[nodiscard]] bool SharesAfter(std::uint32_t episode) const;
+  // sharing.every_iterations = K > 0: true after every K-th iteration (1-based) of an episode
+  // that shares (SharesAfter), except its last ('iterations'), whose merge is the episode's.
+  // Never with K = 0 (the thesis: once per episode).
+  [[nodiscard]] bool SharesWithin(std::uint32_t episode, std::uint32_t iteration,
+                                  std::uint32_t iterations) const;
+  [[nodiscard]] std::uint32_t share_every() const { return every_; }
   [[nodiscard]] const MergeStrategy& strategy() const { return *strategy_; }
   [[nodiscard]] const ExpertiseScorer& scorer() const { return scorer_; }
 
@@ -58,12 +64,14 @@ class EpisodeCoordinator {
     std::vector<MergedTable> merged;   // empty when this episode does not share
   };
   // Scores every contribution (its 'score' field is filled in here) and, when the schedule
-  // says so, merges. Contributions must be in agent-id order.
+  // says so, merges. Contributions must be in agent-id order. Also the merges within an
+  // episode (SharesWithin), with the window's statistics (SharingWindow).
   Outcome FinishEpisode(std::uint32_t episode, std::vector<Contribution> contributions) const;
 
  private:
   std::uint64_t run_seed_;
   std::uint32_t period_;
+  std::uint32_t every_;  // sharing.every_iterations
   ExpertiseScorer scorer_;
   std::unique_ptr<MergeStrategy> strategy_;
 };

@@ -54,7 +54,7 @@ config::LoadedConfig WithOverrides(const config::LoadedConfig& base, const Arm& 
   config::LoadedConfig cfg = base;
   try {
     for (const auto& o : arm.overrides) config::ApplyOverride(cfg.config, o);
-    config::CheckConfig(cfg.config, cfg.file.string());
+    config::CheckConfig(cfg.config, cfg.file.string(), config::Deployment::kInProcess);
     agents::CheckStepReachable(cfg);  // before any run, so the error names the arm
   } catch (const config::ConfigError& e) {
     throw config::ConfigError("arm '" + arm.name + "': " + e.what());
@@ -320,7 +320,7 @@ StudyResult RunStudy(const config::LoadedConfig& base, const std::vector<Arm>& a
     const std::size_t a = t / seeds;
     config::LoadedConfig cfg = configs[a];
     cfg.config.mutable_run()->set_seed(options.seeds[t % seeds]);
-    InProcessRun run(cfg, {options.share_every_iterations});
+    InProcessRun run(cfg);
     DistanceTrace& trace = traces[t];
     trace.assign(result.episodes, {});
     DistanceTrace& gtrace = greedy_traces[t];

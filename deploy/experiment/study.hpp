@@ -69,8 +69,6 @@ struct StudyOptions {
   std::vector<std::uint64_t> seeds;
   unsigned jobs = 1;
   bool with_references = true;  // add the random, herder (or leader) and bound arms
-  // In-process only: also share every K iterations within an episode (InProcessOptions).
-  std::uint32_t share_every_iterations = 0;
 };
 
 // The suffix of a greedy evaluation arm: with learning.evaluation.greedy_after_episode every

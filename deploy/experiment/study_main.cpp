@@ -105,7 +105,7 @@ int Tune(const config::LoadedConfig& base, const std::string& grid_file,
   std::ofstream out(freeze);
   if (!(out << text)) throw std::runtime_error(freeze_file + ": cannot write");
   out.close();
-  config::LoadConfig(freeze);  // the frozen file must load on its own
+  config::LoadConfig(freeze, {}, config::Deployment::kInProcess);  // it must load on its own
   std::cout << "froze the chosen parameters into " << freeze_file << "\n";
   return 0;
 }
@@ -159,8 +159,8 @@ int Run(int argc, char** argv) {
                "greedy evaluation episode after every training episode "
                "(learning.evaluation.greedy_after_episode): arms 'A@greedy' beside every arm A");
   app.add_option("--share-every", share_every,
-                 "in-process only: also score and merge every K iterations within an episode "
-                 "(expertise on the window)");
+                 "also score and merge every K iterations within an episode, expertise on the "
+                 "window (sharing.every_iterations=K)");
   app.add_flag("--sweep", sweep, "run the sensitivity sweep instead of the study");
   app.add_option("--tune", tune_grid,
                  "run the tuning search of this grid file instead of the study (seeds default "
@@ -182,7 +182,9 @@ int Run(int argc, char** argv) {
     throw config::ConfigError("--sweep and --tune exclude each other");
   if (!freeze_file.empty() && tune_grid.empty()) throw config::ConfigError("--freeze needs --tune");
   if (greedy) overrides.push_back("learning.evaluation.greedy_after_episode=true");
-  const config::LoadedConfig base = config::LoadConfig(config_file, overrides);
+  if (share_every > 0) overrides.push_back("sharing.every_iterations=" + std::to_string(share_every));
+  const config::LoadedConfig base =
+      config::LoadConfig(config_file, overrides, config::Deployment::kInProcess);
   const auto seed_list = deploy::SeedRange(first_seed, seeds);
   const auto prov = deploy::StudyProvenance::Of(config_file, seed_list, overrides);
   const auto start = std::chrono::steady_clock::now();
@@ -207,7 +209,6 @@ int Run(int argc, char** argv) {
   deploy::StudyOptions options;
   options.seeds = seed_list;
   options.jobs = jobs;
-  options.share_every_iterations = share_every;
   std::vector<deploy::Variant> parsed;
   for (const auto& v : variants) parsed.push_back(deploy::ParseVariant(v));
   const deploy::StudyResult result =

@@ -288,7 +288,7 @@ TracedRun TraceRun(const config::LoadedConfig& base, const Arm& arm, std::uint64
   config::LoadedConfig cfg = base;
   for (const auto& o : arm.overrides) config::ApplyOverride(cfg.config, o);
   cfg.config.mutable_run()->set_seed(seed);
-  config::CheckConfig(cfg.config, cfg.file.string());
+  config::CheckConfig(cfg.config, cfg.file.string(), config::Deployment::kInProcess);
   TracedRun t;
   t.arm = arm.name;
   t.seed = seed;

@@ -188,7 +188,8 @@ TuneResult RunTune(const config::LoadedConfig& base, const TuneGrid& grid,
     const auto overrides = ChoiceOverrides(grid, e.choice);
     try {
       for (const auto& o : overrides) config::ApplyOverride(cfg.config, o);
-      config::CheckConfig(cfg.config, cfg.file.string() + " (tuning candidate)");
+      config::CheckConfig(cfg.config, cfg.file.string() + " (tuning candidate)",
+                          config::Deployment::kInProcess);
     } catch (const config::ConfigError& err) {
       throw config::ConfigError("tuning candidate '" + Joined(overrides, " ") + "': " + err.what());
     }

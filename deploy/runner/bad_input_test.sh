@@ -2,7 +2,7 @@
 # Bad input to the programs gives one clear line naming the place and exit status 2, never a
 # crash: a malformed config, a malformed FIS file (a bad rule, declared counts that disagree with
 # the file, a control byte), an unknown strategy, a NaN parameter, an agent id not in the
-# deployment.
+# deployment, a setting the distributed nodes do not implement.
 # usage: bad_input_test.sh <bin dir> <source dir> <scratch dir>
 set -uo pipefail
 bin="$1" src="$2" tmp="$3"
@@ -72,5 +72,15 @@ expect_one coordinator-num-inputs "bad_expertise.fis:[0-9]+:11: \\[System\\] Num
   "$bin/brids_coordinator" --config "$cfg" "${fis_domain[@]}" --set sharing.expertise_fis_file="$tmp/bad_expertise.fis"
 expect_one inprocess-rule-deleted "short_reward.fis:52:10: " -- \
   "$bin/brids_inprocess" --config "$cfg" --set learning.reward.fis_file="$tmp/short_reward.fis" --quiet
+# Sharing within an episode (sharing.every_iterations) is in the in-process runner and the study
+# only so far: the distributed deployment refuses it at load (the launcher, the coordinator and
+# the agents), naming the setting; brids_inprocess runs it.
+within=(--set sharing.every_iterations=50)
+refusal="sharing.every_iterations: 50: sharing within an episode is only in the in-process runner and the study"
+expect_one launch-share-within "$refusal" -- "$bin/brids_launch" --config "$cfg" "${within[@]}" --dry-run
+expect_one coordinator-share-within "$refusal" -- "$bin/brids_coordinator" --config "$cfg" "${fis_domain[@]}" "${within[@]}"
+expect_one agent-share-within "$refusal" -- "$bin/brids_agent" --config "$cfg" --agent-id 1 "${fis_domain[@]}" "${within[@]}"
+expect inprocess-share-within 0 "." -- "$bin/brids_inprocess" --config "$cfg" "${within[@]}" \
+  --set episode.episodes=1 --set episode.iterations=120 --json
 expect unknown-agent-id 2 "agent-id 7 is not in this deployment" -- "$bin/brids_agent" --config "$cfg" --agent-id 7 --set runtime.domain_id=142
 exit $fail

@@ -39,18 +39,6 @@ void PlayEpisode(const config::LoadedConfig& cfg, const Vec2& goal, sim::Simulat
   rec.mean_goal_distance_mm = distance_sum / rec.iterations;
 }
 
-// The statistics of the rewards in 'now' that were not yet in 'before' (sums and counts).
-agents::EpisodeStats Since(const agents::EpisodeStats& now, const agents::EpisodeStats& before) {
-  agents::EpisodeStats w;
-  w.iterations = now.iterations - before.iterations;
-  w.sum_reward = now.sum_reward - before.sum_reward;
-  w.sum_abs_reward = now.sum_abs_reward - before.sum_abs_reward;
-  w.sum_positive = now.sum_positive - before.sum_positive;
-  w.sum_negative = now.sum_negative - before.sum_negative;
-  w.nonnegative = now.nonnegative - before.nonnegative;
-  return w;
-}
-
 }  // namespace
 
 GreedyEvaluator::GreedyEvaluator(const config::LoadedConfig& cfg)
@@ -84,12 +72,12 @@ coordinator::EpisodeRecord GreedyEvaluator::Evaluate(
   return rec;
 }
 
-InProcessRun::InProcessRun(const config::LoadedConfig& cfg, InProcessOptions options)
+InProcessRun::InProcessRun(const config::LoadedConfig& cfg)
     : cfg_(cfg),
-      options_(options),
       goal_(cfg_.config.world().goal().x_mm(), cfg_.config.world().goal().y_mm()),
       sim_(cfg_.config.world(), cfg_.config.episode().agents()),
       coordinator_(cfg_),
+      window_(cfg_.config.episode().agents()),
       commands_(cfg_.config.episode().agents()) {
   for (std::uint32_t id = 1; id <= cfg_.config.episode().agents(); ++id) {
     learners_.push_back(std::make_unique<agents::Learner>(cfg_, id));
@@ -110,20 +98,16 @@ agents::Observation InProcessRun::ObservationOf(const sim::WorldState& w, std::s
   return o;
 }
 
-void InProcessRun::ShareWithin(std::uint32_t episode,
-                               std::vector<agents::EpisodeStats>& shared_so_far) {
-  std::vector<coordinator::Contribution> contributions;
-  for (std::size_t i = 0; i < learners_.size(); ++i) {
-    const agents::EpisodeStats& now = learners_[i]->stats();
-    contributions.push_back(
-        {learners_[i]->id(), &learners_[i]->table(), Since(now, shared_so_far[i]), 0.0});
-    shared_so_far[i] = now;
-  }
-  const coordinator::EpisodeCoordinator::Outcome out =
-      coordinator_.FinishEpisode(episode, std::move(contributions));
+coordinator::EpisodeCoordinator::Outcome InProcessRun::Share(std::uint32_t episode) {
+  std::vector<coordinator::Contribution> so_far;
+  for (const auto& l : learners_) so_far.push_back({l->id(), &l->table(), l->stats(), 0.0});
+  // Without sharing within the episode the window is the whole episode: the thesis's scores.
+  coordinator::EpisodeCoordinator::Outcome out =
+      coordinator_.FinishEpisode(episode, window_.Close(std::move(so_far)));
   for (std::size_t i = 0; i < out.merged.size(); ++i) {
     learners_[i]->mutable_table().SetValues(out.merged[i].values);
   }
+  return out;
 }
 
 coordinator::EpisodeRecord InProcessRun::RunEpisode(std::uint32_t episode,
@@ -131,35 +115,24 @@ coordinator::EpisodeRecord InProcessRun::RunEpisode(std::uint32_t episode,
   const std::uint64_t seed = coordinator_.EpisodeSeed(episode);
   sim_.Reset(seed);
   for (auto& l : learners_) l->BeginEpisode(episode, seed);
+  window_.Restart();
 
   coordinator::EpisodeRecord rec;
   rec.episode = episode;
   rec.seed = seed;
   rec.strategy = coordinator_.strategy().name();
-  std::vector<agents::EpisodeStats> shared_so_far(learners_.size());
+  const std::uint32_t iterations = cfg_.config.episode().iterations();
   std::function<void(std::uint32_t)> within;
-  const std::uint32_t every = options_.share_every_iterations;
-  if (every > 0 && coordinator_.SharesAfter(episode)) {
+  if (coordinator_.share_every() > 0) {
     within = [&](std::uint32_t k) {
-      if (k % every == 0) ShareWithin(episode, shared_so_far);
+      if (coordinator_.SharesWithin(episode, k, iterations)) (void)Share(episode);
     };
   }
   PlayEpisode(cfg_, goal_, sim_, learners_, commands_, rec, on_frame, within);
 
-  std::vector<coordinator::Contribution> contributions;
-  for (std::size_t i = 0; i < learners_.size(); ++i) {
-    const auto& l = learners_[i];
-    // With sharing within the episode the last window's statistics, else the episode's.
-    contributions.push_back(
-        {l->id(), &l->table(), every > 0 ? Since(l->stats(), shared_so_far[i]) : l->stats(), 0.0});
-  }
-  coordinator::EpisodeCoordinator::Outcome out =
-      coordinator_.FinishEpisode(episode, std::move(contributions));
+  coordinator::EpisodeCoordinator::Outcome out = Share(episode);
   rec.agents = std::move(out.agents);
   rec.shared = !out.merged.empty();
-  for (std::size_t i = 0; i < out.merged.size(); ++i) {
-    learners_[i]->mutable_table().SetValues(out.merged[i].values);
-  }
   return rec;
 }
 

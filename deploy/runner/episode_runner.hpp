@@ -9,6 +9,7 @@
 
 #include "agents/learning/learner.hpp"
 #include "coordinator/coordinator.hpp"
+#include "coordinator/sharing_window.hpp"
 #include "idl/config/config_loader.hpp"
 #include "simulator/world/world.hpp"
 
@@ -31,15 +32,6 @@ struct RunResult {
   // after training episode i + 1 (and its merge), on that episode's seed; agents and scores
   // empty, strategy "greedy". Empty without the option.
   std::vector<coordinator::EpisodeRecord> evaluations;
-};
-
-// In-process only, not a config field (the distributed nodes share once per episode):
-// share_every_iterations = K > 0 also scores and merges every K iterations within an episode,
-// each learner's expertise computed on the rewards scored since the last share (a step's
-// reward is scored on the next frame); the strategy's schedule, sharing.period, still decides
-// whether an episode shares at all.
-struct InProcessOptions {
-  std::uint32_t share_every_iterations = 0;
 };
 
 // Greedy evaluation: one episode of the world of 'cfg' reset with 'seed', every learner acting
@@ -65,7 +57,14 @@ class InProcessRun {
  public:
   // Builds learners, simulator and coordinator from (a copy of) 'cfg'; throws config::ConfigError
   // or fuzzy::FuzzyError for unusable configurations.
-  explicit InProcessRun(const config::LoadedConfig& cfg, InProcessOptions options = {});
+  //
+  // sharing.every_iterations = K > 0 (in-process runner and study only so far): in an episode
+  // that shares, the learners' tables are also scored and merged after every K-th iteration
+  // (not the last), before the next frame is acted on, each learner's expertise on the rewards
+  // scored since the last merge (a step's reward is scored when the next frame is acted on, so
+  // the merge after step K has seen K - 1 of them); the merge after the episode scores the last
+  // window. Traces and the episode's replay buffer carry on across a merge.
+  explicit InProcessRun(const config::LoadedConfig& cfg);
 
   // Runs every episode of the configuration; 'on_evaluation_frame' sees the greedy evaluation
   // episodes' frames (learning.evaluation.greedy_after_episode).
@@ -80,15 +79,17 @@ class InProcessRun {
  private:
   coordinator::EpisodeRecord RunEpisode(std::uint32_t episode, const FrameObserver& on_frame);
 
-  void ShareWithin(std::uint32_t episode, std::vector<agents::EpisodeStats>& shared_so_far);
+  // Scores the window since the last merge of every learner and merges ('out' of the
+  // coordinator adopted by the learners); returns the coordinator's outcome.
+  coordinator::EpisodeCoordinator::Outcome Share(std::uint32_t episode);
 
   config::LoadedConfig cfg_;  // owned: learners and coordinator are built from it
-  InProcessOptions options_;
   std::unique_ptr<GreedyEvaluator> evaluator_;  // learning.evaluation.greedy_after_episode
   Vec2 goal_;
   sim::Simulator sim_;
   coordinator::EpisodeCoordinator coordinator_;
   std::vector<std::unique_ptr<agents::Learner>> learners_;
+  coordinator::SharingWindow window_;  // sharing.every_iterations
   std::vector<sim::RobotCommand> commands_;
 };
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <set>
 
 #include "idl/core/random_stream.hpp"
 
@@ -12,7 +13,7 @@ namespace {
 
 config::LoadedConfig Shipped(const std::vector<std::string>& overrides = {}) {
   return config::LoadConfig(std::string(BRIDS_SOURCE_DIR) + "/deploy/config/sim_local.pbtxt",
-                            overrides);
+                            overrides, config::Deployment::kInProcess);
 }
 
 TEST(InProcessRun, SameSeedGivesIdenticalRuns) {
@@ -167,19 +168,88 @@ TEST(GreedyEvaluation, PlaysTheTablesGreedyActionWithoutExploring) {
 }
 
 TEST(ShareWithinEpisode, MergesEveryKIterationsOnlyWhenAsked) {
-  const auto cfg = Shipped({"episode.episodes=1", "episode.iterations=120"});
-  const RunResult once = InProcessRun(cfg).Run();
+  const std::vector<std::string> base{"episode.episodes=1", "episode.iterations=120"};
+  auto with = [&](const std::string& every) {
+    auto o = base;
+    o.push_back("sharing.every_iterations=" + every);
+    return Shipped(o);
+  };
+  const RunResult once = InProcessRun(Shipped(base)).Run();
   // K = the episode's length never comes within the episode: the same run.
-  const RunResult never = InProcessRun(cfg, {120}).Run();
+  const RunResult never = InProcessRun(with("120")).Run();
   EXPECT_EQ(once.final_tables[0].values(), never.final_tables[0].values());
   EXPECT_EQ(once.episodes[0].mean_goal_distance_mm, never.episodes[0].mean_goal_distance_mm);
   // K = 40: merges after iterations 40 and 80 change the trajectory; the end-of-episode score
   // is on the last window's rewards: a step's reward is scored when the next frame is acted on,
   // so the share after step 80 has seen 79 and the last window holds 120 - 79 = 41.
-  const RunResult often = InProcessRun(cfg, {40}).Run();
+  const RunResult often = InProcessRun(with("40")).Run();
   EXPECT_NE(once.episodes[0].mean_goal_distance_mm, often.episodes[0].mean_goal_distance_mm);
   for (const auto& a : often.episodes[0].agents) EXPECT_EQ(a.stats.iterations, 41u);
   for (const auto& a : once.episodes[0].agents) EXPECT_EQ(a.stats.iterations, 120u);
+}
+
+// The runner against the protocol played by hand with the libraries: two episodes of 100
+// iterations, score-weighted sharing every 40: merges after iterations 40 and 80 (before frame
+// 41 and 81 are acted on), each on the window since the last merge, then after the episode.
+TEST(ShareWithinEpisode, EqualsTheProtocolPlayedByHandWithTheLibraries) {
+  const auto cfg = Shipped({"episode.episodes=2", "episode.iterations=100",
+                            "sharing.strategy=score_weighted", "sharing.every_iterations=40"});
+  const RunResult run = InProcessRun(cfg).Run();
+
+  const std::uint32_t n = cfg.config.episode().agents();
+  sim::Simulator sim(cfg.config.world(), n);
+  const coordinator::EpisodeCoordinator coord(cfg);
+  std::vector<std::unique_ptr<agents::Learner>> learners;
+  for (std::uint32_t id = 1; id <= n; ++id) {
+    learners.push_back(std::make_unique<agents::Learner>(cfg, id));
+  }
+  const Vec2 goal(cfg.config.world().goal().x_mm(), cfg.config.world().goal().y_mm());
+  std::vector<agents::EpisodeStats> at_merge(n);
+  std::vector<std::vector<double>> scores;  // every merge's scores
+  auto merge = [&](std::uint32_t e) {
+    std::vector<coordinator::Contribution> in;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const agents::EpisodeStats now = learners[i]->stats();
+      in.push_back({i + 1, &learners[i]->table(), coordinator::StatsSince(now, at_merge[i]), 0});
+      at_merge[i] = now;
+    }
+    const auto out = coord.FinishEpisode(e, in);
+    scores.emplace_back();
+    for (const auto& a : out.agents) scores.back().push_back(a.score);
+    for (std::uint32_t i = 0; i < n; ++i) learners[i]->mutable_table().SetValues(out.merged[i].values);
+    return out;
+  };
+  std::vector<std::vector<std::uint32_t>> last_window(2);
+  for (std::uint32_t e = 1; e <= 2; ++e) {
+    const std::uint64_t seed = coord.EpisodeSeed(e);
+    sim.Reset(seed);
+    for (auto& l : learners) l->BeginEpisode(e, seed);
+    std::fill(at_merge.begin(), at_merge.end(), agents::EpisodeStats{});
+    std::vector<sim::RobotCommand> commands(n);
+    for (std::uint32_t k = 1; k <= 100; ++k) {
+      for (std::uint32_t i = 0; i < n; ++i) {
+        const agents::Decision d = learners[i]->Act(InProcessRun::ObservationOf(sim.state(), i, goal));
+        commands[i] = {d.target, d.hold, false};
+      }
+      sim.Step(commands);
+      if (k == 40 || k == 80) (void)merge(e);
+    }
+    for (std::uint32_t i = 0; i < n; ++i) {
+      learners[i]->EndEpisode(InProcessRun::ObservationOf(sim.state(), i, goal), false);
+    }
+    for (const auto& a : merge(e).agents) last_window[e - 1].push_back(a.stats.iterations);
+  }
+  ASSERT_EQ(scores.size(), 6u);  // 3 merges an episode
+  for (std::uint32_t i = 0; i < n; ++i) {
+    EXPECT_EQ(run.final_tables[i].values(), learners[i]->table().values()) << "agent " << i + 1;
+    for (std::uint32_t e = 0; e < 2; ++e) {
+      EXPECT_EQ(run.episodes[e].agents[i].score, scores[3 * e + 2][i]);
+      EXPECT_EQ(run.episodes[e].agents[i].stats.iterations, last_window[e][i]);
+      EXPECT_EQ(last_window[e][i], 21u);  // rewards 80..100: scored on frames 81..100 and at the end
+    }
+  }
+  // The windows differ: the six merges' scores are not all one.
+  EXPECT_GT(std::set<std::vector<double>>(scores.begin(), scores.end()).size(), 1u);
 }
 
 }  // namespace

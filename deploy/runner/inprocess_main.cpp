@@ -85,7 +85,8 @@ int main(int argc, char** argv) {
   if (const auto status = brids::config::ParseCommandLine(app, argc, argv)) return *status;
   try {
     if (seed != 0) overrides.push_back("run.seed=" + std::to_string(seed));
-    const config::LoadedConfig cfg = config::LoadConfig(config_file, overrides);
+    const config::LoadedConfig cfg =
+        config::LoadConfig(config_file, overrides, config::Deployment::kInProcess);
     if (out_dir.empty()) out_dir = cfg.config.run().out_dir();
     const auto& ep = cfg.config.episode();
     if (!evaluate_dir.empty()) return EvaluateSaved(cfg, evaluate_dir, std::cout);

@@ -384,11 +384,25 @@ void MergeReplacing(const pb::Message& from, pb::Message* to) {
   to->GetReflection()->SwapFields(to, copy.get(), whole);
 }
 
+// What the distributed nodes do not implement yet, checked on the final config
+// (after base files and overrides: a base's or an override's value counts where it ends up).
+void CheckDeployment(const Config& c, Deployment deployment, const Locator& loc) {
+  if (deployment == Deployment::kInProcess || c.sharing().every_iterations() == 0) return;
+  const pb::FieldDescriptor* sharing_f = Config::descriptor()->FindFieldByName("sharing");
+  const pb::FieldDescriptor* every_f = Sharing::descriptor()->FindFieldByName("every_iterations");
+  Fail(loc.Child(sharing_f, 0).At(every_f, 0), "sharing.every_iterations",
+       std::to_string(c.sharing().every_iterations()) +
+           ": sharing within an episode is only in the in-process runner and the study so far "
+           "(brids_inprocess, brids_study); the distributed nodes share once per episode "
+           "(set 0 or leave it out)");
+}
+
 constexpr int kMaxBaseDepth = 8;
 LoadedConfig LoadFile(const std::filesystem::path& path, int depth);
 
 LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::path& name,
-                                const std::vector<std::string>& overrides, int depth = 0) {
+                                const std::vector<std::string>& overrides, int depth = 0,
+                                Deployment deployment = Deployment::kInProcess) {
   LoadedConfig out;
   out.file = name;
   pb::TextFormat::Parser parser;
@@ -425,7 +439,11 @@ LoadedConfig ParseWithOverrides(const std::string& text, const std::filesystem::
   CheckLaunchKinds(out.config, Locator{name.string(), &tree});
   CheckCrossFields(out.config, name.string());
   for (const std::string& o : overrides) ApplyOverride(out.config, o);
-  if (!overrides.empty()) CheckConfig(out.config, name.string() + " (with overrides)");
+  if (!overrides.empty()) {
+    CheckConfig(out.config, name.string() + " (with overrides)", deployment);
+  } else {
+    CheckDeployment(out.config, deployment, Locator{name.string(), &tree});
+  }
   return out;
 }
 
@@ -478,13 +496,13 @@ LoadedConfig LoadFile(const std::filesystem::path& path, int depth) {
 }  // namespace
 
 LoadedConfig LoadConfig(const std::filesystem::path& path,
-                        const std::vector<std::string>& overrides) {
-  return ParseWithOverrides(ReadConfigFile(path), path, overrides);
+                        const std::vector<std::string>& overrides, Deployment deployment) {
+  return ParseWithOverrides(ReadConfigFile(path), path, overrides, 0, deployment);
 }
 
 LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& display_name,
-                         const std::vector<std::string>& overrides) {
-  return ParseWithOverrides(text, display_name, overrides);
+                         const std::vector<std::string>& overrides, Deployment deployment) {
+  return ParseWithOverrides(text, display_name, overrides, 0, deployment);
 }
 
 namespace {
@@ -631,10 +649,11 @@ void ApplyOverride(Config& config, const std::string& assignment) {
   }
 }
 
-void CheckConfig(const Config& config, const std::string& where) {
+void CheckConfig(const Config& config, const std::string& where, Deployment deployment) {
   CheckMessage(config, "", Locator{where, nullptr});
   CheckLaunchKinds(config, Locator{where, nullptr});
   CheckCrossFields(config, where);
+  CheckDeployment(config, deployment, Locator{where, nullptr});
 }
 
 }  // namespace brids::config

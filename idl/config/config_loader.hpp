@@ -52,14 +52,24 @@ bool IsConfigPath(const google::protobuf::FieldDescriptor* field);
 // node of another kind without 'program' is refused when the config loads.
 const std::vector<std::string>& NodeKinds();
 
+// Who runs the configuration. A few settings exist only in the in-process runner and the study
+// so far (sharing.every_iterations > 0); loading or checking a config for
+// the distributed deployment (the default: brids_launch and every node, through
+// idl/dds/node_runtime) refuses them with a ConfigError naming the setting, so a node exits 2
+// at load instead of silently sharing once per episode. brids_inprocess and brids_study load
+// with kInProcess.
+enum class Deployment { kDistributed, kInProcess };
+
 // Reads 'path', applies 'overrides' ("learning.q.alpha=0.5", later ones win), and checks
-// the result. Throws ConfigError.
+// the result (for 'deployment'). Throws ConfigError.
 LoadedConfig LoadConfig(const std::filesystem::path& path,
-                        const std::vector<std::string>& overrides = {});
+                        const std::vector<std::string>& overrides = {},
+                        Deployment deployment = Deployment::kDistributed);
 
 // Parses text-format 'text' as if it were the contents of 'display_name'. Throws ConfigError.
 LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& display_name,
-                         const std::vector<std::string>& overrides = {});
+                         const std::vector<std::string>& overrides = {},
+                         Deployment deployment = Deployment::kDistributed);
 
 // Sets one field from "dotted.path=value" (text-format value syntax; enums by name).
 // "a.list=1,2,3" replaces a whole list of values. A list entry is addressed by a 0-based index:
@@ -68,8 +78,9 @@ LoadedConfig ParseConfig(const std::string& text, const std::filesystem::path& d
 // naming the path, the index and the size. Throws ConfigError naming the override.
 void ApplyOverride(Config& config, const std::string& assignment);
 
-// Checks ranges and cross-field rules of an already-built config; 'where' prefixes errors.
-// Throws ConfigError.
-void CheckConfig(const Config& config, const std::string& where);
+// Checks ranges and cross-field rules of an already-built config (and what 'deployment' does
+// not implement); 'where' prefixes errors. Throws ConfigError.
+void CheckConfig(const Config& config, const std::string& where,
+                 Deployment deployment = Deployment::kDistributed);
 
 }  // namespace brids::config

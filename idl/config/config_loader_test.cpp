@@ -210,6 +210,38 @@ TEST(ConfigLoader, BaseFileIsAmendedFieldByFieldAndListsReplaceWhole) {
   EXPECT_EQ(c.file, overlay);  // relative paths resolve against the amending file
 }
 
+// sharing.every_iterations (issue 20) exists in the in-process runner and the study only: the
+// distributed deployment (the default) refuses it at load, naming the place and the setting;
+// kInProcess accepts it; 0 (the default) is accepted everywhere.
+TEST(ConfigLoader, SharingWithinEpisodesIsRefusedForTheDistributedNodes) {
+  const std::string text = "sharing {\n  strategy: \"equal\"\n  every_iterations: 50\n}\n";
+  const std::string e = ErrorOf(text);
+  EXPECT_NE(e.find("test.pbtxt:3:3: sharing.every_iterations: 50"), std::string::npos) << e;
+  EXPECT_NE(e.find("only in the in-process runner and the study"), std::string::npos) << e;
+  EXPECT_EQ(ParseConfig(text, "t.pbtxt", {}, Deployment::kInProcess)
+                .config.sharing()
+                .every_iterations(),
+            50u);
+  EXPECT_EQ(ErrorOf("sharing { every_iterations: 0 }"), "");
+  // From an override, from a base file, and in CheckConfig of a built config.
+  const std::string o = ErrorOf("", {"sharing.every_iterations=25"});
+  EXPECT_NE(o.find("test.pbtxt (with overrides): sharing.every_iterations: 25"),
+            std::string::npos)
+      << o;
+  EXPECT_EQ(ErrorOf(text, {"sharing.every_iterations=0"}), "");  // the final value counts
+  EXPECT_NO_THROW(ParseConfig("", "t.pbtxt", {"sharing.every_iterations=25"},
+                              Deployment::kInProcess));
+  ConfigDir d;
+  d.Write("share_base.pbtxt", text);
+  const auto amending = d.Write("share.pbtxt", "base: \"share_base.pbtxt\"\n");
+  EXPECT_NE(LoadError(amending).find("sharing.every_iterations: 50"), std::string::npos);
+  EXPECT_NO_THROW(LoadConfig(amending, {}, Deployment::kInProcess));
+  Config built;
+  built.mutable_sharing()->set_every_iterations(10);
+  EXPECT_THROW(CheckConfig(built, "built"), ConfigError);
+  EXPECT_NO_THROW(CheckConfig(built, "built", Deployment::kInProcess));
+}
+
 TEST(ConfigLoader, BaseErrorsNameTheFileTheyAreIn) {
   ConfigDir d;
   d.Write("bad_base.pbtxt", "episode {\n  agents: 0\n}\n");
