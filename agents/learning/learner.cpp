@@ -151,6 +151,10 @@ Decision Learner::Act(const Observation& obs) {
   return {a, actions_.Target(obs.robot, a, e.reference), actions_.IsStay(a)};
 }
 
+void Learner::ReplayEpisodeSoFar() {
+  if (!evaluate_) Replay();
+}
+
 void Learner::EndEpisode(const Observation& obs, bool terminal) {
   const Observation seen = Perceive(obs);
   if (terminal) {

@@ -23,6 +23,7 @@
 // - Dyna-style replay (replay_sweeps = n > 0): EndEpisode replays the episode's transitions
 //   (s, a, r, s') n times with eq. 2.1 (backward: last first, or forward), after the last
 //   real update and so before the table is published or merged; replay counts no visits.
+//   ReplayEpisodeSoFar does the same mid-episode, before a merge within it.
 // - The teammate dimension of the state (learning.state.teammate_bearings) reads
 //   Observation::teammates; see state_space.hpp.
 #pragma once
@@ -85,6 +86,11 @@ class Learner {
   // The final frame of the episode: scores and learns the last action, takes no new one.
   // 'terminal' (arrival with end_on_arrival) updates without bootstrapping.
   void EndEpisode(const Observation& obs, bool terminal);
+  // Before a merge within the episode (sharing.every_iterations with
+  // learning.q.replay_before_each_share): replays the episode's transitions so far, as
+  // EndEpisode does (the pending action, not yet scored, is not among them). Nothing in
+  // evaluation mode or without replay_sweeps.
+  void ReplayEpisodeSoFar();
 
   // What the learner perceives of 'obs' (its own position with the profile's pose error).
   // Draws this frame's pose noise, so call it once per frame; Act and EndEpisode call it.

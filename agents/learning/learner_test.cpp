@@ -347,6 +347,35 @@ TEST(LearnerHandWorked, BackwardReplayPropagatesTheEpisodeInOneSweep) {
   }
 }
 
+TEST(LearnerHandWorked, ReplayOfTheEpisodeSoFarBeforeAShareWithinIt) {
+  // After frames 0-2 the real updates give Q(s0,a0) = Q(s1,a1) = 0.5 (a2 is pending). One
+  // backward sweep of those two: Q(s1,a1) = 0.5 + 0.5 (1 + 0.8 * 0 - 0.5) = 0.75, then
+  // Q(s0,a0) = 0.5 + 0.5 (1 + 0.8 * 0.75 - 0.5) = 1.05. EndEpisode: the real update
+  // Q(s2,a2) = 0.5, then the sweep of all three: Q(s2,a2) = 0.75; Q(s1,a1) = 0.75 + 0.5 (1 +
+  // 0.8 * 0.75 - 0.75) = 1.175; Q(s0,a0) = 1.05 + 0.5 (1 + 0.8 * 1.175 - 1.05) = 1.495.
+  Learner l(hand_worked::Greedy(0.0, 1), 1);
+  l.BeginEpisode(1, 3);
+  std::vector<std::uint32_t> a;
+  for (int k = 0; k < 3; ++k) a.push_back(l.Act(hand_worked::Frame(k)).action);
+  const auto s = [&](int k) { return l.states().Encode(hand_worked::Frame(k)); };
+  l.ReplayEpisodeSoFar();
+  EXPECT_DOUBLE_EQ(l.table().at(s(1), a[1]), 0.75);
+  EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 1.05);
+  EXPECT_DOUBLE_EQ(l.table().at(s(2), a[2]), 0.0);
+  l.EndEpisode(hand_worked::Frame(3), false);
+  EXPECT_DOUBLE_EQ(l.table().at(s(2), a[2]), 0.75);
+  EXPECT_DOUBLE_EQ(l.table().at(s(1), a[1]), 1.175);
+  EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 1.495);
+  EXPECT_EQ(l.table().visit_counts().sum(), 3u);  // replay counts no visits
+  // Evaluation mode: nothing.
+  Learner e(hand_worked::Greedy(0.0, 1), 1);
+  e.SetEvaluationMode(true);
+  e.BeginEpisode(1, 3);
+  for (int k = 0; k < 3; ++k) e.Act(hand_worked::Frame(k));
+  e.ReplayEpisodeSoFar();
+  EXPECT_EQ(e.table().values().cwiseAbs().maxCoeff(), 0.0);
+}
+
 TEST(LearnerHandWorked, TwoReplaySweepsAndATerminalTransition) {
   // end_on_arrival's terminal step has no bootstrap: real updates give 0.5, 0.5 and
   // Q(s2,a2) = 0.5 (target 1). Sweep 1 (backward): 0.5 + 0.5 (1 - 0.5) = 0.75, then

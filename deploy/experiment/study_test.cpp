@@ -312,8 +312,8 @@ TEST(RunStudy, EveryShippedStudyConfigPassesTheStudysChecks) {
        std::filesystem::directory_iterator(std::string(BRIDS_SOURCE_DIR) + "/deploy/config")) {
     const std::string name = entry.path().filename().string();
     if (name.rfind("study_", 0) != 0 || entry.path().extension() != ".pbtxt") continue;
-    const auto cfg =
-        config::LoadConfig(entry.path(), {"episode.iterations=5", "episode.episodes=1"});
+    const auto cfg = config::LoadConfig(entry.path(), {"episode.iterations=5", "episode.episodes=1"},
+                                        config::Deployment::kInProcess);
     EXPECT_NO_THROW(RunStudy(cfg, {ArmNamed("equal/fuzzy")}, o)) << name;
   }
 }

@@ -124,8 +124,13 @@ coordinator::EpisodeRecord InProcessRun::RunEpisode(std::uint32_t episode,
   const std::uint32_t iterations = cfg_.config.episode().iterations();
   std::function<void(std::uint32_t)> within;
   if (coordinator_.share_every() > 0) {
-    within = [&](std::uint32_t k) {
-      if (coordinator_.SharesWithin(episode, k, iterations)) (void)Share(episode);
+    const bool replay = cfg_.config.learning().q().replay_before_each_share();
+    within = [&, replay](std::uint32_t k) {
+      if (!coordinator_.SharesWithin(episode, k, iterations)) return;
+      if (replay) {
+        for (auto& l : learners_) l->ReplayEpisodeSoFar();
+      }
+      (void)Share(episode);
     };
   }
   PlayEpisode(cfg_, goal_, sim_, learners_, commands_, rec, on_frame, within);

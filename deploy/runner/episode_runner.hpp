@@ -63,7 +63,8 @@ class InProcessRun {
   // (not the last), before the next frame is acted on, each learner's expertise on the rewards
   // scored since the last merge (a step's reward is scored when the next frame is acted on, so
   // the merge after step K has seen K - 1 of them); the merge after the episode scores the last
-  // window. Traces and the episode's replay buffer carry on across a merge.
+  // window. Traces and the episode's replay buffer carry on across a merge; with
+  // learning.q.replay_before_each_share every learner replays the episode so far before it.
   explicit InProcessRun(const config::LoadedConfig& cfg);
 
   // Runs every episode of the configuration; 'on_evaluation_frame' sees the greedy evaluation

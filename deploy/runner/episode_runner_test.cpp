@@ -190,10 +190,15 @@ TEST(ShareWithinEpisode, MergesEveryKIterationsOnlyWhenAsked) {
 
 // The runner against the protocol played by hand with the libraries: two episodes of 100
 // iterations, score-weighted sharing every 40: merges after iterations 40 and 80 (before frame
-// 41 and 81 are acted on), each on the window since the last merge, then after the episode.
-TEST(ShareWithinEpisode, EqualsTheProtocolPlayedByHandWithTheLibraries) {
+// 41 and 81 are acted on), each on the window since the last merge, then after the episode;
+// 2 replay sweeps at the episode's end, and with replay_before_each_share before every merge.
+void ExpectTheProtocolPlayedByHand(bool replay_first) {
+  SCOPED_TRACE(replay_first ? "replay before each share" : "replay at the end only");
   const auto cfg = Shipped({"episode.episodes=2", "episode.iterations=100",
-                            "sharing.strategy=score_weighted", "sharing.every_iterations=40"});
+                            "sharing.strategy=score_weighted", "sharing.every_iterations=40",
+                            "learning.q.replay_sweeps=2",
+                            std::string("learning.q.replay_before_each_share=") +
+                                (replay_first ? "true" : "false")});
   const RunResult run = InProcessRun(cfg).Run();
 
   const std::uint32_t n = cfg.config.episode().agents();
@@ -232,7 +237,12 @@ TEST(ShareWithinEpisode, EqualsTheProtocolPlayedByHandWithTheLibraries) {
         commands[i] = {d.target, d.hold, false};
       }
       sim.Step(commands);
-      if (k == 40 || k == 80) (void)merge(e);
+      if (k == 40 || k == 80) {
+        if (replay_first) {
+          for (auto& l : learners) l->ReplayEpisodeSoFar();
+        }
+        (void)merge(e);
+      }
     }
     for (std::uint32_t i = 0; i < n; ++i) {
       learners[i]->EndEpisode(InProcessRun::ObservationOf(sim.state(), i, goal), false);
@@ -250,6 +260,22 @@ TEST(ShareWithinEpisode, EqualsTheProtocolPlayedByHandWithTheLibraries) {
   }
   // The windows differ: the six merges' scores are not all one.
   EXPECT_GT(std::set<std::vector<double>>(scores.begin(), scores.end()).size(), 1u);
+}
+
+TEST(ShareWithinEpisode, EqualsTheProtocolPlayedByHandWithTheLibraries) {
+  ExpectTheProtocolPlayedByHand(false);
+  ExpectTheProtocolPlayedByHand(true);
+}
+
+TEST(ShareWithinEpisode, ReplayBeforeEachShareChangesTheRun) {
+  auto run = [](const char* replay_first) {
+    return InProcessRun(Shipped({"episode.episodes=2", "episode.iterations=100",
+                                 "sharing.every_iterations=40", "learning.q.replay_sweeps=2",
+                                 std::string("learning.q.replay_before_each_share=") +
+                                     replay_first}))
+        .Run();
+  };
+  EXPECT_NE(run("false").final_tables[0].values(), run("true").final_tables[0].values());
 }
 
 }  // namespace

@@ -8,13 +8,19 @@
 namespace brids::deploy {
 namespace {
 
+// The study configs (study_*.pbtxt) are brids_study's, loaded for the in-process runner (they
+// may share within an episode, sharing.every_iterations); every other one is a deployment and
+// must load for the distributed nodes.
 TEST(ShippedConfigs, EveryConfigLoadsAndBuilds) {
   const std::filesystem::path dir = std::filesystem::path(BRIDS_SOURCE_DIR) / "deploy" / "config";
   int count = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.path().extension() != ".pbtxt") continue;
     SCOPED_TRACE(entry.path().string());
-    const config::LoadedConfig cfg = config::LoadConfig(entry.path());
+    const bool study = entry.path().filename().string().rfind("study_", 0) == 0;
+    const config::LoadedConfig cfg = config::LoadConfig(
+        entry.path(), {},
+        study ? config::Deployment::kInProcess : config::Deployment::kDistributed);
     EXPECT_NO_THROW(InProcessRun run(cfg));
     ++count;
   }
