@@ -17,10 +17,13 @@ cv::Point2d Apply(const cv::Matx33d& h, const cv::Point2d& p) {
 
 }  // namespace
 
-MarkerModel::MarkerModel(const cv::Mat& cells, int cell_px, int margin_px) {
+MarkerModel::MarkerModel(const cv::Mat& cells, int cell_px, int margin_px, Surround surround) {
   const int n = cells.cols * cell_px;
   const int size = n + 2 * margin_px;
-  cv::Mat model(size, size, CV_64F, cv::Scalar(1.0));
+  // kUnknown: the strip is dark like the border, so the border stays uniformly dark up to
+  // its outer edge after the blur (no gradient there), and is left out of the compared pixels.
+  const bool plate = surround == Surround::kLightPlate;
+  cv::Mat model(size, size, CV_64F, cv::Scalar(plate ? 1.0 : 0.0));
   for (int r = 0; r < cells.rows; ++r) {
     for (int c = 0; c < cells.cols; ++c) {
       model(cv::Rect(margin_px + c * cell_px, margin_px + r * cell_px, cell_px, cell_px))
@@ -41,14 +44,24 @@ MarkerModel::MarkerModel(const cv::Mat& cells, int cell_px, int margin_px) {
   square_ = {{m, m}, {e, m}, {e, e}, {m, e}};
   centre_ = {(size - 1) / 2.0, (size - 1) / 2.0};
   std::vector<double> values;
-  for (int v = 1; v < size - 1; ++v) {
-    for (int u = 1; u < size - 1; ++u) {
+  // Without the plate, the outermost pixel of the border is left out too: in the image it is
+  // blurred with whatever lies outside.
+  const int first = plate ? 1 : margin_px + 1;
+  const int last = plate ? size - 2 : margin_px + n - 2;
+  for (int v = first; v <= last; ++v) {
+    for (int u = first; u <= last; ++u) {
       const cv::Point2d x(u - centre_.x, v - centre_.y);
       const double dx = gx.at<double>(v, u);
       const double dy = gy.at<double>(v, u);
-      // d W(x; p) / dp at p = 0, for H = I + [p0 p1 p2; p3 p4 p5; p6 p7 0].
-      sd_.push_back({dx * x.x, dx * x.y, dx, dy * x.x, dy * x.y, dy,
-                     -dx * x.x * x.x - dy * x.x * x.y, -dx * x.x * x.y - dy * x.y * x.y});
+      if (plate) {
+        // d W(x; p) / dp at p = 0, for H = I + [p0 p1 p2; p3 p4 p5; p6 p7 0].
+        sd_.push_back({dx * x.x, dx * x.y, dx, dy * x.x, dy * x.y, dy,
+                       -dx * x.x * x.x - dy * x.x * x.y, -dx * x.x * x.y - dy * x.y * x.y});
+      } else {
+        // A similarity of the model, H = [1+p0 -p1 p2; p1 1+p0 p3; 0 0 1]: the predicted
+        // quad's perspective is kept (the inside's edges alone fix it poorly).
+        sd_.push_back({dx * x.x + dy * x.y, -dx * x.y + dy * x.x, dx, dy, 0, 0, 0, 0});
+      }
       points_.push_back(x);
       values.push_back(model.at<double>(v, u));
     }
@@ -74,7 +87,20 @@ MarkerModel::MarkerModel(const cv::Mat& cells, int cell_px, int margin_px) {
       }
     }
   }
-  hessian_inverse_ = hessian.inv(cv::DECOMP_CHOLESKY);
+  similarity_ = !plate;
+  if (similarity_) {
+    cv::Matx44d h4;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) h4(i, j) = hessian(i, j);
+    }
+    const cv::Matx44d inv = h4.inv(cv::DECOMP_CHOLESKY);
+    hessian_inverse_ = cv::Matx<double, 8, 8>::zeros();
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) hessian_inverse_(i, j) = inv(i, j);
+    }
+  } else {
+    hessian_inverse_ = hessian.inv(cv::DECOMP_CHOLESKY);
+  }
 }
 
 std::optional<MarkerModel::Alignment> MarkerModel::Align(const cv::Mat& gray,
@@ -122,7 +148,9 @@ std::optional<MarkerModel::Alignment> MarkerModel::Align(const cv::Mat& gray,
       for (std::size_t k = 0; k < 8; ++k) b[static_cast<int>(k)] += sd_[i][k] * err;
     }
     const cv::Vec<double, 8> dp = hessian_inverse_ * b;
-    const cv::Matx33d step(1 + dp[0], dp[1], dp[2], dp[3], 1 + dp[4], dp[5], dp[6], dp[7], 1);
+    const cv::Matx33d step =
+        similarity_ ? cv::Matx33d(1 + dp[0], -dp[1], dp[2], dp[1], 1 + dp[0], dp[3], 0, 0, 1)
+                    : cv::Matx33d(1 + dp[0], dp[1], dp[2], dp[3], 1 + dp[4], dp[5], dp[6], dp[7], 1);
     double moved = 0.0;
     for (const auto& c : centred) {
       const cv::Point2d p(c.x, c.y);

@@ -16,9 +16,18 @@ namespace brids::perception {
 
 class MarkerModel {
  public:
+  // What the model says about the image around the marker's black square.
+  enum class Surround {
+    kLightPlate,  // a light strip of 'margin_px' (the plate): the square's outer edges align
+    kUnknown,     // nothing: only the square's inside is compared, so a neighbour's black
+                  // border touching this one (no white between) cannot pull an outer edge
+                  // outwards; the inner edges (border to light code cells) align it, by a
+                  // similarity of the start quad (its perspective kept)
+  };
   // 'cells': the marker's cells, black border included (0 dark, non-zero light), drawn at
-  // 'cell_px' pixels a cell with a light strip of 'margin_px' around it (the plate).
-  MarkerModel(const cv::Mat& cells, int cell_px, int margin_px);
+  // 'cell_px' pixels a cell with a strip of 'margin_px' around it.
+  MarkerModel(const cv::Mat& cells, int cell_px, int margin_px,
+              Surround surround = Surround::kLightPlate);
 
   // The four corners of the marker (its black square) in model pixels: top-left, top-right,
   // bottom-right, bottom-left.
@@ -42,6 +51,7 @@ class MarkerModel {
   std::vector<std::array<double, 8>> sd_;   // steepest-descent images (zero-mean) at points_
   cv::Matx<double, 8, 8> hessian_inverse_;  // of the steepest-descent images
   cv::Point2d centre_;                      // model pixel of the centred origin
+  bool similarity_ = false;                 // 4 parameters (kUnknown) instead of 8
 };
 
 }  // namespace brids::perception

@@ -1,6 +1,7 @@
 // MarkerModel: a marker drawn by this test (OpenCV's warpPerspective of its cells, blurred, not
 // the project's renderer) is found from a start 2-3 px off, to 0.15 px (a half-pixel slip of
-// the model's edges would be 0.4 px).
+// the model's edges would be 0.4 px); a marker whose black border touches a neighbour's is
+// found by the model of its inside only.
 #include "perception/tracker/marker_align.hpp"
 
 #include <gtest/gtest.h>
@@ -68,6 +69,60 @@ TEST(MarkerModel, AnotherMarkersModelCorrelatesWorse) {
   ASSERT_TRUE(own.has_value());
   ASSERT_TRUE(other.has_value());
   EXPECT_LT(other->correlation, own->correlation - 0.1);
+}
+
+// Two markers printed to their plates' edges, parked so that their black borders touch along
+// a side (no white between: issue 16's robots in contact, as tests/equipment/clip_render.py
+// renders them). Drawn here with OpenCV's warp, the neighbour sharing marker 7's right edge.
+cv::Mat DrawTouching(const std::vector<cv::Point2f>& quad) {
+  cv::Mat image(120, 160, CV_8U, cv::Scalar(170));
+  const int px = 40;
+  const auto a = -0.5F;
+  const auto b = static_cast<float>(6 * px) - 0.5F;
+  const std::vector<cv::Point2f> square{{a, a}, {b, a}, {b, b}, {a, b}};
+  const cv::Point2f right = quad[1] - quad[0];
+  std::vector<cv::Point2f> neighbour;
+  for (const auto& c : quad) neighbour.push_back(c + right);
+  for (const auto& [id, corners] : {std::pair{7, quad}, std::pair{12, neighbour}}) {
+    cv::Mat big;
+    cv::resize(aruco::DrawMarker(id, 6, "DICT_4X4_1000"), big, cv::Size(6 * px, 6 * px), 0, 0,
+               cv::INTER_NEAREST);
+    big = big * (230.0 / 255.0) + (255 - big) * (30.0 / 255.0);
+    cv::warpPerspective(big, image, cv::getPerspectiveTransform(square, corners), image.size(),
+                        cv::INTER_AREA, cv::BORDER_TRANSPARENT);
+  }
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 1.0);
+  return image;
+}
+
+TEST(MarkerModel, TheInsideModelAlignsAMarkerWhoseBorderTouchesANeighbours) {
+  const cv::Mat image = DrawTouching(kQuad);
+  std::vector<cv::Point2f> start = kQuad;
+  for (auto& c : start) c += cv::Point2f(0.8F, -0.6F);  // a prediction a pixel off
+  const MarkerModel cells = ModelOf(7);
+  // The plate's model expects white where the neighbour's border is: that edge runs away.
+  const auto plate = cells.Align(image, start, 30);
+  ASSERT_TRUE(plate.has_value());
+  double plate_worst = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    plate_worst = std::max(plate_worst, cv::norm(plate->corners[i] - kQuad[i]));
+  }
+  EXPECT_GT(plate_worst, 2.0) << "the plate model is not pulled by the touching neighbour";
+  const MarkerModel inside(aruco::DrawMarker(7, 6, "DICT_4X4_1000") > 127, 6, 3,
+                           MarkerModel::Surround::kUnknown);
+  const auto a = inside.Align(image, start, 30);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_GT(a->correlation, 0.9);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_LT(cv::norm(a->corners[i] - kQuad[i]), 0.3) << "corner " << i;
+  }
+  // Alone on its plate, the inside model finds it as well.
+  const Scene alone = Draw(7, kQuad, 230.0);
+  const auto b = inside.Align(alone.image, start, 30);
+  ASSERT_TRUE(b.has_value());
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_LT(cv::norm(b->corners[i] - kQuad[i]), 0.3) << "alone, corner " << i;
+  }
 }
 
 TEST(MarkerModel, AQuadLeavingTheImageIsNotAligned) {

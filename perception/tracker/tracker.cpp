@@ -113,7 +113,10 @@ Tracker::Tracker(const config::Perception& config, ArenaGeometry geometry, Vec2 
   for (const auto& [marker, robot] : marker_to_robot_) {
     const cv::Mat cells = aruco::DrawMarker(marker, code_bits_ + 2, dictionary);
     codes_[marker] = cells(cv::Rect(1, 1, code_bits_, code_bits_)) > 127;
-    models_.emplace(marker, MarkerModel(cells > 127, kModelCellPx, kModelCellPx / 2));
+    models_.emplace(marker,
+                    MarkerModels{MarkerModel(cells > 127, kModelCellPx, kModelCellPx / 2),
+                                 MarkerModel(cells > 127, kModelCellPx, kModelCellPx / 2,
+                                             MarkerModel::Surround::kUnknown)});
   }
 
   // Expected marker size in pixels at the image centre, and the floor scale there.
@@ -427,11 +430,21 @@ std::optional<Tracker::MarkerObservation> Tracker::DecodeOnQuad(
   // white plate; the normalised correlation, a homography starting from the prediction).
   const int side = code_bits_ + 2;  // cells along a side, the black border included
   const int n = side * kCellPx;
-  const auto aligned = models_.at(marker).Align(gray, corners, kAlignIterations);
-  if (!aligned || !(aligned->correlation >= kPredictedMinCorrelation)) return std::nullopt;
-  for (std::size_t i = 0; i < 4; ++i) {
-    if (!(cv::norm(aligned->corners[i] - corners[i]) <= kMaxCornerShiftPx)) return std::nullopt;
-  }
+  // The plate's model first (its outer edges are the most precise); when a neighbour's black
+  // border touches this one's (no white between), the plate's strip there is dark, pulls that
+  // edge outwards by a cell or more and the quad is refused: then the model of the inside only.
+  auto align = [&](const MarkerModel& model) -> std::optional<MarkerModel::Alignment> {
+    auto a = model.Align(gray, corners, kAlignIterations);
+    if (!a || !(a->correlation >= kPredictedMinCorrelation)) return std::nullopt;
+    for (std::size_t i = 0; i < 4; ++i) {
+      if (!(cv::norm(a->corners[i] - corners[i]) <= kMaxCornerShiftPx)) return std::nullopt;
+    }
+    return a;
+  };
+  const MarkerModels& models = models_.at(marker);
+  auto aligned = align(models.plate);
+  if (!aligned) aligned = align(models.inside);
+  if (!aligned) return std::nullopt;
   corners = aligned->corners;
   // The cells (border included) at kCellPx a cell; each cell's mean over its middle.
   const std::vector<cv::Point2f> grid{{0, 0},

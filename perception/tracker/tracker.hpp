@@ -154,7 +154,13 @@ class Tracker {
   std::map<int, std::uint32_t> marker_to_robot_;
   int code_bits_ = 4;                  // code bits per side of the configured dictionary
   std::map<int, cv::Mat> codes_;       // configured marker -> its inner code bits (0/1)
-  std::map<int, MarkerModel> models_;  // configured marker -> its appearance, for alignment
+  // A configured marker's appearance, for alignment: with its light plate around it, and its
+  // inside only (for a marker whose black border touches a neighbour's: no white between).
+  struct MarkerModels {
+    MarkerModel plate;
+    MarkerModel inside;
+  };
+  std::map<int, MarkerModels> models_;  // configured marker -> its models
   std::vector<double> marker_size_samples_;
   bool marker_size_warned_ = false;
   std::map<int, RobotTrack> robots_;  // by marker id, once seen

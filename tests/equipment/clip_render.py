@@ -26,9 +26,9 @@ Models (each written here from its public definition):
 
 Scene (arena 2200 x 1800 mm, world frame: x along the 2.2 m side, y up as seen from above,
 origin at the lower-left corner, z up): 10 e-puck-like robots (70 mm discs, 50 mm high) each
-carrying a square white plate with its ArUco marker (cv2.aruco's dictionary) on top at the
-marker height; three pairs drive into contact and park with their plates touching (plates
-1.5 mm wider than the marker each side, so the black borders of two markers nearly touch);
+carrying a square plate with its ArUco marker (cv2.aruco's dictionary) on top at the marker
+height, the marker printed to the plate's edge; three pairs drive into contact and park with
+their plates touching, so the black borders of two 70 mm markers touch (no white between);
 (50 mm markers: the plate is the robot's 70 mm top, the markers 20 mm apart at least);
 one robot herds the beetle from behind, touching its tail; the beetle a dark ellipse with a
 head, six legs and two mandibles, walking. Floor reference markers ids 30..33 at the corners,
@@ -65,7 +65,7 @@ SUPERSAMPLE = 2
 
 ROBOT_RADIUS = 35.0       # e-puck: 70 mm diameter
 MARKER_HEIGHT = 50.0      # top of the robot = the marker plane (the config's default)
-PLATE_MARGIN = 1.5        # white margin of a robot's plate around its marker, each side
+PLATE_MARGIN = 0.0        # white of a robot's plate around its marker: none (printed to the edge)
 FLOOR_MARKERS = [(30, 100.0, 100.0), (31, 2100.0, 100.0), (32, 2100.0, 1700.0),
                  (33, 100.0, 1700.0)]
 FLOOR_MARKER_MM = 80.0
@@ -434,8 +434,9 @@ class Script:
         lo, hi = np.array([150.0, 150.0]), np.array([ARENA_W - 150, ARENA_H - 150])
         # Beetle: walks a smooth path at ~40 mm/s, heading = its velocity.
         self.beetle_path = smooth_path(rng, duration, 40.0, (1000.0, 900.0), (lo, hi))
-        self.herder_touch = (0.2 * duration, 0.8 * duration)
-        d_range = (plate_mm + 8.0, plate_mm + 15.0)
+        self.herder_touch = (0.15 * duration, 0.85 * duration)
+        self.herder_ramp = min(1.0, 0.2 * duration)  # closing/opening 30 mm: <= 94 mm/s
+        d_range = (81.0, 88.0)  # issue 16's pairs in contact
         self.pairs = {}
         anchors = {(3, 4): (450.0, 450.0), (7, 8): (1750.0, 1350.0), (9, 10): (1650.0, 500.0)}
         for (a, b), anc in anchors.items():
@@ -486,12 +487,15 @@ class Script:
             k = (1 - u) ** 2  # ease in: at rest from self.arrive on
             return (x + off[0] * k, y + off[1] * k, th + 0.6 * k * (1 if rid % 2 else -1))
         if rid == 5:
-            # The herder: behind the beetle, touching its tail during herder_touch, else 60 mm
-            # further back. Tail tip at body x = -17 mm; robot disc radius 35; 0.5 mm contact.
+            # The herder: behind the beetle, touching its tail during herder_touch, else 30 mm
+            # further back, closing and opening the gap smoothly (an e-puck's speed).
+            # Tail tip at body x = -17 mm; robot disc radius 35; 0.5 mm contact.
             bx, by, bth = self.beetle(t)
             t0, t1 = self.herder_touch
-            ramp = min(max((t - t0) / 0.2, 0), 1) * min(max((t1 - t) / 0.2, 0), 1)
-            back = 17.0 + ROBOT_RADIUS + 0.5 + 60.0 * (1 - ramp)
+            r = self.herder_ramp
+            u = min(max((t - t0) / r, 0), 1) * min(max((t1 - t) / r, 0), 1)
+            ramp = 0.5 - 0.5 * math.cos(math.pi * u)
+            back = 17.0 + ROBOT_RADIUS + 0.5 + 30.0 * (1 - ramp)
             return (bx - back * math.cos(bth), by - back * math.sin(bth), bth)
         p, v = self.free[rid](t)
         return (p[0], p[1], math.atan2(v[1], v[0]))

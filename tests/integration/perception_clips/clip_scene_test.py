@@ -30,8 +30,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 RENDER = os.path.join(HERE, "..", "..", "equipment", "clip_render.py")
 FLOOR_MARKERS = ["30,100,100,0", "31,2100,100,0", "32,2100,1700,0", "33,100,1700,0"]
 MARKER_MM = {"a": 70, "b": 50, "c": 70}
-# The robots' plates: the marker + 1.5 mm of white each side, at least the e-puck's 70 mm top.
-PLATE_MM = {"a": 73, "b": 70, "c": 73}
+# The robots' plates: the marker printed to the edge, at least the e-puck's 70 mm top.
+PLATE_MM = {"a": 70, "b": 70, "c": 70}
 PARKED = [(3, 4), (7, 8), (9, 10)]
 FPS = 50.0
 HEADING_AFTER_FRAMES = 50
@@ -61,6 +61,7 @@ class Score:
         self.total = self.found = 0
         self.sq_pos = self.sq_head = 0.0
         self.n_head = 0
+        self.max_pos = 0.0
         self.far = []  # MEASURED away from its own truth
 
     def rms_mm(self):
@@ -73,7 +74,8 @@ class Score:
         return 100.0 * self.found / self.total if self.total else 0.0
 
     def line(self):
-        return (f"{self.pct():.2f} % ({self.found}/{self.total}), {self.rms_mm():.3f} mm rms, "
+        return (f"{self.pct():.2f} % ({self.found}/{self.total}), {self.rms_mm():.3f} mm rms "
+                f"(max {self.max_pos:.2f}), "
                 f"{self.rms_deg():.3f} deg rms, {len(self.far)} measured away from the truth")
 
 
@@ -96,6 +98,7 @@ def score(truth, tracked, kind, heading_after, radius_mm):
             continue
         s.found += 1
         s.sq_pos += d * d
+        s.max_pos = max(s.max_pos, d)
         if frame >= heading_after:
             s.sq_head += wrap_pi(th - float(t["theta_rad"])) ** 2
             s.n_head += 1
@@ -177,14 +180,14 @@ def main():
 
     truth = read_poses(os.path.join(d, "truth.csv"))
     tracked = read_poses(out)
-    # The scene has what it is named for: the parked pairs' plates touch (centres 81-88 mm
-    # apart for 70 mm markers, 78-85 for the 70 mm plates of 50 mm markers) from 1 s on.
+    # The scene has what it is named for: the parked pairs' plates touch, centres 81-88 mm
+    # apart, from 1 s on (with 70 mm markers, their black borders touch).
     for k in range(int(FPS), a.frames):
         for i, j in PARKED:
             ti, tj = truth[(k, i)], truth[(k, j)]
             dist = math.hypot(float(ti["x_mm"]) - float(tj["x_mm"]),
                               float(ti["y_mm"]) - float(tj["y_mm"]))
-            if not plate + 8 <= dist <= plate + 15:
+            if not 81 <= dist <= 88:
                 check(False, f"frame {k}: robots {i} and {j} are {dist:.1f} mm apart, not parked "
                       "in contact")
                 break
