@@ -712,21 +712,10 @@ def draw_blurred(canvas, optics, times, draw, footprint):
     base = canvas[ya:yb, xa:xb].copy()
     acc = np.zeros_like(base)
     for tt in times:
-        sub = _SubCanvas(canvas, xa, ya, xb, yb, base)
-        draw(sub.full, tt)
-        acc += sub.region()
+        canvas[ya:yb, xa:xb] = base  # the region as it was, then the body at this instant
+        draw(canvas, tt)
+        acc += canvas[ya:yb, xa:xb]
     canvas[ya:yb, xa:xb] = acc / len(times)
-
-
-class _SubCanvas:
-    """The canvas with its region [ya:yb, xa:xb] reset to `base` before each instant."""
-
-    def __init__(self, canvas, xa, ya, xb, yb, base):
-        self.full, self.xa, self.ya, self.xb, self.yb = canvas, xa, ya, xb, yb
-        canvas[ya:yb, xa:xb] = base
-
-    def region(self):
-        return self.full[self.ya:self.yb, self.xa:self.xb]
 
 
 def main():
