@@ -122,8 +122,7 @@ def main():
             print("FAILED: " + what)
 
     try:
-        import cv2  # noqa: F401  (the renderer's; checked here for a clear skip)
-        import numpy  # noqa: F401
+        import cv2  # the renderer's, and the contact check below
     except ImportError as e:
         msg = (f"clip_scene_test: OpenCV for Python is missing ({e}): install python3-opencv "
                "(./brids deps)")
@@ -191,6 +190,22 @@ def main():
                 check(False, f"frame {k}: robots {i} and {j} are {dist:.1f} mm apart, not parked "
                       "in contact")
                 break
+    # With 70 mm markers the pairs touch black to black: OpenCV's detector alone, its defaults
+    # on the whole frame, misses a parked robot in some of 10 contact frames (50 mm markers on
+    # 70 mm plates keep 20 mm of white between them: no such check).
+    dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_1000)
+    step = max((a.frames - int(FPS)) // 10, 1)
+    sampled = list(range(int(FPS), a.frames, step))[:10]
+    missing_one = 0
+    for k in sampled:
+        image = cv2.imread(os.path.join(d, "frames", f"f_{k:05d}.png"), cv2.IMREAD_GRAYSCALE)
+        _, found, _ = cv2.aruco.detectMarkers(image, dictionary)
+        found = set() if found is None else set(found.ravel().tolist())
+        missing_one += any(r not in found for pr in PARKED for r in pr)
+    print(f"scene {a.scene}: OpenCV's detector alone misses a parked robot in {missing_one} of "
+          f"{len(sampled)} contact frames")
+    if marker == 70:
+        check(missing_one > 0, "the detector alone finds every parked robot: no hard contact")
     # The herder (robot 5) touches the beetle's tail (17 mm behind its body origin, the
     # origin 0.9 mm behind the silhouette's centroid) with its 35 mm disc for part of the clip.
     touching = sum(1 for k in range(a.frames) if math.hypot(
