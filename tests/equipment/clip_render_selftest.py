@@ -17,8 +17,10 @@ try:
     import numpy as np
     import cv2
 except ImportError as e:
-    print(f"clip_render_selftest: needs python3-opencv ({e}): SKIPPED")
-    sys.exit(1 if os.environ.get("CI") else 77)
+    ci = bool(os.environ.get("CI"))
+    print(f"clip_render_selftest: needs python3-opencv ({e}): "
+          + ("CI is set, so this is a failure" if ci else "SKIPPED"))
+    sys.exit(1 if ci else 77)
 
 import clip_render as cr  # noqa: E402
 
