@@ -1,7 +1,7 @@
 # coordinator/: expertise measures, merge strategies, episode orchestration (and its node).
 brids_library(brids_coordination
   SOURCES expertise.cpp merge.cpp coordinator.cpp episode_report.cpp checkpoint.cpp
-    episode_collection.cpp
+    episode_collection.cpp frame_stall.cpp
   DEPS brids_learning brids_fuzzy brids_config brids_core brids_record_proto brids_durable_file)
 
 brids_test(brids_coordination_unit_tests

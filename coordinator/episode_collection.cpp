@@ -20,12 +20,25 @@ bool NeverObserved(const agents::EpisodeStats& s, std::uint32_t unobserved_frame
 }
 
 EpisodeCollection::EpisodeCollection(std::uint32_t episode, std::uint32_t agents,
-                                     std::vector<std::uint32_t> taking_part,
-                                     std::chrono::duration<double> timeout)
-    : episode_(episode), agents_(agents), taking_part_(std::move(taking_part)), timeout_(timeout) {}
+                                     std::vector<std::uint32_t> taking_part, Timeouts timeouts,
+                                     TimePoint started)
+    : episode_(episode),
+      agents_(agents),
+      taking_part_(std::move(taking_part)),
+      timeout_(timeouts.collect),
+      stall_(timeouts.frame_stall, started) {}
+
+void EpisodeCollection::Frame(std::uint32_t number, TimePoint now) {
+  if (phase_ == Phase::kRunning) stall_.Frame(number, now);
+}
+
+void EpisodeCollection::EStop(bool engaged, TimePoint now) {
+  if (phase_ == Phase::kRunning) stall_.EStop(engaged, now);
+}
 
 void EpisodeCollection::FinalFrame(const EpisodeOutcome& outcome, TimePoint now) {
-  if (outcome_) return;  // the first one counts (a final frame written again is the same)
+  // The first one counts (a final frame written again is the same); none after a stall.
+  if (outcome_ || Settled()) return;
   outcome_ = outcome;
   final_at_ = now;
 }
@@ -46,7 +59,7 @@ void EpisodeCollection::Gone(std::uint32_t agent) {
 }
 
 bool EpisodeCollection::Settled() const {
-  return phase_ == Phase::kComplete || phase_ == Phase::kTimedOut;
+  return phase_ == Phase::kComplete || phase_ == Phase::kTimedOut || phase_ == Phase::kStalled;
 }
 
 bool EpisodeCollection::TakesPart(std::uint32_t agent) const {
@@ -63,7 +76,7 @@ std::string EpisodeCollection::Missing(std::uint32_t agent) const {
 
 EpisodeCollection::Phase EpisodeCollection::Update(TimePoint now) {
   if (Settled()) return phase_;
-  if (!outcome_) return phase_ = Phase::kRunning;
+  if (!outcome_) return phase_ = stall_.Stalled(now) ? Phase::kStalled : Phase::kRunning;
   const bool all_in = std::all_of(taking_part_.begin(), taking_part_.end(), [&](auto id) {
     return Missing(id).empty() || gone_.count(id) != 0;
   });
@@ -73,13 +86,13 @@ EpisodeCollection::Phase EpisodeCollection::Update(TimePoint now) {
 }
 
 std::optional<EpisodeCollection::TimePoint> EpisodeCollection::deadline() const {
-  if (!outcome_) return std::nullopt;
+  if (!outcome_) return phase_ == Phase::kRunning ? stall_.deadline() : std::nullopt;
   return final_at_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(timeout_);
 }
 
 bool EpisodeCollection::Scored(std::uint32_t agent) const {
   const auto s = stats_.find(agent);
-  return TakesPart(agent) && Missing(agent).empty() &&
+  return phase_ != Phase::kStalled && TakesPart(agent) && Missing(agent).empty() &&
          !NeverObserved(s->second.stats, s->second.unobserved_frames);
 }
 
@@ -99,6 +112,10 @@ std::vector<AbsentAgent> EpisodeCollection::Absent() const {
     const std::string missing = Missing(id);
     if (!TakesPart(id)) {
       why = "it was down when the episode started (not listed in its START)";
+    } else if (phase_ == Phase::kStalled) {
+      why = "the episode stalled before its final frame (no new frame for " +
+            Fixed1(stall_.timeout().count()) +
+            " s, runtime.frame_stall_timeout_s), so no one is scored";
     } else if (missing.empty()) {
       const Stats& s = stats_.at(id);
       why = "no observation: " + (s.remark.empty() ? "it saw nothing in the episode" : s.remark);
@@ -125,6 +142,8 @@ EpisodeRecord EpisodeCollection::Record(std::uint64_t seed, const std::string& s
     r.arrival_iteration = outcome_->arrival_iteration;
     r.iterations = outcome_->iterations;
     r.mean_goal_distance_mm = outcome_->mean_goal_distance_mm;
+  } else {
+    r.iterations = stall_.newest().value_or(0);  // stalled: the frames it got
   }
   r.shared = !out.merged.empty();
   r.agents = out.agents;
@@ -143,7 +162,20 @@ EpisodeRecord EpisodeCollection::Record(std::uint64_t seed, const std::string& s
 
 std::string EpisodeCollection::Waiting(TimePoint now) const {
   const std::string episode = "Episode " + std::to_string(episode_);
-  if (!outcome_) return episode + " is waiting for its final frame.";
+  if (!outcome_) {
+    const std::string newest = stall_.newest()
+                                   ? "frame " + std::to_string(*stall_.newest()) + " is its newest"
+                                   : "no frame of it yet";
+    const std::string limit =
+        "runtime.frame_stall_timeout_s " + Fixed1(stall_.timeout().count()) + " s";
+    if (!stall_.deadline()) {
+      return episode + " is waiting for its final frame (" + newest +
+             "; an e-stop is engaged, so " + limit + " does not run).";
+    }
+    const double left = std::chrono::duration<double>(*stall_.deadline() - now).count();
+    return episode + " is waiting for its final frame (" + newest + "; " +
+           Fixed1(std::max(0.0, left)) + " s left of " + limit + ").";
+  }
   std::string who;
   for (std::uint32_t id : taking_part_) {
     const std::string missing = Missing(id);

@@ -5,11 +5,15 @@
 //
 // Phases and transitions (all in Update):
 //   kRunning     -> kCollecting   the final frame is in
+//   kRunning     -> kStalled      no new frame for frame_stall_timeout while no e-stop is
+//                                 engaged (FrameStallClock): the frame writer is stalled
 //   kCollecting  -> kComplete     every taking-part learner contributed (statistics and table)
 //                                 or is gone (its statistics writer lost liveliness)
 //   kCollecting  -> kTimedOut     collect_timeout after the final frame, some still missing
-// kComplete and kTimedOut are final (what arrives later is not taken): Absent() then names
-// every learner of the deployment that is not scored, each with one sentence saying why.
+// kComplete, kTimedOut and kStalled are final (what arrives later is not taken): Absent() then
+// names every learner of the deployment that is not scored, each with one sentence saying why.
+// A stalled episode scores no one (the node writes ABORT: every learner puts its table back to
+// the episode's start), so every taking-part learner is absent with the stall as its reason.
 //
 // A learner whose statistics say it never observed anything (iterations 0 and
 // unobserved_frames > 0: its robot or the insect was never seen during the episode) is not
@@ -27,6 +31,7 @@
 #include <vector>
 
 #include "coordinator/coordinator.hpp"
+#include "coordinator/frame_stall.hpp"
 
 namespace brids::coordinator {
 
@@ -46,13 +51,22 @@ struct AbsentAgent {
 class EpisodeCollection {
  public:
   using TimePoint = std::chrono::steady_clock::time_point;
-  enum class Phase { kRunning, kCollecting, kComplete, kTimedOut };
+  enum class Phase { kRunning, kCollecting, kComplete, kTimedOut, kStalled };
+  struct Timeouts {
+    std::chrono::duration<double> collect;      // runtime.collect_timeout_s
+    std::chrono::duration<double> frame_stall;  // runtime.frame_stall_timeout_s
+  };
 
   // 'agents': the deployment's learners 1..agents; 'taking_part': those listed in START
-  // (the others are absent: down when it started).
+  // (the others are absent: down when it started); 'started': when START was written (the
+  // stall clock runs from there).
   EpisodeCollection(std::uint32_t episode, std::uint32_t agents,
-                    std::vector<std::uint32_t> taking_part, std::chrono::duration<double> timeout);
+                    std::vector<std::uint32_t> taking_part, Timeouts timeouts, TimePoint started);
 
+  // A frame of this episode numbered 'number' (the final one included): the stall clock.
+  void Frame(std::uint32_t number, TimePoint now);
+  // The e-stop as of 'now' (call after every wake): engaged, the stall clock does not run.
+  void EStop(bool engaged, TimePoint now);
   void FinalFrame(const EpisodeOutcome& outcome, TimePoint now);
   // The newest statistics / table of 'agent' for this episode replace earlier ones.
   // 'unobserved_frames' and 'remark' as the learner sent them (wire::EpisodeStats).
@@ -67,11 +81,14 @@ class EpisodeCollection {
   [[nodiscard]] Phase phase() const { return phase_; }
   [[nodiscard]] std::uint32_t episode() const { return episode_; }
   [[nodiscard]] const std::optional<EpisodeOutcome>& outcome() const { return outcome_; }
-  // When the collection gives up on the missing learners (nullopt before the final frame).
+  [[nodiscard]] const FrameStallClock& stall() const { return stall_; }
+  // When the phase changes if nothing arrives: kRunning, the stall deadline (nullopt while an
+  // e-stop is engaged); kCollecting, when the collection gives up on the missing learners.
   [[nodiscard]] std::optional<TimePoint> deadline() const;
 
-  // kComplete or kTimedOut: the scored learners' contributions in agent-id order (pointing
-  // into this object's tables), and every other learner of the deployment with its reason.
+  // kComplete, kTimedOut or kStalled: the scored learners' contributions in agent-id order
+  // (pointing into this object's tables), and every other learner of the deployment with its
+  // reason.
   [[nodiscard]] std::vector<Contribution> Contributions() const;
   [[nodiscard]] std::vector<AbsentAgent> Absent() const;
 
@@ -81,12 +98,13 @@ class EpisodeCollection {
                                      std::uint32_t interrupted_attempts) const;
 
   // One sentence for the periodic progress line while it waits, e.g. "Episode 2 is waiting
-  // for its final frame." or "Episode 2 has its final frame and waits for agent 3's
+  // for its final frame (frame 9 is its newest; 21.0 s left of runtime.frame_stall_timeout_s
+  // 30.0 s)." or "Episode 2 has its final frame and waits for agent 3's
   // statistics and Q-table (4.0 s left of runtime.collect_timeout_s 10.0 s)."
   [[nodiscard]] std::string Waiting(TimePoint now) const;
 
  private:
-  [[nodiscard]] bool Settled() const;  // kComplete or kTimedOut: nothing more is taken
+  [[nodiscard]] bool Settled() const;  // a final phase: nothing more is taken
   [[nodiscard]] bool Scored(std::uint32_t agent) const;
   [[nodiscard]] bool TakesPart(std::uint32_t agent) const;
   [[nodiscard]] std::string Missing(std::uint32_t agent) const;  // "" when it contributed
@@ -94,7 +112,8 @@ class EpisodeCollection {
   std::uint32_t episode_;
   std::uint32_t agents_;
   std::vector<std::uint32_t> taking_part_;
-  std::chrono::duration<double> timeout_;
+  std::chrono::duration<double> timeout_;  // collect
+  FrameStallClock stall_;
   Phase phase_ = Phase::kRunning;
   std::optional<EpisodeOutcome> outcome_;
   TimePoint final_at_{};

@@ -17,22 +17,109 @@ agents::EpisodeStats StatsOf(std::uint32_t iterations) {
   return s;
 }
 
-// Agents 1..3 all take part; a 10 s deadline.
-EpisodeCollection ThreeAgents() { return EpisodeCollection(2, 3, {1, 2, 3}, 10s); }
+// Agents 1..3 all take part; a 10 s collection deadline, a 30 s stall deadline, START 5 s
+// before the final frame.
+EpisodeCollection ThreeAgents() { return EpisodeCollection(2, 3, {1, 2, 3}, {10s, 30s}, t0 - 5s); }
 
 void Contribute(EpisodeCollection& c, std::uint32_t id, std::uint32_t iterations = 50) {
   c.Statistics(id, StatsOf(iterations));
   c.Table(id, agents::QTable(4, 2));
 }
 
-TEST(EpisodeCollection, RunsUntilTheFinalFrameWhateverElseIsIn) {
+TEST(EpisodeCollection, RunsUntilTheFinalFrameWhateverElseIsInWhileFramesCome) {
   auto c = ThreeAgents();
   for (std::uint32_t id : {1u, 2u, 3u}) Contribute(c, id);
-  EXPECT_EQ(c.Update(t0 + 1h), Phase::kRunning);  // no deadline before the final frame
+  EXPECT_EQ(c.Waiting(t0 - 5s),
+            "Episode 2 is waiting for its final frame (no frame of it yet; 30.0 s left of "
+            "runtime.frame_stall_timeout_s 30.0 s).");
+  std::uint32_t frame = 0;
+  for (auto t = t0; t < t0 + 1h; t += 20s) {  // a frame every 20 s: slow, never stalled
+    c.Frame(frame++, t);
+    EXPECT_EQ(c.Update(t + 19s), Phase::kRunning);
+  }
+  EXPECT_EQ(c.deadline(), t0 + 1h + 30s - 20s);  // the newest frame's + 30 s
+  EXPECT_EQ(c.Waiting(t0 + 1h),
+            "Episode 2 is waiting for its final frame (frame 179 is its newest; 10.0 s left of "
+            "runtime.frame_stall_timeout_s 30.0 s).");
+  c.FinalFrame({17, 40, 123.5}, t0 + 1h);
+  EXPECT_EQ(c.Update(t0 + 1h), Phase::kComplete);
+}
+
+TEST(FrameStallClock, StallsAtTheTimeoutAfterTheStartOrTheNewestFrame) {
+  FrameStallClock s(2s, t0);
+  EXPECT_EQ(s.deadline(), t0 + 2s);
+  EXPECT_FALSE(s.Stalled(t0 + 1999ms));
+  EXPECT_TRUE(s.Stalled(t0 + 2s));  // no frame since the START
+  FrameStallClock f(2s, t0);
+  EXPECT_TRUE(f.Frame(0, t0 + 1s));
+  EXPECT_FALSE(f.Stalled(t0 + 2500ms));  // frame 0 reset it
+  EXPECT_TRUE(f.Frame(1, t0 + 2500ms));
+  EXPECT_FALSE(f.Frame(1, t0 + 4s));  // written again: no progress
+  EXPECT_FALSE(f.Frame(0, t0 + 4s));  // older: no progress
+  EXPECT_EQ(f.newest(), 1u);
+  EXPECT_FALSE(f.Stalled(t0 + 4499ms));
+  EXPECT_TRUE(f.Stalled(t0 + 4500ms));  // 2 s after frame 1
+}
+
+TEST(FrameStallClock, NeverStallsWhileAnEStopIsEngagedAndRestartsOnItsRelease) {
+  FrameStallClock s(2s, t0);
+  s.Frame(0, t0);
+  s.EStop(true, t0 + 1500ms);  // 1.5 s of the 2 s gone
+  EXPECT_TRUE(s.estopped());
+  EXPECT_FALSE(s.deadline().has_value());
+  for (auto t = t0; t <= t0 + 24h; t += 1h) {
+    s.EStop(true, t0 + 1500ms);  // still engaged on every wake
+    EXPECT_FALSE(s.Stalled(t)) << "stalled under the e-stop";
+  }
+  s.EStop(false, t0 + 24h);  // released: the whole timeout again, not the 0.5 s left
+  EXPECT_EQ(s.deadline(), t0 + 24h + 2s);
+  EXPECT_FALSE(s.Stalled(t0 + 24h + 1999ms));
+  EXPECT_TRUE(s.Stalled(t0 + 24h + 2s));
+  s.EStop(false, t0 + 24h + 5s);  // a later "not engaged" does not restart it again
+  EXPECT_TRUE(s.Stalled(t0 + 24h + 5s));
+  s.Frame(1, t0 + 24h + 5s);  // a frame does
+  EXPECT_FALSE(s.Stalled(t0 + 24h + 6s));
+}
+
+TEST(EpisodeCollection, AStalledEpisodeEndsWithEveryTakingPartLearnerAbsentForTheStall) {
+  EpisodeCollection c(3, 3, {1, 2}, {10s, 30s}, t0);  // agent 3 down at START
+  c.Frame(0, t0 + 1s);
+  c.Frame(9, t0 + 2s);
+  c.EStop(true, t0 + 3s);
+  EXPECT_EQ(c.Update(t0 + 1h), Phase::kRunning);  // an hour under the e-stop
   EXPECT_FALSE(c.deadline().has_value());
-  EXPECT_EQ(c.Waiting(t0), "Episode 2 is waiting for its final frame.");
-  c.FinalFrame({17, 40, 123.5}, t0);
-  EXPECT_EQ(c.Update(t0), Phase::kComplete);
+  EXPECT_EQ(c.Waiting(t0 + 1h),
+            "Episode 3 is waiting for its final frame (frame 9 is its newest; an e-stop is "
+            "engaged, so runtime.frame_stall_timeout_s 30.0 s does not run).");
+  c.EStop(false, t0 + 1h);
+  Contribute(c, 1);  // (cannot happen before a final frame; not scored if it did)
+  EXPECT_EQ(c.Update(t0 + 1h + 29s), Phase::kRunning);
+  EXPECT_EQ(c.Update(t0 + 1h + 30s), Phase::kStalled);
+  c.FinalFrame({std::nullopt, 60, 200.0}, t0 + 1h + 31s);  // too late: it stays stalled
+  EXPECT_EQ(c.Update(t0 + 1h + 31s), Phase::kStalled);
+  EXPECT_FALSE(c.outcome().has_value());
+  EXPECT_FALSE(c.deadline().has_value());
+  EXPECT_TRUE(c.Contributions().empty());
+  const std::string stalled =
+      "the episode stalled before its final frame (no new frame for 30.0 s, "
+      "runtime.frame_stall_timeout_s), so no one is scored";
+  EXPECT_EQ(c.Absent(),
+            (std::vector<AbsentAgent>{
+                {1, stalled},
+                {2, stalled},
+                {3, "it was down when the episode started (not listed in its START)"}}));
+  const EpisodeRecord r = c.Record(5, "equal", {}, 0);
+  EXPECT_EQ(r.iterations, 9u);  // the frames it got
+  EXPECT_FALSE(r.arrival_iteration.has_value());
+  EXPECT_TRUE(r.agents.empty());
+  EXPECT_EQ(r.absent_agent_ids, (std::vector<std::uint32_t>{1, 2, 3}));
+}
+
+TEST(EpisodeCollection, TheFinalFrameEndsTheStallClock) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 60, 200.0}, t0);
+  EXPECT_EQ(c.Update(t0 + 9s), Phase::kCollecting);  // 14 s after START: not stalled
+  EXPECT_EQ(c.Update(t0 + 1h), Phase::kTimedOut);    // the collection's deadline, not a stall
 }
 
 TEST(EpisodeCollection, CompleteWhenEveryoneContributedNoAbsentees) {
@@ -71,7 +158,7 @@ TEST(EpisodeCollection, DeadlineRecordsTheSilentLearnerAbsentWithTheReason) {
 }
 
 TEST(EpisodeCollection, ReasonsNameWhatWasMissing) {
-  EpisodeCollection c(4, 4, {1, 2, 3}, 2.5s);  // agent 4 down at START
+  EpisodeCollection c(4, 4, {1, 2, 3}, {2.5s, 30s}, t0);  // agent 4 down at START
   c.FinalFrame({std::nullopt, 60, 200.0}, t0);
   c.Table(1, agents::QTable(4, 2));  // no statistics
   c.Gone(2);                         // gone: not waited for

@@ -37,6 +37,8 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       // arriving after the agent's own must not replace it before it is taken.
       stats_(ctx.MakeReader(dds::kEpisodeStatsTopic, kContributionDepth)),
       tables_(ctx.MakeReader(dds::kQTableTopic, kContributionDepth)),
+      real_time_(ctx.config().runtime().mode() == config::Runtime::REAL_TIME),
+      estop_(ctx, "the coordinator's frame-stall clock"),
       waitset_(ctx.MakeWaitSet()),
       checkpoint_file_(out_dir_.empty() ? std::filesystem::path()
                                         : std::filesystem::path(out_dir_) / "coordinator.ckpt"),
@@ -47,10 +49,8 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
   waitset_.AttachData(stats_);
   waitset_.AttachStatus(stats_);  // an agent's writer dying wakes it
   waitset_.AttachData(tables_);
-  if (ctx.config().runtime().mode() == config::Runtime::REAL_TIME) {
-    operator_.emplace(ctx.MakeReader(dds::kOperatorTopic));
-    waitset_.AttachData(*operator_);
-  } else {
+  estop_.AttachTo(waitset_);  // an e-stop or an operator command wakes it
+  if (!real_time_) {
     waitset_.AttachStatus(frames_);  // the simulator's frame writer dying wakes it
     if (ctx.config().perception().in_the_loop()) {
       truth_.emplace(ctx.MakeReader(dds::kTruthTopic));
@@ -80,15 +80,13 @@ bool CoordinatorNode::WaitForOperatorStart(std::uint32_t episode) {
   ctx_.log().info("episode {}: waiting for the operator (START_EPISODE on brids/operator)",
                   episode);
   while (!ctx_.StopRequested()) {
-    for (auto& s : operator_->Take()) {
-      if (!s.info.valid) continue;
-      if (s.data.command == wire::OperatorCommandKind::kStartEpisode) {
-        ctx_.log().info("episode {}: started by operator {}", episode, s.data.source_id);
+    for (const wire::OperatorCommand& c : estop_.Update()) {
+      if (c.command == wire::OperatorCommandKind::kStartEpisode) {
+        ctx_.log().info("episode {}: started by operator {}", episode, c.source_id);
         return true;
       }
-      if (s.data.command == wire::OperatorCommandKind::kAbortEpisode) {
-        ctx_.log().warn("operator {}: ABORT_EPISODE with no episode running: ignored",
-                        s.data.source_id);
+      if (c.command == wire::OperatorCommandKind::kAbortEpisode) {
+        ctx_.log().warn("operator {}: ABORT_EPISODE with no episode running: ignored", c.source_id);
       }
     }
     waitset_.Wait(dds::In(1s));
@@ -305,8 +303,12 @@ bool CoordinatorNode::OfEpisode(const char* what, std::int32_t agent, std::uint3
 
 CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode) {
   std::vector<std::uint32_t> taking_part(taking_part_.begin(), taking_part_.end());
-  collection_.emplace(episode, agents_, std::move(taking_part),
-                      std::chrono::duration<double>(ctx_.config().runtime().collect_timeout_s()));
+  const auto& rt = ctx_.config().runtime();
+  collection_.emplace(
+      episode, agents_, std::move(taking_part),
+      EpisodeCollection::Timeouts{std::chrono::duration<double>(rt.collect_timeout_s()),
+                                  std::chrono::duration<double>(rt.frame_stall_timeout_s())},
+      std::chrono::steady_clock::now());
   EpisodeCollection& c = *collection_;
   last_frame_ = 0;
   auto last_log = std::chrono::steady_clock::now();
@@ -315,6 +317,7 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
       if (!s.info.valid || s.data.episode != episode) continue;
       frame_writers_.seen.insert(s.info.publication);
       last_frame_ = std::max(last_frame_, s.data.number);
+      c.Frame(s.data.number, std::chrono::steady_clock::now());
       if (s.data.truncated || s.data.terminated) {
         EpisodeOutcome o;
         if (s.data.arrival_frame != 0) o.arrival_iteration = s.data.arrival_frame;
@@ -329,8 +332,10 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
           truth_writers_.seen.insert(s.info.publication);
       }
     }
+    const auto commands = estop_.Update();
+    c.EStop(estop_.engaged(), std::chrono::steady_clock::now());
     const bool final_in = c.outcome().has_value();
-    const char* lost = operator_ || final_in ? nullptr : SimulatorGone();
+    const char* lost = real_time_ || final_in ? nullptr : SimulatorGone();
     if (lost != nullptr) {
       ctx_.log().warn(
           "episode {}: the {} writer lost liveliness) after frame {}: the attempt is discarded "
@@ -339,22 +344,20 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
       WriteControl(episode, wire::EpisodePhase::kAbort);
       return Collected::kInterrupted;
     }
-    if (operator_) {
-      for (auto& s : operator_->Take()) {
-        if (!s.info.valid) continue;
-        if (s.data.command == wire::OperatorCommandKind::kAbortEpisode && !final_in) {
-          WriteControl(episode, wire::EpisodePhase::kAbort);
-          ++aborted_attempts_;
-          ctx_.log().info(
-              "episode {} aborted by operator {}: discarded (not scored, merged or recorded); "
-              "the next START runs it again",
-              episode, s.data.source_id);
-          return Collected::kAborted;
-        }
-        if (s.data.command == wire::OperatorCommandKind::kStartEpisode) {
-          ctx_.log().warn("operator {}: START_EPISODE while episode {} runs: ignored",
-                          s.data.source_id, episode);
-        }
+    for (const wire::OperatorCommand& o : commands) {
+      if (!real_time_) break;  // (lockstep: the operator starts and aborts nothing)
+      if (o.command == wire::OperatorCommandKind::kAbortEpisode && !final_in) {
+        WriteControl(episode, wire::EpisodePhase::kAbort);
+        ++aborted_attempts_;
+        ctx_.log().info(
+            "episode {} aborted by operator {}: discarded (not scored, merged or recorded); "
+            "the next START runs it again",
+            episode, o.source_id);
+        return Collected::kAborted;
+      }
+      if (o.command == wire::OperatorCommandKind::kStartEpisode) {
+        ctx_.log().warn("operator {}: START_EPISODE while episode {} runs: ignored", o.source_id,
+                        episode);
       }
     }
     table_writers_.Update(tables_);
@@ -414,6 +417,28 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
           "on without what is still missing.",
           episode, ctx_.config().runtime().collect_timeout_s());
     }
+    if (phase == EpisodeCollection::Phase::kStalled) {
+      const std::string writers = FrameWriters();
+      const double timeout_s = rt.frame_stall_timeout_s();
+      if (stalled_before_ && !c.stall().newest()) {
+        ctx_.log().error(
+            "Episode {} stalled before its first frame, right after episode {} stalled: {}'s {} "
+            "is alive but published no frame for {:.1f} s (runtime.frame_stall_timeout_s), so "
+            "the frame source is gone for good and the coordinator exits.",
+            episode, episode - 1, dds::kFrameTopic.name, writers, timeout_s);
+        return Collected::kFramesGone;
+      }
+      ctx_.log().warn(
+          "Episode {} stalled: no new frame on {} for {:.1f} s (runtime.frame_stall_timeout_s) "
+          "{} while its {} is alive and no e-stop is engaged, so the coordinator aborts it, "
+          "records it with its agents absent and goes on.",
+          episode, dds::kFrameTopic.name, timeout_s,
+          c.stall().newest() ? fmt::format("after frame {}", *c.stall().newest())
+                             : std::string("since its START"),
+          writers);
+      WriteControl(episode, wire::EpisodePhase::kAbort);
+      return Collected::kStalled;
+    }
     if (phase == EpisodeCollection::Phase::kComplete ||
         phase == EpisodeCollection::Phase::kTimedOut) {
       return Collected::kDone;
@@ -427,6 +452,17 @@ CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode
     waitset_.Wait(c.deadline() ? std::min(until, *c.deadline() + 1ms) : until);
   }
   return Collected::kStopped;
+}
+
+std::string CoordinatorNode::FrameWriters() {
+  frame_writers_.live.Update(frames_);
+  std::vector<std::string> handles;
+  for (dds_instance_handle_t h : frame_writers_.seen) {
+    if (frame_writers_.live.Alive(h)) handles.push_back(fmt::format("{:#x}", h));
+  }
+  if (handles.empty()) return "frame writer (none is matched)";
+  return fmt::format("{} (the simulator or tracker, publication {})",
+                     handles.size() == 1 ? "writer" : "writers", fmt::join(handles, ", "));
 }
 
 const char* CoordinatorNode::SimulatorGone() {
@@ -557,21 +593,22 @@ int CoordinatorNode::Run() {
   const auto start = std::chrono::steady_clock::now();
   std::uint32_t interrupted = 0;  // attempts of episode n cut off by a lost simulator
   for (std::uint32_t n = first; n <= episodes && !ctx_.StopRequested();) {
-    const bool resumed_mid_episode = operator_ && n == first && first > 1 && UnderWay(n);
-    if (operator_ && !resumed_mid_episode && !WaitForOperatorStart(n)) break;
+    const bool resumed_mid_episode = real_time_ && n == first && first > 1 && UnderWay(n);
+    if (real_time_ && !resumed_mid_episode && !WaitForOperatorStart(n)) break;
     taking_part_ = AgentsFor(n);
     ChooseWriters();
     frame_writers_.Start(frames_);
     if (truth_) truth_writers_.Start(*truth_);
     WriteControl(n, wire::EpisodePhase::kStart);
     const Collected got = CollectEpisode(n);
-    if (got == Collected::kStopped) break;
+    if (got == Collected::kStopped || got == Collected::kFramesGone) break;
     if (got == Collected::kAborted) continue;  // episode n again
     if (got == Collected::kInterrupted) {
       ++interrupted;
       if (!WaitForSimulator(n)) break;
       continue;  // episode n again, from its start
     }
+    stalled_before_ = got == Collected::kStalled;
     const auto collected = std::chrono::steady_clock::now();
     std::vector<Contribution> contributions = collection_->Contributions();
     EpisodeCoordinator::Outcome out;
@@ -581,11 +618,12 @@ int CoordinatorNode::Run() {
     const EpisodeRecord r =
         collection_->Record(coordinator_.EpisodeSeed(n), coordinator_.strategy().name(), out,
                             std::exchange(interrupted, 0));
-    for (std::size_t k = 0; k < r.absent_agent_ids.size(); ++k) {
+    // (a stalled episode's one line said why every agent is absent)
+    for (std::size_t k = 0; k < r.absent_agent_ids.size() && !stalled_before_; ++k) {
       ctx_.log().warn("Episode {} is recorded without agent {}: {}.", n, r.absent_agent_ids[k],
                       r.absent_reasons[k]);
     }
-    if (!r.absent_agent_ids.empty()) {
+    if (!r.absent_agent_ids.empty() && !stalled_before_) {
       ctx_.log().warn("episode {}: completed without agents {} (absent); merged over the other {}",
                       n, fmt::join(r.absent_agent_ids, ", "), r.agents.size());
     }

@@ -39,6 +39,14 @@
 // next episode is under way (its frames arrive), it is collected without waiting for the
 // operator's START_EPISODE, which was given to the coordinator that died.
 //
+// A stalled frame writer (alive, so liveliness never fires, but no new brids/frame of episode
+// n for runtime.frame_stall_timeout_s while no e-stop is latched on brids/estop; time under an
+// e-stop does not count, FrameStallClock): the coordinator logs one line naming the topic and
+// the writer, writes ABORT n (every node drops the attempt; the agents put their tables back to
+// n's start), records n with every taking-part agent absent for the stall (no one scored or
+// merged) and starts n+1. When n+1 then stalls before its first frame, the frame source is gone
+// for good: one error line, exit 1 (the checkpoint holds n, so a restart resumes after it).
+//
 // REAL_TIME: episode n starts on an OperatorCommand START_EPISODE on brids/operator (any
 // source: teleop, CLI), or at once with runtime.auto_start. It ends on the frame writer's
 // final frame (terminated = arrival, truncated = iteration cap or runtime.episode_timeout_s).
@@ -57,6 +65,7 @@
 #include "coordinator/checkpoint.hpp"
 #include "coordinator/coordinator.hpp"
 #include "coordinator/episode_collection.hpp"
+#include "idl/dds/estop.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 #include "idl/dds/writer_liveness.hpp"
@@ -86,7 +95,9 @@ class CoordinatorNode {
   // arrive within 2 s — it is under way (the operator started it before this process did), so
   // it is collected without waiting for another START_EPISODE.
   bool UnderWay(std::uint32_t episode);
-  enum class Collected { kDone, kAborted, kInterrupted, kStopped };
+  // kStalled: recorded (no one scored) after runtime.frame_stall_timeout_s without a new frame;
+  // kFramesGone: it stalled before its first frame right after a stalled episode.
+  enum class Collected { kDone, kStalled, kAborted, kInterrupted, kFramesGone, kStopped };
   // Collects the episode's outcome and contributions (REAL_TIME: or the operator's abort).
   // True for a sample of 'episode'; a later one is rejected (logged, counted), an earlier one
   // (past episode 0, the agents' announcements) logged as stale; neither is used.
@@ -97,6 +108,9 @@ class CoordinatorNode {
   // loop likewise for its truth (the frames are the tracker's). Which node and writer, for
   // the log line ("simulator is gone (its frame", ...); nullptr while both are there.
   const char* SimulatorGone();
+  // The live writers of this episode's frames, for a log line: "writer (the simulator or
+  // tracker, publication 0x1a2b)".
+  std::string FrameWriters();
   // After an interrupted attempt: waits for a live frame writer (and truth writer, in the
   // loop), dropping what arrives meanwhile (the partial attempt's frames and contributions);
   // false if stopped first or none came within runtime.start_timeout_s (one error line).
@@ -136,7 +150,10 @@ class CoordinatorNode {
   std::optional<dds::Reader<wire::Pose>> truth_;  // LOCKSTEP with perception in the loop
   dds::Reader<wire::EpisodeStats> stats_;
   dds::Reader<wire::QTable> tables_;
-  std::optional<dds::Reader<wire::OperatorCommand>> operator_;  // REAL_TIME
+  bool real_time_;  // runtime.mode REAL_TIME: the operator starts and aborts episodes
+  // brids/estop (the stall clock does not run while it is latched) and brids/operator (the
+  // operator's START and ABORT in REAL_TIME, and CLEAR_ESTOP).
+  dds::EStopWatch estop_;
   dds::WaitSet waitset_;
 
   std::optional<EpisodeCollection> collection_;  // the episode being collected
@@ -182,6 +199,7 @@ class CoordinatorNode {
   std::set<std::int32_t> reported_down_;
   std::uint64_t rejected_ = 0;
   std::uint32_t aborted_attempts_ = 0;
+  bool stalled_before_ = false;   // the last episode recorded stalled
   bool start_timed_out_ = false;  // the deployment was not up within runtime.start_timeout_s
 };
 

@@ -183,8 +183,8 @@ TEST(BridgeFaults, GarbageOnAnAsciiLinkCostsCyclesNotTimeoutsOrReconnects) {
 // (d) A silent 2 s outage (a Bluetooth link gone quiet; the e-puck1 keeps its wheel speeds)
 // while the robot drives at the wheel limit. The first command the robot gets after it is a
 // stop; the distance it drove from the outage start until its wheels stopped (the emulator's
-// own clock and pose) is within max_blind_travel_mm when that is set, and within the
-// figure BlindWheelLimit's formula gives for the uncapped wheel limit.
+// own clock and pose) is within max_blind_travel_mm when that is set, and within what the
+// wheel limit drives in the outage (the datasheet's step, kEpuckStepMm) when it is not.
 struct OutageCase {
   config::RobotLink::Protocol protocol;
   double max_blind_travel_mm;  // 0: uncapped, at the wheel limit
@@ -249,11 +249,12 @@ TEST_P(Outage, TheFirstCommandAfterASilentOutageIsAStopAndTheBlindTravelIsBounde
   ASSERT_TRUE(at_start && at_stop) << "no stop seen in the emulator's log";
   const double blind =
       std::hypot(at_stop->first - at_start->first, at_stop->second - at_start->second);
-  const double limit =
-      BlindWheelLimit(b, kEpuckStepMm) > 0 ? BlindWheelLimit(b, kEpuckStepMm) : wheel;
+  // The bound from the test's own figures, not from the bridge's BlindWheelLimit (a bug there
+  // must not move it): capped, the configured distance; uncapped, the wheel limit it drove at
+  // times the datasheet's step along the floor for the outage and 250 ms to resume.
   const double bound = GetParam().max_blind_travel_mm > 0
                            ? GetParam().max_blind_travel_mm
-                           : limit * kEpuckStepMm * (outage_s + 0.25);  // + 250 ms to resume
+                           : wheel * kEpuckStepMm * (outage_s + 0.25);
   std::printf(
       "%s, %.0f steps/s when the %.1f s outage began: drove %.1f mm blind, stopped "
       "%.0f ms after the outage ended (bound %.1f mm)\n",

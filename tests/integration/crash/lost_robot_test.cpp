@@ -70,16 +70,7 @@ class StandInPoseSource {
 
  private:
   void Pose(int entity, std::uint32_t episode, std::uint32_t frame) {
-    wire::Pose p;
-    p.entity_id = entity;
-    p.kind = entity == wire::kInsectEntityId ? wire::EntityKind::kInsect : wire::EntityKind::kRobot;
-    p.x_mm = entity == wire::kInsectEntityId ? 700.0 : 400.0 + 150.0 * entity;
-    p.y_mm = entity == wire::kInsectEntityId ? 600.0 : 400.0;
-    p.episode = episode;
-    p.frame = frame;
-    p.stamp_ns = dds::StampNowNs();
-    p.source = wire::PoseSource::kTracker;
-    poses_.Write(p);
+    poses_.Write(StandInPose(entity, episode, frame));
   }
   void Frame(std::uint32_t episode, std::uint32_t number, bool final) {
     wire::Frame f;

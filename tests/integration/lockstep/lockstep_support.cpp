@@ -128,6 +128,19 @@ bool WaitForAction(dds::Reader<wire::Action>& actions, std::int32_t agent, std::
       deadline, std::chrono::milliseconds(1));
 }
 
+wire::Pose StandInPose(int entity, std::uint32_t episode, std::uint32_t frame) {
+  wire::Pose p;
+  p.entity_id = entity;
+  p.kind = entity == wire::kInsectEntityId ? wire::EntityKind::kInsect : wire::EntityKind::kRobot;
+  p.x_mm = entity == wire::kInsectEntityId ? 700.0 : 400.0 + 150.0 * entity;
+  p.y_mm = entity == wire::kInsectEntityId ? 600.0 : 400.0;
+  p.episode = episode;
+  p.frame = frame;
+  p.stamp_ns = dds::StampNowNs();
+  p.source = wire::PoseSource::kTracker;
+  return p;
+}
+
 std::filesystem::path TestDir(const std::string& name) {
   const auto dir = std::filesystem::path(BRIDS_BINARY_DIR) / "test-out" / "lockstep" / name;
   std::filesystem::remove_all(dir);

@@ -72,6 +72,10 @@ pid_t StartedPid(const std::string& log, const std::string& label, int nth);
 bool WaitForAction(dds::Reader<wire::Action>& actions, std::int32_t agent, std::uint32_t episode,
                    std::uint32_t frame, dds::Deadline deadline);
 
+// A stand-in tracker's pose of 'entity' (robot N standing at (400 + 150 N, 400), the insect at
+// (700, 600)) for 'frame' of 'episode', stamped now: what a test that is the pose source writes.
+wire::Pose StandInPose(int entity, std::uint32_t episode, std::uint32_t frame);
+
 // A fresh directory for one test's files under BRIDS_BINARY_DIR/test-out/lockstep.
 std::filesystem::path TestDir(const std::string& name);
 
