@@ -80,6 +80,8 @@ class EpisodeCollection {
   Phase Update(TimePoint now);
   [[nodiscard]] Phase phase() const { return phase_; }
   [[nodiscard]] std::uint32_t episode() const { return episode_; }
+  // Those listed in START, in the order given.
+  [[nodiscard]] const std::vector<std::uint32_t>& taking_part() const { return taking_part_; }
   [[nodiscard]] const std::optional<EpisodeOutcome>& outcome() const { return outcome_; }
   [[nodiscard]] const FrameStallClock& stall() const { return stall_; }
   // When the phase changes if nothing arrives: kRunning, the stall deadline (nullopt while an

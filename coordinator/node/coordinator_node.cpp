@@ -3,17 +3,25 @@
 #include <spdlog/fmt/fmt.h>
 
 #include <algorithm>
-#include <chrono>
 #include <iostream>
 #include <utility>
 
 #include "agents/learning/state_space.hpp"
 #include "agents/node/learning_wire.hpp"
+#include "coordinator/coordinator_lines.hpp"
 #include "coordinator/episode_report.hpp"
 
 namespace brids::coordinator {
 
 using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;  // dds::Clock is the steady clock too
+
+namespace {
+dds::Deadline InSeconds(double s) {
+  return dds::In(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s)));
+}
+}  // namespace
 
 void CoordinatorNode::AddFlags(CLI::App& app, Flags& f) {
   app.add_option("--out", f.out_dir, "directory for episodes.csv (default: run.out_dir)");
@@ -40,11 +48,14 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       real_time_(ctx.config().runtime().mode() == config::Runtime::REAL_TIME),
       estop_(ctx, "the coordinator's frame-stall clock"),
       waitset_(ctx.MakeWaitSet()),
+      phase_(ctx.config().episode().episodes(),
+             [&ctx](const std::string& line) { ctx.log().debug("{}", line); }),
       checkpoint_file_(out_dir_.empty() ? std::filesystem::path()
                                         : std::filesystem::path(out_dir_) / "coordinator.ckpt"),
       run_(RunIdentity::Of(ctx.loaded_config())),
       stats_writers_(1, static_cast<std::int32_t>(agents_)),
-      table_writers_(1, static_cast<std::int32_t>(agents_)) {
+      table_writers_(1, static_cast<std::int32_t>(agents_)),
+      agent_writers_(agents_) {
   waitset_.AttachData(frames_);
   waitset_.AttachData(stats_);
   waitset_.AttachStatus(stats_);  // an agent's writer dying wakes it
@@ -59,6 +70,62 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
   }
 }
 
+int CoordinatorNode::Run() {
+  for (;;) {
+    if (ctx_.StopRequested()) phase_.Stop();
+    switch (phase_.phase()) {
+      case CoordinatorPhase::kDeploying:
+        Deploy();
+        break;
+      case CoordinatorPhase::kStarting:
+        Start();
+        break;
+      case CoordinatorPhase::kRunning:
+      case CoordinatorPhase::kCollecting:
+        Collect();
+        break;
+      case CoordinatorPhase::kInterrupted:
+        Interrupted();
+        break;
+      case CoordinatorPhase::kEnded:
+        return End();
+      case CoordinatorPhase::kFailed:
+      case CoordinatorPhase::kStopped:
+        return phase_.exit_code();
+    }
+  }
+}
+
+void CoordinatorNode::Deploy() {
+  bool timed_out = false;
+  if (!WaitForAgents(timed_out)) {
+    if (timed_out) phase_.DeploymentMissing();
+    return;  // (stopped: Run sees it)
+  }
+  phase_.DeploymentUp(ResumeOrStart());
+  run_start_ = Clock::now();
+}
+
+void CoordinatorNode::Start() {
+  const std::uint32_t n = phase_.episode();
+  const bool resumed_mid_episode = real_time_ && n == phase_.first() && n > 1 && UnderWay(n);
+  if (real_time_ && !resumed_mid_episode && !WaitForOperatorStart(n)) return;  // stopped
+  std::vector<std::uint32_t> taking_part = AgentsFor(n);
+  agent_writers_.Begin(taking_part);
+  frame_writers_.Start(frames_);
+  if (truth_) truth_writers_.Start(*truth_);
+  const auto& rt = ctx_.config().runtime();
+  collection_.emplace(
+      n, agents_, std::move(taking_part),
+      EpisodeCollection::Timeouts{std::chrono::duration<double>(rt.collect_timeout_s()),
+                                  std::chrono::duration<double>(rt.frame_stall_timeout_s())},
+      Clock::now());
+  last_frame_ = 0;
+  last_log_ = Clock::now();
+  WriteControl(n, wire::EpisodePhase::kStart);
+  phase_.Started();
+}
+
 void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase phase) {
   wire::EpisodeControl c;
   c.episode = episode;
@@ -66,7 +133,10 @@ void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase pha
   c.seed = coordinator_.EpisodeSeed(episode);
   c.strategy = coordinator_.strategy().name();
   c.stamp_ns = dds::StampNowNs();
-  if (phase == wire::EpisodePhase::kStart) c.agent_ids = taking_part_;
+  if (phase == wire::EpisodePhase::kStart) {
+    for (std::uint32_t id : collection_->taking_part())
+      c.agent_ids.push_back(static_cast<std::int32_t>(id));
+  }
   control_.Write(c);
   // Keep-last 1 (what a late joiner gets): the next control must not replace this one before
   // every reader has it.
@@ -98,7 +168,7 @@ bool CoordinatorNode::UnderWay(std::uint32_t episode) {
   bool running = false;
   dds::internal::PollUntil(
       [&] {
-        for (const auto& s : frames_.Read()) {  // read, not taken: CollectEpisode takes them
+        for (const auto& s : frames_.Read()) {  // read, not taken: Collect takes them
           running |=
               s.info.valid && s.data.episode == episode && !s.data.truncated && !s.data.terminated;
         }
@@ -112,29 +182,7 @@ bool CoordinatorNode::UnderWay(std::uint32_t episode) {
   return running;
 }
 
-namespace {
-// "agent 2", "agents 1 and 3", "agents 1, 2 and the simulator", "the simulator": 'ids' and then
-// 'nodes', the last two joined by "and".
-std::string MissingList(const std::vector<std::int32_t>& ids,
-                        const std::vector<std::string>& nodes) {
-  std::vector<std::string> items;
-  for (std::int32_t id : ids) items.push_back(std::to_string(id));
-  items.insert(items.end(), nodes.begin(), nodes.end());
-  std::string s = ids.empty() ? "" : ids.size() == 1 ? "agent " : "agents ";
-  for (std::size_t k = 0; k < items.size(); ++k) {
-    if (k > 0) s += k + 1 == items.size() ? " and " : ", ";
-    s += items[k];
-  }
-  return s;
-}
-
-dds::Deadline InSeconds(double s) {
-  return dds::In(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s)));
-}
-}  // namespace
-
-bool CoordinatorNode::WaitForAgents() {
+bool CoordinatorNode::WaitForAgents(bool& timed_out) {
   // Every agent writes its statistics (its own writer: labelled, WriterLiveness); the
   // simulator writes frames.
   const double timeout_s = ctx_.config().runtime().start_timeout_s();
@@ -143,10 +191,9 @@ bool CoordinatorNode::WaitForAgents() {
   while (!ctx_.StopRequested()) {
     const auto matched = stats_.Matched().current;  // before the update: a later one wakes
     OwnStats(stats_.Read());
-    std::vector<std::int32_t> missing_ids;
-    for (std::uint32_t i = 1; i <= agents_; ++i) {
-      const auto id = static_cast<std::int32_t>(i);
-      if (!stats_writers_.AnyAlive(id)) missing_ids.push_back(id);
+    std::vector<std::uint32_t> missing_ids;
+    for (std::uint32_t id = 1; id <= agents_; ++id) {
+      if (!stats_writers_.AnyAlive(static_cast<std::int32_t>(id))) missing_ids.push_back(id);
     }
     // In the loop the frames are the tracker's: the simulator is its truth writer.
     const auto sim_up = truth_ ? std::min(frames_.Matched().current, truth_->Matched().current)
@@ -161,12 +208,8 @@ bool CoordinatorNode::WaitForAgents() {
       std::vector<std::string> nodes;
       if (frames_.Matched().current == 0) nodes.push_back(truth_ ? "the tracker" : "the simulator");
       if (truth_ && truth_->Matched().current == 0) nodes.push_back("the simulator");
-      ctx_.log().error(
-          "The deployment was not on the bus within runtime.start_timeout_s ({:.1f} s): {} {} "
-          "missing, so the coordinator exits.",
-          timeout_s, MissingList(missing_ids, nodes),
-          missing_ids.size() + nodes.size() == 1 ? "is" : "are");
-      start_timed_out_ = true;
+      ctx_.log().error("{}", lines::DeploymentMissing(timeout_s, missing_ids, nodes));
+      timed_out = true;
       return false;
     }
     if (dds::Clock::now() >= next_log) {
@@ -188,10 +231,7 @@ bool CoordinatorNode::WaitForAgents() {
 void CoordinatorNode::Foreign(const char* what, std::int32_t agent,
                               dds_instance_handle_t publication) {
   if (!foreign_writers_.insert(publication).second) return;
-  ctx_.log().warn(
-      "ignored {} for agent {} from a writer that is not agent {}'s own (publication {:#x}): "
-      "only the agent's labelled writers count for it [{} such writers]",
-      what, agent, agent, publication, foreign_writers_.size());
+  ctx_.log().warn("{}", lines::ForeignWriter(what, agent, publication, foreign_writers_.size()));
 }
 
 std::vector<dds::Sample<wire::EpisodeStats>> CoordinatorNode::OwnStats(
@@ -203,86 +243,42 @@ std::vector<dds::Sample<wire::EpisodeStats>> CoordinatorNode::OwnStats(
     return true;
   });
   for (const auto& s : samples) {
-    if (!s.info.valid) continue;
-    auto& seen = writers_[s.data.agent_id];
-    if (std::find(seen.begin(), seen.end(), s.info.publication) != seen.end()) continue;
-    seen.push_back(s.info.publication);
-    if (seen.size() > 1) {
+    if (!s.info.valid || !stats_writers_.Wrote(s.info.publication)) continue;
+    if (agent_writers_.Announced(static_cast<std::uint32_t>(s.data.agent_id), s.info.publication)) {
       ctx_.log().info("agent {}: a new process announced itself (writer {:#x})", s.data.agent_id,
                       s.info.publication);
     }
   }
-  for (auto& [id, seen] : writers_) {
-    const auto part = part_writer_.find(id);
-    std::erase_if(seen, [&](dds_instance_handle_t h) {
-      return !stats_writers_.Alive(h) && (part == part_writer_.end() || h != part->second);
-    });
-    if (part != part_writer_.end() && !stats_writers_.Alive(part->second) &&
-        reported_down_.insert(id).second) {
-      ctx_.log().warn("agent {} is gone (its statistics writer lost liveliness)", id);
-    }
+  for (std::uint32_t id : agent_writers_.Lost(stats_writers_.TakeLost())) {
+    ctx_.log().warn("agent {} is gone (its statistics writer lost liveliness)", id);
   }
   return samples;
 }
 
-bool CoordinatorNode::Up(std::int32_t id) const {
-  const auto it = writers_.find(id);
-  if (it == writers_.end()) return false;
-  return std::any_of(it->second.begin(), it->second.end(),
-                     [&](dds_instance_handle_t h) { return stats_writers_.Alive(h); });
-}
-
-void CoordinatorNode::ChooseWriters() {
-  // The oldest live writer: of two processes with one id the first keeps it (the later one
-  // stops itself, see AgentNode); a restarted agent's old writer is dead.
-  part_writer_.clear();
-  reported_down_.clear();
-  for (std::int32_t id : taking_part_) {
-    const auto it = writers_.find(id);
-    if (it == writers_.end()) continue;  // not seen yet: chosen when it is (CollectEpisode)
-    for (dds_instance_handle_t h : it->second) {
-      if (stats_writers_.Alive(h)) {
-        part_writer_[id] = h;
-        break;
-      }
-    }
-  }
-}
-
-std::vector<std::int32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
-  std::vector<std::int32_t> all;
-  for (std::uint32_t i = 1; i <= agents_; ++i) all.push_back(static_cast<std::int32_t>(i));
+std::vector<std::uint32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
+  std::vector<std::uint32_t> all;
+  for (std::uint32_t id = 1; id <= agents_; ++id) all.push_back(id);
   if (episode == 1 && records_done_.empty()) return all;  // WaitForAgents saw every one
-  auto missing = [&] {
-    std::vector<std::int32_t> out;
-    for (std::int32_t id : all) {
-      if (!Up(id)) out.push_back(id);
-    }
-    return out;
-  };
   OwnStats(stats_.Read());
-  std::vector<std::int32_t> gone = missing();
+  std::vector<std::uint32_t> gone = agent_writers_.Down();
   if (!gone.empty()) {
     const double wait_s = ctx_.config().runtime().rejoin_wait_s();
     ctx_.log().info("episode {}: waiting up to {:.1f} s for agents {} to come back", episode,
                     wait_s, fmt::join(gone, ", "));
-    const auto until = dds::In(std::chrono::duration_cast<std::chrono::nanoseconds>(
-        std::chrono::duration<double>(wait_s)));
+    const auto until = InSeconds(wait_s);
     while (!gone.empty() && !ctx_.StopRequested() && dds::Clock::now() < until) {
       waitset_.Wait(std::min(until, dds::In(100ms)));
       OwnStats(stats_.Read());
-      gone = missing();
+      gone = agent_writers_.Down();
     }
     if (!gone.empty()) {
       ctx_.log().warn("episode {}: starting without agents {} (not back)", episode,
                       fmt::join(gone, ", "));
     }
   }
-  std::vector<std::int32_t> out;
-  for (std::int32_t id : all) {
-    if (std::find(gone.begin(), gone.end(), id) == gone.end()) out.push_back(id);
-  }
-  return out;
+  std::erase_if(
+      all, [&](std::uint32_t id) { return std::find(gone.begin(), gone.end(), id) != gone.end(); });
+  return all;
 }
 
 bool CoordinatorNode::OfEpisode(const char* what, std::int32_t agent, std::uint32_t of,
@@ -301,180 +297,208 @@ bool CoordinatorNode::OfEpisode(const char* what, std::int32_t agent, std::uint3
   return false;
 }
 
-CoordinatorNode::Collected CoordinatorNode::CollectEpisode(std::uint32_t episode) {
-  std::vector<std::uint32_t> taking_part(taking_part_.begin(), taking_part_.end());
-  const auto& rt = ctx_.config().runtime();
-  collection_.emplace(
-      episode, agents_, std::move(taking_part),
-      EpisodeCollection::Timeouts{std::chrono::duration<double>(rt.collect_timeout_s()),
-                                  std::chrono::duration<double>(rt.frame_stall_timeout_s())},
-      std::chrono::steady_clock::now());
+void CoordinatorNode::Collect() {
   EpisodeCollection& c = *collection_;
-  last_frame_ = 0;
-  auto last_log = std::chrono::steady_clock::now();
-  while (!ctx_.StopRequested()) {
-    for (auto& s : frames_.Take()) {
-      if (!s.info.valid || s.data.episode != episode) continue;
-      frame_writers_.seen.insert(s.info.publication);
-      last_frame_ = std::max(last_frame_, s.data.number);
-      c.Frame(s.data.number, std::chrono::steady_clock::now());
-      if (s.data.truncated || s.data.terminated) {
-        EpisodeOutcome o;
-        if (s.data.arrival_frame != 0) o.arrival_iteration = s.data.arrival_frame;
-        o.iterations = s.data.number;
-        o.mean_goal_distance_mm = s.data.mean_insect_goal_distance_mm;
-        c.FinalFrame(o, std::chrono::steady_clock::now());
-      }
+  const std::uint32_t episode = c.episode();
+  for (auto& s : frames_.Take()) {
+    if (!s.info.valid || s.data.episode != episode) continue;
+    frame_writers_.seen.insert(s.info.publication);
+    last_frame_ = std::max(last_frame_, s.data.number);
+    c.Frame(s.data.number, Clock::now());
+    if (s.data.truncated || s.data.terminated) {
+      EpisodeOutcome o;
+      if (s.data.arrival_frame != 0) o.arrival_iteration = s.data.arrival_frame;
+      o.iterations = s.data.number;
+      o.mean_goal_distance_mm = s.data.mean_insect_goal_distance_mm;
+      c.FinalFrame(o, Clock::now());
     }
-    if (truth_) {
-      for (auto& s : truth_->Take()) {  // only who writes it matters here
-        if (s.info.valid && s.data.episode == episode)
-          truth_writers_.seen.insert(s.info.publication);
-      }
-    }
-    const auto commands = estop_.Update();
-    c.EStop(estop_.engaged(), std::chrono::steady_clock::now());
-    const bool final_in = c.outcome().has_value();
-    const char* lost = real_time_ || final_in ? nullptr : SimulatorGone();
-    if (lost != nullptr) {
-      ctx_.log().warn(
-          "episode {}: the {} writer lost liveliness) after frame {}: the attempt is discarded "
-          "(ABORT); the episode runs again from its start when a simulator is back",
-          episode, lost, last_frame_);
-      WriteControl(episode, wire::EpisodePhase::kAbort);
-      return Collected::kInterrupted;
-    }
-    for (const wire::OperatorCommand& o : commands) {
-      if (!real_time_) break;  // (lockstep: the operator starts and aborts nothing)
-      if (o.command == wire::OperatorCommandKind::kAbortEpisode && !final_in) {
-        WriteControl(episode, wire::EpisodePhase::kAbort);
-        ++aborted_attempts_;
-        ctx_.log().info(
-            "episode {} aborted by operator {}: discarded (not scored, merged or recorded); "
-            "the next START runs it again",
-            episode, o.source_id);
-        return Collected::kAborted;
-      }
-      if (o.command == wire::OperatorCommandKind::kStartEpisode) {
-        ctx_.log().warn("operator {}: START_EPISODE while episode {} runs: ignored", o.source_id,
-                        episode);
-      }
-    }
-    table_writers_.Update(tables_);
-    for (auto& s : tables_.Take()) {
-      if (!s.info.valid || !OfEpisode("Q-table", s.data.agent_id, s.data.episode, episode))
-        continue;
-      try {
-        if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
-          throw std::invalid_argument("Q-table from agent " + std::to_string(s.data.agent_id) +
-                                      ": agent id not in this deployment");
-        }
-        agents::QTable table = agents::FromWire(s.data, states_, actions_);
-        if (table_writers_.KeyOf(s.info.publication) != s.data.agent_id) {
-          Foreign("a Q-table", s.data.agent_id, s.info.publication);
-          continue;
-        }
-        c.Table(static_cast<std::uint32_t>(s.data.agent_id), std::move(table));
-      } catch (const std::invalid_argument& e) {
-        ++rejected_;
-        ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
-      }
-    }
-    auto stats = OwnStats(stats_.Take());
-    for (std::int32_t id : taking_part_) {  // writers seen for the first time this episode
-      if (part_writer_.count(id) == 0 && writers_.count(id) != 0 && !writers_[id].empty()) {
-        part_writer_[id] = writers_[id].front();
-      }
-    }
-    for (auto& s : stats) {
-      if (!s.info.valid ||
-          !OfEpisode("episode statistics", s.data.agent_id, s.data.episode, episode))
-        continue;
-      try {
-        if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
-          throw std::invalid_argument("episode statistics from agent " +
-                                      std::to_string(s.data.agent_id) +
-                                      ": agent id not in this deployment");
-        }
-        c.Statistics(static_cast<std::uint32_t>(s.data.agent_id), agents::FromWire(s.data),
-                     s.data.unobserved_frames, s.data.remark);
-      } catch (const std::invalid_argument& e) {
-        ++rejected_;
-        ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
-      }
-    }
-    for (std::int32_t id : taking_part_) {
-      const auto w = part_writer_.find(id);
-      if (w != part_writer_.end() && !stats_writers_.Alive(w->second)) {
-        c.Gone(static_cast<std::uint32_t>(id));
-      }
-    }
-    const auto now = std::chrono::steady_clock::now();
-    const auto phase = c.Update(now);
-    if (phase == EpisodeCollection::Phase::kTimedOut) {
-      ctx_.log().warn(
-          "Episode {} waited runtime.collect_timeout_s ({:.1f} s) after its final frame and goes "
-          "on without what is still missing.",
-          episode, ctx_.config().runtime().collect_timeout_s());
-    }
-    if (phase == EpisodeCollection::Phase::kStalled) {
-      const std::string writers = FrameWriters();
-      const double timeout_s = rt.frame_stall_timeout_s();
-      if (stalled_before_ && !c.stall().newest()) {
-        ctx_.log().error(
-            "Episode {} stalled before its first frame, right after episode {} stalled: {}'s {} "
-            "is alive but published no frame for {:.1f} s (runtime.frame_stall_timeout_s), so "
-            "the frame source is gone for good and the coordinator exits.",
-            episode, episode - 1, dds::kFrameTopic.name, writers, timeout_s);
-        return Collected::kFramesGone;
-      }
-      ctx_.log().warn(
-          "Episode {} stalled: no new frame on {} for {:.1f} s (runtime.frame_stall_timeout_s) "
-          "{} while its {} is alive and no e-stop is engaged, so the coordinator aborts it, "
-          "records it with its agents absent and goes on.",
-          episode, dds::kFrameTopic.name, timeout_s,
-          c.stall().newest() ? fmt::format("after frame {}", *c.stall().newest())
-                             : std::string("since its START"),
-          writers);
-      WriteControl(episode, wire::EpisodePhase::kAbort);
-      return Collected::kStalled;
-    }
-    if (phase == EpisodeCollection::Phase::kComplete ||
-        phase == EpisodeCollection::Phase::kTimedOut) {
-      return Collected::kDone;
-    }
-    if (now - last_log > 10s) {
-      ctx_.log().info("{}", c.Waiting(now));
-      last_log = now;
-    }
-    // Wake at the collection's deadline at the latest.
-    const dds::Deadline until = dds::In(1s);  // dds::Clock is the steady clock
-    waitset_.Wait(c.deadline() ? std::min(until, *c.deadline() + 1ms) : until);
   }
-  return Collected::kStopped;
+  if (truth_) {
+    for (auto& s : truth_->Take()) {  // only who writes it matters here
+      if (s.info.valid && s.data.episode == episode) truth_writers_.seen.insert(s.info.publication);
+    }
+  }
+  const auto commands = estop_.Update();
+  c.EStop(estop_.engaged(), Clock::now());
+  const bool final_in = c.outcome().has_value();
+  std::string node, writer;
+  if (!real_time_ && !final_in && SimulatorGone(node, writer)) {
+    ctx_.log().warn("{}", lines::FrameSourceLost(episode, node, writer, last_frame_));
+    WriteControl(episode, wire::EpisodePhase::kAbort);
+    phase_.SimulatorLost();
+    return;
+  }
+  for (const wire::OperatorCommand& o : commands) {
+    if (!real_time_) break;  // (lockstep: the operator starts and aborts nothing)
+    if (o.command == wire::OperatorCommandKind::kAbortEpisode && !final_in) {
+      WriteControl(episode, wire::EpisodePhase::kAbort);
+      ctx_.log().info(
+          "episode {} aborted by operator {}: discarded (not scored, merged or recorded); "
+          "the next START runs it again",
+          episode, o.source_id);
+      phase_.OperatorAbort();
+      return;
+    }
+    if (o.command == wire::OperatorCommandKind::kStartEpisode) {
+      ctx_.log().warn("operator {}: START_EPISODE while episode {} runs: ignored", o.source_id,
+                      episode);
+    }
+  }
+  table_writers_.Update(tables_);
+  for (auto& s : tables_.Take()) {
+    if (!s.info.valid || !OfEpisode("Q-table", s.data.agent_id, s.data.episode, episode)) continue;
+    try {
+      if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
+        throw std::invalid_argument("Q-table from agent " + std::to_string(s.data.agent_id) +
+                                    ": agent id not in this deployment");
+      }
+      agents::QTable table = agents::FromWire(s.data, states_, actions_);
+      if (table_writers_.KeyOf(s.info.publication) != s.data.agent_id) {
+        Foreign("a Q-table", s.data.agent_id, s.info.publication);
+        continue;
+      }
+      c.Table(static_cast<std::uint32_t>(s.data.agent_id), std::move(table));
+    } catch (const std::invalid_argument& e) {
+      ++rejected_;
+      ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
+    }
+  }
+  for (auto& s : OwnStats(stats_.Take())) {
+    if (!s.info.valid || !OfEpisode("episode statistics", s.data.agent_id, s.data.episode, episode))
+      continue;
+    try {
+      if (s.data.agent_id < 1 || s.data.agent_id > static_cast<std::int32_t>(agents_)) {
+        throw std::invalid_argument("episode statistics from agent " +
+                                    std::to_string(s.data.agent_id) +
+                                    ": agent id not in this deployment");
+      }
+      c.Statistics(static_cast<std::uint32_t>(s.data.agent_id), agents::FromWire(s.data),
+                   s.data.unobserved_frames, s.data.remark);
+    } catch (const std::invalid_argument& e) {
+      ++rejected_;
+      ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
+    }
+  }
+  for (std::uint32_t id : c.taking_part()) {
+    if (agent_writers_.Gone(id)) c.Gone(id);
+  }
+  const auto now = Clock::now();
+  const EpisodeCollection::Phase collected = c.Update(now);
+  switch (phase_.Collection(collected, c.stall().newest().has_value())) {
+    case CoordinatorPhaseMachine::OnCollection::kFramesGone:
+      ctx_.log().error(
+          "{}", lines::FramesGone(episode, std::string(dds::kFrameTopic.name),
+                                  ctx_.config().runtime().frame_stall_timeout_s(), FrameWriters()));
+      return;
+    case CoordinatorPhaseMachine::OnCollection::kRecord:
+      if (collected == EpisodeCollection::Phase::kStalled) {
+        ctx_.log().warn("{}", lines::Stalled(episode, std::string(dds::kFrameTopic.name),
+                                             ctx_.config().runtime().frame_stall_timeout_s(),
+                                             c.stall().newest(), FrameWriters()));
+        WriteControl(episode, wire::EpisodePhase::kAbort);
+      } else if (collected == EpisodeCollection::Phase::kTimedOut) {
+        ctx_.log().warn(
+            "{}", lines::CollectTimedOut(episode, ctx_.config().runtime().collect_timeout_s()));
+      }
+      RecordEpisode();
+      return;
+    case CoordinatorPhaseMachine::OnCollection::kWait:
+      break;
+  }
+  if (now - last_log_ > 10s) {
+    ctx_.log().info("{}", c.Waiting(now));
+    last_log_ = now;
+  }
+  // Wake at the collection's deadline at the latest.
+  const dds::Deadline until = dds::In(1s);
+  waitset_.Wait(c.deadline() ? std::min(until, *c.deadline() + 1ms) : until);
+}
+
+void CoordinatorNode::RecordEpisode() {
+  const std::uint32_t n = phase_.episode();
+  const std::uint32_t episodes = ctx_.config().episode().episodes();
+  const auto collected = Clock::now();
+  std::vector<Contribution> contributions = collection_->Contributions();
+  EpisodeCoordinator::Outcome out;
+  if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
+  // Everyone's table, once: what is checkpointed (46 KB, not N copies to fsync) and published.
+  if (coordinator_.strategy().SameForAll() && out.merged.size() > 1) out.merged.resize(1);
+  const EpisodeRecord r = collection_->Record(
+      coordinator_.EpisodeSeed(n), coordinator_.strategy().name(), out, phase_.interrupted());
+  // (a stalled episode's one line said why every agent is absent)
+  if (!phase_.stalled()) {
+    for (std::size_t k = 0; k < r.absent_agent_ids.size(); ++k) {
+      ctx_.log().warn("{}", lines::RecordedWithout(n, r.absent_agent_ids[k], r.absent_reasons[k]));
+    }
+    if (!r.absent_agent_ids.empty()) {
+      ctx_.log().warn("episode {}: completed without agents {} (absent); merged over the other {}",
+                      n, fmt::join(r.absent_agent_ids, ", "), r.agents.size());
+    }
+  }
+  records_done_.push_back(r);
+  const auto merged = Clock::now();
+  if (!checkpoint_file_.empty()) {
+    try {
+      AppendCheckpoint(checkpoint_file_, run_, {r, out.merged});
+    } catch (const std::exception& e) {
+      ctx_.log().error("{} (episode {} is not checkpointed)", e.what(), n);
+    }
+  }
+  const auto checkpointed = Clock::now();
+  Publish(r, out.merged);
+  const auto published = Clock::now();
+  const double s = std::chrono::duration<double>(published - run_start_).count();
+  auto ms = [](auto d) { return std::chrono::duration<double, std::milli>(d).count(); };
+  ctx_.log().info(
+      "episode {} of {}: arrival {}, mean distance {:.1f} mm{} ({:.1f} s, ~{:.1f} s left; "
+      "score and merge {:.2f} ms, checkpoint {:.2f} ms, publish {:.2f} ms)",
+      n, episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
+      r.mean_goal_distance_mm,
+      r.interrupted_attempts > 0
+          ? fmt::format(", run again after {} interrupted attempt(s)", r.interrupted_attempts)
+          : std::string(),
+      s, s / (n - phase_.first() + 1) * (episodes - n), ms(merged - collected),
+      ms(checkpointed - merged), ms(published - checkpointed));
+  collection_.reset();
+  phase_.Recorded();
 }
 
 std::string CoordinatorNode::FrameWriters() {
   frame_writers_.live.Update(frames_);
   std::vector<std::string> handles;
   for (dds_instance_handle_t h : frame_writers_.seen) {
-    if (frame_writers_.live.Alive(h)) handles.push_back(fmt::format("{:#x}", h));
+    if (frame_writers_.live.Alive(h)) handles.push_back(lines::Hex(h));
   }
   if (handles.empty()) return "frame writer (none is matched)";
   return fmt::format("{} (the simulator or tracker, publication {})",
                      handles.size() == 1 ? "writer" : "writers", fmt::join(handles, ", "));
 }
 
-const char* CoordinatorNode::SimulatorGone() {
+bool CoordinatorNode::SimulatorGone(std::string& node, std::string& writer) {
   if (frame_writers_.Gone(frames_)) {
-    return truth_ ? "tracker is gone (its frame" : "simulator is gone (its frame";
+    node = truth_ ? "tracker" : "simulator";
+    writer = "frame";
+    return true;
   }
-  if (truth_ && truth_writers_.Gone(*truth_)) return "simulator is gone (its truth";
-  return nullptr;
+  if (truth_ && truth_writers_.Gone(*truth_)) {
+    node = "simulator";
+    writer = "truth";
+    return true;
+  }
+  return false;
+}
+
+void CoordinatorNode::Interrupted() {
+  if (WaitForSimulator(phase_.episode())) {
+    collection_.reset();
+    phase_.SimulatorBack();
+  } else if (!ctx_.StopRequested()) {
+    phase_.SimulatorMissing();
+  }
 }
 
 bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
-  const auto since = std::chrono::steady_clock::now();
+  const auto since = Clock::now();
   auto next_log = since + 10s;
   const double timeout_s = ctx_.config().runtime().start_timeout_s();
   const dds::Deadline deadline = InSeconds(timeout_s);
@@ -487,28 +511,25 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
     OwnStats(stats_.Take());
     const bool truth_up = !truth_ || truth_writers_.AnyAlive(*truth_);
     if (frame_writers_.AnyAlive(frames_) && truth_up) {
-      ctx_.log().info(
-          "episode {}: a simulator is back after {:.1f} s: episode {} runs again", episode,
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count(), episode);
+      ctx_.log().info("episode {}: a simulator is back after {:.1f} s: episode {} runs again",
+                      episode, std::chrono::duration<double>(Clock::now() - since).count(),
+                      episode);
       return true;
     }
+    const std::string topic(truth_up ? dds::kFrameTopic.name : dds::kTruthTopic.name);
     if (dds::Clock::now() >= deadline) {
-      ctx_.log().error(
-          "Episode {}: no simulator came back within runtime.start_timeout_s ({:.1f} s; no live "
-          "writer of {}), so the coordinator exits.",
-          episode, timeout_s, truth_up ? dds::kFrameTopic.name : dds::kTruthTopic.name);
+      ctx_.log().error("{}", lines::SimulatorNotBack(episode, timeout_s, topic));
       return false;
     }
-    if (std::chrono::steady_clock::now() >= next_log) {
+    if (Clock::now() >= next_log) {
       ctx_.log().info("episode {}: still waiting for a simulator (no live writer of {})", episode,
-                      truth_up ? dds::kFrameTopic.name : dds::kTruthTopic.name);
+                      topic);
       next_log += 10s;
     }
     waitset_.Wait(std::min(deadline, dds::In(1s)));
   }
   return false;
 }
-
 void CoordinatorNode::Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged) {
   // Every agent's reader receives every instance of the topic: N equal copies would move N^2
   // tables per episode (30 agents: 41 MB) and stall the writer on acknowledgements.
@@ -586,74 +607,8 @@ std::uint32_t CoordinatorNode::ResumeOrStart() {
   return 1;
 }
 
-int CoordinatorNode::Run() {
-  if (!WaitForAgents()) return start_timed_out_ ? 1 : 0;
+int CoordinatorNode::End() {
   const std::uint32_t episodes = ctx_.config().episode().episodes();
-  const std::uint32_t first = ResumeOrStart();
-  const auto start = std::chrono::steady_clock::now();
-  std::uint32_t interrupted = 0;  // attempts of episode n cut off by a lost simulator
-  for (std::uint32_t n = first; n <= episodes && !ctx_.StopRequested();) {
-    const bool resumed_mid_episode = real_time_ && n == first && first > 1 && UnderWay(n);
-    if (real_time_ && !resumed_mid_episode && !WaitForOperatorStart(n)) break;
-    taking_part_ = AgentsFor(n);
-    ChooseWriters();
-    frame_writers_.Start(frames_);
-    if (truth_) truth_writers_.Start(*truth_);
-    WriteControl(n, wire::EpisodePhase::kStart);
-    const Collected got = CollectEpisode(n);
-    if (got == Collected::kStopped || got == Collected::kFramesGone) break;
-    if (got == Collected::kAborted) continue;  // episode n again
-    if (got == Collected::kInterrupted) {
-      ++interrupted;
-      if (!WaitForSimulator(n)) break;
-      continue;  // episode n again, from its start
-    }
-    stalled_before_ = got == Collected::kStalled;
-    const auto collected = std::chrono::steady_clock::now();
-    std::vector<Contribution> contributions = collection_->Contributions();
-    EpisodeCoordinator::Outcome out;
-    if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
-    // Everyone's table, once: what is checkpointed (46 KB, not N copies to fsync) and published.
-    if (coordinator_.strategy().SameForAll() && out.merged.size() > 1) out.merged.resize(1);
-    const EpisodeRecord r =
-        collection_->Record(coordinator_.EpisodeSeed(n), coordinator_.strategy().name(), out,
-                            std::exchange(interrupted, 0));
-    // (a stalled episode's one line said why every agent is absent)
-    for (std::size_t k = 0; k < r.absent_agent_ids.size() && !stalled_before_; ++k) {
-      ctx_.log().warn("Episode {} is recorded without agent {}: {}.", n, r.absent_agent_ids[k],
-                      r.absent_reasons[k]);
-    }
-    if (!r.absent_agent_ids.empty() && !stalled_before_) {
-      ctx_.log().warn("episode {}: completed without agents {} (absent); merged over the other {}",
-                      n, fmt::join(r.absent_agent_ids, ", "), r.agents.size());
-    }
-    records_done_.push_back(r);
-    const auto merged = std::chrono::steady_clock::now();
-    if (!checkpoint_file_.empty()) {
-      try {
-        AppendCheckpoint(checkpoint_file_, run_, {r, out.merged});
-      } catch (const std::exception& e) {
-        ctx_.log().error("{} (episode {} is not checkpointed)", e.what(), n);
-      }
-    }
-    const auto checkpointed = std::chrono::steady_clock::now();
-    Publish(r, out.merged);
-    const auto published = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(published - start).count();
-    auto ms = [](auto d) { return std::chrono::duration<double, std::milli>(d).count(); };
-    ctx_.log().info(
-        "episode {} of {}: arrival {}, mean distance {:.1f} mm{} ({:.1f} s, ~{:.1f} s left; "
-        "score and merge {:.2f} ms, checkpoint {:.2f} ms, publish {:.2f} ms)",
-        n, episodes, r.arrival_iteration ? std::to_string(*r.arrival_iteration) : "none",
-        r.mean_goal_distance_mm,
-        r.interrupted_attempts > 0
-            ? fmt::format(", run again after {} interrupted attempt(s)", r.interrupted_attempts)
-            : std::string(),
-        s, s / (n - first + 1) * (episodes - n), ms(merged - collected), ms(checkpointed - merged),
-        ms(published - checkpointed));
-    ++n;
-  }
-  if (records_done_.size() != episodes) return ctx_.StopRequested() ? 0 : 1;
   WriteControl(episodes, wire::EpisodePhase::kEnd);
   const auto prov = coordinator::Provenance::Of(ctx_.loaded_config().file.string(),
                                                 ctx_.config().run().seed(), {});
@@ -667,8 +622,8 @@ int CoordinatorNode::Run() {
               << episodes << " episodes x " << ctx_.config().episode().iterations()
               << " iterations\n";
     coordinator::PrintEpisodeTable(std::cout, records_done_, ctx_.config().episode().iterations());
-    if (aborted_attempts_ > 0) {
-      std::cout << aborted_attempts_ << " aborted attempt(s) discarded and run again\n";
+    if (phase_.aborted_attempts() > 0) {
+      std::cout << phase_.aborted_attempts() << " aborted attempt(s) discarded and run again\n";
     }
     if (!out_dir_.empty()) std::cout << "wrote " << out_dir_ << "/episodes.csv\n";
     std::cout.flush();

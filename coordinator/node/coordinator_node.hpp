@@ -1,4 +1,11 @@
-// The coordinator node (docs/DESIGN.md): waits until every agent of the deployment is on the bus
+// The coordinator node (docs/DESIGN.md). Its run is one phase type and its transitions
+// (CoordinatorPhaseMachine, coordinator/coordinator_phase.hpp: the table of what it does when X
+// arrives in phase Y; each transition logged at debug level); Run() does, in each phase, what
+// the phase is for. The bookkeeping is the library's: the episode's inputs, deadlines, absent
+// agents and record (EpisodeCollection), which process stands for each agent (AgentWriters,
+// fed from dds::WriterLiveness), the log lines (coordinator_lines.hpp).
+//
+// It waits until every agent of the deployment is on the bus
 // (at most runtime.start_timeout_s: then it exits 1 with one line naming what is missing),
 // then for each episode n publishes START n with its seed, waits for the episode's final
 // brids/frame (its outcome) and every agent's brids/qtable and brids/episode_stats, scores and
@@ -57,13 +64,15 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
-#include <map>
 #include <optional>
 #include <set>
 
+#include "coordinator/agent_writers.hpp"
 #include "coordinator/checkpoint.hpp"
 #include "coordinator/coordinator.hpp"
+#include "coordinator/coordinator_phase.hpp"
 #include "coordinator/episode_collection.hpp"
 #include "idl/dds/estop.hpp"
 #include "idl/dds/node_runtime.hpp"
@@ -82,12 +91,20 @@ class CoordinatorNode {
   static void AddFlags(CLI::App& app, Flags& f);
 
   CoordinatorNode(dds::NodeContext& ctx, const Flags& flags);
+  // Steps the phase machine until the run ends; the exit code (0 ended or stopped, 1 failed).
   int Run();
 
  private:
-  // Up to runtime.start_timeout_s; false if stopped first or, with start_timed_out_ set and
-  // one error line naming what is missing, when the deadline passed.
-  bool WaitForAgents();
+  // What each phase does (Run calls the one of the current phase).
+  void Deploy();       // kDeploying: WaitForAgents, then ResumeOrStart
+  void Start();        // kStarting: the operator's START (REAL_TIME), agents down, START n
+  void Collect();      // kRunning, kCollecting: one wake of the collection
+  void Interrupted();  // kInterrupted: WaitForSimulator
+  int End();           // kEnded: END, the table, episodes.csv
+
+  // Up to runtime.start_timeout_s; true when the deployment is up, false if stopped first or
+  // (with one error line naming what is missing) when the deadline passed.
+  bool WaitForAgents(bool& timed_out);
   // REAL_TIME: waits for the operator's START (or returns at once with auto_start); false
   // if stopped first.
   bool WaitForOperatorStart(std::uint32_t episode);
@@ -95,19 +112,13 @@ class CoordinatorNode {
   // arrive within 2 s — it is under way (the operator started it before this process did), so
   // it is collected without waiting for another START_EPISODE.
   bool UnderWay(std::uint32_t episode);
-  // kStalled: recorded (no one scored) after runtime.frame_stall_timeout_s without a new frame;
-  // kFramesGone: it stalled before its first frame right after a stalled episode.
-  enum class Collected { kDone, kStalled, kAborted, kInterrupted, kFramesGone, kStopped };
-  // Collects the episode's outcome and contributions (REAL_TIME: or the operator's abort).
   // True for a sample of 'episode'; a later one is rejected (logged, counted), an earlier one
   // (past episode 0, the agents' announcements) logged as stale; neither is used.
   bool OfEpisode(const char* what, std::int32_t agent, std::uint32_t of, std::uint32_t episode);
-  Collected CollectEpisode(std::uint32_t episode);
   // LOCKSTEP, before the episode's final frame: true when a writer of its frames lost
   // liveliness or no frame writer is alive (the simulator is gone) — with perception in the
-  // loop likewise for its truth (the frames are the tracker's). Which node and writer, for
-  // the log line ("simulator is gone (its frame", ...); nullptr while both are there.
-  const char* SimulatorGone();
+  // loop likewise for its truth (the frames are the tracker's). 'node' and 'writer' name it.
+  bool SimulatorGone(std::string& node, std::string& writer);
   // The live writers of this episode's frames, for a log line: "writer (the simulator or
   // tracker, publication 0x1a2b)".
   std::string FrameWriters();
@@ -117,22 +128,21 @@ class CoordinatorNode {
   bool WaitForSimulator(std::uint32_t episode);
   void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
   void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);
+  // Scores and merges the collected episode, checkpoints and publishes its record.
+  void RecordEpisode();
   // Resumes from the checkpoint when it belongs to this run and the deployment is mid-run
   // (else starts a new checkpoint); returns the first episode to run.
   std::uint32_t ResumeOrStart();
-  // Learns which of the agents' own statistics writers are alive (stats_writers_), notes the
-  // order in which each agent's own writers announced themselves, and returns 'samples'
-  // without those of writers that are not the agent's own (logged, counted).
+  // Learns which of the agents' own statistics writers are alive (stats_writers_) and feeds
+  // AgentWriters (announced, lost: "agent N is gone" once), and returns 'samples' without
+  // those of writers that are not the agent's own (logged, counted).
   std::vector<dds::Sample<wire::EpisodeStats>> OwnStats(
       std::vector<dds::Sample<wire::EpisodeStats>> samples);
   // A sample of 'agent' from a writer that is not its own: never used; logged once per writer.
   void Foreign(const char* what, std::int32_t agent, dds_instance_handle_t publication);
-  // An own writer of its statistics that announced itself is alive.
-  [[nodiscard]] bool Up(std::int32_t id) const;
   // Episode n > 1: waits up to runtime.rejoin_wait_s for agents that are down; the agents
   // taking part in episode n.
-  std::vector<std::int32_t> AgentsFor(std::uint32_t episode);
-  void ChooseWriters();  // the writer of each taking-part agent for this episode
+  std::vector<std::uint32_t> AgentsFor(std::uint32_t episode);
 
   static constexpr std::int32_t kContributionDepth = 4;  // per agent, statistics and tables
 
@@ -156,7 +166,11 @@ class CoordinatorNode {
   dds::EStopWatch estop_;
   dds::WaitSet waitset_;
 
-  std::optional<EpisodeCollection> collection_;  // the episode being collected
+  CoordinatorPhaseMachine phase_;
+  // The episode being collected; its taking-part agents are the START's (one list).
+  std::optional<EpisodeCollection> collection_;
+  std::chrono::steady_clock::time_point last_log_{};  // of the periodic "waiting" line
+  std::chrono::steady_clock::time_point run_start_{};
   std::vector<EpisodeRecord> records_done_;
   std::vector<MergedTable> last_merged_;
   std::filesystem::path checkpoint_file_;  // "" = no checkpoint (no out dir)
@@ -164,9 +178,10 @@ class CoordinatorNode {
   // Each agent's own writers of statistics and tables (labelled dds::AgentLabel, as every
   // writer of the agent node) and their liveness: only those count for an agent, so another
   // participant writing agent-shaped samples neither stands in for a missing agent nor, when
-  // it leaves, makes a live one gone.
+  // it leaves, makes a live one gone. Which of an agent's writers stands for it: agent_writers_.
   dds::WriterLiveness stats_writers_;
   dds::WriterLiveness table_writers_;
+  AgentWriters agent_writers_;
   std::set<dds_instance_handle_t> foreign_writers_;  // each logged once
   // The writers of a topic the episode needs: those alive when it started (the START's wait
   // for acknowledgements may outlast a dead writer's samples in a depth-1 reader) and those
@@ -193,14 +208,7 @@ class CoordinatorNode {
   WorldWriters frame_writers_;
   WorldWriters truth_writers_;
   std::uint32_t last_frame_ = 0;  // the newest frame number of it seen
-  std::map<std::int32_t, std::vector<dds_instance_handle_t>> writers_;  // in order seen
-  std::vector<std::int32_t> taking_part_;                               // this episode's
-  std::map<std::int32_t, dds_instance_handle_t> part_writer_;           // of each taking part
-  std::set<std::int32_t> reported_down_;
   std::uint64_t rejected_ = 0;
-  std::uint32_t aborted_attempts_ = 0;
-  bool stalled_before_ = false;   // the last episode recorded stalled
-  bool start_timed_out_ = false;  // the deployment was not up within runtime.start_timeout_s
 };
 
 }  // namespace brids::coordinator
