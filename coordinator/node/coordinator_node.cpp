@@ -114,7 +114,9 @@ void CoordinatorNode::Start() {
   agent_writers_.Begin(taking_part);
   frame_writers_.Start(frames_);
   if (truth_) truth_writers_.Start(*truth_);
+  WriteControl(n, wire::EpisodePhase::kStart, taking_part);
   const auto& rt = ctx_.config().runtime();
+  // The stall clock runs from here (the START acknowledged or 1 s gone).
   collection_.emplace(
       n, agents_, std::move(taking_part),
       EpisodeCollection::Timeouts{std::chrono::duration<double>(rt.collect_timeout_s()),
@@ -122,21 +124,18 @@ void CoordinatorNode::Start() {
       Clock::now());
   last_frame_ = 0;
   last_log_ = Clock::now();
-  WriteControl(n, wire::EpisodePhase::kStart);
   phase_.Started();
 }
 
-void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase phase) {
+void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase phase,
+                                   const std::vector<std::uint32_t>& taking_part) {
   wire::EpisodeControl c;
   c.episode = episode;
   c.phase = phase;
   c.seed = coordinator_.EpisodeSeed(episode);
   c.strategy = coordinator_.strategy().name();
   c.stamp_ns = dds::StampNowNs();
-  if (phase == wire::EpisodePhase::kStart) {
-    for (std::uint32_t id : collection_->taking_part())
-      c.agent_ids.push_back(static_cast<std::int32_t>(id));
-  }
+  for (std::uint32_t id : taking_part) c.agent_ids.push_back(static_cast<std::int32_t>(id));
   control_.Write(c);
   // Keep-last 1 (what a late joiner gets): the next control must not replace this one before
   // every reader has it.

@@ -126,7 +126,9 @@ class CoordinatorNode {
   // loop), dropping what arrives meanwhile (the partial attempt's frames and contributions);
   // false if stopped first or none came within runtime.start_timeout_s (one error line).
   bool WaitForSimulator(std::uint32_t episode);
-  void WriteControl(std::uint32_t episode, wire::EpisodePhase phase);
+  // START lists 'taking_part' (EpisodeControl.agent_ids); ABORT and END list no one.
+  void WriteControl(std::uint32_t episode, wire::EpisodePhase phase,
+                    const std::vector<std::uint32_t>& taking_part = {});
   void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);
   // Scores and merges the collected episode, checkpoints and publishes its record.
   void RecordEpisode();
