@@ -32,16 +32,9 @@ constexpr auto kFramePeriod = 50ms;       // 20 Hz
 constexpr double kCollectTimeoutS = 3.0;  // runtime.collect_timeout_s in these runs
 
 std::vector<std::string> Overrides(int domain, int episodes, const fs::path& out) {
-  return {"runtime.domain_id=" + std::to_string(domain),
-          "runtime.mode=REAL_TIME",
-          "runtime.auto_start=true",
-          "runtime.decision_period_s=0.05",
-          "runtime.pose_stale_s=0.5",
-          "runtime.collect_timeout_s=" + std::to_string(kCollectTimeoutS),
-          "episode.episodes=" + std::to_string(episodes),
-          "episode.iterations=1000",
-          "episode.end_on_arrival=false",
-          "run.out_dir=\"" + out.string() + "\""};
+  return StandInRunOverrides(domain, episodes, out,
+                             {"runtime.pose_stale_s=0.5",
+                              "runtime.collect_timeout_s=" + std::to_string(kCollectTimeoutS)});
 }
 
 // The stand-in tracker: on START n it publishes frames 0..kFrames-1 of episode n (each after

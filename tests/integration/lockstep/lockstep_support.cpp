@@ -128,6 +128,21 @@ bool WaitForAction(dds::Reader<wire::Action>& actions, std::int32_t agent, std::
       deadline, std::chrono::milliseconds(1));
 }
 
+std::vector<std::string> StandInRunOverrides(int domain, int episodes,
+                                             const std::filesystem::path& out,
+                                             const std::vector<std::string>& more) {
+  std::vector<std::string> o{"runtime.domain_id=" + std::to_string(domain),
+                             "runtime.mode=REAL_TIME",
+                             "runtime.auto_start=true",
+                             "runtime.decision_period_s=0.05",
+                             "episode.episodes=" + std::to_string(episodes),
+                             "episode.iterations=1000",
+                             "episode.end_on_arrival=false",
+                             "run.out_dir=\"" + out.string() + "\""};
+  o.insert(o.end(), more.begin(), more.end());
+  return o;
+}
+
 wire::Pose StandInPose(int entity, std::uint32_t episode, std::uint32_t frame) {
   wire::Pose p;
   p.entity_id = entity;

@@ -76,6 +76,13 @@ bool WaitForAction(dds::Reader<wire::Action>& actions, std::int32_t agent, std::
 // (700, 600)) for 'frame' of 'episode', stamped now: what a test that is the pose source writes.
 wire::Pose StandInPose(int entity, std::uint32_t episode, std::uint32_t frame);
 
+// The overrides of a real-time run that such a test drives: domain 'domain', 'episodes' episodes
+// that only the pose source ends (1000 iterations, no end on arrival), started automatically, a
+// decision every 50 ms, results in 'out'; then 'more'.
+std::vector<std::string> StandInRunOverrides(int domain, int episodes,
+                                             const std::filesystem::path& out,
+                                             const std::vector<std::string>& more);
+
 // A fresh directory for one test's files under BRIDS_BINARY_DIR/test-out/lockstep.
 std::filesystem::path TestDir(const std::string& name);
 

@@ -30,16 +30,9 @@ constexpr double kStallS = 2.0;        // runtime.frame_stall_timeout_s in these
 constexpr auto kStall = 2s;
 
 std::vector<std::string> Overrides(int domain, int episodes, const fs::path& out) {
-  return {"runtime.domain_id=" + std::to_string(domain),
-          "runtime.mode=REAL_TIME",
-          "runtime.auto_start=true",
-          "runtime.decision_period_s=0.05",
-          "runtime.collect_timeout_s=3",
-          "runtime.frame_stall_timeout_s=" + std::to_string(kStallS),
-          "episode.episodes=" + std::to_string(episodes),
-          "episode.iterations=1000",
-          "episode.end_on_arrival=false",
-          "run.out_dir=\"" + out.string() + "\""};
+  return StandInRunOverrides(
+      domain, episodes, out,
+      {"runtime.collect_timeout_s=3", "runtime.frame_stall_timeout_s=" + std::to_string(kStallS)});
 }
 
 double Seconds(dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); }
