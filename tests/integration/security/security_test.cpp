@@ -395,12 +395,8 @@ std::string HttpGet(int port, const std::string& path) {
 struct LiveView {
   LiveView(const fs::path& config, std::vector<std::string> sets, const fs::path& dir,
            const std::string& name)
-      : process(NodeArgv("brids_web", config, With(std::move(sets)), {}), dir / (name + ".log"),
-                dir) {}
-  static std::vector<std::string> With(std::vector<std::string> sets) {
-    sets.push_back("web.port=0");
-    return sets;
-  }
+      : process(NodeArgv("brids_web", config, Intruders::With(std::move(sets), "web.port=0"), {}),
+                dir / (name + ".log"), dir) {}
   // The port it serves, once it says so (0 if it did not within 30 s).
   int Port() {
     if (port == 0 && process.WaitForLog("serving http://127.0.0.1:", dds::In(30s))) {
