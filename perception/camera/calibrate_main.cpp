@@ -80,6 +80,8 @@ int main(int argc, char** argv) {
   double reference_height = 50;
   double max_loo_mm = 3.0;
   double old_height = 0;
+  double printed_mm = 0;
+  double max_size_pct = 2.5;
   std::string hom_out;
   hom->add_option("--intrinsics", intrinsics_file, "intrinsics YAML")->required();
   hom->add_option("--image", image_file, "image of the reference markers")
@@ -97,6 +99,15 @@ int main(int argc, char** argv) {
                   "refuse when a marker's position predicted from the other markers is further "
                   "than this from the given one")
       ->check(CLI::Range(0.0, 1e6));
+  hom->add_option("--reference-marker-mm", printed_mm,
+                  "the reference markers' printed side (black border to black border): refuse "
+                  "when the fit measures one further off than --max-size-error-pct (a wrong lens "
+                  "model that the leave-one-out check cannot see); 0 = not checked")
+      ->check(CLI::Range(0.0, 1e4));
+  hom->add_option("--max-size-error-pct", max_size_pct,
+                  "with --reference-marker-mm: the largest difference, in %, between a marker's "
+                  "measured and printed side")
+      ->check(CLI::Range(0.0, 100.0));
   hom->add_option("--marker-height-mm", old_height,
                   "removed: it set one plane for the reference and the robots' markers; use "
                   "--reference-height-mm (or Z in --marker) and perception.aruco.marker_height_mm")
@@ -168,13 +179,20 @@ int main(int argc, char** argv) {
       std::cout << "marker " << m.id << " at (" << m.world.x() << ", " << m.world.y() << ", "
                 << m.height_mm << ") mm: reprojection " << r.reprojection_px << " px, fit "
                 << r.fit_mm << " mm, predicted by the others at (" << r.predicted.x() << ", "
-                << r.predicted.y() << "): " << r.loo_mm << " mm off\n";
+                << r.predicted.y() << "): " << r.loo_mm << " mm off; side " << r.side_mm
+                << " mm\n";
     }
     std::cout << "camera " << fit.placement.height_mm << " mm above the floor over ("
               << fit.placement.nadir.x() << ", " << fit.placement.nadir.y() << "); reference fit "
               << fit.rms_px << " px rms, " << fit.rms_mm << " mm rms; leave-one-out max "
               << fit.max_loo_mm << " mm (limit " << max_loo_mm << ")\n";
-    const std::string problem = bp::ArenaFitProblem(fit, markers, max_loo_mm);
+    std::string problem = bp::ArenaFitProblem(fit, markers, max_loo_mm);
+    if (problem.empty() && printed_mm > 0) {
+      problem = bp::MarkerSizeProblem(fit, printed_mm, max_size_pct / 100.0);
+    } else if (printed_mm <= 0) {
+      std::cout << "reference markers' sides not checked: give their printed side with "
+                   "--reference-marker-mm to check the lens model against them\n";
+    }
     if (!problem.empty()) throw bp::CalibrationError(problem + "; nothing written");
     bp::SavePlaneMaps(hom_out, fit.marker_plane, fit.floor, fit.rms_mm, fit.pose);
     std::cout << "robots' marker plane at " << fit.marker_plane.height_mm()

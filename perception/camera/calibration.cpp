@@ -225,6 +225,7 @@ ArenaFit FitArena(const cv::Mat& image, const CameraModel& camera,
   std::map<int, std::size_t> seen;
   for (std::size_t i = 0; i < ids.size(); ++i) seen.emplace(ids[i], i);
   std::vector<cv::Point2d> ideal;
+  std::vector<std::vector<cv::Point2d>> ideal_corners;
   std::vector<cv::Point3d> world;
   std::string missing;
   for (const ArenaMarker& m : markers) {
@@ -234,6 +235,9 @@ ArenaFit FitArena(const cv::Mat& image, const CameraModel& camera,
       continue;
     }
     ideal.push_back(IdealMarkerCentre(camera, corners[it->second]));
+    ideal_corners.push_back(
+        camera.Undistort(std::vector<cv::Point2d>(corners[it->second].begin(),
+                                                  corners[it->second].end())));
     world.emplace_back(m.world.x(), m.world.y(), m.height_mm);
   }
   if (!missing.empty()) {
@@ -275,6 +279,13 @@ ArenaFit FitArena(const cv::Mat& image, const CameraModel& camera,
     r.id = markers[i].id;
     r.reprojection_px = cv::norm(reprojected[i] - ideal[i]);
     r.fit_mm = (OnPlane(camera, fit.pose, ideal[i], world[i].z) - markers[i].world).norm();
+    double edges = 0.0;
+    for (std::size_t c = 0; c < 4; ++c) {
+      edges += (OnPlane(camera, fit.pose, ideal_corners[i][c], world[i].z) -
+                OnPlane(camera, fit.pose, ideal_corners[i][(c + 1) % 4], world[i].z))
+                   .norm();
+    }
+    r.side_mm = edges / 4.0;
     r.loo_mm = std::numeric_limits<double>::quiet_NaN();
     r.predicted = {r.loo_mm, r.loo_mm};
     sum_px += r.reprojection_px * r.reprojection_px;
@@ -305,6 +316,27 @@ ArenaFit FitArena(const cv::Mat& image, const CameraModel& camera,
     }
   }
   return fit;
+}
+
+std::string MarkerSizeProblem(const ArenaFit& fit, double printed_mm, double max_ratio) {
+  const MarkerResidual* worst = nullptr;
+  for (const MarkerResidual& r : fit.markers) {
+    if (worst == nullptr ||
+        std::abs(r.side_mm - printed_mm) > std::abs(worst->side_mm - printed_mm)) {
+      worst = &r;
+    }
+  }
+  if (worst == nullptr || std::abs(worst->side_mm / printed_mm - 1.0) <= max_ratio) return "";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << "reference marker " << worst->id << " measures "
+    << worst->side_mm << " mm per side through this fit, printed " << printed_mm << " mm ("
+    << std::showpos << 100.0 * (worst->side_mm / printed_mm - 1.0) << std::noshowpos
+    << " %, limit " << 100.0 * max_ratio << " %; the camera comes out "
+    << fit.placement.height_mm
+    << " mm above the floor): the lens model does not fit these markers — check the intrinsics' "
+       "distortion coefficients (a sign flipped?) and camera matrix, or the printed side given "
+       "(--reference-marker-mm)";
+  return s.str();
 }
 
 std::string ArenaFitProblem(const ArenaFit& fit, const std::vector<ArenaMarker>& markers,

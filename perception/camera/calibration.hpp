@@ -91,6 +91,12 @@ struct MarkerResidual {
   // the given one (NaN with fewer than 4 markers).
   Vec2 predicted{0, 0};
   double loo_mm = 0.0;
+  // The marker's side as this fit measures it: its four corners, undistorted and met with its
+  // plane through the solved pose, the mean of the four edges. A lens model that is wrong (a
+  // distortion coefficient's sign flipped, say) is absorbed by the pose from the centres — the
+  // camera moves up or down and the leave-one-out check still agrees — but it scales every
+  // marker: against the printed side, that is what shows it.
+  double side_mm = 0.0;
 };
 
 struct ArenaFit {
@@ -116,6 +122,12 @@ ArenaFit FitArena(const cv::Mat& image, const CameraModel& camera,
 // worst marker, its given and predicted position and the limit.
 std::string ArenaFitProblem(const ArenaFit& fit, const std::vector<ArenaMarker>& markers,
                             double max_loo_mm);
+
+// "" when every marker's measured side (MarkerResidual::side_mm) is within 'max_ratio' (e.g.
+// 0.015 = 1.5 %) of 'printed_mm', the reference markers' printed side; else one line naming the
+// marker furthest off, both sides, the camera height the fit found and what to check (the
+// intrinsics' distortion and camera matrix, or the printed side given).
+std::string MarkerSizeProblem(const ArenaFit& fit, double printed_mm, double max_ratio);
 
 // The calibration markers of a 'w' x 'h' mm arena: ids 20..27 at the corners and edge
 // midpoints, 100 mm inside the walls, on posts of 'height_mm'.

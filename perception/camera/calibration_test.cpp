@@ -253,6 +253,37 @@ TEST_F(ReferenceMarkers, MarkersAtDifferentHeightsGiveOnePose) {
   EXPECT_GT(FitArena(*image_, truth.camera, flat, 50).max_loo_mm, 3.0);
 }
 
+// The lens model with its first radial coefficient's sign flipped: the pose from the four floor
+// markers' centres absorbs it (the camera moves up; the leave-one-out check still agrees), but
+// every marker then measures smaller than printed (70 mm, the renderer's default side).
+TEST_F(ReferenceMarkers, AFlippedLensShowsInTheMarkersSizeNotInTheLeaveOneOut) {
+  const ArenaGeometry truth = renderer_->TrueGeometry();
+  const ArenaFit good = FitArena(*image_, truth.camera, Floor(), 50);
+  Intrinsics flipped_k1 = truth.camera.intrinsics();
+  flipped_k1.distortion[0] = -flipped_k1.distortion[0];
+  ASSERT_NE(flipped_k1.distortion[0], 0.0);
+  const ArenaFit bad = FitArena(*image_, CameraModel(flipped_k1), Floor(), 50);
+  for (std::size_t i = 0; i < good.markers.size(); ++i) {
+    std::cout << "marker " << good.markers[i].id << ": side " << good.markers[i].side_mm
+              << " mm, with k1 flipped " << bad.markers[i].side_mm << " mm\n";
+    // Within 2 %: the detector's corners sit ~0.25 px inside the blurred black square (measured
+    // -1.3 to -1.7 % here, -0.6 to -1.5 % on tests/equipment's independent clips).
+    EXPECT_NEAR(good.markers[i].side_mm, 70.0, 1.4);
+    EXPECT_LT(bad.markers[i].side_mm, 70.0 * (1 - 0.03));
+  }
+  std::cout << "k1 flipped: camera " << bad.placement.height_mm << " mm, leave-one-out max "
+            << bad.max_loo_mm << " mm\n";
+  EXPECT_EQ(ArenaFitProblem(bad, Floor(), 3.0), "");  // what the old check saw: nothing
+  EXPECT_EQ(MarkerSizeProblem(good, 70.0, 0.025), "");
+  const std::string problem = MarkerSizeProblem(bad, 70.0, 0.025);
+  EXPECT_NE(problem.find("per side through this fit, printed 70.0 mm"), std::string::npos)
+      << problem;
+  EXPECT_NE(problem.find("distortion coefficients"), std::string::npos) << problem;
+  // A printed side given wrong is refused the same way, naming the flag.
+  EXPECT_NE(MarkerSizeProblem(good, 80.0, 0.025).find("--reference-marker-mm"),
+            std::string::npos);
+}
+
 // One reference marker given 30 mm off: each leave-one-out prediction sees it.
 TEST_F(ReferenceMarkers, LeaveOneOutRefusesAMarkerGivenAtTheWrongPlace) {
   const ArenaGeometry truth = renderer_->TrueGeometry();

@@ -8,7 +8,8 @@ constants shared with perception/), through the tools as a lab runs them, scored
 1. clip_render.py renders the clip, 12 chessboard views (one bad: three inner corners moved
    half a square) and the empty arena with four reference markers on the floor;
 2. brids_calibrate intrinsics must drop and name the bad view; brids_calibrate homography with
-   the four floor markers at Z = 0 (the robots' markers ride at the default 50 mm);
+   the four floor markers at Z = 0 and their printed side (the robots' markers ride at the
+   default 50 mm) must accept, and with the intrinsics' k1 sign flipped must refuse;
 3. brids_track_offline with default settings but the robots' physical marker and plate sizes;
 4. scored against the renderer's truth by this file (not perception/tracker/pose_score.*):
    robots >= 99.5 % of robot-frames MEASURED within 10 mm of their own marker's truth,
@@ -29,12 +30,31 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 RENDER = os.path.join(HERE, "..", "..", "equipment", "clip_render.py")
 FLOOR_MARKERS = ["30,100,100,0", "31,2100,100,0", "32,2100,1700,0", "33,100,1700,0"]
+# The floor markers' printed side, as a lab would measure it on the print.
+FLOOR_MARKER_MM = 80
 MARKER_MM = {"a": 70, "b": 50, "c": 70}
 # The robots' plates: the marker printed to the edge, at least the e-puck's 70 mm top.
 PLATE_MM = {"a": 70, "b": 70, "c": 70}
 PARKED = [(3, 4), (7, 8), (9, 10)]
 FPS = 50.0
 HEADING_AFTER_FRAMES = 50
+
+
+def flip_k1(cv2, intrinsics, work):
+    """A copy of 'intrinsics' with k1's sign flipped, through cv2.FileStorage."""
+    fs = cv2.FileStorage(intrinsics, cv2.FILE_STORAGE_READ)
+    k, dist = fs.getNode("camera_matrix").mat(), fs.getNode("distortion_coefficients").mat()
+    w, h = int(fs.getNode("image_width").real()), int(fs.getNode("image_height").real())
+    rms = fs.getNode("rms_reprojection_px").real()
+    fs.release()
+    dist[0, 0] = -dist[0, 0]
+    path = os.path.join(work, "intrinsics_k1_flipped.yaml")
+    out = cv2.FileStorage(path, cv2.FILE_STORAGE_WRITE)
+    for key, value in (("image_width", w), ("image_height", h), ("camera_matrix", k),
+                       ("distortion_coefficients", dist), ("rms_reprojection_px", rms)):
+        out.write(key, value)
+    out.release()
+    return path
 
 
 def run(cmd, log):
@@ -158,11 +178,24 @@ def main():
            os.path.join(d, "floor.png"), "--out", homo]
     for m in FLOOR_MARKERS:
         cmd += ["--marker", m]
+    cmd += ["--reference-marker-mm", str(FLOOR_MARKER_MM)]
     rc, log = run(cmd, os.path.join(d, "homography.log"))
     print(log, end="")
     check(rc == 0, f"brids_calibrate homography exit {rc}")
     if rc != 0:
         return 1
+    # A lens model with its first radial coefficient's sign flipped (a hand-edited or mixed-up
+    # intrinsics file, written here with OpenCV's own FileStorage): the pose from the four
+    # centres absorbs it (the camera moves up, the leave-one-out check still agrees), so only
+    # the markers' measured size can refuse it.
+    flipped, flipped_out = flip_k1(cv2, intr, d), os.path.join(d, "flipped_homography.yaml")
+    bad_cmd = [flipped if c == intr else flipped_out if c == homo else c for c in cmd]
+    rc, log = run(bad_cmd, os.path.join(d, "flipped_homography.log"))
+    print(log, end="")
+    check(rc == 1 and "measures" in log and "distortion" in log,
+          f"intrinsics with k1's sign flipped: brids_calibrate homography exit {rc} without "
+          "naming the markers' size")
+    check(not os.path.exists(flipped_out), "a refused calibration wrote its file")
     marker = MARKER_MM[a.scene]
     # The robots' physical marker side and plate are the lab's settings; the rest is default.
     plate = PLATE_MM[a.scene]
