@@ -24,6 +24,14 @@ void ReplayNode::AddFlags(CLI::App& app, Flags& f) {
       ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--linger", f.linger_s, "seconds the writers stay up after the last sample")
       ->check(CLI::Range(0.0, 1e6));
+  app.add_option_function<std::string>(
+         "--source-time",
+         [&f](const std::string& v) { f.recorded_source_time = v == "recorded"; },
+         "the source timestamp of each replayed sample: now (the replay's time) or recorded "
+         "(the one it carried when recorded; a sample recorded without one is stamped now). "
+         "Readers that judge staleness by it (the bridge) see a recording's age.")
+      ->check(CLI::IsMember({"now", "recorded"}))
+      ->default_str("now");
 }
 
 ReplayNode::ReplayNode(dds::NodeContext& ctx, const Flags& flags)
@@ -106,7 +114,10 @@ int ReplayNode::Run() {
       break;
     }
     try {
-      c->writer->Write(s.cdr);  // the recorded bytes, unchanged; stamped now
+      // The recorded bytes, unchanged; stamped now or with their recorded source time.
+      c->writer->Write(s.cdr, flags_.recorded_source_time && s.source_timestamp_ns > 0
+                                  ? std::optional<std::int64_t>(s.source_timestamp_ns)
+                                  : std::nullopt);
     } catch (const dds::DdsError& e) {
       ctx_.log().error("{}: {} message {}: {}", flags_.log, c->name, s.sequence, e.what());
       return 1;

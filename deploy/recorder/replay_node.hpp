@@ -1,6 +1,7 @@
 // brids_replay RECORDING: publishes a recorded session (an MCAP file of brids_recorder) back
 // into a DDS domain, each message's recorded CDR bytes unchanged (RawWriter: bit for bit what
-// was on the bus, stamped with the time of the replay), in the recorded order, at the recorded
+// was on the bus, stamped with the time of the replay, or with --source-time recorded the
+// source timestamp each sample carried when it was recorded), in the recorded order, at the recorded
 // pace (the spacing of the log times) (--speed 1, the default), X times faster (--speed X) or as
 // fast as the writers go (--fast), so a viewer, a tracker comparison or a new coordinator strategy
 // can run on a past session. Each topic is written with its own QoS profile, so the nodes read it
@@ -26,7 +27,8 @@ class ReplayNode {
   static constexpr std::string_view kExamples =
       "brids_replay out/session.mcap --config deploy/config/sim_local.pbtxt --domain 5\n"
       "brids_replay out/session.mcap --speed 4 --topics brids/pose,brids/frame\n"
-      "brids_replay out/session.mcap --fast --wait-readers 1 --linger 10\n";
+      "brids_replay out/session.mcap --fast --wait-readers 1 --linger 10\n"
+      "brids_replay out/session.mcap --source-time recorded --domain 7\n";
   struct Flags {
     std::string log;
     double speed = 1.0;
@@ -36,6 +38,7 @@ class ReplayNode {
     std::vector<std::string> wait_topics;  // empty = every replayed topic
     double wait_timeout_s = 30;
     double linger_s = 1.0;
+    bool recorded_source_time = false;  // --source-time recorded
   };
   static void AddFlags(CLI::App& app, Flags& flags);
   ReplayNode(dds::NodeContext& ctx, const Flags& flags);

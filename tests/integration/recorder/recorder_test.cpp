@@ -7,7 +7,8 @@
 // into fresh domains (180: a subscriber with deep histories; 181: a headless brids_viewer), and
 // brids_export turns it into CSV. Domain 81: the recorder joining late still gets every
 // transient-local topic. Domain 163: a recorder killed (SIGKILL) while recording leaves a file
-// that opens up to its last whole chunk. Loopback only; domain ids 80, 81, 163, 180, 181.
+// that opens up to its last whole chunk. Domain 182: the replay with
+// --source-time recorded. Loopback only; domain ids 80, 81, 163, 180, 181, 182.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -396,6 +397,48 @@ TEST_F(Recording, ReplayIntoAFreshDomainDeliversTheSameSamplesInOrder) {
   std::sort(recorded_bytes.begin(), recorded_bytes.end());
   EXPECT_EQ(pose_bytes.size(), recorded_bytes.size());
   EXPECT_TRUE(pose_bytes == recorded_bytes);
+  EXPECT_EQ(replay.Stop(dds::In(15s)), 0) << replay.Log();
+}
+
+// --source-time recorded: each replayed pose carries the source timestamp it was recorded
+// with (the default stamps it with the replay's time, which the test above leaves unchecked).
+TEST_F(Recording, ReplayWithRecordedSourceTimeStampsEachSampleAsRecorded) {
+  const Session& s = *g_session;
+  const SessionContents log = ReadSession(s.log);
+  std::multiset<std::pair<std::vector<std::uint8_t>, std::int64_t>> recorded;
+  for (const auto& smp : log.samples) {
+    if (log.topics[smp.topic].name == "brids/pose") {
+      recorded.emplace(smp.cdr, smp.source_timestamp_ns);
+    }
+  }
+  ASSERT_FALSE(recorded.empty());
+  const auto cfg = config::LoadConfig(kConfig, Overrides(182, s.dir));
+  dds::Domain domain(182, dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(domain, "replay-stamps");
+  dds::RawReader raw_poses(participant, dds::kPoseTopic, Deep());
+  const auto started_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::system_clock::now().time_since_epoch())
+                              .count();
+  Process replay({(kBin / "brids_replay").string(), s.log.string(), "--config", kConfig.string(),
+                  "--domain", "182", "--topics", "brids/pose", "--fast", "--source-time",
+                  "recorded", "--wait-readers", "1", "--linger", "60"},
+                 s.dir / "replay_stamps.log", s.dir);
+  std::multiset<std::pair<std::vector<std::uint8_t>, std::int64_t>> seen;
+  dds::internal::PollUntil(
+      [&] {
+        for (auto& r : raw_poses.Take()) {
+          if (r.info.valid) seen.emplace(std::move(r.cdr), r.info.source_timestamp_ns);
+        }
+        return seen.size() >= recorded.size();
+      },
+      dds::In(60s), 10ms);
+  ASSERT_EQ(seen.size(), recorded.size()) << replay.Log();
+  // Recorded before this test began, so a replay stamping 'now' cannot pass.
+  std::int64_t newest = 0;
+  for (const auto& [bytes, stamp] : seen) newest = std::max(newest, stamp);
+  EXPECT_LT(newest, started_ns);
+  EXPECT_TRUE(seen == recorded) << "the replayed poses' (bytes, source timestamp) differ from the "
+                                   "recording's";
   EXPECT_EQ(replay.Stop(dds::In(15s)), 0) << replay.Log();
 }
 
