@@ -73,7 +73,16 @@ void Learner::BeginEpisode(std::uint32_t episode, std::uint64_t episode_seed) {
   pose_rng_ = RandomStream(episode_seed, "pose", id_);
   if (episode == fresh_from_episode_) {
     q_ = QTable(states_.size(), actions_.size(), q.initial_q());
+    memory_.clear();  // a newcomer remembers nothing either
   }
+  if (replay_after_merge_due_ && !evaluate_) {
+    // On the table this episode starts with: the merged one, adopted before BeginEpisode.
+    for (std::uint32_t sweep = 0; sweep < q.replay_sweeps_after_merge(); ++sweep) {
+      for (const auto& past : memory_) ReplayOne(past);
+    }
+  }
+  replay_after_merge_due_ = false;
+  while (memory_.size() > q.replay_memory_episodes()) memory_.pop_front();
   stats_ = {};
   pending_.reset();
   traces_.clear();
@@ -111,7 +120,9 @@ void Learner::Learn(const Observation& obs, std::optional<std::uint32_t> next_st
     } else {
       q_.UpdateTerminal(s, a, r, q.alpha());
     }
-    if (q.replay_sweeps() > 0) episode_.push_back({s, a, r, next_state});
+    if (q.replay_sweeps() > 0 || q.replay_sweeps_after_merge() > 0) {
+      episode_.push_back({s, a, r, next_state});
+    }
   }
   pending_.reset();
 }
@@ -128,15 +139,20 @@ void Learner::DecayTraces(std::uint32_t state, std::uint32_t action) {
   std::erase_if(traces_, [](const Trace& t) { return t.e < 1e-6; });
 }
 
-void Learner::Replay() {
+void Learner::ReplayOne(const std::vector<Transition>& transitions) {
   const config::QLearning& q = cfg_.learning().q();
   const bool backward = q.replay_order() == config::QLearning::BACKWARD;
-  for (std::uint32_t sweep = 0; sweep < q.replay_sweeps(); ++sweep) {
-    for (std::size_t i = 0; i < episode_.size(); ++i) {
-      const Transition& t = episode_[backward ? episode_.size() - 1 - i : i];
-      const double target = t.next ? t.reward + q.gamma() * q_.MaxValue(*t.next) : t.reward;
-      q_.Add(t.state, t.action, q.alpha() * (target - q_.at(t.state, t.action)));
-    }
+  for (std::size_t i = 0; i < transitions.size(); ++i) {
+    const Transition& t = transitions[backward ? transitions.size() - 1 - i : i];
+    const double target = t.next ? t.reward + q.gamma() * q_.MaxValue(*t.next) : t.reward;
+    q_.Add(t.state, t.action, q.alpha() * (target - q_.at(t.state, t.action)));
+  }
+}
+
+void Learner::Replay(std::uint32_t sweeps) {
+  for (std::uint32_t sweep = 0; sweep < sweeps; ++sweep) {
+    for (const auto& past : memory_) ReplayOne(past);
+    ReplayOne(episode_);
   }
 }
 
@@ -152,7 +168,7 @@ Decision Learner::Act(const Observation& obs) {
 }
 
 void Learner::ReplayEpisodeSoFar() {
-  if (!evaluate_) Replay();
+  if (!evaluate_) Replay(cfg_.learning().q().replay_sweeps());
 }
 
 void Learner::EndEpisode(const Observation& obs, bool terminal) {
@@ -163,7 +179,13 @@ void Learner::EndEpisode(const Observation& obs, bool terminal) {
     Learn(seen, states_.Encode(seen));
   }
   traces_.clear();
-  if (!evaluate_) Replay();
+  if (evaluate_) return;
+  const config::QLearning& q = cfg_.learning().q();
+  Replay(q.replay_sweeps());
+  if (q.replay_memory_episodes() > 0 || q.replay_sweeps_after_merge() > 0) {
+    memory_.push_back(std::move(episode_));
+    replay_after_merge_due_ = q.replay_sweeps_after_merge() > 0;
+  }
   episode_.clear();
 }
 

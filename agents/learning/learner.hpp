@@ -24,11 +24,21 @@
 //   (s, a, r, s') n times with eq. 2.1 (backward: last first, or forward), after the last
 //   real update and so before the table is published or merged; replay counts no visits.
 //   ReplayEpisodeSoFar does the same mid-episode, before a merge within it.
+// - Replay memory (replay_memory_episodes = m > 0): every replay sweep first replays the
+//   transitions of the last m completed episodes (oldest episode first, each in replay_order),
+//   then the current episode's.
+// - Replay after the merge (replay_sweeps_after_merge = n > 0): BeginEpisode of the episode
+//   after a completed one replays that episode's transitions and its memory (the last m + 1
+//   completed episodes, oldest first) n times on the table the learner then holds: the merged
+//   table, since both the in-process runner and the agent node adopt it before BeginEpisode.
+//   Once per completed episode (an aborted episode's rerun does not replay again). A
+//   newcomer's reset (fresh_from_episode) empties the memory, so nothing is replayed.
 // - The teammate dimension of the state (learning.state.teammate_bearings) reads
 //   Observation::teammates; see state_space.hpp.
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -112,7 +122,8 @@ class Learner {
   void Learn(const Observation& obs, std::optional<std::uint32_t> next_state);
   // Q(lambda): after choosing 'action' in 'state', decay the traces or cut them.
   void DecayTraces(std::uint32_t state, std::uint32_t action);
-  void Replay();
+  // 'sweeps' times: the remembered episodes (oldest first), then this episode's transitions.
+  void Replay(std::uint32_t sweeps);
 
   config::Config cfg_;
   std::uint32_t id_;
@@ -148,6 +159,12 @@ class Learner {
     std::optional<std::uint32_t> next;  // none: terminal
   };
   std::vector<Transition> episode_;  // replay: this episode's transitions, in order
+  // Replay memory: completed episodes' transitions, oldest first (at most m + 1 between an
+  // episode's end and the next BeginEpisode, m during an episode).
+  std::deque<std::vector<Transition>> memory_;
+  bool replay_after_merge_due_ = false;  // a completed episode not yet replayed after its merge
+  // One pass over 'transitions' with eq. 2.1, in replay_order.
+  void ReplayOne(const std::vector<Transition>& transitions);
 };
 
 }  // namespace brids::agents
