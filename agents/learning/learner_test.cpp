@@ -393,6 +393,93 @@ TEST(LearnerHandWorked, TwoReplaySweepsAndATerminalTransition) {
   EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 1.635);
 }
 
+TEST(LearnerHandWorked, ReplayMemoryReplaysThePreviousEpisodeFirstThenThisOne) {
+  // replay_memory_episodes 1, one backward sweep. Episode 1 (frames 0-3) as in
+  // BackwardReplayPropagatesTheEpisodeInOneSweep: Q(s0,a0) 1.17, Q(s1,a1) 1.05, Q(s2,a2) 0.75.
+  // Episode 2 is one step, frame 0 -> frame 1; s0's greedy action is a0 again (1.17 is its
+  // row's maximum). Real update: Q(s0,a0) = 1.17 + 0.5 (1 + 0.8 * 1.05 - 1.17) = 1.505. The
+  // sweep replays episode 1 first (backward): Q(s2,a2) = 0.75 + 0.5 (1 - 0.75) = 0.875,
+  // Q(s1,a1) = 1.05 + 0.5 (1 + 0.7 - 1.05) = 1.375, Q(s0,a0) = 1.505 + 0.5 (1 + 1.1 - 1.505) =
+  // 1.8025; then episode 2's transition: Q(s0,a0) = 1.8025 + 0.5 (2.1 - 1.8025) = 1.95125.
+  // (This episode first, then the memory, would give 1.88625.) Without memory episode 2's
+  // sweep is its own transition only: Q(s0,a0) = 1.505 + 0.5 (1 + 0.84 - 1.505) = 1.6725,
+  // Q(s1,a1) stays 1.05.
+  for (const std::uint32_t memory : {1u, 0u}) {
+    config::LoadedConfig cfg = hand_worked::Greedy(0.0, 1);
+    cfg.config.mutable_learning()->mutable_q()->set_replay_memory_episodes(memory);
+    Learner l(cfg, 1);
+    const auto s = [&](int k) { return l.states().Encode(hand_worked::Frame(k)); };
+    l.BeginEpisode(1, 3);
+    std::vector<std::uint32_t> a;
+    for (int k = 0; k < 3; ++k) a.push_back(l.Act(hand_worked::Frame(k)).action);
+    l.EndEpisode(hand_worked::Frame(3), false);
+    ASSERT_DOUBLE_EQ(l.table().at(s(0), a[0]), 1.17);
+    l.BeginEpisode(2, 4);
+    EXPECT_EQ(l.Act(hand_worked::Frame(0)).action, a[0]);
+    l.EndEpisode(hand_worked::Frame(1), false);
+    EXPECT_DOUBLE_EQ(l.table().at(s(2), a[2]), memory ? 0.875 : 0.75) << memory;
+    EXPECT_DOUBLE_EQ(l.table().at(s(1), a[1]), memory ? 1.375 : 1.05) << memory;
+    EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), memory ? 1.95125 : 1.6725) << memory;
+    EXPECT_EQ(l.table().visit_counts().sum(), 4u);  // replay counts no visits
+  }
+}
+
+TEST(LearnerHandWorked, ReplayAfterTheMergeRunsOnTheAdoptedTableOncePerEpisode) {
+  // replay_sweeps 0 (no replay at the episode's end), replay_sweeps_after_merge 1. Episode 1:
+  // real updates Q = 0.5 for (s0,a0), (s1,a1), (s2,a2). The "merge" halves them: 0.25 each.
+  // BeginEpisode(2) replays episode 1 backward on that table: Q(s2,a2) = 0.25 + 0.5 (1 - 0.25)
+  // = 0.625, Q(s1,a1) = 0.25 + 0.5 (1 + 0.8 * 0.625 - 0.25) = 0.875, Q(s0,a0) = 0.25 + 0.5 (1 +
+  // 0.7 - 0.25) = 0.975, with or without a replay memory (episode 1 is the only one). A rerun
+  // of episode 2 (an abort) does not replay again, even with episode 1 still in the memory;
+  // with replay_memory_episodes 0 episode 1 is not remembered after episode 2 began.
+  config::LoadedConfig cfg = hand_worked::Greedy(0.0, 0);
+  cfg.config.mutable_learning()->mutable_q()->set_replay_sweeps_after_merge(1);
+  for (const std::uint32_t memory : {0u, 1u}) {
+    config::LoadedConfig c = cfg;
+    c.config.mutable_learning()->mutable_q()->set_replay_memory_episodes(memory);
+    Learner l(c, 1);
+    const auto s = [&](int k) { return l.states().Encode(hand_worked::Frame(k)); };
+    l.BeginEpisode(1, 3);
+    std::vector<std::uint32_t> a;
+    for (int k = 0; k < 3; ++k) a.push_back(l.Act(hand_worked::Frame(k)).action);
+    l.EndEpisode(hand_worked::Frame(3), false);
+    EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 0.5);  // nothing replayed at the episode's end
+    const QTable::Values merged = l.table().values() / 2.0;
+    l.mutable_table().SetValues(merged);
+    l.BeginEpisode(2, 4);
+    EXPECT_DOUBLE_EQ(l.table().at(s(2), a[2]), 0.625) << memory;
+    EXPECT_DOUBLE_EQ(l.table().at(s(1), a[1]), 0.875) << memory;
+    EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 0.975) << memory;
+    EXPECT_EQ(l.table().visit_counts().sum(), 3u);
+    const QTable::Values replayed = l.table().values();
+    l.BeginEpisode(2, 4);  // the rerun of an aborted episode 2
+    EXPECT_EQ(l.table().values(), replayed) << memory;
+    if (memory > 0) continue;
+    l.EndEpisode(hand_worked::Frame(0), false);  // no action taken: nothing to learn
+    l.BeginEpisode(3, 5);
+    EXPECT_EQ(l.table().values(), replayed);
+  }
+
+  // Evaluation mode replays nothing; a newcomer's reset leaves its fresh table alone.
+  Learner e(cfg, 1);
+  e.SetEvaluationMode(true);
+  e.BeginEpisode(1, 3);
+  for (int k = 0; k < 3; ++k) e.Act(hand_worked::Frame(k));
+  e.EndEpisode(hand_worked::Frame(3), false);
+  e.BeginEpisode(2, 4);
+  EXPECT_EQ(e.table().values().cwiseAbs().maxCoeff(), 0.0);
+  config::LoadedConfig newcomer = cfg;
+  config::AgentProfile* p = newcomer.config.mutable_world()->add_agent();
+  p->set_id(1);
+  p->set_fresh_from_episode(2);
+  Learner n(newcomer, 1);
+  n.BeginEpisode(1, 3);
+  for (int k = 0; k < 3; ++k) n.Act(hand_worked::Frame(k));
+  n.EndEpisode(hand_worked::Frame(3), false);
+  n.BeginEpisode(2, 4);
+  EXPECT_EQ(n.table().values().cwiseAbs().maxCoeff(), 0.0);
+}
+
 TEST(LearnerHandWorked, EvaluationModeNeitherTracesNorReplays) {
   Learner l(hand_worked::Greedy(0.8, 5), 1);
   l.SetEvaluationMode(true);
