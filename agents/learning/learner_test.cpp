@@ -253,6 +253,16 @@ config::LoadedConfig Greedy(double lambda, std::uint32_t sweeps) {
   return c;
 }
 
+// Episode 1 of the hand-worked cases: frames 0-2 acted on, frame 3 ends it (not terminal).
+// Returns the actions taken in frames 0-2.
+std::vector<std::uint32_t> PlayEpisodeOne(Learner& l) {
+  l.BeginEpisode(1, 3);
+  std::vector<std::uint32_t> a;
+  for (int k = 0; k < 3; ++k) a.push_back(l.Act(Frame(k)).action);
+  l.EndEpisode(Frame(3), false);
+  return a;
+}
+
 }  // namespace hand_worked
 
 TEST(LearnerHandWorked, FramesAreDistinctStatesWithRewardOne) {
@@ -409,10 +419,7 @@ TEST(LearnerHandWorked, ReplayMemoryReplaysThePreviousEpisodeFirstThenThisOne) {
     cfg.config.mutable_learning()->mutable_q()->set_replay_memory_episodes(memory);
     Learner l(cfg, 1);
     const auto s = [&](int k) { return l.states().Encode(hand_worked::Frame(k)); };
-    l.BeginEpisode(1, 3);
-    std::vector<std::uint32_t> a;
-    for (int k = 0; k < 3; ++k) a.push_back(l.Act(hand_worked::Frame(k)).action);
-    l.EndEpisode(hand_worked::Frame(3), false);
+    const std::vector<std::uint32_t> a = hand_worked::PlayEpisodeOne(l);
     ASSERT_DOUBLE_EQ(l.table().at(s(0), a[0]), 1.17);
     l.BeginEpisode(2, 4);
     EXPECT_EQ(l.Act(hand_worked::Frame(0)).action, a[0]);
@@ -439,10 +446,7 @@ TEST(LearnerHandWorked, ReplayAfterTheMergeRunsOnTheAdoptedTableOncePerEpisode) 
     c.config.mutable_learning()->mutable_q()->set_replay_memory_episodes(memory);
     Learner l(c, 1);
     const auto s = [&](int k) { return l.states().Encode(hand_worked::Frame(k)); };
-    l.BeginEpisode(1, 3);
-    std::vector<std::uint32_t> a;
-    for (int k = 0; k < 3; ++k) a.push_back(l.Act(hand_worked::Frame(k)).action);
-    l.EndEpisode(hand_worked::Frame(3), false);
+    const std::vector<std::uint32_t> a = hand_worked::PlayEpisodeOne(l);
     EXPECT_DOUBLE_EQ(l.table().at(s(0), a[0]), 0.5);  // nothing replayed at the episode's end
     const QTable::Values merged = l.table().values() / 2.0;
     l.mutable_table().SetValues(merged);
@@ -463,9 +467,7 @@ TEST(LearnerHandWorked, ReplayAfterTheMergeRunsOnTheAdoptedTableOncePerEpisode) 
   // Evaluation mode replays nothing; a newcomer's reset leaves its fresh table alone.
   Learner e(cfg, 1);
   e.SetEvaluationMode(true);
-  e.BeginEpisode(1, 3);
-  for (int k = 0; k < 3; ++k) e.Act(hand_worked::Frame(k));
-  e.EndEpisode(hand_worked::Frame(3), false);
+  hand_worked::PlayEpisodeOne(e);
   e.BeginEpisode(2, 4);
   EXPECT_EQ(e.table().values().cwiseAbs().maxCoeff(), 0.0);
   config::LoadedConfig newcomer = cfg;
@@ -473,9 +475,7 @@ TEST(LearnerHandWorked, ReplayAfterTheMergeRunsOnTheAdoptedTableOncePerEpisode) 
   p->set_id(1);
   p->set_fresh_from_episode(2);
   Learner n(newcomer, 1);
-  n.BeginEpisode(1, 3);
-  for (int k = 0; k < 3; ++k) n.Act(hand_worked::Frame(k));
-  n.EndEpisode(hand_worked::Frame(3), false);
+  hand_worked::PlayEpisodeOne(n);
   n.BeginEpisode(2, 4);
   EXPECT_EQ(n.table().values().cwiseAbs().maxCoeff(), 0.0);
 }
