@@ -192,13 +192,17 @@ TEST(ShareWithinEpisode, MergesEveryKIterationsOnlyWhenAsked) {
 // iterations, score-weighted sharing every 40: merges after iterations 40 and 80 (before frame
 // 41 and 81 are acted on), each on the window since the last merge, then after the episode;
 // 2 replay sweeps at the episode's end, and with replay_before_each_share before every merge.
-void ExpectTheProtocolPlayedByHand(bool replay_first) {
+// 'extra' overrides: e.g. the replay memory and the replay after the merge (at BeginEpisode,
+// so on the table adopted from the merge after the previous episode).
+void ExpectTheProtocolPlayedByHand(bool replay_first, const std::vector<std::string>& extra = {}) {
   SCOPED_TRACE(replay_first ? "replay before each share" : "replay at the end only");
-  const auto cfg = Shipped({"episode.episodes=2", "episode.iterations=100",
-                            "sharing.strategy=score_weighted", "sharing.every_iterations=40",
-                            "learning.q.replay_sweeps=2",
-                            std::string("learning.q.replay_before_each_share=") +
-                                (replay_first ? "true" : "false")});
+  std::vector<std::string> overrides{"episode.episodes=2", "episode.iterations=100",
+                                     "sharing.strategy=score_weighted",
+                                     "sharing.every_iterations=40", "learning.q.replay_sweeps=2",
+                                     std::string("learning.q.replay_before_each_share=") +
+                                         (replay_first ? "true" : "false")};
+  overrides.insert(overrides.end(), extra.begin(), extra.end());
+  const auto cfg = Shipped(overrides);
   const RunResult run = InProcessRun(cfg).Run();
 
   const std::uint32_t n = cfg.config.episode().agents();
@@ -265,6 +269,25 @@ void ExpectTheProtocolPlayedByHand(bool replay_first) {
 TEST(ShareWithinEpisode, EqualsTheProtocolPlayedByHandWithTheLibraries) {
   ExpectTheProtocolPlayedByHand(false);
   ExpectTheProtocolPlayedByHand(true);
+  ExpectTheProtocolPlayedByHand(true, {"learning.q.replay_memory_episodes=1",
+                                       "learning.q.replay_sweeps_after_merge=1"});
+}
+
+TEST(InProcessRun, ReplayMemoryAndReplayAfterTheMergeChangeTheRun) {
+  auto run = [](const std::vector<std::string>& extra) {
+    std::vector<std::string> o{"episode.episodes=3", "episode.iterations=100",
+                               "learning.q.replay_sweeps=2"};
+    o.insert(o.end(), extra.begin(), extra.end());
+    return InProcessRun(Shipped(o)).Run();
+  };
+  const RunResult plain = run({});
+  const RunResult memory = run({"learning.q.replay_memory_episodes=2"});
+  const RunResult after = run({"learning.q.replay_sweeps_after_merge=1"});
+  // Episode 1 is the same (nothing to remember yet, nothing merged before it); later ones not.
+  EXPECT_EQ(plain.episodes[0].mean_goal_distance_mm, after.episodes[0].mean_goal_distance_mm);
+  EXPECT_NE(plain.final_tables[0].values(), memory.final_tables[0].values());
+  EXPECT_NE(plain.final_tables[0].values(), after.final_tables[0].values());
+  EXPECT_NE(plain.episodes[2].mean_goal_distance_mm, after.episodes[2].mean_goal_distance_mm);
 }
 
 TEST(ShareWithinEpisode, ReplayBeforeEachShareChangesTheRun) {
