@@ -45,7 +45,8 @@ Learner::Learner(const config::LoadedConfig& cfg, std::uint32_t agent_id)
               cfg.config.world().insect().body_radius_mm()),
       actions_(cfg.config.learning().actions()),
       q_(states_.size(), actions_.size(), cfg.config.learning().q().initial_q()),
-      reward_(MakeRewardFunction(cfg)) {
+      reward_(MakeRewardFunction(cfg)),
+      start_q_(q_) {
   if (cfg.config.runtime().mode() == config::Runtime::LOCKSTEP) CheckStepReachable(cfg);
   for (const config::AgentProfile& a : cfg.config.world().agent()) {
     if (a.id() != agent_id) continue;
@@ -88,6 +89,18 @@ void Learner::BeginEpisode(std::uint32_t episode, std::uint64_t episode_seed) {
   traces_.clear();
   episode_.clear();
   last_reward_ = 0.0;
+  start_q_ = q_;
+  start_memory_ = memory_.size();
+}
+
+void Learner::RollBackEpisode() {
+  q_ = start_q_;
+  while (memory_.size() > start_memory_) memory_.pop_back();
+  replay_after_merge_due_ = false;
+  stats_ = {};
+  pending_.reset();
+  traces_.clear();
+  episode_.clear();
 }
 
 void Learner::Learn(const Observation& obs, std::optional<std::uint32_t> next_state) {

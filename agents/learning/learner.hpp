@@ -101,6 +101,11 @@ class Learner {
   // EndEpisode does (the pending action, not yet scored, is not among them). Nothing in
   // evaluation mode or without replay_sweeps.
   void ReplayEpisodeSoFar();
+  // An ABORT of the current episode (the distributed agent): the learner back to what
+  // BeginEpisode left — its table, and its replay memory without this attempt (even one that
+  // already ended), with no replay after the merge due — so BeginEpisode of the rerun starts
+  // it exactly as the aborted attempt started.
+  void RollBackEpisode();
 
   // What the learner perceives of 'obs' (its own position with the profile's pose error).
   // Draws this frame's pose noise, so call it once per frame; Act and EndEpisode call it.
@@ -162,6 +167,8 @@ class Learner {
   // Replay memory: completed episodes' transitions, oldest first (at most m + 1 between an
   // episode's end and the next BeginEpisode, m during an episode).
   std::deque<std::vector<Transition>> memory_;
+  QTable start_q_;                   // the table as BeginEpisode left it (RollBackEpisode)
+  std::size_t start_memory_ = 0;     // memory_.size() then
   bool replay_after_merge_due_ = false;  // a completed episode not yet replayed after its merge
   // One pass over 'transitions' with eq. 2.1, in replay_order.
   void ReplayOne(const std::vector<Transition>& transitions);

@@ -431,6 +431,37 @@ TEST(LearnerHandWorked, ReplayMemoryReplaysThePreviousEpisodeFirstThenThisOne) {
   }
 }
 
+TEST(LearnerHandWorked, RollBackEpisodeUndoesAnAttemptThatEndedTableAndMemoryAlike) {
+  // replay_memory_episodes 1, replay_sweeps 1 and replay_sweeps_after_merge 1. Episode 2 is
+  // played, ended (its transitions now in the memory, a replay after the merge due), then
+  // rolled back (an ABORT of episode 2 after this agent finished it) and played again: the
+  // learner must end exactly like one that played episode 2 once. Without the roll-back of the
+  // memory the rerun replays the aborted attempt too, and BeginEpisode of the rerun replays it
+  // on the table again.
+  config::LoadedConfig cfg = hand_worked::Greedy(0.0, 1);
+  cfg.config.mutable_learning()->mutable_q()->set_replay_memory_episodes(1);
+  cfg.config.mutable_learning()->mutable_q()->set_replay_sweeps_after_merge(1);
+  const auto play_two = [](Learner& l) {
+    l.BeginEpisode(2, 4);
+    l.Act(hand_worked::Frame(0));
+    l.Act(hand_worked::Frame(1));
+    l.EndEpisode(hand_worked::Frame(2), false);
+  };
+  Learner once(cfg, 1);
+  hand_worked::PlayEpisodeOne(once);
+  play_two(once);
+  once.BeginEpisode(3, 5);
+  Learner again(cfg, 1);
+  hand_worked::PlayEpisodeOne(again);
+  play_two(again);
+  ASSERT_NE(again.table().values(), once.table().values());  // episode 3 replayed after it
+  again.RollBackEpisode();
+  play_two(again);
+  again.BeginEpisode(3, 5);
+  EXPECT_EQ(again.table().values(), once.table().values());
+  EXPECT_EQ(again.table().visit_counts(), once.table().visit_counts());
+}
+
 TEST(LearnerHandWorked, ReplayAfterTheMergeRunsOnTheAdoptedTableOncePerEpisode) {
   // replay_sweeps 0 (no replay at the episode's end), replay_sweeps_after_merge 1. Episode 1:
   // real updates Q = 0.5 for (s0,a0), (s1,a1), (s2,a2). The "merge" halves them: 0.25 each.

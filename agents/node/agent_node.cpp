@@ -162,7 +162,7 @@ void AgentNode::HandleControl() {
           start_.reset();  // never begun
           break;
         case AgentPhaseMachine::OnAbort::kRollBack:
-          learner_.mutable_table() = episode_start_table_;
+          learner_.RollBackEpisode();  // its table and replay memory as the episode began
           DropAttempt();
           ctx_.log().info("episode {} aborted: table back to its start, nothing published", e);
           break;
@@ -256,7 +256,6 @@ void AgentNode::BeginPending() {
   if (begun.drop_attempt) DropAttempt();
   if (begun.resume) ResumeFromCheckpoint(start_->episode);
   learner_.BeginEpisode(phase_.episode(), start_->seed);
-  episode_start_table_ = learner_.table();
   next_decision_ = dds::Clock::now();
   began_at_ = next_decision_;
   tally_.Begin(phase_.episode());

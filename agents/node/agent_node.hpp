@@ -141,7 +141,6 @@ class AgentNode {
   dds::WriterLiveness frame_writers_;  // of frames_: those that wrote frames, and if alive
   std::optional<dds::Clock::time_point> frames_lost_since_;  // a frame writer lost since
   std::optional<wire::Action> last_action_;  // written again if its frame is published again
-  QTable episode_start_table_;               // restored on ABORT
   dds::Deadline next_decision_{};
   std::uint64_t rejected_ = 0;
   std::set<dds_instance_handle_t> duplicates_;
