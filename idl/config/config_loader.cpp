@@ -387,7 +387,17 @@ void MergeReplacing(const pb::Message& from, pb::Message* to) {
 // What the distributed nodes do not implement yet, checked on the final config
 // (after base files and overrides: a base's or an override's value counts where it ends up).
 void CheckDeployment(const Config& c, Deployment deployment, const Locator& loc) {
-  if (deployment == Deployment::kInProcess || c.sharing().every_iterations() == 0) return;
+  if (deployment == Deployment::kInProcess) return;
+  if (c.episode().agents() > kMaxDistributedAgents) {
+    const pb::FieldDescriptor* episode_f = Config::descriptor()->FindFieldByName("episode");
+    const pb::FieldDescriptor* agents_f = Episode::descriptor()->FindFieldByName("agents");
+    Fail(loc.Child(episode_f, 0).At(agents_f, 0), "episode.agents",
+         std::to_string(c.episode().agents()) + ": the distributed nodes key every pose by its "
+         "entity id, and robot ids past " + std::to_string(kMaxDistributedAgents) +
+         " would be the insect's (100); at most " + std::to_string(kMaxDistributedAgents) +
+         " learners per deployment (brids_inprocess and brids_study take more)");
+  }
+  if (c.sharing().every_iterations() == 0) return;
   const pb::FieldDescriptor* sharing_f = Config::descriptor()->FindFieldByName("sharing");
   const pb::FieldDescriptor* every_f = Sharing::descriptor()->FindFieldByName("every_iterations");
   Fail(loc.Child(sharing_f, 0).At(every_f, 0), "sharing.every_iterations",

@@ -60,6 +60,11 @@ const std::vector<std::string>& NodeKinds();
 // with kInProcess.
 enum class Deployment { kDistributed, kInProcess };
 
+// The most learners a distributed deployment may have: robots are entity ids 1..N on the
+// wire, and the insect's is 100 (idl/wire/brids.idl INSECT_ENTITY_ID; idl/dds static_asserts
+// the two agree), so episode.agents above this is refused for kDistributed.
+inline constexpr std::uint32_t kMaxDistributedAgents = 99;
+
 // Reads 'path', applies 'overrides' ("learning.q.alpha=0.5", later ones win), and checks
 // the result (for 'deployment'). Throws ConfigError.
 LoadedConfig LoadConfig(const std::filesystem::path& path,

@@ -242,6 +242,18 @@ TEST(ConfigLoader, SharingWithinEpisodesIsRefusedForTheDistributedNodes) {
   EXPECT_NO_THROW(CheckConfig(built, "built", Deployment::kInProcess));
 }
 
+// Robot 100 would be the insect (entity id 100) on the wire: refused for the distributed
+// nodes, at the field, while the in-process runner takes it.
+TEST(ConfigLoader, ADistributedDeploymentOfMoreThan99LearnersIsRefused) {
+  const std::string text = "episode {\n  agents: 100\n}\n";
+  const std::string e = ErrorOf(text);
+  EXPECT_NE(e.find("test.pbtxt:2:3: episode.agents: 100"), std::string::npos) << e;
+  EXPECT_NE(e.find("the insect's (100)"), std::string::npos) << e;
+  EXPECT_EQ(ErrorOf("episode { agents: 99 }"), "");
+  EXPECT_NO_THROW(ParseConfig(text, "t.pbtxt", {}, Deployment::kInProcess));
+  EXPECT_NE(ErrorOf("", {"episode.agents=250"}).find("episode.agents: 250"), std::string::npos);
+}
+
 TEST(ConfigLoader, BaseErrorsNameTheFileTheyAreIn) {
   ConfigDir d;
   d.Write("bad_base.pbtxt", "episode {\n  agents: 0\n}\n");

@@ -12,8 +12,12 @@
 
 #include "idl/config/command_line.hpp"
 #include "idl/dds/cyclone_xml.hpp"
+#include "idl/wire/wire_types.hpp"
 
 namespace brids::dds {
+
+// The loader's limit on a distributed deployment's learners keeps robot ids below the insect's.
+static_assert(config::kMaxDistributedAgents < static_cast<std::uint32_t>(wire::kInsectEntityId));
 
 namespace {
 // With security on, Cyclone refuses the participant when the identity or the signed
