@@ -23,6 +23,10 @@
 // (merges between episodes are included: a few dozen wake-ups each). start_s: from starting the
 // launcher(s) to frame 0 of episode 1 (every participant discovered and matched, the coordinator's
 // START through).
+// --count-command CMD (repeatable use: tests/bench/netns_bench.sh): a shell command printing one
+// integer (a packet counter); run at the same two points as the wake-up count, it gives
+// count_per_frame = its increase / the frames stamped in between (steady-state frames, start-up
+// discovery excluded).
 // --machine (repeatable; root): instead of one brids_launch on this host, one per network
 // namespace NETNS, run as `ip netns exec NETNS brids_launch ... --set
 // runtime.network.interface=ADDRESS --only ONLY` (tests/bench/netns_bench.sh sets them up; this
@@ -31,6 +35,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -38,6 +43,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 #include <tuple>
 #include <vector>
 
@@ -63,6 +69,17 @@ double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
+}
+
+// The integer the shell command 'command' prints (-1 when it fails or prints none).
+long long CountOf(const std::string& command) {
+  if (command.empty()) return -1;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  long long n = -1;
+  std::array<char, 64> text{};
+  if (std::fgets(text.data(), text.size(), pipe) != nullptr) n = std::atoll(text.data());
+  return pclose(pipe) == 0 ? n : -1;
 }
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
@@ -98,7 +115,7 @@ struct FrameStamps {
 
 int main(int argc, char** argv) {
   CLI::App app{"lockstep frame rate and merge time of a distributed run"};
-  std::string config_file, bin_dir, work_dir = "/tmp/brids_lockstep_bench";
+  std::string config_file, bin_dir, work_dir = "/tmp/brids_lockstep_bench", count_command;
   std::uint32_t agents = 3, iterations = 500, episodes = 3, domain = 40;
   std::vector<std::string> extra, machines;
   app.add_option("--config", config_file, "deployment config")->required();
@@ -109,6 +126,8 @@ int main(int argc, char** argv) {
   app.add_option("--bin-dir", bin_dir, "where brids_launch is (default: this program's dir)");
   app.add_option("--work-dir", work_dir, "working directory of the run (logs)");
   app.add_option("--set", extra, "more config overrides (dotted.path=value)");
+  app.add_option("--count-command", count_command,
+                 "shell command printing a counter (packets); gives count_per_frame");
   app.add_option("--machine", machines, "NETNS:ADDRESS:ONLY, one launcher per namespace (root)");
   CLI11_PARSE(app, argc, argv);
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
@@ -179,7 +198,9 @@ int main(int argc, char** argv) {
   const auto deadline = brids::dds::In(600s);
   auto done = [&] {
     const auto it = times.find(episodes);
-    return it != times.end() && it->second.merged >= agents;
+    // The final frame too: a main loop held up (a slow --count-command) can take the last
+    // merged tables in the same pass as the frame 0 before them, the final frame still unread.
+    return it != times.end() && it->second.merged >= agents && it->second.final_frame;
   };
   std::optional<Clock::time_point> exited;
   std::map<pid_t, std::pair<std::string, long>> peak;  // per node process: kind, max VmHWM
@@ -204,6 +225,10 @@ int main(int argc, char** argv) {
     return brids::bench::UsageOf(pids);
   };
   std::optional<std::pair<TaskUsage, std::size_t>> usage_from, usage_to;  // and frames stamped
+  // --count-command at the same two points, each on its own thread: the command (ip netns exec
+  // four times) takes ~0.1 s, which must not hold up this loop's samples.
+  long long count_from = -1, count_to = -1;
+  std::vector<std::thread> counting;
   auto stamped = [&] {
     std::lock_guard lock(stamps.mutex);
     return stamps.at.size();
@@ -224,11 +249,15 @@ int main(int argc, char** argv) {
       if (s.data.number == 0 && !t.first_frame) t.first_frame = now;
       if (s.data.number == 0 && s.data.episode == 2 && !usage_from) {
         usage_from.emplace(usage(), stamped());
+        counting.emplace_back([&] { count_from = CountOf(count_command); });
       }
       if (s.data.truncated || s.data.terminated) {
         t.final_frame = now;
         t.final_number = s.data.number;
-        if (s.data.episode == episodes && usage_from) usage_to.emplace(usage(), stamped());
+        if (s.data.episode == episodes && usage_from) {
+          usage_to.emplace(usage(), stamped());
+          counting.emplace_back([&] { count_to = CountOf(count_command); });
+        }
       }
     }
     for (const auto& s : stats.Take()) {
@@ -245,6 +274,7 @@ int main(int argc, char** argv) {
       if (t.merged >= agents && !t.last_merged) t.last_merged = now;
     }
   }
+  for (auto& t : counting) t.join();
   if (!done()) {
     std::fprintf(stderr, "run did not complete; see %s\n", log.c_str());
     return 1;
@@ -274,6 +304,12 @@ int main(int argc, char** argv) {
   std::string memory_text;
   for (const auto& [kind, kib] : memory)
     memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);
+  if (count_from >= 0 && count_to >= count_from && usage_from && usage_to &&
+      usage_to->second > usage_from->second) {
+    const double per = static_cast<double>(count_to - count_from) /
+                       static_cast<double>(usage_to->second - usage_from->second);
+    memory_text += " count_per_frame=" + std::to_string(per);
+  }
   std::printf(
       "agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
       "merge_ms=%.2f start_s=%.2f frames=%u wakeups_per_frame=%.1f cpu_us_per_frame=%.1f%s\n",
