@@ -37,14 +37,27 @@ bool EpisodeCoordinator::SharesWithin(std::uint32_t episode, std::uint32_t itera
 }
 
 EpisodeCoordinator::Outcome EpisodeCoordinator::FinishEpisode(
-    std::uint32_t episode, std::vector<Contribution> contributions) const {
+    std::uint32_t episode, std::vector<Contribution> contributions,
+    const std::vector<agents::PartialSum>& partials) const {
   Outcome out;
   for (Contribution& c : contributions) {
     c.score = scorer_.Score(c.stats);
     out.agents.push_back({c.agent_id, c.stats, c.score, 1.0});
   }
   if (!SharesAfter(episode)) return out;
-  out.merged = strategy_->Merge(contributions);
+  if (partials.empty()) {
+    out.merged = strategy_->Merge(contributions);
+  } else {
+    std::vector<Contribution> flat;
+    for (const Contribution& c : contributions) {
+      if (c.table != nullptr) flat.push_back(c);
+    }
+    // One table for everyone (the strategies with partial sums are SameForAll).
+    out.merged.assign(contributions.size(), MergeWithPartials(strategy_->name(), flat, partials));
+    for (std::size_t i = 0; i < contributions.size(); ++i) {
+      out.merged[i].target_agent_id = contributions[i].agent_id;
+    }
+  }
   // Agent i's weight in the merge it receives: for shared strategies the weight of its table
   // in the common merge; for wss its weight on its own table; for none 1.
   for (std::size_t i = 0; i < out.agents.size(); ++i) {

@@ -66,7 +66,10 @@ class EpisodeCoordinator {
   // Scores every contribution (its 'score' field is filled in here) and, when the schedule
   // says so, merges. Contributions must be in agent-id order. Also the merges within an
   // episode (SharesWithin), with the window's statistics (SharingWindow).
-  Outcome FinishEpisode(std::uint32_t episode, std::vector<Contribution> contributions) const;
+  // 'partials' (sharing.partial_sums): hosts' sums of the tables of contributions whose table
+  // is nullptr; then the merge is MergeWithPartials (one shared table), else the strategy's.
+  Outcome FinishEpisode(std::uint32_t episode, std::vector<Contribution> contributions,
+                        const std::vector<agents::PartialSum>& partials = {}) const;
 
  private:
   std::uint64_t run_seed_;

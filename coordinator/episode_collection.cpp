@@ -54,6 +54,47 @@ void EpisodeCollection::Table(std::uint32_t agent, agents::QTable table) {
   tables_.insert_or_assign(agent, std::move(table));
 }
 
+void EpisodeCollection::Partial(agents::PartialSum partial) {
+  if (Settled() || partial.source_ids.empty()) return;
+  for (auto it = partials_.begin(); it != partials_.end();) {
+    const auto& ids = it->second.source_ids;
+    const bool shares = std::any_of(ids.begin(), ids.end(), [&](auto id) {
+      return std::find(partial.source_ids.begin(), partial.source_ids.end(), id) !=
+             partial.source_ids.end();
+    });
+    it = shares ? partials_.erase(it) : std::next(it);
+  }
+  const std::uint32_t first = partial.source_ids.front();
+  partials_.insert_or_assign(first, std::move(partial));
+}
+
+const agents::PartialSum* EpisodeCollection::PartialOf(std::uint32_t agent) const {
+  for (const auto& [first, p] : partials_) {
+    if (std::find(p.source_ids.begin(), p.source_ids.end(), agent) != p.source_ids.end())
+      return &p;
+  }
+  return nullptr;
+}
+
+bool EpisodeCollection::Eligible(std::uint32_t agent) const {
+  const auto s = stats_.find(agent);
+  return phase_ != Phase::kStalled && TakesPart(agent) && s != stats_.end() &&
+         !NeverObserved(s->second.stats, s->second.unobserved_frames);
+}
+
+std::string EpisodeCollection::Breaks(const agents::PartialSum& p) const {
+  for (const std::uint32_t id : p.source_ids) {
+    if (!Eligible(id)) return "agent " + std::to_string(id);
+  }
+  return "";
+}
+
+bool EpisodeCollection::HasTable(std::uint32_t agent) const {
+  if (const agents::PartialSum* p = PartialOf(agent); p != nullptr && Breaks(*p).empty())
+    return true;
+  return tables_.count(agent) != 0;
+}
+
 void EpisodeCollection::Gone(std::uint32_t agent) {
   if (!Settled()) gone_.insert(agent);
 }
@@ -68,7 +109,9 @@ bool EpisodeCollection::TakesPart(std::uint32_t agent) const {
 
 std::string EpisodeCollection::Missing(std::uint32_t agent) const {
   const bool stats = stats_.count(agent) != 0;
-  const bool table = tables_.count(agent) != 0;
+  // A partial sum holding its table counts while it is incomplete (its other sources may
+  // still come); whether it is usable is decided when the episode is settled (Scored).
+  const bool table = tables_.count(agent) != 0 || PartialOf(agent) != nullptr;
   if (stats && table) return "";
   if (!stats && !table) return "statistics and Q-table";
   return stats ? "Q-table" : "statistics";
@@ -91,15 +134,25 @@ std::optional<EpisodeCollection::TimePoint> EpisodeCollection::deadline() const 
 }
 
 bool EpisodeCollection::Scored(std::uint32_t agent) const {
-  const auto s = stats_.find(agent);
-  return phase_ != Phase::kStalled && TakesPart(agent) && Missing(agent).empty() &&
-         !NeverObserved(s->second.stats, s->second.unobserved_frames);
+  return Eligible(agent) && HasTable(agent);
 }
 
 std::vector<Contribution> EpisodeCollection::Contributions() const {
   std::vector<Contribution> out;
   for (std::uint32_t id = 1; id <= agents_; ++id) {
-    if (Scored(id)) out.push_back({id, &tables_.at(id), stats_.at(id).stats, 0.0});
+    if (!Scored(id)) continue;
+    const agents::PartialSum* p = PartialOf(id);
+    const bool in_partial = p != nullptr && Breaks(*p).empty();
+    out.push_back({id, in_partial ? nullptr : &tables_.at(id), stats_.at(id).stats, 0.0});
+  }
+  return out;
+}
+
+std::vector<agents::PartialSum> EpisodeCollection::Partials() const {
+  std::vector<agents::PartialSum> out;
+  if (phase_ == Phase::kStalled) return out;
+  for (const auto& [first, p] : partials_) {
+    if (Breaks(p).empty()) out.push_back(p);
   }
   return out;
 }
@@ -116,6 +169,12 @@ std::vector<AbsentAgent> EpisodeCollection::Absent() const {
       why = "the episode stalled before its final frame (no new frame for " +
             Fixed1(stall_.timeout().count()) +
             " s, runtime.frame_stall_timeout_s), so no one is scored";
+    } else if (missing.empty() && Eligible(id)) {
+      // Its table is only in a partial sum with a source that is not scored.
+      const agents::PartialSum& p = *PartialOf(id);
+      why = "its table came only in the partial sum of agents " + std::to_string(p.source_ids.front()) +
+            ".." + std::to_string(p.source_ids.back()) + " (sharing.partial_sums), which also holds " +
+            Breaks(p) + "'s, not scored this episode; a partial sum cannot be split";
     } else if (missing.empty()) {
       const Stats& s = stats_.at(id);
       why = "no observation: " + (s.remark.empty() ? "it saw nothing in the episode" : s.remark);

@@ -20,6 +20,16 @@
 // scored and not merged: it is absent with the reason "no observation" and its remark. Its
 // table did not change in the episode, so giving it a weight would only pull the merge toward
 // the initial values.
+//
+// Partial sums (sharing.partial_sums, Partial): a host's sum of several learners' tables stands
+// for each of its sources' tables. The rule when its sources and the learners scored this
+// episode do not match: a sum cannot be split, so a partial is used only when EVERY source is
+// scored (takes part, its statistics in, it observed something); otherwise it is dropped and
+// each of its sources that has no table of its own is absent, with a reason naming the source
+// that broke it. A host killed mid-episode sends no partial: its learners' statistics writers
+// go, so they are gone (not waited for); one that published nothing in time times out as any
+// missing table does. So a partial never makes the collection wait longer than
+// collect_timeout. A newer partial replaces any earlier one that shares a source.
 #pragma once
 
 #include <chrono>
@@ -30,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "agents/node/partial_sum.hpp"
 #include "coordinator/coordinator.hpp"
 #include "coordinator/frame_stall.hpp"
 
@@ -73,6 +84,9 @@ class EpisodeCollection {
   void Statistics(std::uint32_t agent, const agents::EpisodeStats& stats,
                   std::uint32_t unobserved_frames = 0, const std::string& remark = "");
   void Table(std::uint32_t agent, agents::QTable table);
+  // A host's partial sum of its sources' tables (checked by the caller: sources in the
+  // deployment, this episode).
+  void Partial(agents::PartialSum partial);
   // Its statistics writer lost liveliness (the process is gone): not waited for.
   void Gone(std::uint32_t agent);
 
@@ -91,7 +105,10 @@ class EpisodeCollection {
   // kComplete, kTimedOut or kStalled: the scored learners' contributions in agent-id order
   // (pointing into this object's tables), and every other learner of the deployment with its
   // reason.
+  // A contribution whose table is in a partial sum has table nullptr; Partials() are those
+  // partials (each of whose sources is scored).
   [[nodiscard]] std::vector<Contribution> Contributions() const;
+  [[nodiscard]] std::vector<agents::PartialSum> Partials() const;
   [[nodiscard]] std::vector<AbsentAgent> Absent() const;
 
   // The episode's record from its outcome, the coordinator's scores and merge and Absent().
@@ -110,6 +127,15 @@ class EpisodeCollection {
   [[nodiscard]] bool Scored(std::uint32_t agent) const;
   [[nodiscard]] bool TakesPart(std::uint32_t agent) const;
   [[nodiscard]] std::string Missing(std::uint32_t agent) const;  // "" when it contributed
+  // The partial sum holding 'agent''s table (nullptr: none).
+  [[nodiscard]] const agents::PartialSum* PartialOf(std::uint32_t agent) const;
+  // A source of 'p' that is not scored on its own terms ("" when every one is): takes part,
+  // statistics in, observed something.
+  [[nodiscard]] std::string Breaks(const agents::PartialSum& p) const;
+  // Scored on its own terms, not counting partials: takes part, has statistics, observed.
+  [[nodiscard]] bool Eligible(std::uint32_t agent) const;
+  // It has a usable table: in a partial sum none of whose sources breaks it, or its own.
+  [[nodiscard]] bool HasTable(std::uint32_t agent) const;
 
   std::uint32_t episode_;
   std::uint32_t agents_;
@@ -126,6 +152,7 @@ class EpisodeCollection {
   };
   std::map<std::uint32_t, Stats> stats_;
   std::map<std::uint32_t, agents::QTable> tables_;
+  std::map<std::uint32_t, agents::PartialSum> partials_;  // by first source
   std::set<std::uint32_t> gone_;
 };
 

@@ -145,6 +145,68 @@ class VisitWeighted final : public MergeStrategy {
 
 }  // namespace
 
+MergedTable MergeWithPartials(const std::string& strategy, const std::vector<Contribution>& flat,
+                              const std::vector<agents::PartialSum>& partials) {
+  const auto kind = agents::PartialKindOf(strategy);
+  if (!kind) throw std::invalid_argument("merge: strategy '" + strategy + "' has no partial sums");
+  // Every flat table is a partial of one source; all of them in the order of their first source.
+  std::vector<agents::PartialSum> all = partials;
+  for (const Contribution& c : flat) all.push_back(agents::SumOf(*kind, 0, {{c.agent_id, c.table}}));
+  if (all.empty()) throw std::invalid_argument("merge: no contributions");
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) {
+    return a.source_ids.front() < b.source_ids.front();
+  });
+  const auto rows = all.front().values.rows();
+  const auto cols = all.front().values.cols();
+  std::vector<std::pair<std::uint32_t, double>> sources;  // id, total visits
+  Values sum = Values::Zero(rows, cols), num, den;
+  if (*kind == agents::PartialKind::kVisitWeighted) {
+    num = Values::Zero(rows, cols);
+    den = Values::Zero(rows, cols);
+  }
+  for (const agents::PartialSum& p : all) {
+    const std::string who = "merge: partial sum of agent " + std::to_string(p.source_ids.front());
+    if (p.kind != *kind) throw std::invalid_argument(who + ": another strategy's");
+    if (p.values.rows() != rows || p.values.cols() != cols) {
+      throw std::invalid_argument(who + ": a " + std::to_string(p.values.rows()) + "x" +
+                                  std::to_string(p.values.cols()) + " table, expected " +
+                                  std::to_string(rows) + "x" + std::to_string(cols));
+    }
+    for (std::size_t i = 0; i < p.source_ids.size(); ++i) {
+      sources.emplace_back(p.source_ids[i], p.source_visits[i]);
+    }
+    sum += p.values;
+    if (*kind == agents::PartialKind::kVisitWeighted) {
+      num += p.visit_values;
+      den += p.visits;
+    }
+  }
+  std::sort(sources.begin(), sources.end());
+  for (std::size_t i = 1; i < sources.size(); ++i) {
+    if (sources[i].first == sources[i - 1].first) {
+      throw std::invalid_argument("merge: agent " + std::to_string(sources[i].first) +
+                                  " is in two partial sums");
+    }
+  }
+  const auto n = static_cast<double>(sources.size());
+  MergedTable out{0, {}, {}, {}};  // target 0: every source's (wire::kSharedMergeTarget)
+  double visits = 0.0;  // in id order, as the per-table merge adds them
+  for (const auto& [id, v] : sources) visits += v;
+  for (const auto& [id, v] : sources) {
+    out.source_ids.push_back(id);
+    out.weights.push_back(*kind == agents::PartialKind::kEqual ? 1.0 / n
+                          : visits > 0                          ? v / visits
+                                                                : 1.0 / n);
+  }
+  if (*kind == agents::PartialKind::kEqual) {
+    out.values = sum / n;
+  } else {
+    const Values mean = sum / n;
+    out.values = (den.array() > 0).select(num.cwiseQuotient(den.cwiseMax(1.0)), mean);
+  }
+  return out;
+}
+
 const std::vector<std::string>& KnownStrategies() {
   static const std::vector<std::string> names{"none", "equal", "score_weighted", "wss",
                                               "visit_weighted"};

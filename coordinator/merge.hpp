@@ -15,6 +15,7 @@
 
 #include "agents/learning/learner.hpp"
 #include "agents/learning/q_table.hpp"
+#include "agents/node/partial_sum.hpp"
 #include "idl/config/coordination.pb.h"
 
 namespace brids::coordinator {
@@ -47,6 +48,17 @@ class MergeStrategy {
   // node may publish it once for all of them.
   [[nodiscard]] virtual bool SameForAll() const { return false; }
 };
+
+// The shared merge (target 0) of 'flat' contributions (each its own table) and the hosts'
+// 'partials' (sharing.partial_sums; every source in exactly one of them), for the strategies
+// with a partial sum (agents::PartialKindOf: equal, visit_weighted). The same merge as
+// MergeStrategy::Merge of every source's table, with the sums taken in another order: per
+// cell |this - that| <= (N + 2) * DBL_EPSILON * max_i |Q_i(s, a)| (N sources; both are within
+// about (N + 1) units of rounding of the exact value), and the weights are bit-identical.
+// Source ids ascending. Throws std::invalid_argument for no sources, a source twice, a shape
+// or kind that differs, or a strategy without partial sums.
+MergedTable MergeWithPartials(const std::string& strategy, const std::vector<Contribution>& flat,
+                              const std::vector<agents::PartialSum>& partials);
 
 // The strategy called 'name'. Throws std::invalid_argument listing the known names.
 std::unique_ptr<MergeStrategy> MakeMergeStrategy(const std::string& name,

@@ -1,10 +1,12 @@
 #include "agents/node/agent_host.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
 
 #include "agents/node/agent_ids.hpp"
+#include "agents/node/partial_sum_wire.hpp"
 #include "agents/node/policy_file.hpp"
 
 namespace brids::agents {
@@ -83,6 +85,71 @@ AgentHost::AgentHost(dds::NodeContext& ctx, const Flags& flags) : ctx_(ctx) {
   }
   ctx_.log().info("hosting {} learners ({}), each its own participant", ids.size(),
                   AgentIdsLabel(ids));
+  ids_ = ids;
+  running_ = {ids.begin(), ids.end()};
+  const auto& sharing = ctx.config().sharing();
+  if (sharing.partial_sums()) partial_kind_ = PartialKindOf(sharing.strategy());
+  if (!partial_kind_) return;
+  partial_writer_.emplace(ctx_.MakeWriter(dds::kPartialQTableTopic));
+  control_.emplace(ctx_.MakeReader(dds::kEpisodeTopic));
+  for (auto& learner : learners_) {
+    learner->SetTableSink([this](std::int32_t id, std::uint32_t episode, const QTable& table) {
+      Deliver(id, episode, table);
+    });
+  }
+  ctx_.log().info("sharing.partial_sums: one partial sum of these {} learners' tables per episode "
+                  "on {}",
+                  ids.size(), dds::kPartialQTableTopic.name);
+}
+
+void AgentHost::TakeStarts() {
+  if (!control_) return;
+  for (const auto& s : control_->Take()) {
+    if (!s.info.valid || s.data.phase != wire::EpisodePhase::kStart) continue;
+    std::set<std::int32_t> ours;
+    for (const std::int32_t id : ids_) {
+      const auto& listed = s.data.agent_ids;  // empty: every agent
+      if (listed.empty() || std::find(listed.begin(), listed.end(), id) != listed.end())
+        ours.insert(id);
+    }
+    std::lock_guard lock(mutex_);
+    taking_part_[s.data.episode] = std::move(ours);
+    PublishComplete();
+  }
+}
+
+void AgentHost::Deliver(std::int32_t id, std::uint32_t episode, const QTable& table) {
+  std::lock_guard lock(mutex_);
+  pending_[episode].insert_or_assign(id, table);
+  PublishComplete();
+}
+
+void AgentHost::PublishComplete() {
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    const std::uint32_t episode = it->first;
+    const auto start = taking_part_.find(episode);
+    bool complete = start != taking_part_.end() && episode > published_;
+    if (complete) {
+      for (const std::int32_t id : start->second) {
+        complete &= it->second.count(id) != 0 || running_.count(id) == 0;
+      }
+    }
+    if (!complete) {
+      ++it;
+      continue;
+    }
+    std::vector<std::pair<std::uint32_t, const QTable*>> sources;
+    for (const auto& [id, table] : it->second) {
+      if (start->second.count(id) != 0) sources.emplace_back(static_cast<std::uint32_t>(id), &table);
+    }
+    if (!sources.empty()) {
+      partial_writer_->Write(
+          ToWire(SumOf(*partial_kind_, episode, sources), ctx_.config().sharing().strategy()));
+      ctx_.log().debug("episode {}: partial sum of {} learners written", episode, sources.size());
+    }
+    published_ = episode;
+    it = pending_.erase(pending_.begin(), std::next(it));  // older ones never complete now
+  }
 }
 
 AgentHost::~AgentHost() {
@@ -103,12 +170,21 @@ int AgentHost::Run() {
         contexts_[i]->log().error("This learner stopped on an error: {}.", e.what());
         status[i] = 1;
       }
+      if (partial_kind_) {  // it no longer holds back a partial sum
+        std::lock_guard lock(mutex_);
+        running_.erase(ids_[i]);
+        PublishComplete();
+      }
       running.fetch_sub(1);
     });
   }
   // The signals reach this context only; a learner that stops alone does not stop the rest.
   dds::WaitSet waitset = ctx_.MakeWaitSet();
-  while (!ctx_.StopRequested() && running.load() > 0) waitset.Wait(dds::In(200ms));
+  if (control_) waitset.AttachData(*control_);
+  while (!ctx_.StopRequested() && running.load() > 0) {
+    waitset.Wait(dds::In(200ms));
+    TakeStarts();
+  }
   for (auto& c : contexts_) c->RequestStop();
   for (auto& t : threads) t.join();
   for (const int s : status) {

@@ -9,13 +9,26 @@
 //
 // With DDS Security (security.enabled) each learner needs its own identity, which one
 // process's domain cannot hold: several ids are refused (exit 2).
+//
+// Partial sums (sharing.partial_sums, equal or visit_weighted sharing, several learners): at
+// an episode's end each learner hands its table to the host instead of writing brids/qtable
+// (it still writes its own statistics); once every learner of the host that the episode's
+// START lists and that still runs has done so, the host writes ONE brids/qtable_partial
+// (agents::SumOf) from its own participant. A learner that never finishes the episode holds the
+// partial back; the coordinator then records the host's learners absent after
+// runtime.collect_timeout_s (coordinator/episode_collection.hpp has the rule), never waits longer.
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "agents/node/partial_sum.hpp"
 #include "agents/node/agent_node.hpp"
 #include "idl/dds/node_runtime.hpp"
 
@@ -45,9 +58,26 @@ class AgentHost {
   int Run();
 
  private:
+  // A learner's table at the end of 'episode' (any learner's thread).
+  void Deliver(std::int32_t id, std::uint32_t episode, const QTable& table);
+  // Writes the partial sums that are complete (mutex_ held).
+  void PublishComplete();
+  // Notes the STARTs (which of this host's learners take part in each episode).
+  void TakeStarts();
+
   dds::NodeContext& ctx_;
   std::vector<std::unique_ptr<dds::NodeContext>> contexts_;  // several ids: one per learner
   std::vector<std::unique_ptr<AgentNode>> learners_;
+  std::vector<std::int32_t> ids_;
+  // sharing.partial_sums:
+  std::optional<PartialKind> partial_kind_;
+  std::optional<dds::Writer<wire::PartialQTable>> partial_writer_;
+  std::optional<dds::Reader<wire::EpisodeControl>> control_;
+  std::mutex mutex_;
+  std::map<std::uint32_t, std::set<std::int32_t>> taking_part_;       // episode -> ours in START
+  std::map<std::uint32_t, std::map<std::int32_t, QTable>> pending_;   // episode -> tables in
+  std::set<std::int32_t> running_;                                    // learners still running
+  std::uint32_t published_ = 0;                                       // newest episode written
 };
 
 }  // namespace brids::agents

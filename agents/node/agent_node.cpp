@@ -324,7 +324,11 @@ void AgentNode::FinishEpisode(const std::optional<Observation>& obs, bool termin
   const std::uint32_t e = phase_.episode();
   if (obs) learner_.EndEpisode(*obs, terminated && ctx_.config().episode().end_on_arrival());
   // Table first: the coordinator waits for both; stats complete the set.
-  tables_.Write(ToWire(id_, e, learner_.table()));
+  if (table_sink_) {
+    table_sink_(id_, e, learner_.table());
+  } else {
+    tables_.Write(ToWire(id_, e, learner_.table()));
+  }
   last_stats_ = ToWire(id_, e, learner_.stats());
   last_stats_->unobserved_frames = tally_.unobserved();
   last_stats_->remark = tally_.Remark();

@@ -41,6 +41,8 @@
 // start, the attempt's poses and frames dropped) and starts it again.
 #pragma once
 
+#include <functional>
+
 #include <map>
 #include <optional>
 #include <set>
@@ -60,6 +62,12 @@ class AgentNode {
   // greedily ("" = learning.evaluation.policy_file, if any).
   AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy);
   int Run();
+  // Where its table goes at an episode's end instead of brids/qtable (AgentHost with
+  // sharing.partial_sums: the host sends one sum of its learners' tables). Set before Run; called
+  // on Run's thread.
+  using TableSink = std::function<void(std::int32_t agent_id, std::uint32_t episode,
+                                       const QTable& table)>;
+  void SetTableSink(TableSink sink) { table_sink_ = std::move(sink); }
 
  private:
   void HandleControl();
@@ -153,6 +161,7 @@ class AgentNode {
   dds::WriterLiveness stats_writers_;  // of all_stats_: which writers are agent id_'s own
   std::int64_t hello_ns_ = 0;          // when this process announced its id
   std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written
+  TableSink table_sink_;  // empty: the table goes on brids/qtable
 };
 
 }  // namespace brids::agents

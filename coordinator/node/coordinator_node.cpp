@@ -8,6 +8,7 @@
 
 #include "agents/learning/state_space.hpp"
 #include "agents/node/learning_wire.hpp"
+#include "agents/node/partial_sum_wire.hpp"
 #include "coordinator/coordinator_lines.hpp"
 #include "coordinator/episode_report.hpp"
 
@@ -60,6 +61,17 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
   waitset_.AttachData(stats_);
   waitset_.AttachStatus(stats_);  // an agent's writer dying wakes it
   waitset_.AttachData(tables_);
+  if (ctx.config().sharing().partial_sums()) {
+    partial_kind_ = agents::PartialKindOf(ctx.config().sharing().strategy());
+    if (partial_kind_) {
+      partials_.emplace(ctx.MakeReader(dds::kPartialQTableTopic, kContributionDepth));
+      waitset_.AttachData(*partials_);
+    } else {
+      ctx.log().info("sharing.partial_sums: strategy {} has no partial sums; every learner "
+                     "sends its own table",
+                     ctx.config().sharing().strategy());
+    }
+  }
   estop_.AttachTo(waitset_);  // an e-stop or an operator command wakes it
   if (!real_time_) {
     waitset_.AttachStatus(frames_);  // the simulator's frame writer dying wakes it
@@ -362,6 +374,7 @@ void CoordinatorNode::Collect() {
       ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
     }
   }
+  TakePartials(c);
   for (auto& s : OwnStats(stats_.Take())) {
     if (!s.info.valid || !OfEpisode("episode statistics", s.data.agent_id, s.data.episode, episode))
       continue;
@@ -413,13 +426,31 @@ void CoordinatorNode::Collect() {
   waitset_.Wait(c.deadline() ? std::min(until, *c.deadline() + 1ms) : until);
 }
 
+void CoordinatorNode::TakePartials(EpisodeCollection& c) {
+  if (!partials_) return;
+  for (auto& s : partials_->Take()) {
+    if (!s.info.valid ||
+        !OfEpisode("partial sum", s.data.first_source_id, s.data.episode, c.episode())) {
+      continue;
+    }
+    try {
+      c.Partial(agents::FromWire(s.data, *partial_kind_, states_, actions_, agents_));
+    } catch (const std::invalid_argument& e) {
+      ++rejected_;
+      ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);
+    }
+  }
+}
+
 void CoordinatorNode::RecordEpisode() {
   const std::uint32_t n = phase_.episode();
   const std::uint32_t episodes = ctx_.config().episode().episodes();
   const auto collected = Clock::now();
   std::vector<Contribution> contributions = collection_->Contributions();
   EpisodeCoordinator::Outcome out;
-  if (!contributions.empty()) out = coordinator_.FinishEpisode(n, std::move(contributions));
+  if (!contributions.empty()) {
+    out = coordinator_.FinishEpisode(n, std::move(contributions), collection_->Partials());
+  }
   // Everyone's table, once: what is checkpointed (46 KB, not N copies to fsync) and published.
   if (coordinator_.strategy().SameForAll() && out.merged.size() > 1) out.merged.resize(1);
   const EpisodeRecord r = collection_->Record(
@@ -507,6 +538,7 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
     frames_.Take();
     if (truth_) truth_->Take();
     tables_.Take();
+    if (partials_) partials_->Take();
     OwnStats(stats_.Take());
     const bool truth_up = !truth_ || truth_writers_.AnyAlive(*truth_);
     if (frame_writers_.AnyAlive(frames_) && truth_up) {

@@ -19,6 +19,11 @@
 // missing then is recorded absent with the reason (EpisodeRecord.absent_reasons) and the run
 // goes on. An agent whose statistics say it never observed anything is absent ("no
 // observation"), not scored or merged.
+// Partial sums (sharing.partial_sums, equal and visit_weighted sharing): a brids_agent process
+// hosting several learners sends one brids/qtable_partial for them instead of each table; the
+// merge adds them (MergeWithPartials). The rule when a partial's sources and the agents scored
+// do not match is EpisodeCollection's: the partial is dropped and its sources without an own
+// table are absent, each with the reason.
 // LOCKSTEP (runtime.mode): episode n+1 starts as soon as episode n is recorded.
 // Only an agent's own writers count for it (labelled dds::AgentLabel, as every writer of the
 // agent node; dds::WriterLiveness): another writer's statistics or tables for it are ignored.
@@ -69,6 +74,7 @@
 #include <optional>
 #include <set>
 
+#include "agents/node/partial_sum.hpp"
 #include "coordinator/agent_writers.hpp"
 #include "coordinator/checkpoint.hpp"
 #include "coordinator/coordinator.hpp"
@@ -135,6 +141,9 @@ class CoordinatorNode {
   // Resumes from the checkpoint when it belongs to this run and the deployment is mid-run
   // (else starts a new checkpoint); returns the first episode to run.
   std::uint32_t ResumeOrStart();
+  // Takes the hosts' partial sums of this episode into the collection (checked; a bad one is
+  // rejected, logged and counted).
+  void TakePartials(EpisodeCollection& c);
   // Learns which of the agents' own statistics writers are alive (stats_writers_) and feeds
   // AgentWriters (announced, lost: "agent N is gone" once), and returns 'samples' without
   // those of writers that are not the agent's own (logged, counted).
@@ -162,6 +171,9 @@ class CoordinatorNode {
   std::optional<dds::Reader<wire::Pose>> truth_;  // LOCKSTEP with perception in the loop
   dds::Reader<wire::EpisodeStats> stats_;
   dds::Reader<wire::QTable> tables_;
+  // sharing.partial_sums with equal or visit_weighted sharing: hosts' partial sums.
+  std::optional<agents::PartialKind> partial_kind_;
+  std::optional<dds::Reader<wire::PartialQTable>> partials_;
   bool real_time_;  // runtime.mode REAL_TIME: the operator starts and aborts episodes
   // brids/estop (the stall clock does not run while it is latched) and brids/operator (the
   // operator's START and ABORT in REAL_TIME, and CLEAR_ESTOP).

@@ -11,8 +11,9 @@
 //  kAction     reliable     keep-last 1       volatile         EXCLUSIVE ownership, strength
 //  kControl    reliable     keep-last 16      transient-local  (estop, episode control)
 //  kCommand    reliable     keep-last 16      volatile         (operator commands: events)
-//  kLatched    reliable     keep-last 1       transient-local  (stats, q-tables, merged tables,
-//                                                               episode records: per instance)
+//  kLatched    reliable     keep-last 1       transient-local  (stats, q-tables, partial sums,
+//                                                               merged tables, episode records:
+//                                                               per instance)
 //  kTelemetry  best-effort  keep-last 1       volatile
 //
 // The depths above are the readers'. Writers of every reliable profile but kControl keep the

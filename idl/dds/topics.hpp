@@ -35,17 +35,21 @@ inline constexpr TopicDef<wire::EpisodeStats> kEpisodeStatsTopic{"brids/episode_
 inline constexpr TopicDef<wire::QTable> kQTableTopic{"brids/qtable", QosProfile::kLatched};
 inline constexpr TopicDef<wire::MergedQTable> kMergedQTableTopic{"brids/qtable_merged",
                                                                  QosProfile::kLatched};
+// sharing.partial_sums: a process hosting several learners sends their tables' sums here
+// instead of each table on brids/qtable (wire::PartialQTable).
+inline constexpr TopicDef<wire::PartialQTable> kPartialQTableTopic{"brids/qtable_partial",
+                                                                   QosProfile::kLatched};
 inline constexpr TopicDef<wire::EpisodeRecord> kEpisodeRecordTopic{"brids/episode_record",
                                                                    QosProfile::kLatched};
 inline constexpr TopicDef<wire::Telemetry> kTelemetryTopic{"brids/telemetry",
                                                            QosProfile::kTelemetry};
 
 // Every topic name, for tools (recorder, independent readers, tests).
-inline constexpr std::array<std::string_view, 13> kAllTopicNames{
+inline constexpr std::array<std::string_view, 14> kAllTopicNames{
     kPoseTopic.name,         kFrameTopic.name,         kTruthTopic.name,
     kActionTopic.name,       kEStopTopic.name,         kEpisodeTopic.name,
     kOperatorTopic.name,     kEpisodeStatsTopic.name,  kQTableTopic.name,
     kMergedQTableTopic.name, kEpisodeRecordTopic.name, kTelemetryTopic.name,
-    kRobotTruthTopic.name};
+    kRobotTruthTopic.name,   kPartialQTableTopic.name};
 
 }  // namespace brids::dds
