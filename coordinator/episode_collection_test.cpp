@@ -225,3 +225,115 @@ TEST(EpisodeCollection, ALearnerThatNeverObservedIsAbsentAndOneThatPartlyDidIsSc
 
 }  // namespace
 }  // namespace brids::coordinator
+
+namespace brids::coordinator {
+namespace {
+
+// Agents 1..3; agents 1 and 2 hosted by one process with sharing.partial_sums (one partial sum
+// of their two tables), agent 3 on its own.
+agents::PartialSum PartialOf12(std::uint32_t episode = 2) {
+  const agents::QTable q(4, 2, 1.0);
+  return agents::SumOf(agents::PartialKind::kEqual, episode, {{1, &q}, {2, &q}});
+}
+
+TEST(EpisodeCollectionPartials, APartialSumStandsForEachOfItsSourcesTables) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 50, 10.0}, t0);
+  c.Statistics(1, StatsOf(50));
+  c.Statistics(2, StatsOf(50));
+  Contribute(c, 3);
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kCollecting);  // 1's and 2's tables are not in
+  c.Partial(PartialOf12());
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kComplete);
+  const auto in = c.Contributions();
+  ASSERT_EQ(in.size(), 3u);
+  EXPECT_EQ(in[0].table, nullptr);  // in the partial
+  EXPECT_EQ(in[1].table, nullptr);
+  EXPECT_NE(in[2].table, nullptr);  // its own
+  ASSERT_EQ(c.Partials().size(), 1u);
+  EXPECT_EQ(c.Partials()[0].source_ids, (std::vector<std::uint32_t>{1, 2}));
+  EXPECT_TRUE(c.Absent().empty());
+}
+
+// The rule: a partial sum whose sources are not all scored is not used, and each of its
+// sources without a table of its own is absent, with the source that broke it named.
+TEST(EpisodeCollectionPartials, APartialWithASourceGoneIsDroppedAndItsOtherSourcesAreAbsent) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 50, 10.0}, t0);
+  c.Statistics(1, StatsOf(50));
+  c.Partial(PartialOf12());  // (agent 2's statistics never come: its process died)
+  Contribute(c, 3);
+  c.Gone(2);
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kComplete);  // not waiting for the gone one
+  const auto in = c.Contributions();
+  ASSERT_EQ(in.size(), 1u);
+  EXPECT_EQ(in[0].agent_id, 3u);
+  EXPECT_TRUE(c.Partials().empty());
+  const auto absent = c.Absent();
+  ASSERT_EQ(absent.size(), 2u);
+  EXPECT_EQ(absent[0].agent_id, 1u);
+  EXPECT_EQ(absent[0].reason,
+            "its table came only in the partial sum of agents 1..2 (sharing.partial_sums), which "
+            "also holds agent 2's, not scored this episode; a partial sum cannot be split");
+  EXPECT_EQ(absent[1].agent_id, 2u);
+  EXPECT_NE(absent[1].reason.find("its process is gone"), std::string::npos) << absent[1].reason;
+}
+
+TEST(EpisodeCollectionPartials, ASourceNotInTheStartOrUnobservedBreaksThePartialButNotOwnTables) {
+  // Agent 2 was down at START (not taking part), yet a partial holds its table: not used.
+  EpisodeCollection c(2, 3, {1, 3}, {10s, 30s}, t0 - 5s);
+  c.FinalFrame({std::nullopt, 50, 10.0}, t0);
+  c.Statistics(1, StatsOf(50));
+  c.Table(1, agents::QTable(4, 2));  // 1 also sent its own table: that one is used
+  c.Partial(PartialOf12());
+  Contribute(c, 3);
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kComplete);
+  const auto in = c.Contributions();
+  ASSERT_EQ(in.size(), 2u);
+  EXPECT_NE(in[0].table, nullptr);
+  EXPECT_TRUE(c.Partials().empty());
+  // A source that observed nothing: the partial cannot be used either.
+  auto d = ThreeAgents();
+  d.FinalFrame({std::nullopt, 50, 10.0}, t0);
+  d.Statistics(1, StatsOf(50));
+  d.Statistics(2, StatsOf(0), 50, "robot 2 was never seen");
+  d.Partial(PartialOf12());
+  Contribute(d, 3);
+  EXPECT_EQ(d.Update(t0 + 1s), Phase::kComplete);
+  EXPECT_TRUE(d.Partials().empty());
+  const auto absent = d.Absent();
+  ASSERT_EQ(absent.size(), 2u);
+  EXPECT_NE(absent[0].reason.find("also holds agent 2's"), std::string::npos) << absent[0].reason;
+  EXPECT_EQ(absent[1].reason, "no observation: robot 2 was never seen");
+}
+
+TEST(EpisodeCollectionPartials, AMissingPartialTimesOutLikeAMissingTable) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 50, 10.0}, t0);
+  c.Statistics(1, StatsOf(50));
+  c.Statistics(2, StatsOf(50));  // their host never sends the partial
+  Contribute(c, 3);
+  EXPECT_EQ(c.Update(t0 + 9s), Phase::kCollecting);
+  EXPECT_EQ(c.Update(t0 + 10s), Phase::kTimedOut);
+  ASSERT_EQ(c.Absent().size(), 2u);
+  EXPECT_EQ(c.Absent()[0].reason,
+            "no Q-table within 10.0 s of the final frame (runtime.collect_timeout_s)");
+}
+
+TEST(EpisodeCollectionPartials, ANewerPartialReplacesAnOverlappingOne) {
+  auto c = ThreeAgents();
+  c.FinalFrame({std::nullopt, 50, 10.0}, t0);
+  for (std::uint32_t id : {1u, 2u, 3u}) c.Statistics(id, StatsOf(50));
+  c.Partial(PartialOf12());
+  const agents::QTable q(4, 2, 2.0);
+  c.Partial(agents::SumOf(agents::PartialKind::kEqual, 2, {{2, &q}, {3, &q}}));
+  // 1's table was only in the replaced partial: missing again until it comes.
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kCollecting);
+  c.Table(1, agents::QTable(4, 2));
+  EXPECT_EQ(c.Update(t0 + 1s), Phase::kComplete);
+  ASSERT_EQ(c.Partials().size(), 1u);
+  EXPECT_EQ(c.Partials()[0].source_ids, (std::vector<std::uint32_t>{2, 3}));
+}
+
+}  // namespace
+}  // namespace brids::coordinator

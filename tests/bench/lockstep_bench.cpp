@@ -23,10 +23,10 @@
 // (merges between episodes are included: a few dozen wake-ups each). start_s: from starting the
 // launcher(s) to frame 0 of episode 1 (every participant discovered and matched, the coordinator's
 // START through).
-// --count-command CMD (repeatable use: tests/bench/netns_bench.sh): a shell command printing one
-// integer (a packet counter); run at the same two points as the wake-up count, it gives
-// count_per_frame = its increase / the frames stamped in between (steady-state frames, start-up
-// discovery excluded).
+// --count-command CMD (tests/bench/netns_bench.sh): a shell command printing integers (counters:
+// packets, bytes); run at the same two points as the wake-up count, it gives count_per_frame =
+// the first one's increase / the frames stamped in between (steady-state frames, start-up
+// discovery excluded) and count_deltas = every one's increase (comma-separated).
 // --machine (repeatable; root): instead of one brids_launch on this host, one per network
 // namespace NETNS, run as `ip netns exec NETNS brids_launch ... --set
 // runtime.network.interface=ADDRESS --only ONLY` (tests/bench/netns_bench.sh sets them up; this
@@ -35,7 +35,6 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -71,15 +70,15 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// The integer the shell command 'command' prints (-1 when it fails or prints none).
-long long CountOf(const std::string& command) {
-  if (command.empty()) return -1;
+// The integers the shell command 'command' prints (none when it fails).
+std::vector<long long> CountOf(const std::string& command) {
+  if (command.empty()) return {};
   FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  long long n = -1;
-  std::array<char, 64> text{};
-  if (std::fgets(text.data(), text.size(), pipe) != nullptr) n = std::atoll(text.data());
-  return pclose(pipe) == 0 ? n : -1;
+  if (pipe == nullptr) return {};
+  std::vector<long long> n;
+  long long v = 0;
+  while (std::fscanf(pipe, "%lld", &v) == 1) n.push_back(v);
+  return pclose(pipe) == 0 ? n : std::vector<long long>{};
 }
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
@@ -227,7 +226,7 @@ int main(int argc, char** argv) {
   std::optional<std::pair<TaskUsage, std::size_t>> usage_from, usage_to;  // and frames stamped
   // --count-command at the same two points, each on its own thread: the command (ip netns exec
   // four times) takes ~0.1 s, which must not hold up this loop's samples.
-  long long count_from = -1, count_to = -1;
+  std::vector<long long> count_from, count_to;
   std::vector<std::thread> counting;
   auto stamped = [&] {
     std::lock_guard lock(stamps.mutex);
@@ -304,11 +303,14 @@ int main(int argc, char** argv) {
   std::string memory_text;
   for (const auto& [kind, kib] : memory)
     memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);
-  if (count_from >= 0 && count_to >= count_from && usage_from && usage_to &&
+  if (!count_from.empty() && count_to.size() == count_from.size() && usage_from && usage_to &&
       usage_to->second > usage_from->second) {
-    const double per = static_cast<double>(count_to - count_from) /
+    const double per = static_cast<double>(count_to[0] - count_from[0]) /
                        static_cast<double>(usage_to->second - usage_from->second);
-    memory_text += " count_per_frame=" + std::to_string(per);
+    memory_text += " count_per_frame=" + std::to_string(per) + " count_deltas=";
+    for (std::size_t i = 0; i < count_from.size(); ++i) {
+      memory_text += (i > 0 ? "," : "") + std::to_string(count_to[i] - count_from[i]);
+    }
   }
   std::printf(
       "agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "

@@ -21,6 +21,11 @@
 # sent in the one-host run's own namespace (1host, loopback only: no other traffic counted); packets_per_frame from frame 0 of episode 2 to the last final frame
 # (steady state, merges included, start-up discovery not), packets_per_frame_all over the whole
 # run. BRIDS_NETNS_WHERE=4ns or 1host runs only that one; BRIDS_NETNS_KEEP=1 keeps the logs.
+# BRIDS_NETNS_COORDINATOR_ALONE=1 (4ns only): the coordinator on a machine of its own (a 5th
+# namespace, 10.233.0.5), and coordinator_rx_bytes_per_episode = its veth's received bytes over
+# the same steady window (frame 0 of episode 2 to the last final frame: one episode's frames
+# and one episode's collection of statistics and tables), e.g. with and without
+# sharing.partial_sums=true (sharing.strategy=equal).
 # Domain ids 54 (4ns) and 55 (1host). Both runs use a 4 x 4 m arena with the insect 1.5 m
 # from the goal and a start ring of 150..900 mm (the default 150..350 mm ring holds ~50 e-pucks).
 set -uo pipefail
@@ -38,6 +43,10 @@ iterations=${positional[1]:-50}
 episodes=${positional[2]:-3}
 one_per_learner=${BRIDS_NETNS_ONE_PROCESS_PER_LEARNER:-0}
 where=${BRIDS_NETNS_WHERE:-both}
+alone=${BRIDS_NETNS_COORDINATOR_ALONE:-0}
+[[ $alone == 1 ]] && where=4ns
+machines_n=4
+[[ $alone == 1 ]] && machines_n=5
 here=$(cd "$(dirname "$0")" && pwd)
 config="$here/../../deploy/config/two_machine_sim.pbtxt"
 local_config="$here/../../deploy/config/sim_local.pbtxt"
@@ -51,7 +60,7 @@ bridge_ns="brids-nbr-$tag"
 ns() { echo "brids-nb$1-$tag"; }
 failed=0
 cleanup() {
-  for k in 0 1 2 3 4; do ip netns del "$(ns $k)" 2>/dev/null; done
+  for k in 0 1 2 3 4 5; do ip netns del "$(ns $k)" 2>/dev/null; done
   ip netns del "$bridge_ns" 2>/dev/null
   if [[ $failed == 0 && ${BRIDS_NETNS_KEEP:-0} != 1 ]]; then rm -rf "$work"; else
     echo "netns_bench.sh: logs kept in $work" >&2
@@ -67,7 +76,7 @@ ip netns add "$bridge_ns"
 ip -n "$bridge_ns" link add br0 type bridge
 ip -n "$bridge_ns" link set br0 up
 peers=""
-for k in 1 2 3 4; do
+for ((k = 1; k <= machines_n; k++)); do
   ip netns add "$(ns $k)"
   ip link add "nbv$k-$tag" type veth peer name "nbp$k-$tag"
   ip link set "nbv$k-$tag" netns "$(ns $k)"
@@ -90,7 +99,8 @@ for k in 1 2 3 4; do
   first=$(((k - 1) * per + 1)) last=$((k * per < agents ? k * per : agents))
   ((first > last)) && continue
   only=""
-  [[ $k == 1 ]] && only="simulator,coordinator"
+  [[ $k == 1 ]] && only="simulator"
+  [[ $k == 1 && $alone != 1 ]] && only+=",coordinator"
   if [[ $one_per_learner == 1 ]]; then
     for ((a = first; a <= last; a++)); do only+="${only:+,}agent:$a"; done
     processes=$((processes + last - first + 1))
@@ -106,6 +116,7 @@ done
 if [[ $one_per_learner == 1 ]]; then
   launch+=',{kind: "agent"}'
 fi
+[[ $alone == 1 ]] && machines+=(--machine "$(ns 5):10.233.0.5:coordinator")
 sets+=(--set "runtime.launch.node=$launch")
 tx_packets() {
   local sum=0
@@ -123,6 +134,8 @@ for k in 1 2 3 4; do
   sum=\$((sum + n))
 done
 echo \$sum
+[ -e /run/netns/brids-nb5-$tag ] && ip netns exec brids-nb5-$tag cat /sys/class/net/nbv5-$tag/statistics/rx_bytes
+exit 0
 EOS
 echo "awk '/^Udp:/ && \$2 ~ /^[0-9]/ { print \$5 }' /proc/net/snmp" >"$work/count_1host.sh"
 world=(--set world.arena.width_mm=4000 --set world.arena.height_mm=4000 --set world.start.insect.x_mm=1500
@@ -131,14 +144,15 @@ field() { sed -nE "s/.*[ ^]$1=([^ ]+).*/\1/p" <<<" $2" | head -1; }
 report() {  # WHERE LINE PACKETS
   local frames
   frames=$(field frames "$2")
-  echo "BENCH netns where=$1 agents=$agents processes=$processes start_s=$(field start_s "$2")" \
+  echo "BENCH netns where=$1 agents=$agents processes=$processes coordinator_alone=$alone start_s=$(field start_s "$2")" \
     "frame_period_us=$(field frame_period_us "$2") frame_median_us=$(field frame_median_us "$2")" \
     "merge_ms=$(field merge_ms "$2") rss_agent_kib=$(field rss_agent_kib "$2")" \
     "rss_coordinator_kib=$(field rss_coordinator_kib "$2") rss_simulator_kib=$(field rss_simulator_kib "$2")" \
     "packets_per_frame=$(awk -v p="$(field count_per_frame "$2")" 'BEGIN { if (p == "") print "n/a"; else printf "%.0f", p }')" \
     "packets_per_frame_all=$(awk -v p="$3" -v f="${frames:-0}" 'BEGIN { printf "%.0f", (f > 0 ? p / f : 0) }')" \
     "wakeups_per_frame=$(field wakeups_per_frame "$2") cpu_us_per_frame=$(field cpu_us_per_frame "$2")" \
-    "load=$(cut -d' ' -f1 /proc/loadavg)"
+    "load=$(cut -d' ' -f1 /proc/loadavg)" \
+    "coordinator_rx_bytes_per_episode=$(field count_deltas "$2" | awk -F, '{ print ($2 == "" ? "n/a" : $2) }')"
 }
 
 if [[ $where != 1host ]]; then

@@ -172,6 +172,43 @@ if [[ -x "$bin/brids_lockstep_proto_bench" ]]; then
   done
 fi
 
+# 5c. Across machines at scale (tests/bench/netns_bench.sh; h-scale2's block): 30 and 99
+# learners (99: the most the id space allows, agent 100 would be the insect's entity id), one
+# agent process per machine, 4 network namespaces joined by veth pairs and a bridge next to the
+# same run in one namespace on loopback; domain ids 54/55 inside the namespaces. Root and
+# `ip netns` only: otherwise each row says why it was skipped.
+netns_skip=""
+if [[ $(id -u) != 0 ]]; then
+  netns_skip="skipped: not root (ip netns needs root)"
+elif ! ip netns list >/dev/null 2>&1; then
+  netns_skip="skipped: ip netns does not work here"
+fi
+for n in 30 99; do
+  if [[ -n $netns_skip ]]; then
+    row "across 4 namespaces vs one host, $n learners" "$netns_skip" "-" "-" "-" "-"
+    continue
+  fi
+  nit=50 nep=3
+  [[ $quick == 1 ]] && nit=10
+  log "across namespaces, $n learners ($nit iterations x $nep episodes)"
+  timeout 1500 "$here/netns_bench.sh" "$bin" "$n" "$nit" "$nep" >"$out/netns_$n.txt" 2>&1
+  for where in 4ns 1host; do
+    line=$(grep "^BENCH netns where=$where " "$out/netns_$n.txt" | tail -1)
+    if [[ -z $line ]]; then
+      row "across namespaces ($where), $n learners" "failed (see $out/netns_$n.txt)" "-" "-" "-" "-"
+      continue
+    fi
+    label="4 namespaces + bridge (veth)"
+    [[ $where == 1host ]] && label="one host (loopback)"
+    row "$n learners, $label, $(field processes "$line") processes: matched -> frame 0, frame mean / median" \
+      "$(field start_s "$line") s; $(calc "$(field frame_period_us "$line")/1000" 1) / $(calc "$(field frame_median_us "$line")/1000" 1) ms" \
+      "ddsperf round trip $rtt us" "$(calc "$(field frame_period_us "$line")/$rtt" 0)x" "-" "-"
+    row "$n learners, $label: merge end to end, peak RSS (agent process / coordinator / simulator), packets per frame" \
+      "$(field merge_ms "$line") ms; $(calc "$(field rss_agent_kib "$line")/1024" 1) / $(calc "$(field rss_coordinator_kib "$line")/1024" 1) / $(calc "$(field rss_simulator_kib "$line")/1024" 1) MiB; $(field packets_per_frame "$line") packets" \
+      "-" "-" "-" "-"
+  done
+done
+
 # 6. The other subsystems' benchmarks (their own baselines), when built.
 if [[ -x "$bin/brids_perception_bench" ]]; then
   log "tracker (brids_perception_bench, $frames frames)"
