@@ -23,7 +23,7 @@ const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim
 
 // sim_local on 'domain', 6 agents, 'strategy' with partial sums, results in 'out'; launched:
 // the simulator, the coordinator and 'agent_entries' (launch entries, e.g. agent_ids "1-3").
-std::vector<std::string> Run(int domain, const std::string& strategy, int iterations,
+std::vector<std::string> RunOf(int domain, const std::string& strategy, int iterations,
                              int episodes, const fs::path& out, const std::string& agent_entries) {
   return {"runtime.domain_id=" + std::to_string(domain),
           "episode.agents=6",
@@ -42,7 +42,7 @@ TEST_P(PartialSumsMerge, TwoHostsMergeWithinTheBoundOfThePerTableMerge) {
   const auto& [strategy, domain] = GetParam();
   const auto dir = TestDir("partial_sums_" + strategy);
   const auto overrides =
-      Run(domain, strategy, 150, 2, dir / "out",
+      RunOf(domain, strategy, 150, 2, dir / "out",
           R"({kind: "agent" agent_ids: "1-3"},{kind: "agent" agent_ids: "4-6"})");
   ModeObserver obs(kConfig, overrides);
   Collector collector(obs.participant);
@@ -110,7 +110,7 @@ TEST_P(PartialSumsMerge, TwoHostsMergeWithinTheBoundOfThePerTableMerge) {
 INSTANTIATE_TEST_SUITE_P(Strategies, PartialSumsMerge,
                          ::testing::Values(std::pair<std::string, int>{"equal", 5},
                                            std::pair<std::string, int>{"visit_weighted", 6}),
-                         [](const auto& info) { return info.param.first; });
+                         [](const auto& p) { return p.param.first; });
 
 // A host of 3 learners killed (SIGKILL) mid-episode: it sends no partial sum, its learners'
 // writers go, so the coordinator records agents 4-6 absent from that episode (its process is
@@ -118,7 +118,7 @@ INSTANTIATE_TEST_SUITE_P(Strategies, PartialSumsMerge,
 // the run goes on to its end with the 3 left.
 TEST(PartialSums, AHostKilledMidEpisodeIsItsLearnersAbsentAndTheRunGoesOn) {
   const auto dir = TestDir("partial_sums_killed_host");
-  auto overrides = Run(7, "equal", 300, 3, dir / "out", R"({kind: "agent" agent_ids: "1-3"})");
+  auto overrides = RunOf(7, "equal", 300, 3, dir / "out", R"({kind: "agent" agent_ids: "1-3"})");
   overrides.push_back("runtime.rejoin_wait_s=1");
   ModeObserver obs(kConfig, overrides);
   Collector collector(obs.participant);
