@@ -75,7 +75,12 @@ std::string CycloneXml(const config::Network& network, const std::optional<Secur
 }
 
 std::uint32_t ParticipantsFor(const config::Config& config) {
-  return config.episode().agents() + kParticipantsBesideLearners + config.runtime().observers();
+  const auto& network = config.runtime().network();
+  std::uint32_t learners = config.episode().agents();
+  if (network.profile() == config::Network::MULTI_MACHINE && network.learners_per_machine() > 0) {
+    learners = std::min(learners, network.learners_per_machine());
+  }
+  return learners + kParticipantsBesideLearners + config.runtime().observers();
 }
 
 PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uint32_t headroom) {

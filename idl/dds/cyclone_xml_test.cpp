@@ -121,6 +121,19 @@ TEST(CycloneXml, DeploymentSizeGrowsTheParticipantLimitAndThePortsPerDomain) {
   });
 }
 
+TEST(CycloneXml, LearnersPerMachineSizesTheIndicesForOneMachinesShare) {
+  config::Config c = Deployment(99);
+  EXPECT_TRUE(Has(CycloneXml(c, 54), "<MaxAutoParticipantIndex>114<"));  // 99 + 16 - 1
+  c.mutable_runtime()->mutable_network()->set_learners_per_machine(25);
+  // On loopback every learner is on this machine: the setting is for MULTI_MACHINE only.
+  EXPECT_TRUE(Has(CycloneXml(c, 54), "<MaxAutoParticipantIndex>114<"));
+  c.mutable_runtime()->mutable_network()->set_profile(config::Network::MULTI_MACHINE);
+  EXPECT_EQ(ParticipantsFor(c), 25u + kParticipantsBesideLearners);
+  EXPECT_TRUE(Has(CycloneXml(c, 54), "<MaxAutoParticipantIndex>40<"));
+  c.mutable_runtime()->mutable_network()->set_learners_per_machine(500);  // more than there are
+  EXPECT_EQ(ParticipantsFor(c), 99u + kParticipantsBesideLearners);
+}
+
 TEST(CycloneXml, MaxParticipantsIsHeadroomWithinTheDomainsPorts) {
   config::Config c = Deployment(3);
   c.mutable_runtime()->mutable_network()->set_max_participants(1000);

@@ -21,6 +21,9 @@
 # sent in the one-host run's own namespace (1host, loopback only: no other traffic counted); packets_per_frame from frame 0 of episode 2 to the last final frame
 # (steady state, merges included, start-up discovery not), packets_per_frame_all over the whole
 # run. BRIDS_NETNS_WHERE=4ns or 1host runs only that one; BRIDS_NETNS_KEEP=1 keeps the logs.
+# The 4-namespace run sizes the participant indices for one machine's share of the learners
+# (runtime.network.learners_per_machine = ceil(N/4); BRIDS_NETNS_LEARNERS_PER_MACHINE=0 sizes
+# them for all N on every machine, as before 2026-12-24).
 # BRIDS_NETNS_COORDINATOR_ALONE=1 (4ns only): the coordinator on a machine of its own (a 5th
 # namespace, 10.233.0.5), and coordinator_rx_bytes_per_episode = its veth's received bytes over
 # the same steady window (frame 0 of episode 2 to the last final frame: one episode's frames
@@ -161,6 +164,7 @@ line=$(timeout 900 ip netns exec "$(ns 1)" "$bin/brids_lockstep_bench" --config 
   --agents "$agents" --iterations "$iterations" --episodes "$episodes" --domain 54 \
   --work-dir "$work/4ns" --set "runtime.network.interface=10.233.0.1" \
   --set "runtime.network.peers=$peers" --set 'run.out_dir="'"$work"'/4ns/out"' \
+  --set "runtime.network.learners_per_machine=${BRIDS_NETNS_LEARNERS_PER_MACHINE:-$per}" \
   --count-command "${BRIDS_NETNS_COUNT_4NS-sh $work/count_4ns.sh}" "${world[@]}" "${sets[@]}" "${machines[@]}" | tail -1)
 after=$(tx_packets)
 if [[ -n $line ]]; then report 4ns "$line" $((after - before)); else
