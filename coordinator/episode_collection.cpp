@@ -70,8 +70,7 @@ void EpisodeCollection::Partial(agents::PartialSum partial) {
 
 const agents::PartialSum* EpisodeCollection::PartialOf(std::uint32_t agent) const {
   for (const auto& [first, p] : partials_) {
-    if (std::find(p.source_ids.begin(), p.source_ids.end(), agent) != p.source_ids.end())
-      return &p;
+    if (std::find(p.source_ids.begin(), p.source_ids.end(), agent) != p.source_ids.end()) return &p;
   }
   return nullptr;
 }
@@ -172,9 +171,10 @@ std::vector<AbsentAgent> EpisodeCollection::Absent() const {
     } else if (missing.empty() && Eligible(id)) {
       // Its table is only in a partial sum with a source that is not scored.
       const agents::PartialSum& p = *PartialOf(id);
-      why = "its table came only in the partial sum of agents " + std::to_string(p.source_ids.front()) +
-            ".." + std::to_string(p.source_ids.back()) + " (sharing.partial_sums), which also holds " +
-            Breaks(p) + "'s, not scored this episode; a partial sum cannot be split";
+      why = "its table came only in the partial sum of agents " +
+            std::to_string(p.source_ids.front()) + ".." + std::to_string(p.source_ids.back()) +
+            " (sharing.partial_sums), which also holds " + Breaks(p) +
+            "'s, not scored this episode; a partial sum cannot be split";
     } else if (missing.empty()) {
       const Stats& s = stats_.at(id);
       why = "no observation: " + (s.remark.empty() ? "it saw nothing in the episode" : s.remark);

@@ -151,7 +151,8 @@ MergedTable MergeWithPartials(const std::string& strategy, const std::vector<Con
   if (!kind) throw std::invalid_argument("merge: strategy '" + strategy + "' has no partial sums");
   // Every flat table is a partial of one source; all of them in the order of their first source.
   std::vector<agents::PartialSum> all = partials;
-  for (const Contribution& c : flat) all.push_back(agents::SumOf(*kind, 0, {{c.agent_id, c.table}}));
+  for (const Contribution& c : flat)
+    all.push_back(agents::SumOf(*kind, 0, {{c.agent_id, c.table}}));
   if (all.empty()) throw std::invalid_argument("merge: no contributions");
   std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) {
     return a.source_ids.front() < b.source_ids.front();
@@ -190,13 +191,13 @@ MergedTable MergeWithPartials(const std::string& strategy, const std::vector<Con
   }
   const auto n = static_cast<double>(sources.size());
   MergedTable out{0, {}, {}, {}};  // target 0: every source's (wire::kSharedMergeTarget)
-  double visits = 0.0;  // in id order, as the per-table merge adds them
+  double visits = 0.0;             // in id order, as the per-table merge adds them
   for (const auto& [id, v] : sources) visits += v;
   for (const auto& [id, v] : sources) {
     out.source_ids.push_back(id);
     out.weights.push_back(*kind == agents::PartialKind::kEqual ? 1.0 / n
-                          : visits > 0                          ? v / visits
-                                                                : 1.0 / n);
+                          : visits > 0                         ? v / visits
+                                                               : 1.0 / n);
   }
   if (*kind == agents::PartialKind::kEqual) {
     out.values = sum / n;

@@ -70,8 +70,7 @@ TEST(PartialMerge, RefusesASourceTwiceAndStrategiesWithoutPartialSums) {
   EXPECT_THROW(MergeWithPartials("equal", {}, {}), std::invalid_argument);
   EXPECT_THROW(agents::SumOf(PartialKind::kEqual, 1, {{1, &q1}, {1, &q1}}), std::invalid_argument);
   const QTable big(3, 2);
-  EXPECT_THROW(agents::SumOf(PartialKind::kEqual, 1, {{1, &q1}, {2, &big}}),
-               std::invalid_argument);
+  EXPECT_THROW(agents::SumOf(PartialKind::kEqual, 1, {{1, &q1}, {2, &big}}), std::invalid_argument);
 }
 
 // Seeded random tables of the deployment's shape (640 x 9) with values over several orders of
@@ -117,8 +116,7 @@ TEST(PartialMerge, SeededRandomTablesAgreeWithThePerTableMergeWithinTheBound) {
           partials.push_back(agents::SumOf(kind, 1, host));
         }
         const MergedTable got = MergeWithPartials(strategy, flat, partials);
-        const MergedTable want =
-            MakeMergeStrategy(strategy, config::Sharing{})->Merge(all).front();
+        const MergedTable want = MakeMergeStrategy(strategy, config::Sharing{})->Merge(all).front();
         EXPECT_EQ(got.source_ids, want.source_ids);
         EXPECT_EQ(got.weights, want.weights) << strategy << " n " << n;
         double worst = 0.0;  // the largest |difference| / bound seen
@@ -127,9 +125,8 @@ TEST(PartialMerge, SeededRandomTablesAgreeWithThePerTableMergeWithinTheBound) {
           for (const QTable& t : tables) max_q = std::max(max_q, std::abs(t.values().data()[k]));
           const double bound = (n + 2) * DBL_EPSILON * max_q;
           const double d = std::abs(got.values.data()[k] - want.values.data()[k]);
-          ASSERT_LE(d, bound) << strategy << " n " << n << " per host " << per_host << " cell "
-                              << k << ": " << got.values.data()[k] << " vs "
-                              << want.values.data()[k];
+          ASSERT_LE(d, bound) << strategy << " n " << n << " per host " << per_host << " cell " << k
+                              << ": " << got.values.data()[k] << " vs " << want.values.data()[k];
           if (bound > 0) worst = std::max(worst, d / bound);
         }
         RecordProperty(strategy + "_n" + std::to_string(n) + "_per" + std::to_string(per_host),

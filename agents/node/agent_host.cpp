@@ -97,9 +97,10 @@ AgentHost::AgentHost(dds::NodeContext& ctx, const Flags& flags) : ctx_(ctx) {
       Deliver(id, episode, table);
     });
   }
-  ctx_.log().info("sharing.partial_sums: one partial sum of these {} learners' tables per episode "
-                  "on {}",
-                  ids.size(), dds::kPartialQTableTopic.name);
+  ctx_.log().info(
+      "sharing.partial_sums: one partial sum of these {} learners' tables per episode "
+      "on {}",
+      ids.size(), dds::kPartialQTableTopic.name);
 }
 
 void AgentHost::TakeStarts() {
@@ -140,7 +141,8 @@ void AgentHost::PublishComplete() {
     }
     std::vector<std::pair<std::uint32_t, const QTable*>> sources;
     for (const auto& [id, table] : it->second) {
-      if (start->second.count(id) != 0) sources.emplace_back(static_cast<std::uint32_t>(id), &table);
+      if (start->second.count(id) != 0)
+        sources.emplace_back(static_cast<std::uint32_t>(id), &table);
     }
     if (!sources.empty()) {
       partial_writer_->Write(

@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "agents/node/partial_sum.hpp"
 #include "agents/node/agent_node.hpp"
+#include "agents/node/partial_sum.hpp"
 #include "idl/dds/node_runtime.hpp"
 
 namespace brids::agents {
@@ -74,10 +74,10 @@ class AgentHost {
   std::optional<dds::Writer<wire::PartialQTable>> partial_writer_;
   std::optional<dds::Reader<wire::EpisodeControl>> control_;
   std::mutex mutex_;
-  std::map<std::uint32_t, std::set<std::int32_t>> taking_part_;       // episode -> ours in START
-  std::map<std::uint32_t, std::map<std::int32_t, QTable>> pending_;   // episode -> tables in
-  std::set<std::int32_t> running_;                                    // learners still running
-  std::uint32_t published_ = 0;                                       // newest episode written
+  std::map<std::uint32_t, std::set<std::int32_t>> taking_part_;      // episode -> ours in START
+  std::map<std::uint32_t, std::map<std::int32_t, QTable>> pending_;  // episode -> tables in
+  std::set<std::int32_t> running_;                                   // learners still running
+  std::uint32_t published_ = 0;                                      // newest episode written
 };
 
 }  // namespace brids::agents

@@ -42,7 +42,6 @@
 #pragma once
 
 #include <functional>
-
 #include <map>
 #include <optional>
 #include <set>
@@ -65,8 +64,8 @@ class AgentNode {
   // Where its table goes at an episode's end instead of brids/qtable (AgentHost with
   // sharing.partial_sums: the host sends one sum of its learners' tables). Set before Run; called
   // on Run's thread.
-  using TableSink = std::function<void(std::int32_t agent_id, std::uint32_t episode,
-                                       const QTable& table)>;
+  using TableSink =
+      std::function<void(std::int32_t agent_id, std::uint32_t episode, const QTable& table)>;
   void SetTableSink(TableSink sink) { table_sink_ = std::move(sink); }
 
  private:
@@ -161,7 +160,7 @@ class AgentNode {
   dds::WriterLiveness stats_writers_;  // of all_stats_: which writers are agent id_'s own
   std::int64_t hello_ns_ = 0;          // when this process announced its id
   std::optional<wire::EpisodeStats> last_stats_;  // the last statistics written
-  TableSink table_sink_;  // empty: the table goes on brids/qtable
+  TableSink table_sink_;                          // empty: the table goes on brids/qtable
 };
 
 }  // namespace brids::agents

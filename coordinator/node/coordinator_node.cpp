@@ -67,9 +67,10 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       partials_.emplace(ctx.MakeReader(dds::kPartialQTableTopic, kContributionDepth));
       waitset_.AttachData(*partials_);
     } else {
-      ctx.log().info("sharing.partial_sums: strategy {} has no partial sums; every learner "
-                     "sends its own table",
-                     ctx.config().sharing().strategy());
+      ctx.log().info(
+          "sharing.partial_sums: strategy {} has no partial sums; every learner "
+          "sends its own table",
+          ctx.config().sharing().strategy());
     }
   }
   estop_.AttachTo(waitset_);  // an e-stop or an operator command wakes it

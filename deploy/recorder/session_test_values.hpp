@@ -71,8 +71,16 @@ inline std::vector<WireValue> EveryType(std::uint32_t k) {
                               2,
                               {"agent 3: no statistics within the collection deadline"}},
           t,
-          wire::PartialQTable{4, 3, "visit_weighted", {4, 5}, {12, 30}, 1, 2, {u(rng), u(rng)},
-                              {u(rng), u(rng)}, {7, 35}}};
+          wire::PartialQTable{4,
+                              3,
+                              "visit_weighted",
+                              {4, 5},
+                              {12, 30},
+                              1,
+                              2,
+                              {u(rng), u(rng)},
+                              {u(rng), u(rng)},
+                              {7, 35}}};
 }
 
 }  // namespace brids::record::test

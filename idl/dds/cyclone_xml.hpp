@@ -56,8 +56,8 @@ inline constexpr std::uint32_t kParticipantsBesideLearners = 16;
 // kParticipantsBesideLearners + runtime.observers (every learner may run on one machine:
 // loopback, or one host of many); MULTI_MACHINE with runtime.network.learners_per_machine set:
 // that many learners instead of episode.agents (a machine that runs more cannot create them:
-// Cyclone finds no free participant index). Without runtime.network.max_participants set, that is also
-// MaxAutoParticipantIndex + 1: unicast discovery sends every SPDP message to each index of
+// Cyclone finds no free participant index). Without runtime.network.max_participants set, that is
+// also MaxAutoParticipantIndex + 1: unicast discovery sends every SPDP message to each index of
 // every peer, so unused indices cost packets and wake-ups every lease period.
 std::uint32_t ParticipantsFor(const config::Config& config);
 

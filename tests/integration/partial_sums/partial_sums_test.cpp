@@ -24,7 +24,8 @@ const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim
 // sim_local on 'domain', 6 agents, 'strategy' with partial sums, results in 'out'; launched:
 // the simulator, the coordinator and 'agent_entries' (launch entries, e.g. agent_ids "1-3").
 std::vector<std::string> RunOf(int domain, const std::string& strategy, int iterations,
-                             int episodes, const fs::path& out, const std::string& agent_entries) {
+                               int episodes, const fs::path& out,
+                               const std::string& agent_entries) {
   return {"runtime.domain_id=" + std::to_string(domain),
           "episode.agents=6",
           "episode.iterations=" + std::to_string(iterations),
@@ -43,7 +44,7 @@ TEST_P(PartialSumsMerge, TwoHostsMergeWithinTheBoundOfThePerTableMerge) {
   const auto dir = TestDir("partial_sums_" + strategy);
   const auto overrides =
       RunOf(domain, strategy, 150, 2, dir / "out",
-          R"({kind: "agent" agent_ids: "1-3"},{kind: "agent" agent_ids: "4-6"})");
+            R"({kind: "agent" agent_ids: "1-3"},{kind: "agent" agent_ids: "4-6"})");
   ModeObserver obs(kConfig, overrides);
   Collector collector(obs.participant);
   // What the coordinator receives: per-learner tables (none after episode 0 expected) and the
@@ -54,8 +55,7 @@ TEST_P(PartialSumsMerge, TwoHostsMergeWithinTheBoundOfThePerTableMerge) {
   Process launch(NodeArgv("brids_launch", kConfig, overrides), dir / "launch.log", dir);
   ASSERT_TRUE(collector.WaitComplete(2, 6, dds::In(120s))) << launch.Log();
   EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
-  EXPECT_EQ(Count(launch.Log(), "one partial sum of these 3 learners' tables"), 2u)
-      << launch.Log();
+  EXPECT_EQ(Count(launch.Log(), "one partial sum of these 3 learners' tables"), 2u) << launch.Log();
   std::size_t episode_tables = 0;
   for (const auto& s : tables.Take()) episode_tables += s.info.valid && s.data.episode > 0;
   EXPECT_EQ(episode_tables, 0u) << "a learner sent its own table";
@@ -63,8 +63,7 @@ TEST_P(PartialSumsMerge, TwoHostsMergeWithinTheBoundOfThePerTableMerge) {
   for (const auto& s : partials.Take()) {
     if (s.info.valid && s.data.episode == 1) sources_of_episode_1.insert(s.data.source_ids);
   }
-  EXPECT_EQ(sources_of_episode_1,
-            (std::set<std::vector<std::int32_t>>{{1, 2, 3}, {4, 5, 6}}));
+  EXPECT_EQ(sources_of_episode_1, (std::set<std::vector<std::int32_t>>{{1, 2, 3}, {4, 5, 6}}));
 
   // The reference: the same episode 1 in-process without sharing leaves each learner's table
   // as it was before the merge (learning within an episode does not depend on the strategy).
