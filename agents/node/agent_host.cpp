@@ -90,7 +90,10 @@ AgentHost::AgentHost(dds::NodeContext& ctx, const Flags& flags) : ctx_(ctx) {
   const auto& sharing = ctx.config().sharing();
   if (sharing.partial_sums()) partial_kind_ = PartialKindOf(sharing.strategy());
   if (!partial_kind_) return;
-  partial_writer_.emplace(ctx_.MakeWriter(dds::kPartialQTableTopic));
+  std::vector<std::uint32_t> all(ids.begin(), ids.end());
+  std::sort(all.begin(), all.end());
+  const std::string label = PartialSumLabel(all);
+  partial_writers_.emplace(label, ctx_.MakeWriter(dds::kPartialQTableTopic, 0, label));
   control_.emplace(ctx_.MakeReader(dds::kEpisodeTopic));
   for (auto& learner : learners_) {
     learner->SetTableSink([this](std::int32_t id, std::uint32_t episode, const QTable& table) {
@@ -145,8 +148,15 @@ void AgentHost::PublishComplete() {
         sources.emplace_back(static_cast<std::uint32_t>(id), &table);
     }
     if (!sources.empty()) {
-      partial_writer_->Write(
-          ToWire(SumOf(*partial_kind_, episode, sources), ctx_.config().sharing().strategy()));
+      const PartialSum sum = SumOf(*partial_kind_, episode, sources);
+      const std::string label = PartialSumLabel(sum.source_ids);
+      auto writer = partial_writers_.find(label);
+      if (writer == partial_writers_.end()) {
+        writer =
+            partial_writers_.emplace(label, ctx_.MakeWriter(dds::kPartialQTableTopic, 0, label))
+                .first;
+      }
+      writer->second.Write(ToWire(sum, ctx_.config().sharing().strategy()));
       ctx_.log().debug("episode {}: partial sum of {} learners written", episode, sources.size());
     }
     published_ = episode;

@@ -14,9 +14,11 @@
 // an episode's end each learner hands its table to the host instead of writing brids/qtable
 // (it still writes its own statistics); once every learner of the host that the episode's
 // START lists and that still runs has done so, the host writes ONE brids/qtable_partial
-// (agents::SumOf) from its own participant. A learner that never finishes the episode holds the
-// partial back; the coordinator then records the host's learners absent after
-// runtime.collect_timeout_s (coordinator/episode_collection.hpp has the rule), never waits longer.
+// (agents::SumOf) from its own participant, on a writer labelled with its sources
+// (agents::PartialSumLabel: only such a writer counts for them at the coordinator). A learner that
+// never finishes the episode holds the partial back; the coordinator then records the host's
+// learners absent after runtime.collect_timeout_s (coordinator/episode_collection.hpp has the
+// rule), never waits longer.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -71,7 +73,9 @@ class AgentHost {
   std::vector<std::int32_t> ids_;
   // sharing.partial_sums:
   std::optional<PartialKind> partial_kind_;
-  std::optional<dds::Writer<wire::PartialQTable>> partial_writer_;
+  // One writer per set of sources, labelled PartialSumLabel(sources) (all of this host's
+  // learners, unless one is not listed in a START or has stopped).
+  std::map<std::string, dds::Writer<wire::PartialQTable>> partial_writers_;
   std::optional<dds::Reader<wire::EpisodeControl>> control_;
   std::mutex mutex_;
   std::map<std::uint32_t, std::set<std::int32_t>> taking_part_;      // episode -> ours in START

@@ -49,4 +49,12 @@ PartialSum SumOf(PartialKind kind, std::uint32_t episode,
   return p;
 }
 
+std::string PartialSumLabel(const std::vector<std::uint32_t>& sources) {
+  std::string label = "partial sum of agents";
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    label += (i == 0 ? " " : ",") + std::to_string(sources[i]);
+  }
+  return label;
+}
+
 }  // namespace brids::agents

@@ -40,4 +40,8 @@ struct PartialSum {
 PartialSum SumOf(PartialKind kind, std::uint32_t episode,
                  std::vector<std::pair<std::uint32_t, const QTable*>> sources);
 
+// The label (writer user data) of the writer of a partial sum of 'sources': only a writer so
+// labelled counts for them at the coordinator (as only agent N's labelled writers count for N).
+std::string PartialSumLabel(const std::vector<std::uint32_t>& sources);
+
 }  // namespace brids::agents

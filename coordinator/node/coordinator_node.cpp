@@ -429,13 +429,20 @@ void CoordinatorNode::Collect() {
 
 void CoordinatorNode::TakePartials(EpisodeCollection& c) {
   if (!partials_) return;
+  partial_writers_.Update(*partials_);
   for (auto& s : partials_->Take()) {
     if (!s.info.valid ||
         !OfEpisode("partial sum", s.data.first_source_id, s.data.episode, c.episode())) {
       continue;
     }
     try {
-      c.Partial(agents::FromWire(s.data, *partial_kind_, states_, actions_, agents_));
+      agents::PartialSum p = agents::FromWire(s.data, *partial_kind_, states_, actions_, agents_);
+      const auto own = partial_writers_.Labelled(agents::PartialSumLabel(p.source_ids));
+      if (std::find(own.begin(), own.end(), s.info.publication) == own.end()) {
+        Foreign("a partial sum", s.data.first_source_id, s.info.publication);
+        continue;
+      }
+      c.Partial(std::move(p));
     } catch (const std::invalid_argument& e) {
       ++rejected_;
       ctx_.log().warn("rejected {} [{} rejected]", e.what(), rejected_);

@@ -142,7 +142,8 @@ class CoordinatorNode {
   // (else starts a new checkpoint); returns the first episode to run.
   std::uint32_t ResumeOrStart();
   // Takes the hosts' partial sums of this episode into the collection (checked; a bad one is
-  // rejected, logged and counted).
+  // rejected, logged and counted; one from a writer not labelled agents::PartialSumLabel of its
+  // sources is ignored as foreign).
   void TakePartials(EpisodeCollection& c);
   // Learns which of the agents' own statistics writers are alive (stats_writers_) and feeds
   // AgentWriters (announced, lost: "agent N is gone" once), and returns 'samples' without
@@ -174,6 +175,7 @@ class CoordinatorNode {
   // sharing.partial_sums with equal or visit_weighted sharing: hosts' partial sums.
   std::optional<agents::PartialKind> partial_kind_;
   std::optional<dds::Reader<wire::PartialQTable>> partials_;
+  dds::LiveWriters partial_writers_;  // a partial counts from a writer labelled for its sources
   bool real_time_;  // runtime.mode REAL_TIME: the operator starts and aborts episodes
   // brids/estop (the stall clock does not run while it is latched) and brids/operator (the
   // operator's START and ABORT in REAL_TIME, and CLEAR_ESTOP).

@@ -3,7 +3,8 @@
 // of episode 1 equals the per-table merge of the same 6 tables (the in-process run's) within
 // the documented bound (N + 2) * DBL_EPSILON * max_i |Q_i(s,a)| per cell, with weights and
 // records exactly the in-process ones; a host killed mid-episode is its 3 learners absent and
-// the run goes on (never waits beyond runtime.collect_timeout_s). Loopback, domain ids 5..7.
+// the run goes on (never waits beyond runtime.collect_timeout_s); a partial sum from a writer
+// that is not its sources' host is ignored. Loopback, domain ids 5..8.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -153,6 +154,55 @@ TEST(PartialSums, AHostKilledMidEpisodeIsItsLearnersAbsentAndTheRunGoesOn) {
         << e;
   }
   EXPECT_LT(dds::Clock::now() - killed, 60s);  // (3 episodes of 300 frames take seconds)
+}
+
+}  // namespace
+}  // namespace brids::lockstep
+
+namespace brids::lockstep {
+namespace {
+
+// Only the host's writer, labelled for the partial's sources, counts for them: a partial sum
+// of agents 1-3 from another participant (here, with values no learner has) is ignored and
+// logged, and the merge is exactly the per-table one of the tables agents 1-3 send themselves
+// (their process runs without partial sums; the coordinator with them).
+TEST(PartialSums, APartialSumFromAnotherWriterIsIgnored) {
+  const auto dir = TestDir("partial_sums_foreign");
+  const std::vector<std::string> common{
+      "runtime.domain_id=8",    "episode.agents=3",
+      "episode.iterations=100", "episode.episodes=2",
+      "sharing.strategy=equal", "run.out_dir=\"" + (dir / "out").string() + "\""};
+  auto coordinator = common;
+  coordinator.push_back("sharing.partial_sums=true");
+  coordinator.push_back(
+      "runtime.launch.node={kind: \"simulator\" essential: true},"
+      "{kind: \"coordinator\" essential: true exit_ends_run: true}");
+  auto learners = common;
+  learners.push_back("sharing.partial_sums=false");
+  ModeObserver obs(kConfig, coordinator);
+  Collector collector(obs.participant);
+  dds::Writer<wire::PartialQTable> forged(obs.participant, dds::kPartialQTableTopic);
+  wire::PartialQTable p;
+  p.first_source_id = 1;
+  p.episode = 1;
+  p.strategy = "equal";
+  p.source_ids = {1, 2, 3};
+  p.source_visits = {0, 0, 0};
+  p.n_states = 640;
+  p.n_actions = 8;
+  p.values.assign(640 * 8, 3.0e6);
+  forged.Write(p);
+  Process host(NodeArgv("brids_agent", kConfig, learners, {"--agent-ids", "1-3"}), dir / "host.log",
+               dir);
+  Process launch(NodeArgv("brids_launch", kConfig, coordinator), dir / "launch.log", dir);
+  ASSERT_TRUE(collector.WaitComplete(2, 3, dds::In(120s))) << launch.Log() << host.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  EXPECT_EQ(Count(launch.Log(), "ignored a partial sum for agent 1 from a writer that is not"), 1u)
+      << launch.Log();
+  const auto& merged = collector.collected().merged.at({1, 1}).values;
+  ASSERT_FALSE(merged.empty());
+  EXPECT_LT(*std::max_element(merged.begin(), merged.end()), 1.0e6);
+  EXPECT_EQ(CompareWithInProcess(collector.collected(), kConfig, common), "");
 }
 
 }  // namespace
