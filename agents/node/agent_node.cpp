@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <stdexcept>
 
 #include "agents/node/learning_wire.hpp"
 #include "agents/node/policy_file.hpp"
@@ -42,6 +43,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
       tables_(ctx.MakeWriter(dds::kQTableTopic)),
       all_stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
       waitset_(ctx.MakeWaitSet()),
+      delivery_(ctx, !real_time_ && ctx.config().runtime().delivery() == config::Runtime::LISTENER),
       phase_({.agent_id = agent_id,
               .lockstep = !real_time_,
               .evaluating = evaluating_,
@@ -50,7 +52,16 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
       stats_writers_(id_, id_) {
   wants_teammates_ = learner_.states().teammate_bins() > 1;
   waitset_.AttachData(control_);
-  waitset_.AttachData(frames_);
+  if (delivery_.listening()) {
+    // The frames come to FrameStep in the listener; what it hands off wakes this guard.
+    delivery_.AttachTo(waitset_);
+    if (!actions_.NeverThrottles()) {
+      throw std::logic_error(std::string(dds::kActionTopic.name) +
+                             ": a listener writes it, its writer must keep last");
+    }
+  } else {
+    waitset_.AttachData(frames_);
+  }
   // Not the poses. The simulator (or tracker) writes brids/frame after every pose of a frame,
   // so the frame is the one wake-up per frame; waking on each of the N+1 poses cost every agent
   // N+2 wake-ups and O(N^2) sample copies per frame (in real time at 30 agents and 50 Hz the
@@ -70,6 +81,8 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
     policy_out_ = ctx.config().run().out_dir() + "/policy_agent" + std::to_string(id_) + ".pb";
   }
 }
+
+AgentNode::~AgentNode() { delivery_.Stop(); }
 
 bool AgentNode::CheckDuplicateId() {
   bool yield = false;
@@ -262,6 +275,7 @@ void AgentNode::BeginPending() {
   tally_.Begin(phase_.episode());
   stale_since_.reset();
   start_.reset();
+  decided_ = decided_in_listener_ = 0;
 }
 
 void AgentNode::TakePoses() {
@@ -330,6 +344,10 @@ void AgentNode::FinishEpisode(const std::optional<Observation>& obs, bool termin
   last_stats_->remark = tally_.Remark();
   stats_.Write(*last_stats_);
   phase_.Finished(frame);
+  if (delivery_.listening()) {
+    ctx_.log().info("episode {}: {} of {} actions decided in the listener (thread {})", e,
+                    decided_in_listener_, decided_, delivery_.listener_thread());
+  }
   if (last_stats_->remark.empty()) {
     ctx_.log().info("episode {} done: {} iterations, average reward {:.4f}", e,
                     learner_.stats().iterations, learner_.stats().average_reward());
@@ -357,6 +375,8 @@ void AgentNode::Decide(const Observation& obs, std::uint32_t frame) {
   if (first_in_run) ctx_.AwaitReaders(actions_, 1);
   actions_.Write(a);
   last_action_ = a;
+  ++decided_;
+  if (dds::StepDelivery::OnReceiveThread()) ++decided_in_listener_;
 }
 
 bool AgentNode::HandleFrame(const wire::Frame& f) {
@@ -502,6 +522,16 @@ void AgentNode::LockstepFrame() {
       pending_frame_.reset();
       return;
     case AgentPhaseMachine::OnFrame::kHandle: {
+      if (dds::StepDelivery::OnReceiveThread()) {
+        // The listener acts on every frame but those that may wait (agent_node.hpp).
+        const bool final = pending_frame_->truncated || pending_frame_->terminated;
+        if (final || !phase_.acted_in_run() || !HandleFrame(*pending_frame_)) {
+          delivery_.HandOff();
+          return;
+        }
+        pending_frame_.reset();
+        return;
+      }
       // Its poses were written before it: if they are not all in yet, they are on their way.
       bool handled = HandleFrame(*pending_frame_);
       for (const auto until = dds::In(1s);
@@ -536,35 +566,43 @@ int AgentNode::Run() {
   stats_.Write(hello);
   ctx_.log().info("agent {} ready: {} states x {} actions", id_, learner_.states().size(),
                   learner_.actions().size());
+  delivery_.Listen(frames_, [this] { FrameStep(); });
   while (!ctx_.StopRequested()) {
     waitset_.Wait(real_time_ && phase_.running() ? next_decision_ : dds::In(1s));
+    const auto lock = delivery_.Lock();
+    delivery_.TakeHandOff();
     HandleControl();
     HandleMerged();
     HandleRecords();
     if (CheckDuplicateId()) return 1;
     AdoptMerged();
     BeginPending();
-    auto frames = frames_.Take();
-    TrackFrameWriters(frames);
-    for (auto& s : frames) {
-      if (!s.info.valid) continue;
-      pending_frame_ = s.data;
-      if (real_time_ && phase_.running() && s.data.episode == phase_.episode() &&
-          !s.data.truncated && !s.data.terminated) {
-        TakePoses();  // a frame's poses come before it
-        tally_.Frame(s.data.number, Unobserved(dds::Clock::now()));
-      }
-    }
-    if (real_time_) {
-      RealTimeStep();
-    } else {
-      LockstepFrame();
-    }
+    FrameStep();
   }
+  delivery_.Stop();
   // The last episode's merged table may have come in just before the stop: keep it.
   HandleMerged();
   AdoptMerged();
-  return 0;
+  return delivery_.failed() ? 1 : 0;
+}
+
+void AgentNode::FrameStep() {
+  auto frames = frames_.Take();
+  TrackFrameWriters(frames);
+  for (auto& s : frames) {
+    if (!s.info.valid) continue;
+    pending_frame_ = s.data;
+    if (real_time_ && phase_.running() && s.data.episode == phase_.episode() &&
+        !s.data.truncated && !s.data.terminated) {
+      TakePoses();  // a frame's poses come before it
+      tally_.Frame(s.data.number, Unobserved(dds::Clock::now()));
+    }
+  }
+  if (real_time_) {
+    RealTimeStep();
+  } else {
+    LockstepFrame();
+  }
 }
 
 }  // namespace brids::agents

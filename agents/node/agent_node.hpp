@@ -14,6 +14,11 @@
 // lockstep. Either mode: brids/episode ABORT n discards the attempt — the table goes back to
 // what it was when episode n began, nothing is published — and START n may follow again.
 // It calls exactly the library code the in-process runner calls.
+// Delivery (LOCKSTEP, runtime.delivery): WAITSET, its main thread wakes on each brids/frame
+// and acts; LISTENER, it decides and writes its action inside brids/frame's
+// on_data_available, on Cyclone's receive thread, and hands to its main thread only what may
+// wait (the run's first action, the final frame, a frame whose poses are not in yet); it logs
+// per episode how many actions it decided there (dds::StepDelivery).
 //
 // Evaluation mode (learning.evaluation.policy_file or --policy FILE): the saved table is
 // loaded at start (a missing, corrupt or mis-shaped file: exit 2 naming it) and the learner
@@ -49,6 +54,7 @@
 #include "agents/node/agent_phase.hpp"
 #include "agents/node/observation_tally.hpp"
 #include "idl/dds/node_runtime.hpp"
+#include "idl/dds/step_delivery.hpp"
 #include "idl/dds/topics.hpp"
 #include "idl/dds/writer_liveness.hpp"
 
@@ -59,6 +65,9 @@ class AgentNode {
   // 'agent_id' in 1..episode.agents (AgentHost checks it); 'policy' a saved table to act on
   // greedily ("" = learning.evaluation.policy_file, if any).
   AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy);
+  AgentNode(const AgentNode&) = delete;
+  AgentNode& operator=(const AgentNode&) = delete;
+  ~AgentNode();
   int Run();
 
  private:
@@ -89,7 +98,13 @@ class AgentNode {
   void Decide(const Observation& obs, std::uint32_t frame);
   // 'obs' nullopt: no pose of the robot or the insect in the whole episode (nothing learned).
   void FinishEpisode(const std::optional<Observation>& obs, bool terminated, std::uint32_t frame);
-  // Lockstep: what the pending frame calls for in this phase (AgentPhaseMachine::Frame).
+  // Takes the frames that came and handles the newest as the mode wants: the step that
+  // runtime.delivery LISTENER runs in brids/frame's on_data_available (dds::StepDelivery).
+  void FrameStep();
+  // Lockstep: what the pending frame calls for in this phase (AgentPhaseMachine::Frame). On the
+  // receive thread (LISTENER) only what cannot wait: the run's first action (it waits for its
+  // readers), the final frame (it writes the checkpoint) and a frame whose poses are not all
+  // in yet are handed to the main thread.
   void LockstepFrame();
   void SavePolicyFile();
   // At this process's first episode, past episode 1: the table from its checkpoint.
@@ -120,6 +135,8 @@ class AgentNode {
   dds::Writer<wire::QTable> tables_;
   dds::Reader<wire::EpisodeStats> all_stats_;  // every agent's: duplicate-id detection
   dds::WaitSet waitset_;
+  dds::StepDelivery delivery_;  // runtime.delivery (lockstep): where FrameStep runs
+  std::uint64_t decided_ = 0, decided_in_listener_ = 0;  // actions of the current episode
 
   // The episode cycle: the current episode, its phase, the frames acted on (agent_phase.hpp).
   AgentPhaseMachine phase_;

@@ -1,7 +1,7 @@
 # idl/dds/: the typed C++ layer over the Cyclone DDS C API and the node runtime.
 brids_library(brids_dds
   SOURCES wire_traits.cpp qos_profiles.cpp entities.cpp cyclone_xml.cpp node_runtime.cpp
-    sample_checks.cpp estop.cpp raw_cdr.cpp writer_liveness.cpp
+    sample_checks.cpp estop.cpp raw_cdr.cpp writer_liveness.cpp step_delivery.cpp
   DEPS brids_wire CycloneDDS::ddsc brids_config spdlog::spdlog CLI11::CLI11 Threads::Threads)
 
 # Unit tests use domain ids 200..229 (reserved for idl/dds); writer_liveness_test 126..127, 143.

@@ -211,6 +211,39 @@ bool WaitOn(dds_entity_t participant, dds_entity_t condition, Deadline deadline)
   return rc > 0;
 }
 
+namespace {
+void CallData(dds_entity_t /*reader*/, void* arg) {
+  auto* callback = static_cast<DataCallback*>(arg);
+  try {
+    callback->call();
+  } catch (const std::exception& e) {
+    callback->on_error(callback->topic + ": " + e.what());
+  } catch (...) {
+    callback->on_error(callback->topic + ": unknown exception");
+  }
+}
+}  // namespace
+
+void SetDataCallback(dds_entity_t reader, DataCallback* callback) {
+  if (callback == nullptr) {
+    Check(dds_set_listener(reader, nullptr), "dds_set_listener");
+    return;
+  }
+  dds_listener_t* listener = dds_create_listener(callback);
+  dds_lset_data_available(listener, &CallData);
+  const dds_return_t rc = dds_set_listener(reader, listener);
+  dds_delete_listener(listener);
+  Check(rc, "dds_set_listener(" + callback->topic + ")");
+}
+
+bool KeepsLast(dds_entity_t writer) {
+  Qos qos;
+  Check(dds_get_qos(writer, qos.get()), "dds_get_qos");
+  dds_history_kind_t kind = DDS_HISTORY_KEEP_ALL;
+  std::int32_t depth = 0;
+  return dds_qget_history(qos.get(), &kind, &depth) && kind == DDS_HISTORY_KEEP_LAST;
+}
+
 FetchScratch& Scratch(std::size_t max) {
   thread_local FetchScratch scratch;
   if (scratch.samples.size() < max) {

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -167,6 +168,19 @@ class OwnedHandle : public Entity {
  public:
   explicit OwnedHandle(dds_entity_t handle) : Entity(handle) {}
 };
+// What Reader<T>::OnDataAvailable registers: called from Cyclone's on_data_available.
+struct DataCallback {
+  std::string topic;
+  std::function<void()> call;
+  std::function<void(const std::string&)> on_error;  // "<topic>: <what>"
+};
+// Sets (or, 'callback' null, removes) the on_data_available listener of 'reader'. Removing waits
+// until a call in progress has returned (Cyclone's dds_set_listener). Throws DdsError.
+void SetDataCallback(dds_entity_t reader, DataCallback* callback);
+// True when 'writer' keeps the last samples per instance (KEEP_LAST history). Cyclone never
+// throttles such a writer (its WHC has no high-water mark: whc_low = whc_high = INT32_MAX in
+// new_writer_guid_common), so a write on it does not wait for acknowledgements.
+bool KeepsLast(dds_entity_t writer);
 // Per-thread pointer and sample-info arrays for Reader<T>::Fetch, with room for 'max' samples.
 struct FetchScratch {
   std::vector<void*> samples;
@@ -229,6 +243,9 @@ class Writer {
     return h;
   }
   [[nodiscard]] const std::string& topic_name() const { return name_; }
+  // A write never waits for readers' acknowledgements (internal::KeepsLast): what a write from
+  // a listener needs.
+  [[nodiscard]] bool NeverThrottles() const { return internal::KeepsLast(writer_.handle()); }
 
  private:
   std::string name_;
@@ -304,6 +321,27 @@ class Reader {
   [[nodiscard]] dds_entity_t data_condition() const { return unread_.handle(); }
   [[nodiscard]] const std::string& topic_name() const { return name_; }
 
+  // Calls 'callback' from Cyclone's on_data_available of this reader whenever samples arrive:
+  // on Cyclone's receive thread for a remote writer (on the writing thread for one in this
+  // process), never two calls at once. The callback takes what it wants; it must not wait (no
+  // WaitForData, AwaitReaders, WaitForAcks, no write on a writer that may throttle: see
+  // Writer::NeverThrottles), because the thread it runs on also delivers everything else this
+  // domain receives. An exception escaping it is caught there: 'on_error' gets
+  // "<topic>: <what>". Replaces an earlier callback. Throws DdsError.
+  void OnDataAvailable(std::function<void()> callback,
+                       std::function<void(const std::string&)> on_error) {
+    ClearCallback();
+    callback_ = std::make_unique<internal::DataCallback>(
+        internal::DataCallback{name_, std::move(callback), std::move(on_error)});
+    internal::SetDataCallback(reader_.handle(), callback_.get());
+  }
+  // Removes the callback; returns once a call in progress has returned.
+  void ClearCallback() {
+    if (!callback_) return;
+    internal::SetDataCallback(reader_.handle(), nullptr);
+    callback_.reset();
+  }
+
  private:
   static constexpr std::size_t kBatch = 64;
 
@@ -340,6 +378,8 @@ class Reader {
 
   std::string name_;
   dds_entity_t participant_;
+  // Before reader_: it outlives the reader entity, whose deletion waits for a call in progress.
+  std::unique_ptr<internal::DataCallback> callback_;
   internal::OwnedHandle topic_;
   internal::OwnedHandle reader_;
   internal::OwnedHandle unread_;

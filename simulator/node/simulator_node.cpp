@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "idl/core/random_stream.hpp"
@@ -56,6 +57,7 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       emulated_(agents_),
       estop_(ctx, "every simulated robot"),
       waitset_(ctx.MakeWaitSet()),
+      delivery_(ctx, !real_time_ && ctx.config().runtime().delivery() == config::Runtime::LISTENER),
       phase_([this](const std::string& transition) { ctx_.log().debug("{}", transition); }),
       tally_(EpisodeTally::FromConfig(ctx.config())),
       commands_(agents_),
@@ -66,7 +68,11 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
       action_writer_(agents_, 0),
       dead_at_start_(agents_) {
   waitset_.AttachData(control_);
-  waitset_.AttachData(actions_);
+  if (delivery_.listening()) {
+    delivery_.AttachTo(waitset_);  // the actions come to ActionStep in the listener
+  } else {
+    waitset_.AttachData(actions_);
+  }
   estop_.AttachTo(waitset_);
   if (!real_time_) waitset_.AttachStatus(actions_);  // a dead agent's writer wakes it
   if (in_the_loop_) {
@@ -74,6 +80,9 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
     waitset_.AttachData(*tracker_frames_);
   } else {
     frames_.emplace(ctx.MakeWriter(dds::kFrameTopic));
+  }
+  if (delivery_.listening() && (!poses_.NeverThrottles() || (frames_ && !frames_->NeverThrottles()))) {
+    throw std::logic_error("brids/pose, brids/frame: a listener writes them, their writers must keep last");
   }
   if (world_only_) {
     if (!real_time_) {
@@ -84,6 +93,8 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
     robot_truth_.emplace(ctx.MakeReader(dds::kRobotTruthTopic));
   }
 }
+
+SimulatorNode::~SimulatorNode() { delivery_.Stop(); }
 
 void SimulatorNode::TakeRobotTruth() {
   if (!robot_truth_) return;
@@ -173,6 +184,7 @@ void SimulatorNode::StartEpisode(std::uint32_t episode, std::uint64_t seed, bool
   std::fill(acted_.begin(), acted_.end(), false);
   std::fill(has_action_.begin(), has_action_.end(), false);
   for (RobotCommand& c : commands_) c = {.hold = true};  // no action yet: hold still
+  stepped_ = stepped_in_listener_ = 0;
   if (own) {
     ctx_.log().info("episode {} starts (seed {}, started by the simulator: no coordinator)",
                     episode, seed);
@@ -293,6 +305,10 @@ void SimulatorNode::PublishFrame() {
     final_frame_ = f;
     ctx_.log().info("episode {} ends at frame {} (arrival {}, mean distance {:.1f} mm)",
                     phase_.episode(), frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
+    if (delivery_.listening()) {
+      ctx_.log().info("episode {}: {} of {} frames stepped in the listener (thread {})",
+                      phase_.episode(), stepped_in_listener_, stepped_, delivery_.listener_thread());
+    }
   }
 }
 
@@ -502,6 +518,8 @@ void SimulatorNode::StepFrame() {
   ++frame_;
   tally_.Record(frame_, sim_.state().insect.position);
   std::fill(acted_.begin(), acted_.end(), false);
+  ++stepped_;
+  if (dds::StepDelivery::OnReceiveThread()) ++stepped_in_listener_;
   PublishFrame();
 }
 
@@ -550,50 +568,32 @@ int SimulatorNode::RunFree() {
 
 int SimulatorNode::RunLockstep() {
   ctx_.log().info("simulator ready: {} robots, {} iterations per episode", agents_, iterations_);
-  auto last_progress = std::chrono::steady_clock::now();
-  auto last_publish = last_progress;
+  last_progress_ = last_publish_ = std::chrono::steady_clock::now();
+  delivery_.Listen(actions_, [this] { ActionStep(); });
   while (!ctx_.StopRequested()) {
     waitset_.Wait(dds::In(1s));
+    const auto lock = delivery_.Lock();
+    delivery_.TakeHandOff();
     estop_.Update();  // (operator commands start no episode in lockstep: the coordinator does)
-    if (HandleControl()) last_progress = last_publish = std::chrono::steady_clock::now();
-    CollectActions();  // between episodes too: bad samples are reported as they arrive
-    CheckTrackerEnd();
-    CheckGone();
+    if (HandleControl()) last_progress_ = last_publish_ = std::chrono::steady_clock::now();
+    ActionStep();  // between episodes too: bad samples are reported as they arrive
+    const auto now = std::chrono::steady_clock::now();
     if (!phase_.running()) {
-      if (final_frame_ && frames_ && std::chrono::steady_clock::now() - last_publish > 1s) {
+      if (final_frame_ && frames_ && now - last_publish_ > 1s) {
         frames_->Write(*final_frame_);  // for a coordinator that restarted
         frames_->Flush();
-        last_publish = std::chrono::steady_clock::now();
+        last_publish_ = now;
       }
       continue;
     }
-    if (AllActed()) {
-      // Lockstep pauses under the e-stop: the frame is not stepped, so no learner learns from
-      // a frame in which its robot was held. Its actions are kept for the clear.
-      switch (phase_.AllActed(estop_.engaged(), frame_)) {
-        case SimulatorPhaseMachine::OnAllActed::kPause:
-          ctx_.log().warn("e-stop latched: episode {} paused at frame {}", phase_.episode(),
-                          frame_);
-          break;
-        case SimulatorPhaseMachine::OnAllActed::kHold:
-          break;
-        case SimulatorPhaseMachine::OnAllActed::kResumeStep:
-          ctx_.log().info("e-stop cleared: episode {} resumes at frame {}", phase_.episode(),
-                          frame_);
-          [[fallthrough]];
-        case SimulatorPhaseMachine::OnAllActed::kStep:
-          StepFrame();
-          last_progress = std::chrono::steady_clock::now();
-          last_publish = last_progress;
-          break;
-      }
-    } else if (std::chrono::steady_clock::now() - last_publish > 1s) {
+    if (AllActed()) continue;  // stepped, or held under the e-stop
+    if (now - last_publish_ > 1s) {
       // An agent that matched after the frame was written (a late joiner) never got it:
       // publish it again; agents ignore a frame they have already handled.
       PublishFrame();
-      last_publish = std::chrono::steady_clock::now();
+      last_publish_ = now;
     }
-    if (phase_.running() && !AllActed() && std::chrono::steady_clock::now() - last_progress > 5s) {
+    if (now - last_progress_ > 5s) {
       std::string missing;
       for (std::size_t i = 0; i < acted_.size(); ++i) {
         if (!acted_[i] && taking_part_[i] && !gone_[i])
@@ -601,10 +601,34 @@ int SimulatorNode::RunLockstep() {
       }
       ctx_.log().warn("episode {} frame {}: still waiting for agents {}", phase_.episode(), frame_,
                       missing);
-      last_progress = std::chrono::steady_clock::now();
+      last_progress_ = now;
     }
   }
-  return 0;
+  delivery_.Stop();
+  return delivery_.failed() ? 1 : 0;
+}
+
+void SimulatorNode::ActionStep() {
+  CollectActions();
+  CheckTrackerEnd();
+  CheckGone();
+  if (!phase_.running() || !AllActed()) return;
+  // Lockstep pauses under the e-stop: the frame is not stepped, so no learner learns from
+  // a frame in which its robot was held. Its actions are kept for the clear.
+  switch (phase_.AllActed(estop_.engaged(), frame_)) {
+    case SimulatorPhaseMachine::OnAllActed::kPause:
+      ctx_.log().warn("e-stop latched: episode {} paused at frame {}", phase_.episode(), frame_);
+      break;
+    case SimulatorPhaseMachine::OnAllActed::kHold:
+      break;
+    case SimulatorPhaseMachine::OnAllActed::kResumeStep:
+      ctx_.log().info("e-stop cleared: episode {} resumes at frame {}", phase_.episode(), frame_);
+      [[fallthrough]];
+    case SimulatorPhaseMachine::OnAllActed::kStep:
+      StepFrame();
+      last_progress_ = last_publish_ = std::chrono::steady_clock::now();
+      break;
+  }
 }
 
 }  // namespace brids::sim

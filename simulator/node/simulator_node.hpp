@@ -9,6 +9,13 @@
 // Simulator::Step the in-process runner calls — and publishes the next frame, until the
 // iteration cap (or arrival with end_on_arrival).
 //
+// Delivery (LOCKSTEP, runtime.delivery): WAITSET, its main thread wakes on each brids/action;
+// LISTENER, it takes the actions, steps the world and writes the next frame inside
+// brids/action's on_data_available, on Cyclone's receive thread, once the last action of the
+// frame is in (its pose and frame writers keep last: a write there never waits); control,
+// repeated frames and liveness stay on its main thread; it logs per episode how many frames it
+// stepped there (dds::StepDelivery).
+//
 // REAL_TIME (free run, for real-time runs, teleop and the formation demo): the same world
 // steps every runtime.frame_period_s of its own (steady) clock, with frame_period_s as the
 // simulated time of a step (so robots move at their real wheel-speed limit), applying the
@@ -70,12 +77,14 @@
 // counted, never applied (the robot keeps its last good pose).
 #pragma once
 
+#include <chrono>
 #include <optional>
 #include <set>
 #include <vector>
 
 #include "idl/dds/estop.hpp"
 #include "idl/dds/node_runtime.hpp"
+#include "idl/dds/step_delivery.hpp"
 #include "idl/dds/topics.hpp"
 #include "idl/dds/writer_liveness.hpp"
 #include "simulator/node/simulator_phase.hpp"
@@ -99,6 +108,9 @@ class SimulatorNode {
   static void AddFlags(CLI::App& app, Flags& flags);
   // Throws config::ConfigError for --world-only outside REAL_TIME.
   SimulatorNode(dds::NodeContext& ctx, const Flags& flags);
+  SimulatorNode(const SimulatorNode&) = delete;
+  SimulatorNode& operator=(const SimulatorNode&) = delete;
+  ~SimulatorNode();
   int Run();
 
  private:
@@ -135,6 +147,10 @@ class SimulatorNode {
   // already dead when the episode started); false while none is known (a late joiner).
   [[nodiscard]] bool DiedBeforeActing(std::size_t i) const;
   bool AllActed() const;
+  // Lockstep: takes the actions that came and steps the frame once every taking-part agent
+  // has acted: the step that runtime.delivery LISTENER runs in brids/action's
+  // on_data_available (dds::StepDelivery).
+  void ActionStep();
   void StepFrame();
   void CheckTrackerEnd();  // in the loop: the tracker's final frame ends the episode
   // World-only: takes the emulators' poses (rejecting bad ones), applies the latest to the world.
@@ -165,9 +181,13 @@ class SimulatorNode {
   std::uint64_t rejected_truth_ = 0;
   dds::EStopWatch estop_;  // brids/estop and brids/operator
   dds::WaitSet waitset_;
+  dds::StepDelivery delivery_;  // runtime.delivery (lockstep): where ActionStep runs
 
   // The episode cycle: the current episode and its phase (simulator_phase.hpp).
   SimulatorPhaseMachine phase_;
+  // Lockstep: when a frame was last stepped and last published (the main thread's timers).
+  std::chrono::steady_clock::time_point last_progress_{}, last_publish_{};
+  std::uint64_t stepped_ = 0, stepped_in_listener_ = 0;  // frames of the current episode
   bool awaited_readers_ = false;                 // the run's first frame waited for its readers
   std::int64_t started_ns_ = dds::StampNowNs();  // this process's start (wall clock)
   std::uint32_t frame_ = 0;
