@@ -574,7 +574,10 @@ int AgentNode::Run() {
     HandleControl();
     HandleMerged();
     HandleRecords();
-    if (CheckDuplicateId()) return 1;
+    if (CheckDuplicateId()) {
+      delivery_.Stop();  // a learner hosted with others: it acts on no frame after this
+      return 1;
+    }
     AdoptMerged();
     BeginPending();
     FrameStep();

@@ -10,6 +10,10 @@ brids_test(brids_dds_unit_tests
           writer_liveness_test.cpp
   DEPS brids_dds LABEL unit)
 
+# StepDelivery (listener delivery): domain id 3.
+brids_test(brids_step_delivery_tests SOURCES step_delivery_test.cpp DEPS brids_dds LABEL unit
+  RESOURCE_LOCK dds_domain_3)
+
 # A tiny real node on the runtime (publishes every topic); used by integration tests.
 brids_executable(brids_dds_probe SOURCES probe_main.cpp DEPS brids_dds)
 

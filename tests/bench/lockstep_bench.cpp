@@ -5,6 +5,13 @@
 //   brids_lockstep_bench --config deploy/config/sim_local.pbtxt --agents 10 [--iterations 500]
 //                        [--episodes 3] [--domain 40] [--bin-dir DIR] [--work-dir DIR]
 //                        [--set dotted.path=value ...] [--machine NETNS:ADDRESS:ONLY ...]
+//                        [--agents-per-process K] [--delivery waitset|listener]
+//
+// The layout: --agents-per-process K (0, the default: the config's launch list, one learner a
+// process in sim_local) hosts the learners K per brids_agent process (launch entries agent_ids
+// "1-K", "K+1-2K", ...; each learner still its own participant); --delivery sets
+// runtime.delivery (listener: the agents decide and the simulator steps in Cyclone's
+// on_data_available). Both are printed with the figures.
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
 // frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
@@ -110,6 +117,13 @@ int main(int argc, char** argv) {
   app.add_option("--work-dir", work_dir, "working directory of the run (logs)");
   app.add_option("--set", extra, "more config overrides (dotted.path=value)");
   app.add_option("--machine", machines, "NETNS:ADDRESS:ONLY, one launcher per namespace (root)");
+  std::uint32_t per_process = 0;
+  std::string delivery = "waitset";
+  app.add_option("--agents-per-process", per_process,
+                 "learners per brids_agent process (0: the config's launch list)")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--delivery", delivery, "runtime.delivery: waitset or listener")
+      ->check(CLI::IsMember({"waitset", "listener"}));
   CLI11_PARSE(app, argc, argv);
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
 
@@ -117,6 +131,16 @@ int main(int argc, char** argv) {
                                      "episode.agents=" + std::to_string(agents),
                                      "episode.iterations=" + std::to_string(iterations),
                                      "episode.episodes=" + std::to_string(episodes)};
+  if (delivery == "listener") overrides.push_back("runtime.delivery=LISTENER");
+  if (per_process > 0) {
+    std::string nodes = "runtime.launch.node={kind: \"simulator\" essential: true}";
+    for (std::uint32_t first = 1; first <= agents; first += per_process) {
+      const std::uint32_t last = std::min(agents, first + per_process - 1);
+      nodes += ",{kind: \"agent\" agent_ids: \"" + std::to_string(first) + "-" +
+               std::to_string(last) + "\"}";
+    }
+    overrides.push_back(nodes + ",{kind: \"coordinator\" essential: true exit_ends_run: true}");
+  }
   overrides.insert(overrides.end(), extra.begin(), extra.end());
   brids::config::LoadedConfig cfg;
   try {
@@ -275,9 +299,9 @@ int main(int argc, char** argv) {
   for (const auto& [kind, kib] : memory)
     memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);
   std::printf(
-      "agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
+      "agents=%u agents_per_process=%u delivery=%s episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
       "merge_ms=%.2f start_s=%.2f frames=%u wakeups_per_frame=%.1f cpu_us_per_frame=%.1f%s\n",
-      agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
+      agents, per_process, delivery.c_str(), rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
       Median(merges) * 1e3, start_s, total_frames, per_frame(&TaskUsage::switches),
       per_frame(&TaskUsage::cpu_ns) / 1e3, memory_text.c_str());
   for (auto& r : runs) r->Stop(brids::dds::In(20s));

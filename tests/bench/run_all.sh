@@ -136,6 +136,47 @@ for n in 3 10 30; do
   fi
 done
 
+# 5a. The frame at the limit (issue 19 item 1, tests/bench/README.md "2026-12-24"): the same
+# lockstep run with the learners hosted several per process (brids_agent --agent-ids) and
+# runtime.delivery LISTENER (the agents decide, the simulator steps, in Cyclone's
+# on_data_available on the receive thread), against the same ddsperf round trip; domains 45, 46.
+# BRIDS_BENCH_LIMIT_LAYOUTS overrides the layouts ("agents per-process delivery", ';'-separated).
+limit_layouts=${BRIDS_BENCH_LIMIT_LAYOUTS:-"3 3 listener;30 30 listener"}
+limit_domain=45
+IFS=';' read -ra limit_list <<<"$limit_layouts"
+for layout in "${limit_list[@]}"; do
+  read -r n per del <<<"$layout"
+  it=$iters ep=$eps
+  if [[ $n -ge 30 && $quick != 1 ]]; then it=100 ep=6; fi
+  procs=$(( (n + per - 1) / per ))
+  log "lockstep at the limit, $n agents in $procs process(es), $del delivery ($it x $ep, domain $limit_domain)"
+  line=$(timeout 420 "$bin/brids_lockstep_bench" --config deploy/config/sim_local.pbtxt \
+    --agents "$n" --iterations "$it" --episodes "$ep" --domain "$limit_domain" \
+    --agents-per-process "$per" --delivery "$del" \
+    --work-dir "$out/lockstep_limit" 2>>"$out/lockstep_limit_err.txt" | tail -1)
+  echo "$line" >>"$out/lockstep_limit.txt"
+  limit_domain=$((limit_domain + 1))
+  label="sim + $n agents in $procs agent process(es), $del delivery, + coordinator (loopback)"
+  period=$(field frame_period_us "$line")
+  [[ -z $period ]] && { row "lockstep frame period, $label" "failed" "-" "-" "-" "-"; continue; }
+  factor=-
+  [[ $n == 3 ]] && factor=2
+  [[ $n == 30 ]] && factor=20
+  goal="-" met="-"
+  if [[ $factor != - ]]; then goal="<= ${factor}x round trip"; met=$(yesno "$period <= $factor * $rtt"); fi
+  row "lockstep frame period, $label" \
+    "$(calc "$period/1000" 3) ms ($(field wakeups_per_frame "$line") wake-ups, $(calc "$(field cpu_us_per_frame "$line")/1000" 2) ms CPU per frame)" \
+    "ddsperf round trip: median $rtt us, mean $rtt_mean us" \
+    "$(calc "$period/$rtt" 1)x median, $(calc "$period/$rtt_mean" 1)x mean" "$goal" "$met"
+  fmed=$(field frame_median_us "$line")
+  if [[ -n $fmed ]]; then
+    goal="-" met="-"
+    if [[ $factor != - ]]; then goal="<= ${factor}x (median/median)"; met=$(yesno "$fmed <= $factor * $rtt"); fi
+    row "lockstep frame, median interval, $label" "$(calc "$fmed/1000" 3) ms" \
+      "ddsperf round trip: median $rtt us" "$(calc "$fmed/$rtt" 1)x median/median" "$goal" "$met"
+  fi
+done
+
 # 5b. The lockstep pattern alone (brids_lockstep_proto_bench, tests/bench/README.md): today's
 # (waitset, a frame's poses as N+1 samples) against the levers (delivery in Cyclone's listener
 # on the receive thread; one sample per frame), sim + N agents + 2 more frame readers (the

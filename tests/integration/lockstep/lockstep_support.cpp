@@ -13,6 +13,8 @@
 
 #include "deploy/runner/episode_runner.hpp"
 #include "idl/core/file_bytes.hpp"
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/topics.hpp"
 
 extern char** environ;
@@ -373,6 +375,24 @@ std::string CompareWithInProcess(const Collected& got, const std::filesystem::pa
     if (unequal != 0) differ(ag + std::to_string(unequal) + " values differ");
   }
   return diff.str();
+}
+
+LaunchedRun RunLaunched(const std::filesystem::path& config,
+                        const std::vector<std::string>& overrides,
+                        const std::filesystem::path& dir, std::uint32_t episodes,
+                        std::uint32_t agents, std::chrono::seconds timeout) {
+  const config::LoadedConfig cfg = config::LoadConfig(config, overrides);
+  dds::Domain domain(cfg.config.runtime().domain_id(),
+                     dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(domain, "lockstep-test");
+  Collector collector(participant);
+  Process launch(NodeArgv("brids_launch", config, overrides), dir / "launch.log", dir);
+  LaunchedRun run;
+  run.complete = collector.WaitComplete(episodes, agents, dds::In(timeout));
+  if (run.complete) run.exit_code = ExitCode(launch.Wait(dds::In(std::chrono::seconds(30))));
+  run.collected = collector.collected();
+  run.log = launch.Log();
+  return run;
 }
 
 }  // namespace brids::lockstep

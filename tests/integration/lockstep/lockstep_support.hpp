@@ -129,4 +129,19 @@ class Collector {
 std::string CompareWithInProcess(const Collected& got, const std::filesystem::path& config_file,
                                  const std::vector<std::string>& overrides);
 
+// A whole run: brids_launch on 'config' with 'overrides' (its log in dir/launch.log, working
+// directory 'dir'), observed by a participant of this process (the nodes' Cyclone XML) until
+// 'episodes' records and every one of 'agents' last merged tables are in or 'timeout' passes,
+// then the launcher's exit (30 s at most).
+struct LaunchedRun {
+  Collected collected;
+  bool complete = false;
+  int exit_code = -1;
+  std::string log;
+};
+LaunchedRun RunLaunched(const std::filesystem::path& config,
+                        const std::vector<std::string>& overrides,
+                        const std::filesystem::path& dir, std::uint32_t episodes,
+                        std::uint32_t agents, std::chrono::seconds timeout);
+
 }  // namespace brids::lockstep

@@ -37,13 +37,11 @@ std::vector<std::string> SixInTwo(int domain, int iterations, int episodes, cons
 TEST(MultiLearner, SixAgentsInTwoProcessesEqualTheInProcessRun) {
   const auto dir = TestDir("multi_learner_same_answer");
   const auto overrides = SixInTwo(167, 150, 3, dir / "out");
-  ModeObserver obs(kConfig, overrides);
-  Collector collector(obs.participant);
-  Process launch(NodeArgv("brids_launch", kConfig, overrides), dir / "launch.log", dir);
-  ASSERT_TRUE(collector.WaitComplete(3, 6, dds::In(120s))) << launch.Log();
-  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
-  EXPECT_EQ(CompareWithInProcess(collector.collected(), kConfig, overrides), "");
-  const std::string log = launch.Log();
+  const LaunchedRun run = RunLaunched(kConfig, overrides, dir, 3, 6, 120s);
+  ASSERT_TRUE(run.complete) << run.log;
+  EXPECT_EQ(run.exit_code, 0) << run.log;
+  EXPECT_EQ(CompareWithInProcess(run.collected, kConfig, overrides), "");
+  const std::string& log = run.log;
   // Two agent processes, each hosting its three learners as participants of their own.
   EXPECT_GT(StartedPid(log, "agent:1-3", 1), 0) << log;
   EXPECT_GT(StartedPid(log, "agent:4-6", 1), 0) << log;
@@ -61,7 +59,7 @@ TEST(MultiLearner, SixAgentsInTwoProcessesEqualTheInProcessRun) {
     }
     EXPECT_EQ(found, 1u) << "learner " << id << " in " << process << log;
   }
-  for (const auto& [episode, r] : collector.collected().records) {
+  for (const auto& [episode, r] : run.collected.records) {
     EXPECT_EQ(r.live_agent_ids, (std::vector<std::int32_t>{1, 2, 3, 4, 5, 6})) << episode;
   }
   EXPECT_EQ(Count(log, "rejected"), 0u) << log;
