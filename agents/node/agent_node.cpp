@@ -33,9 +33,14 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
       learner_(ctx.loaded_config(), static_cast<std::uint32_t>(id_)),
       evaluating_(!PolicyOf(ctx, agent_id, policy_flag).empty()),
       goal_(ctx.config().world().goal().x_mm(), ctx.config().world().goal().y_mm()),
+      pose_screen_{agent_id, static_cast<std::int32_t>(ctx.config().episode().agents())},
+      pose_filter_{.mode = DDS_TOPIC_FILTER_SAMPLE_ARG,
+                   .f = {.sample_arg = &PoseScreen::Pass},
+                   .arg = &pose_screen_},
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       frames_(ctx.MakeReader(dds::kFrameTopic)),
-      poses_(ctx.MakeReader(dds::kPoseTopic)),
+      poses_(ctx.participant(), dds::kPoseTopic, ctx.qos_options(),
+             learner_.states().teammate_bins() > 1 ? nullptr : &pose_filter_),
       merged_(ctx.MakeReader(dds::kMergedQTableTopic)),
       records_(ctx.MakeReader(dds::kEpisodeRecordTopic)),
       actions_(ctx.MakeWriter(dds::kActionTopic, dds::kLearnerStrength, dds::AgentLabel(id_))),
@@ -83,6 +88,13 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
 }
 
 AgentNode::~AgentNode() { delivery_.Stop(); }
+
+bool AgentNode::PoseScreen::Pass(const void* sample, void* arg) {
+  const auto* p = static_cast<const brids_wire_Pose*>(sample);
+  const auto* self = static_cast<const PoseScreen*>(arg);
+  const bool teammate = p->entity_id >= 1 && p->entity_id <= self->robots && p->entity_id != self->id;
+  return !teammate;
+}
 
 bool AgentNode::CheckDuplicateId() {
   bool yield = false;

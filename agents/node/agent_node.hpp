@@ -125,6 +125,16 @@ class AgentNode {
   bool evaluating_ = false;
   std::string policy_out_;  // "" = do not write
   Vec2 goal_;
+  // Without the teammate state a learner observes only its robot and the insect: the pose
+  // reader's topic filter drops the other robots' poses inside Cyclone (1 + N of every frame's
+  // poses reached every learner's reader, to be copied and thrown away: at 30 learners in one
+  // process 900 samples a frame). Any other entity id still comes through (and is rejected).
+  struct PoseScreen {
+    std::int32_t id;
+    std::int32_t robots;
+    static bool Pass(const void* sample, void* arg);
+  } pose_screen_;
+  dds_topic_filter pose_filter_{};
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Frame> frames_;
   dds::Reader<wire::Pose> poses_;

@@ -73,14 +73,22 @@ void WaitSet::Attach(dds_entity_t condition) {
   Check(dds_waitset_attach(handle(), condition, condition), "dds_waitset_attach");
 }
 
-void LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
+bool LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
   const LivelinessStatus l = internal::LivelinessChanged(reader, topic);
   if (l.not_alive_change > 0) {
     not_alive_.insert(l.last_publication);
   } else if (l.alive_change > 0) {
     not_alive_.erase(l.last_publication);
   }
-  internal::SubscriptionMatched(reader, topic);  // resets the matched status flag
+  // Reading it resets the matched status flag. Every match counts in total, every unmatch
+  // lowers current: both unchanged, the set is the same.
+  const MatchedStatus m = internal::SubscriptionMatched(reader, topic);
+  const std::pair counts{m.total, m.current};
+  if (counts_ == counts) {
+    std::erase_if(not_alive_, [&](dds_instance_handle_t h) { return matched_.count(h) == 0; });
+    return false;
+  }
+  counts_ = counts;
   const auto matched = internal::MatchedPublications(reader, topic);
   for (dds_instance_handle_t h : matched) {
     if (matched_.count(h) != 0) continue;  // known
@@ -96,6 +104,7 @@ void LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
   }
   matched_ = std::set<dds_instance_handle_t>(matched.begin(), matched.end());
   std::erase_if(not_alive_, [&](dds_instance_handle_t h) { return matched_.count(h) == 0; });
+  return true;
 }
 
 std::set<dds_instance_handle_t> LiveWriters::alive() const {

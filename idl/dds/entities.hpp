@@ -394,9 +394,11 @@ class Reader {
 // liveliness and matched statuses. Compare with SampleInfo::publication.
 class LiveWriters {
  public:
+  // True when the set of matched writers changed (it is read again only then: the
+  // subscription-matched counts tell, so a call per sample costs two status reads).
   template <typename R>
-  void Update(const R& reader) {
-    Update(reader.handle(), reader.topic_name());
+  bool Update(const R& reader) {
+    return Update(reader.handle(), reader.topic_name());
   }
   [[nodiscard]] bool Alive(dds_instance_handle_t publication) const {
     return matched_.count(publication) != 0 && not_alive_.count(publication) == 0;
@@ -409,7 +411,8 @@ class LiveWriters {
   [[nodiscard]] std::vector<dds_instance_handle_t> Labelled(std::string_view label) const;
 
  private:
-  void Update(dds_entity_t reader, std::string_view topic);
+  bool Update(dds_entity_t reader, std::string_view topic);
+  std::optional<std::pair<std::uint32_t, std::uint32_t>> counts_;  // matched total, current
   std::set<dds_instance_handle_t> matched_;
   std::set<dds_instance_handle_t> not_alive_;
   std::map<dds_instance_handle_t, std::string> labels_;  // of every writer matched, with one

@@ -58,8 +58,7 @@ class WriterLiveness {
   // writers matched since the last call.
   template <typename R>
   void Update(const R& reader) {
-    live_.Update(reader);
-    Relabel();
+    if (live_.Update(reader)) Relabel();  // the labels change only with the matched set
   }
 
   // The key whose own writer 'publication' is (as of the last Update); nullopt for a foreign
