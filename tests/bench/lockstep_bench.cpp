@@ -11,7 +11,7 @@
 // process in sim_local) hosts the learners K per brids_agent process (launch entries agent_ids
 // "1-K", "K+1-2K", ...; each learner still its own participant); --delivery sets
 // runtime.delivery (listener: the agents decide and the simulator steps in Cyclone's
-// on_data_available). Both are printed with the figures.
+// on_data_available; default: the config's). Both are printed with the figures.
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
 // frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
@@ -118,11 +118,11 @@ int main(int argc, char** argv) {
   app.add_option("--set", extra, "more config overrides (dotted.path=value)");
   app.add_option("--machine", machines, "NETNS:ADDRESS:ONLY, one launcher per namespace (root)");
   std::uint32_t per_process = 0;
-  std::string delivery = "waitset";
+  std::string delivery;  // "": the config's runtime.delivery
   app.add_option("--agents-per-process", per_process,
                  "learners per brids_agent process (0: the config's launch list)")
       ->check(CLI::Range(0, 1000));
-  app.add_option("--delivery", delivery, "runtime.delivery: waitset or listener")
+  app.add_option("--delivery", delivery, "runtime.delivery: waitset or listener (default: the config's)")
       ->check(CLI::IsMember({"waitset", "listener"}));
   CLI11_PARSE(app, argc, argv);
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
@@ -131,7 +131,10 @@ int main(int argc, char** argv) {
                                      "episode.agents=" + std::to_string(agents),
                                      "episode.iterations=" + std::to_string(iterations),
                                      "episode.episodes=" + std::to_string(episodes)};
-  if (delivery == "listener") overrides.push_back("runtime.delivery=LISTENER");
+  if (!delivery.empty()) {
+    overrides.push_back(std::string("runtime.delivery=") +
+                        (delivery == "listener" ? "LISTENER" : "WAITSET"));
+  }
   if (per_process > 0) {
     std::string nodes = "runtime.launch.node={kind: \"simulator\" essential: true}";
     for (std::uint32_t first = 1; first <= agents; first += per_process) {
@@ -301,7 +304,9 @@ int main(int argc, char** argv) {
   std::printf(
       "agents=%u agents_per_process=%u delivery=%s episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
       "merge_ms=%.2f start_s=%.2f frames=%u wakeups_per_frame=%.1f cpu_us_per_frame=%.1f%s\n",
-      agents, per_process, delivery.c_str(), rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
+      agents, per_process,
+      cfg.config.runtime().delivery() == brids::config::Runtime::LISTENER ? "listener" : "waitset",
+      rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
       Median(merges) * 1e3, start_s, total_frames, per_frame(&TaskUsage::switches),
       per_frame(&TaskUsage::cpu_ns) / 1e3, memory_text.c_str());
   for (auto& r : runs) r->Stop(brids::dds::In(20s));

@@ -141,14 +141,17 @@ done
 # runtime.delivery LISTENER (the agents decide, the simulator steps, in Cyclone's
 # on_data_available on the receive thread), against the same ddsperf round trip; domains 45, 46.
 # BRIDS_BENCH_LIMIT_LAYOUTS overrides the layouts ("agents per-process delivery", ';'-separated).
-limit_layouts=${BRIDS_BENCH_LIMIT_LAYOUTS:-"3 3 listener;30 30 listener"}
+# "3 0 waitset" is the layout and delivery of before (per-process 0: the config's launch list, one
+# learner a process; WAITSET), for comparison.
+limit_layouts=${BRIDS_BENCH_LIMIT_LAYOUTS:-"3 0 waitset;3 3 listener;30 30 listener"}
 limit_domain=45
 IFS=';' read -ra limit_list <<<"$limit_layouts"
 for layout in "${limit_list[@]}"; do
   read -r n per del <<<"$layout"
   it=$iters ep=$eps
   if [[ $n -ge 30 && $quick != 1 ]]; then it=100 ep=6; fi
-  procs=$(( (n + per - 1) / per ))
+  procs=$n
+  [[ $per -gt 0 ]] && procs=$(( (n + per - 1) / per ))
   log "lockstep at the limit, $n agents in $procs process(es), $del delivery ($it x $ep, domain $limit_domain)"
   line=$(timeout 420 "$bin/brids_lockstep_bench" --config deploy/config/sim_local.pbtxt \
     --agents "$n" --iterations "$it" --episodes "$ep" --domain "$limit_domain" \

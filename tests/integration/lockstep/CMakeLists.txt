@@ -34,8 +34,8 @@ brids_test(brids_lockstep_multi_learner_tests SOURCES multi_learner_test.cpp
 add_dependencies(brids_lockstep_multi_learner_tests
   brids_launch brids_agent brids_simulator brids_coordinator)
 
-# Listener delivery (runtime.delivery LISTENER), one and three learners per process: domain ids
-# 1..2.
+# Listener delivery (runtime.delivery LISTENER), one and three learners per process, and
+# WAITSET: domain ids 1, 2, 4.
 brids_test(brids_lockstep_listener_tests SOURCES listener_test.cpp
   DEPS brids_lockstep_support LABEL integration TIMEOUT 300)
 add_dependencies(brids_lockstep_listener_tests

@@ -5,7 +5,7 @@
 // every node logs per episode how many of its actions (agents) or frames (simulator) it handled
 // inside the listener and on which thread, and most must have been (a node that kept waking its
 // main thread logs none, or 0). Real processes on loopback, observed from this process as a DDS
-// participant. Domain ids 1..2.
+// participant. Domain ids 1, 2 and 4.
 #include <gtest/gtest.h>
 
 #include <regex>
@@ -104,6 +104,22 @@ TEST(ListenerDelivery, SixLearnersThreePerProcessEqualTheInProcessRun) {
        "\"1-3\"},{kind: \"agent\" agent_ids: \"4-6\"},{kind: \"coordinator\" essential: true "
        "exit_ends_run: true}"},
       6, 3, 150);
+}
+
+// WAITSET delivery (the main threads wake on every frame and action) gives the same numbers and
+// handles nothing in a listener: no node logs a count of listener-handled actions or frames.
+TEST(ListenerDelivery, WaitsetDeliveryEqualsInProcessRunWithoutTheListener) {
+  const auto dir = TestDir("listener_waitset");
+  const std::vector<std::string> overrides{"runtime.domain_id=4", "episode.iterations=150",
+                                           "episode.episodes=3", "runtime.delivery=WAITSET",
+                                           "run.out_dir=\"" + (dir / "out").string() + "\""};
+  const LaunchedRun run = RunLaunched(kConfig, overrides, dir, 3, 3, 120s);
+  ASSERT_TRUE(run.complete) << run.log;
+  EXPECT_EQ(run.exit_code, 0) << run.log;
+  EXPECT_EQ(CompareWithInProcess(run.collected, kConfig, overrides), "");
+  EXPECT_TRUE(HandledInListener(run.log, "actions decided").empty()) << run.log;
+  EXPECT_TRUE(HandledInListener(run.log, "frames stepped").empty()) << run.log;
+  EXPECT_EQ(Count(run.log, "rejected"), 0u) << run.log;
 }
 
 }  // namespace
