@@ -14,7 +14,7 @@
 // on_data_available; default: the config's). Both are printed with the figures.
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
-// frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
+// frame 0, both stamped on the observer's receive thread); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
 // brids/qtable_merged sample that completes every agent's merged table (the one shared
 // sample, or the last of the per-agent ones). Memory: the peak resident set (VmHWM) of every
 // node process (the launcher's children), sampled every 100 ms while the run lasts. Prints one
@@ -87,6 +87,20 @@ struct FrameStamps {
       self->at.emplace_back(f->episode, f->number, Clock::now());
     }
     return f->number == 0 || f->terminated || f->truncated;
+  }
+  // When frame 0 and frame 'last' of 'episode' came in (the last receipt of each: a frame
+  // published again is stamped again), if both did.
+  std::optional<std::pair<Clock::time_point, Clock::time_point>> Span(std::uint32_t episode,
+                                                                      std::uint32_t last) {
+    std::lock_guard lock(mutex);
+    std::optional<Clock::time_point> first, final;
+    for (const auto& [e, n, t] : at) {
+      if (e != episode) continue;
+      if (n == 0 && !final) first = t;
+      if (n == last) final = t;
+    }
+    if (!first || !final) return std::nullopt;
+    return std::pair{*first, *final};
   }
   double MedianIntervalUs() {
     std::lock_guard lock(mutex);
@@ -278,8 +292,11 @@ int main(int argc, char** argv) {
   }
   std::vector<double> rates, merges;
   for (const auto& [episode, t] : times) {
-    if (t.first_frame && t.final_frame && t.final_number > 0) {
-      rates.push_back(t.final_number / Seconds(*t.final_frame - *t.first_frame));
+    // The receive thread's stamps: the loop below the filter may take frame 0 and the final
+    // frame of a short episode in one go (a period of 0).
+    if (const auto span = stamps.Span(episode, t.final_number);
+        span && t.final_number > 0 && span->second > span->first) {
+      rates.push_back(t.final_number / Seconds(span->second - span->first));
     }
     if (t.last_stats && t.last_merged) merges.push_back(Seconds(*t.last_merged - *t.last_stats));
   }

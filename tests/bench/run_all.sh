@@ -143,7 +143,7 @@ done
 # BRIDS_BENCH_LIMIT_LAYOUTS overrides the layouts ("agents per-process delivery", ';'-separated).
 # "3 0 waitset" is the layout and delivery of before (per-process 0: the config's launch list, one
 # learner a process; WAITSET), for comparison.
-limit_layouts=${BRIDS_BENCH_LIMIT_LAYOUTS:-"3 0 waitset;3 3 listener;30 30 listener"}
+limit_layouts=${BRIDS_BENCH_LIMIT_LAYOUTS:-"3 0 waitset;3 3 listener;30 15 listener"}
 limit_domain=45
 IFS=';' read -ra limit_list <<<"$limit_layouts"
 for layout in "${limit_list[@]}"; do

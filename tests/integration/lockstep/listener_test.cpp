@@ -89,7 +89,7 @@ void ExpectSameAnswerByListener(const std::string& name, const std::vector<std::
   EXPECT_EQ(CompareWithInProcess(run.collected, kConfig, all), "");
   ExpectListenerPath(run.log, agents, episodes, iterations);
   EXPECT_EQ(Count(run.log, "rejected"), 0u) << run.log;
-  EXPECT_EQ(Count(run.log, "threw"), 0u) << run.log;
+  EXPECT_EQ(Count(run.log, "; stopping (exit 1)"), 0u) << run.log;  // no listener threw
 }
 
 TEST(ListenerDelivery, DistributedRunEqualsInProcessRun) {
