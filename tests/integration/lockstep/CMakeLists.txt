@@ -34,9 +34,10 @@ brids_test(brids_lockstep_multi_learner_tests SOURCES multi_learner_test.cpp
 add_dependencies(brids_lockstep_multi_learner_tests
   brids_launch brids_agent brids_simulator brids_coordinator)
 
-# Listener delivery (runtime.delivery LISTENER), one and three learners per process, and
-# WAITSET: domain ids 1, 2, 4.
+# Listener delivery (runtime.delivery LISTENER), one and three learners per process, WAITSET,
+# and a writer that must not wait for a stopped reader: domain ids 1..4 (3 shared with
+# idl/dds's brids_step_delivery_tests).
 brids_test(brids_lockstep_listener_tests SOURCES listener_test.cpp
-  DEPS brids_lockstep_support LABEL integration TIMEOUT 300)
+  DEPS brids_lockstep_support LABEL integration TIMEOUT 300 RESOURCE_LOCK dds_domain_3)
 add_dependencies(brids_lockstep_listener_tests
-  brids_launch brids_agent brids_simulator brids_coordinator)
+  brids_launch brids_agent brids_simulator brids_coordinator brids_lockstep_collector)

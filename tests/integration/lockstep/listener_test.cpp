@@ -5,11 +5,20 @@
 // every node logs per episode how many of its actions (agents) or frames (simulator) it handled
 // inside the listener and on which thread, and most must have been (a node that kept waking its
 // main thread logs none, or 0). Real processes on loopback, observed from this process as a DDS
-// participant. Domain ids 1, 2 and 4.
+// participant. Domain ids 1..4.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
 #include <regex>
 #include <sstream>
+#include <thread>
+
+#include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/topics.hpp"
 
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
@@ -104,6 +113,68 @@ TEST(ListenerDelivery, SixLearnersThreePerProcessEqualTheInProcessRun) {
        "\"1-3\"},{kind: \"agent\" agent_ids: \"4-6\"},{kind: \"coordinator\" essential: true "
        "exit_ends_run: true}"},
       6, 3, 150);
+}
+
+// What a listener writes must never wait: with a reader that stopped acknowledging (its process
+// SIGSTOPped), a keep-last writer of the nodes' per-frame QoS (brids/frame) writes 20 000 frames
+// at once, where a keep-all one, otherwise alike, blocks (Cyclone throttles it above its WHC's
+// high-water mark until the reliability's max_blocking_time, 1 s) and times out.
+TEST(ListenerDelivery, AKeepLastWriterDoesNotWaitForAReaderThatStoppedAcknowledging) {
+  const auto dir = TestDir("listener_no_throttle");
+  const std::vector<std::string> overrides{"runtime.domain_id=3"};
+  const config::LoadedConfig cfg = config::LoadConfig(kConfig, overrides);
+  dds::Domain domain(3, dds::CycloneXml(cfg.config.runtime().network()));
+  dds::Participant participant(domain, "no-throttle-test");
+  dds::Writer<wire::Frame> keep_last(participant, dds::kFrameTopic);
+  ASSERT_TRUE(keep_last.NeverThrottles());
+  dds::Qos keep_all_qos = dds::MakeQos(dds::QosProfile::kFrame, {});
+  dds_qset_history(keep_all_qos.get(), DDS_HISTORY_KEEP_ALL, 0);
+  dds::internal::OwnedHandle topic(dds::internal::CreateTopic(
+      participant.handle(), dds::WireTraits<wire::Frame>::Descriptor(), dds::kFrameTopic.name,
+      dds::QosProfile::kFrame, {}));
+  dds::internal::OwnedHandle keep_all(
+      dds_create_writer(participant.handle(), topic.handle(), keep_all_qos.get(), nullptr));
+  ASSERT_GT(keep_all.handle(), 0);
+  ASSERT_FALSE(dds::internal::KeepsLast(keep_all.handle()));
+  Process reader(NodeArgv("brids_lockstep_collector", kConfig, overrides,
+                          {"--observe", "--out", (dir / "collected.txt").string(), "--timeout-s",
+                           "60"}),
+                 dir / "collector.log", dir);
+  ASSERT_TRUE(keep_last.WaitForReaders(1, dds::In(20s))) << reader.Log();
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        dds_publication_matched_status_t m{};
+        dds_get_publication_matched_status(keep_all.handle(), &m);
+        return m.current_count >= 1;
+      },
+      dds::In(20s), 5ms));
+  std::this_thread::sleep_for(200ms);  // the reader's side of the matches
+  ASSERT_EQ(::kill(reader.pid(), SIGSTOP), 0);
+  wire::Frame f;
+  f.episode = 1;
+  const auto start = dds::Clock::now();
+  for (std::uint32_t n = 0; n < 20000; ++n) {
+    f.number = n;
+    keep_last.Write(f);  // throws on DDS_RETCODE_TIMEOUT
+  }
+  const double keep_last_s = std::chrono::duration<double>(dds::Clock::now() - start).count();
+  EXPECT_LT(keep_last_s, 5.0);
+  brids_wire_Frame c{};
+  dds_return_t rc = DDS_RETCODE_OK;
+  double longest_s = 0;
+  for (std::uint32_t n = 0; n < 20000 && rc == DDS_RETCODE_OK; ++n) {
+    c.number = n;
+    const auto t = dds::Clock::now();
+    rc = dds_write(keep_all.handle(), &c);
+    longest_s = std::max(longest_s, std::chrono::duration<double>(dds::Clock::now() - t).count());
+  }
+  ::kill(reader.pid(), SIGCONT);
+  // The keep-all writer was held (about max_blocking_time) and gave up: what the keep-last one
+  // never is.
+  EXPECT_EQ(rc, DDS_RETCODE_TIMEOUT) << "longest write " << longest_s << " s";
+  EXPECT_GE(longest_s, 0.5);
+  std::printf("20000 frames to a stopped reader: keep-last %.3f s; keep-all held %.2f s, %s\n",
+              keep_last_s, longest_s, dds_strretcode(rc));
 }
 
 // WAITSET delivery (the main threads wake on every frame and action) gives the same numbers and
