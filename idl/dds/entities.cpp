@@ -73,14 +73,22 @@ void WaitSet::Attach(dds_entity_t condition) {
   Check(dds_waitset_attach(handle(), condition, condition), "dds_waitset_attach");
 }
 
-void LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
+bool LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
   const LivelinessStatus l = internal::LivelinessChanged(reader, topic);
   if (l.not_alive_change > 0) {
     not_alive_.insert(l.last_publication);
   } else if (l.alive_change > 0) {
     not_alive_.erase(l.last_publication);
   }
-  internal::SubscriptionMatched(reader, topic);  // resets the matched status flag
+  // Reading it resets the matched status flag. Every match counts in total, every unmatch
+  // lowers current: both unchanged, the set is the same.
+  const MatchedStatus m = internal::SubscriptionMatched(reader, topic);
+  const std::pair counts{m.total, m.current};
+  if (counts_ == counts) {
+    std::erase_if(not_alive_, [&](dds_instance_handle_t h) { return matched_.count(h) == 0; });
+    return false;
+  }
+  counts_ = counts;
   const auto matched = internal::MatchedPublications(reader, topic);
   for (dds_instance_handle_t h : matched) {
     if (matched_.count(h) != 0) continue;  // known
@@ -96,6 +104,7 @@ void LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
   }
   matched_ = std::set<dds_instance_handle_t>(matched.begin(), matched.end());
   std::erase_if(not_alive_, [&](dds_instance_handle_t h) { return matched_.count(h) == 0; });
+  return true;
 }
 
 std::set<dds_instance_handle_t> LiveWriters::alive() const {
@@ -209,6 +218,39 @@ bool WaitOn(dds_entity_t participant, dds_entity_t condition, Deadline deadline)
       dds_waitset_wait(waitset.handle(), nullptr, 0, TimeoutUntil(deadline)), "dds_waitset_wait");
   dds_waitset_detach(waitset.handle(), condition);
   return rc > 0;
+}
+
+namespace {
+void CallData(dds_entity_t /*reader*/, void* arg) {
+  auto* callback = static_cast<DataCallback*>(arg);
+  try {
+    callback->call();
+  } catch (const std::exception& e) {
+    callback->on_error(callback->topic + ": " + e.what());
+  } catch (...) {
+    callback->on_error(callback->topic + ": unknown exception");
+  }
+}
+}  // namespace
+
+void SetDataCallback(dds_entity_t reader, DataCallback* callback) {
+  if (callback == nullptr) {
+    Check(dds_set_listener(reader, nullptr), "dds_set_listener");
+    return;
+  }
+  dds_listener_t* listener = dds_create_listener(callback);
+  dds_lset_data_available(listener, &CallData);
+  const dds_return_t rc = dds_set_listener(reader, listener);
+  dds_delete_listener(listener);
+  Check(rc, "dds_set_listener(" + callback->topic + ")");
+}
+
+bool KeepsLast(dds_entity_t writer) {
+  Qos qos;
+  Check(dds_get_qos(writer, qos.get()), "dds_get_qos");
+  dds_history_kind_t kind = DDS_HISTORY_KEEP_ALL;
+  std::int32_t depth = 0;
+  return dds_qget_history(qos.get(), &kind, &depth) && kind == DDS_HISTORY_KEEP_LAST;
 }
 
 FetchScratch& Scratch(std::size_t max) {

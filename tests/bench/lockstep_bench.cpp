@@ -5,9 +5,16 @@
 //   brids_lockstep_bench --config deploy/config/sim_local.pbtxt --agents 10 [--iterations 500]
 //                        [--episodes 3] [--domain 40] [--bin-dir DIR] [--work-dir DIR]
 //                        [--set dotted.path=value ...] [--machine NETNS:ADDRESS:ONLY ...]
+//                        [--agents-per-process K] [--delivery waitset|listener]
+//
+// The layout: --agents-per-process K (0, the default: the config's launch list, one learner a
+// process in sim_local) hosts the learners K per brids_agent process (launch entries agent_ids
+// "1-K", "K+1-2K", ...; each learner still its own participant); --delivery sets
+// runtime.delivery (listener: the agents decide and the simulator steps in Cyclone's
+// on_data_available; default: the config's). Both are printed with the figures.
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
-// frame 0); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
+// frame 0, both stamped on the observer's receive thread); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
 // brids/qtable_merged sample that completes every agent's merged table (the one shared
 // sample, or the last of the per-agent ones). Memory: the peak resident set (VmHWM) of every
 // node process (the launcher's children), sampled every 100 ms while the run lasts. Prints one
@@ -97,6 +104,20 @@ struct FrameStamps {
     }
     return f->number == 0 || f->terminated || f->truncated;
   }
+  // When frame 0 and frame 'last' of 'episode' came in (the last receipt of each: a frame
+  // published again is stamped again), if both did.
+  std::optional<std::pair<Clock::time_point, Clock::time_point>> Span(std::uint32_t episode,
+                                                                      std::uint32_t last) {
+    std::lock_guard lock(mutex);
+    std::optional<Clock::time_point> first, final;
+    for (const auto& [e, n, t] : at) {
+      if (e != episode) continue;
+      if (n == 0 && !final) first = t;
+      if (n == last) final = t;
+    }
+    if (!first || !final) return std::nullopt;
+    return std::pair{*first, *final};
+  }
   double MedianIntervalUs() {
     std::lock_guard lock(mutex);
     std::vector<double> d;
@@ -128,6 +149,13 @@ int main(int argc, char** argv) {
   app.add_option("--count-command", count_command,
                  "shell command printing a counter (packets); gives count_per_frame");
   app.add_option("--machine", machines, "NETNS:ADDRESS:ONLY, one launcher per namespace (root)");
+  std::uint32_t per_process = 0;
+  std::string delivery;  // "": the config's runtime.delivery
+  app.add_option("--agents-per-process", per_process,
+                 "learners per brids_agent process (0: the config's launch list)")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--delivery", delivery, "runtime.delivery: waitset or listener (default: the config's)")
+      ->check(CLI::IsMember({"waitset", "listener"}));
   CLI11_PARSE(app, argc, argv);
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
 
@@ -135,6 +163,19 @@ int main(int argc, char** argv) {
                                      "episode.agents=" + std::to_string(agents),
                                      "episode.iterations=" + std::to_string(iterations),
                                      "episode.episodes=" + std::to_string(episodes)};
+  if (!delivery.empty()) {
+    overrides.push_back(std::string("runtime.delivery=") +
+                        (delivery == "listener" ? "LISTENER" : "WAITSET"));
+  }
+  if (per_process > 0) {
+    std::string nodes = "runtime.launch.node={kind: \"simulator\" essential: true}";
+    for (std::uint32_t first = 1; first <= agents; first += per_process) {
+      const std::uint32_t last = std::min(agents, first + per_process - 1);
+      nodes += ",{kind: \"agent\" agent_ids: \"" + std::to_string(first) + "-" +
+               std::to_string(last) + "\"}";
+    }
+    overrides.push_back(nodes + ",{kind: \"coordinator\" essential: true exit_ends_run: true}");
+  }
   overrides.insert(overrides.end(), extra.begin(), extra.end());
   brids::config::LoadedConfig cfg;
   try {
@@ -280,8 +321,11 @@ int main(int argc, char** argv) {
   }
   std::vector<double> rates, merges;
   for (const auto& [episode, t] : times) {
-    if (t.first_frame && t.final_frame && t.final_number > 0) {
-      rates.push_back(t.final_number / Seconds(*t.final_frame - *t.first_frame));
+    // The receive thread's stamps: the loop below the filter may take frame 0 and the final
+    // frame of a short episode in one go (a period of 0).
+    if (const auto span = stamps.Span(episode, t.final_number);
+        span && t.final_number > 0 && span->second > span->first) {
+      rates.push_back(t.final_number / Seconds(span->second - span->first));
     }
     if (t.last_stats && t.last_merged) merges.push_back(Seconds(*t.last_merged - *t.last_stats));
   }
@@ -313,9 +357,11 @@ int main(int argc, char** argv) {
     }
   }
   std::printf(
-      "agents=%u episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
+      "agents=%u agents_per_process=%u delivery=%s episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
       "merge_ms=%.2f start_s=%.2f frames=%u wakeups_per_frame=%.1f cpu_us_per_frame=%.1f%s\n",
-      agents, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
+      agents, per_process,
+      cfg.config.runtime().delivery() == brids::config::Runtime::LISTENER ? "listener" : "waitset",
+      rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
       Median(merges) * 1e3, start_s, total_frames, per_frame(&TaskUsage::switches),
       per_frame(&TaskUsage::cpu_ns) / 1e3, memory_text.c_str());
   for (auto& r : runs) r->Stop(brids::dds::In(20s));
