@@ -9,7 +9,8 @@ brids_library(brids_agent_ids SOURCES agent_ids.cpp)
 brids_library(brids_agent_phase SOURCES agent_phase.cpp)
 # Per-host partial sums of the learners' tables (sharing.partial_sums).
 brids_library(brids_partial_sum SOURCES partial_sum.cpp DEPS brids_learning)
-brids_library(brids_partial_sum_wire SOURCES partial_sum_wire.cpp DEPS brids_partial_sum brids_dds)
+brids_library(brids_partial_sum_wire SOURCES partial_sum_wire.cpp
+  DEPS brids_partial_sum brids_learning_wire brids_dds)
 brids_library(brids_agent_node SOURCES agent_node.cpp agent_host.cpp
   DEPS brids_partial_sum_wire brids_learning_wire brids_policy_file brids_observation_tally brids_agent_ids
   brids_agent_phase brids_dds)

@@ -97,6 +97,12 @@ QTable::Values MergedValues(const wire::MergedQTable& msg, std::uint32_t states,
   return ValuesOf("merged Q-table", msg.target_agent_id, msg.values, states, actions);
 }
 
+QTable::Values CheckedValues(const std::string& what, std::int32_t id, const std::vector<double>& v,
+                             std::uint32_t states, std::uint32_t actions) {
+  CheckShape(what, id, states, actions, v.size(), states, actions);
+  return ValuesOf(what, id, v, states, actions);
+}
+
 EpisodeStats FromWire(const wire::EpisodeStats& msg) {
   for (double v : {msg.reward_sum, msg.abs_reward_sum, msg.positive_reward_sum,
                    msg.negative_reward_sum, msg.positive_fraction}) {

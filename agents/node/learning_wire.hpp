@@ -21,5 +21,10 @@ QTable::Values MergedValues(const wire::MergedQTable& msg, std::uint32_t states,
 // Statistics of a received sample (exactly the sender's sums). Throws std::invalid_argument
 // for non-finite or inconsistent values.
 EpisodeStats FromWire(const wire::EpisodeStats& msg);
+// 'v' (a table's values as the wire carries them, row-major) as a states x actions table;
+// std::invalid_argument "<what> from agent <id>: ..." for another count of values or a
+// non-finite one (naming its state and action).
+QTable::Values CheckedValues(const std::string& what, std::int32_t id, const std::vector<double>& v,
+                             std::uint32_t states, std::uint32_t actions);
 
 }  // namespace brids::agents

@@ -4,24 +4,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "agents/node/learning_wire.hpp"
+
 namespace brids::agents {
 
 namespace {
 
 std::vector<double> Flat(const QTable::Values& v) { return {v.data(), v.data() + v.size()}; }
-
-QTable::Values Matrix(const std::vector<double>& v, std::uint32_t rows, std::uint32_t cols,
-                      const std::string& where, const char* what) {
-  if (v.size() != std::size_t{rows} * cols) {
-    throw std::invalid_argument(where + ": " + what + " has " + std::to_string(v.size()) +
-                                " values, expected " + std::to_string(rows) + "x" +
-                                std::to_string(cols));
-  }
-  if (!std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); })) {
-    throw std::invalid_argument(where + ": " + what + " has a non-finite value");
-  }
-  return Eigen::Map<const QTable::Values>(v.data(), rows, cols);
-}
 
 }  // namespace
 
@@ -73,10 +62,12 @@ PartialSum FromWire(const wire::PartialQTable& msg, PartialKind kind, std::uint3
     p.source_ids.push_back(static_cast<std::uint32_t>(id));
   }
   p.source_visits = msg.source_visits;
-  p.values = Matrix(msg.values, states, actions, where, "values");
+  const std::int32_t id = msg.first_source_id;
+  p.values = CheckedValues("partial sum (values)", id, msg.values, states, actions);
   if (kind == PartialKind::kVisitWeighted) {
-    p.visit_values = Matrix(msg.visit_values, states, actions, where, "visit_values");
-    p.visits = Matrix(msg.visits, states, actions, where, "visits");
+    p.visit_values = CheckedValues("partial sum (visit_values)", id, msg.visit_values, states,
+                                   actions);
+    p.visits = CheckedValues("partial sum (visits)", id, msg.visits, states, actions);
   }
   return p;
 }
