@@ -41,7 +41,13 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       control_(ctx.MakeWriter(dds::kEpisodeTopic)),
       merged_(ctx.MakeWriter(dds::kMergedQTableTopic)),
       records_(ctx.MakeWriter(dds::kEpisodeRecordTopic)),
-      frames_(ctx.MakeReader(dds::kFrameTopic)),
+      frame_thinning_(std::min<std::chrono::nanoseconds>(
+          10ms, std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(
+                    ctx.config().runtime().frame_stall_timeout_s() / 10)))),
+      frame_filter_{.mode = DDS_TOPIC_FILTER_SAMPLE_ARG,
+                    .f = {.sample_arg = &CoordinatorNode::KeepFrame},
+                    .arg = &frame_thinning_},
+      frames_(ctx.participant(), dds::kFrameTopic, ctx.qos_options(), &frame_filter_),
       // A few samples per agent: a bad or stale one (another writer's, for the agent's id)
       // arriving after the agent's own must not replace it before it is taken.
       stats_(ctx.MakeReader(dds::kEpisodeStatsTopic, kContributionDepth)),
@@ -174,6 +180,12 @@ bool CoordinatorNode::WaitForOperatorStart(std::uint32_t episode) {
     waitset_.Wait(dds::In(1s));
   }
   return false;
+}
+
+bool CoordinatorNode::KeepFrame(const void* sample, void* arg) {
+  const auto& f = *static_cast<const wire::Frame*>(sample);
+  return static_cast<FrameThinning*>(arg)->Keep(f.episode, f.terminated || f.truncated,
+                                                std::chrono::steady_clock::now());
 }
 
 bool CoordinatorNode::UnderWay(std::uint32_t episode) {

@@ -80,6 +80,7 @@
 #include "coordinator/coordinator.hpp"
 #include "coordinator/coordinator_phase.hpp"
 #include "coordinator/episode_collection.hpp"
+#include "coordinator/frame_stall.hpp"
 #include "idl/dds/estop.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
@@ -168,6 +169,11 @@ class CoordinatorNode {
   dds::Writer<wire::EpisodeControl> control_;
   dds::Writer<wire::MergedQTable> merged_;
   dds::Writer<wire::EpisodeRecord> records_;
+  // The frames the coordinator keeps (FrameThinning, a topic filter on frames_): final ones,
+  // an episode's first, one a tenth of the stall timeout (at most 10 ms) of the rest.
+  FrameThinning frame_thinning_;
+  dds_topic_filter frame_filter_{};
+  static bool KeepFrame(const void* sample, void* arg);
   dds::Reader<wire::Frame> frames_;
   std::optional<dds::Reader<wire::Pose>> truth_;  // LOCKSTEP with perception in the loop
   dds::Reader<wire::EpisodeStats> stats_;
