@@ -103,6 +103,11 @@ void Learner::RollBackEpisode() {
   episode_.clear();
 }
 
+void Learner::RestoreReplayMemory(ReplayMemory m) {
+  memory_ = std::move(m.episodes);
+  replay_after_merge_due_ = m.replay_after_merge_due;
+}
+
 void Learner::Learn(const Observation& obs, std::optional<std::uint32_t> next_state) {
   if (!pending_) return;
   // The reward inputs only for a robot that earns the step's reward (the same value either way).

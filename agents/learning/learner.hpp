@@ -82,6 +82,21 @@ struct Decision {
 // LOCKSTEP.
 void CheckStepReachable(const config::LoadedConfig& cfg);
 
+// One replayed step: (s, a, r, s'), s' none when terminal.
+struct Transition {
+  std::uint32_t state, action;
+  double reward;
+  std::optional<std::uint32_t> next;  // none: terminal
+};
+
+// What a learner holds besides its table between two episodes, and a checkpoint must keep so
+// that a learner resumed from it continues exactly as the one that wrote it: the replay memory
+// (completed episodes' transitions, oldest first) and whether a replay after the merge is due.
+struct ReplayMemory {
+  std::deque<std::vector<Transition>> episodes;
+  bool replay_after_merge_due = false;
+};
+
 class Learner {
  public:
   Learner(const config::LoadedConfig& cfg, std::uint32_t agent_id);
@@ -106,6 +121,11 @@ class Learner {
   // already ended), with no replay after the merge due — so BeginEpisode of the rerun starts
   // it exactly as the aborted attempt started.
   void RollBackEpisode();
+
+  // Between episodes (after EndEpisode and any merge, before the next BeginEpisode): the replay
+  // state a checkpoint keeps, and putting it back in a learner resumed from that checkpoint.
+  [[nodiscard]] ReplayMemory replay_memory() const { return {memory_, replay_after_merge_due_}; }
+  void RestoreReplayMemory(ReplayMemory m);
 
   // What the learner perceives of 'obs' (its own position with the profile's pose error).
   // Draws this frame's pose noise, so call it once per frame; Act and EndEpisode call it.
@@ -158,11 +178,6 @@ class Learner {
     double e;
   };
   std::vector<Trace> traces_;  // Q(lambda): the pairs with a nonzero trace
-  struct Transition {
-    std::uint32_t state, action;
-    double reward;
-    std::optional<std::uint32_t> next;  // none: terminal
-  };
   std::vector<Transition> episode_;  // replay: this episode's transitions, in order
   // Replay memory: completed episodes' transitions, oldest first (at most m + 1 between an
   // episode's end and the next BeginEpisode, m during an episode).

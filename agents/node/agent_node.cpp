@@ -241,8 +241,9 @@ void AgentNode::AdoptMerged() {
 void AgentNode::SavePolicyFile() {
   if (policy_out_.empty()) return;
   try {
+    const ReplayMemory memory = learner_.replay_memory();
     SavePolicy(policy_out_, learner_.table(),
-               ProvenanceOf(ctx_.loaded_config(), id_, phase_.episode()));
+               ProvenanceOf(ctx_.loaded_config(), id_, phase_.episode()), &memory);
   } catch (const std::exception& e) {
     ctx_.log().error("{}", e.what());
   }
@@ -252,16 +253,21 @@ void AgentNode::ResumeFromCheckpoint(std::uint32_t episode) {
   if (policy_out_.empty() || episode <= 1 || !std::filesystem::exists(policy_out_)) return;
   try {
     PolicyProvenance saved;
-    QTable table =
-        LoadPolicy(policy_out_, learner_.states().size(), learner_.actions().size(), &saved);
+    ReplayMemory memory;
+    QTable table = LoadPolicy(policy_out_, learner_.states().size(), learner_.actions().size(),
+                              &saved, &memory);
     if (!SameRun(saved, ProvenanceOf(ctx_.loaded_config(), id_, 0)) || saved.episode >= episode) {
       ctx_.log().info("{}: a checkpoint of another run (episode {}): not resumed", policy_out_,
                       saved.episode);
       return;
     }
     learner_.mutable_table() = std::move(table);
-    ctx_.log().info("START {}: resumed from checkpoint {} (its table after episode {})", episode,
-                    policy_out_, saved.episode);
+    const std::size_t remembered = memory.episodes.size();
+    learner_.RestoreReplayMemory(std::move(memory));
+    ctx_.log().info(
+        "START {}: resumed from checkpoint {} (its table after episode {}, {} remembered "
+        "episode(s) for replay)",
+        episode, policy_out_, saved.episode, remembered);
     tables_.Write(ToWire(id_, saved.episode, learner_.table()));
   } catch (const std::exception& e) {
     ++rejected_;

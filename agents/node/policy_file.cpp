@@ -25,7 +25,8 @@ PolicyProvenance ProvenanceOf(const config::LoadedConfig& cfg, std::int32_t agen
           config::StateSpace::BearingFrame_Name(cfg.config.learning().state().frame())};
 }
 
-void SavePolicy(const std::filesystem::path& path, const QTable& table, const PolicyProvenance& p) {
+void SavePolicy(const std::filesystem::path& path, const QTable& table, const PolicyProvenance& p,
+                const ReplayMemory* memory) {
   record::Policy policy;
   policy.set_schema_version(kPolicySchemaVersion);
   policy.set_agent_id(p.agent_id);
@@ -40,6 +41,21 @@ void SavePolicy(const std::filesystem::path& path, const QTable& table, const Po
   policy.set_strategy(p.strategy);
   policy.set_config_file(p.config_file);
   policy.set_state_frame(p.state_frame);
+  if (memory) {
+    for (const auto& episode : memory->episodes) {
+      auto* e = policy.add_memory();
+      for (const Transition& t : episode) {
+        auto* out = e->add_transitions();
+        out->set_state(t.state);
+        out->set_action(t.action);
+        out->set_reward(t.reward);
+        if (t.next) out->set_next_state(*t.next);
+      }
+    }
+    // Only when due: a learner without replay writes the same bytes as before (and as the
+    // in-process runner, which saves the table alone).
+    if (memory->replay_after_merge_due) policy.set_replay_after_merge_due(true);
+  }
   try {
     record::WriteFileAtomically(path, policy.SerializeAsString());
   } catch (const std::runtime_error& e) {
@@ -54,7 +70,7 @@ bool SameRun(const PolicyProvenance& saved, const PolicyProvenance& current) {
 }
 
 QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions,
-                  PolicyProvenance* provenance) {
+                  PolicyProvenance* provenance, ReplayMemory* memory) {
   auto fail = [&](const std::string& why) {
     return config::ConfigError(path.string() + ": policy: " + why);
   };
@@ -96,6 +112,31 @@ QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::
     QTable::Visits visits(states, actions);
     for (int i = 0; i < cells; ++i) visits.data()[i] = policy.visits(i);
     table.SetVisits(visits);
+  }
+  if (memory) {
+    ReplayMemory m;
+    for (int e = 0; e < policy.memory_size(); ++e) {
+      auto& episode = m.episodes.emplace_back();
+      for (int i = 0; i < policy.memory(e).transitions_size(); ++i) {
+        const auto& t = policy.memory(e).transitions(i);
+        const std::string at =
+            "memory episode " + std::to_string(e) + " transition " + std::to_string(i) + ": ";
+        if (t.state() >= states || t.action() >= actions ||
+            (t.has_next_state() && t.next_state() >= states)) {
+          throw fail(at + "state " + std::to_string(t.state()) + ", action " +
+                     std::to_string(t.action()) +
+                     (t.has_next_state() ? ", next state " + std::to_string(t.next_state()) : "") +
+                     " outside the configured " + std::to_string(states) + " states x " +
+                     std::to_string(actions) + " actions");
+        }
+        if (!std::isfinite(t.reward())) throw fail(at + "the reward is not finite");
+        episode.push_back({t.state(), t.action(), t.reward(),
+                           t.has_next_state() ? std::optional<std::uint32_t>(t.next_state())
+                                              : std::nullopt});
+      }
+    }
+    m.replay_after_merge_due = policy.replay_after_merge_due();
+    *memory = std::move(m);
   }
   if (provenance) {
     *provenance = {policy.agent_id(), policy.episode(),     policy.seed(),

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "agents/learning/learner.hpp"
 #include "agents/learning/q_table.hpp"
 #include "idl/config/config_loader.hpp"
 
@@ -27,14 +28,17 @@ PolicyProvenance ProvenanceOf(const config::LoadedConfig& cfg, std::int32_t agen
 // Writes 'table' (values and visits) as a binary Policy to 'path', creating its directory;
 // the file is replaced atomically and durably (record::WriteFileAtomically: temp file, fsync,
 // rename), so it is also the agent's checkpoint. Throws std::runtime_error naming the file.
-void SavePolicy(const std::filesystem::path& path, const QTable& table, const PolicyProvenance& p);
+// 'memory' (optional): the learner's replay state, for a checkpoint.
+void SavePolicy(const std::filesystem::path& path, const QTable& table, const PolicyProvenance& p,
+                const ReplayMemory* memory = nullptr);
 
 // Reads a Policy (binary or text format) and checks it: a known schema version, the shape
 // 'states' x 'actions' of the configured spaces, sizes consistent, values finite. Throws
 // config::ConfigError with a one-line reason naming the file. 'provenance' (optional) gets
-// the file's provenance.
+// the file's provenance; 'memory' (optional) its replay state, every remembered transition
+// checked against the shape (state, action and next state in range, reward finite).
 QTable LoadPolicy(const std::filesystem::path& path, std::uint32_t states, std::uint32_t actions,
-                  PolicyProvenance* provenance = nullptr);
+                  PolicyProvenance* provenance = nullptr, ReplayMemory* memory = nullptr);
 
 // Whether a checkpoint with provenance 'saved' belongs to the run 'current' describes (same
 // agent, seed, strategy, config file and state frame; the episode is not compared).

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <limits>
 
@@ -85,6 +86,98 @@ TEST(PolicyFile, BadFilesAreRejectedNamingTheFile) {
   const auto version = Scratch("version.pbtxt");
   std::ofstream(version) << "schema_version: 7 n_states: 1 n_actions: 1 values: 0\n";
   ExpectLoadError(version, 1, 1, "schema_version 7");
+}
+
+// A checkpoint keeps the learner's replay state (learning.q.replay_memory_episodes,
+// replay_sweeps_after_merge): a learner resumed from the file written after episode 2 plays
+// episode 3 exactly as the learner that wrote it went on; one given the table alone does not.
+TEST(PolicyFile, ACheckpointKeepsTheReplayMemorySoAResumedLearnerGoesOnExactly) {
+  const config::LoadedConfig cfg = config::LoadConfig(
+      fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_local.pbtxt",
+      {"learning.q.replay_memory_episodes=2", "learning.q.replay_sweeps=1",
+       "learning.q.replay_sweeps_after_merge=1"});
+  const Vec2 goal(cfg.config.world().goal().x_mm(), cfg.config.world().goal().y_mm());
+  // The insect walks towards the goal, the robot circles it: many states, every episode its own.
+  const auto observe = [&](std::uint32_t e, int k) {
+    const Vec2 insect(500.0 + 9.0 * k, 550.0 + 4.0 * k + 30.0 * e);
+    const double b = 0.9 * k + e;
+    return Observation{insect + 90.0 * Vec2(std::cos(b), std::sin(b)), insect, goal};
+  };
+  const auto play = [&](Learner& l, std::uint32_t e) {
+    l.BeginEpisode(e, 100 + e);
+    for (int k = 0; k < 40; ++k) l.Act(observe(e, k));
+    l.EndEpisode(observe(e, 40), false);
+  };
+  Learner writer(cfg, 1);
+  play(writer, 1);
+  play(writer, 2);
+  const auto path = Scratch("checkpoint_memory.pb");
+  const ReplayMemory saved = writer.replay_memory();
+  ASSERT_EQ(saved.episodes.size(), 2u);
+  ASSERT_TRUE(saved.replay_after_merge_due);
+  SavePolicy(path, writer.table(), ProvenanceOf(cfg, 1, 2), &saved);
+
+  const auto states = writer.states().size();
+  const auto actions = writer.actions().size();
+  Learner resumed(cfg, 1);
+  ReplayMemory memory;
+  resumed.mutable_table() = LoadPolicy(path, states, actions, nullptr, &memory);
+  ASSERT_EQ(memory.episodes.size(), 2u);
+  for (std::size_t e = 0; e < 2; ++e) {
+    ASSERT_EQ(memory.episodes[e].size(), saved.episodes[e].size());
+    for (std::size_t i = 0; i < saved.episodes[e].size(); ++i) {
+      const Transition &a = memory.episodes[e][i], &b = saved.episodes[e][i];
+      EXPECT_TRUE(a.state == b.state && a.action == b.action && a.reward == b.reward &&
+                  a.next == b.next)
+          << "episode " << e << " transition " << i;
+    }
+  }
+  EXPECT_TRUE(memory.replay_after_merge_due);
+  resumed.RestoreReplayMemory(std::move(memory));
+  Learner table_only(cfg, 1);
+  table_only.mutable_table() = LoadPolicy(path, states, actions);
+
+  play(writer, 3);
+  play(resumed, 3);
+  play(table_only, 3);
+  EXPECT_EQ(resumed.table().values(), writer.table().values());
+  EXPECT_EQ(resumed.table().visit_counts(), writer.table().visit_counts());
+  EXPECT_NE(table_only.table().values(), writer.table().values());  // the memory matters here
+}
+
+TEST(PolicyFile, ARememberedTransitionOutsideTheTableIsRefusedNamingIt) {
+  const auto path = Scratch("memory_bad.pbtxt");
+  const std::string head = "n_states: 2 n_actions: 2 values: 0 values: 0 values: 0 values: 0 ";
+  std::ofstream(path) << head
+                      << "memory { transitions { state: 1 action: 0 reward: 0.5 next_state: 0 } }"
+                      << " memory { transitions { state: 0 action: 1 reward: 1 }"
+                      << " transitions { state: 1 action: 2 reward: 1 next_state: 1 } }\n";
+  ReplayMemory m;
+  try {
+    LoadPolicy(path, 2, 2, nullptr, &m);
+    ADD_FAILURE() << "loaded " << path;
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string() + ": policy: memory episode 1 transition "
+                                         "1: state 1, action 2, next state 1 outside the "
+                                         "configured 2 states x 2 actions"),
+              std::string::npos)
+        << e.what();
+  }
+  std::ofstream(path) << head << "memory { transitions { state: 1 action: 0 reward: nan } }\n";
+  try {
+    LoadPolicy(path, 2, 2, nullptr, &m);
+    ADD_FAILURE() << "loaded " << path;
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("memory episode 0 transition 0: the reward is not finite"),
+              std::string::npos)
+        << e.what();
+  }
+  // A policy without a memory (evaluation files, checkpoints of before) remembers nothing.
+  std::ofstream(path) << head << "\n";
+  m.episodes.resize(3);
+  LoadPolicy(path, 2, 2, nullptr, &m);
+  EXPECT_TRUE(m.episodes.empty());
+  EXPECT_FALSE(m.replay_after_merge_due);
 }
 
 TEST(PolicyFile, PathPatternNamesTheAgent) {

@@ -181,11 +181,17 @@ void ExpectResumedAfter(const std::string& log, const fs::path& out, int done, i
 // coordinator notice through liveliness, episode 2 completes with agents 1 and 3 (named
 // absent: agent 2; weights renormalised over 1 and 3), the launcher restarts agent 2, it sits
 // the rest of episode 2 out and rejoins at episode 3 from its checkpoint (its table after
-// episode 1, which is the merged table it received), and the run completes.
+// episode 1, which is the merged table it received), and the run completes. The learners
+// keep a replay memory (learning.q.replay_memory_episodes 2, a replay after each merge): the
+// checkpoint holds it, so agent 2 resumes remembering episode 1 (policy_file_test shows that
+// a learner so resumed goes on exactly as the one that wrote the file).
 TEST(Crash, AgentKilledMidEpisodeRejoinsFromItsCheckpoint) {
   const auto dir = TestDir("crash_agent");
   const fs::path out = dir / "out";
-  const auto overrides = RunOverrides(90, 200, 4, out);
+  const auto overrides =
+      RunOverrides(90, 200, 4, out,
+                   {"learning.q.replay_memory_episodes=2", "learning.q.replay_sweeps=1",
+                    "learning.q.replay_sweeps_after_merge=1"});
   Observer obs(overrides);
   auto actions = DeepReader(obs, dds::kActionTopic);
   auto tables = DeepReader(obs, dds::kQTableTopic);
@@ -270,7 +276,10 @@ TEST(Crash, AgentKilledMidEpisodeRejoinsFromItsCheckpoint) {
   // The restarted process sat episode 2 out (or found it over) and resumed from the
   // checkpoint: the table it published on rejoining equals the checkpoint file exactly, which
   // is the merged table it had received after episode 1.
-  EXPECT_EQ(Count(log, "resumed from checkpoint " + checkpoint.string()), 1u) << log;
+  EXPECT_EQ(Count(log, "resumed from checkpoint " + checkpoint.string() +
+                          " (its table after episode 1, 1 remembered episode(s) for replay)"),
+            1u)
+      << log;
   take_tables();
   std::optional<wire::QTable> rejoined;
   for (const auto& s : agent2_tables) {
