@@ -72,19 +72,22 @@ AgentHost::AgentHost(dds::NodeContext& ctx, const Flags& flags) : ctx_(ctx) {
   const auto policy = [&](std::int32_t id) {
     return flags.policy.empty() ? std::string() : PolicyPathFor(flags.policy, id);
   };
+  actions_ = std::make_unique<ActionBatch>(ctx, ids);  // with one learner: on its participant
   if (ids.size() == 1 && flags.agent_ids.empty()) {
     ctx.set_writer_label(dds::AgentLabel(ids.front()));  // the coordinator counts only these
-    learners_.push_back(std::make_unique<AgentNode>(ctx, ids.front(), policy(ids.front())));
+    learners_.push_back(
+        std::make_unique<AgentNode>(ctx, ids.front(), policy(ids.front()), *actions_));
     return;
   }
   for (const std::int32_t id : ids) {
     const std::string name = "agent-" + std::to_string(id);
     contexts_.push_back(std::make_unique<dds::NodeContext>(ctx, name, ctx.log().clone(name)));
     contexts_.back()->set_writer_label(dds::AgentLabel(id));  // each learner's own label
-    learners_.push_back(std::make_unique<AgentNode>(*contexts_.back(), id, policy(id)));
+    learners_.push_back(std::make_unique<AgentNode>(*contexts_.back(), id, policy(id), *actions_));
   }
-  ctx_.log().info("hosting {} learners ({}), each its own participant", ids.size(),
-                  AgentIdsLabel(ids));
+  ctx_.log().info(
+      "hosting {} learners ({}), each its own participant; their actions on one writer ({})",
+      ids.size(), AgentIdsLabel(ids), dds::AgentsLabel(ids));
   ids_ = ids;
   running_ = {ids.begin(), ids.end()};
   const auto& sharing = ctx.config().sharing();
@@ -165,7 +168,7 @@ void AgentHost::PublishComplete() {
 }
 
 AgentHost::~AgentHost() {
-  learners_.clear();  // before their contexts
+  learners_.clear();  // before their contexts and the action writer
 }
 
 int AgentHost::Run() {
@@ -196,6 +199,7 @@ int AgentHost::Run() {
   while (!ctx_.StopRequested() && running.load() > 0) {
     waitset.Wait(dds::In(200ms));
     TakeStarts();
+    actions_->Flush();  // the bound on an action queued for a frame a learner never answers
   }
   for (auto& c : contexts_) c->RequestStop();
   for (auto& t : threads) t.join();

@@ -7,6 +7,14 @@
 // and the coordinator see as that many agents gone (each learner's own writers lose
 // liveliness), and restarted it rejoins them all as after any agent's crash.
 //
+// Actions: the process has ONE brids/action writer for all its learners (ActionBatch,
+// action_batch.hpp: on the host's participant, labelled dds::AgentsLabel(ids), e.g. "agents
+// 1-3"), and batches its writes (kBatchWrites): the actions its learners decide for one frame on
+// the receive thread leave together, one datagram per reader, once every learner running the
+// episode has written or passed; every other write (and every other writer of the process:
+// statistics, tables, partial sums) is sent at once. Each learner keeps its own participant
+// and its other writers (the coordinator's view of it, its duplicate-id check).
+//
 // With DDS Security (security.enabled) each learner needs its own identity, which one
 // process's domain cannot hold: several ids are refused (exit 2).
 //
@@ -30,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "agents/node/action_batch.hpp"
 #include "agents/node/agent_node.hpp"
 #include "agents/node/partial_sum.hpp"
 #include "idl/dds/node_runtime.hpp"
@@ -39,6 +48,8 @@ namespace brids::agents {
 class AgentHost {
  public:
   static constexpr std::string_view kKind = "agent";
+  // ActionBatch's writer queues until it flushes; every other writer sends at once (MakeWriter).
+  static constexpr bool kBatchWrites = true;
   static constexpr std::string_view kExamples =
       "brids_agent --config deploy/config/sim_local.pbtxt --agent-id 2\n"
       "brids_agent --config deploy/config/sim_local.pbtxt --agent-ids 1-3\n";
@@ -69,6 +80,7 @@ class AgentHost {
 
   dds::NodeContext& ctx_;
   std::vector<std::unique_ptr<dds::NodeContext>> contexts_;  // several ids: one per learner
+  std::unique_ptr<ActionBatch> actions_;                     // before the learners: they use it
   std::vector<std::unique_ptr<AgentNode>> learners_;
   std::vector<std::int32_t> ids_;
   // sharing.partial_sums:

@@ -4,6 +4,8 @@
 #include <charconv>
 #include <stdexcept>
 
+#include "idl/dds/writer_liveness.hpp"
+
 namespace brids::agents {
 namespace {
 
@@ -48,16 +50,6 @@ std::vector<std::int32_t> ParseAgentIds(std::string_view text) {
   return ids;
 }
 
-std::string AgentIdsLabel(const std::vector<std::int32_t>& ids) {
-  std::string label;
-  for (std::size_t i = 0; i < ids.size();) {
-    std::size_t j = i;
-    while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
-    label += (label.empty() ? "" : "+") + std::to_string(ids[i]);
-    if (j > i) label += "-" + std::to_string(ids[j]);
-    i = j + 1;
-  }
-  return label;
-}
+std::string AgentIdsLabel(const std::vector<std::int32_t>& ids) { return dds::AgentIdRuns(ids); }
 
 }  // namespace brids::agents

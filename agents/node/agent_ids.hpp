@@ -1,6 +1,6 @@
 // The learner ids one brids_agent process hosts: --agent-ids, and a launch entry's agent_ids
-// (runtime.launch.node). A list of ids and inclusive ranges: "3", "1-50", "1,3,5-7". Pure: no
-// DDS.
+// (runtime.launch.node). A list of ids and inclusive ranges: "3", "1-50", "1,3,5-7". Pure (no
+// DDS entity).
 #pragma once
 
 #include <cstdint>
@@ -17,7 +17,8 @@ namespace brids::agents {
 std::vector<std::int32_t> ParseAgentIds(std::string_view text);
 
 // 'ids' (ascending, as ParseAgentIds returns them) as runs joined by '+', e.g. "1-3" or
-// "1+3+5-7": a launcher label and node name without commas (--only splits on them).
+// "1+3+5-7": a launcher label and node name without commas (--only splits on them); the runs of
+// the label of the process's brids/action writer (dds::AgentsLabel).
 std::string AgentIdsLabel(const std::vector<std::int32_t>& ids);
 
 }  // namespace brids::agents

@@ -26,7 +26,8 @@ std::string PolicyOf(const dds::NodeContext& ctx, std::int32_t id, const std::st
 }
 }  // namespace
 
-AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy_flag)
+AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy_flag,
+                     ActionBatch& actions)
     : ctx_(ctx),
       id_(agent_id),
       real_time_(ctx.config().runtime().mode() == config::Runtime::REAL_TIME),
@@ -43,7 +44,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
              learner_.states().teammate_bins() > 1 ? nullptr : &pose_filter_),
       merged_(ctx.MakeReader(dds::kMergedQTableTopic)),
       records_(ctx.MakeReader(dds::kEpisodeRecordTopic)),
-      actions_(ctx.MakeWriter(dds::kActionTopic, dds::kLearnerStrength, dds::AgentLabel(id_))),
+      actions_(actions),
       stats_(ctx.MakeWriter(dds::kEpisodeStatsTopic)),
       tables_(ctx.MakeWriter(dds::kQTableTopic)),
       all_stats_(ctx.MakeReader(dds::kEpisodeStatsTopic)),
@@ -59,11 +60,7 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
   waitset_.AttachData(control_);
   if (delivery_.listening()) {
     // The frames come to FrameStep in the listener; what it hands off wakes this guard.
-    delivery_.AttachTo(waitset_);
-    if (!actions_.NeverThrottles()) {
-      throw std::logic_error(std::string(dds::kActionTopic.name) +
-                             ": a listener writes it, its writer must keep last");
-    }
+    delivery_.AttachTo(waitset_);  // (ActionBatch checks that its writer keeps last)
   } else {
     waitset_.AttachData(frames_);
   }
@@ -387,7 +384,7 @@ void AgentNode::Decide(const Observation& obs, std::uint32_t frame) {
   a.target_y_mm = d.hold ? obs.robot.y() : d.target.y();
   // The run's first action waits for its readers: the simulator or bridge, and
   // runtime.observers.
-  if (first_in_run) ctx_.AwaitReaders(actions_, 1);
+  if (first_in_run) ctx_.AwaitReaders(actions_.writer(), 1);
   actions_.Write(a);
   last_action_ = a;
   ++decided_;
@@ -541,6 +538,8 @@ void AgentNode::LockstepFrame() {
         // The listener acts on every frame but those that may wait (agent_node.hpp).
         const bool final = pending_frame_->truncated || pending_frame_->terminated;
         if (final || !phase_.acted_in_run() || !HandleFrame(*pending_frame_)) {
+          // Its action (if any) comes from the main thread: the others' need not wait for it.
+          if (!final) actions_.Pass(id_, pending_frame_->episode, pending_frame_->number);
           delivery_.HandOff();
           return;
         }
@@ -591,6 +590,7 @@ int AgentNode::Run() {
     HandleRecords();
     if (CheckDuplicateId()) {
       delivery_.Stop();  // a learner hosted with others: it acts on no frame after this
+      actions_.Owes(id_, 0);
       return 1;
     }
     AdoptMerged();
@@ -598,6 +598,7 @@ int AgentNode::Run() {
     FrameStep();
   }
   delivery_.Stop();
+  actions_.Owes(id_, 0);
   // The last episode's merged table may have come in just before the stop: keep it.
   HandleMerged();
   AdoptMerged();
@@ -621,6 +622,11 @@ void AgentNode::FrameStep() {
   } else {
     LockstepFrame();
   }
+  ReportOwed();
+}
+
+void AgentNode::ReportOwed() {
+  actions_.Owes(id_, !real_time_ && phase_.running() ? phase_.episode() : 0);
 }
 
 }  // namespace brids::agents

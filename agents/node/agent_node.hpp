@@ -52,6 +52,7 @@
 #include <set>
 
 #include "agents/learning/learner.hpp"
+#include "agents/node/action_batch.hpp"
 #include "agents/node/agent_phase.hpp"
 #include "agents/node/observation_tally.hpp"
 #include "idl/dds/node_runtime.hpp"
@@ -64,8 +65,10 @@ namespace brids::agents {
 class AgentNode {
  public:
   // 'agent_id' in 1..episode.agents (AgentHost checks it); 'policy' a saved table to act on
-  // greedily ("" = learning.evaluation.policy_file, if any).
-  AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy);
+  // greedily ("" = learning.evaluation.policy_file, if any); 'actions' the process's one
+  // brids/action writer (AgentHost's, shared by its learners; it outlives this node).
+  AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::string& policy,
+            ActionBatch& actions);
   AgentNode(const AgentNode&) = delete;
   AgentNode& operator=(const AgentNode&) = delete;
   ~AgentNode();
@@ -114,6 +117,8 @@ class AgentNode {
   // in yet are handed to the main thread.
   void LockstepFrame();
   void SavePolicyFile();
+  // Tells actions_ which lockstep episode this learner runs now (after every step).
+  void ReportOwed();
   // At this process's first episode, past episode 1: the table from its checkpoint.
   void ResumeFromCheckpoint(std::uint32_t episode);
   // Poses of this robot and the insect in 'episode' (at 'frame', or the latest of any frame);
@@ -147,7 +152,7 @@ class AgentNode {
   dds::Reader<wire::Pose> poses_;
   dds::Reader<wire::MergedQTable> merged_;
   dds::Reader<wire::EpisodeRecord> records_;
-  dds::Writer<wire::Action> actions_;
+  ActionBatch& actions_;  // the process's brids/action writer (action_batch.hpp)
   dds::Writer<wire::EpisodeStats> stats_;
   dds::Writer<wire::QTable> tables_;
   dds::Reader<wire::EpisodeStats> all_stats_;  // every agent's: duplicate-id detection

@@ -192,11 +192,17 @@ FetchScratch& Scratch(std::size_t max);
 // Writes 'T' samples on one topic with the topic's QoS profile.
 // Destruction (or shutdown of the participant) unregisters and disposes every instance it
 // wrote (auto-dispose), so readers see InstanceState::kDisposed.
+// In a process whose Cyclone XML batches writes (Internal/WriteBatch, CycloneXml's
+// 'batch_writes': every writer of the process queues its writes until Flush), 'flush_each_write'
+// makes Write and Dispose send at once (NodeContext::MakeWriter sets it there; its
+// MakeQueuedWriter does not, for the writers whose samples a node sends together).
 template <WireType T>
 class Writer {
  public:
-  Writer(const Participant& participant, const TopicDef<T>& topic, const QosOptions& options = {})
+  Writer(const Participant& participant, const TopicDef<T>& topic, const QosOptions& options = {},
+         bool flush_each_write = false)
       : name_(topic.name),
+        flush_each_write_(flush_each_write),
         topic_(internal::CreateTopic(participant.handle(), WireTraits<T>::Descriptor(), topic.name,
                                      topic.profile, options)),
         writer_(Check(
@@ -211,6 +217,7 @@ class Writer {
     typename WireTraits<T>::CType c{};
     WireTraits<T>::ToC(value, c);
     CheckCall(dds_write(writer_.handle(), &c), "dds_write", name_);
+    if (flush_each_write_) Flush();
   }
   // Sends the samples queued by batched writes (a process whose Cyclone XML batches writes,
   // see CycloneXml); without batching every Write has already sent its sample.
@@ -220,6 +227,7 @@ class Writer {
     typename WireTraits<T>::CType c{};
     WireTraits<T>::ToC(key, c);
     CheckCall(dds_dispose(writer_.handle(), &c), "dds_dispose", name_);
+    if (flush_each_write_) Flush();
   }
   [[nodiscard]] MatchedStatus Matched() const {
     return internal::PublicationMatched(writer_.handle(), name_);
@@ -249,6 +257,7 @@ class Writer {
 
  private:
   std::string name_;
+  bool flush_each_write_;
   internal::OwnedHandle topic_;
   internal::OwnedHandle writer_;
 };
@@ -409,6 +418,10 @@ class LiveWriters {
   // Every writer matched at some Update whose user data (QosOptions::user_data) is 'label',
   // alive or not.
   [[nodiscard]] std::vector<dds_instance_handle_t> Labelled(std::string_view label) const;
+  // Every writer matched at some Update that has a label, to its label.
+  [[nodiscard]] const std::map<dds_instance_handle_t, std::string>& labels() const {
+    return labels_;
+  }
 
  private:
   bool Update(dds_entity_t reader, std::string_view topic);

@@ -47,6 +47,7 @@ NodeContext::NodeContext(config::LoadedConfig loaded, std::uint32_t domain_id,
     : loaded_(std::move(loaded)),
       node_name_(std::move(node_name)),
       log_(std::move(log)),
+      batch_writes_(batch_writes),
       domain_(std::make_shared<const Domain>(
           domain_id, CycloneXml(loaded_.config, domain_id, SecurityFilesFor(loaded_, node_name_),
                                 batch_writes))),
@@ -58,6 +59,7 @@ NodeContext::NodeContext(const NodeContext& host, std::string node_name,
     : loaded_(host.loaded_),
       node_name_(std::move(node_name)),
       log_(std::move(log)),
+      batch_writes_(host.batch_writes_),
       domain_(host.domain_),
       participant_(MakeParticipant(*domain_, node_name_, loaded_)),
       stop_guard_(participant_) {}
@@ -66,6 +68,14 @@ QosOptions NodeContext::qos_options() const {
   QosOptions options;
   options.liveliness_lease = Seconds(config().runtime().liveliness_lease_s());
   options.deadline = Seconds(config().runtime().pose_deadline_s());
+  return options;
+}
+
+QosOptions NodeContext::WriterOptions(std::int32_t ownership_strength,
+                                      std::string user_data) const {
+  QosOptions options = qos_options();
+  options.ownership_strength = ownership_strength;
+  options.user_data = user_data.empty() ? writer_label_ : std::move(user_data);
   return options;
 }
 

@@ -20,7 +20,8 @@
 //   static constexpr std::string_view kExamples =          (optional: one command a line;
 //       "brids_simulator --config deploy/config/sim_local.pbtxt\n";   default: --config F)
 //   static constexpr bool kBatchWrites = true;               (optional, default false: the
-//       process batches its writes, which it sends with Writer::Flush; see CycloneXml)
+//       writers of MakeQueuedWriter queue their writes until Writer::Flush, see CycloneXml;
+//       those of MakeWriter still send every write at once)
 //   struct Flags { ... };                                    (optional)
 //   static void AddFlags(CLI::App& app, Flags& flags);       (optional, with Flags)
 //   N(NodeContext& context, const Flags& flags);   or   N(NodeContext& context);
@@ -94,14 +95,21 @@ class NodeContext {
     options.history_depth = history_depth;
     return Reader<T>(participant_, topic, options);
   }
-  // 'ownership_strength' matters for brids/action only. 'user_data' "" = writer_label().
+  // 'ownership_strength' matters for brids/action only. 'user_data' "" = writer_label(). Every
+  // write is sent at once, also in a process that batches its writes (kBatchWrites).
   template <WireType T>
   Writer<T> MakeWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0,
                        std::string user_data = {}) const {
-    QosOptions options = qos_options();
-    options.ownership_strength = ownership_strength;
-    options.user_data = user_data.empty() ? writer_label_ : std::move(user_data);
-    return Writer<T>(participant_, topic, options);
+    return Writer<T>(participant_, topic, WriterOptions(ownership_strength, std::move(user_data)),
+                     batch_writes_);
+  }
+  // The same, but in a process that batches its writes its samples wait for Writer::Flush, so
+  // what the node writes together leaves as one datagram per reader (elsewhere: as MakeWriter).
+  template <WireType T>
+  Writer<T> MakeQueuedWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0,
+                             std::string user_data = {}) const {
+    return Writer<T>(participant_, topic, WriterOptions(ownership_strength, std::move(user_data)),
+                     false);
   }
   // Before a node's first write of a run: waits until 'writer' is matched by 'deployment'
   // readers (the nodes of the run that read it) plus runtime.observers (recorders, viewers
@@ -135,11 +143,14 @@ class NodeContext {
  private:
   // Polls 'done' until it holds (true), 10 s pass or a stop is requested (false).
   bool PollUntilStopped(const std::function<bool()>& done) const;
+  [[nodiscard]] QosOptions WriterOptions(std::int32_t ownership_strength,
+                                         std::string user_data) const;
 
   config::LoadedConfig loaded_;
   std::string node_name_;
   std::string writer_label_;
   std::shared_ptr<spdlog::logger> log_;
+  bool batch_writes_;                     // the process's Cyclone XML batches writes
   std::shared_ptr<const Domain> domain_;  // shared by the contexts of one process
   Participant participant_;
   GuardCondition stop_guard_;

@@ -1,5 +1,6 @@
 #include "idl/dds/writer_liveness.hpp"
 
+#include <algorithm>
 #include <charconv>
 
 namespace brids::dds {
@@ -17,23 +18,75 @@ std::optional<std::int32_t> AgentOfLabel(std::string_view label) {
   return id;
 }
 
-WriterLiveness::WriterLiveness(std::int32_t first_key, std::int32_t last_key,
-                               std::function<std::string(std::int32_t)> label_of)
-    : first_key_(first_key), last_key_(last_key), label_of_(std::move(label_of)) {}
+std::string AgentIdRuns(const std::vector<std::int32_t>& ids) {
+  std::string runs;
+  for (std::size_t i = 0; i < ids.size();) {
+    std::size_t j = i;
+    while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
+    runs += (runs.empty() ? "" : "+") + std::to_string(ids[i]);
+    if (j > i) runs += "-" + std::to_string(ids[j]);
+    i = j + 1;
+  }
+  return runs;
+}
+
+std::string AgentsLabel(const std::vector<std::int32_t>& ids) {
+  if (ids.size() == 1) return AgentLabel(ids.front());
+  return ids.empty() ? std::string() : "agents " + AgentIdRuns(ids);
+}
+
+std::vector<std::int32_t> AgentsOfLabel(std::string_view label) {
+  if (const auto one = AgentOfLabel(label)) return {*one};
+  constexpr std::string_view kPrefix = "agents ";
+  if (label.substr(0, kPrefix.size()) != kPrefix) return {};
+  std::vector<std::int32_t> ids;
+  std::string_view runs = label.substr(kPrefix.size());
+  constexpr std::int32_t kMaxRun = 100000;  // a label cannot make a reader enumerate 2^31 ids
+  while (!runs.empty()) {
+    const std::string_view item = runs.substr(0, runs.find('+'));
+    runs.remove_prefix(std::min(runs.size(), item.size() + 1));
+    std::int32_t first = 0, last = 0;
+    const char* end = item.data() + item.size();
+    auto [p, ec] = std::from_chars(item.data(), end, first);
+    if (ec != std::errc{}) return {};
+    last = first;
+    if (p != end && *p == '-') {
+      auto [q, ec2] = std::from_chars(p + 1, end, last);
+      if (ec2 != std::errc{}) return {};
+      p = q;
+    }
+    if (p != end || first < 1 || last < first || last - first > kMaxRun) return {};
+    for (std::int32_t id = first; id <= last; ++id) ids.push_back(id);
+  }
+  // Only the form AgentsLabel writes ("agents 1-3", not "agents 1+2+3", "agents 3+1", "agents 1").
+  if (AgentsLabel(ids) != label) return {};
+  return ids;
+}
+
+WriterLiveness::WriterLiveness(
+    std::int32_t first_key, std::int32_t last_key,
+    std::function<std::vector<std::int32_t>(std::string_view)> keys_of)
+    : first_key_(first_key), last_key_(last_key), keys_of_(std::move(keys_of)) {}
 
 void WriterLiveness::Relabel() {
-  std::map<dds_instance_handle_t, std::int32_t> own;
-  for (std::int32_t key = first_key_; key <= last_key_; ++key) {
-    for (dds_instance_handle_t h : live_.Labelled(label_of_(key))) own.emplace(h, key);
+  std::map<dds_instance_handle_t, std::vector<std::int32_t>> own;
+  for (const auto& [h, label] : live_.labels()) {
+    std::vector<std::int32_t> keys = keys_of_(label);
+    std::erase_if(keys, [&](std::int32_t k) { return k < first_key_ || k > last_key_; });
+    if (!keys.empty()) own.emplace(h, std::move(keys));
   }
   std::lock_guard<std::mutex> lock(mutex_);
   own_.swap(own);
 }
 
 bool WriterLiveness::Accepts(std::int32_t key, dds_instance_handle_t publication) const {
+  return Owns(publication, key);
+}
+
+bool WriterLiveness::Owns(dds_instance_handle_t publication, std::int32_t key) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = own_.find(publication);
-  return it != own_.end() && it->second == key;
+  return it != own_.end() && std::binary_search(it->second.begin(), it->second.end(), key);
 }
 
 void WriterLiveness::Keep(dds_instance_handle_t publication, std::any sample) {
@@ -48,8 +101,8 @@ void WriterLiveness::Keep(dds_instance_handle_t publication, std::any sample) {
 std::optional<std::int32_t> WriterLiveness::KeyOf(dds_instance_handle_t publication) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = own_.find(publication);
-  if (it == own_.end()) return std::nullopt;
-  return it->second;
+  if (it == own_.end() || it->second.size() != 1) return std::nullopt;
+  return it->second.front();
 }
 
 bool WriterLiveness::Alive(dds_instance_handle_t publication) const {
@@ -57,8 +110,12 @@ bool WriterLiveness::Alive(dds_instance_handle_t publication) const {
 }
 
 std::vector<dds_instance_handle_t> WriterLiveness::WritersOf(std::int32_t key) const {
-  if (key < first_key_ || key > last_key_) return {};
-  return live_.Labelled(label_of_(key));
+  std::vector<dds_instance_handle_t> out;
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& [h, keys] : own_) {
+    if (std::binary_search(keys.begin(), keys.end(), key)) out.push_back(h);
+  }
+  return out;
 }
 
 bool WriterLiveness::AnyAlive(std::int32_t key) const {

@@ -1,9 +1,10 @@
 // Which writers of one reader's topic are a key's own, and whether they are alive: the one
 // writer-liveness bookkeeping of BRIDS (the simulator's view of the agents on brids/action).
 //
-// A key (an agent id) has its own writers: those whose user data (QosOptions::user_data) is the
-// key's label, e.g. AgentLabel(n) on agent n's brids/action writer. Every other writer of the
-// topic (unlabelled, or labelled for another key) is foreign to it. Only a key's own writers make
+// A key (an agent id) has its own writers: those whose user data (QosOptions::user_data) is a
+// label naming the key, e.g. AgentLabel(n) on agent n's statistics writer, or AgentsLabel({1, 2,
+// 3}) ("agents 1-3") on the one brids/action writer of a process hosting learners 1..3. Every
+// other writer of the topic (unlabelled, or labelled for other keys only) is foreign to it. Only a key's own writers make
 // it alive or gone: in an unsecured domain any participant can write brids/action, and a foreign
 // writer that left used to make the simulator drop agents 1..3 as "gone".
 //
@@ -42,11 +43,21 @@ namespace brids::dds {
 // The agent id of AgentLabel(id); nullopt for any other label.
 std::optional<std::int32_t> AgentOfLabel(std::string_view label);
 
+// 'ids' (ascending, no repeats) as runs joined by '+', e.g. "1-3" or "1+3+5-7".
+std::string AgentIdRuns(const std::vector<std::int32_t>& ids);
+// The label of a writer that writes for every agent of 'ids' (ascending, no repeats; a process
+// hosting them): AgentLabel(id) for one id, else "agents " + AgentIdRuns(ids) ("agents 1-3").
+std::string AgentsLabel(const std::vector<std::int32_t>& ids);
+// The agent ids a label names: AgentLabel's and AgentsLabel's (only in the form they write it);
+// empty for any other label.
+std::vector<std::int32_t> AgentsOfLabel(std::string_view label);
+
 class WriterLiveness {
  public:
-  // Keys first_key..last_key, key k's own writers labelled label_of(k).
-  WriterLiveness(std::int32_t first_key, std::int32_t last_key,
-                 std::function<std::string(std::int32_t)> label_of = AgentLabel);
+  // Keys first_key..last_key; a writer is an own writer of the keys keys_of(its label) names.
+  WriterLiveness(
+      std::int32_t first_key, std::int32_t last_key,
+      std::function<std::vector<std::int32_t>(std::string_view)> keys_of = AgentsOfLabel);
   // No keys: every writer's liveness (Alive), and the writers known from their samples
   // (Wrote, TakeLost) — e.g. the agent's view of the simulator's brids/frame writers.
   WriterLiveness() : WriterLiveness(1, 0) {}
@@ -61,8 +72,10 @@ class WriterLiveness {
     if (live_.Update(reader)) Relabel();  // the labels change only with the matched set
   }
 
-  // The key whose own writer 'publication' is (as of the last Update); nullopt for a foreign
-  // writer or one not seen yet.
+  // 'publication' is an own writer of 'key' (as of the last Update).
+  [[nodiscard]] bool Owns(dds_instance_handle_t publication, std::int32_t key) const;
+  // The key whose own writer 'publication' is, when it is the writer of one key (as of the last
+  // Update); nullopt for a foreign writer, one not seen yet, or one of several keys (Owns).
   [[nodiscard]] std::optional<std::int32_t> KeyOf(dds_instance_handle_t publication) const;
   // Matched and not reported not-alive (any writer, own or foreign).
   [[nodiscard]] bool Alive(dds_instance_handle_t publication) const;
@@ -137,10 +150,11 @@ class WriterLiveness {
 
   std::int32_t first_key_;
   std::int32_t last_key_;
-  std::function<std::string(std::int32_t)> label_of_;
+  std::function<std::vector<std::int32_t>(std::string_view)> keys_of_;
   LiveWriters live_;
   mutable std::mutex mutex_;  // guards own_ and refused_: the filter runs on Cyclone's threads
-  std::map<dds_instance_handle_t, std::int32_t> own_;  // every own writer seen, to its key
+  // Every own writer seen, to its keys (ascending, within first_key..last_key).
+  std::map<dds_instance_handle_t, std::vector<std::int32_t>> own_;
   std::vector<std::pair<dds_instance_handle_t, std::any>> refused_;  // each a T
   std::uint64_t refused_dropped_ = 0;
   std::set<dds_instance_handle_t> written_;  // Wrote, not yet lost

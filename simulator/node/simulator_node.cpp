@@ -52,7 +52,7 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
                           : dds::Reader<wire::Action>(ctx.participant(), dds::kActionTopic,
                                                       ctx.qos_options(), &action_filter_)),
       in_the_loop_(ctx.config().perception().in_the_loop()),
-      poses_(ctx.MakeWriter(in_the_loop_ ? dds::kTruthTopic : dds::kPoseTopic)),
+      poses_(ctx.MakeQueuedWriter(in_the_loop_ ? dds::kTruthTopic : dds::kPoseTopic)),
       world_only_(flags.world_only),
       emulated_(agents_),
       estop_(ctx, "every simulated robot"),
@@ -298,8 +298,7 @@ void SimulatorNode::PublishFrame() {
   f.truncated = outcome.truncated;
   f.arrival_frame = outcome.arrival_frame;
   f.mean_insect_goal_distance_mm = outcome.mean_insect_goal_distance_mm;
-  frames_->Write(f);
-  frames_->Flush();
+  frames_->Write(f);  // (MakeWriter: sent at once)
   if (f.terminated || f.truncated) {
     phase_.Ended(frame_);
     final_frame_ = f;
@@ -370,7 +369,7 @@ void SimulatorNode::CollectActions() {
     }
     const auto i = static_cast<std::size_t>(a.agent_id - 1);
     // Only the agent's own writer counts for its liveness (teleop's, in real time, does not).
-    if (live_actions_.KeyOf(s.info.publication) == a.agent_id) {
+    if (live_actions_.Owns(s.info.publication, a.agent_id)) {
       action_writer_[i] = s.info.publication;
     }
     if (gone_[i]) {
@@ -396,7 +395,7 @@ void SimulatorNode::ScreenRefused() {
                       a.agent_id, a.episode, a.frame, why, rejected_);
       continue;
     }
-    if (live_actions_.KeyOf(r.publication) == a.agent_id) {
+    if (live_actions_.Owns(r.publication, a.agent_id)) {
       // The agent's own writer, refused only because its sample came before this node had
       // seen the writer: the agent writes its action again when the frame comes again.
       republish =
@@ -476,8 +475,8 @@ std::vector<dds_instance_handle_t> SimulatorNode::WritersOf(std::size_t i) const
 }
 
 bool SimulatorNode::DiedBeforeActing(std::size_t i) const {
-  // Its writers (by their label, dds::AgentLabel: the agent node's brids/action writer carries
-  // it) but those already dead when the episode started (a restarted agent's old process).
+  // Its writers (by their label, dds::AgentsLabel: the agent process's brids/action writer
+  // names its learners) but those already dead when the episode started (a restarted agent's old process).
   bool any = false;
   for (dds_instance_handle_t h : WritersOf(i)) {
     if (dead_at_start_[i].count(h) != 0) continue;
@@ -581,7 +580,6 @@ int SimulatorNode::RunLockstep() {
     if (!phase_.running()) {
       if (final_frame_ && frames_ && now - last_publish_ > 1s) {
         frames_->Write(*final_frame_);  // for a coordinator that restarted
-        frames_->Flush();
         last_publish_ = now;
       }
       continue;

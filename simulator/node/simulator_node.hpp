@@ -35,7 +35,7 @@
 // .agent_ids; empty = all). The simulator waits only for those, and stops waiting for one
 // whose own action writer is gone (WriterLiveness: liveliness lost, or unmatched): it logs it, its
 // robot holds still, and the lockstep goes on with the survivors; likewise for one that dies
-// before its first action (its writer is known by its label, dds::AgentLabel; one not on the
+// before its first action (its writer is known by its label, dds::AgentsLabel; one not on the
 // bus yet, a late joiner, is waited for). An agent the coordinator lists again (restarted) takes
 // part from that episode's frame 0. While idle after an episode it writes the final frame again
 // every second, so a coordinator that restarted gets the outcome. A simulator restarted mid-episode
@@ -51,9 +51,10 @@
 // not yet published) are rejected with a logged reason naming the sender and counted, never
 // applied.
 //
-// Foreign writers (LOCKSTEP): only agent n's own brids/action writer — the one labelled
-// dds::AgentLabel(n), the agent node's — acts for agent n and counts for its liveness
-// (dds::WriterLiveness). The action reader carries a Cyclone filter that refuses every other
+// Foreign writers (LOCKSTEP): only agent n's own brids/action writer — one whose label names n,
+// dds::AgentsLabel: the writer of the brids_agent process hosting learner n, labelled
+// "agent n" or for all its learners, "agents 1-3" — acts for agent n and counts for its liveness
+// (dds::WriterLiveness; that writer dying is all the process's learners gone). The action reader carries a Cyclone filter that refuses every other
 // writer's samples for agent n, so a foreign writer (an extra participant in an unsecured
 // domain, whatever its ownership strength) never takes agent n's instance: it cannot stall the
 // lockstep, and its leaving changes nobody's liveness. Its samples are logged (once per writer,
@@ -96,8 +97,9 @@ namespace brids::sim {
 class SimulatorNode {
  public:
   static constexpr std::string_view kKind = "simulator";
-  // A frame's N+1 poses leave as one packet per reader, then the Frame (PublishFrame flushes):
-  // unbatched, each pose was its own send and wake-up of every reader.
+  // A frame's N+1 poses leave as one packet per reader (a queued writer, PublishFrame flushes
+  // it), then the Frame (sent at once, as every other writer's sample): unbatched, each pose was
+  // its own send and wake-up of every reader.
   static constexpr bool kBatchWrites = true;
   static constexpr std::string_view kExamples =
       "brids_simulator --config deploy/config/sim_local.pbtxt\n"
@@ -166,7 +168,7 @@ class SimulatorNode {
   std::uint32_t iterations_;
   std::uint32_t action_count_;  // valid action indices are 0..action_count_-1
   dds::Reader<wire::EpisodeControl> control_;
-  // Each agent's own brids/action writers (labelled dds::AgentLabel) and their liveness; in
+  // Each agent's own brids/action writers (labelled dds::AgentsLabel) and their liveness; in
   // lockstep also the filter of actions_ (declared first: the reader points at them).
   dds::WriterLiveness live_actions_;
   dds_topic_filter action_filter_;
