@@ -4,7 +4,7 @@ brids_library(brids_dds
     sample_checks.cpp estop.cpp raw_cdr.cpp writer_liveness.cpp step_delivery.cpp
   DEPS brids_wire CycloneDDS::ddsc brids_config spdlog::spdlog CLI11::CLI11 Threads::Threads)
 
-# Unit tests use domain ids 200..229 (reserved for idl/dds); writer_liveness_test 126..127, 143.
+# Unit tests use domain ids 200..229 (reserved for idl/dds); writer_liveness_test 126..127, 143, 185.
 brids_test(brids_dds_unit_tests
   SOURCES entities_test.cpp cyclone_xml_test.cpp sample_checks_test.cpp estop_test.cpp
           writer_liveness_test.cpp

@@ -56,6 +56,7 @@ std::vector<std::int32_t> AgentsOfLabel(std::string_view label) {
       p = q;
     }
     if (p != end || first < 1 || last < first || last - first > kMaxRun) return {};
+    if (!ids.empty() && first <= ids.back()) return {};  // ascending, no repeats
     for (std::int32_t id = first; id <= last; ++id) ids.push_back(id);
   }
   // Only the form AgentsLabel writes ("agents 1-3", not "agents 1+2+3", "agents 3+1", "agents 1").

@@ -39,6 +39,73 @@ TEST(WriterLiveness, AgentOfLabelIsTheInverseOfAgentLabel) {
   EXPECT_EQ(AgentOfLabel(""), std::nullopt);
 }
 
+// A process hosting several learners labels its one action writer with all of them, in one
+// canonical form; anything else names no agent.
+TEST(WriterLiveness, AgentsLabelNamesEveryIdOfTheSetInOneForm) {
+  EXPECT_EQ(AgentsLabel({2}), AgentLabel(2));
+  EXPECT_EQ(AgentsLabel({1, 2, 3}), "agents 1-3");
+  EXPECT_EQ(AgentsLabel({1, 3, 5, 6, 7}), "agents 1+3+5-7");
+  EXPECT_EQ(AgentsOfLabel("agents 1-3"), (std::vector<std::int32_t>{1, 2, 3}));
+  EXPECT_EQ(AgentsOfLabel("agents 1+3+5-7"), (std::vector<std::int32_t>{1, 3, 5, 6, 7}));
+  EXPECT_EQ(AgentsOfLabel(AgentLabel(4)), (std::vector<std::int32_t>{4}));
+  for (const char* other : {"agents 1", "agents 1+2+3", "agents 3+1", "agents 1-1", "agents 3-1",
+                            "agents 0-2", "agents -1-2", "agents 1-3+", "agents +1-3",
+                            "agents 1,2", "agents ", "agents 1-2+2-3", "agent 1-3", "teleop", ""}) {
+    EXPECT_TRUE(AgentsOfLabel(other).empty()) << other;
+  }
+}
+
+// The one action writer of a process hosting agents 1 and 2 ("agents 1-2") acts for both and
+// for no other agent: its sample for agent 3 is refused (kept for the log) like an intruder's,
+// and it counts for the liveness of 1 and 2 only. Domain 185.
+TEST(WriterLiveness, AHostWriterActsForItsSetOfAgentsOnly) {
+  Domain domain(185, CycloneXml(config::Network()));
+  Participant participant(domain, "writer-liveness-host-test");
+  WriterLiveness live(1, 3);
+  const dds_topic_filter filter = live.FilterFor<wire::Action, &brids_wire_Action::agent_id>();
+  Reader<wire::Action> reader(participant, kActionTopic, {}, &filter);
+  std::optional<Writer<wire::Action>> host(std::in_place, participant, kActionTopic,
+                                           Labelled(kLearnerStrength, AgentsLabel({1, 2})));
+  ASSERT_TRUE(reader.WaitForWriters(1, In(10s)));
+  live.Update(reader);
+  const auto h = host->instance_handle();
+  EXPECT_TRUE(live.Owns(h, 1) && live.Owns(h, 2));
+  EXPECT_FALSE(live.Owns(h, 3));
+  EXPECT_EQ(live.KeyOf(h), std::nullopt);  // not the writer of one key
+  EXPECT_EQ(live.WritersOf(1), std::vector<dds_instance_handle_t>{h});
+  EXPECT_EQ(live.WritersOf(2), std::vector<dds_instance_handle_t>{h});
+  EXPECT_TRUE(live.WritersOf(3).empty());
+  EXPECT_TRUE(live.AnyAlive(1) && live.AnyAlive(2));
+  EXPECT_FALSE(live.AnyAlive(3));
+  EXPECT_EQ(live.foreign_count(), 0u);
+
+  host->Write(ActionFor(3, 5));
+  host->Write(ActionFor(1, 1));
+  host->Write(ActionFor(2, 2));
+  std::set<std::int32_t> agents;
+  ASSERT_TRUE(internal::PollUntil(
+      [&] {
+        for (auto& s : reader.Take()) {
+          if (s.info.valid) agents.insert(s.data.agent_id);
+        }
+        return agents.size() >= 2;
+      },
+      In(10s), 5ms));
+  EXPECT_EQ(agents, (std::set<std::int32_t>{1, 2}));
+  const auto refused = live.TakeRefused<wire::Action>();
+  ASSERT_EQ(refused.size(), 1u);
+  EXPECT_EQ(refused[0].publication, h);
+  EXPECT_EQ(refused[0].data.agent_id, 3);
+
+  host.reset();  // the process dies: both its agents lose their writer
+  ASSERT_TRUE(internal::PollUntil(
+      [&] {
+        live.Update(reader);
+        return !live.AnyAlive(1) && !live.AnyAlive(2);
+      },
+      In(10s), 5ms));
+}
+
 // The intruder (no label, strength 1000) writes for agents 1 and 2 before and after their own
 // writers (strength 10): a filtered reader takes every own sample and none of the intruder's
 // (they are kept as refused), and the intruder leaving changes nobody's liveness; an own writer
