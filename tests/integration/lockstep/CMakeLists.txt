@@ -41,3 +41,16 @@ brids_test(brids_lockstep_listener_tests SOURCES listener_test.cpp
   DEPS brids_lockstep_support LABEL integration TIMEOUT 300 RESOURCE_LOCK dds_domain_3)
 add_dependencies(brids_lockstep_listener_tests
   brids_launch brids_agent brids_simulator brids_coordinator brids_lockstep_collector)
+
+# One action datagram per agent process and frame, counted by independent equipment: an
+# LD_PRELOAD library (C, the RTPS wire format only) logging the writers of every datagram the
+# simulator receives. Domain id 184.
+add_library(brids_rtps_datagram_log MODULE rtps_datagram_log.c)
+target_link_libraries(brids_rtps_datagram_log PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+_brids_setup(brids_rtps_datagram_log)
+brids_test(brids_action_datagram_tests SOURCES action_datagram_test.cpp
+  DEPS brids_lockstep_support LABEL integration TIMEOUT 200)
+target_compile_definitions(brids_action_datagram_tests PRIVATE
+  BRIDS_RTPS_LOG_LIBRARY="$<TARGET_FILE:brids_rtps_datagram_log>")
+add_dependencies(brids_action_datagram_tests brids_rtps_datagram_log
+  brids_launch brids_agent brids_simulator brids_coordinator)
