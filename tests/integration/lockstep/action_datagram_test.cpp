@@ -22,8 +22,6 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_local.pbtxt";
-
 // Sets an environment variable for the processes this test starts, and unsets it after.
 class ScopedEnv {
  public:
@@ -80,6 +78,7 @@ TopicDatagrams Count(const fs::path& log, const std::string& topic) {
 
 TEST(ActionDatagrams, AProcessOfThreeLearnersSendsAFramesActionsInOneDatagram) {
   constexpr std::uint32_t kEpisodes = 2, kIterations = 150;
+  const fs::path config = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim_local.pbtxt";
   const auto dir = TestDir("action_datagrams");
   const fs::path logs = dir / "rtps";
   fs::create_directories(logs);
@@ -96,11 +95,11 @@ TEST(ActionDatagrams, AProcessOfThreeLearnersSendsAFramesActionsInOneDatagram) {
   {
     const ScopedEnv preload("LD_PRELOAD", BRIDS_RTPS_LOG_LIBRARY);
     const ScopedEnv out("BRIDS_RTPS_LOG_DIR", logs.string());
-    run = RunLaunched(kConfig, overrides, dir, kEpisodes, 3, 120s);
+    run = RunLaunched(config, overrides, dir, kEpisodes, 3, 120s);
   }
   ASSERT_TRUE(run.complete) << run.log;
   EXPECT_EQ(run.exit_code, 0) << run.log;
-  EXPECT_EQ(CompareWithInProcess(run.collected, kConfig, overrides), "");
+  EXPECT_EQ(CompareWithInProcess(run.collected, config, overrides), "");
 
   fs::path simulator;
   for (const auto& e : fs::directory_iterator(logs)) {
