@@ -18,7 +18,10 @@
 // and acts; LISTENER, it decides and writes its action inside brids/frame's
 // on_data_available, on Cyclone's receive thread, and hands to its main thread only what may
 // wait (the run's first action, the final frame, a frame whose poses are not in yet); it logs
-// per episode how many actions it decided there (dds::StepDelivery).
+// per episode how many actions it decided there (dds::StepDelivery). Its actions go on the
+// process's one brids/action writer (ActionBatch, action_batch.hpp: the actions of a frame that
+// the process's learners decide in the listener leave together); its statistics and table on
+// writers of its own participant (labelled dds::AgentLabel(id)).
 //
 // Evaluation mode (learning.evaluation.policy_file or --policy FILE): the saved table is
 // loaded at start (a missing, corrupt or mis-shaped file: exit 2 naming it) and the learner
