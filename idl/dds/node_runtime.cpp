@@ -16,8 +16,9 @@
 
 namespace brids::dds {
 
-// The loader's limit on a distributed deployment's learners keeps robot ids below the insect's.
-static_assert(config::kMaxDistributedAgents < static_cast<std::uint32_t>(wire::kInsectEntityId));
+// The loader checks perception.beetle.entity_id against the wire's insect id (idl/config has no
+// wire types): the two constants must be one.
+static_assert(config::kInsectEntityId == static_cast<std::uint32_t>(wire::kInsectEntityId));
 
 namespace {
 // With security on, Cyclone refuses the participant when the identity or the signed

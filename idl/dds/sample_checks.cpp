@@ -16,6 +16,11 @@ std::string PoseProblem(const wire::Pose& p, const config::World& world, std::ui
   if (p.kind != wire::EntityKind::kRobot && p.kind != wire::EntityKind::kInsect) {
     return fmt::format("unknown entity kind {}", static_cast<std::uint32_t>(p.kind));
   }
+  // The id says what it is: a zero-initialised pose (entity 0, kind ROBOT) is not the beetle.
+  if (robot != (p.kind == wire::EntityKind::kRobot)) {
+    return fmt::format("entity {} is {} but its kind is {}", p.entity_id,
+                       robot ? "a robot" : "the insect", robot ? "INSECT" : "ROBOT");
+  }
   if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm)) return "non-finite position";
   if (!std::isfinite(p.theta_rad)) return "non-finite heading";
   const double m = kPoseOutsideArenaMm;

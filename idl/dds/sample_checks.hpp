@@ -14,8 +14,8 @@ namespace brids::dds {
 // robot lifted off the edge); anything beyond is a broken tracker or a bad writer.
 inline constexpr double kPoseOutsideArenaMm = 100;
 
-// A pose of brids/pose or brids/truth: of a robot 1..robots or the insect, of a known entity
-// kind, with a finite position and heading within the arena (plus kPoseOutsideArenaMm).
+// A pose of brids/pose or brids/truth: of a robot 1..robots (kind ROBOT) or the insect (kind
+// INSECT), with a finite position and heading within the arena (plus kPoseOutsideArenaMm).
 std::string PoseProblem(const wire::Pose& p, const config::World& world, std::uint32_t robots,
                         std::int32_t insect_id = wire::kInsectEntityId);
 

@@ -8,7 +8,7 @@ tree (never committed):
                     owning std::string / std::vector / std::array), enums, constants, and for
                     each struct: its fully qualified IDL name, a member visitor
                     (ForEachMember) and whether it is a topic type; the IDL text and a
-                    fingerprint of the members (for the schema-version check); TopicValue
+                    fingerprint of the members and constants (for the schema-version check); TopicValue
                     (a variant of every topic type) and the member-type traits generic code
                     uses (WireStruct, IsSequence, IsArray).
   wire_convert.hpp  ToC / FromC between those value types and the idlc-generated C structs
@@ -232,9 +232,13 @@ def array_bound(m, consts):
     return b if b.isdigit() else const_name(b)
 
 
-def fingerprint(enums, structs, order):
-    """A hash of what decodes a sample: types, members, their types and order, keys."""
-    parts = []
+def fingerprint(consts, enums, structs, order):
+    """A hash of what decodes a sample and what its values mean: types, members, their types
+    and order, keys, and the constants' values (but WIRE_SCHEMA_VERSION's own). Constants count
+    from schema 8 on (INSECT_ENTITY_ID 100 -> 0): the fingerprints listed for 6 and 7 hashed
+    the types alone."""
+    parts = [f"const {name} = {value}" for name, _, value, _ in consts
+             if name != "WIRE_SCHEMA_VERSION"]
     for kind, name in order:
         if kind == "enum":
             parts.append(f"enum {name} {{{','.join(enums[name]['values'])}}}")
@@ -443,7 +447,7 @@ def main():
     try:
         text, consts, enums, structs, order = parse(idl)
         check_types(idl, consts, enums, structs, order)
-        fp = fingerprint(enums, structs, order)
+        fp = fingerprint(consts, enums, structs, order)
         os.makedirs(out, exist_ok=True)
         write_types(out, text, consts, enums, structs, order, fp)
         write_convert(out, enums, structs, order)

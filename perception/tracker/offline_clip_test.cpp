@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "idl/config/perception.pb.h"
 #include "idl/core/geometry.hpp"
 #include "perception/aruco_compat.hpp"
 #include "perception/testing/bad_board.hpp"
@@ -22,6 +23,9 @@
 
 namespace brids::perception {
 namespace {
+
+// The beetle's entity id: the tracker's default (clip_render.py's BEETLE_ID).
+const std::uint32_t kBeetle = config::BeetleDetector().entity_id();
 
 namespace fs = std::filesystem;
 
@@ -108,7 +112,7 @@ TEST_F(OfflineClip, IssueConditionsMeetTheAccuracyTargets) {
   EXPECT_EQ(MissedTargets(robots, beetle), "");
   // Never a pose for an entity that is not in the scene.
   for (const auto& r : tracked) {
-    EXPECT_TRUE((r.pose.entity_id >= 1 && r.pose.entity_id <= 10) || r.pose.entity_id == 100);
+    EXPECT_TRUE((r.pose.entity_id >= 1 && r.pose.entity_id <= 10) || r.pose.entity_id == kBeetle);
   }
 }
 
@@ -310,7 +314,7 @@ TEST_P(ContactScene, RobotsInContactAndTheBeetleMeetTheTargets) {
   // No id given to the wrong robot: every MEASURED robot pose is its own marker's (within
   // 10 mm of that marker's truth, while the parked neighbours are 57-84 mm apart).
   for (const auto& r : tracked) {
-    EXPECT_TRUE((r.pose.entity_id >= 1 && r.pose.entity_id <= 10) || r.pose.entity_id == 100);
+    EXPECT_TRUE((r.pose.entity_id >= 1 && r.pose.entity_id <= 10) || r.pose.entity_id == kBeetle);
     if (r.pose.state != TrackState::kMeasured) continue;
     EXPECT_TRUE(IsFinite(r.pose.pose.position))
         << "frame " << r.frame << " id " << r.pose.entity_id;

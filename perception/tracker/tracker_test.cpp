@@ -27,6 +27,8 @@ class TrackerTest : public ::testing::Test {
     delete renderer_;
     delete config_;
   }
+  // The beetle's entity id (perception.beetle.entity_id, by default the wire's insect id 0).
+  static std::uint32_t Beetle() { return config_->perception().beetle().entity_id(); }
   static const TrackedPose* Find(const FrameResult& r, std::uint32_t id) {
     for (const auto& p : r.poses) {
       if (p.entity_id == id) return &p;
@@ -57,7 +59,7 @@ TEST_F(TrackerTest, TracksAShortClipAccurately) {
       ++n;
       EXPECT_LT(std::abs(WrapPi(p->pose.theta - truth.pose.theta)), 0.05);
     }
-    const TrackedPose* b = Find(r, 100);
+    const TrackedPose* b = Find(r, Beetle());
     ASSERT_NE(b, nullptr);
     EXPECT_EQ(b->kind, EntityKind::kInsect);
     EXPECT_LT((b->pose.position - clip[k].beetle->position).norm(), 4.0) << "frame " << k;
@@ -90,7 +92,7 @@ TEST_F(TrackerTest, BeetleIsNotAcquiredFromTheMarkerOfAnUntrackedRobot) {
   s.beetle = Pose2{{600, 1200}, 1.0};
   Tracker tracker(c.perception(), renderer.TrueGeometry());
   const FrameResult r = tracker.Track(renderer.Render(s, 0), 0);
-  const TrackedPose* b = Find(r, 100);
+  const TrackedPose* b = Find(r, Beetle());
   ASSERT_NE(b, nullptr);
   EXPECT_LT((b->pose.position - s.beetle->position).norm(), 3.0);
   EXPECT_EQ(r.unknown_markers, std::vector<int>{42});
@@ -117,7 +119,7 @@ TEST_F(TrackerTest, BeetleIsFollowedThroughDimmingLightAndAShadow) {
     }
     frame.convertTo(frame, CV_8U);
     const FrameResult r = tracker.Track(frame, static_cast<std::int64_t>(k));
-    const TrackedPose* b = Find(r, 100);
+    const TrackedPose* b = Find(r, Beetle());
     if (b == nullptr || b->state != TrackState::kMeasured) continue;
     ++measured;
     const double e = (b->pose.position - clip[k].beetle->position).norm();
@@ -264,7 +266,7 @@ TEST_F(TrackerTest, BadFramesAreRejectedBridgedThenLost) {
       EXPECT_EQ(p->state, TrackState::kLost) << k;
       EXPECT_TRUE(std::isnan(p->pose.position.x()));
       EXPECT_EQ(p->quality, 0.0);
-      EXPECT_EQ(Find(r, 100)->state, TrackState::kLost);
+      EXPECT_EQ(Find(r, Beetle())->state, TrackState::kLost);
       lost = true;
     } else {
       EXPECT_EQ(p->state, TrackState::kPredicted) << k;

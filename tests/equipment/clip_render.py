@@ -40,7 +40,8 @@ robot's axis; the marker is centred on the robot), theta = the robot's forward d
 way the marker is mounted: the printed marker's TOP edge faces forward. The tracker documents
 its robot heading as the direction of the marker's top edge, i.e. from the marker's centre
 towards its top edge, counter-clockwise from +x, in [0, 2 pi); this file converts explicitly
-(wrap_two_pi). Beetle: entity 100 (the tracker's default beetle id), x, y = the centroid of its
+(wrap_two_pi). Beetle: entity 0 (the tracker's default beetle id, the wire's INSECT_ENTITY_ID
+since wire schema 8; 100 before), x, y = the centroid of its
 drawn silhouette (body, head, legs, mandibles) on the floor, theta = towards its head, in
 [0, 2 pi). Times: frame k is at k / fps; the exposure is centred on it.
 """
@@ -69,7 +70,7 @@ PLATE_MARGIN = 0.0        # white of a robot's plate around its marker: none (pr
 FLOOR_MARKERS = [(30, 100.0, 100.0), (31, 2100.0, 100.0), (32, 2100.0, 1700.0),
                  (33, 100.0, 1700.0)]
 FLOOR_MARKER_MM = 80.0
-BEETLE_ID = 100
+BEETLE_ID = 0
 BOARD_COLS, BOARD_ROWS, BOARD_SQUARE = 9, 6, 60.0  # inner corners, square mm
 
 FLOOR_GREY = 178.0

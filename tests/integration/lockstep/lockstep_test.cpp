@@ -449,7 +449,7 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
       "rejected Q-table from agent 3 for episode 99: episode 1 is being collected", dds::In(5s)))
       << coordinator.Log();
   EXPECT_TRUE(agents.WaitForLog("rejected pose of entity 42", dds::In(5s))) << agents.Log();
-  EXPECT_NE(agents.Log().find("entity id not in this deployment (robots 1..3, the insect 100)"),
+  EXPECT_NE(agents.Log().find("entity id not in this deployment (robots 1..3, the insect 0)"),
             std::string::npos)
       << agents.Log();
   EXPECT_EQ(Count(agents.Log(), "duplicate agent id 1"), 0u);

@@ -46,7 +46,7 @@ const fs::path kConfig = fs::path(BRIDS_SOURCE_DIR) / "deploy" / "config" / "sim
 const fs::path kBin = fs::path(BRIDS_BINARY_DIR) / "bin";
 constexpr std::uint32_t kRobots = 10;  // perception.default_robot_count: markers 1..10
 constexpr std::uint32_t kUnknownMarker = 11;
-constexpr std::int32_t kInsect = 100;
+constexpr std::int32_t kInsect = wire::kInsectEntityId;
 
 // Runs a tool to completion (a Process with a deadline); the exit code.
 int RunTool(const std::string& tool, const std::vector<std::string>& args, const fs::path& dir,

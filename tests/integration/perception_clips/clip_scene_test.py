@@ -29,6 +29,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RENDER = os.path.join(HERE, "..", "..", "equipment", "clip_render.py")
+BEETLE = 0  # the beetle's entity id in the pose CSVs (the wire's INSECT_ENTITY_ID, schema 8)
 FLOOR_MARKERS = ["30,100,100,0", "31,2100,100,0", "32,2100,1700,0", "33,100,1700,0"]
 # The floor markers' printed side, as a lab would measure it on the print.
 FLOOR_MARKER_MM = 80
@@ -242,8 +243,8 @@ def main():
     # The herder (robot 5) touches the beetle's tail (17 mm behind its body origin, the
     # origin 0.9 mm behind the silhouette's centroid) with its 35 mm disc for part of the clip.
     touching = sum(1 for k in range(a.frames) if math.hypot(
-        float(truth[(k, 5)]["x_mm"]) - float(truth[(k, 100)]["x_mm"]),
-        float(truth[(k, 5)]["y_mm"]) - float(truth[(k, 100)]["y_mm"])) < 17 + 0.9 + 35 + 1.5)
+        float(truth[(k, 5)]["x_mm"]) - float(truth[(k, BEETLE)]["x_mm"]),
+        float(truth[(k, 5)]["y_mm"]) - float(truth[(k, BEETLE)]["y_mm"])) < 17 + 0.9 + 35 + 1.5)
     print(f"scene {a.scene}: robot 5 touches the beetle in {touching} frames")
     check(touching >= a.frames // 5, "robot 5 touches the beetle in fewer than 1/5 of the frames")
     # Extra entity ids or rows of frames the clip does not have: false positives.
