@@ -384,18 +384,66 @@ void MergeReplacing(const pb::Message& from, pb::Message* to) {
   to->GetReflection()->SwapFields(to, copy.get(), whole);
 }
 
+// A machine of the deployment must hold its participants within Cyclone's ports.
+void CheckParticipantsPerMachine(const Config& c, const Locator& loc) {
+  const std::uint32_t domain = c.runtime().domain_id();
+  const std::uint32_t need = ParticipantsPerMachine(c);
+  const std::uint32_t most = MaxParticipantsPerMachine(domain);
+  if (need <= most) return;
+  const auto& network = c.runtime().network();
+  const bool per_machine = network.profile() == Network::MULTI_MACHINE &&
+                           network.learners_per_machine() > 0 &&
+                           network.learners_per_machine() < c.episode().agents();
+  const std::uint32_t learners = need - kParticipantsPerMachineBesideLearners -
+                                 c.runtime().observers();
+  std::string where;
+  std::string path;
+  if (per_machine) {
+    const pb::FieldDescriptor* runtime_f = Config::descriptor()->FindFieldByName("runtime");
+    const pb::FieldDescriptor* network_f = Runtime::descriptor()->FindFieldByName("network");
+    const pb::FieldDescriptor* lpm_f = Network::descriptor()->FindFieldByName("learners_per_machine");
+    where = loc.Child(runtime_f, 0).Child(network_f, 0).At(lpm_f, 0);
+    path = "runtime.network.learners_per_machine";
+  } else {
+    const pb::FieldDescriptor* episode_f = Config::descriptor()->FindFieldByName("episode");
+    const pb::FieldDescriptor* agents_f = Episode::descriptor()->FindFieldByName("agents");
+    where = loc.Child(episode_f, 0).At(agents_f, 0);
+    path = "episode.agents";
+  }
+  const std::uint32_t most_learners =
+      most > kParticipantsPerMachineBesideLearners + c.runtime().observers()
+          ? most - kParticipantsPerMachineBesideLearners - c.runtime().observers()
+          : 0;
+  Fail(where, path,
+       std::to_string(learners) + ": " + std::to_string(need) + " participants on one machine (" +
+           std::to_string(learners) + " learners + " +
+           std::to_string(kParticipantsPerMachineBesideLearners) + " + runtime.observers " +
+           std::to_string(c.runtime().observers()) +
+           (per_machine ? ")" : "; every learner may be on one machine: LOOPBACK, or no "
+                                "runtime.network.learners_per_machine)") +
+           " need UDP ports past 65535 in runtime.domain_id " + std::to_string(domain) +
+           " (Cyclone's 7400 + gain x domain + 11 + 2 x index); at most " +
+           std::to_string(most) + " participants, " + std::to_string(most_learners) +
+           " learners, per machine in that domain: use a smaller runtime.domain_id" +
+           (per_machine ? " or more machines"
+                        : " or spread the learners over machines (MULTI_MACHINE, "
+                          "runtime.network.learners_per_machine)"));
+}
+
 // What the distributed nodes do not implement yet, checked on the final config
 // (after base files and overrides: a base's or an override's value counts where it ends up).
 void CheckDeployment(const Config& c, Deployment deployment, const Locator& loc) {
   if (deployment == Deployment::kInProcess) return;
-  if (c.episode().agents() > kMaxDistributedAgents) {
-    const pb::FieldDescriptor* episode_f = Config::descriptor()->FindFieldByName("episode");
-    const pb::FieldDescriptor* agents_f = Episode::descriptor()->FindFieldByName("agents");
-    Fail(loc.Child(episode_f, 0).At(agents_f, 0), "episode.agents",
-         std::to_string(c.episode().agents()) + ": the distributed nodes key every pose by its "
-         "entity id, and robot ids past " + std::to_string(kMaxDistributedAgents) +
-         " would be the insect's (100); at most " + std::to_string(kMaxDistributedAgents) +
-         " learners per deployment (brids_inprocess and brids_study take more)");
+  CheckParticipantsPerMachine(c, loc);
+  if (c.perception().beetle().entity_id() != kInsectEntityId) {
+    const pb::FieldDescriptor* perception_f = Config::descriptor()->FindFieldByName("perception");
+    const pb::FieldDescriptor* beetle_f = Perception::descriptor()->FindFieldByName("beetle");
+    const pb::FieldDescriptor* id_f = BeetleDetector::descriptor()->FindFieldByName("entity_id");
+    Fail(loc.Child(perception_f, 0).Child(beetle_f, 0).At(id_f, 0), "perception.beetle.entity_id",
+         std::to_string(c.perception().beetle().entity_id()) +
+             ": the nodes take the beetle as entity " + std::to_string(kInsectEntityId) +
+             " on brids/pose (wire schema 8; it was 100 before): remove the line (the default is " +
+             std::to_string(kInsectEntityId) + ")");
   }
   if (c.sharing().every_iterations() == 0) return;
   const pb::FieldDescriptor* sharing_f = Config::descriptor()->FindFieldByName("sharing");
@@ -504,6 +552,25 @@ LoadedConfig LoadFile(const std::filesystem::path& path, int depth) {
   return ParseWithOverrides(ReadConfigFile(path), path, {}, depth);
 }
 }  // namespace
+
+std::uint32_t ParticipantsPerMachine(const Config& config) {
+  const auto& network = config.runtime().network();
+  std::uint32_t learners = config.episode().agents();
+  if (network.profile() == Network::MULTI_MACHINE && network.learners_per_machine() > 0) {
+    learners = std::min(learners, network.learners_per_machine());
+  }
+  return learners + kParticipantsPerMachineBesideLearners + config.runtime().observers();
+}
+
+std::uint32_t MaxParticipantsPerMachine(std::uint32_t domain_id) {
+  // Participant P-1's data port 7400 + g d + 11 + 2 (P - 1) must be <= 65535, with the gain
+  // g = 250 while every index stays below the next domain's base (P <= 120), else 2 P + 10.
+  constexpr std::int64_t kRoom = 65535 - 7400 - 9;  // 2 P + g d <= kRoom
+  const std::int64_t d = domain_id;
+  const std::int64_t grown = (kRoom - 10 * d) / (2 * (d + 1));
+  if (grown > 120) return static_cast<std::uint32_t>(grown);
+  return static_cast<std::uint32_t>(std::clamp<std::int64_t>((kRoom - 250 * d) / 2, 0, 120));
+}
 
 LoadedConfig LoadConfig(const std::filesystem::path& path,
                         const std::vector<std::string>& overrides, Deployment deployment) {

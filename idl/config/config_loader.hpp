@@ -60,10 +60,26 @@ const std::vector<std::string>& NodeKinds();
 // with kInProcess.
 enum class Deployment { kDistributed, kInProcess };
 
-// The most learners a distributed deployment may have: robots are entity ids 1..N on the
-// wire, and the insect's is 100 (idl/wire/brids.idl INSECT_ENTITY_ID; idl/dds static_asserts
-// the two agree), so episode.agents above this is refused for kDistributed.
-inline constexpr std::uint32_t kMaxDistributedAgents = 99;
+// The beetle's entity id on the wire (idl/wire/brids.idl INSECT_ENTITY_ID, wire schema 8;
+// idl/dds static_asserts the two agree): robots are 1..N, so it caps no robot count. A
+// distributed deployment refuses a perception.beetle.entity_id other than this (the tracker
+// would publish the beetle where no node looks for it).
+inline constexpr std::uint32_t kInsectEntityId = 0;
+
+// What bounds the learners one machine hosts: every participant on a machine takes a Cyclone
+// participant index i and the unicast ports 7400 + gain x domain + 10 + 2i and + 11 + 2i;
+// the generated XML grows the gain (ports per domain id, 250 by default) past 120 participants
+// so no index reaches the next domain's ports (idl/dds/cyclone_xml.hpp PlanPorts), which
+// leaves ports above 65535 as the one thing that cannot work. The participants one machine
+// must hold are episode.agents (or, MULTI_MACHINE, runtime.network.learners_per_machine when
+// set) + kParticipantsPerMachineBesideLearners + runtime.observers, the rule of
+// dds::ParticipantsFor (a test in idl/dds checks both agree).
+inline constexpr std::uint32_t kParticipantsPerMachineBesideLearners = 16;
+std::uint32_t ParticipantsPerMachine(const Config& config);
+// The most participants one machine can hold in DDS domain 'domain_id' (0..232): 29 063 in
+// domain 0, 2 901 in 9, 523 in 54, 147 in 189, 63 in 232. A distributed deployment needing
+// more is refused at load, naming episode.agents (or learners_per_machine) with file:line:col.
+std::uint32_t MaxParticipantsPerMachine(std::uint32_t domain_id);
 
 // Reads 'path', applies 'overrides' ("learning.q.alpha=0.5", later ones win), and checks
 // the result (for 'deployment'). Throws ConfigError.

@@ -7,7 +7,7 @@ brids_library(brids_dds
 # Unit tests use domain ids 200..229 (reserved for idl/dds); writer_liveness_test 126..127, 143.
 brids_test(brids_dds_unit_tests
   SOURCES entities_test.cpp cyclone_xml_test.cpp sample_checks_test.cpp estop_test.cpp
-          writer_liveness_test.cpp
+          writer_liveness_test.cpp participant_limit_test.cpp
   DEPS brids_dds LABEL unit)
 
 # StepDelivery (listener delivery): domain id 3.
