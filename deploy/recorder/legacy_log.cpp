@@ -226,8 +226,16 @@ ConvertResult ConvertLegacyLog(const LegacyLog& log, const std::filesystem::path
     const auto& m = map[s.topic];
     if (!m) continue;
     std::vector<std::uint8_t> cdr;
+    WireValue value = s.value;
+    // The beetle was entity 100 before wire schema 8; the recording is of this build's schema.
+    if (auto* pose = std::get_if<wire::Pose>(&value);
+        pose != nullptr && log.info.wire_schema_version < kInsectMovedInSchema &&
+        CarriesInsectPoses(log.topics[s.topic].name) &&
+        pose->entity_id == kInsectEntityIdBeforeSchema8) {
+      pose->entity_id = wire::kInsectEntityId;
+    }
     try {
-      cdr = m->second(s.value);
+      cdr = m->second(value);
     } catch (const std::bad_variant_access&) {
       warning(source.string() + ": offset " + std::to_string(s.offset) + ": topic " +
               log.topics[s.topic].name + " carries another type; skipped");

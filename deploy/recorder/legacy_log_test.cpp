@@ -48,7 +48,7 @@ std::string OldLog() {
   for (int i = 0; i < 3; ++i) {
     LogRecord r = Record(0, 5000 + i);
     auto* p = r.mutable_pose();
-    p->set_entity_id(i + 1);
+    p->set_entity_id(i == 2 ? 100 : i + 1);  // 100: the beetle's id before wire schema 8
     p->set_kind(1);  // EntityKind INSECT
     p->set_x_mm(100.5 + i);
     p->set_y_mm(-20.25);
@@ -120,8 +120,15 @@ TEST(LegacyLog, ConvertsToARecordingOfTheSameValues) {
     EXPECT_EQ(c.topics[s.topic].name, "brids/pose");
     EXPECT_EQ(s.receive_unix_ns, 5000 + i);
     EXPECT_EQ(s.source_timestamp_ns, 5000 + i - 7);
-    wire::Pose want{i + 1, wire::EntityKind::kInsect,     100.5 + i, -20.25, 0.125 * i,
-                    2,     static_cast<std::uint32_t>(i), 77};
+    // The old beetle id 100 becomes this schema's (the other ids are kept as they were).
+    wire::Pose want{i == 2 ? wire::kInsectEntityId : i + 1,
+                    wire::EntityKind::kInsect,
+                    100.5 + i,
+                    -20.25,
+                    0.125 * i,
+                    2,
+                    static_cast<std::uint32_t>(i),
+                    77};
     EXPECT_EQ(std::get<wire::Pose>(s.value), want) << i;
   }
   EXPECT_EQ(std::get<wire::EStop>(c.samples[3].value), (wire::EStop{4, true, "bumper, left", 0}));

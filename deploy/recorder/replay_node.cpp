@@ -48,6 +48,19 @@ ReplayNode::ReplayNode(dds::NodeContext& ctx, const Flags& flags)
   if (const std::string bad = CheckTopicSelection(flags_.wait_topics, names); !bad.empty()) {
     throw config::ConfigError("--wait-topics: " + bad + " in " + flags_.log);
   }
+  if (contents_.info.wire_schema_version < kInsectMovedInSchema) {
+    for (const SessionTopic& t : contents_.topics) {
+      if (!CarriesInsectPoses(t.name) || !Selected(flags_.topics, t.name)) continue;
+      throw config::ConfigError(
+          flags_.log + ": recorded with wire schema " +
+          std::to_string(contents_.info.wire_schema_version) + ", where the beetle is entity " +
+          std::to_string(kInsectEntityIdBeforeSchema8) + " on " + t.name + "; this build (schema " +
+          std::to_string(wire::kWireSchemaVersion) + ") takes it as entity " +
+          std::to_string(wire::kInsectEntityId) +
+          " and replays bytes unchanged: leave out brids/pose and brids/truth (--topics), or "
+          "read it with brids_export / brids_plot, which tell the beetle by its kind");
+    }
+  }
   if (contents_.info.wire_schema_version != wire::kWireSchemaVersion) {
     ctx_.log().warn("{}: recorded with wire schema {}, this build speaks {}", flags_.log,
                     contents_.info.wire_schema_version, wire::kWireSchemaVersion);

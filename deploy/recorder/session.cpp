@@ -272,4 +272,8 @@ bool Selected(const std::vector<std::string>& selected, std::string_view name) {
   return selected.empty() || std::find(selected.begin(), selected.end(), name) != selected.end();
 }
 
+bool CarriesInsectPoses(std::string_view topic) {
+  return topic == dds::kPoseTopic.name || topic == dds::kTruthTopic.name;
+}
+
 }  // namespace brids::record

@@ -142,4 +142,15 @@ std::string CheckTopicSelection(const std::vector<std::string>& selected,
                                 const std::vector<std::string>& known);
 bool Selected(const std::vector<std::string>& selected, std::string_view name);
 
+// Wire schema 8 moved the beetle from entity 100 to wire::kInsectEntityId (0) on brids/pose and
+// brids/truth (robot ids 1..N no longer stop at 99); recordings and old logs of earlier
+// schemas carry it as entity 100, which was never a robot's there (a deployment of 100 robots
+// could not run). Replay refuses such a recording's pose topics (it would publish the beetle
+// where no node looks for it); the converter of old logs rewrites the id; export and the plots
+// tell the beetle by its kind, so they read both.
+inline constexpr std::uint32_t kInsectMovedInSchema = 8;
+inline constexpr std::int32_t kInsectEntityIdBeforeSchema8 = 100;
+// brids/pose or brids/truth: the topics that carry the beetle's entity id.
+bool CarriesInsectPoses(std::string_view topic);
+
 }  // namespace brids::record

@@ -8,7 +8,8 @@
 // brids_export turns it into CSV. Domain 81: the recorder joining late still gets every
 // transient-local topic. Domain 163: a recorder killed (SIGKILL) while recording leaves a file
 // that opens up to its last whole chunk. Domain 182: the replay with
-// --source-time recorded. Loopback only; domain ids 80, 81, 163, 180, 181, 182.
+// --source-time recorded. Domain 189: a schema-7 recording's poses refused by the replay.
+// Loopback only; domain ids 80, 81, 163, 180, 181, 182, 189.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -752,6 +753,48 @@ TEST(RecorderBadInput, UnknownTopicAndBadLogAreOneLineErrors) {
             std::string::npos)
       << convert.Log();
   EXPECT_FALSE(fs::exists(dir / "x.mcap"));
+}
+
+// A recording of wire schema 7 carries the beetle as entity 100; this build takes it as
+// entity 0 and replays bytes unchanged, so replaying its poses is refused with the schema named
+// (exit 2), and the rest of it still replays. Domain 189.
+TEST(ReplayOldSchema, PosesOfSchema7AreRefusedNamingTheSchemaAndTheRestReplays) {
+  const auto dir = lockstep::TestDir("replay_old_schema");
+  const fs::path file = dir / "schema7.mcap";
+  {
+    SessionInfo info;
+    info.wire_schema_version = 7;
+    info.wire_schema_fingerprint = "d1d79ad85810fc36";  // schema_versions.txt's line for 7
+    info.config_file = kConfig.string();
+    info.node_name = "recorder";
+    SessionWriter w(file, info);
+    const std::uint32_t pose = w.AddTopic(dds::kPoseTopic);
+    const std::uint32_t frame = w.AddTopic(dds::kFrameTopic);
+    w.Write(pose, 1000, 1000,
+            dds::EncodeCdr(wire::Pose{.entity_id = 100, .kind = wire::EntityKind::kInsect,
+                                      .x_mm = 700, .y_mm = 600, .episode = 1, .frame = 1}));
+    w.Write(frame, 1001, 1001, dds::EncodeCdr(wire::Frame{.episode = 1, .number = 1}));
+    w.Close();
+  }
+  const auto replay = [&](const std::vector<std::string>& extra, const std::string& log) {
+    std::vector<std::string> argv{(kBin / "brids_replay").string(), file.string(), "--config",
+                                  kConfig.string(), "--domain", "189", "--fast", "--linger",
+                                  "0"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    auto p = std::make_unique<Process>(argv, dir / log, dir);
+    const int code = lockstep::ExitCode(p->Wait(dds::In(30s)));
+    return std::make_pair(code, p->Log());
+  };
+  const auto [refused, why] = replay({}, "all.log");
+  EXPECT_EQ(refused, 2) << why;
+  EXPECT_NE(why.find(file.string() + ": recorded with wire schema 7, where the beetle is entity "
+                                     "100 on brids/pose; this build (schema 8) takes it as "
+                                     "entity 0"),
+            std::string::npos)
+      << why;
+  const auto [ok, log] = replay({"--topics", "brids/frame"}, "frames.log");
+  EXPECT_EQ(ok, 0) << log;
+  EXPECT_NE(log.find("replayed 1 of 1 samples"), std::string::npos) << log;
 }
 
 }  // namespace
