@@ -216,8 +216,9 @@ if [[ -x "$bin/brids_lockstep_proto_bench" ]]; then
   done
 fi
 
-# 5c. Across machines at scale (tests/bench/netns_bench.sh; h-scale2's block): 30 and 99
-# learners (99: the most the id space allows, agent 100 would be the insect's entity id), one
+# 5c. Across machines at scale (tests/bench/netns_bench.sh; h-scale2's block): 30 and 100
+# learners (issue 19's 100; the insect is entity 0 since wire schema 8, so robot 100 is a
+# robot; up to schema 7 it was the insect's id and 99 was the most that ran), one
 # agent process per machine, 4 network namespaces joined by veth pairs and a bridge next to the
 # same run in one namespace on loopback; domain ids 54/55 inside the namespaces. Root and
 # `ip netns` only: otherwise each row says why it was skipped.
@@ -227,7 +228,7 @@ if [[ $(id -u) != 0 ]]; then
 elif ! ip netns list >/dev/null 2>&1; then
   netns_skip="skipped: ip netns does not work here"
 fi
-for n in 30 99; do
+for n in 30 100; do
   if [[ -n $netns_skip ]]; then
     row "across 4 namespaces vs one host, $n learners" "$netns_skip" "-" "-" "-" "-"
     continue
