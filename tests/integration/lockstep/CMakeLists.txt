@@ -28,7 +28,8 @@ brids_test(brids_evaluation_integration_tests SOURCES evaluation_test.cpp
 add_dependencies(brids_evaluation_integration_tests
   brids_launch brids_agent brids_simulator brids_coordinator brids_inprocess)
 
-# Several learners per process (brids_agent --agent-ids): domain ids 167..169.
+# Several learners per process (brids_agent --agent-ids): domain ids 167..169 and 9 (100
+# learners).
 brids_test(brids_lockstep_multi_learner_tests SOURCES multi_learner_test.cpp
   DEPS brids_lockstep_support LABEL integration TIMEOUT 300)
 add_dependencies(brids_lockstep_multi_learner_tests

@@ -3,7 +3,8 @@
 // in-process numbers; killing one such process mid-episode is 3 agents lost (the simulator
 // steps without them, the coordinator records all 3 absent from that episode only), and the
 // process the launcher restarts rejoins every one of them from its own checkpoint. Real
-// processes on loopback, observed from this process as a DDS participant. Domain ids 167..169.
+// processes on loopback, observed from this process as a DDS participant. Domain ids 167..169;
+// domain 9: 100 learners, robot 100 a robot of its own since the insect is entity 0.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -110,6 +111,46 @@ TEST(MultiLearner, KillingAProcessOfThreeLearnersIsThreeAgentsLostAndAllRejoin) 
   ASSERT_EQ(merged.count({4, 2}), 1u);
   EXPECT_EQ(merged.at({4, 2}).source_ids, (std::vector<std::int32_t>{4, 5, 6}));
   EXPECT_EQ(Count(log, "rejected"), 0u) << log;
+}
+
+// 100 learners, 25 per process: up to wire schema 7 robot 100's pose was the insect's
+// instance (entity 100), learner 100 never saw its robot and every episode stalled at frame
+// 0, so the loader refused more than 99. With the insect at entity 0 the run completes with
+// every learner live and equals the in-process run. The arena and start ring of
+// tests/bench/netns_bench.sh (the default ring holds ~50 e-pucks). Domain 9.
+TEST(MultiLearner, HundredLearnersInFourProcessesEqualTheInProcessRun) {
+  const auto dir = TestDir("multi_learner_hundred");
+  std::string launch = "{kind: \"simulator\" essential: true}";
+  for (int first = 1; first <= 100; first += 25) {
+    launch += ",{kind: \"agent\" agent_ids: \"" + std::to_string(first) + "-" +
+              std::to_string(first + 24) + "\"}";
+  }
+  launch += ",{kind: \"coordinator\" essential: true exit_ends_run: true}";
+  const std::vector<std::string> overrides{
+      "runtime.domain_id=9",
+      "episode.agents=100",
+      "episode.iterations=10",
+      "episode.episodes=2",
+      "run.out_dir=\"" + (dir / "out").string() + "\"",
+      "world.arena.width_mm=4000",
+      "world.arena.height_mm=4000",
+      "world.start.insect.x_mm=1500",
+      "world.start.insect.y_mm=2500",
+      "world.start.robot_ring_max_mm=900",
+      "runtime.launch.node=" + launch};
+  const LaunchedRun run = RunLaunched(kConfig, overrides, dir, 2, 100, 240s);
+  ASSERT_TRUE(run.complete) << run.log;
+  EXPECT_EQ(run.exit_code, 0) << run.log;
+  EXPECT_EQ(CompareWithInProcess(run.collected, kConfig, overrides), "");
+  std::vector<std::int32_t> all(100);
+  for (int i = 0; i < 100; ++i) all[static_cast<std::size_t>(i)] = i + 1;
+  for (const auto& [episode, r] : run.collected.records) {
+    EXPECT_EQ(r.live_agent_ids, all) << episode;
+    EXPECT_TRUE(r.absent_agent_ids.empty()) << episode;
+  }
+  EXPECT_EQ(Count(run.log, "hosting 25 learners"), 4u) << run.log;
+  EXPECT_EQ(Count(run.log, "still waiting for agents"), 0u) << run.log;
+  EXPECT_EQ(Count(run.log, "rejected"), 0u) << run.log;
 }
 
 }  // namespace
