@@ -128,7 +128,7 @@ TEST_F(PerceptionLoop, EpisodeCompletesOnTrackerPoses) {
   EXPECT_TRUE(last.truncated || last.terminated);
   EXPECT_DOUBLE_EQ(last.mean_insect_goal_distance_mm, r.record->mean_insect_goal_distance_mm);
   // Agents acted on every frame: the simulator stepped through all of them (truth of frame 60).
-  EXPECT_TRUE(r.truth.contains({100, 1, kIterations}));
+  EXPECT_TRUE(r.truth.contains({wire::kInsectEntityId, 1, kIterations}));
 }
 
 TEST_F(PerceptionLoop, TrackedPositionsAgreeWithTruth) {
