@@ -242,16 +242,78 @@ TEST(ConfigLoader, SharingWithinEpisodesIsRefusedForTheDistributedNodes) {
   EXPECT_NO_THROW(CheckConfig(built, "built", Deployment::kInProcess));
 }
 
-// Robot 100 would be the insect (entity id 100) on the wire: refused for the distributed
-// nodes, at the field, while the in-process runner takes it.
-TEST(ConfigLoader, ADistributedDeploymentOfMoreThan99LearnersIsRefused) {
-  const std::string text = "episode {\n  agents: 100\n}\n";
+// The insect is entity 0 on the wire (schema 8), so robot ids 1..N cap nothing: 100 and
+// 1 000 learners load for the distributed nodes (before: refused above 99).
+TEST(ConfigLoader, ADistributedDeploymentOf100And1000LearnersLoads) {
+  EXPECT_EQ(ErrorOf("episode {\n  agents: 100\n}\n"), "");
+  EXPECT_EQ(ErrorOf("", {"episode.agents=250"}), "");
+  EXPECT_EQ(ErrorOf("episode { agents: 1000 }"), "");  // domain 0: 29 063 per machine fit
+  EXPECT_EQ(ErrorOf("runtime { domain_id: 9 } episode { agents: 1000 }"), "");
+}
+
+// Cyclone's unicast ports of participant index i in domain d: 7400 + gain d + 10 + 2i and
+// + 11 + 2i (gain 250, grown past 120 participants so no index reaches the next domain's
+// base): the most participants whose ports stay <= 65535, worked out by hand.
+TEST(ConfigLoader, MaxParticipantsPerMachineIsWhereThePortsPass65535) {
+  // domain 0: gain 2P + 10 > 250, 7400 + 11 + 2 (P - 1) <= 65535: P <= 29063.
+  EXPECT_EQ(MaxParticipantsPerMachine(0), 29063u);
+  // domain 54: (2P + 10) 54 + 2P <= 58126: P <= 523 (523: port 65479; 524: 65589).
+  EXPECT_EQ(MaxParticipantsPerMachine(54), 523u);
+  EXPECT_EQ(MaxParticipantsPerMachine(9), 2901u);
+  EXPECT_EQ(MaxParticipantsPerMachine(189), 147u);
+  // domain 232: gain 250 (base 65400) leaves 63 indices; a grown gain would leave fewer.
+  EXPECT_EQ(MaxParticipantsPerMachine(232), 63u);
+}
+
+// What really cannot work is refused at the field: more participants on one machine than its
+// ports hold in that domain. Every learner may be on one machine unless MULTI_MACHINE names
+// learners_per_machine, which is then the field named.
+TEST(ConfigLoader, ParticipantsBeyondAMachinesPortsAreRefusedAtTheField) {
+  // domain 54 holds 523 participants per machine: 507 learners + 16.
+  EXPECT_EQ(ErrorOf("runtime { domain_id: 54 }\nepisode {\n  agents: 507\n}\n"), "");
+  const std::string e = ErrorOf("runtime { domain_id: 54 }\nepisode {\n  agents: 508\n}\n");
+  EXPECT_NE(e.find("test.pbtxt:3:3: episode.agents: 508: 524 participants on one machine"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("in runtime.domain_id 54"), std::string::npos) << e;
+  EXPECT_NE(e.find("at most 523 participants, 507 learners, per machine"), std::string::npos) << e;
+  // Observers are participants of the machine too.
+  EXPECT_NE(ErrorOf("runtime { domain_id: 54 observers: 1 } episode { agents: 507 }")
+                .find("at most 523 participants, 506 learners"),
+            std::string::npos);
+  // Spread over machines: the most learners one machine runs is what counts.
+  const std::string spread =
+      "runtime {\n  domain_id: 54\n  network {\n    profile: MULTI_MACHINE\n"
+      "    learners_per_machine: 600\n  }\n}\nepisode { agents: 1000 }\n";
+  const std::string m = ErrorOf(spread);
+  EXPECT_NE(m.find("test.pbtxt:5:5: runtime.network.learners_per_machine: 600: 616 "
+                   "participants on one machine"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(ErrorOf(spread, {"runtime.network.learners_per_machine=50"}), "");
+  // LOOPBACK ignores learners_per_machine: every learner is on this machine.
+  EXPECT_NE(ErrorOf("runtime { domain_id: 54 network { learners_per_machine: 50 } } "
+                    "episode { agents: 1000 }")
+                .find("episode.agents: 1000"),
+            std::string::npos);
+  // The in-process runner has no DDS.
+  EXPECT_NO_THROW(ParseConfig("runtime { domain_id: 232 } episode { agents: 1000 }", "t.pbtxt",
+                              {}, Deployment::kInProcess));
+}
+
+// The tracker publishes the beetle as perception.beetle.entity_id; the nodes take only the
+// wire's insect id (0 since schema 8). A lab config that states the old 100 is refused at the
+// line rather than leave every node rejecting the beetle's poses.
+TEST(ConfigLoader, ABeetleEntityIdOtherThanTheWiresIsRefusedForTheNodes) {
+  EXPECT_EQ(ParseConfig("", "t.pbtxt").config.perception().beetle().entity_id(), kInsectEntityId);
+  const std::string text = "perception {\n  beetle {\n    entity_id: 100\n  }\n}\n";
   const std::string e = ErrorOf(text);
-  EXPECT_NE(e.find("test.pbtxt:2:3: episode.agents: 100"), std::string::npos) << e;
-  EXPECT_NE(e.find("the insect's (100)"), std::string::npos) << e;
-  EXPECT_EQ(ErrorOf("episode { agents: 99 }"), "");
+  EXPECT_NE(e.find("test.pbtxt:3:5: perception.beetle.entity_id: 100: the nodes take the beetle "
+                   "as entity 0"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(ErrorOf("perception { beetle { entity_id: 0 } }"), "");
   EXPECT_NO_THROW(ParseConfig(text, "t.pbtxt", {}, Deployment::kInProcess));
-  EXPECT_NE(ErrorOf("", {"episode.agents=250"}).find("episode.agents: 250"), std::string::npos);
 }
 
 TEST(ConfigLoader, BaseErrorsNameTheFileTheyAreIn) {
