@@ -7,11 +7,16 @@
 #include <iostream>
 
 #include "deploy/launcher/launch_plan.hpp"
+#include "deploy/launcher/roudi.hpp"
 #include "deploy/launcher/supervisor.hpp"
 #include "idl/config/command_line.hpp"
 #include "idl/config/config_loader.hpp"
+#include "idl/dds/shared_memory.hpp"
 
 namespace {
+
+// RouDi maps its segments and prints its ready line in well under a second on an idle machine.
+constexpr std::chrono::seconds kRouDiReadyWait{20};
 
 std::filesystem::path OwnDirectory() {
   std::error_code error;
@@ -59,12 +64,39 @@ int main(int argc, char** argv) {
     launcher::SupervisorOptions options;
     options.grace = std::chrono::milliseconds(
         static_cast<long>(loaded.config.runtime().launch().grace_period_s() * 1000));
+    // Shared memory: iceoryx's RouDi first (ready before any node registers), stopped last.
+    std::unique_ptr<launcher::RouDiProcess> roudi;
+    if (loaded.config.runtime().network().shared_memory()) {
+      if (brids::dds::RouDiRunning()) {
+        std::cerr << "[launch] shared memory: an iceoryx RouDi already runs on this machine ("
+                  << brids::dds::kRouDiSocket
+                  << "); the nodes use it, and this launcher neither started it nor stops it\n";
+      } else {
+        roudi = launcher::RouDiProcess::Start("iox-roudi", kRouDiReadyWait);
+        std::cerr << "[launch] shared memory: iceoryx RouDi ready (pid " << roudi->pid()
+                  << ", config " << (roudi->dir() / "roudi.toml").string() << ")\n";
+        options.watch = [&roudi]() -> std::optional<std::string> {
+          const auto why = roudi->Exited();
+          if (!why) return std::nullopt;
+          return "iceoryx RouDi (pid " + std::to_string(roudi->pid()) + ") " + *why +
+                 ": the nodes' shared memory is gone";
+        };
+      }
+    }
     launcher::Supervisor supervisor(std::move(plan), options);
     supervisor.HandleSignals();
-    return supervisor.Run();
+    const int status = supervisor.Run();
+    if (roudi) {
+      roudi->Stop(launcher::RouDiProcess::kStopGrace);
+      std::cerr << "[launch] shared memory: iceoryx RouDi (pid " << roudi->pid() << ") stopped\n";
+    }
+    return status;
   } catch (const brids::config::ConfigError& e) {
     std::cerr << "[launch] " << e.what() << "\n";
     return launcher::kExitUsage;
+  } catch (const launcher::RouDiError& e) {
+    std::cerr << "[launch] " << e.what() << "\n";
+    return launcher::kExitEssentialFailed;
   } catch (const launcher::PlanError& e) {
     std::cerr << "[launch] " << config_file << ": " << e.what() << "\n";
     return launcher::kExitUsage;

@@ -271,14 +271,12 @@ struct Supervisor::Impl {
     }
   }
 
+  // Waits for its own children only: a process the caller started itself (brids_launch's
+  // RouDi) stays the caller's to reap.
   void Reap() {
-    while (true) {
+    for (auto& c : children) {
       int status = 0;
-      const pid_t pid = waitpid(-1, &status, WNOHANG);
-      if (pid <= 0) return;
-      for (auto& c : children) {
-        if (c.pid == pid) OnExit(c, status);
-      }
+      if (c.pid > 0 && waitpid(c.pid, &status, WNOHANG) == c.pid) OnExit(c, status);
     }
   }
 
@@ -287,6 +285,9 @@ struct Supervisor::Impl {
     while (true) {
       const int sig = stop_signal.exchange(0);
       if (sig != 0) BeginStop(128 + sig, std::string("signal ") + strsignal(sig));
+      if (!stopping && options.watch) {
+        if (const auto why = options.watch()) BeginStop(kExitEssentialFailed, *why);
+      }
       Reap();
       const auto now = Clock::now();
       for (auto& c : children) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,6 +42,9 @@ struct SupervisorOptions {
   // Receives every output line: 'line' already carries the "[label] " prefix; 'is_stderr'
   // tells which stream of the child it came from. Defaults write to stdout / stderr.
   std::function<void(std::string_view line, bool is_stderr)> sink;
+  // Called on every wake-up while the run goes on: a reason stops the run as an essential
+  // node given up would (exit 1; brids_launch: its RouDi exited).
+  std::function<std::optional<std::string>()> watch;
 };
 
 // A child is given up after its restart policy's last restart, or at once when it exits 2 (bad

@@ -384,10 +384,24 @@ void MergeReplacing(const pb::Message& from, pb::Message* to) {
   to->GetReflection()->SwapFields(to, copy.get(), whole);
 }
 
+// Cyclone DDS 0.10 hands same-machine samples to iceoryx outside DDS Security: no encryption,
+// no access control (any process that registers with RouDi reads them; idl/dds/shared_memory.hpp).
+void CheckSharedMemory(const Config& c, const Locator& loc) {
+  if (!c.runtime().network().shared_memory() || !c.security().enabled()) return;
+  const pb::FieldDescriptor* runtime_f = Config::descriptor()->FindFieldByName("runtime");
+  const pb::FieldDescriptor* network_f = Runtime::descriptor()->FindFieldByName("network");
+  const pb::FieldDescriptor* shm_f = Network::descriptor()->FindFieldByName("shared_memory");
+  Fail(loc.Child(runtime_f, 0).Child(network_f, 0).At(shm_f, 0), "runtime.network.shared_memory",
+       "true together with security.enabled: Cyclone DDS 0.10 passes same-machine samples "
+       "through iceoryx, outside DDS Security's encryption and access control; set one of "
+       "them false");
+}
+
 // What the distributed nodes do not implement yet, checked on the final config
 // (after base files and overrides: a base's or an override's value counts where it ends up).
 void CheckDeployment(const Config& c, Deployment deployment, const Locator& loc) {
   if (deployment == Deployment::kInProcess) return;
+  CheckSharedMemory(c, loc);
   if (c.episode().agents() > kMaxDistributedAgents) {
     const pb::FieldDescriptor* episode_f = Config::descriptor()->FindFieldByName("episode");
     const pb::FieldDescriptor* agents_f = Episode::descriptor()->FindFieldByName("agents");

@@ -2,6 +2,7 @@
 brids_library(brids_dds
   SOURCES wire_traits.cpp qos_profiles.cpp entities.cpp cyclone_xml.cpp node_runtime.cpp
     sample_checks.cpp estop.cpp raw_cdr.cpp writer_liveness.cpp step_delivery.cpp
+    shared_memory.cpp
   DEPS brids_wire CycloneDDS::ddsc brids_config spdlog::spdlog CLI11::CLI11 Threads::Threads)
 
 # Unit tests use domain ids 200..229 (reserved for idl/dds); writer_liveness_test 126..127, 143.

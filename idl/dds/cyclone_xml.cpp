@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "idl/dds/shared_memory.hpp"
+
 namespace brids::dds {
 namespace {
 
@@ -165,6 +167,13 @@ std::string Xml(const config::Network& network, const std::optional<SecurityFile
   const auto lease_ms = static_cast<long long>(std::llround(network.lease_duration_s() * 1000.0));
   xml << "</Peers><LeaseDuration>" << lease_ms << "ms</LeaseDuration></Discovery>";
   if (batch_writes) xml << "<Internal><WriteBatch>true</WriteBatch></Internal>";
+  if (network.shared_memory()) {
+    // Cyclone 0.10's iceoryx (idl/dds/shared_memory.hpp): the default service name
+    // (Prefix DDS_CYCLONE) and locator (the interface's MAC: all zeros on lo, so every process
+    // of a loopback deployment is one iceoryx host); iceoryx logs warnings and errors only.
+    xml << "<SharedMemory><Enable>true</Enable><LogLevel>" << kIceoryxLogLevel
+        << "</LogLevel></SharedMemory>";
+  }
   if (security) AppendSecurity(xml, *security);
   xml << "</Domain></CycloneDDS>";
   return xml.str();

@@ -11,6 +11,8 @@
 //  Sized by the deployment (the Config overload, which the node runtime uses): at least
 //    ParticipantsFor(config) participants per machine, and Cyclone's DomainGain (ports per
 //    domain id, 250 by default) grown when their ports would run into the next domain's.
+//  With runtime.network.shared_memory: Domain/SharedMemory enabled (iceoryx; see
+//    shared_memory.hpp for what goes over it and what it needs).
 //  With security (config `security`, deploy/security/make_certs.sh): the builtin DDS Security
 //    plugins with this node's identity; an unauthenticated participant then matches nothing.
 #pragma once

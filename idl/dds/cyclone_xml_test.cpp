@@ -162,6 +162,21 @@ TEST(CycloneXml, WriteBatchingOnlyWhenAskedForAndAccepted) {
   EXPECT_NO_THROW({ Domain d(227, xml); });
 }
 
+// runtime.network.shared_memory: Cyclone's iceoryx section, off by default (the default XML is
+// exactly as before), on with iceoryx's log quiet.
+TEST(CycloneXml, SharedMemoryOnlyWhenAskedWithIceoryxQuiet) {
+  config::Network network;
+  EXPECT_FALSE(Has(CycloneXml(network), "SharedMemory")) << CycloneXml(network);
+  network.set_shared_memory(true);
+  const std::string xml = CycloneXml(network);
+  EXPECT_TRUE(Has(xml, "<SharedMemory><Enable>true</Enable><LogLevel>warn</LogLevel>"
+                       "</SharedMemory></Domain>"))
+      << xml;
+  config::Config config;
+  config.mutable_runtime()->mutable_network()->set_shared_memory(true);
+  EXPECT_TRUE(Has(CycloneXml(config, 183), "<SharedMemory><Enable>true</Enable>"));
+}
+
 TEST(CycloneXml, SecurityOffAddsNothingAndOnNamesThisNodesIdentity) {
   config::LoadedConfig loaded;
   EXPECT_FALSE(SecurityFilesFor(loaded, "agent-1").has_value());

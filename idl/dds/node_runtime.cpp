@@ -12,6 +12,7 @@
 
 #include "idl/config/command_line.hpp"
 #include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/shared_memory.hpp"
 #include "idl/wire/wire_types.hpp"
 
 namespace brids::dds {
@@ -212,6 +213,15 @@ int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
   }
   const std::uint32_t domain = flags.domain >= 0 ? static_cast<std::uint32_t>(flags.domain)
                                                  : loaded.config.runtime().domain_id();
+  if (loaded.config.runtime().network().shared_memory()) {
+    // iceoryx would wait 60 s for a missing RouDi and then abort the process (shared_memory.hpp).
+    try {
+      RequireRouDi(kRouDiWait);
+    } catch (const std::runtime_error& e) {
+      log->error("{}", e.what());
+      return 1;
+    }
+  }
   try {
     NodeContext context(std::move(loaded), domain, name, log, hooks.batch_writes);
     if (const CLI::Option* id = app.get_option_no_throw("--agent-id");

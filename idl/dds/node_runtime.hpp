@@ -30,7 +30,9 @@
 //
 // Exit status of RunNode (printed by --help): what Run() returned (0 ok); 2 for a usage or
 // configuration error (one line on stderr naming the flag, or file:line:col, and what to fix);
-// 1 for an exception escaping the node (logged on one line). Destroying the node then the
+// 1 for an exception escaping the node (logged on one line), or when
+// runtime.network.shared_memory is on and no iceoryx RouDi answers within kRouDiWait (checked
+// before the participant exists: shared_memory.hpp). Destroying the node then the
 // participant disposes every instance it wrote.
 #pragma once
 
@@ -38,6 +40,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -48,6 +51,11 @@
 #include "idl/dds/entities.hpp"
 
 namespace brids::dds {
+
+// How long a node with runtime.network.shared_memory waits for RouDi before it exits 1 (a
+// launcher that has just started RouDi has waited for it to be ready already).
+inline constexpr std::chrono::milliseconds kRouDiWait{2000};
+
 
 struct CommonFlags {
   std::string config_file;
