@@ -6,12 +6,16 @@
 //                        [--episodes 3] [--domain 40] [--bin-dir DIR] [--work-dir DIR]
 //                        [--set dotted.path=value ...] [--machine NETNS:ADDRESS:ONLY ...]
 //                        [--agents-per-process K] [--delivery waitset|listener]
+//                        [--shared-memory] [--deadline-s S]
 //
 // The layout: --agents-per-process K (0, the default: the config's launch list, one learner a
 // process in sim_local) hosts the learners K per brids_agent process (launch entries agent_ids
 // "1-K", "K+1-2K", ...; each learner still its own participant); --delivery sets
 // runtime.delivery (listener: the agents decide and the simulator steps in Cyclone's
 // on_data_available; default: the config's). Both are printed with the figures.
+// --shared-memory sets runtime.network.shared_memory (iceoryx: brids_launch starts and stops
+// RouDi; idl/dds/shared_memory.hpp); this observer stays on UDP (it exists before RouDi does),
+// printed as shared_memory=1. --deadline-s: give up on a run that has not completed (600 s).
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
 // frame 0, both stamped on the observer's receive thread); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
@@ -156,6 +160,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1000));
   app.add_option("--delivery", delivery, "runtime.delivery: waitset or listener (default: the config's)")
       ->check(CLI::IsMember({"waitset", "listener"}));
+  bool shared_memory = false;
+  app.add_flag("--shared-memory", shared_memory,
+               "runtime.network.shared_memory=true (brids_launch starts iceoryx's RouDi)");
+  int deadline_s = 600;
+  app.add_option("--deadline-s", deadline_s, "give up on a run not complete by then")
+      ->check(CLI::Range(1, 3600));
   CLI11_PARSE(app, argc, argv);
   if (bin_dir.empty()) bin_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
 
@@ -176,6 +186,7 @@ int main(int argc, char** argv) {
     }
     overrides.push_back(nodes + ",{kind: \"coordinator\" essential: true exit_ends_run: true}");
   }
+  if (shared_memory) overrides.emplace_back("runtime.network.shared_memory=true");
   overrides.insert(overrides.end(), extra.begin(), extra.end());
   brids::config::LoadedConfig cfg;
   try {
@@ -184,7 +195,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "brids_lockstep_bench: %s\n", e.what());
     return 2;
   }
-  brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(cfg.config, domain));
+  // The observer on UDP: with shared memory its iceoryx runtime would wait for a RouDi that the
+  // launcher starts only later.
+  brids::config::Config observer_config = cfg.config;
+  observer_config.mutable_runtime()->mutable_network()->set_shared_memory(false);
+  brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(observer_config, domain));
   brids::dds::Participant participant(dds_domain, "lockstep-bench");
   brids::dds::QosOptions deep;
   deep.history_depth = 1000;
@@ -235,7 +250,7 @@ int main(int argc, char** argv) {
   brids::lockstep::Process& run = *runs.front();
 
   std::map<std::uint32_t, EpisodeTimes> times;
-  const auto deadline = brids::dds::In(600s);
+  const auto deadline = brids::dds::In(std::chrono::seconds(deadline_s));
   auto done = [&] {
     const auto it = times.find(episodes);
     // The final frame too: a main loop held up (a slow --count-command) can take the last
@@ -357,11 +372,11 @@ int main(int argc, char** argv) {
     }
   }
   std::printf(
-      "agents=%u agents_per_process=%u delivery=%s episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
+      "agents=%u agents_per_process=%u delivery=%s shared_memory=%d episodes=%zu frames_per_s=%.1f frame_period_us=%.1f frame_median_us=%.1f "
       "merge_ms=%.2f start_s=%.2f frames=%u wakeups_per_frame=%.1f cpu_us_per_frame=%.1f%s\n",
       agents, per_process,
       cfg.config.runtime().delivery() == brids::config::Runtime::LISTENER ? "listener" : "waitset",
-      rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
+      shared_memory ? 1 : 0, rates.size(), rate, rate > 0 ? 1e6 / rate : 0.0, stamps.MedianIntervalUs(),
       Median(merges) * 1e3, start_s, total_frames, per_frame(&TaskUsage::switches),
       per_frame(&TaskUsage::cpu_ns) / 1e3, memory_text.c_str());
   for (auto& r : runs) r->Stop(brids::dds::In(20s));
