@@ -216,6 +216,39 @@ if [[ -x "$bin/brids_lockstep_proto_bench" ]]; then
   done
 fi
 
+# 5d. iceoryx shared memory (runtime.network.shared_memory; tests/bench/README.md "2026-12-24
+# (h-shm)"): ddsperf -L ping-pong and the 3-agent frame (3 learners in 1 process, listener),
+# each without and with shared memory, interleaved (tests/bench/lockstep_bench_shm.sh: it starts
+# and stops RouDi itself, brids_launch its own); domains 57, 58. Skipped with the reason when
+# iox-roudi is missing or a RouDi already runs.
+log "shared memory vs network: ddsperf -L and the 3-agent frame ($repeats interleaved runs)"
+if [[ $quick == 1 ]]; then shm_args=(1 50 2); else shm_args=("$repeats" "$iters" "$eps"); fi
+"$here/lockstep_bench_shm.sh" "$bin" "$out/shm" "${shm_args[@]}" >"$out/shm.txt" 2>>"$out/shm_err.txt"
+shm_med() {  # KIND SHM KEY: the median over the runs
+  grep "^$1 shm=$2 " "$out/shm.txt" | sed -nE "s/.* $3=([0-9.]+).*/\1/p" | sort -g |
+    awk '{v[NR]=$1} END {if (NR) print v[int((NR+1)/2)]}'
+}
+if skip=$(sed -nE 's/^shm_skipped reason=(.*)/\1/p' "$out/shm.txt" | tr '_' ' ') && [[ -n $skip ]]; then
+  for what in "ddsperf ping-pong -L, shared memory vs network" "lockstep frame, 3 agents in 1 process, listener, shared memory vs network"; do
+    row "$what" "skipped: $skip" "-" "-" "-" "-"
+  done
+else
+  d0=$(shm_med shm_ddsperf 0 median_us) d1=$(shm_med shm_ddsperf 1 median_us)
+  row "ddsperf ping-pong -L (peer's round trip; each process also answers itself), shared memory" \
+    "${d1:-failed} us median" "network (same -L): ${d0:-failed} us median" \
+    "$( [[ -n $d0 && -n $d1 ]] && calc "$d1/$d0" 2)x" "-" "-"
+  f0=$(shm_med shm_lockstep 0 frame_period_us) f1=$(shm_med shm_lockstep 1 frame_period_us)
+  m0=$(shm_med shm_lockstep 0 frame_median_us) m1=$(shm_med shm_lockstep 1 frame_median_us)
+  fail1=$(grep -m1 '^shm_lockstep shm=1 .*failed=' "$out/shm.txt" | sed -nE 's/.*failed=([^ ]+).*/\1/p' | tr '_' ' ')
+  row "lockstep frame, 3 agents in 1 process, listener, network (this block's runs)" \
+    "${f0:-failed} us period, ${m0:-?} us median interval" "ddsperf -L network: ${d0:-?} us" \
+    "$( [[ -n $f0 && -n $d0 ]] && calc "$f0/$d0" 1)x" "-" "-"
+  row "lockstep frame, 3 agents in 1 process, listener, shared memory" \
+    "${f1:-failed${fail1:+: $fail1}}${f1:+ us period, ${m1:-?} us median interval}" \
+    "network lockstep ${f0:-?} us; ddsperf -L shared memory ${d1:-?} us" \
+    "$( [[ -n $f1 && -n $f0 ]] && calc "$f1/$f0" 2)x network" "-" "-"
+fi
+
 # 5c. Across machines at scale (tests/bench/netns_bench.sh; h-scale2's block): 30 and 99
 # learners (99: the most the id space allows, agent 100 would be the insect's entity id), one
 # agent process per machine, 4 network namespaces joined by veth pairs and a bridge next to the

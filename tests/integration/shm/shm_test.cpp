@@ -13,6 +13,7 @@
 #include <string>
 
 #include "idl/config/config_loader.hpp"
+#include "idl/dds/cyclone_xml.hpp"
 #include "idl/dds/shared_memory.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
@@ -198,6 +199,37 @@ TEST(SharedMemory, SecurityWithSharedMemoryIsRefusedAtLoad) {
       (void)brids::config::ParseConfig("security { enabled: true dir: \"keys\" }",
                                        "secure_only.pbtxt", {"runtime.network.shared_memory=true"}),
       brids::config::ConfigError);
+}
+
+// Item 4 of the shared-memory task: a lockstep run with shared memory (3 learners in one
+// process, LISTENER) gets exactly the in-process numbers. DISABLED: with Debian's Cyclone
+// 0.10.2 + iceoryx 2.0.3 the run stalls (idl/dds/README.md "Shared memory"); run it with
+// --gtest_also_run_disabled_tests to reproduce. The observer stays on UDP (it joins after the
+// launcher's RouDi is up; the records and merged tables are latched).
+TEST(SharedMemoryLockstep, DISABLED_ThreeLearnersInOneProcessEqualTheInProcessRun) {
+  SKIP_IF_ROUDI_RUNS();
+  const auto dir = TestDir("shm_lockstep_equal");
+  const std::vector<std::string> overrides{
+      "runtime.domain_id=183",
+      "runtime.network.shared_memory=true",
+      "runtime.delivery=LISTENER",
+      "episode.agents=3",
+      "episode.episodes=2",
+      "episode.iterations=100",
+      "runtime.launch.node={kind: \"simulator\" essential: true},{kind: \"agent\" agent_ids: "
+      "\"1-3\"},{kind: \"coordinator\" essential: true exit_ends_run: true}",
+      "run.out_dir=\"" + (dir / "out").string() + "\""};
+  Process launch(brids::lockstep::NodeArgv("brids_launch", kConfig, overrides), dir / "launch.log",
+                 dir);
+  ASSERT_TRUE(launch.WaitForLog("iceoryx RouDi ready", dds::In(30s))) << launch.Log();
+  auto loaded = brids::config::LoadConfig(kConfig, overrides);
+  loaded.config.mutable_runtime()->mutable_network()->set_shared_memory(false);
+  dds::Domain domain(183, dds::CycloneXml(loaded.config.runtime().network()));
+  dds::Participant participant(domain, "shm-test");
+  brids::lockstep::Collector collector(participant);
+  ASSERT_TRUE(collector.WaitComplete(2, 3, dds::In(120s))) << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  EXPECT_EQ(brids::lockstep::CompareWithInProcess(collector.collected(), kConfig, overrides), "");
 }
 
 }  // namespace
