@@ -67,7 +67,14 @@ QosOptions NodeContext::qos_options() const {
   QosOptions options;
   options.liveliness_lease = Seconds(config().runtime().liveliness_lease_s());
   options.deadline = Seconds(config().runtime().pose_deadline_s());
+  if (config().runtime().network().shared_memory()) options.history_depth = ShmReaderDepth(config());
   return options;
+}
+
+std::int32_t NodeContext::ShmDepth(QosProfile profile, std::int32_t depth) const {
+  const bool latched = profile == QosProfile::kControl || profile == QosProfile::kLatched;
+  if (!latched || !config().runtime().network().shared_memory()) return depth;
+  return std::min(depth, kShmLatchedDepth);
 }
 
 bool NodeContext::PollUntilStopped(const std::function<bool()>& done) const {

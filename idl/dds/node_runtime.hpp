@@ -39,6 +39,7 @@
 #include <spdlog/logger.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -91,15 +92,23 @@ class NodeContext {
   [[nodiscard]] const Participant& participant() const { return participant_; }
   [[nodiscard]] std::uint32_t domain_id() const { return domain_->id(); }
 
-  // QoS options from runtime: liveliness lease, pose deadline.
+  // QoS options from runtime: liveliness lease, pose deadline; with
+  // runtime.network.shared_memory also a reader's keep-last depth of ShmReaderDepth (Cyclone
+  // 0.10 sizes a reader's iceoryx queue by it: shared_memory.hpp), and writers keep as many:
+  // every entity of a topic in one participant must give the topic the same QoS.
   [[nodiscard]] QosOptions qos_options() const;
+  // With shared memory, a transient-local profile's depth is at most kShmLatchedDepth on readers
+  // and writers alike (shared_memory.hpp); else 'depth' unchanged.
+  [[nodiscard]] std::int32_t ShmDepth(QosProfile profile, std::int32_t depth) const;
 
   // 'history_depth': samples kept per instance (0 = the profile's), e.g. so that a bad sample
-  // of an instance does not replace a good one not yet taken.
+  // of an instance does not replace a good one not yet taken; with shared memory at least
+  // ShmReaderDepth.
   template <WireType T>
   Reader<T> MakeReader(const TopicDef<T>& topic, std::int32_t history_depth = 0) const {
     QosOptions options = qos_options();
-    options.history_depth = history_depth;
+    options.history_depth =
+        ShmDepth(topic.profile, std::max(options.history_depth, history_depth));
     return Reader<T>(participant_, topic, options);
   }
   // 'ownership_strength' matters for brids/action only. 'user_data' "" = writer_label().
@@ -107,6 +116,7 @@ class NodeContext {
   Writer<T> MakeWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0,
                        std::string user_data = {}) const {
     QosOptions options = qos_options();
+    options.history_depth = ShmDepth(topic.profile, options.history_depth);
     options.ownership_strength = ownership_strength;
     options.user_data = user_data.empty() ? writer_label_ : std::move(user_data);
     return Writer<T>(participant_, topic, options);

@@ -4,6 +4,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -36,6 +37,10 @@ void RequireRouDi(std::chrono::milliseconds wait) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+}
+
+int ShmReaderDepth(const config::Config& config) {
+  return static_cast<int>(std::clamp<std::uint32_t>(config.episode().agents() + 4, 32, 256));
 }
 
 std::string RouDiConfigToml() {

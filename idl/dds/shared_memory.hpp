@@ -28,6 +28,8 @@
 #include <string>
 #include <string_view>
 
+#include "idl/config/brids_config.pb.h"
+
 namespace brids::dds {
 
 // SharedMemory/LogLevel of the generated XML: iceoryx's own log, warnings and errors only.
@@ -44,6 +46,25 @@ bool RouDiRunning();
 // Returns once RouDiRunning(), polling until 'wait' has passed; then throws std::runtime_error
 // "runtime.network.shared_memory is true but no iceoryx RouDi runs on this machine ...".
 void RequireRouDi(std::chrono::milliseconds wait);
+
+// Cyclone 0.10 gives a reader's iceoryx subscriber a queue as deep as the reader's keep-last
+// depth, for all instances together: a writer that writes several instances at once (the
+// simulator's N+1 poses of a frame) or several writers at once (N learners' actions) overflow a
+// depth-1 queue, and iceoryx drops all but the newest chunk (measured with a C probe of this
+// libddsc: poses of entities 1, 2, 3, 100 written together 20 times, a depth-1 reader got
+// 6-13 of each robot's and all 20 of the insect's; depth 4: all 20 of each). That was the
+// lockstep stall (tests/bench/README.md "2026-12-24 (h-shm)"). So with shared memory the node
+// runtime gives every reader at least this depth: episode.agents + 4 (every learner's sample
+// of one burst, the insect's, spares), at least 32, at most 256 (iceoryx 2.0's queue limit).
+// Writers keep as many (every entity of one topic in a participant must give the topic the
+// same QoS). Transient-local profiles (kControl, kLatched) are held to kShmLatchedDepth on
+// both sides: deeper, a writer's durability-service depth exceeds iceoryx's publisher history
+// and it leaves iceoryx while its readers stay on it, and Cyclone 0.10 then sends them nothing
+// (seen: every statistics and Q-table sample lost). So a burst of more than 16 learners'
+// statistics or tables at one reader of one machine overflows its queue: shared memory is for
+// deployments of at most 12 learners per machine (not checked).
+int ShmReaderDepth(const config::Config& config);
+inline constexpr int kShmLatchedDepth = 16;
 
 // A RouDi configuration (TOML, iox-roudi -c) sized for BRIDS's samples: every topic whose
 // QoS allows it goes over iceoryx, variable-size ones too (Cyclone 0.10's default sertype can

@@ -201,12 +201,11 @@ TEST(SharedMemory, SecurityWithSharedMemoryIsRefusedAtLoad) {
       brids::config::ConfigError);
 }
 
-// Item 4 of the shared-memory task: a lockstep run with shared memory (3 learners in one
-// process, LISTENER) gets exactly the in-process numbers. DISABLED: with Debian's Cyclone
-// 0.10.2 + iceoryx 2.0.3 the run stalls (idl/dds/README.md "Shared memory"); run it with
-// --gtest_also_run_disabled_tests to reproduce. The observer stays on UDP (it joins after the
-// launcher's RouDi is up; the records and merged tables are latched).
-TEST(SharedMemoryLockstep, DISABLED_ThreeLearnersInOneProcessEqualTheInProcessRun) {
+// A lockstep run with shared memory (3 learners in one process, LISTENER) gets exactly the
+// in-process numbers. Before the node runtime deepened its readers (ShmReaderDepth) it stalled
+// at frame 0 or 1: iceoryx dropped all but the newest of a burst of samples. The observer stays
+// on UDP (it joins after the launcher's RouDi is up; the records and merged tables are latched).
+TEST(SharedMemoryLockstep, ThreeLearnersInOneProcessEqualTheInProcessRun) {
   SKIP_IF_ROUDI_RUNS();
   const auto dir = TestDir("shm_lockstep_equal");
   const std::vector<std::string> overrides{
