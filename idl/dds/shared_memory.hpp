@@ -13,9 +13,9 @@
 // lockstep run lists publishers and subscribers of brids/pose, frame, action, episode,
 // episode_stats, qtable, qtable_merged, episode_record, estop and operator, all SUBSCRIBED. So
 // the Q-tables and statistics do NOT stay on the network path, and RouDi's pools must hold
-// them (kRouDiPools). tests/bench/README.md "2026-12-24 (h-shm)": with it, ddsperf's ping-pong
-// works, but the lockstep stalls (samples of brids/frame, brids/pose and brids/action reach
-// some readers and never others), so the option stays off by default and is experimental.
+// them (kRouDiPools). Readers need a depth that covers a burst (ShmReaderDepth, below): with it
+// the lockstep run equals the in-process run (tests/integration/shm); tests/bench/README.md
+// "2026-12-24 (h-shm)" has the figures.
 //
 // Cyclone's iceoryx runtime registers with RouDi, iceoryx's one daemon per machine; without one
 // iceoryx 2.0 waits 60 s ("RouDi not found - waiting ...") and then aborts the process
