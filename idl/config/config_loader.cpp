@@ -430,11 +430,40 @@ void CheckParticipantsPerMachine(const Config& c, const Locator& loc) {
                           "runtime.network.learners_per_machine)"));
 }
 
+// Cyclone DDS 0.10 hands same-machine samples to iceoryx outside DDS Security: no encryption,
+// no access control (any process that registers with RouDi reads them; idl/dds/shared_memory.hpp).
+// And its queues hold a burst of at most kMaxSharedMemoryLearnersPerMachine learners' samples.
+void CheckSharedMemory(const Config& c, const Locator& loc) {
+  if (!c.runtime().network().shared_memory()) return;
+  const pb::FieldDescriptor* runtime_f = Config::descriptor()->FindFieldByName("runtime");
+  const pb::FieldDescriptor* network_f = Runtime::descriptor()->FindFieldByName("network");
+  const pb::FieldDescriptor* shm_f = Network::descriptor()->FindFieldByName("shared_memory");
+  const std::string where = loc.Child(runtime_f, 0).Child(network_f, 0).At(shm_f, 0);
+  if (c.security().enabled()) {
+    Fail(where, "runtime.network.shared_memory",
+         "true together with security.enabled: Cyclone DDS 0.10 passes same-machine samples "
+         "through iceoryx, outside DDS Security's encryption and access control; set one of "
+         "them false");
+  }
+  const std::uint32_t learners =
+      ParticipantsPerMachine(c) - kParticipantsPerMachineBesideLearners - c.runtime().observers();
+  if (learners > kMaxSharedMemoryLearnersPerMachine) {
+    Fail(where, "runtime.network.shared_memory",
+         "true with " + std::to_string(learners) +
+             " learners on one machine: Cyclone 0.10's iceoryx queues of the transient-local "
+             "topics (statistics, Q-tables) hold 16 samples, a burst of at most " +
+             std::to_string(kMaxSharedMemoryLearnersPerMachine) +
+             " learners' (idl/dds/shared_memory.hpp); more would lose samples: set it false, or "
+             "spread the learners (runtime.network.learners_per_machine)");
+  }
+}
+
 // What the distributed nodes do not implement yet, checked on the final config
 // (after base files and overrides: a base's or an override's value counts where it ends up).
 void CheckDeployment(const Config& c, Deployment deployment, const Locator& loc) {
   if (deployment == Deployment::kInProcess) return;
   CheckParticipantsPerMachine(c, loc);
+  CheckSharedMemory(c, loc);
   if (c.perception().beetle().entity_id() != kInsectEntityId) {
     const pb::FieldDescriptor* perception_f = Config::descriptor()->FindFieldByName("perception");
     const pb::FieldDescriptor* beetle_f = Perception::descriptor()->FindFieldByName("beetle");

@@ -80,6 +80,10 @@ std::uint32_t ParticipantsPerMachine(const Config& config);
 // domain 0, 2 901 in 9, 523 in 54, 147 in 189, 63 in 232. A distributed deployment needing
 // more is refused at load, naming episode.agents (or learners_per_machine) with file:line:col.
 std::uint32_t MaxParticipantsPerMachine(std::uint32_t domain_id);
+// runtime.network.shared_memory: the most learners one machine may host (refused at load
+// beyond): the iceoryx queues of the transient-local topics are 16 deep (dds::kShmLatchedDepth),
+// a burst of every learner's sample plus spares (idl/dds/shared_memory.hpp).
+inline constexpr std::uint32_t kMaxSharedMemoryLearnersPerMachine = 12;
 
 // Reads 'path', applies 'overrides' ("learning.q.alpha=0.5", later ones win), and checks
 // the result (for 'deployment'). Throws ConfigError.

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "idl/dds/shared_memory.hpp"
+
 namespace brids::dds {
 namespace {
 
@@ -72,15 +74,6 @@ std::string Xml(const config::Network& network, const std::optional<SecurityFile
 std::string CycloneXml(const config::Network& network, const std::optional<SecurityFiles>& security,
                        bool batch_writes) {
   return Xml(network, security, batch_writes, PortPlan{}.domain_gain);
-}
-
-std::uint32_t ParticipantsFor(const config::Config& config) {
-  const auto& network = config.runtime().network();
-  std::uint32_t learners = config.episode().agents();
-  if (network.profile() == config::Network::MULTI_MACHINE && network.learners_per_machine() > 0) {
-    learners = std::min(learners, network.learners_per_machine());
-  }
-  return learners + kParticipantsBesideLearners + config.runtime().observers();
 }
 
 PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uint32_t headroom) {
@@ -165,6 +158,13 @@ std::string Xml(const config::Network& network, const std::optional<SecurityFile
   const auto lease_ms = static_cast<long long>(std::llround(network.lease_duration_s() * 1000.0));
   xml << "</Peers><LeaseDuration>" << lease_ms << "ms</LeaseDuration></Discovery>";
   if (batch_writes) xml << "<Internal><WriteBatch>true</WriteBatch></Internal>";
+  if (network.shared_memory()) {
+    // Cyclone 0.10's iceoryx (idl/dds/shared_memory.hpp): the default service name
+    // (Prefix DDS_CYCLONE) and locator (the interface's MAC: all zeros on lo, so every process
+    // of a loopback deployment is one iceoryx host); iceoryx logs warnings and errors only.
+    xml << "<SharedMemory><Enable>true</Enable><LogLevel>" << kIceoryxLogLevel
+        << "</LogLevel></SharedMemory>";
+  }
   if (security) AppendSecurity(xml, *security);
   xml << "</Domain></CycloneDDS>";
   return xml.str();

@@ -11,6 +11,8 @@
 //  Sized by the deployment (the Config overload, which the node runtime uses): at least
 //    ParticipantsFor(config) participants per machine, and Cyclone's DomainGain (ports per
 //    domain id, 250 by default) grown when their ports would run into the next domain's.
+//  With runtime.network.shared_memory: Domain/SharedMemory enabled (iceoryx; see
+//    shared_memory.hpp for what goes over it and what it needs).
 //  With security (config `security`, deploy/security/make_certs.sh): the builtin DDS Security
 //    plugins with this node's identity; an unauthenticated participant then matches nothing.
 #pragma once
@@ -51,7 +53,8 @@ std::string CycloneXml(const config::Network& network,
 // Participants besides the learners a deployment may have on one machine: the simulator,
 // coordinator, bridge, tracker, perception, viewer, recorder, teleop, formation, replay, the
 // launcher's probe, observers and tests' participants, and spares for restarts.
-inline constexpr std::uint32_t kParticipantsBesideLearners = 16;
+inline constexpr std::uint32_t kParticipantsBesideLearners =
+    config::kParticipantsPerMachineBesideLearners;
 // The participants one machine must be able to hold for 'config': episode.agents +
 // kParticipantsBesideLearners + runtime.observers (every learner may run on one machine:
 // loopback, or one host of many); MULTI_MACHINE with runtime.network.learners_per_machine set:
@@ -59,7 +62,10 @@ inline constexpr std::uint32_t kParticipantsBesideLearners = 16;
 // Cyclone finds no free participant index). Without runtime.network.max_participants set, that is
 // also MaxAutoParticipantIndex + 1: unicast discovery sends every SPDP message to each index of
 // every peer, so unused indices cost packets and wake-ups every lease period.
-std::uint32_t ParticipantsFor(const config::Config& config);
+// (config::ParticipantsPerMachine: the one rule, which the config loader checks at load.)
+inline std::uint32_t ParticipantsFor(const config::Config& config) {
+  return config::ParticipantsPerMachine(config);
+}
 
 // Cyclone's port mapping (Discovery/Ports): a participant with index i of domain d uses the
 // unicast ports base + gain * d + 10 + 2 i (discovery) and + 11 + 2 i (data).

@@ -12,6 +12,7 @@
 
 #include "idl/config/command_line.hpp"
 #include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/shared_memory.hpp"
 #include "idl/wire/wire_types.hpp"
 
 namespace brids::dds {
@@ -69,15 +70,23 @@ QosOptions NodeContext::qos_options() const {
   QosOptions options;
   options.liveliness_lease = Seconds(config().runtime().liveliness_lease_s());
   options.deadline = Seconds(config().runtime().pose_deadline_s());
+  if (config().runtime().network().shared_memory()) options.history_depth = ShmReaderDepth(config());
   return options;
 }
 
-QosOptions NodeContext::WriterOptions(std::int32_t ownership_strength,
+QosOptions NodeContext::WriterOptions(QosProfile profile, std::int32_t ownership_strength,
                                       std::string user_data) const {
   QosOptions options = qos_options();
+  options.history_depth = ShmDepth(profile, options.history_depth);
   options.ownership_strength = ownership_strength;
   options.user_data = user_data.empty() ? writer_label_ : std::move(user_data);
   return options;
+}
+
+std::int32_t NodeContext::ShmDepth(QosProfile profile, std::int32_t depth) const {
+  const bool latched = profile == QosProfile::kControl || profile == QosProfile::kLatched;
+  if (!latched || !config().runtime().network().shared_memory()) return depth;
+  return std::min(depth, kShmLatchedDepth);
 }
 
 bool NodeContext::PollUntilStopped(const std::function<bool()>& done) const {
@@ -223,6 +232,15 @@ int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
   }
   const std::uint32_t domain = flags.domain >= 0 ? static_cast<std::uint32_t>(flags.domain)
                                                  : loaded.config.runtime().domain_id();
+  if (loaded.config.runtime().network().shared_memory()) {
+    // iceoryx would wait 60 s for a missing RouDi and then abort the process (shared_memory.hpp).
+    try {
+      RequireRouDi(kRouDiWait);
+    } catch (const std::runtime_error& e) {
+      log->error("{}", e.what());
+      return 1;
+    }
+  }
   try {
     NodeContext context(std::move(loaded), domain, name, log, hooks.batch_writes);
     if (const CLI::Option* id = app.get_option_no_throw("--agent-id");

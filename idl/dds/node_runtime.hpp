@@ -31,14 +31,18 @@
 //
 // Exit status of RunNode (printed by --help): what Run() returned (0 ok); 2 for a usage or
 // configuration error (one line on stderr naming the flag, or file:line:col, and what to fix);
-// 1 for an exception escaping the node (logged on one line). Destroying the node then the
+// 1 for an exception escaping the node (logged on one line), or when
+// runtime.network.shared_memory is on and no iceoryx RouDi answers within kRouDiWait (checked
+// before the participant exists: shared_memory.hpp). Destroying the node then the
 // participant disposes every instance it wrote.
 #pragma once
 
 #include <spdlog/logger.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -49,6 +53,11 @@
 #include "idl/dds/entities.hpp"
 
 namespace brids::dds {
+
+// How long a node with runtime.network.shared_memory waits for RouDi before it exits 1 (a
+// launcher that has just started RouDi has waited for it to be ready already).
+inline constexpr std::chrono::milliseconds kRouDiWait{2000};
+
 
 struct CommonFlags {
   std::string config_file;
@@ -84,15 +93,23 @@ class NodeContext {
   [[nodiscard]] const Participant& participant() const { return participant_; }
   [[nodiscard]] std::uint32_t domain_id() const { return domain_->id(); }
 
-  // QoS options from runtime: liveliness lease, pose deadline.
+  // QoS options from runtime: liveliness lease, pose deadline; with
+  // runtime.network.shared_memory also a reader's keep-last depth of ShmReaderDepth (Cyclone
+  // 0.10 sizes a reader's iceoryx queue by it: shared_memory.hpp), and writers keep as many:
+  // every entity of a topic in one participant must give the topic the same QoS.
   [[nodiscard]] QosOptions qos_options() const;
+  // With shared memory, a transient-local profile's depth is at most kShmLatchedDepth on readers
+  // and writers alike (shared_memory.hpp); else 'depth' unchanged.
+  [[nodiscard]] std::int32_t ShmDepth(QosProfile profile, std::int32_t depth) const;
 
   // 'history_depth': samples kept per instance (0 = the profile's), e.g. so that a bad sample
-  // of an instance does not replace a good one not yet taken.
+  // of an instance does not replace a good one not yet taken; with shared memory at least
+  // ShmReaderDepth.
   template <WireType T>
   Reader<T> MakeReader(const TopicDef<T>& topic, std::int32_t history_depth = 0) const {
     QosOptions options = qos_options();
-    options.history_depth = history_depth;
+    options.history_depth =
+        ShmDepth(topic.profile, std::max(options.history_depth, history_depth));
     return Reader<T>(participant_, topic, options);
   }
   // 'ownership_strength' matters for brids/action only. 'user_data' "" = writer_label(). Every
@@ -100,7 +117,7 @@ class NodeContext {
   template <WireType T>
   Writer<T> MakeWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0,
                        std::string user_data = {}) const {
-    return Writer<T>(participant_, topic, WriterOptions(ownership_strength, std::move(user_data)),
+    return Writer<T>(participant_, topic, WriterOptions(topic.profile, ownership_strength, std::move(user_data)),
                      batch_writes_);
   }
   // The same, but in a process that batches its writes its samples wait for Writer::Flush, so
@@ -108,7 +125,7 @@ class NodeContext {
   template <WireType T>
   Writer<T> MakeQueuedWriter(const TopicDef<T>& topic, std::int32_t ownership_strength = 0,
                              std::string user_data = {}) const {
-    return Writer<T>(participant_, topic, WriterOptions(ownership_strength, std::move(user_data)),
+    return Writer<T>(participant_, topic, WriterOptions(topic.profile, ownership_strength, std::move(user_data)),
                      false);
   }
   // Before a node's first write of a run: waits until 'writer' is matched by 'deployment'
@@ -143,7 +160,7 @@ class NodeContext {
  private:
   // Polls 'done' until it holds (true), 10 s pass or a stop is requested (false).
   bool PollUntilStopped(const std::function<bool()>& done) const;
-  [[nodiscard]] QosOptions WriterOptions(std::int32_t ownership_strength,
+  [[nodiscard]] QosOptions WriterOptions(QosProfile profile, std::int32_t ownership_strength,
                                          std::string user_data) const;
 
   config::LoadedConfig loaded_;
