@@ -171,6 +171,12 @@ for layout in "${limit_list[@]}"; do
     "$(calc "$period/1000" 3) ms ($(field wakeups_per_frame "$line") wake-ups, $(calc "$(field cpu_us_per_frame "$line")/1000" 2) ms CPU per frame)" \
     "ddsperf round trip: median $rtt us, mean $rtt_mean us" \
     "$(calc "$period/$rtt" 1)x median, $(calc "$period/$rtt_mean" 1)x mean" "$goal" "$met"
+  merge=$(field merge_ms "$line")
+  if [[ -n $merge && $per -gt 0 ]]; then
+    goal="-" met="-"
+    if [[ $n == 30 ]]; then goal="<= 5 ms (30 agents)"; met=$(yesno "$merge <= 5"); fi
+    row "episode merge end to end, $label (last stats -> last merged table)" "$merge ms" "-" "-" "$goal" "$met"
+  fi
   fmed=$(field frame_median_us "$line")
   if [[ -n $fmed ]]; then
     goal="-" met="-"
