@@ -1,5 +1,5 @@
 # deploy/launcher/: brids_launch — starts, supervises and stops a deployment.
-brids_library(brids_launcher SOURCES launch_plan.cpp supervisor.cpp roudi.cpp
+brids_library(brids_launcher SOURCES launch_plan.cpp supervisor.cpp roudi.cpp child_process.cpp
   DEPS brids_config brids_agent_ids brids_dds)
 brids_executable(brids_launch SOURCES main.cpp DEPS brids_launcher CLI11::CLI11)
 

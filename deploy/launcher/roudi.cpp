@@ -13,18 +13,13 @@
 #include <thread>
 #include <vector>
 
+#include "deploy/launcher/child_process.hpp"
 #include "idl/dds/shared_memory.hpp"
 
 namespace brids::launcher {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string Describe(int status) {
-  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
-  return "stopped";
-}
 
 std::string ReadFile(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -47,9 +42,6 @@ std::unique_ptr<RouDiProcess> RouDiProcess::Start(const std::string& program,
   const auto log = dir / "roudi.log";
   std::ofstream(config) << dds::RouDiConfigToml();
   std::vector<std::string> args{program, "-c", config.string(), "-l", "warning"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
   const int out = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (out < 0) {
     throw RouDiError("shared memory: cannot write " + log.string() + ": " + std::strerror(errno));
@@ -58,16 +50,7 @@ std::unique_ptr<RouDiProcess> RouDiProcess::Start(const std::string& program,
   if (pid == 0) {
     dup2(out, STDOUT_FILENO);
     dup2(out, STDERR_FILENO);
-    prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the launcher
-    signal(SIGINT, SIG_DFL);
-    signal(SIGTERM, SIG_DFL);
-    sigset_t none;
-    sigemptyset(&none);
-    sigprocmask(SIG_SETMASK, &none, nullptr);
-    execvp(argv[0], argv.data());
-    const std::string msg = "cannot execute " + args[0] + ": " + strerror(errno) + "\n";
-    (void)!write(STDERR_FILENO, msg.data(), msg.size());
-    _exit(127);
+    ExecChild(args);
   }
   close(out);
   if (pid < 0) {
@@ -107,7 +90,7 @@ std::optional<std::string> RouDiProcess::Exited() {
     if (r == 0) return std::nullopt;
     reaped_ = true;  // exited (r == pid_), or not ours to wait for any more (r < 0)
   }
-  return Describe(status_) + "; its last line: " + LastLine();
+  return DescribeStatus(status_) + "; its last line: " + LastLine();
 }
 
 void RouDiProcess::Stop(std::chrono::milliseconds grace) {

@@ -1,5 +1,7 @@
 #include "deploy/launcher/supervisor.hpp"
 
+#include "deploy/launcher/child_process.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -27,12 +29,6 @@ std::atomic<Supervisor*> g_signal_target{nullptr};  // only for the signal handl
 void OnSignal(int signal) {
   Supervisor* target = g_signal_target.load();
   if (target != nullptr) target->RequestStop(signal);
-}
-
-std::string Describe(int status) {
-  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
-  return "stopped";
 }
 
 struct Stream {
@@ -94,26 +90,12 @@ struct Supervisor::Impl {
       c.done = true;
       return;
     }
-    std::vector<char*> argv;
-    for (auto& a : c.spec.argv) argv.push_back(a.data());
-    argv.push_back(nullptr);
     const pid_t pid = fork();
     if (pid == 0) {
       dup2(out[1], STDOUT_FILENO);
       dup2(err[1], STDERR_FILENO);
-      prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the launcher
-      signal(SIGINT, SIG_DFL);
-      signal(SIGTERM, SIG_DFL);
-      signal(SIGPIPE, SIG_DFL);
-      sigset_t none;
-      sigemptyset(&none);
-      sigprocmask(SIG_SETMASK, &none, nullptr);
       setenv("BRIDS_NODE_LABEL", c.spec.label.c_str(), 1);
-      execvp(argv[0], argv.data());
-      const std::string msg =
-          std::string("cannot execute ") + argv[0] + ": " + strerror(errno) + "\n";
-      (void)!write(STDERR_FILENO, msg.data(), msg.size());
-      _exit(127);
+      ExecChild(c.spec.argv);
     }
     close(out[1]);
     close(err[1]);
@@ -221,7 +203,7 @@ struct Supervisor::Impl {
     while (c.err.fd >= 0 && Drain(c, c.err, true)) {
     }
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    Log(c.spec.label + ": " + Describe(status));
+    Log(c.spec.label + ": " + DescribeStatus(status));
     if (stopping) {
       c.done = true;
       return;
@@ -261,9 +243,9 @@ struct Supervisor::Impl {
         (c.restarts > 0 ? " after " + std::to_string(c.restarts) + " restarts" : std::string()));
     if (c.spec.essential) {
       BeginStop(kExitEssentialFailed, "essential node " + c.spec.label + " given up (" +
-                                          Describe(status) + "); " + LastError(c));
+                                          DescribeStatus(status) + "); " + LastError(c));
     } else if (!c.spec.needed_group.empty() && GroupGone(c.spec.needed_group)) {
-      BeginStop(kExitEssentialFailed, c.spec.label + " given up (" + Describe(status) +
+      BeginStop(kExitEssentialFailed, c.spec.label + " given up (" + DescribeStatus(status) +
                                           ") and no " + c.spec.needed_group +
                                           " is left (the run needs at least one); " + LastError(c));
     } else {

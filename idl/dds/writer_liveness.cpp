@@ -80,10 +80,6 @@ void WriterLiveness::Relabel() {
   own_.swap(own);
 }
 
-bool WriterLiveness::Accepts(std::int32_t key, dds_instance_handle_t publication) const {
-  return Owns(publication, key);
-}
-
 bool WriterLiveness::Owns(dds_instance_handle_t publication, std::int32_t key) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = own_.find(publication);

@@ -135,15 +135,14 @@ class WriterLiveness {
  private:
   // Rebuilds own_ from the labels LiveWriters knows.
   void Relabel();
-  // Called on Cyclone's receive thread for every sample with data: no DDS call in here.
-  bool Accepts(std::int32_t key, dds_instance_handle_t publication) const;
+  // Called on Cyclone's receive thread (Screen, with Owns): no DDS call in here.
   void Keep(dds_instance_handle_t publication, std::any sample);
   template <WireType T, auto Key>
   static bool Screen(const void* sample, const dds_sample_info_t* info, void* arg) {
     using CType = typename WireTraits<T>::CType;
     auto* self = static_cast<WriterLiveness*>(arg);
     const auto& c = *static_cast<const CType*>(sample);
-    if (self->Accepts(static_cast<std::int32_t>(c.*Key), info->publication_handle)) return true;
+    if (self->Owns(info->publication_handle, static_cast<std::int32_t>(c.*Key))) return true;
     self->Keep(info->publication_handle, std::any(WireTraits<T>::FromC(c)));
     return false;
   }
