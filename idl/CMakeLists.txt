@@ -1,7 +1,8 @@
 # idl/: the contracts at the bottom of the import graph.
 #  - brids_config: the protobuf configuration schema and its loader (no DDS)
 #  - brids_record_proto: on-disk records (saved policies, logs), protobuf
-#  - brids_core:   geometry conventions, seeded random streams and reading a whole file,
+#  - brids_core:   geometry conventions, seeded random streams, reading a whole file and
+#                  writing a set of ids as runs ("1-3"),
 #                  shared by every library
 
 set(BRIDS_CONFIG_PROTOS
@@ -17,7 +18,7 @@ brids_library(brids_config SOURCES config/config_loader.cpp config/config_refere
 brids_executable(brids_config_reference SOURCES config/config_reference_main.cpp
   DEPS brids_config)
 
-brids_library(brids_core SOURCES core/random_stream.cpp core/file_bytes.cpp DEPS Eigen3::Eigen)
+brids_library(brids_core SOURCES core/random_stream.cpp core/file_bytes.cpp core/id_runs.cpp DEPS Eigen3::Eigen)
 
 brids_test(brids_idl_unit_tests
   SOURCES config/config_loader_test.cpp config/config_reference_test.cpp

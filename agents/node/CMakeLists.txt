@@ -5,10 +5,10 @@ brids_library(brids_learning_wire SOURCES learning_wire.cpp DEPS brids_learning 
 brids_library(brids_policy_file SOURCES policy_file.cpp
   DEPS brids_learning brids_record_proto brids_durable_file brids_core)
 brids_library(brids_observation_tally SOURCES observation_tally.cpp)
-brids_library(brids_agent_ids SOURCES agent_ids.cpp DEPS brids_dds)
+brids_library(brids_agent_ids SOURCES agent_ids.cpp DEPS brids_core)
 brids_library(brids_agent_phase SOURCES agent_phase.cpp)
 # Per-host partial sums of the learners' tables (sharing.partial_sums).
-brids_library(brids_partial_sum SOURCES partial_sum.cpp DEPS brids_learning)
+brids_library(brids_partial_sum SOURCES partial_sum.cpp DEPS brids_learning brids_core)
 brids_library(brids_partial_sum_wire SOURCES partial_sum_wire.cpp
   DEPS brids_partial_sum brids_learning_wire brids_dds)
 brids_library(brids_agent_node SOURCES agent_node.cpp agent_host.cpp action_batch.cpp

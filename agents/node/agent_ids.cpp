@@ -4,7 +4,7 @@
 #include <charconv>
 #include <stdexcept>
 
-#include "idl/dds/writer_liveness.hpp"
+#include "idl/core/id_runs.hpp"
 
 namespace brids::agents {
 namespace {
@@ -50,6 +50,6 @@ std::vector<std::int32_t> ParseAgentIds(std::string_view text) {
   return ids;
 }
 
-std::string AgentIdsLabel(const std::vector<std::int32_t>& ids) { return dds::AgentIdRuns(ids); }
+std::string AgentIdsLabel(const std::vector<std::int32_t>& ids) { return IdRuns(ids); }
 
 }  // namespace brids::agents

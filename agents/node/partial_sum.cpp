@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "idl/core/id_runs.hpp"
+
 namespace brids::agents {
 
 std::optional<PartialKind> PartialKindOf(const std::string& strategy) {
@@ -50,11 +52,7 @@ PartialSum SumOf(PartialKind kind, std::uint32_t episode,
 }
 
 std::string PartialSumLabel(const std::vector<std::uint32_t>& sources) {
-  std::string label = "partial sum of agents";
-  for (std::size_t i = 0; i < sources.size(); ++i) {
-    label += (i == 0 ? " " : ",") + std::to_string(sources[i]);
-  }
-  return label;
+  return "partial sum of agents " + IdRuns({sources.begin(), sources.end()});
 }
 
 }  // namespace brids::agents

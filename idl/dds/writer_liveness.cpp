@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <charconv>
 
+#include "idl/core/id_runs.hpp"
+
 namespace brids::dds {
 
 std::optional<std::int32_t> AgentOfLabel(std::string_view label) {
@@ -18,21 +20,9 @@ std::optional<std::int32_t> AgentOfLabel(std::string_view label) {
   return id;
 }
 
-std::string AgentIdRuns(const std::vector<std::int32_t>& ids) {
-  std::string runs;
-  for (std::size_t i = 0; i < ids.size();) {
-    std::size_t j = i;
-    while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
-    runs += (runs.empty() ? "" : "+") + std::to_string(ids[i]);
-    if (j > i) runs += "-" + std::to_string(ids[j]);
-    i = j + 1;
-  }
-  return runs;
-}
-
 std::string AgentsLabel(const std::vector<std::int32_t>& ids) {
   if (ids.size() == 1) return AgentLabel(ids.front());
-  return ids.empty() ? std::string() : "agents " + AgentIdRuns(ids);
+  return ids.empty() ? std::string() : "agents " + IdRuns(ids);
 }
 
 std::vector<std::int32_t> AgentsOfLabel(std::string_view label) {

@@ -43,10 +43,8 @@ namespace brids::dds {
 // The agent id of AgentLabel(id); nullopt for any other label.
 std::optional<std::int32_t> AgentOfLabel(std::string_view label);
 
-// 'ids' (ascending, no repeats) as runs joined by '+', e.g. "1-3" or "1+3+5-7".
-std::string AgentIdRuns(const std::vector<std::int32_t>& ids);
 // The label of a writer that writes for every agent of 'ids' (ascending, no repeats; a process
-// hosting them): AgentLabel(id) for one id, else "agents " + AgentIdRuns(ids) ("agents 1-3").
+// hosting them): AgentLabel(id) for one id, else "agents " + IdRuns(ids) ("agents 1-3", idl/core/id_runs.hpp).
 std::string AgentsLabel(const std::vector<std::int32_t>& ids);
 // The agent ids a label names: AgentLabel's and AgentsLabel's (only in the form they write it);
 // empty for any other label.
