@@ -6,9 +6,16 @@
 #include <stdexcept>
 
 #include "agents/node/agent_ids.hpp"
+#include "idl/dds/node_runtime.hpp"
 
 namespace brids::launcher {
 namespace {
+
+// The nodes that write or read the lockstep frame's chain (poses and frame out, actions back),
+// and those that only watch it (supervisor.hpp "Start order").
+const std::set<std::string> kFramePath{"simulator", "agent",  "tracker",  "bridge",
+                                       "replay",    "teleop", "formation"};
+const std::set<std::string> kOffFramePath{"coordinator", "viewer", "web", "recorder"};
 
 std::vector<std::string> SplitSelectors(const std::vector<std::string>& only) {
   std::vector<std::string> out;
@@ -146,6 +153,10 @@ std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs&
       child.essential = node.essential();
       child.exit_ends_run = node.exit_ends_run();
       if (agent) child.needed_group = "agent";
+      if (!node.has_program()) {
+        if (kFramePath.count(node.kind()) > 0) child.up_line = std::string(dds::kNodeUpLine);
+        child.after_frame_path = kOffFramePath.count(node.kind()) > 0;
+      }
       plan.push_back(std::move(child));
     }
   }

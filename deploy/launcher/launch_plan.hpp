@@ -20,6 +20,13 @@ struct ChildSpec {
   // Non-empty: the run needs at least one child of this group ("agent": every agent process of
   // the plan); when the last one still running or due to restart is given up, the run ends.
   std::string needed_group;
+  // The lockstep frame's path and the rest (supervisor.hpp "Start order"). Non-empty: the line
+  // (a substring) by which this child says it is up, on stderr (dds::kNodeUpLine: its DDS domain
+  // exists, so its participant index and ports are taken).
+  std::string up_line;
+  // Started only once every child with an up_line is up or has exited (or kFramePathStartup has
+  // passed): the coordinator and the observers, off the frame's path.
+  bool after_frame_path = false;
 };
 
 struct PlanInputs {
@@ -41,7 +48,10 @@ class PlanError : public std::runtime_error {
 // episode.agents, and the id as --agent-id) and "{id}" in an argument becomes that id; agents
 // are labelled "agent:N", other kinds "K:N" when count > 1 or first_id is set (one emulator per
 // robot: "epuck_emulator:2"), else "K"; a node with 'program' runs program <args...> only.
-// Agents form the needed group "agent" (the run needs at least one of them).
+// Agents form the needed group "agent" (the run needs at least one of them). The nodes on the
+// lockstep frame's path (simulator, agent, tracker, bridge, replay, teleop, formation) get
+// up_line = dds::kNodeUpLine; the coordinator, viewer, web and recorder are after_frame_path;
+// a 'program' node is neither.
 // Throws PlanError (also for two processes with one label).
 std::vector<ChildSpec> BuildPlan(const config::Config& config, const PlanInputs& inputs);
 

@@ -55,6 +55,13 @@ TEST(BuildPlan, AgentsGetIdsFromEpisodeAgentsAndEveryNodeTheConfig) {
   EXPECT_TRUE(plan[1].exit_ends_run);
   EXPECT_TRUE(plan[0].essential);
   EXPECT_FALSE(Contains(plan[0].argv, "--agent-id", "1"));
+  // Start order (supervisor.hpp): the simulator and the agents are the frame's path and say
+  // when they are up; the coordinator starts after them.
+  EXPECT_EQ(plan[0].up_line, "up: domain");
+  EXPECT_EQ(agent2.up_line, "up: domain");
+  EXPECT_FALSE(plan[0].after_frame_path);
+  EXPECT_TRUE(plan[1].after_frame_path);
+  EXPECT_TRUE(plan[1].up_line.empty());
 }
 
 TEST(BuildPlan, OnlySelectsBySingleLabelOrKindList) {
@@ -82,6 +89,8 @@ TEST(BuildPlan, ProgramNodesRunTheirArgsOnly) {
   const auto plan = BuildPlan(loaded.config, {"c.pbtxt", {"a.b=1"}, "/bin", {}});
   ASSERT_EQ(plan.size(), 1u);
   EXPECT_EQ(plan[0].argv, (std::vector<std::string>{"sh", "-c", "exit 0"}));
+  EXPECT_TRUE(plan[0].up_line.empty()) << "not waited for";
+  EXPECT_FALSE(plan[0].after_frame_path) << "not held back";
 }
 
 TEST(BuildPlan, EntriesWithFirstIdAreLabelledByIdAndArgsGetTheirId) {

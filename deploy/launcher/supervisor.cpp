@@ -48,6 +48,8 @@ struct Child {
   std::optional<Clock::time_point> race_kill_at;  // SIGKILL then, if still running
   bool race_reported = false;
   bool done = false;                  // exited and will not be restarted
+  bool up = false;                    // wrote its spec.up_line
+  bool held = false;                  // after_frame_path, not started yet
   std::string last_line, last_error;  // its last stderr line, and its last one naming an error
 };
 
@@ -138,6 +140,10 @@ struct Supervisor::Impl {
       Emit("[" + c.spec.label + "] " + line, is_stderr);
       if (is_stderr) Remember(c, line);
       if (line.find(kHandshakeRace) != std::string::npos) OnHandshakeRace(c);
+      if (is_stderr && !c.up && !c.spec.up_line.empty() &&
+          line.find(c.spec.up_line) != std::string::npos) {
+        c.up = true;
+      }
       start = nl + 1;
     }
     s.partial.erase(0, start);
@@ -180,6 +186,28 @@ struct Supervisor::Impl {
     }
   }
 
+  // Starts the held children once the frame's path is up (supervisor.hpp "Start order").
+  void Release(Clock::time_point began) {
+    if (stopping) return;
+    std::string waiting;
+    for (const auto& c : children) {
+      if (!c.spec.up_line.empty() && !c.up && !c.done && c.pid > 0) {
+        waiting += (waiting.empty() ? "" : ", ") + c.spec.label;
+      }
+    }
+    const bool late = Clock::now() - began >= options.frame_path_startup;
+    if (!waiting.empty() && !late) return;
+    for (auto& c : children) {
+      if (!c.held) continue;
+      c.held = false;
+      if (!waiting.empty()) {
+        Log(c.spec.label + ": starting it although " + waiting + " did not say it is up within " +
+            std::to_string(options.frame_path_startup.count()) + " ms");
+      }
+      Spawn(c);
+    }
+  }
+
   void BeginStop(int code, const std::string& why) {
     if (!result_set) {
       result = code;
@@ -189,6 +217,7 @@ struct Supervisor::Impl {
     stopping = true;
     Log("stopping: " + why);
     for (auto& c : children) {
+      c.held = false;  // never started: nothing to stop
       c.restart_at.reset();
       if (c.pid > 0) kill(c.pid, SIGTERM);
     }
@@ -263,7 +292,11 @@ struct Supervisor::Impl {
   }
 
   int Run() {
-    for (auto& c : children) Spawn(c);
+    const auto began = Clock::now();
+    for (auto& c : children) {
+      c.held = c.spec.after_frame_path;
+      if (!c.held) Spawn(c);
+    }
     while (true) {
       const int sig = stop_signal.exchange(0);
       if (sig != 0) BeginStop(128 + sig, std::string("signal ") + strsignal(sig));
@@ -271,6 +304,7 @@ struct Supervisor::Impl {
         if (const auto why = options.watch()) BeginStop(kExitEssentialFailed, *why);
       }
       Reap();
+      Release(began);
       const auto now = Clock::now();
       for (auto& c : children) {
         if (!stopping && c.restart_at && *c.restart_at <= now) Spawn(c);
@@ -290,7 +324,9 @@ struct Supervisor::Impl {
         kill_at.reset();
       }
       const bool all_done = std::all_of(children.begin(), children.end(),
-                                        [](const Child& c) { return c.pid <= 0 && !c.restart_at; });
+                                        [](const Child& c) {
+                                          return c.pid <= 0 && !c.restart_at && !c.held;
+                                        });
       if (all_done) break;
 
       std::vector<pollfd> fds{{wake[0], POLLIN, 0}};

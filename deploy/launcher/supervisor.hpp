@@ -29,6 +29,18 @@ inline constexpr std::string_view kHandshakeRace = "does not match future_challe
 inline constexpr std::chrono::seconds kHandshakeRaceStartup{30};
 inline constexpr std::uint32_t kHandshakeRaceRestarts = 3;
 
+// Start order. Cyclone sends a sample to its matched readers' locators in locator order: on one
+// host, by port, so by participant index, and a process takes the lowest free index when its
+// domain starts. If the coordinator took a lower index than the agents, every frame the
+// simulator writes reached the coordinator (and any observer) before the agents, on the
+// simulator's thread: the frame's chain waited for those sends (tests/bench/README.md
+// "2026-12-24: the frame's readers in order"). So a child with ChildSpec::after_frame_path is
+// started only once every child with an up_line has written it on stderr, or has exited, or
+// SupervisorOptions::frame_path_startup has passed since the run began (then it is started anyway, with a line
+// naming the nodes not up). Restarts are not held back; nor is anything when no child has an
+// up_line.
+inline constexpr std::chrono::seconds kFramePathStartup{10};
+
 // Exit codes of Supervisor::Run (and of brids_launch):
 inline constexpr int kExitOk = 0;               // an exit_ends_run node exited 0, or all exited 0
 inline constexpr int kExitEssentialFailed = 1;  // an essential node, or the last of a
@@ -45,6 +57,8 @@ struct SupervisorOptions {
   // Called on every wake-up while the run goes on: a reason stops the run as an essential
   // node given up would (exit 1; brids_launch: its RouDi exited).
   std::function<std::optional<std::string>()> watch;
+  // How long the children after_frame_path wait for those with an up_line ("Start order").
+  std::chrono::milliseconds frame_path_startup = kFramePathStartup;
 };
 
 // A child is given up after its restart policy's last restart, or at once when it exits 2 (bad

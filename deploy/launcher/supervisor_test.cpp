@@ -209,5 +209,70 @@ TEST(Supervisor, StopRequestTerminatesChildrenAndKillsStragglersAfterGrace) {
             1);
 }
 
+// Start order (supervisor.hpp): a child after_frame_path starts once every child with an
+// up_line has written it on stderr; the up_line child says so only after 300 ms, so a
+// coordinator started at once would say "started" before it.
+TEST(Supervisor, NodesOffTheFramePathStartOnceTheNodesOnItAreUp) {
+  Captured cap;
+  auto sim = Sh("simulator", "sleep 0.3; echo 'info [simulator] up: domain 7' >&2; exec sleep 30");
+  sim.up_line = "up: domain";
+  auto agent = Sh("agent:1", "echo 'info [agent-1] up: domain 7' >&2; exec sleep 30");
+  agent.up_line = "up: domain";
+  auto coordinator = Sh("coordinator", "echo 'coordinator ran'; exit 0");
+  coordinator.after_frame_path = true;
+  coordinator.exit_ends_run = true;
+  Supervisor s({coordinator, sim, agent}, cap.Options());
+  EXPECT_EQ(s.Run(), kExitOk);
+  auto at = [&](const std::string& prefix) {
+    return std::find_if(cap.err.begin(), cap.err.end(),
+                        [&](const std::string& l) { return l.rfind(prefix, 0) == 0; }) -
+           cap.err.begin();
+  };
+  const auto started = at("[launch] coordinator: started (pid");
+  ASSERT_LT(started, static_cast<long>(cap.err.size())) << "the coordinator was started";
+  EXPECT_GT(started, at("[simulator] info [simulator] up: domain 7"));
+  EXPECT_GT(started, at("[agent:1] info [agent-1] up: domain 7"));
+  EXPECT_EQ(cap.Count(cap.out, "[coordinator] coordinator ran"), 1);
+}
+
+// Never a hang: a node that exits without saying it is up releases the others, and one that
+// never says it holds them only until frame_path_startup, then they start with a line naming it.
+TEST(Supervisor, ANodeThatNeverSaysItIsUpHoldsTheOthersOnlyUntilTheDeadline) {
+  Captured cap;
+  auto options = cap.Options();
+  options.frame_path_startup = 300ms;
+  auto quiet = Sh("simulator", "exec sleep 30");
+  quiet.up_line = "up: domain";
+  auto gone = Sh("agent:1", "exit 0");
+  gone.up_line = "up: domain";
+  auto coordinator = Sh("coordinator", "exit 0");
+  coordinator.after_frame_path = true;
+  coordinator.exit_ends_run = true;
+  const auto start = std::chrono::steady_clock::now();
+  Supervisor s({quiet, gone, coordinator}, options);
+  EXPECT_EQ(s.Run(), kExitOk);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 10s);
+  EXPECT_EQ(cap.Count(cap.err,
+                      "[launch] coordinator: starting it although simulator did not say it is "
+                      "up within 300 ms"),
+            1);
+}
+
+// A run that ends before the frame's path is up never starts the children held back.
+TEST(Supervisor, AHeldNodeIsNeverStartedWhenTheRunEndsFirst) {
+  Captured cap;
+  auto sim = Sh("simulator", "echo 'bad config' >&2; exit 1");
+  sim.up_line = "up: domain";
+  sim.essential = true;
+  auto coordinator = Sh("coordinator", "echo 'coordinator ran'; exit 0");
+  coordinator.after_frame_path = true;
+  Supervisor s({sim, coordinator}, cap.Options());
+  EXPECT_EQ(s.Run(), kExitEssentialFailed);
+  EXPECT_EQ(cap.Count(cap.out, "[coordinator] coordinator ran"), 0);
+  EXPECT_TRUE(std::none_of(cap.err.begin(), cap.err.end(), [](const std::string& l) {
+    return l.rfind("[launch] coordinator: started", 0) == 0;
+  }));
+}
+
 }  // namespace
 }  // namespace brids::launcher

@@ -68,7 +68,8 @@ std::optional<SecurityFiles> SecurityFilesFor(const config::LoadedConfig& loaded
 
 namespace {
 std::string Xml(const config::Network& network, const std::optional<SecurityFiles>& security,
-                bool batch_writes, std::uint32_t domain_gain);
+                bool batch_writes, std::uint32_t domain_gain,
+                ParticipantIndex index = ParticipantIndex::kLowestFree);
 }  // namespace
 
 std::string CycloneXml(const config::Network& network, const std::optional<SecurityFiles>& security,
@@ -104,7 +105,8 @@ PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uin
 }
 
 std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
-                       const std::optional<SecurityFiles>& security, bool batch_writes) {
+                       const std::optional<SecurityFiles>& security, bool batch_writes,
+                       ParticipantIndex index) {
   config::Network network = config.runtime().network();
   // Unicast discovery sends every SPDP message to each index 0..MaxAutoParticipantIndex of every
   // peer, whether a participant has it or not: at 30 agents and Cyclone's 100 indices that was
@@ -114,12 +116,12 @@ std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
   const std::uint32_t headroom = network.has_max_participants() ? network.max_participants() : 0;
   const PortPlan plan = PlanPorts(ParticipantsFor(config), domain_id, headroom);
   network.set_max_participants(plan.max_participant_index + 1);
-  return Xml(network, security, batch_writes, plan.domain_gain);
+  return Xml(network, security, batch_writes, plan.domain_gain, index);
 }
 
 namespace {
 std::string Xml(const config::Network& network, const std::optional<SecurityFiles>& security,
-                bool batch_writes, std::uint32_t domain_gain) {
+                bool batch_writes, std::uint32_t domain_gain, ParticipantIndex index) {
   const bool loopback = network.profile() == config::Network::LOOPBACK;
   std::ostringstream xml;
   xml << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>";
@@ -140,7 +142,10 @@ std::string Xml(const config::Network& network, const std::optional<SecurityFile
     // for Ethernet).
     xml << "<MaxMessageSize>65500B</MaxMessageSize><FragmentSize>65000B</FragmentSize>";
   }
-  xml << "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+  xml << "</General><Discovery><ParticipantIndex>"
+      << (index == ParticipantIndex::kHighest ? std::to_string(network.max_participants() - 1)
+                                              : std::string("auto"))
+      << "</ParticipantIndex>"
       << "<MaxAutoParticipantIndex>" << (network.max_participants() - 1)
       << "</MaxAutoParticipantIndex>";
   if (domain_gain != PortPlan{}.domain_gain) {

@@ -83,8 +83,15 @@ PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uin
 // The XML for a node of 'config' in 'domain_id': runtime.network, sized by ParticipantsFor
 // and max_participants (MaxAutoParticipantIndex, and Ports/DomainGain when the default 250
 // does not fit).
+// 'index': which participant index the process takes. kLowestFree (every node): Cyclone's
+// "auto". kHighest: the plan's highest (MaxAutoParticipantIndex), for a measuring observer that
+// should be served last. Cyclone sends a sample to its readers in port order, i.e. index order on
+// one host (deploy/launcher/supervisor.hpp "Start order"); the plan's indices are handed out
+// lowest first, so the highest is free unless the machine is full.
+enum class ParticipantIndex { kLowestFree, kHighest };
 std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
                        const std::optional<SecurityFiles>& security = std::nullopt,
-                       bool batch_writes = false);
+                       bool batch_writes = false,
+                       ParticipantIndex index = ParticipantIndex::kLowestFree);
 
 }  // namespace brids::dds

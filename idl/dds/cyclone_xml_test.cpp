@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "idl/dds/entities.hpp"
 
@@ -119,6 +121,33 @@ TEST(CycloneXml, DeploymentSizeGrowsTheParticipantLimitAndThePortsPerDomain) {
     Domain d(10, big);
     Participant p(d, "cyclone-xml-test");
   });
+}
+
+// A measuring observer takes the plan's highest index (cyclone_xml.hpp ParticipantIndex): Cyclone
+// binds that index's data port (base + gain * domain + 11 + 2 i), seen in /proc/net/udp.
+TEST(CycloneXml, AnObserverCanTakeThePlansHighestParticipantIndex) {
+  const std::string xml = CycloneXml(Deployment(3), 10, std::nullopt, false,
+                                     ParticipantIndex::kHighest);
+  EXPECT_TRUE(Has(xml, "<ParticipantIndex>18</ParticipantIndex>")) << xml;
+  EXPECT_TRUE(Has(xml, "<MaxAutoParticipantIndex>18<")) << xml;
+  auto bound = [](std::uint32_t port) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, ":%04X ", port);
+    std::ifstream udp("/proc/net/udp");
+    for (std::string line; std::getline(udp, line);) {
+      // "  sl  local_address rem_address ...": the local address is the second field.
+      std::istringstream fields(line);
+      std::string sl, local;
+      fields >> sl >> local;
+      if ((local + " ").find(hex) != std::string::npos) return true;
+    }
+    return false;
+  };
+  const std::uint32_t port = kPortBase + 250 * 10 + 11 + 2 * 18;
+  ASSERT_FALSE(bound(port)) << "another process of domain 10 holds index 18";
+  Domain d(10, xml);
+  Participant p(d, "cyclone-xml-observer");
+  EXPECT_TRUE(bound(port)) << "index 18's data port " << port;
 }
 
 TEST(CycloneXml, LearnersPerMachineSizesTheIndicesForOneMachinesShare) {

@@ -248,7 +248,7 @@ int NodeMain(int argc, char** argv, const NodeHooks& hooks) {
       context.set_writer_label(AgentLabel(id->as<std::int32_t>()));
     }
     signals.Bind(&context);
-    log->info("up: domain {}, config {}", domain,
+    log->info("{} {}, config {}", kNodeUpLine, domain,
               flags.config_file.empty() ? "<defaults>" : flags.config_file);
     int status = 0;
     try {

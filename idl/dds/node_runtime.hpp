@@ -58,6 +58,10 @@ namespace brids::dds {
 // launcher that has just started RouDi has waited for it to be ready already).
 inline constexpr std::chrono::milliseconds kRouDiWait{2000};
 
+// The start of the info line a node logs once its DDS domain and participant exist ("up: domain
+// 58, config ..."): its participant index and ports are taken then. brids_launch waits for it
+// before it starts the nodes off the frame's path (deploy/launcher/supervisor.hpp "Start order").
+inline constexpr std::string_view kNodeUpLine = "up: domain";
 
 struct CommonFlags {
   std::string config_file;

@@ -199,7 +199,12 @@ int main(int argc, char** argv) {
   // launcher starts only later.
   brids::config::Config observer_config = cfg.config;
   observer_config.mutable_runtime()->mutable_network()->set_shared_memory(false);
-  brids::dds::Domain dds_domain(domain, brids::dds::CycloneXml(observer_config, domain));
+  // The highest participant index of the plan: the simulator sends each frame to its readers in
+  // index order, so the observer is served after the agents (and the coordinator) and is not on
+  // the chain it measures (deploy/launcher/supervisor.hpp "Start order").
+  brids::dds::Domain dds_domain(
+      domain, brids::dds::CycloneXml(observer_config, domain, std::nullopt, false,
+                                     brids::dds::ParticipantIndex::kHighest));
   brids::dds::Participant participant(dds_domain, "lockstep-bench");
   brids::dds::QosOptions deep;
   deep.history_depth = 1000;
