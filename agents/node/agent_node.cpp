@@ -8,6 +8,7 @@
 
 #include "agents/node/learning_wire.hpp"
 #include "agents/node/policy_file.hpp"
+#include "idl/dds/frame_poses.hpp"
 #include "idl/dds/sample_checks.hpp"
 
 namespace brids::agents {
@@ -34,14 +35,8 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
       learner_(ctx.loaded_config(), static_cast<std::uint32_t>(id_)),
       evaluating_(!PolicyOf(ctx, agent_id, policy_flag).empty()),
       goal_(ctx.config().world().goal().x_mm(), ctx.config().world().goal().y_mm()),
-      pose_screen_{agent_id, static_cast<std::int32_t>(ctx.config().episode().agents())},
-      pose_filter_{.mode = DDS_TOPIC_FILTER_SAMPLE_ARG,
-                   .f = {.sample_arg = &PoseScreen::Pass},
-                   .arg = &pose_screen_},
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       frames_(ctx.MakeReader(dds::kFrameTopic)),
-      poses_(ctx.participant(), dds::kPoseTopic, ctx.qos_options(),
-             learner_.states().teammate_bins() > 1 ? nullptr : &pose_filter_),
       merged_(ctx.MakeReader(dds::kMergedQTableTopic)),
       records_(ctx.MakeReader(dds::kEpisodeRecordTopic)),
       actions_(actions),
@@ -64,11 +59,10 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
   } else {
     waitset_.AttachData(frames_);
   }
-  // Not the poses. The simulator (or tracker) writes brids/frame after every pose of a frame,
-  // so the frame is the one wake-up per frame; waking on each of the N+1 poses cost every agent
-  // N+2 wake-ups and O(N^2) sample copies per frame (in real time at 30 agents and 50 Hz the
-  // simulator managed 5 frames/s instead of 50; tests/soak). Lockstep: a frame whose poses are
-  // not all in yet waits on the pose reader in Run(); real time: decisions take the newest.
+  // Not brids/pose: a frame carries its poses (wire schema 9), so the frame is the one sample
+  // and the one wake-up per frame. (Reading brids/pose as well cost every frame one more
+  // datagram from the simulator and one more receive here; waking on each of the N+1 poses cost
+  // every agent N+2 wake-ups a frame: tests/bench/README.md.)
   waitset_.AttachStatus(frames_);  // a frame writer (the simulator) dying wakes it
   waitset_.AttachData(merged_);
   waitset_.AttachData(records_);
@@ -85,13 +79,6 @@ AgentNode::AgentNode(dds::NodeContext& ctx, std::int32_t agent_id, const std::st
 }
 
 AgentNode::~AgentNode() { delivery_.Stop(); }
-
-bool AgentNode::PoseScreen::Pass(const void* sample, void* arg) {
-  const auto* p = static_cast<const brids_wire_Pose*>(sample);
-  const auto* self = static_cast<const PoseScreen*>(arg);
-  const bool teammate = p->entity_id >= 1 && p->entity_id <= self->robots && p->entity_id != self->id;
-  return !teammate;
-}
 
 bool AgentNode::CheckDuplicateId() {
   bool yield = false;
@@ -292,14 +279,22 @@ void AgentNode::BeginPending() {
   decided_ = decided_in_listener_ = 0;
 }
 
-void AgentNode::TakePoses() {
+bool AgentNode::TakePoses(const dds::Sample<wire::Frame>& s) {
+  const wire::Frame& f = s.data;
+  if (const std::string why = dds::FramePosesProblem(f); !why.empty()) {
+    ++rejected_;
+    ctx_.log().warn("rejected frame {} of episode {} (publication {:#x}): {} [{} rejected]",
+                    f.number, f.episode, s.info.publication, why, rejected_);
+    return false;
+  }
   auto newer = [](const std::optional<wire::Pose>& have, const wire::Pose& p) {
     return !have || p.episode > have->episode ||
            (p.episode == have->episode && p.frame >= have->frame);
   };
-  for (const auto& s : poses_.Take()) {
-    const wire::Pose& p = s.data;
-    if (!s.info.valid) continue;
+  const auto robots = static_cast<std::int32_t>(ctx_.config().episode().agents());
+  for (const wire::Pose& p : dds::CarriedPoses(f)) {
+    const bool teammate = p.entity_id >= 1 && p.entity_id <= robots && p.entity_id != id_;
+    if (teammate && !wants_teammates_) continue;  // not observed
     if (const std::string why =
             dds::PoseProblem(p, ctx_.config().world(), ctx_.config().episode().agents());
         !why.empty()) {
@@ -311,7 +306,6 @@ void AgentNode::TakePoses() {
       continue;
     }
     if (p.entity_id != id_ && p.entity_id != wire::kInsectEntityId) {
-      if (!wants_teammates_) continue;  // not observed
       const auto mate = teammates_.find(p.entity_id);
       if (mate == teammates_.end() || newer(mate->second, p)) teammates_[p.entity_id] = p;
       continue;
@@ -323,12 +317,12 @@ void AgentNode::TakePoses() {
       (robot ? robot_seen_ : insect_seen_) = dds::Clock::now();
     slot = p;
   }
+  return true;
 }
 
 std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
                                                     std::optional<std::uint32_t> frame,
                                                     std::uint32_t* frame_out) {
-  TakePoses();
   auto at = [&](const std::optional<wire::Pose>& p) {
     return p && p->episode == episode && (!frame || p->frame == *frame);
   };
@@ -336,9 +330,8 @@ std::optional<Observation> AgentNode::ObservationAt(std::uint32_t episode,
   if (frame_out) *frame_out = robot_pose_->frame;
   Observation o{Vec2(robot_pose_->x_mm, robot_pose_->y_mm),
                 Vec2(insect_pose_->x_mm, insect_pose_->y_mm), goal_};
-  // Teammates of the robot's own frame, in id order (the in-process runner's robot order): in
-  // lockstep the simulator writes every robot's pose before the insect's on one writer, so
-  // they are all in once the insect's is.
+  // Teammates of the robot's own frame, in id order (the in-process runner's robot order): the
+  // frame carries them all.
   for (const auto& [id, p] : teammates_) {
     if (p.episode == robot_pose_->episode && p.frame == robot_pose_->frame) {
       o.teammates.emplace_back(p.x_mm, p.y_mm);
@@ -486,7 +479,6 @@ bool AgentNode::PosesStale(dds::Clock::time_point now) {
 }
 
 void AgentNode::DropAttempt() {
-  poses_.Take();
   frames_.Take();
   robot_pose_.reset();
   insect_pose_.reset();
@@ -552,14 +544,10 @@ void AgentNode::LockstepFrame() {
         pending_frame_.reset();
         return;
       }
-      // Its poses were written before it: if they are not all in yet, they are on their way.
-      bool handled = HandleFrame(*pending_frame_);
-      for (const auto until = dds::In(1s);
-           !handled && !ctx_.StopRequested() && dds::Clock::now() < until;) {
-        poses_.WaitForData(dds::In(5ms));
-        handled = HandleFrame(*pending_frame_);
-      }
-      if (handled) pending_frame_.reset();
+      // It carried its poses (TakePoses). Without this robot's and the insect's (a bad pose, a
+      // rejected frame) there is nothing to act on yet: it stays pending, and the simulator
+      // publishes the frame again after a second without every action.
+      if (HandleFrame(*pending_frame_)) pending_frame_.reset();
       return;
     }
     case AgentPhaseMachine::OnFrame::kActionAgain:
@@ -616,10 +604,10 @@ void AgentNode::FrameStep() {
   TrackFrameWriters(frames);
   for (auto& s : frames) {
     if (!s.info.valid) continue;
+    TakePoses(s);  // a rejected frame is still a frame: its number, its end
     pending_frame_ = s.data;
     if (real_time_ && phase_.running() && s.data.episode == phase_.episode() &&
         !s.data.truncated && !s.data.terminated) {
-      TakePoses();  // a frame's poses come before it
       tally_.Frame(s.data.number, Unobserved(dds::Clock::now()));
     }
   }

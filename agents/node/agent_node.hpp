@@ -124,11 +124,14 @@ class AgentNode {
   void ReportOwed();
   // At this process's first episode, past episode 1: the table from its checkpoint.
   void ResumeFromCheckpoint(std::uint32_t episode);
+  // Takes the poses a frame carries (wire schema 9: Frame.poses) and keeps the newest of this
+  // robot and of the insect (and, with the teammate state, of the other robots). A frame whose
+  // poses do not match it (their count, episode, frame, one per entity) is rejected whole;
+  // a bad pose alone is rejected and the rest kept. Both are logged with the writer and
+  // counted. False when the frame was rejected.
+  bool TakePoses(const dds::Sample<wire::Frame>& frame);
   // Poses of this robot and the insect in 'episode' (at 'frame', or the latest of any frame);
   // 'frame_out' gets the robot pose's frame.
-  // Takes the poses that arrived since the last call and keeps the newest of this robot and of
-  // the insect (the only two this learner observes).
-  void TakePoses();
   std::optional<Observation> ObservationAt(std::uint32_t episode,
                                            std::optional<std::uint32_t> frame,
                                            std::uint32_t* frame_out = nullptr);
@@ -140,19 +143,8 @@ class AgentNode {
   bool evaluating_ = false;
   std::string policy_out_;  // "" = do not write
   Vec2 goal_;
-  // Without the teammate state a learner observes only its robot and the insect: the pose
-  // reader's topic filter drops the other robots' poses inside Cyclone (1 + N of every frame's
-  // poses reached every learner's reader, to be copied and thrown away: at 30 learners in one
-  // process 900 samples a frame). Any other entity id still comes through (and is rejected).
-  struct PoseScreen {
-    std::int32_t id;
-    std::int32_t robots;
-    static bool Pass(const void* sample, void* arg);
-  } pose_screen_;
-  dds_topic_filter pose_filter_{};
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Frame> frames_;
-  dds::Reader<wire::Pose> poses_;
   dds::Reader<wire::MergedQTable> merged_;
   dds::Reader<wire::EpisodeRecord> records_;
   ActionBatch& actions_;  // the process's brids/action writer (action_batch.hpp)

@@ -108,7 +108,7 @@ std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
                        const std::optional<SecurityFiles>& security, bool batch_writes,
                        ParticipantIndex index) {
   config::Network network = config.runtime().network();
-  // Unicast discovery sends every SPDP message to each index 0..MaxAutoParticipantIndex of every
+  // Unicast discovery sends every SPDP message to each index 0..MaxAutoParticipantIndex - 1 of every
   // peer, whether a participant has it or not: at 30 agents and Cyclone's 100 indices that was
   // ~130 packets per participant every lease period, 4 800 wake-ups a second across the nodes
   // (tests/bench/README.md). Indices are handed out lowest first, so a deployment's own nodes
@@ -143,8 +143,9 @@ std::string Xml(const config::Network& network, const std::optional<SecurityFile
     xml << "<MaxMessageSize>65500B</MaxMessageSize><FragmentSize>65000B</FragmentSize>";
   }
   xml << "</General><Discovery><ParticipantIndex>"
-      << (index == ParticipantIndex::kHighest ? std::to_string(network.max_participants() - 1)
-                                              : std::string("auto"))
+      << (index == ParticipantIndex::kHighest
+              ? std::to_string(std::max<std::uint32_t>(network.max_participants(), 2) - 2)
+              : std::string("auto"))
       << "</ParticipantIndex>"
       << "<MaxAutoParticipantIndex>" << (network.max_participants() - 1)
       << "</MaxAutoParticipantIndex>";

@@ -84,10 +84,15 @@ PortPlan PlanPorts(std::uint32_t participants, std::uint32_t domain_id, std::uin
 // and max_participants (MaxAutoParticipantIndex, and Ports/DomainGain when the default 250
 // does not fit).
 // 'index': which participant index the process takes. kLowestFree (every node): Cyclone's
-// "auto". kHighest: the plan's highest (MaxAutoParticipantIndex), for a measuring observer that
-// should be served last. Cyclone sends a sample to its readers in port order, i.e. index order on
-// one host (deploy/launcher/supervisor.hpp "Start order"); the plan's indices are handed out
-// lowest first, so the highest is free unless the machine is full.
+// "auto". kHighest: the highest one the peers' unicast discovery reaches, for a measuring
+// observer that should be served last. Cyclone sends a sample to its readers in port order,
+// i.e. index order on one host (deploy/launcher/supervisor.hpp "Start order"); indices are
+// handed out lowest first, so that one is free unless the machine is full. Cyclone 0.10 sends
+// SPDP to the indices 0 .. MaxAutoParticipantIndex - 1 of a peer only (a node's sendmsg
+// destinations under strace: 18 ports for MaxAutoParticipantIndex 18): a participant at
+// MaxAutoParticipantIndex itself is found only when its own periodic SPDP reaches the others,
+// seconds late (the bench's observer there missed episode 1 and, at 30 agents, every merged
+// table). So kHighest is MaxAutoParticipantIndex - 1.
 enum class ParticipantIndex { kLowestFree, kHighest };
 std::string CycloneXml(const config::Config& config, std::uint32_t domain_id,
                        const std::optional<SecurityFiles>& security = std::nullopt,

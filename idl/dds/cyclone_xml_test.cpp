@@ -123,12 +123,13 @@ TEST(CycloneXml, DeploymentSizeGrowsTheParticipantLimitAndThePortsPerDomain) {
   });
 }
 
-// A measuring observer takes the plan's highest index (cyclone_xml.hpp ParticipantIndex): Cyclone
-// binds that index's data port (base + gain * domain + 11 + 2 i), seen in /proc/net/udp.
-TEST(CycloneXml, AnObserverCanTakeThePlansHighestParticipantIndex) {
+// A measuring observer takes the highest index the peers' SPDP reaches (cyclone_xml.hpp
+// ParticipantIndex: MaxAutoParticipantIndex - 1): Cyclone binds that index's data port (base +
+// gain * domain + 11 + 2 i), seen in /proc/net/udp.
+TEST(CycloneXml, AnObserverCanTakeTheHighestParticipantIndexDiscoveryReaches) {
   const std::string xml = CycloneXml(Deployment(3), 10, std::nullopt, false,
                                      ParticipantIndex::kHighest);
-  EXPECT_TRUE(Has(xml, "<ParticipantIndex>18</ParticipantIndex>")) << xml;
+  EXPECT_TRUE(Has(xml, "<ParticipantIndex>17</ParticipantIndex>")) << xml;
   EXPECT_TRUE(Has(xml, "<MaxAutoParticipantIndex>18<")) << xml;
   auto bound = [](std::uint32_t port) {
     char hex[8];
@@ -143,11 +144,11 @@ TEST(CycloneXml, AnObserverCanTakeThePlansHighestParticipantIndex) {
     }
     return false;
   };
-  const std::uint32_t port = kPortBase + 250 * 10 + 11 + 2 * 18;
-  ASSERT_FALSE(bound(port)) << "another process of domain 10 holds index 18";
+  const std::uint32_t port = kPortBase + 250 * 10 + 11 + 2 * 17;
+  ASSERT_FALSE(bound(port)) << "another process of domain 10 holds index 17";
   Domain d(10, xml);
   Participant p(d, "cyclone-xml-observer");
-  EXPECT_TRUE(bound(port)) << "index 18's data port " << port;
+  EXPECT_TRUE(bound(port)) << "index 17's data port " << port;
 }
 
 TEST(CycloneXml, LearnersPerMachineSizesTheIndicesForOneMachinesShare) {

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "idl/dds/frame_poses.hpp"
 #include "idl/dds/sample_checks.hpp"
 #include "perception/node/pose_wire.hpp"
 #include "perception/tracker/annotate.hpp"
@@ -260,7 +261,7 @@ void TrackerNode::Publish(const FrameResult& result, std::uint32_t episode, std:
   f.episode = episode;
   f.number = frame;
   f.stamp_ns = stamp;
-  f.entity_count = static_cast<std::uint32_t>(last_poses_.size());
+  dds::CarryPoses(f, last_poses_);  // the frame carries them (wire schema 9)
   f.terminated = outcome.terminated;
   f.truncated = outcome.truncated;
   f.arrival_frame = outcome.arrival_frame;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "idl/core/random_stream.hpp"
+#include "idl/dds/frame_poses.hpp"
 #include "idl/dds/sample_checks.hpp"
 
 namespace brids::sim {
@@ -199,14 +200,14 @@ void SimulatorNode::WaitForAgentReaders() {
   // In lockstep the coordinator starts a run once it sees every agent's writers; this node's
   // endpoints may not have matched the agents' yet, and a volatile sample written before a
   // match never arrives (the frame would only be repeated a second later). So the run's first
-  // frame waits for the agents' action writers and pose and frame readers (and the
-  // coordinator's frame reader). A free run keeps its clock whoever is there: it waits for
-  // runtime.observers only.
+  // frame waits for the agents' action writers and frame readers (and the coordinator's frame
+  // reader); the agents read no brids/pose (a frame carries its poses), runtime.observers may.
+  // A free run keeps its clock whoever is there: it waits for runtime.observers only.
   if (awaited_readers_ || in_the_loop_) return;
   awaited_readers_ = true;
   const std::uint32_t agents = real_time_ ? 0 : agents_;
   if (!real_time_) AwaitOwnActionWriters();
-  ctx_.AwaitReaders(poses_, agents);
+  ctx_.AwaitReaders(poses_, 0);
   ctx_.AwaitReaders(*frames_, agents + (phase_.own() || real_time_ ? 0 : 1));
 }
 
@@ -259,6 +260,8 @@ bool SimulatorNode::HandleOperator(const std::vector<wire::OperatorCommand>& com
 void SimulatorNode::PublishFrame() {
   const WorldState& w = sim_.state();
   const std::int64_t stamp = dds::StampNowNs();
+  std::vector<wire::Pose> carried;  // the frame carries them (wire schema 9)
+  carried.reserve(w.robots.size() + 1);
   std::uint32_t published = 1;  // the insect
   for (std::size_t i = 0; i < w.robots.size(); ++i) {
     if (world_only_ && !emulated_[i]) continue;  // its emulator left: lost, not frozen
@@ -274,6 +277,7 @@ void SimulatorNode::PublishFrame() {
     p.stamp_ns = stamp;
     p.source = wire::PoseSource::kSim;
     poses_.Write(p);
+    carried.push_back(p);
   }
   wire::Pose insect;
   insect.entity_id = wire::kInsectEntityId;
@@ -285,7 +289,8 @@ void SimulatorNode::PublishFrame() {
   insect.frame = frame_;
   insect.stamp_ns = stamp;
   poses_.Write(insect);
-  poses_.Flush();            // before the frame: an agent acts when it has the frame's poses
+  carried.push_back(insect);
+  poses_.Flush();            // before the frame, as a frame has always come after its poses
   if (in_the_loop_) return;  // the tracker writes the frame
 
   const FrameOutcome outcome = tally_.Outcome();
@@ -293,7 +298,7 @@ void SimulatorNode::PublishFrame() {
   f.episode = phase_.episode();
   f.number = frame_;
   f.stamp_ns = stamp;
-  f.entity_count = published;  // the poses this frame carries
+  dds::CarryPoses(f, carried);  // entity_count: the `published` poses
   f.terminated = outcome.terminated;
   f.truncated = outcome.truncated;
   f.arrival_frame = outcome.arrival_frame;

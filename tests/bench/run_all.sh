@@ -146,10 +146,16 @@ done
 limit_layouts=${BRIDS_BENCH_LIMIT_LAYOUTS:-"3 0 waitset;3 3 listener;30 15 listener"}
 limit_domain=45
 IFS=';' read -ra limit_list <<<"$limit_layouts"
+# The 3-agent rows run 3 episodes of 3000 frames: the first ~1000 frames after the start are
+# 1.5-3x slower than the rest (the frame interval by 50-frame bucket: 110-175 us in the first
+# 0.2 s, 58-63 us after; not the learning, whose in-process run costs 3-13 us a frame, but the
+# processes' start), and ddsperf's round trip is taken over 6 s; 500-frame episodes would
+# measure mostly the start (tests/bench/README.md "2026-12-24: the frame's readers in order").
 for layout in "${limit_list[@]}"; do
   read -r n per del <<<"$layout"
   it=$iters ep=$eps
   if [[ $n -ge 30 && $quick != 1 ]]; then it=100 ep=6; fi
+  if [[ $n -lt 30 && $quick != 1 ]]; then it=3000 ep=3; fi
   procs=$n
   [[ $per -gt 0 ]] && procs=$(( (n + per - 1) / per ))
   log "lockstep at the limit, $n agents in $procs process(es), $del delivery ($it x $ep, domain $limit_domain)"

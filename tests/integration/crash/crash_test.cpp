@@ -704,7 +704,9 @@ TEST(Crash, AgentDeadBeforeItsFirstActionIsSteppedAround) {
   Observer obs(overrides);
   auto actions = DeepReader(obs, dds::kActionTopic);  // the agents' observer
   Process nodes(NodeArgv("brids_launch", kConfig, overrides), dir / "nodes.log", dir);
-  ASSERT_TRUE(nodes.WaitForLog("brids/pose: 3 of 4 readers matched", dds::In(60s))) << nodes.Log();
+  // The simulator's wait for runtime.observers' pose reader, which this observer has not: before
+  // frame 0 (agents read no brids/pose, a frame carries its poses), so before agent 2 acts.
+  ASSERT_TRUE(nodes.WaitForLog("brids/pose: 0 of 1 readers matched", dds::In(60s))) << nodes.Log();
   const pid_t agent2 = StartedPid(nodes.Log(), "agent:2", 1);
   ASSERT_GT(agent2, 0) << nodes.Log();
   ASSERT_EQ(::kill(agent2, SIGSTOP), 0);

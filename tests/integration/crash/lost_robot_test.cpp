@@ -17,6 +17,7 @@
 
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/frame_poses.hpp"
 #include "idl/dds/topics.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
@@ -62,15 +63,20 @@ class StandInPoseSource {
   }
 
  private:
-  void Pose(int entity, std::uint32_t episode, std::uint32_t frame) {
-    poses_.Write(StandInPose(entity, episode, frame));
-  }
+  // Frame 'number' of 'episode' after the poses of the robots 'visible' lets through and of the
+  // insect, carrying them (wire schema 9), as a tracker writes it.
   void Frame(std::uint32_t episode, std::uint32_t number, bool final) {
+    std::vector<wire::Pose> poses;
+    for (int robot = 1; robot <= 3; ++robot) {
+      if (visible_(episode, number, robot)) poses.push_back(StandInPose(robot, episode, number));
+    }
+    poses.push_back(StandInPose(wire::kInsectEntityId, episode, number));
+    for (const auto& p : poses) poses_.Write(p);
     wire::Frame f;
     f.episode = episode;
     f.number = number;
-    f.stamp_ns = dds::StampNowNs();
-    f.entity_count = 4;
+    f.stamp_ns = poses.back().stamp_ns;
+    dds::CarryPoses(f, poses);
     f.truncated = final;
     f.mean_insect_goal_distance_mm = 900.0;
     frames_.Write(f);
@@ -101,10 +107,6 @@ class StandInPoseSource {
       episode = c->episode;
       std::this_thread::sleep_for(50ms);  // the agents take the START
       for (std::uint32_t k = 0; k < kFrames && !stop_; ++k) {
-        for (int robot = 1; robot <= 3; ++robot) {
-          if (visible_(episode, k, robot)) Pose(robot, episode, k);
-        }
-        Pose(wire::kInsectEntityId, episode, k);
         Frame(episode, k, false);
         std::this_thread::sleep_for(kFramePeriod);
       }

@@ -15,6 +15,7 @@
 
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/frame_poses.hpp"
 #include "idl/dds/topics.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
@@ -219,7 +220,6 @@ TEST(Lockstep, AgentWritesItsActionAgainWhenItsFrameIsPublishedAgain) {
   const auto overrides = Overrides(107, {"episode.iterations=200"});
   Observer obs(config, overrides);
   dds::Writer<wire::EpisodeControl> control(obs.participant, dds::kEpisodeTopic);
-  dds::Writer<wire::Pose> poses(obs.participant, dds::kPoseTopic);
   dds::Writer<wire::Frame> frames(obs.participant, dds::kFrameTopic);
   dds::QosOptions deep;
   deep.history_depth = 1000;
@@ -229,7 +229,6 @@ TEST(Lockstep, AgentWritesItsActionAgainWhenItsFrameIsPublishedAgain) {
   argv.insert(argv.end(), {"--agent-id", "1"});
   Process agent(argv, dir / "agent.log", dir);
   ASSERT_TRUE(agent.WaitForLog("agent 1 ready", dds::In(30s))) << agent.Log();
-  ASSERT_TRUE(poses.WaitForReaders(1, dds::In(30s))) << agent.Log();
   ASSERT_TRUE(frames.WaitForReaders(1, dds::In(30s))) << agent.Log();
   ASSERT_TRUE(actions.WaitForWriters(1, dds::In(30s))) << agent.Log();
   ASSERT_TRUE(control.WaitForReaders(1, dds::In(30s))) << agent.Log();
@@ -239,16 +238,18 @@ TEST(Lockstep, AgentWritesItsActionAgainWhenItsFrameIsPublishedAgain) {
   start.agent_ids = {1};
   control.Write(start);
 
-  // Frame n of episode 1: the robot at 'robot', the insect still at (1000, 900).
+  // Frame n of episode 1, carrying its poses: the robot at (x, y), the insect still at
+  // (1000, 900).
   const auto publish = [&](std::uint32_t n, double x, double y, bool last = false) {
-    poses.Write({.entity_id = 1, .x_mm = x, .y_mm = y, .episode = 1, .frame = n});
-    poses.Write({.entity_id = wire::kInsectEntityId,
-                 .kind = wire::EntityKind::kInsect,
-                 .x_mm = 1000,
-                 .y_mm = 900,
-                 .episode = 1,
-                 .frame = n});
-    frames.Write({.episode = 1, .number = n, .entity_count = 2, .truncated = last});
+    wire::Frame f{.episode = 1, .number = n, .truncated = last};
+    dds::CarryPoses(f, {{.entity_id = 1, .x_mm = x, .y_mm = y, .episode = 1, .frame = n},
+                        {.entity_id = wire::kInsectEntityId,
+                         .kind = wire::EntityKind::kInsect,
+                         .x_mm = 1000,
+                         .y_mm = 900,
+                         .episode = 1,
+                         .frame = n}});
+    frames.Write(f);
   };
   std::vector<wire::Action> seen;
   const auto actions_of = [&](std::uint32_t frame, std::size_t count) {
@@ -385,7 +386,7 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   Observer obs(config, overrides);
   dds::Writer<wire::Action> actions(obs.participant, dds::kActionTopic);
   dds::Writer<wire::QTable> tables(obs.participant, dds::kQTableTopic);
-  dds::Writer<wire::Pose> poses(obs.participant, dds::kPoseTopic);
+  dds::Writer<wire::Frame> frames(obs.participant, dds::kFrameTopic);
 
   // The simulator alone first: the bad actions reach it before any agent owns an instance.
   Process sim(LaunchArgv(config, overrides, "simulator"), dir / "sim.log", dir);
@@ -419,14 +420,21 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   }
   EXPECT_GE(Count(agents.Log(), "duplicate agent id 2: another process"), 4u) << agents.Log();
   EXPECT_GE(Count(agents.Log(), "it was first, this process stops"), 4u) << agents.Log();
-  ASSERT_TRUE(poses.WaitForReaders(3, dds::In(30s)));
+  ASSERT_TRUE(frames.WaitForReaders(3, dds::In(30s)));
 
-  // Before the coordinator starts: a NaN pose of an entity nobody else writes (for frame 10 of
-  // episode 2), a Q-table of the wrong shape for episode 1 and one for an episode not begun.
+  // Before the coordinator starts: frames of an episode that never runs (99) from a writer that
+  // is not the simulator, one carrying a NaN pose of an entity nobody has, one whose poses do
+  // not match it; a Q-table of the wrong shape for episode 1 and one for an episode not begun.
   // Q-tables are latched: the coordinator gets them on matching this process's writer, and
   // takes them while it collects episode 1, before any agent's table of it (a lockstep
   // episode of 200 frames is over in ~0.1 s: written during it, they could land in episode 2).
-  poses.Write({.entity_id = 42, .x_mm = nan, .y_mm = 1.0, .episode = 2, .frame = 10});
+  wire::Frame stray{.episode = 99, .number = 10};
+  dds::CarryPoses(stray, {{.entity_id = 42, .x_mm = nan, .y_mm = 1.0, .episode = 99, .frame = 10}});
+  frames.Write(stray);
+  wire::Frame short_of_poses{.episode = 99, .number = 11};
+  dds::CarryPoses(short_of_poses, {{.entity_id = 1, .x_mm = 5, .y_mm = 5}});
+  short_of_poses.entity_count = 2;
+  frames.Write(short_of_poses);
   wire::QTable bad;
   bad.agent_id = 1;
   bad.episode = 1;
@@ -451,6 +459,10 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   EXPECT_TRUE(agents.WaitForLog("rejected pose of entity 42", dds::In(5s))) << agents.Log();
   EXPECT_NE(agents.Log().find("entity id not in this deployment (robots 1..3, the insect 0)"),
             std::string::npos)
+      << agents.Log();
+  EXPECT_TRUE(agents.WaitForLog(
+      "rejected frame 11 of episode 99 (publication 0x", dds::In(5s))) << agents.Log();
+  EXPECT_NE(agents.Log().find("it carries 1 poses but says entity_count 2"), std::string::npos)
       << agents.Log();
   EXPECT_EQ(Count(agents.Log(), "duplicate agent id 1"), 0u);
   EXPECT_EQ(Count(agents.Log(), "duplicate agent id 3"), 0u);

@@ -788,8 +788,8 @@ TEST(ReplayOldSchema, PosesOfSchema7AreRefusedNamingTheSchemaAndTheRestReplays) 
   const auto [refused, why] = replay({}, "all.log");
   EXPECT_EQ(refused, 2) << why;
   EXPECT_NE(why.find(file.string() + ": recorded with wire schema 7, where the beetle is entity "
-                                     "100 on brids/pose; this build (schema 8) takes it as "
-                                     "entity 0"),
+                                     "100 on brids/pose; this build (schema " +
+                     std::to_string(wire::kWireSchemaVersion) + ") takes it as entity 0"),
             std::string::npos)
       << why;
   const auto [ok, log] = replay({"--topics", "brids/frame"}, "frames.log");

@@ -15,6 +15,7 @@
 
 #include "idl/config/config_loader.hpp"
 #include "idl/dds/cyclone_xml.hpp"
+#include "idl/dds/frame_poses.hpp"
 #include "idl/dds/topics.hpp"
 #include "tests/integration/lockstep/lockstep_support.hpp"
 
@@ -60,14 +61,16 @@ class Bus {
   dds::Clock::time_point Frames(std::uint32_t episode, std::uint32_t first, std::uint32_t last,
                                 bool final) {
     for (std::uint32_t k = first; k <= last; ++k) {
+      std::vector<wire::Pose> poses;
       for (int entity : {1, 2, 3, wire::kInsectEntityId}) {
-        poses_.Write(StandInPose(entity, episode, k));
+        poses.push_back(StandInPose(entity, episode, k));
+        poses_.Write(poses.back());
       }
       wire::Frame f;
       f.episode = episode;
       f.number = k;
       f.stamp_ns = dds::StampNowNs();
-      f.entity_count = 4;
+      dds::CarryPoses(f, poses);  // a frame carries its poses (wire schema 9)
       f.truncated = final && k == last;
       f.mean_insect_goal_distance_mm = 900.0;
       frames_.Write(f);
