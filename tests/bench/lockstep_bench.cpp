@@ -18,9 +18,12 @@
 // printed as shared_memory=1. --deadline-s: give up on a run that has not completed (600 s).
 //
 // Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
-// frame 0, both stamped on the observer's receive thread); merge time = receipt of the episode's last brids/episode_stats -> receipt of the
-// brids/qtable_merged sample that completes every agent's merged table (the one shared
-// sample, or the last of the per-agent ones). Memory: the peak resident set (VmHWM) of every
+// frame 0, both stamped on the observer's receive thread); merge time = receipt of the
+// episode's last brids/episode_stats -> receipt of the brids/qtable_merged sample that
+// completes every agent's merged table (the one shared sample, or the last of the per-agent
+// ones), both stamped on the receive thread too (MergeStamps). The observer takes the highest
+// participant index discovery reaches, so every writer serves it after the nodes: its receipts
+// are no earlier than theirs. Memory: the peak resident set (VmHWM) of every
 // node process (the launcher's children), sampled every 100 ms while the run lasts. Prints one
 // line of key=value figures (medians over episodes; memory in KiB, the largest agent and each
 // other node). frame_median_us: the median interval between consecutive frames' receipts,
@@ -71,7 +74,7 @@ namespace fs = std::filesystem;
 using brids::dds::Clock;
 
 struct EpisodeTimes {
-  std::optional<Clock::time_point> first_frame, final_frame, last_stats, last_merged;
+  std::optional<Clock::time_point> first_frame, final_frame;
   std::uint32_t stats = 0, merged = 0, final_number = 0;
 };
 
@@ -132,6 +135,50 @@ struct FrameStamps {
         d.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
     }
     return Median(d);
+  }
+};
+
+// The merge's two ends, stamped on the observer's receive thread as the frames are: the
+// receipt of an episode's agents-th brids/episode_stats sample, and of the brids/qtable_merged
+// sample that completes every agent's merged table (the one shared sample, or the last of the
+// per-agent ones). Stamped by the main loop instead, they carried its wake-up: with the
+// observer served last and the next episode's frames on both cores, 40-50 ms at 30 agents
+// while the agents had their tables and the next episode ran (tests/bench/README.md).
+struct MergeStamps {
+  std::mutex mutex;
+  std::uint32_t agents = 0;
+  std::map<std::uint32_t, std::uint32_t> stats, merged;  // per episode
+  std::map<std::uint32_t, Clock::time_point> last_stats, last_merged;
+  static bool Stats(const void* sample, void* arg) {
+    const auto* s = static_cast<const brids_wire_EpisodeStats*>(sample);
+    auto* self = static_cast<MergeStamps*>(arg);
+    std::lock_guard lock(self->mutex);
+    if (++self->stats[s->episode] == self->agents) self->last_stats[s->episode] = Clock::now();
+    return true;
+  }
+  static bool Merged(const void* sample, void* arg) {
+    const auto* m = static_cast<const brids_wire_MergedQTable*>(sample);
+    auto* self = static_cast<MergeStamps*>(arg);
+    std::lock_guard lock(self->mutex);
+    const bool shared = m->target_agent_id == brids::wire::kSharedMergeTarget;
+    auto& n = self->merged[m->episode];
+    n += shared ? m->source_ids._length : 1;
+    if (n >= self->agents && self->last_merged.count(m->episode) == 0) {
+      self->last_merged[m->episode] = Clock::now();
+    }
+    return true;
+  }
+  // Receipt of the last statistics -> of the last merged table, per episode that has both.
+  std::vector<double> Seconds() {
+    std::lock_guard lock(mutex);
+    std::vector<double> out;
+    for (const auto& [episode, from] : last_stats) {
+      const auto to = last_merged.find(episode);
+      if (episode > 0 && to != last_merged.end() && to->second >= from) {
+        out.push_back(std::chrono::duration<double>(to->second - from).count());
+      }
+    }
+    return out;
   }
 };
 
@@ -215,10 +262,18 @@ int main(int argc, char** argv) {
   frame_filter.arg = &stamps;
   brids::dds::Reader<brids::wire::Frame> frames(participant, brids::dds::kFrameTopic, deep,
                                                 &frame_filter);
+  MergeStamps merge_stamps;
+  merge_stamps.agents = agents;
+  dds_topic_filter stats_filter{};
+  stats_filter.mode = DDS_TOPIC_FILTER_SAMPLE_ARG;
+  stats_filter.f.sample_arg = &MergeStamps::Stats;
+  stats_filter.arg = &merge_stamps;
+  dds_topic_filter merged_filter = stats_filter;
+  merged_filter.f.sample_arg = &MergeStamps::Merged;
   brids::dds::Reader<brids::wire::EpisodeStats> stats(participant, brids::dds::kEpisodeStatsTopic,
-                                                      deep);
+                                                      deep, &stats_filter);
   brids::dds::Reader<brids::wire::MergedQTable> merged(participant, brids::dds::kMergedQTableTopic,
-                                                       deep);
+                                                       deep, &merged_filter);
   brids::dds::WaitSet waitset(participant);
   waitset.AttachData(frames);
   waitset.AttachData(stats);
@@ -323,7 +378,7 @@ int main(int argc, char** argv) {
     for (const auto& s : stats.Take()) {
       if (!s.info.valid) continue;
       auto& t = times[s.data.episode];
-      if (++t.stats == agents) t.last_stats = now;
+      ++t.stats;
     }
     for (const auto& s : merged.Take()) {
       if (!s.info.valid) continue;
@@ -331,7 +386,6 @@ int main(int argc, char** argv) {
       // The shared table (one sample for all) is the merged table of each of its sources.
       const bool shared = s.data.target_agent_id == brids::wire::kSharedMergeTarget;
       t.merged += shared ? static_cast<std::uint32_t>(s.data.source_ids.size()) : 1;
-      if (t.merged >= agents && !t.last_merged) t.last_merged = now;
     }
   }
   for (auto& t : counting) t.join();
@@ -347,8 +401,8 @@ int main(int argc, char** argv) {
         span && t.final_number > 0 && span->second > span->first) {
       rates.push_back(t.final_number / Seconds(span->second - span->first));
     }
-    if (t.last_stats && t.last_merged) merges.push_back(Seconds(*t.last_merged - *t.last_stats));
   }
+  merges = merge_stamps.Seconds();
   sample_memory();
   const double rate = Median(rates);
   const auto first = times.find(1);
