@@ -17,7 +17,7 @@
 // Delivery (LOCKSTEP, runtime.delivery): WAITSET, its main thread wakes on each brids/frame
 // and acts; LISTENER, it decides and writes its action inside brids/frame's
 // on_data_available, on Cyclone's receive thread, and hands to its main thread only what may
-// wait (the run's first action, the final frame, a frame whose poses are not in yet); it logs
+// wait (the run's first action, the final frame, a frame it cannot act on); it logs
 // per episode how many actions it decided there (dds::StepDelivery). Its actions go on the
 // process's one brids/action writer (ActionBatch, action_batch.hpp: the actions of a frame that
 // the process's learners decide in the listener leave together); its statistics and table on
@@ -116,8 +116,8 @@ class AgentNode {
   void FrameStep();
   // Lockstep: what the pending frame calls for in this phase (AgentPhaseMachine::Frame). On the
   // receive thread (LISTENER) only what cannot wait: the run's first action (it waits for its
-  // readers), the final frame (it writes the checkpoint) and a frame whose poses are not all
-  // in yet are handed to the main thread.
+  // readers), the final frame (it writes the checkpoint) and a frame without this robot's or
+  // the insect's pose (it stays pending until written again) are handed to the main thread.
   void LockstepFrame();
   void SavePolicyFile();
   // Tells actions_ which lockstep episode this learner runs now (after every step).
