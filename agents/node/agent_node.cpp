@@ -292,9 +292,11 @@ bool AgentNode::TakePoses(const dds::Sample<wire::Frame>& s) {
            (p.episode == have->episode && p.frame >= have->frame);
   };
   const auto robots = static_cast<std::int32_t>(ctx_.config().episode().agents());
-  for (const wire::Pose& p : dds::CarriedPoses(f)) {
-    const bool teammate = p.entity_id >= 1 && p.entity_id <= robots && p.entity_id != id_;
-    if (teammate && !wants_teammates_) continue;  // not observed
+  for (std::size_t i = 0; i < f.pose_entity_ids.size(); ++i) {
+    const std::int32_t id = f.pose_entity_ids[i];
+    const bool teammate = id >= 1 && id <= robots && id != id_;
+    if (teammate && !wants_teammates_) continue;  // not observed: not even unpacked
+    const wire::Pose p = dds::CarriedPose(f, i);
     if (const std::string why =
             dds::PoseProblem(p, ctx_.config().world(), ctx_.config().episode().agents());
         !why.empty()) {

@@ -188,7 +188,10 @@ struct Supervisor::Impl {
 
   // Starts the held children once the frame's path is up (supervisor.hpp "Start order").
   void Release(Clock::time_point began) {
-    if (stopping) return;
+    if (stopping || std::none_of(children.begin(), children.end(),
+                                 [](const Child& c) { return c.held; })) {
+      return;
+    }
     std::string waiting;
     for (const auto& c : children) {
       if (!c.spec.up_line.empty() && !c.up && !c.done && c.pid > 0) {

@@ -6,22 +6,22 @@
 
 namespace brids::dds {
 
+void CarryPose(wire::Frame& f, const wire::Pose& p) {
+  f.pose_entity_ids.push_back(p.entity_id);
+  f.pose_x_mm.push_back(p.x_mm);
+  f.pose_y_mm.push_back(p.y_mm);
+  f.pose_theta_rad.push_back(p.theta_rad);
+  f.pose_quality.push_back(p.quality);
+  f.pose_source = p.source;
+  ++f.entity_count;
+}
+
 void CarryPoses(wire::Frame& f, const std::vector<wire::Pose>& poses) {
-  f.entity_count = static_cast<std::uint32_t>(poses.size());
-  f.pose_source = poses.empty() ? wire::PoseSource::kSim : poses.front().source;
-  for (auto* v : {&f.pose_x_mm, &f.pose_y_mm, &f.pose_theta_rad, &f.pose_quality}) {
-    v->clear();
-    v->reserve(poses.size());
-  }
+  f.entity_count = 0;
+  f.pose_source = wire::PoseSource::kSim;
+  for (auto* v : {&f.pose_x_mm, &f.pose_y_mm, &f.pose_theta_rad, &f.pose_quality}) v->clear();
   f.pose_entity_ids.clear();
-  f.pose_entity_ids.reserve(poses.size());
-  for (const wire::Pose& p : poses) {
-    f.pose_entity_ids.push_back(p.entity_id);
-    f.pose_x_mm.push_back(p.x_mm);
-    f.pose_y_mm.push_back(p.y_mm);
-    f.pose_theta_rad.push_back(p.theta_rad);
-    f.pose_quality.push_back(p.quality);
-  }
+  for (const wire::Pose& p : poses) CarryPose(f, p);
 }
 
 std::string FramePosesProblem(const wire::Frame& f) {
@@ -45,22 +45,26 @@ std::string FramePosesProblem(const wire::Frame& f) {
   return "";
 }
 
+wire::Pose CarriedPose(const wire::Frame& f, std::size_t i) {
+  wire::Pose p;
+  p.entity_id = f.pose_entity_ids[i];
+  p.kind = p.entity_id == wire::kInsectEntityId ? wire::EntityKind::kInsect
+                                                 : wire::EntityKind::kRobot;
+  p.x_mm = f.pose_x_mm[i];
+  p.y_mm = f.pose_y_mm[i];
+  p.theta_rad = f.pose_theta_rad[i];
+  p.episode = f.episode;
+  p.frame = f.number;
+  p.stamp_ns = f.stamp_ns;
+  p.source = f.pose_source;
+  p.quality = f.pose_quality[i];
+  return p;
+}
+
 std::vector<wire::Pose> CarriedPoses(const wire::Frame& f) {
-  std::vector<wire::Pose> out(f.pose_entity_ids.size());
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    wire::Pose& p = out[i];
-    p.entity_id = f.pose_entity_ids[i];
-    p.kind = p.entity_id == wire::kInsectEntityId ? wire::EntityKind::kInsect
-                                                   : wire::EntityKind::kRobot;
-    p.x_mm = f.pose_x_mm[i];
-    p.y_mm = f.pose_y_mm[i];
-    p.theta_rad = f.pose_theta_rad[i];
-    p.episode = f.episode;
-    p.frame = f.number;
-    p.stamp_ns = f.stamp_ns;
-    p.source = f.pose_source;
-    p.quality = f.pose_quality[i];
-  }
+  std::vector<wire::Pose> out;
+  out.reserve(f.pose_entity_ids.size());
+  for (std::size_t i = 0; i < f.pose_entity_ids.size(); ++i) out.push_back(CarriedPose(f, i));
   return out;
 }
 

@@ -11,8 +11,11 @@
 
 namespace brids::dds {
 
-// Sets f's pose arrays, pose_source and entity_count from 'poses' (all of f's episode and
-// number; the source of the first, kSim when there are none).
+// Appends 'p' (of f's episode and number) to f's pose arrays and counts it in entity_count;
+// pose_source becomes p's.
+void CarryPose(wire::Frame& f, const wire::Pose& p);
+// Sets f's pose arrays, pose_source and entity_count from 'poses' alone (pose_source kSim when
+// there are none).
 void CarryPoses(wire::Frame& f, const std::vector<wire::Pose>& poses);
 
 // Why f's pose arrays cannot be unpacked ("" when they can): their lengths differ from each
@@ -22,9 +25,11 @@ void CarryPoses(wire::Frame& f, const std::vector<wire::Pose>& poses);
 // (sample_checks.hpp).
 std::string FramePosesProblem(const wire::Frame& f);
 
-// The poses f carries, as its writer wrote them: of f's episode, number and stamp_ns, kind
-// INSECT for kInsectEntityId and ROBOT otherwise, source f.pose_source. Requires
-// FramePosesProblem(f) to be "".
+// Pose i of those f carries (i < f.pose_entity_ids.size()), as its writer wrote it: of f's
+// episode, number and stamp_ns, kind INSECT for kInsectEntityId and ROBOT otherwise, source
+// f.pose_source. Requires FramePosesProblem(f) to be "".
+wire::Pose CarriedPose(const wire::Frame& f, std::size_t i);
+// All of them, in order.
 std::vector<wire::Pose> CarriedPoses(const wire::Frame& f);
 
 }  // namespace brids::dds

@@ -260,12 +260,9 @@ bool SimulatorNode::HandleOperator(const std::vector<wire::OperatorCommand>& com
 void SimulatorNode::PublishFrame() {
   const WorldState& w = sim_.state();
   const std::int64_t stamp = dds::StampNowNs();
-  std::vector<wire::Pose> carried;  // the frame carries them (wire schema 9)
-  carried.reserve(w.robots.size() + 1);
-  std::uint32_t published = 1;  // the insect
+  wire::Frame f;  // carries the poses written for it (wire schema 9)
   for (std::size_t i = 0; i < w.robots.size(); ++i) {
     if (world_only_ && !emulated_[i]) continue;  // its emulator left: lost, not frozen
-    ++published;
     wire::Pose p;
     p.entity_id = static_cast<std::int32_t>(i + 1);
     p.kind = wire::EntityKind::kRobot;
@@ -277,7 +274,7 @@ void SimulatorNode::PublishFrame() {
     p.stamp_ns = stamp;
     p.source = wire::PoseSource::kSim;
     poses_.Write(p);
-    carried.push_back(p);
+    dds::CarryPose(f, p);
   }
   wire::Pose insect;
   insect.entity_id = wire::kInsectEntityId;
@@ -289,16 +286,14 @@ void SimulatorNode::PublishFrame() {
   insect.frame = frame_;
   insect.stamp_ns = stamp;
   poses_.Write(insect);
-  carried.push_back(insect);
+  dds::CarryPose(f, insect);
   poses_.Flush();            // before the frame, as a frame has always come after its poses
   if (in_the_loop_) return;  // the tracker writes the frame
 
   const FrameOutcome outcome = tally_.Outcome();
-  wire::Frame f;
   f.episode = phase_.episode();
   f.number = frame_;
   f.stamp_ns = stamp;
-  dds::CarryPoses(f, carried);  // entity_count: the `published` poses
   f.terminated = outcome.terminated;
   f.truncated = outcome.truncated;
   f.arrival_frame = outcome.arrival_frame;

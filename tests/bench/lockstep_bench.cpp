@@ -75,7 +75,7 @@ using brids::dds::Clock;
 
 struct EpisodeTimes {
   std::optional<Clock::time_point> first_frame, final_frame;
-  std::uint32_t stats = 0, merged = 0, final_number = 0;
+  std::uint32_t final_number = 0;
 };
 
 double Median(std::vector<double> v) {
@@ -167,6 +167,11 @@ struct MergeStamps {
       self->last_merged[m->episode] = Clock::now();
     }
     return true;
+  }
+  // Every agent's merged table of 'episode' is in.
+  bool Complete(std::uint32_t episode) {
+    std::lock_guard lock(mutex);
+    return last_merged.count(episode) > 0;
   }
   // Receipt of the last statistics -> of the last merged table, per episode that has both.
   std::vector<double> Seconds() {
@@ -315,7 +320,7 @@ int main(int argc, char** argv) {
     const auto it = times.find(episodes);
     // The final frame too: a main loop held up (a slow --count-command) can take the last
     // merged tables in the same pass as the frame 0 before them, the final frame still unread.
-    return it != times.end() && it->second.merged >= agents && it->second.final_frame;
+    return it != times.end() && merge_stamps.Complete(episodes) && it->second.final_frame;
   };
   std::optional<Clock::time_point> exited;
   std::map<pid_t, std::pair<std::string, long>> peak;  // per node process: kind, max VmHWM
@@ -375,18 +380,8 @@ int main(int argc, char** argv) {
         }
       }
     }
-    for (const auto& s : stats.Take()) {
-      if (!s.info.valid) continue;
-      auto& t = times[s.data.episode];
-      ++t.stats;
-    }
-    for (const auto& s : merged.Take()) {
-      if (!s.info.valid) continue;
-      auto& t = times[s.data.episode];
-      // The shared table (one sample for all) is the merged table of each of its sources.
-      const bool shared = s.data.target_agent_id == brids::wire::kSharedMergeTarget;
-      t.merged += shared ? static_cast<std::uint32_t>(s.data.source_ids.size()) : 1;
-    }
+    stats.Take();  // counted and stamped by MergeStamps, on the receive thread
+    merged.Take();
   }
   for (auto& t : counting) t.join();
   if (!done()) {
