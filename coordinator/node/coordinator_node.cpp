@@ -110,6 +110,7 @@ int CoordinatorNode::Run() {
         return End();
       case CoordinatorPhase::kFailed:
       case CoordinatorPhase::kStopped:
+        AwaitControlAcks();  // an ABORT just written reaches its readers
         return phase_.exit_code();
     }
   }
@@ -135,7 +136,7 @@ void CoordinatorNode::Start() {
   if (truth_) truth_writers_.Start(*truth_);
   WriteControl(n, wire::EpisodePhase::kStart, taking_part);
   const auto& rt = ctx_.config().runtime();
-  // The stall clock runs from here (the START acknowledged or 1 s gone).
+  // The stall clock runs from here (the START written; the previous control acknowledged).
   collection_.emplace(
       n, agents_, std::move(taking_part),
       EpisodeCollection::Timeouts{std::chrono::duration<double>(rt.collect_timeout_s()),
@@ -155,12 +156,26 @@ void CoordinatorNode::WriteControl(std::uint32_t episode, wire::EpisodePhase pha
   c.strategy = coordinator_.strategy().name();
   c.stamp_ns = dds::StampNowNs();
   for (std::uint32_t id : taking_part) c.agent_ids.push_back(static_cast<std::int32_t>(id));
+  // Keep-last 1 (what a late joiner gets): a control must not replace the one before it until
+  // every reader has that one. So the wait is for the previous control, before this one is
+  // written, and not after each write: Cyclone's readers acknowledge on the writer's periodic
+  // heartbeat, up to 100 ms after the write, and an episode of 30 agents x 100 frames is over
+  // by then. Waiting after the START kept the coordinator from collecting that episode, and
+  // from merging it, until then (tests/bench/README.md "2026-12-24: the START's
+  // acknowledgements"). END, the last one, is waited for at once: the node exits after it.
+  AwaitControlAcks();
   control_.Write(c);
-  // Keep-last 1 (what a late joiner gets): the next control must not replace this one before
-  // every reader has it.
+  unacked_control_ = episode;
+  if (phase == wire::EpisodePhase::kEnd) AwaitControlAcks();
+}
+
+void CoordinatorNode::AwaitControlAcks() {
+  if (!unacked_control_) return;
   if (!control_.WaitForAcks(dds::In(1s))) {
-    ctx_.log().warn("episode {} control: not every reader acknowledged it within 1 s", episode);
+    ctx_.log().warn("episode {} control: not every reader acknowledged it within 1 s",
+                    *unacked_control_);
   }
+  unacked_control_.reset();
 }
 
 bool CoordinatorNode::WaitForOperatorStart(std::uint32_t episode) {

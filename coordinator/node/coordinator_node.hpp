@@ -134,8 +134,10 @@ class CoordinatorNode {
   // false if stopped first or none came within runtime.start_timeout_s (one error line).
   bool WaitForSimulator(std::uint32_t episode);
   // START lists 'taking_part' (EpisodeControl.agent_ids); ABORT and END list no one.
+  // Each waits (1 s at most) for the acknowledgement of the control written before it.
   void WriteControl(std::uint32_t episode, wire::EpisodePhase phase,
                     const std::vector<std::uint32_t>& taking_part = {});
+  void AwaitControlAcks();
   void Publish(const EpisodeRecord& r, const std::vector<MergedTable>& merged);
   // Scores and merges the collected episode, checkpoints and publishes its record.
   void RecordEpisode();
@@ -167,6 +169,7 @@ class CoordinatorNode {
   std::uint32_t states_;
   std::uint32_t actions_;
   dds::Writer<wire::EpisodeControl> control_;
+  std::optional<std::uint32_t> unacked_control_;  // the episode of the last control written
   dds::Writer<wire::MergedQTable> merged_;
   dds::Writer<wire::EpisodeRecord> records_;
   // The frames the coordinator keeps (FrameThinning, a topic filter on frames_): final ones,
