@@ -61,23 +61,6 @@ TEST(FrameStallClock, StallsAtTheTimeoutAfterTheStartOrTheNewestFrame) {
   EXPECT_TRUE(f.Stalled(t0 + 4500ms));  // 2 s after frame 1
 }
 
-TEST(FrameThinning, KeepsFinalAndFirstFramesAndOneAPeriodOfTheRest) {
-  FrameThinning t(10ms);
-  EXPECT_TRUE(t.Keep(1, false, t0));                 // the first frame seen of episode 1
-  EXPECT_FALSE(t.Keep(1, false, t0 + 1ms));          // within the period
-  EXPECT_FALSE(t.Keep(1, false, t0 + 9999us));
-  EXPECT_TRUE(t.Keep(1, false, t0 + 10ms));          // a period after the last kept one
-  EXPECT_FALSE(t.Keep(1, false, t0 + 15ms));         // the period runs from the kept frame
-  EXPECT_TRUE(t.Keep(1, true, t0 + 16ms));           // a final frame, always
-  EXPECT_TRUE(t.Keep(1, true, t0 + 16ms));           // written again: still final
-  EXPECT_TRUE(t.Keep(2, false, t0 + 17ms));          // a new episode's first frame
-  EXPECT_FALSE(t.Keep(2, false, t0 + 18ms));
-  EXPECT_TRUE(t.Keep(1, false, t0 + 19ms));          // an older episode's frame again: kept
-  int kept = 0;                                      // a 5 kHz run for 1 s: ~100 kept
-  for (int i = 0; i < 5000; ++i) kept += t.Keep(3, false, t0 + 1s + i * 200us);
-  EXPECT_EQ(kept, 100);
-}
-
 TEST(FrameStallClock, NeverStallsWhileAnEStopIsEngagedAndRestartsOnItsRelease) {
   FrameStallClock s(2s, t0);
   s.Frame(0, t0);

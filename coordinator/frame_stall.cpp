@@ -27,15 +27,4 @@ bool FrameStallClock::Stalled(TimePoint now) const {
   return d && now >= *d;
 }
 
-bool FrameThinning::Keep(std::uint32_t episode, bool final,
-                         std::chrono::steady_clock::time_point now) {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  const bool keep = final || episode_ != episode || now - kept_ >= period_;
-  if (keep) {
-    episode_ = episode;
-    kept_ = now;
-  }
-  return keep;
-}
-
 }  // namespace brids::coordinator

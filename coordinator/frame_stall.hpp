@@ -11,7 +11,6 @@
 
 #include <chrono>
 #include <cstdint>
-#include <mutex>
 #include <optional>
 
 namespace brids::coordinator {
@@ -39,28 +38,6 @@ class FrameStallClock {
   TimePoint since_;  // the START, the newest frame or the release, whichever came last
   bool estopped_ = false;
   std::optional<std::uint32_t> newest_;
-};
-
-// Which frames the coordinator keeps. A lockstep run steps at several thousand frames a second
-// and the stall clock needs far fewer: the node sets this as a topic filter on its brids/frame
-// reader (it runs on Cyclone's receive thread), so its main thread wakes for a kept frame only.
-// Kept: every final frame (terminated or truncated: the episode's outcome), the first frame seen
-// of an episode, and otherwise the first frame to arrive 'period' or more after the last kept
-// one. The stall clock then lags the newest frame by less than 'period' (the node takes a tenth
-// of the stall timeout, at most 10 ms). Thread-safe; no DDS, no clock (the caller passes it).
-class FrameThinning {
- public:
-  explicit FrameThinning(std::chrono::nanoseconds period) : period_(period) {}
-
-  bool Keep(std::uint32_t episode, bool final, std::chrono::steady_clock::time_point now);
-
-  [[nodiscard]] std::chrono::nanoseconds period() const { return period_; }
-
- private:
-  std::chrono::nanoseconds period_;
-  std::mutex mutex_;  // Keep runs on Cyclone's threads
-  std::optional<std::uint32_t> episode_;
-  std::chrono::steady_clock::time_point kept_{};
 };
 
 }  // namespace brids::coordinator

@@ -41,13 +41,7 @@ CoordinatorNode::CoordinatorNode(dds::NodeContext& ctx, const Flags& flags)
       control_(ctx.MakeWriter(dds::kEpisodeTopic)),
       merged_(ctx.MakeWriter(dds::kMergedQTableTopic)),
       records_(ctx.MakeWriter(dds::kEpisodeRecordTopic)),
-      frame_thinning_(std::min<std::chrono::nanoseconds>(
-          10ms, std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(
-                    ctx.config().runtime().frame_stall_timeout_s() / 10)))),
-      frame_filter_{.mode = DDS_TOPIC_FILTER_SAMPLE_ARG,
-                    .f = {.sample_arg = &CoordinatorNode::KeepFrame},
-                    .arg = &frame_thinning_},
-      frames_(ctx.participant(), dds::kFrameTopic, ctx.qos_options(), &frame_filter_),
+      frames_(ctx.MakeReader(dds::kFrameSampledTopic)),
       // A few samples per agent: a bad or stale one (another writer's, for the agent's id)
       // arriving after the agent's own must not replace it before it is taken.
       stats_(ctx.MakeReader(dds::kEpisodeStatsTopic, kContributionDepth)),
@@ -195,12 +189,6 @@ bool CoordinatorNode::WaitForOperatorStart(std::uint32_t episode) {
     waitset_.Wait(dds::In(1s));
   }
   return false;
-}
-
-bool CoordinatorNode::KeepFrame(const void* sample, void* arg) {
-  const auto& f = *static_cast<const wire::Frame*>(sample);
-  return static_cast<FrameThinning*>(arg)->Keep(f.episode, f.terminated || f.truncated,
-                                                std::chrono::steady_clock::now());
 }
 
 bool CoordinatorNode::UnderWay(std::uint32_t episode) {
@@ -427,12 +415,12 @@ void CoordinatorNode::Collect() {
   switch (phase_.Collection(collected, c.stall().newest().has_value())) {
     case CoordinatorPhaseMachine::OnCollection::kFramesGone:
       ctx_.log().error(
-          "{}", lines::FramesGone(episode, std::string(dds::kFrameTopic.name),
+          "{}", lines::FramesGone(episode, std::string(dds::kFrameSampledTopic.name),
                                   ctx_.config().runtime().frame_stall_timeout_s(), FrameWriters()));
       return;
     case CoordinatorPhaseMachine::OnCollection::kRecord:
       if (collected == EpisodeCollection::Phase::kStalled) {
-        ctx_.log().warn("{}", lines::Stalled(episode, std::string(dds::kFrameTopic.name),
+        ctx_.log().warn("{}", lines::Stalled(episode, std::string(dds::kFrameSampledTopic.name),
                                              ctx_.config().runtime().frame_stall_timeout_s(),
                                              c.stall().newest(), FrameWriters()));
         WriteControl(episode, wire::EpisodePhase::kAbort);
@@ -582,7 +570,7 @@ bool CoordinatorNode::WaitForSimulator(std::uint32_t episode) {
                       episode);
       return true;
     }
-    const std::string topic(truth_up ? dds::kFrameTopic.name : dds::kTruthTopic.name);
+    const std::string topic(truth_up ? dds::kFrameSampledTopic.name : dds::kTruthTopic.name);
     if (dds::Clock::now() >= deadline) {
       ctx_.log().error("{}", lines::SimulatorNotBack(episode, timeout_s, topic));
       return false;

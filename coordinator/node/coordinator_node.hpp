@@ -172,11 +172,9 @@ class CoordinatorNode {
   std::optional<std::uint32_t> unacked_control_;  // the episode of the last control written
   dds::Writer<wire::MergedQTable> merged_;
   dds::Writer<wire::EpisodeRecord> records_;
-  // The frames the coordinator keeps (FrameThinning, a topic filter on frames_): final ones,
-  // an episode's first, one a tenth of the stall timeout (at most 10 ms) of the rest.
-  FrameThinning frame_thinning_;
-  dds_topic_filter frame_filter_{};
-  static bool KeepFrame(const void* sample, void* arg);
+  // brids/frame_sampled (idl/dds/frame_writer.hpp): an episode's first and final frames and
+  // about one a tenth of the stall timeout (at most 10 ms) of the rest; the coordinator is off
+  // the frame's path and reads no brids/frame.
   dds::Reader<wire::Frame> frames_;
   std::optional<dds::Reader<wire::Pose>> truth_;  // LOCKSTEP with perception in the loop
   dds::Reader<wire::EpisodeStats> stats_;

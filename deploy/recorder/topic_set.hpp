@@ -14,7 +14,7 @@ inline constexpr auto kAllTopics = std::make_tuple(
     dds::kPoseTopic, dds::kFrameTopic, dds::kTruthTopic, dds::kActionTopic, dds::kEStopTopic,
     dds::kEpisodeTopic, dds::kOperatorTopic, dds::kEpisodeStatsTopic, dds::kQTableTopic,
     dds::kMergedQTableTopic, dds::kEpisodeRecordTopic, dds::kTelemetryTopic, dds::kRobotTruthTopic,
-    dds::kPartialQTableTopic);
+    dds::kPartialQTableTopic, dds::kFrameSampledTopic);
 static_assert(std::tuple_size_v<decltype(kAllTopics)> == dds::kAllTopicNames.size(),
               "a topic was added to idl/dds/topics.hpp: add it to kAllTopics");
 

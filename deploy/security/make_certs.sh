@@ -63,7 +63,7 @@ fi
 [ -f "$ca_key" ] || { echo "error: $ca_key missing: cannot sign with an existing CA without its key" >&2; exit 2; }
 
 # access.txt -> "kind<TAB>publish<TAB>subscribe" lines, checked.
-TOPICS="pose frame truth action estop episode operator episode_stats qtable qtable_merged episode_record telemetry robot_truth qtable_partial"
+TOPICS="pose frame truth action estop episode operator episode_stats qtable qtable_merged episode_record telemetry robot_truth qtable_partial frame_sampled"
 parse_access() {
   local n=0
   while IFS= read -r line || [ -n "$line" ]; do

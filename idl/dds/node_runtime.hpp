@@ -136,13 +136,19 @@ class NodeContext {
   // readers (the nodes of the run that read it) plus runtime.observers (recorders, viewers
   // that must see the run from its first sample), for up to 10 s or a stop. A volatile sample
   // written earlier never reaches a reader that matches later. False (with a warning naming
-  // the topic) when they did not all come.
+  // the topic) when they did not all come. 'observers_read_it' false: a topic the observers do
+  // not read (brids/frame_sampled), 'deployment' readers only.
   template <WireType T>
-  bool AwaitReaders(const Writer<T>& writer, std::uint32_t deployment) const {
-    const std::uint32_t want = deployment + config().runtime().observers();
+  bool AwaitReaders(const Writer<T>& writer, std::uint32_t deployment,
+                    bool observers_read_it = true) const {
+    const std::uint32_t want =
+        deployment + (observers_read_it ? config().runtime().observers() : 0);
     if (PollUntilStopped([&] { return writer.Matched().current >= want; })) return true;
-    log().warn("{}: {} of {} readers matched (runtime.observers = {}); writing anyway",
-               writer.topic_name(), writer.Matched().current, want, config().runtime().observers());
+    log().warn("{}: {} of {} readers matched{}; writing anyway", writer.topic_name(),
+               writer.Matched().current, want,
+               observers_read_it
+                   ? " (runtime.observers = " + std::to_string(config().runtime().observers()) + ")"
+                   : std::string());
     return false;
   }
   // The same for a reader and the deployment's writers of its topic.

@@ -52,6 +52,7 @@ class ProbeNode {
     const std::string s = "brids-" + std::to_string(k);
     auto pose = context_.MakeWriter(kPoseTopic);
     auto frame = context_.MakeWriter(kFrameTopic);
+    auto frame_sampled = context_.MakeWriter(kFrameSampledTopic);
     auto truth = context_.MakeWriter(kTruthTopic);
     auto action =
         context_.MakeWriter(kActionTopic, flags_.action_strength >= 0 ? flags_.action_strength : k);
@@ -67,6 +68,7 @@ class ProbeNode {
       const auto deadline = In(std::chrono::seconds(10));
       const bool matched = pose.WaitForReaders(flags_.wait_readers, deadline) &&
                            frame.WaitForReaders(flags_.wait_readers, deadline) &&
+                           frame_sampled.WaitForReaders(flags_.wait_readers, deadline) &&
                            truth.WaitForReaders(flags_.wait_readers, deadline) &&
                            action.WaitForReaders(flags_.wait_readers, deadline) &&
                            op.WaitForReaders(flags_.wait_readers, deadline) &&
@@ -83,6 +85,7 @@ class ProbeNode {
       truth.Write({wire::kInsectEntityId, wire::EntityKind::kInsect, d, d, 0.5, ku, ku, k,
                    wire::PoseSource::kSim, 1});
       frame.Write({ku, ku + 1, k, 4, true, false});
+      frame_sampled.Write({ku, ku + 1, k, 4, true, false});
       action.Write({k, ku, ku, k % 8, d, d * 2, {true, false, true, false, true}, k});
       estop.Write({k, true, s, k});
       episode.Write({ku, wire::EpisodePhase::kEnd, 1000u + ku, s, k, {}});

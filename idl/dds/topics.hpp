@@ -20,6 +20,10 @@ struct TopicDef {
 
 inline constexpr TopicDef<wire::Pose> kPoseTopic{"brids/pose", QosProfile::kPose};
 inline constexpr TopicDef<wire::Frame> kFrameTopic{"brids/frame", QosProfile::kFrame};
+// The frames the nodes off the frame's path read (the coordinator): each episode's first and
+// final frames and about one a sampling period between them (idl/dds/frame_writer.hpp).
+inline constexpr TopicDef<wire::Frame> kFrameSampledTopic{"brids/frame_sampled",
+                                                          QosProfile::kFrame};
 inline constexpr TopicDef<wire::Pose> kTruthTopic{"brids/truth", QosProfile::kTruth};
 // The true pose of each emulated e-puck (brids_epuck_emulator), for the world-only simulator of
 // the "emulated real" deployment; not frame-ordered (episode and frame 0).
@@ -45,11 +49,11 @@ inline constexpr TopicDef<wire::Telemetry> kTelemetryTopic{"brids/telemetry",
                                                            QosProfile::kTelemetry};
 
 // Every topic name, for tools (recorder, independent readers, tests).
-inline constexpr std::array<std::string_view, 14> kAllTopicNames{
+inline constexpr std::array<std::string_view, 15> kAllTopicNames{
     kPoseTopic.name,         kFrameTopic.name,         kTruthTopic.name,
     kActionTopic.name,       kEStopTopic.name,         kEpisodeTopic.name,
     kOperatorTopic.name,     kEpisodeStatsTopic.name,  kQTableTopic.name,
     kMergedQTableTopic.name, kEpisodeRecordTopic.name, kTelemetryTopic.name,
-    kRobotTruthTopic.name,   kPartialQTableTopic.name};
+    kRobotTruthTopic.name,   kPartialQTableTopic.name, kFrameSampledTopic.name};
 
 }  // namespace brids::dds

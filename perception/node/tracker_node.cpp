@@ -63,7 +63,7 @@ TrackerNode::TrackerNode(dds::NodeContext& ctx, const Flags& flags)
       agents_(ctx.config().episode().agents()),
       insect_id_(static_cast<std::int32_t>(config_.beetle().entity_id())),
       poses_(ctx.MakeWriter(dds::kPoseTopic)),
-      frames_(ctx.MakeWriter(dds::kFrameTopic)),
+      frames_(ctx),
       control_(ctx.MakeReader(dds::kEpisodeTopic)),
       waitset_(ctx.MakeWaitSet()),
       tally_(sim::EpisodeTally::FromConfig(ctx.config())),
@@ -430,7 +430,7 @@ int TrackerNode::RunCamera() {
                   flags_.episode > 0 ? " as episode " + std::to_string(flags_.episode) : "");
   // Observers (recorders, viewers, tests) see the stream from its first frame.
   ctx_.AwaitReaders(poses_, 0);
-  ctx_.AwaitReaders(frames_, 0);
+  frames_.AwaitReaders(0, 0);
   if (flags_.episode > 0) {
     episode_ = flags_.episode;
     episode_running_ = true;

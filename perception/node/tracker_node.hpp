@@ -56,6 +56,7 @@
 #include <string>
 #include <vector>
 
+#include "idl/dds/frame_writer.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/topics.hpp"
 #include "perception/render/renderer.hpp"
@@ -135,7 +136,7 @@ class TrackerNode {
   std::uint32_t agents_;
   std::int32_t insect_id_;
   dds::Writer<wire::Pose> poses_;
-  dds::Writer<wire::Frame> frames_;
+  dds::FrameWriter frames_;  // brids/frame and brids/frame_sampled
   dds::Reader<wire::EpisodeControl> control_;
   std::optional<dds::Reader<wire::Pose>> truth_;
   dds::WaitSet waitset_;

@@ -80,10 +80,12 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
     tracker_frames_.emplace(ctx.MakeReader(dds::kFrameTopic));
     waitset_.AttachData(*tracker_frames_);
   } else {
-    frames_.emplace(ctx.MakeWriter(dds::kFrameTopic));
+    frames_.emplace(ctx);
   }
   if (delivery_.listening() && (!poses_.NeverThrottles() || (frames_ && !frames_->NeverThrottles()))) {
-    throw std::logic_error("brids/pose, brids/frame: a listener writes them, their writers must keep last");
+    throw std::logic_error(
+        "brids/pose, brids/frame, brids/frame_sampled: a listener writes them, their writers must "
+        "keep last");
   }
   if (world_only_) {
     if (!real_time_) {
@@ -200,15 +202,15 @@ void SimulatorNode::WaitForAgentReaders() {
   // In lockstep the coordinator starts a run once it sees every agent's writers; this node's
   // endpoints may not have matched the agents' yet, and a volatile sample written before a
   // match never arrives (the frame would only be repeated a second later). So the run's first
-  // frame waits for the agents' action writers and frame readers (and the coordinator's frame
-  // reader); the agents read no brids/pose (a frame carries its poses), runtime.observers may.
+  // frame waits for the agents' action writers and frame readers (and the coordinator's
+  // brids/frame_sampled reader); the agents read no brids/pose (a frame carries its poses), runtime.observers may.
   // A free run keeps its clock whoever is there: it waits for runtime.observers only.
   if (awaited_readers_ || in_the_loop_) return;
   awaited_readers_ = true;
   const std::uint32_t agents = real_time_ ? 0 : agents_;
   if (!real_time_) AwaitOwnActionWriters();
   ctx_.AwaitReaders(poses_, 0);
-  ctx_.AwaitReaders(*frames_, agents + (phase_.own() || real_time_ ? 0 : 1));
+  frames_->AwaitReaders(agents, phase_.own() || real_time_ ? 0 : 1);  // the coordinator's
 }
 
 void SimulatorNode::StopEpisode(const std::string& why) {
@@ -298,7 +300,7 @@ void SimulatorNode::PublishFrame() {
   f.truncated = outcome.truncated;
   f.arrival_frame = outcome.arrival_frame;
   f.mean_insect_goal_distance_mm = outcome.mean_insect_goal_distance_mm;
-  frames_->Write(f);  // (MakeWriter: sent at once)
+  frames_->Write(f);  // (sent at once: MakeWriter)
   if (f.terminated || f.truncated) {
     phase_.Ended(frame_);
     final_frame_ = f;

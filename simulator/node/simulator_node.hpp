@@ -84,6 +84,7 @@
 #include <vector>
 
 #include "idl/dds/estop.hpp"
+#include "idl/dds/frame_writer.hpp"
 #include "idl/dds/node_runtime.hpp"
 #include "idl/dds/step_delivery.hpp"
 #include "idl/dds/topics.hpp"
@@ -175,7 +176,7 @@ class SimulatorNode {
   dds::Reader<wire::Action> actions_;
   bool in_the_loop_;
   dds::Writer<wire::Pose> poses_;                   // brids/pose, or brids/truth in the loop
-  std::optional<dds::Writer<wire::Frame>> frames_;  // not in the loop
+  std::optional<dds::FrameWriter> frames_;  // brids/frame and brids/frame_sampled; not in the loop
   std::optional<dds::Reader<wire::Frame>> tracker_frames_;  // in the loop
   bool world_only_;
   std::optional<dds::Reader<wire::Pose>> robot_truth_;  // world-only

@@ -17,8 +17,10 @@
 // RouDi; idl/dds/shared_memory.hpp); this observer stays on UDP (it exists before RouDi does),
 // printed as shared_memory=1. --deadline-s: give up on a run that has not completed (600 s).
 //
-// Per episode: frame rate = iterations / (receipt of the final brids/frame - receipt of
-// frame 0, both stamped on the observer's receive thread); merge time = receipt of the
+// The observer reads brids/frame_sampled, as the coordinator does (idl/dds/frame_writer.hpp):
+// each episode's first and final frames and about one every 10 ms, so it costs the frame's
+// writer no datagram a frame. Per episode: frame rate = the final frame's number / (receipt of
+// the final frame - receipt of frame 0, both stamped on the observer's receive thread); merge time = receipt of the
 // episode's last brids/episode_stats -> receipt of the brids/qtable_merged sample that
 // completes every agent's merged table (the one shared sample, or the last of the per-agent
 // ones), both stamped on the receive thread too (MergeStamps). The observer takes the highest
@@ -26,12 +28,12 @@
 // are no earlier than theirs. Memory: the peak resident set (VmHWM) of every
 // node process (the launcher's children), sampled every 100 ms while the run lasts. Prints one
 // line of key=value figures (medians over episodes; memory in KiB, the largest agent and each
-// other node). frame_median_us: the median interval between consecutive frames' receipts,
-// stamped by a topic filter on the observer's receive thread, which hands only frame 0 and the
-// final frames to the observer's loop (so the observer adds no wake-up per frame to the run it
-// measures); it is the figure to hold against ddsperf's median round trip, the period (a mean)
-// against its mean. wakeups_per_frame, cpu_us_per_frame: from frame 0 of episode 2 to the last
-// final frame, the voluntary context switches (a thread blocked, then woken) and CPU time of
+// other node). frame_median_us: the median over consecutive sampled frames of an episode of
+// (interval between their receipts / frames between them), stamped by a topic filter on the
+// observer's receive thread, which hands only frame 0 and the final frames to the observer's
+// loop: the median period of ~10 ms windows, the figure to hold against ddsperf's median round
+// trip, the period (a mean) against its mean. wakeups_per_frame, cpu_us_per_frame: from frame 0
+// of episode 2 to the last final frame (the frames stepped between, by their numbers), the voluntary context switches (a thread blocked, then woken) and CPU time of
 // every thread of every node process and of this observer, per frame (/proc/<pid>/task/*:
 // status, schedstat): what the levers change, nearly independent of the machine's other load
 // (merges between episodes are included: a few dozen wake-ups each). start_s: from starting the
@@ -125,14 +127,15 @@ struct FrameStamps {
     if (!first || !final) return std::nullopt;
     return std::pair{*first, *final};
   }
+  // The median over consecutive sampled frames of an episode of (interval / frames between).
   double MedianIntervalUs() {
     std::lock_guard lock(mutex);
     std::vector<double> d;
     for (std::size_t i = 1; i < at.size(); ++i) {
       const auto& [e0, n0, t0] = at[i - 1];
       const auto& [e1, n1, t1] = at[i];
-      if (e0 == e1 && n1 == n0 + 1)
-        d.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      if (e0 == e1 && n1 > n0)
+        d.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / (n1 - n0));
     }
     return Median(d);
   }
@@ -265,7 +268,7 @@ int main(int argc, char** argv) {
   frame_filter.mode = DDS_TOPIC_FILTER_SAMPLE_ARG;
   frame_filter.f.sample_arg = &FrameStamps::Screen;
   frame_filter.arg = &stamps;
-  brids::dds::Reader<brids::wire::Frame> frames(participant, brids::dds::kFrameTopic, deep,
+  brids::dds::Reader<brids::wire::Frame> frames(participant, brids::dds::kFrameSampledTopic, deep,
                                                 &frame_filter);
   MergeStamps merge_stamps;
   merge_stamps.agents = agents;
@@ -344,15 +347,11 @@ int main(int argc, char** argv) {
     }
     return brids::bench::UsageOf(pids);
   };
-  std::optional<std::pair<TaskUsage, std::size_t>> usage_from, usage_to;  // and frames stamped
+  std::optional<TaskUsage> usage_from, usage_to;
   // --count-command at the same two points, each on its own thread: the command (ip netns exec
   // four times) takes ~0.1 s, which must not hold up this loop's samples.
   std::vector<long long> count_from, count_to;
   std::vector<std::thread> counting;
-  auto stamped = [&] {
-    std::lock_guard lock(stamps.mutex);
-    return stamps.at.size();
-  };
   auto last_sample = Clock::now() - 1s;
   while (!done() && Clock::now() < deadline) {
     if (Clock::now() - last_sample > 100ms) {
@@ -368,14 +367,14 @@ int main(int argc, char** argv) {
       auto& t = times[s.data.episode];
       if (s.data.number == 0 && !t.first_frame) t.first_frame = now;
       if (s.data.number == 0 && s.data.episode == 2 && !usage_from) {
-        usage_from.emplace(usage(), stamped());
+        usage_from.emplace(usage());
         counting.emplace_back([&] { count_from = CountOf(count_command); });
       }
       if (s.data.truncated || s.data.terminated) {
         t.final_frame = now;
         t.final_number = s.data.number;
         if (s.data.episode == episodes && usage_from) {
-          usage_to.emplace(usage(), stamped());
+          usage_to.emplace(usage());
           counting.emplace_back([&] { count_to = CountOf(count_command); });
         }
       }
@@ -404,22 +403,24 @@ int main(int argc, char** argv) {
   const double start_s = first != times.end() && first->second.first_frame
                              ? Seconds(*first->second.first_frame - launched)
                              : 0.0;
-  auto per_frame = [&](double TaskUsage::*what) {
-    if (!usage_from || !usage_to || usage_to->second <= usage_from->second) return 0.0;
-    return (usage_to->first.*what - usage_from->first.*what) /
-           static_cast<double>(usage_to->second - usage_from->second);
-  };
   std::uint32_t total_frames = 0;
-  for (const auto& [episode, t] : times) total_frames += t.final_number + 1;
+  std::uint32_t measured_frames = 0;  // stepped from frame 0 of episode 2 to the last final one
+  for (const auto& [episode, t] : times) {
+    total_frames += t.final_number + 1;
+    if (episode >= 2) measured_frames += t.final_number + (episode == 2 ? 0 : 1);
+  }
+  auto per_frame = [&](double TaskUsage::*what) {
+    if (!usage_from || !usage_to || measured_frames == 0) return 0.0;
+    return (*usage_to.*what - *usage_from.*what) / static_cast<double>(measured_frames);
+  };
   std::map<std::string, long> memory;  // node kind -> peak KiB (agents: the largest)
   for (const auto& [pid, p] : peak) memory[p.first] = std::max(memory[p.first], p.second);
   std::string memory_text;
   for (const auto& [kind, kib] : memory)
     memory_text += " rss_" + kind + "_kib=" + std::to_string(kib);
-  if (!count_from.empty() && count_to.size() == count_from.size() && usage_from && usage_to &&
-      usage_to->second > usage_from->second) {
-    const double per = static_cast<double>(count_to[0] - count_from[0]) /
-                       static_cast<double>(usage_to->second - usage_from->second);
+  if (!count_from.empty() && count_to.size() == count_from.size() && measured_frames > 0) {
+    const double per =
+        static_cast<double>(count_to[0] - count_from[0]) / static_cast<double>(measured_frames);
     memory_text += " count_per_frame=" + std::to_string(per) + " count_deltas=";
     for (std::size_t i = 0; i < count_from.size(); ++i) {
       memory_text += (i > 0 ? "," : "") + std::to_string(count_to[i] - count_from[i]);

@@ -47,6 +47,7 @@ class StandInPoseSource {
   StandInPoseSource(const dds::Participant& p, Visible visible)
       : poses_(p, dds::kPoseTopic),
         frames_(p, dds::kFrameTopic),
+        sampled_(p, dds::kFrameSampledTopic),
         control_(p, dds::kEpisodeTopic, ObserverQos(16)),
         actions_(p, dds::kActionTopic, ObserverQos(1000)),
         visible_(std::move(visible)),
@@ -80,6 +81,7 @@ class StandInPoseSource {
     f.truncated = final;
     f.mean_insect_goal_distance_mm = 900.0;
     frames_.Write(f);
+    sampled_.Write(f);  // kFramePeriod apart: each is sampled (idl/dds/frame_writer.hpp)
   }
   // The newest START (its episode) or END (0 for none), taken.
   std::optional<wire::EpisodeControl> Control() {
@@ -119,6 +121,7 @@ class StandInPoseSource {
 
   dds::Writer<wire::Pose> poses_;
   dds::Writer<wire::Frame> frames_;
+  dds::Writer<wire::Frame> sampled_;
   dds::Reader<wire::EpisodeControl> control_;
   dds::Reader<wire::Action> actions_;
   Visible visible_;

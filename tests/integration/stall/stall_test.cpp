@@ -50,6 +50,7 @@ class Bus {
         participant_(domain_, "stand-in-frame-writer"),
         poses_(participant_, dds::kPoseTopic),
         frames_(participant_, dds::kFrameTopic),
+        sampled_(participant_, dds::kFrameSampledTopic),
         estops_(participant_, dds::kEStopTopic),
         operator_(participant_, dds::kOperatorTopic),
         control_(participant_, dds::kEpisodeTopic, ObserverQos(16)),
@@ -74,6 +75,7 @@ class Bus {
       f.truncated = final && k == last;
       f.mean_insect_goal_distance_mm = 900.0;
       frames_.Write(f);
+      sampled_.Write(f);  // 50 ms apart: each is sampled (idl/dds/frame_writer.hpp)
       if (k < last) std::this_thread::sleep_for(50ms);
       Poll();
     }
@@ -132,6 +134,7 @@ class Bus {
   dds::Participant participant_;
   dds::Writer<wire::Pose> poses_;
   dds::Writer<wire::Frame> frames_;
+  dds::Writer<wire::Frame> sampled_;
   dds::Writer<wire::EStop> estops_;
   dds::Writer<wire::OperatorCommand> operator_;
   dds::Reader<wire::EpisodeControl> control_;
@@ -175,8 +178,8 @@ const std::string kStalledReason =
     "runtime.frame_stall_timeout_s), so no one is scored";
 
 // Episode 1: frames 0..9, then the writer falls silent and stays on the bus. The coordinator
-// ends the episode 2 s (+ at most 1.5 s) after frame 9 with one line naming brids/frame and the
-// writer, writes ABORT 1, records it with agents 1..3 absent for the stall, and starts episode
+// ends the episode 2 s (+ at most 1.5 s) after frame 9 with one line naming the topic it reads
+// (brids/frame_sampled) and the writer, writes ABORT 1, records it with agents 1..3 absent for the stall, and starts episode
 // 2, which runs to its final frame with every agent scored (the agents moved on after the
 // ABORT); the run completes and the coordinator exits 0. Before the stall deadline existed it
 // waited for episode 1's final frame for ever (this test's deadline failed).
@@ -211,7 +214,7 @@ TEST(Stall, AStalledFrameWriterEndsTheEpisodeAtTheDeadlineAndTheRunGoesOn) {
   EXPECT_EQ(Count(log, "stalled: no new frame"), 1u) << log;
   EXPECT_EQ(Count(log, "is recorded without agent"), 0u) << log;
   EXPECT_EQ(Count(log,
-                  "Episode 1 stalled: no new frame on brids/frame for 2.0 s "
+                  "Episode 1 stalled: no new frame on brids/frame_sampled for 2.0 s "
                   "(runtime.frame_stall_timeout_s) after frame 9 while its writer (the simulator "
                   "or tracker, publication 0x"),
             1u)
@@ -237,7 +240,7 @@ TEST(Stall, AFrameWriterSilentForGoodEndsTheRunWithExit1) {
   const std::string log = run.coordinator.Log();
   EXPECT_EQ(Count(log,
                   "Episode 2 stalled before its first frame, right after episode 1 stalled: "
-                  "brids/frame's writer (the simulator or tracker, publication 0x"),
+                  "brids/frame_sampled's writer (the simulator or tracker, publication 0x"),
             1u)
       << log;
   EXPECT_EQ(Count(log, "so the frame source is gone for good and the coordinator exits."), 1u)
