@@ -68,7 +68,8 @@ TEST(FrameWriter, EveryFrameOnTheFrameTopicTheSampledOnesOnTheOther) {
   ASSERT_EQ(all.size(), 402u);
   EXPECT_EQ(all.front(), std::make_pair(1u, 0u));
   EXPECT_EQ(all.back(), std::make_pair(2u, 200u));
-  const std::vector<std::pair<std::uint32_t, std::uint32_t>> want{{1, 0}, {1, 200}, {2, 0}, {2, 200}};
+  const std::vector<std::pair<std::uint32_t, std::uint32_t>> want{
+      {1, 0}, {1, 200}, {2, 0}, {2, 200}};
   EXPECT_EQ(kept, want);
 }
 

@@ -203,8 +203,8 @@ void SimulatorNode::WaitForAgentReaders() {
   // endpoints may not have matched the agents' yet, and a volatile sample written before a
   // match never arrives (the frame would only be repeated a second later). So the run's first
   // frame waits for the agents' action writers and frame readers (and the coordinator's
-  // brids/frame_sampled reader); the agents read no brids/pose (a frame carries its poses), runtime.observers may.
-  // A free run keeps its clock whoever is there: it waits for runtime.observers only.
+  // brids/frame_sampled reader); the agents read no brids/pose (a frame carries its poses),
+  // runtime.observers may. A free run keeps its clock whoever is there: it waits for runtime.observers only.
   if (awaited_readers_ || in_the_loop_) return;
   awaited_readers_ = true;
   const std::uint32_t agents = real_time_ ? 0 : agents_;

@@ -17,34 +17,33 @@
 // RouDi; idl/dds/shared_memory.hpp); this observer stays on UDP (it exists before RouDi does),
 // printed as shared_memory=1. --deadline-s: give up on a run that has not completed (600 s).
 //
-// The observer reads brids/frame_sampled, as the coordinator does (idl/dds/frame_writer.hpp):
-// each episode's first and final frames and about one every 10 ms, so it costs the frame's
-// writer no datagram a frame. Per episode: frame rate = the final frame's number / (receipt of
-// the final frame - receipt of frame 0, both stamped on the observer's receive thread); merge time = receipt of the
-// episode's last brids/episode_stats -> receipt of the brids/qtable_merged sample that
-// completes every agent's merged table (the one shared sample, or the last of the per-agent
-// ones), both stamped on the receive thread too (MergeStamps). The observer takes the highest
-// participant index discovery reaches, so every writer serves it after the nodes: its receipts
-// are no earlier than theirs. Memory: the peak resident set (VmHWM) of every
-// node process (the launcher's children), sampled every 100 ms while the run lasts. Prints one
-// line of key=value figures (medians over episodes; memory in KiB, the largest agent and each
-// other node). frame_median_us: the median over consecutive sampled frames of an episode of
-// (interval between their receipts / frames between them), stamped by a topic filter on the
-// observer's receive thread, which hands only frame 0 and the final frames to the observer's
-// loop: the median period of ~10 ms windows, the figure to hold against ddsperf's median round
-// trip, the period (a mean) against its mean. wakeups_per_frame, cpu_us_per_frame: from frame 0
-// of episode 2 to the last final frame (the frames stepped between, by their numbers), the voluntary context switches (a thread blocked, then woken) and CPU time of
-// every thread of every node process and of this observer, per frame (/proc/<pid>/task/*:
-// status, schedstat): what the levers change, nearly independent of the machine's other load
-// (merges between episodes are included: a few dozen wake-ups each). start_s: from starting the
-// launcher(s) to frame 0 of episode 1 (every participant discovered and matched, the coordinator's
-// START through).
-// --count-command CMD (tests/bench/netns_bench.sh): a shell command printing integers (counters:
-// packets, bytes); run at the same two points as the wake-up count, it gives count_per_frame =
-// the first one's increase / the frames stamped in between (steady-state frames, start-up
-// discovery excluded) and count_deltas = every one's increase (comma-separated).
-// --machine (repeatable; root): instead of one brids_launch on this host, one per network
-// namespace NETNS, run as `ip netns exec NETNS brids_launch ... --set
+// The observer reads brids/frame_sampled, as the coordinator does (idl/dds/frame_writer.hpp): each
+// episode's first and final frames and about one every 10 ms, so it costs the frame's writer no
+// datagram a frame. Per episode: frame rate = the final frame's number / (receipt of the final
+// frame - receipt of frame 0, both stamped on the observer's receive thread); merge time = receipt
+// of the episode's last brids/episode_stats -> receipt of the brids/qtable_merged sample that
+// completes every agent's merged table (the one shared sample, or the last of the per-agent ones),
+// both stamped on the receive thread too (MergeStamps). The observer takes the highest participant
+// index discovery reaches, so every writer serves it after the nodes: its receipts are no earlier
+// than theirs. Memory: the peak resident set (VmHWM) of every node process (the launcher's
+// children), sampled every 100 ms while the run lasts. Prints one line of key=value figures
+// (medians over episodes; memory in KiB, the largest agent and each other node). frame_median_us:
+// the median over consecutive sampled frames of an episode of (interval between their receipts /
+// frames between them), stamped by a topic filter on the observer's receive thread, which hands
+// only frame 0 and the final frames to the observer's loop: the median period of ~10 ms windows,
+// the figure to hold against ddsperf's median round trip, the period (a mean) against its mean.
+// wakeups_per_frame, cpu_us_per_frame: from frame 0 of episode 2 to the last final frame (the
+// frames stepped between, by their numbers), the voluntary context switches (a thread blocked, then
+// woken) and CPU time of every thread of every node process and of this observer, per frame
+// (/proc/<pid>/task/*: status, schedstat): what the levers change, nearly independent of the
+// machine's other load (merges between episodes are included: a few dozen wake-ups each). start_s:
+// from starting the launcher(s) to frame 0 of episode 1 (every participant discovered and matched,
+// the coordinator's START through). --count-command CMD (tests/bench/netns_bench.sh): a shell
+// command printing integers (counters: packets, bytes); run at the same two points as the wake-up
+// count, it gives count_per_frame = the first one's increase / the frames stepped in between
+// (steady-state frames, start-up discovery excluded) and count_deltas = every one's increase
+// (comma-separated). --machine (repeatable; root): instead of one brids_launch on this host, one
+// per network namespace NETNS, run as `ip netns exec NETNS brids_launch ... --set
 // runtime.network.interface=ADDRESS --only ONLY` (tests/bench/netns_bench.sh sets them up; this
 // program then runs in the first machine's namespace).
 #include <unistd.h>

@@ -94,7 +94,10 @@ while read -r line; do
     "$goal" "$met"
 done < <(grep -E '^BENCH merge .*strategy=score_weighted' "$out/merge.txt")
 
-# 5. Lockstep over DDS: simulator + N agents + coordinator, frame rate, merge time, memory.
+# 5. Lockstep over DDS: simulator + N agents + coordinator, frame rate, merge time, memory, in
+# the main job's layout (sim_local.pbtxt's launch list: one learner a process). The goals of
+# issue 19 are judged in 5a, on the layout its levers give (learners several a process,
+# listener delivery); these rows are the layout most runs use, for comparison.
 domain=40
 for n in 3 10 30; do
   it=$iters ep=$eps
@@ -109,21 +112,16 @@ for n in 3 10 30; do
   domain=$((domain + 1))
   period=$(field frame_period_us "$line")
   [[ -z $period ]] && { row "lockstep frame period, $n agents" "failed" "-" "-" "-" "-"; continue; }
-  goal="-" met="-"
-  if [[ $n == 3 ]]; then goal="<= 2x round trip"; met=$(yesno "$period <= 2 * $rtt"); fi
-  if [[ $n == 30 ]]; then goal="<= 20x round trip"; met=$(yesno "$period <= 20 * $rtt"); fi
-  row "lockstep frame period, sim + $n agents + coordinator (loopback)" \
+  row "lockstep frame period, sim + $n agents (one a process) + coordinator (loopback)" \
     "$(calc "$period/1000" 2) ms ($(field frames_per_s "$line") frames/s; $(field wakeups_per_frame "$line") wake-ups, $(calc "$(field cpu_us_per_frame "$line")/1000" 2) ms CPU per frame)" \
-    "ddsperf ping-pong round trip $rtt us" "$(calc "$period/$rtt" 0)x" "$goal" "$met"
+    "ddsperf ping-pong round trip $rtt us" "$(calc "$period/$rtt" 0)x" "-" "-"
   fmed=$(field frame_median_us "$line")
-  [[ -n $fmed ]] && row "lockstep frame, median interval, $n agents (stamped on the receive thread)" \
+  [[ -n $fmed ]] && row "lockstep frame, median of 10 ms windows, $n agents (one a process)" \
     "$(calc "$fmed/1000" 2) ms" "ddsperf round trip: median $rtt us, mean $rtt_mean us" \
     "$(calc "$fmed/$rtt" 0)x median/median" "-" "-"
   merge_ms=$(field merge_ms "$line")
-  goal="-" met="-"
-  if [[ $n == 30 ]]; then goal="<= 5 ms (30 agents)"; met=$(yesno "$merge_ms <= 5"); fi
-  row "episode merge end to end, $n agents, 640x9 (last stats -> last merged table)" \
-    "$merge_ms ms" "-" "-" "$goal" "$met"
+  row "episode merge end to end, $n agents (one a process), 640x9 (last stats -> last merged table)" \
+    "$merge_ms ms" "-" "-" "-" "-"
   agent_kib=$(field rss_agent_kib "$line")
   if [[ -n $agent_kib ]]; then
     others=""
@@ -187,7 +185,7 @@ for layout in "${limit_list[@]}"; do
   if [[ -n $fmed ]]; then
     goal="-" met="-"
     if [[ $factor != - ]]; then goal="<= ${factor}x (median/median)"; met=$(yesno "$fmed <= $factor * $rtt"); fi
-    row "lockstep frame, median interval, $label" "$(calc "$fmed/1000" 3) ms" \
+    row "lockstep frame, median of 10 ms windows, $label" "$(calc "$fmed/1000" 3) ms" \
       "ddsperf round trip: median $rtt us" "$(calc "$fmed/$rtt" 1)x median/median" "$goal" "$met"
   fi
 done
@@ -253,10 +251,10 @@ else
   m0=$(shm_med shm_lockstep 0 frame_median_us) m1=$(shm_med shm_lockstep 1 frame_median_us)
   fail1=$(grep -m1 '^shm_lockstep shm=1 .*failed=' "$out/shm.txt" | sed -nE 's/.*failed=([^ ]+).*/\1/p' | tr '_' ' ')
   row "lockstep frame, 3 agents in 1 process, listener, network (this block's runs)" \
-    "${f0:-failed} us period, ${m0:-?} us median interval" "ddsperf -L network: ${d0:-?} us" \
+    "${f0:-failed} us period, ${m0:-?} us median of 10 ms windows" "ddsperf -L network: ${d0:-?} us" \
     "$( [[ -n $f0 && -n $d0 ]] && calc "$f0/$d0" 1)x" "-" "-"
   row "lockstep frame, 3 agents in 1 process, listener, shared memory" \
-    "${f1:-failed${fail1:+: $fail1}}${f1:+ us period, ${m1:-?} us median interval}" \
+    "${f1:-failed${fail1:+: $fail1}}${f1:+ us period, ${m1:-?} us median of 10 ms windows}" \
     "network lockstep ${f0:-?} us; ddsperf -L shared memory ${d1:-?} us" \
     "$( [[ -n $f1 && -n $f0 ]] && calc "$f1/$f0" 2)x network" "-" "-"
 fi
