@@ -163,7 +163,8 @@ std::string Xml(const config::Network& network, const std::optional<SecurityFile
   }
   const auto lease_ms = static_cast<long long>(std::llround(network.lease_duration_s() * 1000.0));
   xml << "</Peers><LeaseDuration>" << lease_ms << "ms</LeaseDuration></Discovery>";
-  if (batch_writes) xml << "<Internal><WriteBatch>true</WriteBatch></Internal>";
+  xml << "<Internal>" << (batch_writes ? "<WriteBatch>true</WriteBatch>" : "")
+      << "<SocketReceiveBufferSize max=\"" << kSocketReceiveBuffer << "\"/></Internal>";
   if (network.shared_memory()) {
     // Cyclone 0.10's iceoryx (idl/dds/shared_memory.hpp): the default service name
     // (Prefix DDS_CYCLONE) and locator (the interface's MAC: all zeros on lo, so every process

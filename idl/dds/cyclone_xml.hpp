@@ -50,6 +50,15 @@ std::string CycloneXml(const config::Network& network,
                        const std::optional<SecurityFiles>& security = std::nullopt,
                        bool batch_writes = false);
 
+// The receive buffer every Cyclone socket asks for (Internal/SocketReceiveBufferSize max; the
+// kernel grants at most net.core.rmem_max, silently: min stays Cyclone's default, so a machine
+// with less still starts). Cyclone's default, 1 MiB, overflowed at the end of a 100-learner
+// episode: 100 Q-tables of 60 KB reach the coordinator at once, 1552-3417 datagrams were
+// dropped (/proc/net/snmp RcvbufErrors) and repaired on the writers' 100 ms heartbeat, and the
+// merge took 80-110 ms; with 4 MiB none dropped and it took 9-26 ms (tests/bench/README.md
+// "2026-12-24: the coordinator's receive buffer").
+inline constexpr std::string_view kSocketReceiveBuffer = "4MiB";
+
 // Participants besides the learners a deployment may have on one machine: the simulator,
 // coordinator, bridge, tracker, perception, viewer, recorder, teleop, formation, replay, the
 // launcher's probe, observers and tests' participants, and spares for restarts.

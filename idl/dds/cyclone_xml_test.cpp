@@ -188,7 +188,17 @@ TEST(CycloneXml, WriteBatchingOnlyWhenAskedForAndAccepted) {
   config::Network network;
   EXPECT_FALSE(Has(CycloneXml(network), "WriteBatch"));
   const std::string xml = CycloneXml(network, std::nullopt, true);
-  EXPECT_TRUE(Has(xml, "<Internal><WriteBatch>true</WriteBatch></Internal>")) << xml;
+  EXPECT_TRUE(Has(xml, "<Internal><WriteBatch>true</WriteBatch>")) << xml;
+  EXPECT_NO_THROW({ Domain d(227, xml); });
+}
+
+// Every socket asks for a 4 MiB receive buffer (the kernel grants up to net.core.rmem_max) and
+// demands no minimum, so a machine with a smaller limit still starts.
+TEST(CycloneXml, SocketsAskForALargeReceiveBufferAndDemandNoMinimum) {
+  config::Network network;
+  const std::string xml = CycloneXml(network);
+  EXPECT_TRUE(Has(xml, "<SocketReceiveBufferSize max=\"4MiB\"/>")) << xml;
+  EXPECT_FALSE(Has(xml, "min=")) << xml;
   EXPECT_NO_THROW({ Domain d(227, xml); });
 }
 
