@@ -73,12 +73,68 @@ void WaitSet::Attach(dds_entity_t condition) {
   Check(dds_waitset_attach(handle(), condition, condition), "dds_waitset_attach");
 }
 
+void LiveWriters::OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t status,
+                               void* arg) {
+  auto* c = static_cast<Changes*>(arg);
+  const std::lock_guard<std::mutex> lock(c->mutex);
+  // Not reset on invoke, so the change counts add up since the last status read; the alive
+  // count rises only when this writer became (or matched) alive.
+  c->changes.emplace_back(status.last_publication_handle, status.alive_count > c->alive);
+  c->alive = status.alive_count;
+}
+
+LiveWriters::~LiveWriters() {
+  if (listening_ == 0) return;
+  if (dds_listener_t* l = dds_create_listener(nullptr)) {
+    // The reader may be gone already (then both calls fail, and nothing calls back any more).
+    if (dds_get_listener(listening_, l) == DDS_RETCODE_OK) {
+      dds_lset_liveliness_changed_arg(l, nullptr, nullptr, false);
+      dds_set_listener(listening_, l);  // waits for a call in progress
+    }
+    dds_delete_listener(l);
+  }
+}
+
 bool LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
-  const LivelinessStatus l = internal::LivelinessChanged(reader, topic);
-  if (l.not_alive_change > 0) {
-    not_alive_.insert(l.last_publication);
-  } else if (l.alive_change > 0) {
-    not_alive_.erase(l.last_publication);
+  const bool first = listening_ != reader;
+  if (first) {
+    // The data-available listener (SetDataCallback) stays: the reader's listener is read,
+    // extended and set again.
+    dds_listener_t* l = dds_create_listener(nullptr);
+    dds_return_t rc = dds_get_listener(reader, l);
+    if (rc == DDS_RETCODE_OK) {
+      dds_liveliness_changed_status_t now{};
+      rc = dds_get_liveliness_changed_status(reader, &now);  // (resets the change counts)
+      {
+        const std::lock_guard<std::mutex> lock(changes_->mutex);
+        changes_->alive = now.alive_count;
+        changes_->changes.clear();
+      }
+      // What changed before the listener: the status's last writer only, as before.
+      if (rc == DDS_RETCODE_OK && now.not_alive_count_change > 0) {
+        not_alive_.insert(now.last_publication_handle);
+      } else if (rc == DDS_RETCODE_OK && now.alive_count_change > 0) {
+        not_alive_.erase(now.last_publication_handle);
+      }
+      dds_lset_liveliness_changed_arg(l, &LiveWriters::OnLiveliness, changes_.get(), false);
+      rc = dds_set_listener(reader, l);
+    }
+    dds_delete_listener(l);
+    Check(rc, "dds_set_listener(" + std::string(topic) + ", liveliness)");
+    listening_ = reader;
+  }
+  internal::LivelinessChanged(reader, topic);  // reset, so the WaitSet does not wake again
+  std::vector<std::pair<dds_instance_handle_t, bool>> changes;
+  {
+    const std::lock_guard<std::mutex> lock(changes_->mutex);
+    changes.swap(changes_->changes);
+  }
+  for (const auto& [h, alive] : changes) {
+    if (alive) {
+      not_alive_.erase(h);
+    } else {
+      not_alive_.insert(h);
+    }
   }
   // Reading it resets the matched status flag. Every match counts in total, every unmatch
   // lowers current: both unchanged, the set is the same.
@@ -234,15 +290,17 @@ void CallData(dds_entity_t /*reader*/, void* arg) {
 }  // namespace
 
 void SetDataCallback(dds_entity_t reader, DataCallback* callback) {
-  if (callback == nullptr) {
-    Check(dds_set_listener(reader, nullptr), "dds_set_listener");
-    return;
+  // The reader's other callbacks (LiveWriters' on_liveliness_changed) stay: its listener is
+  // read, changed and set again.
+  dds_listener_t* listener = dds_create_listener(nullptr);
+  dds_return_t rc = dds_get_listener(reader, listener);
+  if (rc == DDS_RETCODE_OK) {
+    dds_lset_data_available_arg(listener, callback != nullptr ? &CallData : nullptr, callback,
+                                true);
+    rc = dds_set_listener(reader, listener);  // waits for a call in progress
   }
-  dds_listener_t* listener = dds_create_listener(callback);
-  dds_lset_data_available(listener, &CallData);
-  const dds_return_t rc = dds_set_listener(reader, listener);
   dds_delete_listener(listener);
-  Check(rc, "dds_set_listener(" + callback->topic + ")");
+  Check(rc, "dds_set_listener(" + (callback != nullptr ? callback->topic : std::string()) + ")");
 }
 
 bool KeepsLast(dds_entity_t writer) {

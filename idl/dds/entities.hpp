@@ -18,6 +18,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -401,8 +402,21 @@ class Reader {
 // .lease_duration_s). Attach the reader's status to the node's WaitSet (AttachStatus) so a
 // change wakes it, and call Update after every wake: it reads, and so resets, the reader's
 // liveliness and matched statuses. Compare with SampleInfo::publication.
+//
+// The liveliness-changed status names only the last writer that changed: three writers of a
+// process killed at once (a host of three learners) lost their leases together, one Update
+// saw one of them, and the other two stayed "alive" until their participant's lease unmatched
+// them, after the coordinator had waited out its collection (PartialSums.AHostKilled..., under
+// load). So the first Update also sets an on_liveliness_changed listener on the reader, which
+// Cyclone calls once per change; Update applies every change it recorded, in order. The
+// listener does not reset the status, so the WaitSet still wakes on it.
 class LiveWriters {
  public:
+  LiveWriters() = default;
+  ~LiveWriters();  // takes the listener off the reader
+  LiveWriters(const LiveWriters&) = delete;
+  LiveWriters& operator=(const LiveWriters&) = delete;
+
   // True when the set of matched writers changed (it is read again only then: the
   // subscription-matched counts tell, so a call per sample costs two status reads).
   template <typename R>
@@ -425,6 +439,15 @@ class LiveWriters {
 
  private:
   bool Update(dds_entity_t reader, std::string_view topic);
+  // What the listener records: each change, in order (alive or not), on Cyclone's threads.
+  struct Changes {
+    std::mutex mutex;
+    std::uint32_t alive = 0;  // the status's alive_count at the last change
+    std::vector<std::pair<dds_instance_handle_t, bool>> changes;
+  };
+  static void OnLiveliness(dds_entity_t reader, dds_liveliness_changed_status_t status, void* arg);
+  dds_entity_t listening_ = 0;  // the reader whose listener records into changes_
+  std::unique_ptr<Changes> changes_ = std::make_unique<Changes>();
   std::optional<std::pair<std::uint32_t, std::uint32_t>> counts_;  // matched total, current
   std::set<dds_instance_handle_t> matched_;
   std::set<dds_instance_handle_t> not_alive_;

@@ -8,7 +8,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -122,6 +124,43 @@ TEST(Liveliness, KillMinusNineOfAWriterIsNoticedWithinTwoSeconds) {
       static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(took).count()));
   EXPECT_LT(took, 2s) << std::chrono::duration_cast<std::chrono::milliseconds>(took).count()
                       << " ms";
+}
+
+// Three writers killed together (a host of three learners): each is noticed not alive, though
+// the reader's liveliness-changed status names only the last that changed. The probes' leases
+// are 1 s for liveliness and 30 s for their participants, so all three are still matched when
+// the status counts them not alive; LiveWriters is updated once then. Before its listener it
+// took one of them and kept the other two "alive" until their participants' leases ran out.
+// Domain 194.
+TEST(Liveliness, WritersKilledTogetherAreEachNoticedNotAlive) {
+  Domain domain(194, CycloneXml(config::Network()));
+  Participant participant(domain, "liveliness-together-test");
+  Reader<wire::Frame> frames(participant, kFrameTopic);
+  Reader<wire::Frame> watch(participant, kFrameTopic);  // its status only, never Update'd
+  LiveWriters live;
+  std::vector<std::unique_ptr<Child>> probes;
+  for (int k = 6; k <= 8; ++k) {
+    probes.push_back(std::make_unique<Child>(std::vector<std::string>{
+        kBin + "brids_dds_probe", "--domain", "194", "--publish-all", std::to_string(k),
+        "--log-level", "warn", "--repeat-ms", "50", "--linger", "60", "--set",
+        "runtime.network.lease_duration_s=30", "--set", "runtime.liveliness_lease_s=1"}));
+    ASSERT_GT(probes.back()->pid(), 0);
+  }
+  ASSERT_TRUE(internal::PollUntil(
+      [&] {
+        live.Update(frames);
+        return live.alive_count() == 3;
+      },
+      In(20s), 5ms));
+  const std::set<dds_instance_handle_t> writers = live.alive();
+  for (const auto& p : probes) ASSERT_EQ(kill(p->pid(), SIGKILL), 0);
+  for (const auto& p : probes) ASSERT_TRUE(p->Wait(In(5s)).has_value());
+  ASSERT_TRUE(
+      internal::PollUntil([&] { return watch.Liveliness().not_alive == 3; }, In(10s), 5ms));
+  ASSERT_EQ(frames.Matched().current, 3u) << "unmatched already: the test shows nothing";
+  live.Update(frames);
+  for (const dds_instance_handle_t h : writers) EXPECT_FALSE(live.Alive(h)) << std::hex << h;
+  EXPECT_EQ(live.alive_count(), 0u);
 }
 
 TEST(Shutdown, SigtermExitsZeroAndDisposesInstances) {
