@@ -73,6 +73,23 @@ void WaitSet::Attach(dds_entity_t condition) {
   Check(dds_waitset_attach(handle(), condition, condition), "dds_waitset_attach");
 }
 
+namespace {
+// Reads 'reader''s listener, lets 'change' set or unset one callback of it, and sets it again:
+// the reader's other callbacks stay (SetDataCallback's data-available, LiveWriters'
+// liveliness-changed). dds_set_listener waits for a call in progress.
+template <typename F>
+dds_return_t ChangeListener(dds_entity_t reader, F change) {
+  dds_listener_t* listener = dds_create_listener(nullptr);
+  dds_return_t rc = dds_get_listener(reader, listener);
+  if (rc == DDS_RETCODE_OK) {
+    change(listener);
+    rc = dds_set_listener(reader, listener);
+  }
+  dds_delete_listener(listener);
+  return rc;
+}
+}  // namespace
+
 void LiveWriters::OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t status,
                                void* arg) {
   auto* c = static_cast<Changes*>(arg);
@@ -85,42 +102,34 @@ void LiveWriters::OnLiveliness(dds_entity_t, const dds_liveliness_changed_status
 
 LiveWriters::~LiveWriters() {
   if (listening_ == 0) return;
-  if (dds_listener_t* l = dds_create_listener(nullptr)) {
-    // The reader may be gone already (then both calls fail, and nothing calls back any more).
-    if (dds_get_listener(listening_, l) == DDS_RETCODE_OK) {
-      dds_lset_liveliness_changed_arg(l, nullptr, nullptr, false);
-      dds_set_listener(listening_, l);  // waits for a call in progress
-    }
-    dds_delete_listener(l);
-  }
+  // The reader may be gone already (then this fails, and nothing calls back any more).
+  ChangeListener(listening_, [](dds_listener_t* l) {
+    dds_lset_liveliness_changed_arg(l, nullptr, nullptr, false);
+  });
 }
 
 bool LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
   const bool first = listening_ != reader;
   if (first) {
-    // The data-available listener (SetDataCallback) stays: the reader's listener is read,
-    // extended and set again.
-    dds_listener_t* l = dds_create_listener(nullptr);
-    dds_return_t rc = dds_get_listener(reader, l);
-    if (rc == DDS_RETCODE_OK) {
-      dds_liveliness_changed_status_t now{};
-      rc = dds_get_liveliness_changed_status(reader, &now);  // (resets the change counts)
-      {
-        const std::lock_guard<std::mutex> lock(changes_->mutex);
-        changes_->alive = now.alive_count;
-        changes_->changes.clear();
-      }
-      // What changed before the listener: the status's last writer only, as before.
-      if (rc == DDS_RETCODE_OK && now.not_alive_count_change > 0) {
-        not_alive_.insert(now.last_publication_handle);
-      } else if (rc == DDS_RETCODE_OK && now.alive_count_change > 0) {
-        not_alive_.erase(now.last_publication_handle);
-      }
-      dds_lset_liveliness_changed_arg(l, &LiveWriters::OnLiveliness, changes_.get(), false);
-      rc = dds_set_listener(reader, l);
+    // What changed before the listener: the status's last writer only (reading it resets the
+    // change counts).
+    const LivelinessStatus now = internal::LivelinessChanged(reader, topic);
+    {
+      const std::lock_guard<std::mutex> lock(changes_->mutex);
+      changes_->alive = now.alive;
+      changes_->changes.clear();
     }
-    dds_delete_listener(l);
-    Check(rc, "dds_set_listener(" + std::string(topic) + ", liveliness)");
+    if (now.not_alive_change > 0) {
+      not_alive_.insert(now.last_publication);
+    } else if (now.alive_change > 0) {
+      not_alive_.erase(now.last_publication);
+    }
+    Check(ChangeListener(reader,
+                         [&](dds_listener_t* l) {
+                           dds_lset_liveliness_changed_arg(l, &LiveWriters::OnLiveliness,
+                                                           changes_.get(), false);
+                         }),
+          "dds_set_listener(" + std::string(topic) + ", liveliness)");
     listening_ = reader;
   }
   internal::LivelinessChanged(reader, topic);  // reset, so the WaitSet does not wake again
@@ -290,16 +299,9 @@ void CallData(dds_entity_t /*reader*/, void* arg) {
 }  // namespace
 
 void SetDataCallback(dds_entity_t reader, DataCallback* callback) {
-  // The reader's other callbacks (LiveWriters' on_liveliness_changed) stay: its listener is
-  // read, changed and set again.
-  dds_listener_t* listener = dds_create_listener(nullptr);
-  dds_return_t rc = dds_get_listener(reader, listener);
-  if (rc == DDS_RETCODE_OK) {
-    dds_lset_data_available_arg(listener, callback != nullptr ? &CallData : nullptr, callback,
-                                true);
-    rc = dds_set_listener(reader, listener);  // waits for a call in progress
-  }
-  dds_delete_listener(listener);
+  const dds_return_t rc = ChangeListener(reader, [&](dds_listener_t* l) {
+    dds_lset_data_available_arg(l, callback != nullptr ? &CallData : nullptr, callback, true);
+  });
   Check(rc, "dds_set_listener(" + (callback != nullptr ? callback->topic : std::string()) + ")");
 }
 
