@@ -13,6 +13,17 @@ dds_return_t Check(dds_return_t rc, const std::string& where) {
   return rc;
 }
 
+namespace {
+// Check for the status reads a node makes on every wake: "<call>(<topic>)" is built only on
+// failure.
+dds_return_t CheckOn(dds_return_t rc, const char* call, std::string_view topic) {
+  if (rc < 0) [[unlikely]] {
+    throw DdsError(std::string(call) + "(" + std::string(topic) + ")", rc);
+  }
+  return rc;
+}
+}  // namespace
+
 dds_duration_t TimeoutUntil(Deadline deadline) {
   if (deadline == Deadline::max()) return DDS_INFINITY;
   const auto left = deadline - Clock::now();
@@ -241,22 +252,22 @@ SampleInfo ConvertInfo(const dds_sample_info_t& info) {
 
 MatchedStatus PublicationMatched(dds_entity_t writer, std::string_view topic) {
   dds_publication_matched_status_t s{};
-  Check(dds_get_publication_matched_status(writer, &s),
-        "dds_get_publication_matched_status(" + std::string(topic) + ")");
+  CheckOn(dds_get_publication_matched_status(writer, &s), "dds_get_publication_matched_status",
+          topic);
   return {s.current_count, s.total_count, s.last_subscription_handle};
 }
 
 MatchedStatus SubscriptionMatched(dds_entity_t reader, std::string_view topic) {
   dds_subscription_matched_status_t s{};
-  Check(dds_get_subscription_matched_status(reader, &s),
-        "dds_get_subscription_matched_status(" + std::string(topic) + ")");
+  CheckOn(dds_get_subscription_matched_status(reader, &s), "dds_get_subscription_matched_status",
+          topic);
   return {s.current_count, s.total_count, s.last_publication_handle};
 }
 
 LivelinessStatus LivelinessChanged(dds_entity_t reader, std::string_view topic) {
   dds_liveliness_changed_status_t s{};
-  Check(dds_get_liveliness_changed_status(reader, &s),
-        "dds_get_liveliness_changed_status(" + std::string(topic) + ")");
+  CheckOn(dds_get_liveliness_changed_status(reader, &s), "dds_get_liveliness_changed_status",
+          topic);
   return {s.alive_count, s.not_alive_count, s.alive_count_change, s.not_alive_count_change,
           s.last_publication_handle};
 }
@@ -266,8 +277,8 @@ std::vector<dds_instance_handle_t> MatchedPublications(dds_entity_t reader,
   std::vector<dds_instance_handle_t> handles(16);
   while (true) {
     const auto n = static_cast<std::size_t>(
-        Check(dds_get_matched_publications(reader, handles.data(), handles.size()),
-              "dds_get_matched_publications(" + std::string(topic) + ")"));
+        CheckOn(dds_get_matched_publications(reader, handles.data(), handles.size()),
+                "dds_get_matched_publications", topic));
     if (n <= handles.size()) {
       handles.resize(n);
       return handles;

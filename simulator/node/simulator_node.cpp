@@ -82,7 +82,8 @@ SimulatorNode::SimulatorNode(dds::NodeContext& ctx, const Flags& flags)
   } else {
     frames_.emplace(ctx);
   }
-  if (delivery_.listening() && (!poses_.NeverThrottles() || (frames_ && !frames_->NeverThrottles()))) {
+  if (delivery_.listening() &&
+      (!poses_.NeverThrottles() || (frames_ && !frames_->NeverThrottles()))) {
     throw std::logic_error(
         "brids/pose, brids/frame, brids/frame_sampled: a listener writes them, their writers must "
         "keep last");
@@ -204,7 +205,8 @@ void SimulatorNode::WaitForAgentReaders() {
   // match never arrives (the frame would only be repeated a second later). So the run's first
   // frame waits for the agents' action writers and frame readers (and the coordinator's
   // brids/frame_sampled reader); the agents read no brids/pose (a frame carries its poses),
-  // runtime.observers may. A free run keeps its clock whoever is there: it waits for runtime.observers only.
+  // runtime.observers may. A free run keeps its clock whoever is there: it waits for
+  // runtime.observers only.
   if (awaited_readers_ || in_the_loop_) return;
   awaited_readers_ = true;
   const std::uint32_t agents = real_time_ ? 0 : agents_;
@@ -262,6 +264,10 @@ bool SimulatorNode::HandleOperator(const std::vector<wire::OperatorCommand>& com
 void SimulatorNode::PublishFrame() {
   const WorldState& w = sim_.state();
   const std::int64_t stamp = dds::StampNowNs();
+  // With no reader of the poses matched (a lockstep run: the agents take the poses the frame
+  // carries) they are not written: a volatile sample reaches no later reader, and writing them
+  // cost the simulator's receive thread 3-4 us a frame at 3 agents (tests/bench/README.md).
+  const bool pose_readers = poses_.Matched().current > 0;
   wire::Frame f;  // carries the poses written for it (wire schema 9)
   for (std::size_t i = 0; i < w.robots.size(); ++i) {
     if (world_only_ && !emulated_[i]) continue;  // its emulator left: lost, not frozen
@@ -275,7 +281,7 @@ void SimulatorNode::PublishFrame() {
     p.frame = frame_;
     p.stamp_ns = stamp;
     p.source = wire::PoseSource::kSim;
-    poses_.Write(p);
+    if (pose_readers) poses_.Write(p);
     dds::CarryPose(f, p);
   }
   wire::Pose insect;
@@ -287,10 +293,10 @@ void SimulatorNode::PublishFrame() {
   insect.episode = phase_.episode();
   insect.frame = frame_;
   insect.stamp_ns = stamp;
-  poses_.Write(insect);
+  if (pose_readers) poses_.Write(insect);
   dds::CarryPose(f, insect);
-  poses_.Flush();            // before the frame, as a frame has always come after its poses
-  if (in_the_loop_) return;  // the tracker writes the frame
+  if (pose_readers) poses_.Flush();  // before the frame, as a frame has always come after its poses
+  if (in_the_loop_) return;          // the tracker writes the frame
 
   const FrameOutcome outcome = tally_.Outcome();
   f.episode = phase_.episode();
@@ -308,7 +314,8 @@ void SimulatorNode::PublishFrame() {
                     phase_.episode(), frame_, f.arrival_frame, f.mean_insect_goal_distance_mm);
     if (delivery_.listening()) {
       ctx_.log().info("episode {}: {} of {} frames stepped in the listener (thread {})",
-                      phase_.episode(), stepped_in_listener_, stepped_, delivery_.listener_thread());
+                      phase_.episode(), stepped_in_listener_, stepped_,
+                      delivery_.listener_thread());
     }
   }
 }
@@ -478,7 +485,8 @@ std::vector<dds_instance_handle_t> SimulatorNode::WritersOf(std::size_t i) const
 
 bool SimulatorNode::DiedBeforeActing(std::size_t i) const {
   // Its writers (by their label, dds::AgentsLabel: the agent process's brids/action writer
-  // names its learners) but those already dead when the episode started (a restarted agent's old process).
+  // names its learners) but those already dead when the episode started (a restarted agent's old
+  // process).
   bool any = false;
   for (dds_instance_handle_t h : WritersOf(i)) {
     if (dead_at_start_[i].count(h) != 0) continue;

@@ -9,6 +9,7 @@
 #include <csignal>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <optional>
 #include <set>
@@ -55,6 +56,36 @@ std::vector<std::string> Overrides(int domain, std::vector<std::string> more) {
   more.insert(more.begin(), "runtime.domain_id=" + std::to_string(domain));
   return more;
 }
+
+using FrameId = std::pair<std::uint32_t, std::uint32_t>;  // (episode, number)
+
+// A brids/frame reader of this process keeping the last 'depth' frames.
+dds::Reader<wire::Frame> DeepFrames(const Observer& obs, std::int32_t depth) {
+  dds::QosOptions deep;
+  deep.history_depth = depth;
+  return dds::Reader<wire::Frame>(obs.participant, dds::kFrameTopic, deep);
+}
+
+// This process as an operator's console (source 300): engages the e-stop, clears it. False
+// when the simulator's reader is not matched within 10 s.
+struct Console {
+  explicit Console(const dds::Participant& p)
+      : estop(p, dds::kEStopTopic), commands(p, dds::kOperatorTopic) {}
+  bool Engage(const std::string& reason) {
+    if (!estop.WaitForReaders(1, dds::In(10s))) return false;
+    estop.Write({.source_id = 300, .reason = reason, .stamp_ns = dds::StampNowNs()});
+    return true;
+  }
+  bool Clear() {
+    if (!commands.WaitForReaders(1, dds::In(10s))) return false;
+    commands.Write({.command = wire::OperatorCommandKind::kClearEstop,
+                    .source_id = 300,
+                    .stamp_ns = dds::StampNowNs()});
+    return true;
+  }
+  dds::Writer<wire::EStop> estop;
+  dds::Writer<wire::OperatorCommand> commands;
+};
 
 TEST(Lockstep, DistributedRunEqualsInProcessRun) {
   const auto dir = TestDir("same_answer");
@@ -304,13 +335,9 @@ TEST(Lockstep, EStopPausesTheLockstepAndClearingResumesIt) {
   const auto config = kConfigs / "sim_local.pbtxt";
   const auto overrides = Overrides(108, {"episode.iterations=200"});
   Observer obs(config, overrides);
-  dds::QosOptions deep;
-  deep.history_depth = 1000;
-  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic, deep);
-  dds::Writer<wire::EStop> estop(obs.participant, dds::kEStopTopic);
-  dds::Writer<wire::OperatorCommand> operator_commands(obs.participant, dds::kOperatorTopic);
+  auto frames = DeepFrames(obs, 1000);
+  Console console(obs.participant);
   Process launch(LaunchArgv(config, overrides), dir / "launch.log", dir);
-  using FrameId = std::pair<std::uint32_t, std::uint32_t>;  // (episode, number)
   FrameId latest{0, 0};
   const auto frames_past = [&](FrameId id) {
     for (const auto& s : frames.Take()) {
@@ -324,8 +351,7 @@ TEST(Lockstep, EStopPausesTheLockstepAndClearingResumesIt) {
       },
       dds::In(60s), 2ms))
       << launch.Log();
-  ASSERT_TRUE(estop.WaitForReaders(1, dds::In(10s))) << "the simulator's e-stop reader";
-  estop.Write({.source_id = 300, .reason = "lockstep pause test", .stamp_ns = dds::StampNowNs()});
+  ASSERT_TRUE(console.Engage("lockstep pause test")) << "the simulator's e-stop reader";
   ASSERT_TRUE(launch.WaitForLog("paused at frame", dds::In(20s))) << launch.Log();
   const std::string log = launch.Log();
   FrameId paused{0, 0};
@@ -339,10 +365,7 @@ TEST(Lockstep, EStopPausesTheLockstepAndClearingResumesIt) {
   EXPECT_FALSE(dds::internal::PollUntil([&] { return frames_past(paused); }, dds::In(2s), 5ms))
       << "frame " << latest.second << " of episode " << latest.first << " came while latched";
 
-  ASSERT_TRUE(operator_commands.WaitForReaders(1, dds::In(10s))) << "the simulator's reader";
-  operator_commands.Write({.command = wire::OperatorCommandKind::kClearEstop,
-                           .source_id = 300,
-                           .stamp_ns = dds::StampNowNs()});
+  ASSERT_TRUE(console.Clear()) << "the simulator's operator reader";
   ASSERT_TRUE(dds::internal::PollUntil([&] { return frames_past(paused); }, dds::In(20s), 2ms))
       << launch.Log();
   EXPECT_NE(launch.Log().find("e-stop cleared: episode " + std::to_string(paused.first) +
@@ -352,6 +375,78 @@ TEST(Lockstep, EStopPausesTheLockstepAndClearingResumesIt) {
   ASSERT_TRUE(obs.collector.WaitComplete(5, 3, dds::In(90s))) << launch.Log();
   EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
   EXPECT_EQ(CompareWithInProcess(obs.collector.collected(), config, overrides), "");
+}
+
+// Nobody reads brids/pose in a lockstep run (the agents decide on the poses a frame carries),
+// so the simulator writes none. A reader that joins mid-run, here while an e-stop holds
+// the lockstep, gets the poses of every frame from its first on: the ones each frame
+// carries. Domain 111.
+TEST(Lockstep, APoseReaderJoiningMidRunGetsEveryFramesPoses) {
+  const auto dir = TestDir("pose_reader_joins");
+  const auto config = kConfigs / "sim_local.pbtxt";
+  const auto overrides = Overrides(111, {"episode.iterations=200", "episode.episodes=3"});
+  Observer obs(config, overrides);
+  auto frames = DeepFrames(obs, 5000);
+  Console console(obs.participant);
+  Process launch(LaunchArgv(config, overrides), dir / "launch.log", dir);
+  std::map<FrameId, wire::Frame> framed;
+  const auto take_frames = [&] {
+    for (const auto& s : frames.Take()) {
+      if (s.info.valid) framed[{s.data.episode, s.data.number}] = s.data;
+    }
+  };
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        take_frames();
+        return !framed.empty() && framed.rbegin()->first > FrameId{1, 20};
+      },
+      dds::In(60s), 2ms))
+      << launch.Log();
+  ASSERT_TRUE(console.Engage("pose reader test")) << "the simulator's e-stop reader";
+  ASSERT_TRUE(launch.WaitForLog("paused at frame", dds::In(20s))) << launch.Log();
+
+  dds::QosOptions deep;
+  deep.history_depth = 5000;
+  dds::Reader<wire::Pose> poses(obs.participant, dds::kPoseTopic, deep);
+  ASSERT_TRUE(
+      dds::internal::PollUntil([&] { return poses.Matched().current == 1; }, dds::In(10s), 2ms))
+      << "the simulator's pose writer";
+  ASSERT_TRUE(console.Clear()) << "the simulator's operator reader";
+  std::map<FrameId, std::map<std::int32_t, wire::Pose>> posed;  // by entity id
+  const auto take_poses = [&] {
+    for (const auto& s : poses.Take()) {
+      if (s.info.valid) posed[{s.data.episode, s.data.frame}][s.data.entity_id] = s.data;
+    }
+  };
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        take_frames();
+        take_poses();
+        obs.collector.Poll();
+        return obs.collector.collected().Complete(3, 3);
+      },
+      dds::In(90s), 2ms))
+      << launch.Log();
+  EXPECT_EQ(ExitCode(launch.Wait(dds::In(30s))), 0) << launch.Log();
+  take_frames();
+  take_poses();
+  ASSERT_FALSE(posed.empty()) << "no pose came after the reader joined";
+  const FrameId first = posed.begin()->first;
+  std::size_t checked = 0;
+  for (auto it = framed.lower_bound(first); it != framed.end(); ++it) {
+    const auto got = posed.find(it->first);
+    ASSERT_NE(got, posed.end()) << "no poses of frame " << it->first.second << " of episode "
+                                << it->first.first << " (the reader's first: " << first.second
+                                << " of " << first.first << ")";
+    std::map<std::int32_t, wire::Pose> carried;
+    for (const wire::Pose& p : dds::CarriedPoses(it->second)) carried[p.entity_id] = p;
+    EXPECT_EQ(got->second, carried)
+        << "frame " << it->first.second << " of episode " << it->first.first;
+    ++checked;
+  }
+  // The reader joined during episode 1 and the run had 3 x 200 frames more or less after it.
+  EXPECT_GE(checked, 200u) << "first pose at frame " << first.second << " of episode "
+                           << first.first;
 }
 
 // The shipped two-machine config, as two launcher invocations on this machine with loopback
@@ -460,8 +555,8 @@ TEST(Lockstep, BadInputIsRejectedAndTheRunIsUnchanged) {
   EXPECT_NE(agents.Log().find("entity id not in this deployment (robots 1..3, the insect 0)"),
             std::string::npos)
       << agents.Log();
-  EXPECT_TRUE(agents.WaitForLog(
-      "rejected frame 11 of episode 99 (publication 0x", dds::In(5s))) << agents.Log();
+  EXPECT_TRUE(agents.WaitForLog("rejected frame 11 of episode 99 (publication 0x", dds::In(5s)))
+      << agents.Log();
   EXPECT_NE(agents.Log().find("it carries 1 poses but says entity_count 2"), std::string::npos)
       << agents.Log();
   EXPECT_EQ(Count(agents.Log(), "duplicate agent id 1"), 0u);
