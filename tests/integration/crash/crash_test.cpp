@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -277,7 +278,7 @@ TEST(Crash, AgentKilledMidEpisodeRejoinsFromItsCheckpoint) {
   // checkpoint: the table it published on rejoining equals the checkpoint file exactly, which
   // is the merged table it had received after episode 1.
   EXPECT_EQ(Count(log, "resumed from checkpoint " + checkpoint.string() +
-                          " (its table after episode 1, 1 remembered episode(s) for replay)"),
+                           " (its table after episode 1, 1 remembered episode(s) for replay)"),
             1u)
       << log;
   take_tables();
@@ -734,6 +735,65 @@ TEST(Crash, AgentDeadBeforeItsFirstActionIsSteppedAround) {
   EXPECT_EQ(Count(log, "agent 2 is gone (its statistics writer lost liveliness)"), 1u) << log;
   EXPECT_EQ(Count(log, "episode 1: absent agents 2"), 1u) << log;  // the printed table
   EXPECT_EQ(Count(log, "rejected"), 0u) << log;
+}
+
+// A learner gone before its announcement reached the coordinator: its latched first
+// brids/episode_stats sample comes up to a heartbeat after its writer matched (under shared
+// memory not at all), and the coordinator counts an agent for the START once its own writer is
+// matched. Here agent 3 is two silent writers of this process labelled as agent 3's own
+// (brids/episode_stats, brids/action): the run starts with it, the simulator waits for its
+// first action, then the writers are deleted. The simulator steps around it and the
+// coordinator records episode 1 without it ("its process is gone") at once. Before, only
+// writers that had announced themselves were watched for loss, and the episode waited out
+// runtime.collect_timeout_s (30 s here; PartialSums.AHostKilledMidEpisode... failed so 2 runs
+// in 12). Domain 97.
+TEST(Crash, AgentGoneBeforeItsAnnouncementCameIsAbsentWithoutTheCollectTimeout) {
+  const auto dir = TestDir("crash_agent_unannounced");
+  const auto overrides = RunOverrides(97, 100, 1, dir / "out", {"runtime.collect_timeout_s=30"});
+  Observer obs(overrides);
+  dds::Reader<wire::Frame> frames(obs.participant, dds::kFrameTopic);
+  dds::QosOptions label;
+  label.user_data = dds::AgentLabel(3);
+  std::optional<dds::Participant> agent3(std::in_place, obs.domain, "silent-agent-3");
+  std::optional<dds::Writer<wire::EpisodeStats>> stats(std::in_place, *agent3,
+                                                       dds::kEpisodeStatsTopic, label);
+  std::optional<dds::Writer<wire::Action>> action(std::in_place, *agent3, dds::kActionTopic, label);
+  // Read as an agent's are, so neither the coordinator's START nor frame 0 waits for them.
+  std::optional<dds::Reader<wire::EpisodeControl>> control(std::in_place, *agent3,
+                                                           dds::kEpisodeTopic);
+  std::optional<dds::Reader<wire::Frame>> agent3_frames(std::in_place, *agent3, dds::kFrameTopic);
+  Process nodes(NodeArgv("brids_launch", kConfig, overrides,
+                         {"--only", "simulator,coordinator,agent:1,agent:2"}),
+                dir / "nodes.log", dir);
+  ASSERT_TRUE(WaitForFrame(frames, 1, 0, dds::In(60s))) << nodes.Log();
+  agent3_frames.reset();
+  control.reset();
+  action.reset();
+  stats.reset();
+  agent3.reset();
+  const auto gone = dds::Clock::now();
+  ASSERT_TRUE(dds::internal::PollUntil(
+      [&] {
+        obs.collector.Poll();
+        return obs.collector.collected().records.count(1) != 0;
+      },
+      dds::In(20s), 10ms))
+      << nodes.Log();
+  EXPECT_LT(dds::Clock::now() - gone, 10s);
+  const wire::EpisodeRecord& r = obs.collector.collected().records.at(1);
+  EXPECT_EQ(r.live_agent_ids, (std::vector<std::int32_t>{1, 2}));
+  EXPECT_EQ(r.absent_agent_ids, std::vector<std::int32_t>{3});
+  EXPECT_EQ(r.absent_reasons,
+            std::vector<std::string>{"its process is gone (its statistics writer lost liveliness) "
+                                     "before it sent its statistics and Q-table"});
+  EXPECT_EQ(ExitCode(nodes.Wait(dds::In(30s))), 0) << nodes.Log();
+  const std::string log = nodes.Log();
+  EXPECT_EQ(Count(log,
+                  "agent 3 is gone (its statistics writer lost liveliness before its "
+                  "announcement came)"),
+            1u)
+      << log;
+  EXPECT_EQ(Count(log, "waited runtime.collect_timeout_s"), 0u) << log;
 }
 
 }  // namespace
