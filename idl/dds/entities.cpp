@@ -13,17 +13,6 @@ dds_return_t Check(dds_return_t rc, const std::string& where) {
   return rc;
 }
 
-namespace {
-// Check for the status reads a node makes on every wake: "<call>(<topic>)" is built only on
-// failure.
-dds_return_t CheckOn(dds_return_t rc, const char* call, std::string_view topic) {
-  if (rc < 0) [[unlikely]] {
-    throw DdsError(std::string(call) + "(" + std::string(topic) + ")", rc);
-  }
-  return rc;
-}
-}  // namespace
-
 dds_duration_t TimeoutUntil(Deadline deadline) {
   if (deadline == Deadline::max()) return DDS_INFINITY;
   const auto left = deadline - Clock::now();
@@ -125,11 +114,7 @@ bool LiveWriters::Update(dds_entity_t reader, std::string_view topic) {
     // What changed before the listener: the status's last writer only (reading it resets the
     // change counts).
     const LivelinessStatus now = internal::LivelinessChanged(reader, topic);
-    {
-      const std::lock_guard<std::mutex> lock(changes_->mutex);
-      changes_->alive = now.alive;
-      changes_->changes.clear();
-    }
+    changes_->alive = now.alive;  // (no listener yet: nothing else touches it)
     if (now.not_alive_change > 0) {
       not_alive_.insert(now.last_publication);
     } else if (now.alive_change > 0) {
@@ -252,22 +237,22 @@ SampleInfo ConvertInfo(const dds_sample_info_t& info) {
 
 MatchedStatus PublicationMatched(dds_entity_t writer, std::string_view topic) {
   dds_publication_matched_status_t s{};
-  CheckOn(dds_get_publication_matched_status(writer, &s), "dds_get_publication_matched_status",
-          topic);
+  CheckCall(dds_get_publication_matched_status(writer, &s), "dds_get_publication_matched_status",
+            topic);
   return {s.current_count, s.total_count, s.last_subscription_handle};
 }
 
 MatchedStatus SubscriptionMatched(dds_entity_t reader, std::string_view topic) {
   dds_subscription_matched_status_t s{};
-  CheckOn(dds_get_subscription_matched_status(reader, &s), "dds_get_subscription_matched_status",
-          topic);
+  CheckCall(dds_get_subscription_matched_status(reader, &s), "dds_get_subscription_matched_status",
+            topic);
   return {s.current_count, s.total_count, s.last_publication_handle};
 }
 
 LivelinessStatus LivelinessChanged(dds_entity_t reader, std::string_view topic) {
   dds_liveliness_changed_status_t s{};
-  CheckOn(dds_get_liveliness_changed_status(reader, &s), "dds_get_liveliness_changed_status",
-          topic);
+  CheckCall(dds_get_liveliness_changed_status(reader, &s), "dds_get_liveliness_changed_status",
+            topic);
   return {s.alive_count, s.not_alive_count, s.alive_count_change, s.not_alive_count_change,
           s.last_publication_handle};
 }
@@ -277,8 +262,8 @@ std::vector<dds_instance_handle_t> MatchedPublications(dds_entity_t reader,
   std::vector<dds_instance_handle_t> handles(16);
   while (true) {
     const auto n = static_cast<std::size_t>(
-        CheckOn(dds_get_matched_publications(reader, handles.data(), handles.size()),
-                "dds_get_matched_publications", topic));
+        CheckCall(dds_get_matched_publications(reader, handles.data(), handles.size()),
+                  "dds_get_matched_publications", topic));
     if (n <= handles.size()) {
       handles.resize(n);
       return handles;

@@ -66,9 +66,9 @@ class DdsError : public std::runtime_error {
 dds_return_t Check(dds_return_t rc, const std::string& where);
 // The same for a call on a topic, building the message "<call>(<topic>)" only on failure
 // (the hot path writes and takes thousands of samples a second).
-inline dds_return_t CheckCall(dds_return_t rc, const char* call, const std::string& topic) {
+inline dds_return_t CheckCall(dds_return_t rc, const char* call, std::string_view topic) {
   if (rc < 0) [[unlikely]] {
-    throw DdsError(std::string(call) + "(" + topic + ")", rc);
+    throw DdsError(std::string(call) + "(" + std::string(topic) + ")", rc);
   }
   return rc;
 }
