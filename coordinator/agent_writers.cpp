@@ -40,6 +40,12 @@ void AgentWriters::Begin(const std::vector<std::uint32_t>& taking_part) {
   }
 }
 
+bool AgentWriters::Vanished(std::uint32_t agent) {
+  if (waiting_.erase(agent) == 0) return false;
+  gone_.insert(agent);
+  return true;
+}
+
 bool AgentWriters::Up(std::uint32_t agent) const {
   const auto it = live_.find(agent);
   return it != live_.end() && !it->second.empty();

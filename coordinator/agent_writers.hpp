@@ -32,6 +32,10 @@ class AgentWriters {
   std::vector<std::uint32_t> Lost(const std::vector<Handle>& writers);
   // START: chooses the writer of each of 'taking_part' (above); nobody is gone yet.
   void Begin(const std::vector<std::uint32_t>& taking_part);
+  // A taking-part agent with no writer seen yet has no own writer alive any more: a learner
+  // lost after its writer matched and before its announcement came (a latched sample, up to a
+  // heartbeat after the match). It is gone; true the first time this episode.
+  bool Vanished(std::uint32_t agent);
 
   [[nodiscard]] bool Up(std::uint32_t agent) const;
   [[nodiscard]] std::vector<std::uint32_t> Down() const;  // of 1..agents, in id order

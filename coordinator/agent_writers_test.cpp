@@ -50,5 +50,20 @@ TEST(AgentWriters, ATakingPartAgentNotSeenAtStartGetsTheFirstWriterThatAnnounces
   EXPECT_FALSE(w.Gone(1));
 }
 
+TEST(AgentWriters, ATakingPartAgentNotSeenThatVanishesIsGoneOnceAnAnnouncedOneIsNot) {
+  AgentWriters w(2);
+  w.Announced(1, 0x11);
+  w.Begin({1, 2});
+  EXPECT_FALSE(w.Vanished(1));  // it has a chosen writer: its loss is Lost's
+  EXPECT_FALSE(w.Gone(1));
+  EXPECT_TRUE(w.Vanished(2));
+  EXPECT_TRUE(w.Gone(2));
+  EXPECT_FALSE(w.Vanished(2));  // once an episode
+  w.Announced(2, 0x21);         // too late for this episode: not chosen
+  EXPECT_TRUE(w.Lost({0x21}).empty());
+  w.Begin({1, 2});
+  EXPECT_FALSE(w.Gone(2));
+}
+
 }  // namespace
 }  // namespace brids::coordinator

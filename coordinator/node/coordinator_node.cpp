@@ -282,22 +282,6 @@ std::vector<dds::Sample<wire::EpisodeStats>> CoordinatorNode::OwnStats(
   return samples;
 }
 
-bool CoordinatorNode::GoneUnannounced(std::uint32_t episode, std::uint32_t id) {
-  // Only writers that announced themselves are watched for loss (AgentWriters). An agent
-  // counts for a START once its own writer is matched, and the latched announcement of a
-  // writer that was up before this coordinator comes up to a heartbeat later (under shared
-  // memory not at all): a learner killed in between has no announced writer to lose. It is
-  // gone when none of its own writers is alive any more.
-  if (agent_writers_.Up(id) || stats_writers_.AnyAlive(static_cast<std::int32_t>(id))) return false;
-  if (gone_unannounced_.emplace(episode, id).second) {
-    ctx_.log().warn(
-        "agent {} is gone (its statistics writer lost liveliness before its "
-        "announcement came)",
-        id);
-  }
-  return true;
-}
-
 std::vector<std::uint32_t> CoordinatorNode::AgentsFor(std::uint32_t episode) {
   std::vector<std::uint32_t> all;
   for (std::uint32_t id = 1; id <= agents_; ++id) all.push_back(id);
@@ -424,7 +408,15 @@ void CoordinatorNode::Collect() {
     }
   }
   for (std::uint32_t id : c.taking_part()) {
-    if (agent_writers_.Gone(id) || GoneUnannounced(c.episode(), id)) c.Gone(id);
+    // Only announced writers are watched for loss (OwnStats): one that never announced itself
+    // is gone when none of the agent's own writers is alive (under shared memory the latched
+    // announcement comes only with the writer's next sample).
+    if (!stats_writers_.AnyAlive(static_cast<std::int32_t>(id)) && agent_writers_.Vanished(id)) {
+      ctx_.log().warn(
+          "agent {} is gone (its statistics writer lost liveliness before its announcement came)",
+          id);
+    }
+    if (agent_writers_.Gone(id)) c.Gone(id);
   }
   const auto now = Clock::now();
   const EpisodeCollection::Phase collected = c.Update(now);

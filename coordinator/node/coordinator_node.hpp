@@ -155,9 +155,6 @@ class CoordinatorNode {
       std::vector<dds::Sample<wire::EpisodeStats>> samples);
   // A sample of 'agent' from a writer that is not its own: never used; logged once per writer.
   void Foreign(const char* what, std::int32_t agent, dds_instance_handle_t publication);
-  // Agent 'id' (taking part in 'episode') never announced itself here and none of its own
-  // statistics writers is alive: gone (logged once an episode).
-  bool GoneUnannounced(std::uint32_t episode, std::uint32_t id);
   // Episode n > 1: waits up to runtime.rejoin_wait_s for agents that are down; the agents
   // taking part in episode n.
   std::vector<std::uint32_t> AgentsFor(std::uint32_t episode);
@@ -208,8 +205,6 @@ class CoordinatorNode {
   dds::WriterLiveness stats_writers_;
   dds::WriterLiveness table_writers_;
   AgentWriters agent_writers_;
-  // (episode, agent): gone with no announcement seen (GoneUnannounced), each logged once.
-  std::set<std::pair<std::uint32_t, std::uint32_t>> gone_unannounced_;
   std::set<dds_instance_handle_t> foreign_writers_;  // each logged once
   // The writers of a topic the episode needs: those alive when it started (the START's wait
   // for acknowledgements may outlast a dead writer's samples in a depth-1 reader) and those
